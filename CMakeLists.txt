@@ -1,0 +1,32 @@
+cmake_minimum_required(VERSION 3.16)
+# C and CXX: the tools link VTK, whose config looks for MPI C (DESIGN.md, "CMake pitfalls").
+project(ProjectedHexahedra VERSION 0.1 LANGUAGES C CXX)
+
+option(PHX_SANITIZE "Build the core and its tests with ASan and UBSan" OFF)
+option(PHX_WITH_VTK "Build the phx tool's VTK file readers" ON)
+option(PHX_FUZZ "Build the libFuzzer target (needs clang)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 11)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+set(PHX_WARNINGS -Wall -Wextra -Werror)
+if(PHX_SANITIZE)
+  set(PHX_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_compile_options(${PHX_SANITIZE_FLAGS})
+  add_link_options(${PHX_SANITIZE_FLAGS})
+endif()
+
+enable_testing()
+include(CTest)
+
+add_subdirectory(Module/core)
+add_subdirectory(tools)
+add_subdirectory(Testing/Core)
+add_subdirectory(Testing/Benchmarks)

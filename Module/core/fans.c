@@ -1,0 +1,185 @@
+/*
+ * fans.c - the triangle fans and strips of each projected-hexahedron case, with front and
+ * back depth at every fan vertex (Laney et al., "Hardware Accelerated Simulated
+ * Radiography", 2005, section 4; the case table and its corrections are DESIGN.md's).
+ *
+ * In a parallel view the thickness is linear over each region cut out by the 12 projected
+ * edges when faces are planar, so exact values at the fan vertices give exact thickness
+ * everywhere. Vertex values:
+ *  - silhouette vertex: front = back = its own depth;
+ *  - crossing of edges ab and cd: the depth of each edge at the crossing;
+ *  - interior original vertex: its own depth and that of its ray face at its position.
+ * All interpolation is done in w (linear in the image for parallel and perspective views
+ * alike) and converted to eye depth at the end, so vertex depths are exact in both.
+ */
+#include "phx_internal.h"
+
+enum { MAX_NEW = 4, MAX_INTERIOR = 4 };
+
+typedef struct case_table {
+  uint8_t nnew;                 /* new vertices 8, 9, ... */
+  uint8_t cross[MAX_NEW][4];    /* vertex 8 + i is edge (0,1) x edge (2,3) */
+  uint8_t ninterior;            /* interior original vertices and their ray face */
+  uint8_t interior[MAX_INTERIOR];
+  uint8_t ray_face[MAX_INTERIOR][4];
+  uint8_t nlist;
+  uint8_t strip_mask;
+  uint8_t len[PHX_MAX_FAN_LISTS];
+  uint8_t index[PHX_MAX_FAN_INDICES];
+} case_table;
+
+/* Indexed by phx_case - PHX_CASE_STANDARD. Labels are the table's (after the rotation). */
+static const case_table tables[8] = {
+    /* standard: 8 = 74x01, 9 = 76x12 */
+    {2, {{7, 4, 0, 1}, {7, 6, 1, 2}}, 2, {7, 1}, {{0, 1, 2, 3}, {4, 5, 6, 7}}, 2, 0, {8, 8},
+     {8, 1, 5, 4, 0, 3, 7, 1, 9, 7, 3, 2, 6, 5, 1, 7}},
+    /* A: 8 = 74x12, 9 = 76x12, 10 = 74x15 */
+    {3, {{7, 4, 1, 2}, {7, 6, 1, 2}, {7, 4, 1, 5}}, 2, {7, 1}, {{0, 1, 2, 3}, {3, 0, 4, 7}},
+     3, 0, {9, 5, 6},
+     {9, 6, 2, 3, 7, 8, 10, 5, 6, 8, 7, 3, 0, 1, 10, 8, 1, 0, 4, 5}},
+    /* B: 8 = 74x01, 9 = 76x01, 10 = 76x15 */
+    {3, {{7, 4, 0, 1}, {7, 6, 0, 1}, {7, 6, 1, 5}}, 2, {7, 1}, {{0, 1, 2, 3}, {2, 3, 7, 6}},
+     3, 0, {9, 5, 6},
+     {10, 5, 6, 2, 1, 9, 8, 4, 5, 9, 1, 2, 3, 7, 8, 9, 7, 3, 0, 4}},
+    /* C: 8 = 74x12, 9 = 76x12, 10 = 12x04 */
+    {3, {{7, 4, 1, 2}, {7, 6, 1, 2}, {1, 2, 0, 4}}, 2, {7, 4}, {{0, 1, 2, 3}, {1, 2, 6, 5}},
+     2, 0, {9, 9},
+     {9, 2, 3, 7, 8, 4, 5, 6, 2, 10, 7, 3, 0, 1, 5, 4, 8, 7}},
+    /* D: 8 = 74x01, 9 = 76x01, 10 = 01x26 */
+    {3, {{7, 4, 0, 1}, {7, 6, 0, 1}, {0, 1, 2, 6}}, 2, {7, 6}, {{0, 1, 2, 3}, {0, 1, 5, 4}},
+     2, 0, {9, 9},
+     {8, 4, 0, 3, 7, 9, 6, 5, 4, 10, 6, 9, 7, 3, 2, 1, 5, 6}},
+    /* count 2: 8 = 74x01, 9 = 65x01; a fan and a strip */
+    {2, {{7, 4, 0, 1}, {6, 5, 0, 1}}, 2, {6, 7}, {{0, 1, 2, 3}, {0, 1, 2, 3}}, 2, 2, {8, 8},
+     {7, 8, 0, 3, 2, 6, 9, 8, 0, 4, 8, 5, 9, 1, 6, 2}},
+    /* count 4 */
+    {0, {{0}}, 4, {4, 5, 6, 7}, {{0, 1, 2, 3}, {0, 1, 2, 3}, {0, 1, 2, 3}, {0, 1, 2, 3}}, 2,
+     0, {8, 6},
+     {4, 0, 3, 7, 6, 5, 1, 0, 6, 7, 3, 2, 1, 5}},
+    /* count 0 (octagon labels): 8 = 03x16, 9 = 03x25, 10 = 47x25, 11 = 47x16 */
+    {4, {{0, 3, 1, 6}, {0, 3, 2, 5}, {4, 7, 2, 5}, {4, 7, 1, 6}}, 0, {0}, {{0}}, 2, 2, {9, 9},
+     {8, 0, 1, 2, 9, 10, 11, 7, 0, 7, 6, 11, 5, 10, 4, 9, 3, 2}},
+};
+
+/* w of edge ab where it crosses line cd, and the crossing's image position. Returns 0 when
+ * the edge lies on the line (both orientations exactly zero). */
+static int edge_at_crossing(double *w, double xy[2], const double a[3], const double b[3],
+                            const double c[3], const double d[3]) {
+  const double oa = phx_orient2d_value(c, d, a);
+  const double ob = phx_orient2d_value(c, d, b);
+  const double den = oa - ob; /* opposite signs: no cancellation */
+  if (den == 0) return 0;
+  double t = oa / den;
+  t = t < 0 ? 0 : t > 1 ? 1 : t;
+  *w = a[2] + t * (b[2] - a[2]);
+  if (xy) {
+    xy[0] = a[0] + t * (b[0] - a[0]);
+    xy[1] = a[1] + t * (b[1] - a[1]);
+  }
+  return 1;
+}
+
+/* w of the quad face f (cell vertices) at the image position of v, on the face's triangle
+ * (split along the diagonal from its lowest global id) that contains v. */
+static int face_w_at(double *w, const uint8_t f[4], const double p[8][3],
+                     const int64_t *ids, int v) {
+  int lo = 0;
+  for (int k = 1; k < 4; ++k)
+    if ((ids ? ids[f[k]] : f[k]) < (ids ? ids[f[lo]] : f[lo])) lo = k;
+  /* Diagonal from corner lo to lo+2; the triangles are (lo, lo+1, lo+2), (lo, lo+2, lo+3). */
+  const double *a = p[f[lo]], *c = p[f[(lo + 2) & 3]];
+  const double *b1 = p[f[(lo + 1) & 3]], *b3 = p[f[(lo + 3) & 3]];
+  const double *q = p[v];
+  const int side_v = phx_sos_sign(a, c, q);
+  const double *b = side_v == phx_sos_sign(a, c, b1) ? b1 : b3;
+  const double la = phx_orient2d_value(b, c, q);
+  const double lb = phx_orient2d_value(c, a, q);
+  const double lc = phx_orient2d_value(a, b, q);
+  const double sum = la + lb + lc;
+  if (sum == 0 || !isfinite(sum)) return 0;
+  *w = (la * a[2] + lb * b[2] + lc * c[2]) / sum;
+  return isfinite(*w);
+}
+
+static void set_vertex(phx_fan_vertex *out, const phx_view *view, double x, double y,
+                       double w0, double w1) {
+  const double d0 = phx_depth_of(view, w0), d1 = phx_depth_of(view, w1);
+  out->x = x;
+  out->y = y;
+  out->front = d0 < d1 ? d0 : d1;
+  out->back = d0 < d1 ? d1 : d0;
+}
+
+int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
+                  const int64_t ids[8], const phx_view *view) {
+  out->nvert = out->nlist = out->strip_mask = 0;
+  if (!phx_case_is_fans(c->kase) || !view) return PHX_E_INVALID;
+  const case_table *T = &tables[c->kase - PHX_CASE_STANDARD];
+  const uint8_t *R = c->perm;
+
+  for (int L = 0; L < 8; ++L) {
+    const double *q = p[R[L]];
+    set_vertex(&out->vert[L], view, q[0], q[1], q[2], q[2]);
+  }
+  for (int i = 0; i < T->ninterior; ++i) {
+    const int v = R[T->interior[i]];
+    uint8_t f[4];
+    for (int k = 0; k < 4; ++k) f[k] = R[T->ray_face[i][k]];
+    double wf;
+    if (!face_w_at(&wf, f, p, ids, v)) return PHX_E_INVALID;
+    set_vertex(&out->vert[T->interior[i]], view, p[v][0], p[v][1], p[v][2], wf);
+  }
+  for (int i = 0; i < T->nnew; ++i) {
+    const uint8_t *X = T->cross[i];
+    const double *a = p[R[X[0]]], *b = p[R[X[1]]], *cc = p[R[X[2]]], *d = p[R[X[3]]];
+    double w0, w1, xy[2];
+    if (!edge_at_crossing(&w0, xy, a, b, cc, d) || !edge_at_crossing(&w1, NULL, cc, d, a, b))
+      return PHX_E_INVALID;
+    set_vertex(&out->vert[8 + i], view, xy[0], xy[1], w0, w1);
+  }
+  out->nvert = (uint8_t)(8 + T->nnew);
+
+  int n = 0, tris = 0;
+  for (int l = 0; l < T->nlist; ++l) {
+    out->start[l] = (uint8_t)n;
+    for (int k = 0; k < T->len[l]; ++k) out->index[n + k] = T->index[n + k];
+    n += T->len[l];
+    tris += T->len[l] - 2;
+  }
+  out->start[T->nlist] = (uint8_t)n;
+  out->nlist = T->nlist;
+  out->strip_mask = T->strip_mask;
+  return tris;
+}
+
+int phx_fans_triangles(uint8_t tri[][3], const phx_fans *fans) {
+  int n = 0;
+  for (int l = 0; l < fans->nlist; ++l) {
+    const uint8_t *idx = fans->index + fans->start[l];
+    const int len = fans->start[l + 1] - fans->start[l];
+    const int strip = (fans->strip_mask >> l) & 1;
+    for (int k = 0; k + 2 < len; ++k) {
+      uint8_t t[3];
+      if (strip) {
+        t[0] = idx[k];
+        t[1] = idx[k + 1];
+        t[2] = idx[k + 2];
+      } else {
+        t[0] = idx[0];
+        t[1] = idx[k + 1];
+        t[2] = idx[k + 2];
+      }
+      const double a[2] = {fans->vert[t[0]].x, fans->vert[t[0]].y};
+      const double b[2] = {fans->vert[t[1]].x, fans->vert[t[1]].y};
+      const double c[2] = {fans->vert[t[2]].x, fans->vert[t[2]].y};
+      const int s = phx_orient2d(a, b, c);
+      if (s == 0) continue;
+      if (n == PHX_MAX_FAN_TRIANGLES) return n; /* cannot happen: bounded by the tables */
+      tri[n][0] = t[0];
+      tri[n][1] = s > 0 ? t[1] : t[2];
+      tri[n][2] = s > 0 ? t[2] : t[1];
+      ++n;
+    }
+  }
+  return n;
+}

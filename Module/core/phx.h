@@ -1,0 +1,329 @@
+/*
+ * phx.h - Projected Hexahedra core (pure C99, no VTK, no GL).
+ *
+ * The header is the manual. Conventions (see CONTRIBUTING.md):
+ *  - caller-owned output first, then inputs, then counts and strides;
+ *  - functions return a count written (>= 0) or a negative phx_status;
+ *  - nothing in a per-cell path allocates;
+ *  - *_desc structs are zero-initialised and 0 means the documented default.
+ *
+ * Coordinates. The core works in *projected* coordinates p = (x, y, w):
+ *  - parallel view:    x, y = eye-space X, Y;          w = d (depth along the view axis);
+ *  - perspective view: x, y = X / d, Y / d (tangents); w = 1 / d.
+ * In both, straight lines and planes stay straight and flat, and every eye ray is the line
+ * {x, y fixed}, so one classification serves both. Depths handed out (front, back) are
+ * always the eye-space depth d, and the length of the ray between them is
+ *   (back - front) * phx_ray_scale(view, x, y)
+ * (1 for parallel views, sqrt(1 + x^2 + y^2) for perspective ones).
+ */
+#ifndef PHX_H
+#define PHX_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define PHX_VERSION_MAJOR 0
+#define PHX_VERSION_MINOR 1
+
+/* ------------------------------------------------------------------ status */
+
+typedef enum phx_status {
+  PHX_OK = 0,
+  PHX_E_INVALID = -1, /* an argument or a desc field is out of range */
+  PHX_E_NOMEM = -2,   /* an allocation (outside any per-cell path) failed */
+  PHX_E_RANGE = -3,   /* a caller buffer is too small */
+  PHX_E_IO = -4,      /* reading or writing a file failed */
+  PHX_E_FORMAT = -5,  /* an input file or grid is malformed */
+  PHX_E_THREAD = -6   /* a worker thread could not be started */
+} phx_status;
+
+/* A static, human-readable string for a phx_status (or any negative return value). */
+const char *phx_status_string(int status);
+
+/* -------------------------------------------------------------- predicates */
+
+/*
+ * Exact sign of the orientation of the 2D points a, b, c: +1 when a, b, c turn
+ * counter-clockwise, -1 clockwise, 0 when they are exactly collinear. A floating-point
+ * filter answers almost every call; the rest are decided by exact expansion arithmetic
+ * (after Shewchuk 1997). Inputs must be finite.
+ */
+int phx_orient2d(const double a[2], const double b[2], const double c[2]);
+
+/*
+ * The value of the orientation determinant (twice the signed area of a, b, c), with a
+ * relative error below 2^-40 whatever the cancellation (exact arithmetic when needed).
+ * Its sign always equals phx_orient2d's.
+ */
+double phx_orient2d_value(const double a[2], const double b[2], const double c[2]);
+
+/*
+ * Orientation of projected points (x, y, w) under a symbolic, infinitesimal oblique
+ * view: each point is treated as (x - e*w, y - e*e*w) for an infinitesimal e > 0, which
+ * is the image of the same cell seen along a direction tilted by e. The sign is that of
+ *   D0 + e*D1 + e^2*D2,  D0 = orient_xy, D1 = orient_yw, D2 = orient_wx,
+ * each decided exactly. It is 0 only when the three points are collinear in 3D (or two
+ * coincide). Views exactly along an edge, a face or a body diagonal therefore get the
+ * topology of a view an infinitesimal rotation away, consistently for every predicate.
+ */
+int phx_orient2d_sos(const double a[3], const double b[3], const double c[3]);
+
+/* ------------------------------------------------------------------ camera */
+
+/*
+ * A camera as vtkCamera describes it. parallel != 0 gives a parallel projection with
+ * half-height parallel_scale; otherwise a perspective one with vertical view_angle
+ * (degrees, default 30). view_up defaults to (0,1,0) when zero.
+ */
+typedef struct phx_camera_desc {
+  double position[3];
+  double focal_point[3];
+  double view_up[3];
+  int parallel;
+  double parallel_scale; /* 0: 1 */
+  double view_angle;     /* 0: 30 degrees */
+} phx_camera_desc;
+
+/* The eye frame and projection derived from a camera (see phx_view_init). */
+typedef struct phx_view {
+  double eye[3];
+  double right[3], up[3], forward[3]; /* orthonormal, right-handed: right x up = -forward */
+  int parallel;
+  double parallel_scale;
+  double tan_half_angle;
+} phx_view;
+
+/*
+ * Builds the eye frame. Returns PHX_OK, or PHX_E_INVALID when position == focal point,
+ * view_up is parallel to the view direction, or a value is not finite.
+ */
+int phx_view_init(phx_view *view, const phx_camera_desc *desc);
+
+/*
+ * Projects world points to (x, y, w) (see the top of this header). Returns the number of
+ * points whose result is unusable: in a perspective view a point at or behind the eye
+ * (d <= 0) gets w = 0 and must not be classified. out and world may not alias.
+ */
+size_t phx_view_project(double *out, const phx_view *view, const double *world, size_t count,
+                        size_t world_stride);
+
+/* Eye-space depth d of a projected w. */
+double phx_view_depth(const phx_view *view, double w);
+
+/* Ray length per unit of eye depth at projected position (x, y). */
+double phx_ray_scale(const phx_view *view, double x, double y);
+
+/*
+ * The camera vtkRenderer::ResetCamera would choose for the bounds {xmin,xmax,ymin,ymax,
+ * zmin,zmax}: looking down -z at the bounds' centre, view_angle 30, distance so that the
+ * bounding sphere fits. parallel selects a parallel projection with the sphere's radius
+ * as parallel_scale.
+ */
+void phx_camera_reset(phx_camera_desc *desc, const double bounds[6], int parallel);
+
+/* ------------------------------------------------------------- hexahedron */
+
+/*
+ * Vertex numbering is VTK_HEXAHEDRON's: faces 0123, 4567, 0154, 1265, 2376, 3047.
+ * Cases, in the order of the paper's results table. The JSON keys of `phx stats` are
+ * phx_case_name().
+ */
+typedef enum phx_case {
+  PHX_CASE_DEGENERATE = 0, /* coincident or non-finite vertices, or behind the eye */
+  PHX_CASE_NONCONVEX,      /* a projected face is non-convex or self-intersecting */
+  PHX_CASE_STANDARD,       /* count 1, 74x01 and 76x12 */
+  PHX_CASE_A,
+  PHX_CASE_B,
+  PHX_CASE_C,
+  PHX_CASE_D,
+  PHX_CASE_COUNT2,
+  PHX_CASE_COUNT4,
+  PHX_CASE_COUNT0,
+  PHX_CASE_UNCLASSIFIED, /* matched no case of the table: drawn as tets, counted */
+  PHX_CASE_COUNT_
+} phx_case;
+
+/* "degenerate", "nonconvex", "standard", "alt_a", ..., "count0", "unclassified". */
+const char *phx_case_name(phx_case kase);
+
+/* Nonzero when the case is drawn whole as fans (STANDARD..COUNT0). */
+int phx_case_is_fans(phx_case kase);
+
+/*
+ * Classification result. perm maps the case table's labels to the cell's own vertex
+ * numbers: label L of the table is cell vertex perm[L]. For count 1, 2 and 4 it is one of
+ * the 24 rotations of the cube; for count 0 it is the octagon order of DESIGN.md.
+ */
+typedef struct phx_hex_class {
+  phx_case kase;
+  uint8_t perm[8];
+} phx_hex_class;
+
+/*
+ * Classifies one projected hexahedron. p holds 8 projected points (x, y, w). ids holds
+ * the 8 global point ids (only used to pick the min-id diagonal of non-planar faces in
+ * phx_emit_fans; pass NULL for the local numbers 0..7). Every sign decision goes through
+ * phx_orient2d_sos, so the result is total: each cell gets exactly one case.
+ * Returns the case (>= 0).
+ */
+int phx_classify_hex(phx_hex_class *out, const double p[8][3]);
+
+/* ------------------------------------------------------------------- fans */
+
+/* A fan vertex: image position and the eye depths where its ray enters and leaves. */
+typedef struct phx_fan_vertex {
+  double x, y;
+  double front, back;
+} phx_fan_vertex;
+
+/*
+ * Exact bounds over every case (the tables in fans.c are checked against them):
+ *  - 12 vertices: 8 originals + 4 crossings (count 0);
+ *  - 3 lists, 20 indices, 14 triangles (case A and B: fans of 9, 5 and 6 indices).
+ */
+#define PHX_MAX_FAN_VERTS 12
+#define PHX_MAX_FAN_LISTS 3
+#define PHX_MAX_FAN_INDICES 20
+#define PHX_MAX_FAN_TRIANGLES 14
+
+/*
+ * The fans and strips of one cell. List i uses index[start[i] .. start[i+1]-1]; it is a
+ * triangle fan (first index is the centre) unless bit i of strip_mask is set, when it is
+ * a plain triangle strip. Indices refer to vert[].
+ */
+typedef struct phx_fans {
+  phx_fan_vertex vert[PHX_MAX_FAN_VERTS];
+  uint8_t index[PHX_MAX_FAN_INDICES];
+  uint8_t start[PHX_MAX_FAN_LISTS + 1];
+  uint8_t nvert, nlist, strip_mask;
+} phx_fans;
+
+/*
+ * Emits the fans of a classified cell (phx_case_is_fans(c->kase) must hold).
+ *  - Crossing points are decided by the classification's signs and placed with
+ *    phx_orient2d_value, so they stay consistent with it.
+ *  - The depth of an interior vertex's ray face is taken on the face's triangle (split
+ *    along the diagonal from its lowest global id) that contains the vertex.
+ * ids: 8 global point ids, or NULL for 0..7. view: converts w to depth.
+ * Returns the number of triangles the lists describe, or PHX_E_INVALID when the case is
+ * not drawable (then out->nlist = 0). A crossing that cannot be placed (its two edges
+ * are collinear in projection) also gives PHX_E_INVALID: the caller falls back to tets.
+ */
+int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
+                  const int64_t ids[8], const phx_view *view);
+
+/*
+ * Expands the lists into triangles (3 indices each into fans->vert), counter-clockwise,
+ * dropping those of exactly zero area. tri must hold PHX_MAX_FAN_TRIANGLES triangles.
+ * Returns the number written.
+ */
+int phx_fans_triangles(uint8_t tri[][3], const phx_fans *fans);
+
+/* ------------------------------------------------------------- tetrahedra */
+
+#define PHX_MAX_TETS 6
+
+/*
+ * Splits a hexahedron into tetrahedra consistently with its neighbours: every quad face
+ * is cut along the diagonal through its lowest global id (Dompierre et al. 1999), giving
+ * 5 or 6 tets. Coincident vertices (bitwise equal world coordinates, xyz) are welded
+ * first and tets that repeat a vertex are dropped, so degenerate cells become prisms,
+ * pyramids or tets without zero-volume pieces where avoidable.
+ * tets must hold PHX_MAX_TETS entries of 4 cell-local vertex numbers.
+ * xyz: the 8 points (any coordinates: world or projected); ids: global ids or NULL.
+ * Returns the number of tets written (0..6).
+ */
+int phx_split_tets(uint8_t tets[][4], const double xyz[8][3], const int64_t ids[8]);
+
+/*
+ * Shirley-Tuchman projection of one tetrahedron given as 4 projected points: one vertex
+ * inside the others' triangle gives a fan of 3 triangles; two crossing edges give a fan of
+ * 4 around the crossing point. The fan is written into out (1 list, <= 5 vertices).
+ * Returns the number of triangles (3 or 4), or 0 for a tet collinear in 3D (nothing to
+ * draw).
+ */
+int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view);
+
+/* ------------------------------------------------------------------ batch */
+
+/* Per-case counts, in phx_case order, plus what the tet fallback produced. */
+typedef struct phx_stats {
+  uint64_t count[PHX_CASE_COUNT_];
+  uint64_t fan_fallbacks;   /* cells classified but not placeable, sent to tets */
+  uint64_t tets_emitted;    /* tets of all cells sent to the fallback */
+  uint64_t triangles;       /* triangles of every fan and projected tet */
+  uint64_t nonfinite_cells; /* cells with a NaN/Inf coordinate (also in DEGENERATE) */
+  uint64_t behind_eye_cells;/* perspective cells touching d <= 0 (also in DEGENERATE) */
+} phx_stats;
+
+void phx_stats_add(phx_stats *sum, const phx_stats *add);
+
+/* Total cells counted (the sum of count[]). */
+uint64_t phx_stats_total(const phx_stats *s);
+
+/*
+ * A structured block: dims[0..2] points along i, j, k, points stored i fastest with
+ * xyz[3 * (i + dims[0] * (j + dims[1] * k))]. id_offset is added to a point's local index
+ * to form its global id (so blocks of a multiblock get distinct ids).
+ */
+typedef struct phx_block {
+  const double *xyz;
+  int64_t dims[3];
+  int64_t id_offset;
+} phx_block;
+
+/*
+ * Options for phx_classify_block. threads: 0 means 1. emit: when nonzero the fans (and
+ * fallback tets) are built as well, which is what a renderer pays for; the counts are
+ * the same either way.
+ */
+typedef struct phx_batch_desc {
+  int threads;
+  int emit;
+} phx_batch_desc;
+
+/*
+ * Projects and classifies every cell of a block, with the given number of threads, and
+ * adds the counts to stats. Scratch memory (one projected copy of the points) is allocated
+ * once per call. Returns PHX_OK, PHX_E_INVALID for bad dims, PHX_E_NOMEM or PHX_E_THREAD.
+ */
+int phx_classify_block(phx_stats *stats, const phx_block *block, const phx_view *view,
+                       const phx_batch_desc *desc);
+
+/* Gathers cell (i, j, k)'s 8 points (VTK hex order) and global ids from a block. */
+void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *block, int64_t i,
+                    int64_t j, int64_t k);
+
+/* ----------------------------------------------------- random test cells */
+
+typedef enum phx_random_mode {
+  PHX_RANDOM_CUBE = 0,  /* the paper's experiment: 8 vertices uniform in the unit cube */
+  PHX_RANDOM_PLANAR,    /* random convex hexahedra with planar faces */
+  PHX_RANDOM_PERTURBED  /* a unit cube, Gaussian noise sigma 0.15, random rotation */
+} phx_random_mode;
+
+/* A small, fast, reproducible generator (splitmix64 seeding a xoshiro256**). */
+typedef struct phx_rng {
+  uint64_t s[4];
+} phx_rng;
+
+void phx_rng_seed(phx_rng *rng, uint64_t seed);
+uint64_t phx_rng_next(phx_rng *rng);
+double phx_rng_uniform(phx_rng *rng); /* [0, 1) */
+double phx_rng_normal(phx_rng *rng);  /* standard normal */
+
+/*
+ * Writes one random hexahedron (VTK order) of the given mode into xyz. For PLANAR the
+ * faces are planar up to rounding of the vertex coordinates. Returns PHX_OK.
+ */
+int phx_random_hex(double xyz[8][3], phx_rng *rng, phx_random_mode mode);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* PHX_H */

@@ -1,0 +1,127 @@
+/*
+ * predicates.c - robust 2D orientation: a floating-point filter with an exact fallback in
+ * expansion arithmetic (Shewchuk, "Adaptive Precision Floating-Point Arithmetic and Fast
+ * Robust Geometric Predicates", 1997, sections 2 and 4), and a symbolic perturbation for
+ * ties (Edelsbrunner and Muecke, "Simulation of Simplicity", 1990, applied here as an
+ * infinitesimal oblique view).
+ *
+ * Compile without floating-point contraction: two_sum relies on every operation being
+ * rounded exactly once (CMake sets -ffp-contract=off for this file).
+ */
+#include "phx_internal.h"
+
+#include <math.h>
+
+/* a + b = x + y exactly, |y| <= ulp(x) / 2 (Knuth's TwoSum). */
+static void two_sum(double a, double b, double *x, double *y) {
+  const double s = a + b;
+  const double bv = s - a;
+  const double av = s - bv;
+  *x = s;
+  *y = (a - av) + (b - bv);
+}
+
+/* a * b = x + y exactly (fma gives the rounding error of the product). */
+static void two_prod(double a, double b, double *x, double *y) {
+  const double p = a * b;
+  *x = p;
+  *y = fma(a, b, -p);
+}
+
+/*
+ * Adds b to the nonoverlapping expansion e[0..n-1] (increasing magnitude), in place;
+ * returns the new length (n + 1). Shewchuk's Grow-Expansion.
+ */
+static int grow(double *e, int n, double b) {
+  double q = b;
+  for (int i = 0; i < n; ++i) {
+    double hi, lo;
+    two_sum(q, e[i], &hi, &lo);
+    e[i] = lo;
+    q = hi;
+  }
+  e[n] = q;
+  return n + 1;
+}
+
+/*
+ * The orientation determinant of a, b, c as an exact expansion of up to 12 components:
+ * (bx - ax)(cy - ay) - (by - ay)(cx - ax), expanded into six products so that no
+ * subtraction of inputs is rounded.
+ */
+static int orient_expansion(double e[12], const double a[2], const double b[2],
+                            const double c[2]) {
+  const double f[6][2] = {{b[0], c[1]},  {-b[0], a[1]}, {-a[0], c[1]},
+                          {-b[1], c[0]}, {b[1], a[0]},  {a[1], c[0]}};
+  int n = 0;
+  for (int i = 0; i < 6; ++i) {
+    double hi, lo;
+    two_prod(f[i][0], f[i][1], &hi, &lo);
+    n = grow(e, n, lo);
+    n = grow(e, n, hi);
+  }
+  return n;
+}
+
+static int expansion_sign(const double *e, int n) {
+  for (int i = n - 1; i >= 0; --i) {
+    if (e[i] > 0) return 1;
+    if (e[i] < 0) return -1;
+  }
+  return 0;
+}
+
+/* Sum from the smallest component up: within a few ulps of the exact value. */
+static double expansion_value(const double *e, int n) {
+  double s = 0;
+  for (int i = 0; i < n; ++i) s += e[i];
+  return s;
+}
+
+static int orient_exact(const double a[2], const double b[2], const double c[2]) {
+  double e[12];
+  const int n = orient_expansion(e, a, b, c);
+  return expansion_sign(e, n);
+}
+
+/* Error bound of the filtered determinant relative to |l| + |r|: Shewchuk's ccwerrboundA,
+ * (3 + 16 eps) eps = 3.33e-16, rounded up. */
+static const double orient_bound = 3.4e-16;
+
+int phx_orient2d(const double a[2], const double b[2], const double c[2]) {
+  const double l = (a[0] - c[0]) * (b[1] - c[1]);
+  const double r = (a[1] - c[1]) * (b[0] - c[0]);
+  const double det = l - r;
+  const double bound = orient_bound * (fabs(l) + fabs(r));
+  if (det > bound) return 1;
+  if (det < -bound) return -1;
+  return orient_exact(a, b, c);
+}
+
+double phx_orient2d_value(const double a[2], const double b[2], const double c[2]) {
+  const double l = (a[0] - c[0]) * (b[1] - c[1]);
+  const double r = (a[1] - c[1]) * (b[0] - c[0]);
+  const double det = l - r;
+  /* The filtered value is within orient_bound * (|l| + |r|); accept it when that is below
+   * 2^-40 of |det|, else evaluate exactly. */
+  if (fabs(det) > 0x1p40 * orient_bound * (fabs(l) + fabs(r))) return det;
+  double e[12];
+  const int n = orient_expansion(e, a, b, c);
+  return expansion_value(e, n);
+}
+
+int phx_orient_sos_slow(const double a[3], const double b[3], const double c[3]) {
+  /* D0: the plain xy orientation. */
+  int s = orient_exact(a, b, c);
+  if (s) return s;
+  /* D1: orientation of the (y, w) shadows; D2: of the (w, x) shadows. */
+  const double ay[2] = {a[1], a[2]}, by[2] = {b[1], b[2]}, cy[2] = {c[1], c[2]};
+  s = phx_orient2d(ay, by, cy);
+  if (s) return s;
+  const double aw[2] = {a[2], a[0]}, bw[2] = {b[2], b[0]}, cw[2] = {c[2], c[0]};
+  return phx_orient2d(aw, bw, cw);
+}
+
+int phx_orient2d_sos(const double a[3], const double b[3], const double c[3]) {
+  return phx_sos_sign(a, b, c);
+}

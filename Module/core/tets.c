@@ -1,0 +1,169 @@
+/*
+ * tets.c - the tetrahedral fallback: a conforming 5/6-tet split of a hexahedron along
+ * min-global-id face diagonals (Dompierre, Labbe, Vallet and Camarero, "How to Subdivide
+ * Pyramids, Prisms and Hexahedra into Tetrahedra", 1999), and the projection of a
+ * tetrahedron into 3 or 4 triangles (Shirley and Tuchman, "A Polygonal Approximation to
+ * Direct Scalar Volume Rendering", 1990).
+ */
+#include "phx_internal.h"
+
+#include <string.h>
+
+/*
+ * With the cell rotated so that its lowest id is label 0, the faces at 0 are all cut
+ * through 0. n = how many of the faces at 6 (1265, 2376, 4567) are cut through 6; the
+ * rotation about the 0-6 axis is chosen so that, for n = 1, the face cut through 6 is 1265
+ * and, for n = 2, the face not cut through 6 is 4567.
+ *  - n = 0: 5 tets, a central one (0257) and four corners;
+ *  - n = 1: the plane 0-1-6-7 holds diagonals 1-6 and 0-7 and cuts two prisms, each split
+ *    from its vertex that carries two diagonals (2 and 5), with 0-6 across the cut;
+ *  - n = 2: the same cut, both prisms split from vertex 0;
+ *  - n = 3: six tets around the diagonal 0-6.
+ */
+static const uint8_t split5[5][4] = {
+    {0, 1, 2, 5}, {0, 2, 3, 7}, {0, 2, 5, 7}, {0, 4, 5, 7}, {2, 5, 6, 7}};
+static const uint8_t split6[3][6][4] = {
+    /* n = 1 */
+    {{0, 2, 3, 7}, {0, 2, 7, 6}, {0, 1, 2, 6}, {0, 4, 5, 7}, {0, 5, 6, 7}, {0, 1, 5, 6}},
+    /* n = 2 */
+    {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 6, 7}, {0, 1, 5, 6}, {0, 4, 5, 7}, {0, 5, 6, 7}},
+    /* n = 3 */
+    {{0, 1, 2, 6}, {0, 1, 5, 6}, {0, 2, 3, 6}, {0, 3, 6, 7}, {0, 4, 5, 6}, {0, 4, 6, 7}},
+};
+
+static int64_t id_of(const int64_t *ids, int v) { return ids ? ids[v] : v; }
+
+/* Whether quad face (a, b, c, d) is cut along the diagonal through corner a or c. */
+static int cut_through(const int64_t *ids, uint8_t a, uint8_t b, uint8_t c, uint8_t d) {
+  int64_t lo = id_of(ids, a);
+  int at = 0;
+  const uint8_t q[3] = {b, c, d};
+  for (int k = 0; k < 3; ++k)
+    if (id_of(ids, q[k]) < lo) {
+      lo = id_of(ids, q[k]);
+      at = k + 1;
+    }
+  return at == 0 || at == 2;
+}
+
+int phx_split_tets(uint8_t tets[][4], const double xyz[8][3], const int64_t ids[8]) {
+  const uint8_t(*rot)[8] = phx_cube_rotations();
+  int vmin = 0;
+  for (int v = 1; v < 8; ++v)
+    if (id_of(ids, v) < id_of(ids, vmin)) vmin = v;
+
+  /* Among the three rotations that put vmin at label 0, pick the canonical one. */
+  const uint8_t *R = NULL;
+  int n = 0;
+  for (int r = 0; r < 24; ++r) {
+    if (rot[r][0] != vmin) continue;
+    const uint8_t *P = rot[r];
+    const int f1265 = cut_through(ids, P[6], P[5], P[1], P[2]);
+    const int f2376 = cut_through(ids, P[6], P[7], P[3], P[2]);
+    const int f4567 = cut_through(ids, P[6], P[7], P[4], P[5]);
+    const int cnt = f1265 + f2376 + f4567;
+    const int canonical = cnt == 0 || cnt == 3 || (cnt == 1 && f1265) || (cnt == 2 && !f4567);
+    if (canonical) {
+      R = P;
+      n = cnt;
+      break;
+    }
+  }
+  if (!R) return 0; /* unreachable: some rotation about 0-6 is always canonical */
+
+  /* Weld bitwise-coincident points: each vertex maps to the first one equal to it. */
+  uint8_t weld[8];
+  for (int v = 0; v < 8; ++v) {
+    weld[v] = (uint8_t)v;
+    for (int u = 0; u < v; ++u)
+      if (memcmp(xyz[u], xyz[v], sizeof xyz[v]) == 0) {
+        weld[v] = weld[u];
+        break;
+      }
+  }
+
+  const uint8_t(*src)[4] = n == 0 ? split5 : split6[n - 1];
+  const int count = n == 0 ? 5 : 6;
+  int out = 0;
+  for (int t = 0; t < count; ++t) {
+    uint8_t q[4];
+    int repeated = 0;
+    for (int k = 0; k < 4; ++k) {
+      q[k] = weld[R[src[t][k]]];
+      for (int j = 0; j < k; ++j) repeated |= q[j] == q[k];
+    }
+    if (repeated) continue;
+    memcpy(tets[out++], q, 4);
+  }
+  return out;
+}
+
+/* Depth pair of a fan vertex at an image position whose ray meets w0 and w1. */
+static void tet_vertex(phx_fan_vertex *v, const phx_view *view, double x, double y, double w0,
+                       double w1) {
+  const double d0 = phx_depth_of(view, w0), d1 = phx_depth_of(view, w1);
+  v->x = x;
+  v->y = y;
+  v->front = d0 < d1 ? d0 : d1;
+  v->back = d0 < d1 ? d1 : d0;
+}
+
+int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
+  out->nvert = out->nlist = out->strip_mask = 0;
+  /* Class 1: vertex i inside the triangle of the other three. */
+  for (int i = 0; i < 4; ++i) {
+    const int a = (i + 1) & 3, b = (i + 2) & 3, c = (i + 3) & 3;
+    const int s = phx_sos_sign(p[a], p[b], p[c]);
+    if (!s) continue;
+    if (phx_sos_sign(p[a], p[b], p[i]) != s || phx_sos_sign(p[b], p[c], p[i]) != s ||
+        phx_sos_sign(p[c], p[a], p[i]) != s)
+      continue;
+    const double la = phx_orient2d_value(p[b], p[c], p[i]);
+    const double lb = phx_orient2d_value(p[c], p[a], p[i]);
+    const double lc = phx_orient2d_value(p[a], p[b], p[i]);
+    const double sum = la + lb + lc;
+    const double wf = sum != 0 ? (la * p[a][2] + lb * p[b][2] + lc * p[c][2]) / sum : p[i][2];
+    tet_vertex(&out->vert[0], view, p[i][0], p[i][1], p[i][2], wf);
+    const int rim[3] = {a, b, c};
+    for (int k = 0; k < 3; ++k)
+      tet_vertex(&out->vert[1 + k], view, p[rim[k]][0], p[rim[k]][1], p[rim[k]][2],
+                 p[rim[k]][2]);
+    static const uint8_t fan1[5] = {0, 1, 2, 3, 1};
+    memcpy(out->index, fan1, 5);
+    out->nvert = 4;
+    out->nlist = 1;
+    out->start[0] = 0;
+    out->start[1] = 5;
+    return 3;
+  }
+  /* Class 2: two opposite edges cross; the fan goes round a, c, b, d. */
+  static const int pairs[3][4] = {{0, 1, 2, 3}, {0, 2, 1, 3}, {0, 3, 1, 2}};
+  for (int k = 0; k < 3; ++k) {
+    const int a = pairs[k][0], b = pairs[k][1], c = pairs[k][2], d = pairs[k][3];
+    const int sc = phx_sos_sign(p[a], p[b], p[c]), sd = phx_sos_sign(p[a], p[b], p[d]);
+    const int sa = phx_sos_sign(p[c], p[d], p[a]), sb = phx_sos_sign(p[c], p[d], p[b]);
+    if (!(sc * sd < 0 && sa * sb < 0)) continue;
+    const double oa = phx_orient2d_value(p[c], p[d], p[a]);
+    const double ob = phx_orient2d_value(p[c], p[d], p[b]);
+    const double oc = phx_orient2d_value(p[a], p[b], p[c]);
+    const double od = phx_orient2d_value(p[a], p[b], p[d]);
+    const double t = oa - ob != 0 ? oa / (oa - ob) : 0.5;
+    const double u = oc - od != 0 ? oc / (oc - od) : 0.5;
+    const double x = p[a][0] + t * (p[b][0] - p[a][0]);
+    const double y = p[a][1] + t * (p[b][1] - p[a][1]);
+    tet_vertex(&out->vert[0], view, x, y, p[a][2] + t * (p[b][2] - p[a][2]),
+               p[c][2] + u * (p[d][2] - p[c][2]));
+    const int rim[4] = {a, c, b, d};
+    for (int j = 0; j < 4; ++j)
+      tet_vertex(&out->vert[1 + j], view, p[rim[j]][0], p[rim[j]][1], p[rim[j]][2],
+                 p[rim[j]][2]);
+    static const uint8_t fan2[6] = {0, 1, 2, 3, 4, 1};
+    memcpy(out->index, fan2, 6);
+    out->nvert = 5;
+    out->nlist = 1;
+    out->start[0] = 0;
+    out->start[1] = 6;
+    return 4;
+  }
+  return 0;
+}

@@ -1,0 +1,268 @@
+/* check.c - independent property checks (see check.h). */
+#include "check.h"
+
+#include <math.h>
+#include <string.h>
+
+static const int faces[6][4] = {{0, 1, 2, 3}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                                {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+static const int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                 {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+
+double check_tet_volume(const double a[3], const double b[3], const double c[3],
+                        const double d[3]) {
+  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+  const double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  const double w[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+  return (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
+          u[2] * (v[0] * w[1] - v[1] * w[0])) /
+         6.0;
+}
+
+double check_volume(const double p[8][3]) {
+  static const int t[6][4] = {{0, 1, 2, 6}, {0, 1, 5, 6}, {0, 2, 3, 6},
+                              {0, 3, 6, 7}, {0, 4, 5, 6}, {0, 4, 6, 7}};
+  double v = 0;
+  for (int i = 0; i < 6; ++i) v += fabs(check_tet_volume(p[t[i][0]], p[t[i][1]], p[t[i][2]], p[t[i][3]]));
+  return v;
+}
+
+int check_chord(double *front, double *back, const double p[8][3], double x, double y) {
+  double c[3] = {0, 0, 0};
+  for (int v = 0; v < 8; ++v)
+    for (int i = 0; i < 3; ++i) c[i] += p[v][i] / 8;
+  double tin = -INFINITY, tout = INFINITY;
+  for (int f = 0; f < 6; ++f) {
+    /* Newell normal and centroid of the face. */
+    double n[3] = {0, 0, 0}, m[3] = {0, 0, 0};
+    for (int k = 0; k < 4; ++k) {
+      const double *a = p[faces[f][k]], *b = p[faces[f][(k + 1) & 3]];
+      n[0] += (a[1] - b[1]) * (a[2] + b[2]);
+      n[1] += (a[2] - b[2]) * (a[0] + b[0]);
+      n[2] += (a[0] - b[0]) * (a[1] + b[1]);
+      for (int i = 0; i < 3; ++i) m[i] += a[i] / 4;
+    }
+    /* Outward: away from the cell centroid. */
+    const double s = n[0] * (m[0] - c[0]) + n[1] * (m[1] - c[1]) + n[2] * (m[2] - c[2]);
+    if (s < 0)
+      for (int i = 0; i < 3; ++i) n[i] = -n[i];
+    /* n . ((x, y, t) - m) <= 0 */
+    const double rhs = n[0] * (m[0] - x) + n[1] * (m[1] - y) + n[2] * m[2];
+    if (n[2] > 0) {
+      const double t = rhs / n[2];
+      if (t < tout) tout = t;
+    } else if (n[2] < 0) {
+      const double t = rhs / n[2];
+      if (t > tin) tin = t;
+    } else if (rhs < 0) {
+      return 0;
+    }
+  }
+  if (!(tin <= tout)) return 0;
+  *front = tin;
+  *back = tout;
+  return 1;
+}
+
+/* Convex hull (counter-clockwise, collinear points dropped) by gift wrapping. */
+static int hull_of(double out[][2], const double (*pts)[3], int n) {
+  int start = 0;
+  for (int i = 1; i < n; ++i)
+    if (pts[i][0] < pts[start][0] || (pts[i][0] == pts[start][0] && pts[i][1] < pts[start][1]))
+      start = i;
+  int cur = start, m = 0;
+  do {
+    out[m][0] = pts[cur][0];
+    out[m][1] = pts[cur][1];
+    ++m;
+    int next = -1;
+    for (int k = 0; k < n; ++k) {
+      if (pts[k][0] == pts[cur][0] && pts[k][1] == pts[cur][1]) continue;
+      if (next < 0) {
+        next = k;
+        continue;
+      }
+      const double a[2] = {pts[cur][0], pts[cur][1]}, b[2] = {pts[next][0], pts[next][1]},
+                   c[2] = {pts[k][0], pts[k][1]};
+      const int s = phx_orient2d(a, b, c);
+      const double db = (b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]);
+      const double dc = (c[0] - a[0]) * (c[0] - a[0]) + (c[1] - a[1]) * (c[1] - a[1]);
+      if (s < 0 || (s == 0 && dc > db)) next = k;
+    }
+    if (next < 0 || m > n) break;
+    cur = next;
+  } while (!(pts[cur][0] == pts[start][0] && pts[cur][1] == pts[start][1]));
+  return m;
+}
+
+static double tri_area(const phx_fan_vertex *a, const phx_fan_vertex *b,
+                       const phx_fan_vertex *c) {
+  return 0.5 * ((b->x - a->x) * (c->y - a->y) - (b->y - a->y) * (c->x - a->x));
+}
+
+/* Distance from q to segment ab. */
+static double seg_dist(const double q[2], const double a[2], const double b[2]) {
+  const double ux = b[0] - a[0], uy = b[1] - a[1];
+  const double l2 = ux * ux + uy * uy;
+  double t = l2 > 0 ? ((q[0] - a[0]) * ux + (q[1] - a[1]) * uy) / l2 : 0;
+  t = t < 0 ? 0 : t > 1 ? 1 : t;
+  const double dx = a[0] + t * ux - q[0], dy = a[1] + t * uy - q[1];
+  return sqrt(dx * dx + dy * dy);
+}
+
+/* Raw triangles of the lists, strips unflipped so that each list has one orientation;
+ * list[t] says which list triangle t came from. */
+static int raw_triangles(int tri[][3], int list[], const phx_fans *f) {
+  int n = 0;
+  for (int l = 0; l < f->nlist; ++l) {
+    const uint8_t *idx = f->index + f->start[l];
+    const int len = f->start[l + 1] - f->start[l];
+    const int strip = (f->strip_mask >> l) & 1;
+    for (int k = 0; k + 2 < len; ++k) {
+      if (strip) {
+        tri[n][0] = idx[k];
+        tri[n][1] = idx[k + ((k & 1) ? 2 : 1)];
+        tri[n][2] = idx[k + ((k & 1) ? 1 : 2)];
+      } else {
+        tri[n][0] = idx[0];
+        tri[n][1] = idx[k + 1];
+        tri[n][2] = idx[k + 2];
+      }
+      list[n] = l;
+      ++n;
+    }
+  }
+  return n;
+}
+
+int check_tiling(double *area_rel_err, const phx_fans *f, const double (*pts)[3], int npts,
+                 int samples, phx_rng *rng) {
+  double hull[16][2];
+  const int nh = hull_of(hull, pts, npts);
+  double harea = 0, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+  for (int i = 0; i < nh; ++i) {
+    const double *a = hull[i], *b = hull[(i + 1) % nh];
+    harea += 0.5 * (a[0] * b[1] - a[1] * b[0]);
+    for (int k = 0; k < 2; ++k) {
+      if (a[k] < lo[k]) lo[k] = a[k];
+      if (a[k] > hi[k]) hi[k] = a[k];
+    }
+  }
+  const double size = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]));
+  int tri[64][3], list[64];
+  const int nt = raw_triangles(tri, list, f);
+  /* Each list keeps one orientation (a fan or strip may run either way round). */
+  double list_sum[PHX_MAX_FAN_LISTS] = {0};
+  for (int t = 0; t < nt; ++t)
+    list_sum[list[t]] += tri_area(&f->vert[tri[t][0]], &f->vert[tri[t][1]], &f->vert[tri[t][2]]);
+  double sum = 0, orient[64];
+  int ok = 1;
+  for (int t = 0; t < nt; ++t) {
+    orient[t] = list_sum[list[t]] >= 0 ? 1 : -1;
+    const double a = orient[t] * tri_area(&f->vert[tri[t][0]], &f->vert[tri[t][1]], &f->vert[tri[t][2]]);
+    if (a < -1e-12 * size * size) ok = 0; /* a fold-over */
+    sum += a;
+  }
+  *area_rel_err = harea > 0 ? fabs(sum - harea) / harea : fabs(sum);
+  if (*area_rel_err > 1e-9 && harea > 1e-300) ok = 0;
+  /* Point sampling: every point strictly inside the silhouette is covered exactly once and
+   * every point outside not at all, away from edges (1e-9 of the size). */
+  const double tol = 1e-9 * size;
+  for (int s = 0; s < samples && harea > 0; ++s) {
+    const double q[2] = {lo[0] + (hi[0] - lo[0]) * (1.2 * phx_rng_uniform(rng) - 0.1),
+                         lo[1] + (hi[1] - lo[1]) * (1.2 * phx_rng_uniform(rng) - 0.1)};
+    int near = 0, inside_hull = 1, covered = 0;
+    for (int i = 0; i < nh; ++i) {
+      const double *a = hull[i], *b = hull[(i + 1) % nh];
+      if (seg_dist(q, a, b) < tol) near = 1;
+      if (phx_orient2d(a, b, q) <= 0) inside_hull = 0;
+    }
+    for (int t = 0; t < nt && !near; ++t) {
+      double v[3][2];
+      for (int k = 0; k < 3; ++k) {
+        v[k][0] = f->vert[tri[t][k]].x;
+        v[k][1] = f->vert[tri[t][k]].y;
+      }
+      int in = 1;
+      for (int k = 0; k < 3; ++k) {
+        if (seg_dist(q, v[k], v[(k + 1) % 3]) < tol) near = 1;
+        if (orient[t] * phx_orient2d(v[k], v[(k + 1) % 3], q) <= 0) in = 0;
+      }
+      covered += in;
+    }
+    if (!near && covered != inside_hull) ok = 0;
+  }
+  return ok;
+}
+
+static int proper_crossings(const double p[8][3]) {
+  int n = 0;
+  for (int e = 0; e < 12; ++e)
+    for (int g = e + 1; g < 12; ++g) {
+      const int a = edges[e][0], b = edges[e][1], c = edges[g][0], d = edges[g][1];
+      if (a == c || a == d || b == c || b == d) continue;
+      if (phx_orient2d_sos(p[a], p[b], p[c]) * phx_orient2d_sos(p[a], p[b], p[d]) < 0 &&
+          phx_orient2d_sos(p[c], p[d], p[a]) * phx_orient2d_sos(p[c], p[d], p[b]) < 0)
+        ++n;
+    }
+  return n;
+}
+
+void check_cell(check_result *r, const double p[8][3], const int64_t ids[8],
+                const phx_view *view, int planar, int samples, phx_rng *rng) {
+  memset(r, 0, sizeof *r);
+  r->tiling_ok = r->finite = r->crossings_match = 1;
+  phx_hex_class c;
+  phx_classify_hex(&c, p);
+  r->kase = c.kase;
+  if (!phx_case_is_fans(c.kase)) return;
+  phx_fans f;
+  if (phx_emit_fans(&f, &c, p, ids, view) < 0) return;
+  r->drawn = 1;
+  for (int v = 0; v < f.nvert; ++v)
+    if (!isfinite(f.vert[v].x) || !isfinite(f.vert[v].y) || !isfinite(f.vert[v].front) ||
+        !isfinite(f.vert[v].back) || f.vert[v].front > f.vert[v].back)
+      r->finite = 0;
+  r->crossings_match = proper_crossings(p) == f.nvert - 8;
+  r->tiling_ok = check_tiling(&r->area_rel_err, &f, p, 8, samples, rng);
+  if (!planar || !view->parallel) return;
+
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (int v = 0; v < 8; ++v)
+    for (int i = 0; i < 3; ++i) {
+      if (p[v][i] < lo[i]) lo[i] = p[v][i];
+      if (p[v][i] > hi[i]) hi[i] = p[v][i];
+    }
+  const double size = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                           (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  int tri[64][3], list[64];
+  const int nt = raw_triangles(tri, list, &f);
+  double integral = 0;
+  for (int t = 0; t < nt; ++t) {
+    const phx_fan_vertex *A = &f.vert[tri[t][0]], *B = &f.vert[tri[t][1]], *C = &f.vert[tri[t][2]];
+    const double area = fabs(tri_area(A, B, C));
+    integral += area * ((A->back - A->front) + (B->back - B->front) + (C->back - C->front)) / 3;
+    if (area < 1e-12 * size * size) continue;
+    for (int s = 0; s < samples; ++s) {
+      double u = phx_rng_uniform(rng), v = phx_rng_uniform(rng);
+      if (u + v > 1) {
+        u = 1 - u;
+        v = 1 - v;
+      }
+      const double w = 1 - u - v;
+      const double x = w * A->x + u * B->x + v * C->x, y = w * A->y + u * B->y + v * C->y;
+      const double fr = w * A->front + u * B->front + v * C->front;
+      const double bk = w * A->back + u * B->back + v * C->back;
+      double ef, eb;
+      if (!check_chord(&ef, &eb, p, x, y)) {
+        ef = eb = fr; /* a miss is only possible within rounding of the silhouette */
+        if (bk - fr > 1e-9 * size) r->thick_err = INFINITY;
+        continue;
+      }
+      const double e = fmax(fabs(fr - ef), fabs(bk - eb)) / size;
+      if (e > r->thick_err) r->thick_err = e;
+    }
+  }
+  const double vol = check_volume(p);
+  r->volume_rel_err = vol > 0 ? fabs(integral - vol) / vol : fabs(integral);
+}

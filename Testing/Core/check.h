@@ -1,0 +1,57 @@
+/*
+ * check.h - independent property checks of the core's output, shared by the core tests,
+ * the fuzzer and the real-data tests. Nothing here reuses the code under test beyond the
+ * exact orientation predicate.
+ */
+#ifndef PHX_CHECK_H
+#define PHX_CHECK_H
+
+#include "phx.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct check_result {
+  phx_case kase;
+  int drawn;               /* fans emitted (else: a counted fallback) */
+  int tiling_ok;           /* sampled points covered exactly once, no fold-over */
+  double area_rel_err;     /* |sum of triangle areas - silhouette area| / silhouette area */
+  double thick_err;        /* max |front/back - exact| at sampled points / cell size
+                              (only when planar != 0 and the view is parallel) */
+  double volume_rel_err;   /* |sum area * mean thickness - volume| / volume (planar only) */
+  int finite;              /* every emitted number finite */
+  int crossings_match;     /* new vertices == proper crossings of the 12 projected edges */
+} check_result;
+
+/*
+ * Classifies and emits one projected cell (p: x, y, w; w = depth in a parallel view), then
+ * checks the output: tiling of the silhouette (area sum and `samples` random points),
+ * finiteness, the count of proper edge crossings, and, for planar-faced cells in parallel
+ * views, front/back depth against the exact half-space intersection at `samples` points
+ * per triangle, and the volume identity.
+ */
+void check_cell(check_result *r, const double p[8][3], const int64_t ids[8],
+                const phx_view *view, int planar, int samples, phx_rng *rng);
+
+/* Exact entry and exit depth of the ray at (x, y) through a convex planar-faced cell given
+ * in parallel projected coordinates; returns 0 when the ray misses. */
+int check_chord(double *front, double *back, const double p[8][3], double x, double y);
+
+/* Volume of a convex cell (six tets around the diagonal 0-6). */
+double check_volume(const double p[8][3]);
+
+/* Signed volume of a tetrahedron. */
+double check_tet_volume(const double a[3], const double b[3], const double c[3],
+                        const double d[3]);
+
+/* The tiling check alone, for any fan set (used for projected tets too): returns 1 when
+ * the triangles tile the convex hull of hull_pts exactly once. */
+int check_tiling(double *area_rel_err, const phx_fans *fans, const double (*hull_pts)[3],
+                 int npts, int samples, phx_rng *rng);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

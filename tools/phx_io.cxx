@@ -1,0 +1,989 @@
+// phx_io.cxx - structured-grid files into phx_block arrays through VTK's IO readers.
+// The adapter only copies points out of VTK objects; it holds no geometry.
+#include "phx_io.h"
+
+#include <vtkCGNSReader.h>
+#include <vtkCallbackCommand.h>
+#include <vtkCommand.h>
+#include <vtkCompositeDataIterator.h>
+#include <vtkCompositeDataSet.h>
+#include <vtkDataArray.h>
+#include <vtkDataObject.h>
+#include <vtkDataObjectTypes.h>
+#include <vtkDataSetReader.h>
+#include <vtkDoubleArray.h>
+#include <vtkFloatArray.h>
+#include <vtkLogger.h>
+#include <vtkMultiBlockPLOT3DReader.h>
+#include <vtkNew.h>
+#include <vtkObjectFactory.h>
+#include <vtkOutputWindow.h>
+#include <vtkPlot3DMetaReader.h>
+#include <vtkPoints.h>
+#include <vtkSmartPointer.h>
+#include <vtkStructuredGrid.h>
+#include <vtkType.h>
+#include <vtkXMLStructuredGridReader.h>
+
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <new>
+#include <string>
+#include <vector>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#ifdef PHX_HAVE_ZLIB
+#include <zlib.h>
+#endif
+
+namespace
+{
+
+// ------------------------------------------------------------------ messages
+
+// VTK messages arrive as "ERROR: In file.cxx, line N\nvtkClass (0x...): text\n\n", with
+// some readers adding more lines. Keep the text on one line, without the source location
+// and the object prefix.
+std::string OneLine(const char* text)
+{
+  std::string out;
+  const char* p = text ? text : "";
+  while (*p)
+  {
+    const char* e = std::strchr(p, '\n');
+    std::string line = e ? std::string(p, e) : std::string(p);
+    p = e ? e + 1 : p + line.size();
+    for (char& c : line)
+    {
+      if (c == '\r' || c == '\t' || c == '\f' || c == '\v')
+      {
+        c = ' ';
+      }
+    }
+    size_t b = line.find_first_not_of(' ');
+    if (b == std::string::npos)
+    {
+      continue;
+    }
+    line.erase(0, b);
+    line.erase(line.find_last_not_of(' ') + 1);
+    static const char* const kHeaders[] = { "ERROR: In ", "Warning: In ", "Generic Warning: In ",
+      "Debug: In " };
+    bool header = false;
+    for (const char* h : kHeaders)
+    {
+      header = header || line.compare(0, std::strlen(h), h) == 0;
+    }
+    if (header)
+    {
+      continue;
+    }
+    // "vtkSomeClass (0x55d0c1a0): " or "(nullptr): "
+    size_t open = line.find(" (0x");
+    size_t close = line.find("): ");
+    if (open != std::string::npos && close != std::string::npos && open < close &&
+      line.find(' ') == open)
+    {
+      line.erase(0, close + 3);
+    }
+    else if (line.compare(0, 11, "(nullptr): ") == 0)
+    {
+      line.erase(0, 11);
+    }
+    if (!out.empty())
+    {
+      out += ' ';
+    }
+    out += line;
+  }
+  return out;
+}
+
+struct Messages
+{
+  std::vector<std::string> reader;   // errors the reader itself raised
+  std::vector<std::string> errors;   // errors from any VTK object
+  std::vector<std::string> warnings; // warnings from any VTK object
+
+  void Clear()
+  {
+    reader.clear();
+    errors.clear();
+    warnings.clear();
+  }
+  bool AnyError() const { return !reader.empty() || !errors.empty(); }
+
+  // The most telling line: the reader's own first error, else the first error that is
+  // not the executive's "returned failure for request" echo, else the first warning.
+  std::string First() const
+  {
+    if (!reader.empty())
+    {
+      return reader.front();
+    }
+    for (const std::string& e : errors)
+    {
+      if (e.find("returned failure for request") == std::string::npos)
+      {
+        return e;
+      }
+    }
+    if (!errors.empty())
+    {
+      return errors.front();
+    }
+    if (!warnings.empty())
+    {
+      return warnings.front();
+    }
+    return std::string();
+  }
+};
+
+// An output window that records messages and prints nothing.
+class CaptureWindow : public vtkOutputWindow
+{
+public:
+  static CaptureWindow* New();
+  vtkTypeMacro(CaptureWindow, vtkOutputWindow);
+
+  void DisplayText(const char*) override {}
+  void DisplayErrorText(const char* text) override
+  {
+    if (this->Sink)
+    {
+      this->Sink->errors.push_back(OneLine(text));
+    }
+  }
+  void DisplayWarningText(const char* text) override
+  {
+    if (this->Sink)
+    {
+      this->Sink->warnings.push_back(OneLine(text));
+    }
+  }
+  void DisplayGenericWarningText(const char* text) override { this->DisplayWarningText(text); }
+  void DisplayDebugText(const char*) override {}
+
+  Messages* Sink = nullptr;
+
+protected:
+  CaptureWindow() = default;
+  ~CaptureWindow() override = default;
+
+private:
+  CaptureWindow(const CaptureWindow&) = delete;
+  void operator=(const CaptureWindow&) = delete;
+};
+vtkStandardNewMacro(CaptureWindow);
+
+// For the duration of a read: VTK's messages go to a CaptureWindow, and vtkLogger (which
+// prints every error to stderr itself, before the output window sees it) is silenced.
+class QuietVTK
+{
+public:
+  explicit QuietVTK(Messages* sink)
+  {
+    this->Previous = vtkOutputWindow::GetInstance();
+    vtkNew<CaptureWindow> window;
+    window->Sink = sink;
+    vtkOutputWindow::SetInstance(window);
+    // vtkLogger has no getter for the stderr level; with no log files or callbacks, the
+    // current cutoff is that level.
+    this->Verbosity = vtkLogger::GetCurrentVerbosityCutoff();
+    vtkLogger::SetStderrVerbosity(vtkLogger::VERBOSITY_OFF);
+  }
+  ~QuietVTK()
+  {
+    vtkLogger::SetStderrVerbosity(this->Verbosity);
+    vtkOutputWindow::SetInstance(this->Previous);
+  }
+
+private:
+  vtkSmartPointer<vtkOutputWindow> Previous;
+  vtkLogger::Verbosity Verbosity;
+  QuietVTK(const QuietVTK&) = delete;
+  void operator=(const QuietVTK&) = delete;
+};
+
+void OnReaderMessage(vtkObject*, unsigned long event, void* clientData, void* callData)
+{
+  Messages* m = static_cast<Messages*>(clientData);
+  std::string line = OneLine(static_cast<const char*>(callData));
+  if (event == vtkCommand::ErrorEvent)
+  {
+    m->reader.push_back(line);
+  }
+  else
+  {
+    m->warnings.push_back(line);
+  }
+}
+
+// Runs the information pass, then (unless it reported an error) the data pass. Stopping
+// after a failed information pass matters: vtkMultiBlockPLOT3DReader reports a failed
+// format detection there but would go on to read with half-detected settings.
+// between: optional set-up that needs the information pass (e.g. CGNS base selection).
+bool RunReader(vtkAlgorithm* reader, Messages& m, const std::function<void()>& between)
+{
+  vtkNew<vtkCallbackCommand> cb;
+  cb->SetCallback(OnReaderMessage);
+  cb->SetClientData(&m);
+  unsigned long e = reader->AddObserver(vtkCommand::ErrorEvent, cb);
+  unsigned long w = reader->AddObserver(vtkCommand::WarningEvent, cb);
+  m.Clear();
+  reader->UpdateInformation();
+  if (!m.AnyError())
+  {
+    if (between)
+    {
+      between();
+    }
+    reader->Update();
+  }
+  reader->RemoveObserver(e);
+  reader->RemoveObserver(w);
+  return !m.AnyError();
+}
+
+// ------------------------------------------------------------------- results
+
+struct Storage
+{
+  std::vector<std::vector<double>> xyz;
+  std::vector<phx_block> blocks;
+};
+
+struct Failure
+{
+  int status = PHX_OK;
+  std::string where; // the file to name
+  std::string what;
+};
+
+Failure Fail(int status, const std::string& where, const std::string& what)
+{
+  Failure f;
+  f.status = status;
+  f.where = where;
+  f.what = what.empty() ? std::string("VTK could not read the file") : what;
+  return f;
+}
+
+void ReplaceAll(std::string& s, const std::string& from, const std::string& to)
+{
+  if (from.empty())
+  {
+    return;
+  }
+  for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+  {
+    s.replace(at, from.size(), to);
+  }
+}
+
+void WriteError(char* err, size_t errlen, const std::string& where, const std::string& what)
+{
+  if (!err || errlen == 0)
+  {
+    return;
+  }
+  std::string line = where + ": " + what;
+  for (char& c : line)
+  {
+    if (c == '\n' || c == '\r' || c == '\t')
+    {
+      c = ' ';
+    }
+  }
+  std::snprintf(err, errlen, "%s", line.c_str());
+}
+
+// ---------------------------------------------------------------- file checks
+
+std::string Lower(std::string s)
+{
+  for (char& c : s)
+  {
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
+  return s;
+}
+
+bool EndsWith(const std::string& s, const char* suffix)
+{
+  size_t n = std::strlen(suffix);
+  return s.size() >= n && s.compare(s.size() - n, n, suffix) == 0;
+}
+
+// The extension of the file name part, lower case, with its dot ("" when none).
+std::string Extension(const std::string& path)
+{
+  size_t slash = path.find_last_of('/');
+  std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+  size_t dot = name.find_last_of('.');
+  return dot == std::string::npos || dot == 0 ? std::string() : Lower(name.substr(dot));
+}
+
+bool CheckFile(const std::string& path, Failure& f)
+{
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0)
+  {
+    f = Fail(PHX_E_IO, path, std::strerror(errno));
+    return false;
+  }
+  if (S_ISDIR(st.st_mode))
+  {
+    f = Fail(PHX_E_IO, path, "is a directory");
+    return false;
+  }
+  if (!S_ISREG(st.st_mode))
+  {
+    f = Fail(PHX_E_IO, path, "not a regular file");
+    return false;
+  }
+  FILE* fp = std::fopen(path.c_str(), "rb");
+  if (!fp)
+  {
+    f = Fail(PHX_E_IO, path, std::strerror(errno));
+    return false;
+  }
+  std::fclose(fp);
+  if (st.st_size == 0)
+  {
+    f = Fail(PHX_E_FORMAT, path, "empty file");
+    return false;
+  }
+  return true;
+}
+
+// True when the first 4 KiB are printable ASCII and white space, as in a formatted PLOT3D
+// file; binary PLOT3D starts with small integers, hence zero bytes.
+bool LooksLikeText(const std::string& path)
+{
+  FILE* fp = std::fopen(path.c_str(), "rb");
+  if (!fp)
+  {
+    return false;
+  }
+  unsigned char buf[4096];
+  size_t n = std::fread(buf, 1, sizeof(buf), fp);
+  std::fclose(fp);
+  for (size_t i = 0; i < n; ++i)
+  {
+    unsigned char c = buf[i];
+    if (!(c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v' || (c >= 32 && c < 127)))
+    {
+      return false;
+    }
+  }
+  return n > 0;
+}
+
+// A temporary file that is removed when this goes out of scope.
+struct TempFile
+{
+  std::string path;
+  ~TempFile()
+  {
+    if (!path.empty())
+    {
+      unlink(path.c_str());
+    }
+  }
+};
+
+// Unpacks a gzip file into a new temporary file whose name ends like the original minus
+// ".gz", so the format can still be chosen by extension.
+bool Gunzip(const std::string& path, TempFile& tmp, Failure& f)
+{
+#ifdef PHX_HAVE_ZLIB
+  std::string inner = path.substr(0, path.size() - 3);
+  std::string ext = Extension(inner);
+  const char* dir = std::getenv("TMPDIR");
+  std::string templ = std::string(dir && *dir ? dir : "/tmp") + "/phx-XXXXXX" + ext;
+  std::vector<char> name(templ.begin(), templ.end());
+  name.push_back('\0');
+  int fd = mkstemps(name.data(), static_cast<int>(ext.size()));
+  if (fd < 0)
+  {
+    f = Fail(PHX_E_IO, path, std::string("cannot create a temporary file to unpack into: ") +
+        std::strerror(errno));
+    return false;
+  }
+  tmp.path = name.data();
+  gzFile gz = gzopen(path.c_str(), "rb");
+  if (!gz)
+  {
+    close(fd);
+    f = Fail(PHX_E_IO, path, "cannot open for gzip decompression");
+    return false;
+  }
+  std::vector<char> buf(1 << 16);
+  for (;;)
+  {
+    int n = gzread(gz, buf.data(), static_cast<unsigned>(buf.size()));
+    if (n < 0)
+    {
+      int code = 0;
+      const char* msg = gzerror(gz, &code);
+      f = Fail(code == Z_ERRNO ? PHX_E_IO : PHX_E_FORMAT, path,
+        std::string("gzip decompression failed: ") + (msg ? msg : "unknown error"));
+      gzclose(gz);
+      close(fd);
+      return false;
+    }
+    if (n == 0)
+    {
+      break;
+    }
+    for (ssize_t done = 0; done < n;)
+    {
+      ssize_t w = write(fd, buf.data() + done, static_cast<size_t>(n - done));
+      if (w < 0)
+      {
+        f = Fail(PHX_E_IO, path, std::string("cannot write the unpacked copy: ") +
+            std::strerror(errno));
+        gzclose(gz);
+        close(fd);
+        return false;
+      }
+      done += w;
+    }
+  }
+  gzclose(gz);
+  if (close(fd) != 0)
+  {
+    f = Fail(PHX_E_IO, path, std::string("cannot write the unpacked copy: ") +
+        std::strerror(errno));
+    return false;
+  }
+  struct stat st;
+  if (stat(tmp.path.c_str(), &st) != 0 || st.st_size == 0)
+  {
+    f = Fail(PHX_E_FORMAT, path, "gzip file unpacks to nothing");
+    return false;
+  }
+  return true;
+#else
+  (void)tmp;
+  f = Fail(PHX_E_FORMAT, path, "gzip-compressed; unpack it with gzip -dc");
+  return false;
+#endif
+}
+
+// ------------------------------------------------------------------- readers
+
+// A read attempt's outcome: the output, or the failure message.
+struct Output
+{
+  vtkSmartPointer<vtkDataObject> data;
+  std::string why;
+};
+
+bool HasPoints(vtkDataObject* d)
+{
+  if (!d)
+  {
+    return false;
+  }
+  if (vtkCompositeDataSet* cd = vtkCompositeDataSet::SafeDownCast(d))
+  {
+    return cd->GetNumberOfPoints() > 0;
+  }
+  vtkDataSet* ds = vtkDataSet::SafeDownCast(d);
+  return ds && ds->GetNumberOfPoints() > 0;
+}
+
+// Runs a reader; on success out holds its output, else out.why the first message.
+bool Run(vtkAlgorithm* reader, Messages& m, Output& out,
+  const std::function<void()>& between = std::function<void()>())
+{
+  if (!RunReader(reader, m, between))
+  {
+    out.why = m.First();
+    return false;
+  }
+  out.data = reader->GetOutputDataObject(0);
+  return true;
+}
+
+enum Plot3DMode
+{
+  P3D_AUTO,
+  P3D_ASCII_MULTI,
+  P3D_ASCII_SINGLE
+};
+
+bool ReadPlot3DOnce(const std::string& xyz, const char* q, Plot3DMode mode, Messages& m,
+  Output& out)
+{
+  vtkNew<vtkMultiBlockPLOT3DReader> r;
+  r->SetFileName(xyz.c_str());
+  if (q)
+  {
+    r->SetQFileName(q);
+  }
+  if (mode == P3D_AUTO)
+  {
+    r->AutoDetectFormatOn();
+  }
+  else
+  {
+    r->AutoDetectFormatOff();
+    r->BinaryFileOff();
+    r->SetMultiGrid(mode == P3D_ASCII_MULTI ? 1 : 0);
+  }
+  if (!Run(r, m, out))
+  {
+    return false;
+  }
+  if (!HasPoints(out.data))
+  {
+    out.data = nullptr;
+    out.why = m.warnings.empty() ? std::string("no grid points read (not a PLOT3D file?)")
+                                 : m.warnings.front();
+    return false;
+  }
+  return true;
+}
+
+// PLOT3D xyz (+ Q). Auto-detection only understands binary files, and on a formatted file
+// it reads garbage without an error, so text files go straight to the ASCII settings.
+bool ReadPlot3D(const std::string& xyz, const char* q, const std::string& qShown, Messages& m,
+  Output& out, bool& blameQ)
+{
+  std::vector<Plot3DMode> modes;
+  if (!LooksLikeText(xyz))
+  {
+    modes.push_back(P3D_AUTO);
+  }
+  modes.push_back(P3D_ASCII_MULTI);
+  modes.push_back(P3D_ASCII_SINGLE);
+  std::string first;
+  for (Plot3DMode mode : modes)
+  {
+    Output o;
+    if (ReadPlot3DOnce(xyz, q, mode, m, o))
+    {
+      out = o;
+      return true;
+    }
+    if (q)
+    {
+      // Does the xyz file read without the Q file? Then the Q file is at fault.
+      Output alone;
+      if (ReadPlot3DOnce(xyz, nullptr, mode, m, alone))
+      {
+        blameQ = true;
+        out.why = o.why.empty() ? "cannot read the Q file " + qShown : o.why;
+        return false;
+      }
+    }
+    if (first.empty())
+    {
+      first = o.why;
+    }
+  }
+  out.why = first;
+  return false;
+}
+
+bool ReadPlot3DMeta(const std::string& path, Messages& m, Output& out)
+{
+  vtkNew<vtkPlot3DMetaReader> r;
+  r->SetFileName(path.c_str());
+  return Run(r, m, out);
+}
+
+bool ReadCGNS(const std::string& path, Messages& m, Output& out)
+{
+  vtkNew<vtkCGNSReader> r;
+  m.Clear();
+  if (!r->CanReadFile(path.c_str()))
+  {
+    out.why = m.First().empty() ? std::string("not a CGNS file") : m.First();
+    return false;
+  }
+  r->SetFileName(path.c_str());
+  vtkCGNSReader* cgns = r;
+  std::function<void()> select = [cgns]() {
+    cgns->EnableAllBases();
+    cgns->EnableAllFamilies();
+    // Only the mesh is kept, so skip the solution arrays.
+    cgns->DisableAllPointArrays();
+    cgns->DisableAllCellArrays();
+  };
+  return Run(r, m, out, select);
+}
+
+bool ReadXML(const std::string& path, Messages& m, Output& out)
+{
+  vtkNew<vtkXMLStructuredGridReader> r;
+  m.Clear();
+  if (!r->CanReadFile(path.c_str()))
+  {
+    out.why = m.First().empty() ? std::string("not a VTK XML StructuredGrid file") : m.First();
+    return false;
+  }
+  r->SetFileName(path.c_str());
+  return Run(r, m, out);
+}
+
+bool ReadLegacy(const std::string& path, Messages& m, Output& out)
+{
+  vtkNew<vtkDataSetReader> r;
+  r->SetFileName(path.c_str());
+  m.Clear();
+  int type = r->ReadOutputType();
+  if (type < 0 || m.AnyError())
+  {
+    out.why = m.First().empty() ? std::string("not a legacy VTK file") : m.First();
+    return false;
+  }
+  if (type != VTK_STRUCTURED_GRID)
+  {
+    const char* name = vtkDataObjectTypes::GetClassNameFromTypeId(type);
+    out.why = std::string("legacy VTK dataset is ") + (name ? name : "of an unknown type") +
+      ", not a STRUCTURED_GRID";
+    return false;
+  }
+  return Run(r, m, out);
+}
+
+// ------------------------------------------------------------------ conversion
+
+struct Leaves
+{
+  std::vector<vtkStructuredGrid*> grids;
+  size_t other = 0; // leaves with points that are not structured grids
+};
+
+void CollectLeaves(vtkDataObject* d, Leaves& leaves)
+{
+  if (!d)
+  {
+    return;
+  }
+  if (vtkCompositeDataSet* cd = vtkCompositeDataSet::SafeDownCast(d))
+  {
+    vtkSmartPointer<vtkCompositeDataIterator> it;
+    it.TakeReference(cd->NewIterator());
+    it->SkipEmptyNodesOn();
+    for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem())
+    {
+      CollectLeaves(it->GetCurrentDataObject(), leaves);
+    }
+    return;
+  }
+  if (vtkStructuredGrid* sg = vtkStructuredGrid::SafeDownCast(d))
+  {
+    leaves.grids.push_back(sg);
+  }
+  else if (vtkDataSet* ds = vtkDataSet::SafeDownCast(d))
+  {
+    leaves.other += ds->GetNumberOfPoints() > 0 ? 1 : 0;
+  }
+}
+
+template <typename T>
+void CopyPoints(double* dst, const T* src, vtkIdType n)
+{
+  for (vtkIdType i = 0; i < 3 * n; ++i)
+  {
+    dst[i] = static_cast<double>(src[i]);
+  }
+}
+
+// Fills storage and grid from the structured-grid leaves. Returns PHX_OK or a status with
+// the problem in why.
+int Convert(vtkDataObject* data, Storage& s, phx_grid& g, std::string& why)
+{
+  Leaves leaves;
+  CollectLeaves(data, leaves);
+  int64_t offset = 0, cells = 0;
+  size_t skipped = 0, index = 0;
+  for (vtkStructuredGrid* sg : leaves.grids)
+  {
+    ++index;
+    int d[3];
+    sg->GetDimensions(d);
+    vtkPoints* pts = sg->GetPoints();
+    vtkIdType n = pts ? pts->GetNumberOfPoints() : 0;
+    if (n == 0)
+    {
+      continue;
+    }
+    if (d[0] < 2 || d[1] < 2 || d[2] < 2)
+    {
+      ++skipped;
+      continue;
+    }
+    int64_t expect = static_cast<int64_t>(d[0]) * d[1] * d[2];
+    if (expect != static_cast<int64_t>(n))
+    {
+      why = "block " + std::to_string(index) + " has " + std::to_string(n) +
+        " points for dimensions " + std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" +
+        std::to_string(d[2]);
+      return PHX_E_FORMAT;
+    }
+    s.xyz.emplace_back(static_cast<size_t>(3 * n));
+    double* dst = s.xyz.back().data();
+    vtkDataArray* arr = pts->GetData();
+    vtkFloatArray* fa = vtkFloatArray::SafeDownCast(arr);
+    vtkDoubleArray* da = vtkDoubleArray::SafeDownCast(arr);
+    if (fa && fa->GetNumberOfComponents() == 3)
+    {
+      CopyPoints(dst, fa->GetPointer(0), n);
+    }
+    else if (da && da->GetNumberOfComponents() == 3)
+    {
+      CopyPoints(dst, da->GetPointer(0), n);
+    }
+    else
+    {
+      for (vtkIdType i = 0; i < n; ++i)
+      {
+        pts->GetPoint(i, dst + 3 * i);
+      }
+    }
+    phx_block b;
+    b.xyz = dst;
+    b.dims[0] = d[0];
+    b.dims[1] = d[1];
+    b.dims[2] = d[2];
+    b.id_offset = offset;
+    s.blocks.push_back(b);
+    offset += expect;
+    cells += static_cast<int64_t>(d[0] - 1) * (d[1] - 1) * (d[2] - 1);
+  }
+  if (s.blocks.empty())
+  {
+    if (skipped > 0)
+    {
+      why = "no 3D structured blocks (2D grid?): " + std::to_string(skipped) +
+        " block(s) one point thick along some axis";
+    }
+    else if (leaves.other > 0)
+    {
+      why = "no structured-grid blocks (the file holds " + std::to_string(leaves.other) +
+        " dataset(s) of other types)";
+    }
+    else
+    {
+      why = "no grid points (empty dataset)";
+    }
+    return PHX_E_FORMAT;
+  }
+  g.nblocks = s.blocks.size();
+  g.blocks = s.blocks.data();
+  g.total_points = offset;
+  g.total_cells = cells;
+  g.skipped_2d = skipped;
+  return PHX_OK;
+}
+
+// -------------------------------------------------------------------- driver
+
+int Read(phx_grid* grid, const char* path_c, const char* q_c, Failure& f)
+{
+  const std::string path = path_c;
+  if (!CheckFile(path, f))
+  {
+    return f.status;
+  }
+  if (q_c && !CheckFile(q_c, f))
+  {
+    return f.status;
+  }
+
+  // Unpack .gz files; the format is then chosen from the name without ".gz".
+  TempFile tmpMain, tmpQ;
+  std::string readPath = path, readQ = q_c ? q_c : "";
+  if (EndsWith(Lower(path), ".gz"))
+  {
+    if (!Gunzip(path, tmpMain, f))
+    {
+      return f.status;
+    }
+    readPath = tmpMain.path;
+  }
+  if (q_c && EndsWith(Lower(readQ), ".gz"))
+  {
+    if (!Gunzip(q_c, tmpQ, f))
+    {
+      return f.status;
+    }
+    readQ = tmpQ.path;
+  }
+
+  const std::string ext = Extension(EndsWith(Lower(path), ".gz") ? path.substr(0, path.size() - 3)
+                                                                  : path);
+  const bool plot3d =
+    ext != ".vts" && ext != ".vtk" && ext != ".cgns" && ext != ".p3d";
+  if (q_c && !plot3d)
+  {
+    f = Fail(PHX_E_INVALID, path, "a Q file only goes with a PLOT3D xyz file");
+    return f.status;
+  }
+
+  Messages m;
+  Output out;
+  bool ok = false, blameQ = false;
+  {
+    QuietVTK quiet(&m);
+    if (ext == ".vts")
+    {
+      ok = ReadXML(readPath, m, out);
+    }
+    else if (ext == ".vtk")
+    {
+      ok = ReadLegacy(readPath, m, out);
+    }
+    else if (ext == ".cgns")
+    {
+      ok = ReadCGNS(readPath, m, out);
+    }
+    else if (ext == ".p3d")
+    {
+      ok = ReadPlot3DMeta(readPath, m, out);
+    }
+    else
+    {
+      ok = ReadPlot3D(readPath, q_c ? readQ.c_str() : nullptr, q_c ? q_c : "", m, out, blameQ);
+    }
+  }
+  if (!ok)
+  {
+    std::string why = out.why;
+    ReplaceAll(why, tmpMain.path, path);
+    if (q_c)
+    {
+      ReplaceAll(why, tmpQ.path, q_c);
+    }
+    f = Fail(PHX_E_FORMAT, blameQ ? std::string(q_c) : path, why);
+    return f.status;
+  }
+
+  std::unique_ptr<Storage> s(new Storage);
+  phx_grid g;
+  std::memset(&g, 0, sizeof(g));
+  std::string why;
+  int status = Convert(out.data, *s, g, why);
+  if (status != PHX_OK)
+  {
+    f = Fail(status, path, why);
+    return status;
+  }
+  g.internal_ = s.release();
+  *grid = g;
+  return PHX_OK;
+}
+
+} // namespace
+
+extern "C" int phx_grid_read(phx_grid* grid, const char* path, const char* q_path, char* err,
+  size_t errlen)
+{
+  if (err && errlen > 0)
+  {
+    err[0] = '\0';
+  }
+  if (!grid || !path || !*path)
+  {
+    WriteError(err, errlen, path && *path ? path : "(no path)",
+      grid ? "no file name given" : "no grid to read into");
+    if (grid)
+    {
+      std::memset(grid, 0, sizeof(*grid));
+    }
+    return PHX_E_INVALID;
+  }
+  std::memset(grid, 0, sizeof(*grid));
+  Failure f;
+  int status;
+  try
+  {
+    status = Read(grid, path, q_path, f);
+  }
+  catch (const std::bad_alloc&)
+  {
+    f = Fail(PHX_E_NOMEM, path, "out of memory");
+    status = PHX_E_NOMEM;
+  }
+  catch (const std::exception& e)
+  {
+    f = Fail(PHX_E_FORMAT, path, e.what());
+    status = PHX_E_FORMAT;
+  }
+  catch (...)
+  {
+    f = Fail(PHX_E_FORMAT, path, "unexpected exception while reading");
+    status = PHX_E_FORMAT;
+  }
+  if (status != PHX_OK)
+  {
+    std::memset(grid, 0, sizeof(*grid));
+    WriteError(err, errlen, f.where, f.what);
+  }
+  return status;
+}
+
+extern "C" void phx_grid_free(phx_grid* grid)
+{
+  if (!grid)
+  {
+    return;
+  }
+  delete static_cast<Storage*>(grid->internal_);
+  std::memset(grid, 0, sizeof(*grid));
+}
+
+extern "C" int phx_grid_bounds(const phx_grid* grid, double bounds[6])
+{
+  if (!grid || !bounds)
+  {
+    return PHX_E_INVALID;
+  }
+  double b[6] = { HUGE_VAL, -HUGE_VAL, HUGE_VAL, -HUGE_VAL, HUGE_VAL, -HUGE_VAL };
+  bool any = false;
+  for (size_t k = 0; k < grid->nblocks; ++k)
+  {
+    const phx_block& blk = grid->blocks[k];
+    if (!blk.xyz)
+    {
+      continue;
+    }
+    const int64_t n = blk.dims[0] * blk.dims[1] * blk.dims[2];
+    for (int64_t i = 0; i < n; ++i)
+    {
+      const double* p = blk.xyz + 3 * i;
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+      {
+        continue;
+      }
+      any = true;
+      for (int a = 0; a < 3; ++a)
+      {
+        b[2 * a] = p[a] < b[2 * a] ? p[a] : b[2 * a];
+        b[2 * a + 1] = p[a] > b[2 * a + 1] ? p[a] : b[2 * a + 1];
+      }
+    }
+  }
+  if (!any)
+  {
+    return PHX_E_INVALID;
+  }
+  std::memcpy(bounds, b, sizeof(b));
+  return PHX_OK;
+}

@@ -1,0 +1,43 @@
+# phx_vtkio: static library that reads structured-grid files with VTK's readers into the
+# core's phx_block arrays (tools/phx_io.h, a plain C interface). It links VTK IO modules
+# only, never rendering. Included from tools/CMakeLists.txt; needs the core target `phx`.
+
+# ParaView 5.11's VTK 9.2 by default (DESIGN.md, "Environment"). Pass -DVTK_DIR=... (or
+# set it in the environment) to build against another VTK, e.g. Debian's 9.1.
+set(PHX_DEFAULT_VTK_DIR /usr/lib/x86_64-linux-gnu/cmake/paraview-5.11/vtk)
+if(NOT VTK_DIR AND NOT DEFINED ENV{VTK_DIR} AND EXISTS ${PHX_DEFAULT_VTK_DIR})
+  set(VTK_DIR ${PHX_DEFAULT_VTK_DIR} CACHE PATH "Directory holding VTK's CMake config" FORCE)
+endif()
+
+# VTK's config may look for Python; it must be the interpreter with VTK, /usr/bin/python3,
+# not the python3 first on PATH.
+if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python 3 interpreter")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development)
+
+# vtkMultiBlockPLOT3DReader and vtkPlot3DMetaReader live in IOParallel, vtkCGNSReader in
+# IOCGNSReader, vtkXMLStructuredGridReader in IOXML, vtkDataSetReader in IOLegacy.
+set(PHX_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel IOXML IOLegacy
+  IOParallel IOCGNSReader)
+find_package(VTK REQUIRED COMPONENTS ${PHX_VTK_COMPONENTS})
+set(PHX_VTK_TARGETS)
+foreach(_phx_c IN LISTS PHX_VTK_COMPONENTS)
+  list(APPEND PHX_VTK_TARGETS VTK::${_phx_c})
+endforeach()
+
+# zlib unpacks .gz files (the CGNS delta wing is stored gzipped).
+find_package(ZLIB)
+
+add_library(phx_vtkio STATIC ${CMAKE_CURRENT_LIST_DIR}/phx_io.cxx ${CMAKE_CURRENT_LIST_DIR}/phx_io.h)
+target_include_directories(phx_vtkio PUBLIC ${CMAKE_CURRENT_LIST_DIR})
+target_compile_options(phx_vtkio PRIVATE -Wall -Wextra -Werror)
+target_compile_features(phx_vtkio PRIVATE cxx_std_11)
+# VTK stays private: users see only phx_io.h and phx.h.
+target_link_libraries(phx_vtkio PUBLIC phx PRIVATE ${PHX_VTK_TARGETS})
+if(ZLIB_FOUND)
+  target_compile_definitions(phx_vtkio PRIVATE PHX_HAVE_ZLIB=1)
+  target_link_libraries(phx_vtkio PRIVATE ZLIB::ZLIB)
+endif()
+set_target_properties(phx_vtkio PROPERTIES POSITION_INDEPENDENT_CODE ON)
+vtk_module_autoinit(TARGETS phx_vtkio MODULES ${PHX_VTK_TARGETS})
