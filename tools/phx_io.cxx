@@ -108,6 +108,22 @@ std::string OneLine(const char* text)
   return out;
 }
 
+// Some readers report a failed read only as a warning, e.g. vtkDataReader's "Error reading
+// ascii data. Possible mismatch of datasize with declaration." on a truncated file.
+bool IsErrorLike(const std::string& line)
+{
+  static const char* const kWords[] = { "error", "Error", "ERROR", "premature", "Premature",
+    "corrupt", "truncat", "mismatch", "Mismatch" };
+  for (const char* w : kWords)
+  {
+    if (line.find(w) != std::string::npos)
+    {
+      return true;
+    }
+  }
+  return false;
+}
+
 struct Messages
 {
   std::vector<std::string> reader;   // errors the reader itself raised
@@ -168,7 +184,8 @@ public:
   {
     if (this->Sink)
     {
-      this->Sink->warnings.push_back(OneLine(text));
+      std::string line = OneLine(text);
+      (IsErrorLike(line) ? this->Sink->errors : this->Sink->warnings).push_back(line);
     }
   }
   void DisplayGenericWarningText(const char* text) override { this->DisplayWarningText(text); }
@@ -215,11 +232,69 @@ private:
   void operator=(const QuietVTK&) = delete;
 };
 
+// Libraries under the readers (the CGNS library's ADF core, HDF5) print to stderr
+// themselves. For the read, file descriptor 2 goes to a temporary file, whose first line
+// is kept for the message.
+class StderrCapture
+{
+public:
+  StderrCapture()
+  {
+    std::fflush(stderr);
+    this->File = std::tmpfile();
+    if (!this->File)
+    {
+      return;
+    }
+    this->Saved = dup(2);
+    if (this->Saved >= 0 && dup2(fileno(this->File), 2) < 0)
+    {
+      close(this->Saved);
+      this->Saved = -1;
+    }
+  }
+  ~StderrCapture()
+  {
+    this->Finish();
+  }
+
+  // Restores stderr and returns the first non-empty line written to it meanwhile.
+  std::string Finish()
+  {
+    std::string first;
+    if (this->Saved >= 0)
+    {
+      std::fflush(stderr);
+      dup2(this->Saved, 2);
+      close(this->Saved);
+      this->Saved = -1;
+      std::rewind(this->File);
+      char line[1024];
+      while (first.empty() && std::fgets(line, sizeof(line), this->File))
+      {
+        first = OneLine(line);
+      }
+    }
+    if (this->File)
+    {
+      std::fclose(this->File);
+      this->File = nullptr;
+    }
+    return first;
+  }
+
+private:
+  FILE* File = nullptr;
+  int Saved = -1;
+  StderrCapture(const StderrCapture&) = delete;
+  void operator=(const StderrCapture&) = delete;
+};
+
 void OnReaderMessage(vtkObject*, unsigned long event, void* clientData, void* callData)
 {
   Messages* m = static_cast<Messages*>(clientData);
   std::string line = OneLine(static_cast<const char*>(callData));
-  if (event == vtkCommand::ErrorEvent)
+  if (event == vtkCommand::ErrorEvent || IsErrorLike(line))
   {
     m->reader.push_back(line);
   }
@@ -461,6 +536,21 @@ bool Gunzip(const std::string& path, TempFile& tmp, Failure& f)
       done += w;
     }
   }
+  int code = Z_OK;
+  const char* msg = gzerror(gz, &code);
+  if (code != Z_OK)
+  {
+    // zlib reports a truncated stream only here, after returning what it could.
+    std::string text = msg && *msg ? msg : "unknown error";
+    if (text.compare(0, path.size() + 2, path + ": ") == 0)
+    {
+      text.erase(0, path.size() + 2);
+    }
+    f = Fail(PHX_E_FORMAT, path, "gzip decompression failed: " + text);
+    gzclose(gz);
+    close(fd);
+    return false;
+  }
   gzclose(gz);
   if (close(fd) != 0)
   {
@@ -558,22 +648,99 @@ bool ReadPlot3DOnce(const std::string& xyz, const char* q, Plot3DMode mode, Mess
   return true;
 }
 
-// PLOT3D xyz (+ Q). Auto-detection only understands binary files, and on a formatted file
-// it reads garbage without an error, so text files go straight to the ASCII settings.
+// A guard, not a reader: VTK's formatted (ASCII) PLOT3D mode trusts the dimensions at the
+// top of the file and allocates for them before reading a value, so a text file whose
+// leading integers are not PLOT3D dimensions can exhaust memory and abort. Read those
+// integers as VTK would (multi-grid: the grid count first) and check that the file holds
+// at least the 3 coordinates per point they announce.
+bool AsciiHeaderFits(const std::string& path, bool multi, std::string& why)
+{
+  FILE* fp = std::fopen(path.c_str(), "r");
+  if (!fp)
+  {
+    why = std::strerror(errno);
+    return false;
+  }
+  long long grids = 1;
+  bool ok = !multi || std::fscanf(fp, "%lld", &grids) == 1;
+  if (!ok || grids < 1 || grids > (1LL << 24))
+  {
+    std::fclose(fp);
+    why = "not a formatted PLOT3D file (no plausible grid count)";
+    return false;
+  }
+  long long points = 0;
+  for (long long g = 0; g < grids; ++g)
+  {
+    long long n = 1;
+    for (int a = 0; a < 3; ++a)
+    {
+      long long d = 0;
+      if (std::fscanf(fp, "%lld", &d) != 1 || d < 1 || d > (1LL << 24))
+      {
+        std::fclose(fp);
+        why = "not a formatted PLOT3D file (no plausible grid dimensions)";
+        return false;
+      }
+      n *= d;
+      if (n > (1LL << 40))
+      {
+        std::fclose(fp);
+        why = "not a formatted PLOT3D file (grid dimensions too large)";
+        return false;
+      }
+    }
+    points += n;
+    if (points > (1LL << 40))
+    {
+      std::fclose(fp);
+      why = "not a formatted PLOT3D file (grid dimensions too large)";
+      return false;
+    }
+  }
+  long long numbers = 0;
+  bool inToken = false;
+  for (int c = std::getc(fp); c != EOF; c = std::getc(fp))
+  {
+    bool space = std::isspace(c) != 0;
+    numbers += (!space && !inToken) ? 1 : 0;
+    inToken = !space;
+  }
+  std::fclose(fp);
+  if (numbers < 3 * points)
+  {
+    why = "formatted PLOT3D header announces " + std::to_string(points) +
+      " points but the file holds only " + std::to_string(numbers) + " more values";
+    return false;
+  }
+  return true;
+}
+
+// PLOT3D xyz (+ Q). Auto-detection only understands binary files: on a formatted file it
+// reads garbage without an error. The ASCII settings on a binary file are no better (they
+// fscanf dimensions out of binary data), so the file's look picks one family of settings.
 bool ReadPlot3D(const std::string& xyz, const char* q, const std::string& qShown, Messages& m,
   Output& out, bool& blameQ)
 {
   std::vector<Plot3DMode> modes;
-  if (!LooksLikeText(xyz))
+  if (LooksLikeText(xyz))
+  {
+    modes.push_back(P3D_ASCII_MULTI);
+    modes.push_back(P3D_ASCII_SINGLE);
+  }
+  else
   {
     modes.push_back(P3D_AUTO);
   }
-  modes.push_back(P3D_ASCII_MULTI);
-  modes.push_back(P3D_ASCII_SINGLE);
   std::string first;
   for (Plot3DMode mode : modes)
   {
     Output o;
+    if (mode != P3D_AUTO && !AsciiHeaderFits(xyz, mode == P3D_ASCII_MULTI, o.why))
+    {
+      first = first.empty() ? o.why : first;
+      continue;
+    }
     if (ReadPlot3DOnce(xyz, q, mode, m, o))
     {
       out = o;
@@ -590,10 +757,7 @@ bool ReadPlot3D(const std::string& xyz, const char* q, const std::string& qShown
         return false;
       }
     }
-    if (first.empty())
-    {
-      first = o.why;
-    }
+    first = first.empty() ? o.why : first;
   }
   out.why = first;
   return false;
@@ -606,10 +770,43 @@ bool ReadPlot3DMeta(const std::string& path, Messages& m, Output& out)
   return Run(r, m, out);
 }
 
+// CGNS files are ADF ("ADF Database Version" after a 4-byte tag) or HDF5 (its signature
+// at 0, 512, 1024, ...). Other files must not reach the CGNS library: after a failed read
+// its ADF core can abort() on the next unrecognised file.
+bool HasCGNSSignature(const std::string& path)
+{
+  FILE* fp = std::fopen(path.c_str(), "rb");
+  if (!fp)
+  {
+    return false;
+  }
+  static const char kADF[] = "ADF Database Version";
+  static const unsigned char kHDF5[8] = { 0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n' };
+  char head[32] = { 0 };
+  bool found = std::fread(head, 1, sizeof(head), fp) >= 4 + sizeof(kADF) - 1 &&
+    std::memcmp(head + 4, kADF, sizeof(kADF) - 1) == 0;
+  for (long at = 0; !found && at < (1L << 30); at = at ? 2 * at : 512)
+  {
+    unsigned char sig[8];
+    if (std::fseek(fp, at, SEEK_SET) != 0 || std::fread(sig, 1, 8, fp) != 8)
+    {
+      break;
+    }
+    found = std::memcmp(sig, kHDF5, 8) == 0;
+  }
+  std::fclose(fp);
+  return found;
+}
+
 bool ReadCGNS(const std::string& path, Messages& m, Output& out)
 {
   vtkNew<vtkCGNSReader> r;
   m.Clear();
+  if (!HasCGNSSignature(path))
+  {
+    out.why = "not a CGNS file (neither ADF nor HDF5)";
+    return false;
+  }
   if (!r->CanReadFile(path.c_str()))
   {
     out.why = m.First().empty() ? std::string("not a CGNS file") : m.First();
@@ -840,7 +1037,9 @@ int Read(phx_grid* grid, const char* path_c, const char* q_c, Failure& f)
   Messages m;
   Output out;
   bool ok = false, blameQ = false;
+  std::string printed;
   {
+    StderrCapture capture;
     QuietVTK quiet(&m);
     if (ext == ".vts")
     {
@@ -862,10 +1061,19 @@ int Read(phx_grid* grid, const char* path_c, const char* q_c, Failure& f)
     {
       ok = ReadPlot3D(readPath, q_c ? readQ.c_str() : nullptr, q_c ? q_c : "", m, out, blameQ);
     }
+    printed = capture.Finish();
   }
   if (!ok)
   {
     std::string why = out.why;
+    if (why.empty())
+    {
+      why = printed;
+    }
+    else if (!printed.empty() && why.find(printed) == std::string::npos)
+    {
+      why += " (" + printed + ")";
+    }
     ReplaceAll(why, tmpMain.path, path);
     if (q_c)
     {

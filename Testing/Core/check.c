@@ -27,32 +27,35 @@ double check_volume(const double p[8][3]) {
   return v;
 }
 
-int check_chord(double *front, double *back, const double p[8][3], double x, double y) {
-  double c[3] = {0, 0, 0};
+/* Entry and exit w of the ray (x, y) in extended precision, so that the reference is
+ * better conditioned than the code under test. */
+static int chord_ld(long double *front, long double *back, const double p[8][3], long double x,
+                    long double y) {
+  long double c[3] = {0, 0, 0};
   for (int v = 0; v < 8; ++v)
-    for (int i = 0; i < 3; ++i) c[i] += p[v][i] / 8;
-  double tin = -INFINITY, tout = INFINITY;
+    for (int i = 0; i < 3; ++i) c[i] += p[v][i] / 8.0L;
+  long double tin = -INFINITY, tout = INFINITY;
   for (int f = 0; f < 6; ++f) {
     /* Newell normal and centroid of the face. */
-    double n[3] = {0, 0, 0}, m[3] = {0, 0, 0};
+    long double n[3] = {0, 0, 0}, m[3] = {0, 0, 0};
     for (int k = 0; k < 4; ++k) {
       const double *a = p[faces[f][k]], *b = p[faces[f][(k + 1) & 3]];
-      n[0] += (a[1] - b[1]) * (a[2] + b[2]);
-      n[1] += (a[2] - b[2]) * (a[0] + b[0]);
-      n[2] += (a[0] - b[0]) * (a[1] + b[1]);
-      for (int i = 0; i < 3; ++i) m[i] += a[i] / 4;
+      n[0] += ((long double)a[1] - b[1]) * ((long double)a[2] + b[2]);
+      n[1] += ((long double)a[2] - b[2]) * ((long double)a[0] + b[0]);
+      n[2] += ((long double)a[0] - b[0]) * ((long double)a[1] + b[1]);
+      for (int i = 0; i < 3; ++i) m[i] += a[i] / 4.0L;
     }
     /* Outward: away from the cell centroid. */
-    const double s = n[0] * (m[0] - c[0]) + n[1] * (m[1] - c[1]) + n[2] * (m[2] - c[2]);
+    const long double s = n[0] * (m[0] - c[0]) + n[1] * (m[1] - c[1]) + n[2] * (m[2] - c[2]);
     if (s < 0)
       for (int i = 0; i < 3; ++i) n[i] = -n[i];
     /* n . ((x, y, t) - m) <= 0 */
-    const double rhs = n[0] * (m[0] - x) + n[1] * (m[1] - y) + n[2] * m[2];
+    const long double rhs = n[0] * (m[0] - x) + n[1] * (m[1] - y) + n[2] * m[2];
     if (n[2] > 0) {
-      const double t = rhs / n[2];
+      const long double t = rhs / n[2];
       if (t < tout) tout = t;
     } else if (n[2] < 0) {
-      const double t = rhs / n[2];
+      const long double t = rhs / n[2];
       if (t > tin) tin = t;
     } else if (rhs < 0) {
       return 0;
@@ -61,6 +64,14 @@ int check_chord(double *front, double *back, const double p[8][3], double x, dou
   if (!(tin <= tout)) return 0;
   *front = tin;
   *back = tout;
+  return 1;
+}
+
+int check_chord(double *front, double *back, const double p[8][3], double x, double y) {
+  long double f, b;
+  if (!chord_ld(&f, &b, p, x, y)) return 0;
+  *front = (double)f;
+  *back = (double)b;
   return 1;
 }
 
@@ -225,8 +236,11 @@ void check_cell(check_result *r, const double p[8][3], const int64_t ids[8],
       r->finite = 0;
   r->crossings_match = proper_crossings(p) == f.nvert - 8;
   r->tiling_ok = check_tiling(&r->area_rel_err, &f, p, 8, samples, rng);
-  if (!planar || !view->parallel) return;
+  if (!planar) return;
 
+  /* In projected space (x, y, w) the cell is planar-faced for parallel and perspective
+   * views alike and w is linear over every region, so the fans' w (1 / depth in
+   * perspective) must match the half-space intersection there. */
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (int v = 0; v < 8; ++v)
     for (int i = 0; i < 3; ++i) {
@@ -237,32 +251,44 @@ void check_cell(check_result *r, const double p[8][3], const int64_t ids[8],
                            (hi[2] - lo[2]) * (hi[2] - lo[2]));
   int tri[64][3], list[64];
   const int nt = raw_triangles(tri, list, &f);
-  double integral = 0;
+  double integral = 0, l1 = 0, area_sum = 0;
   for (int t = 0; t < nt; ++t) {
-    const phx_fan_vertex *A = &f.vert[tri[t][0]], *B = &f.vert[tri[t][1]], *C = &f.vert[tri[t][2]];
-    const double area = fabs(tri_area(A, B, C));
-    integral += area * ((A->back - A->front) + (B->back - B->front) + (C->back - C->front)) / 3;
+    const phx_fan_vertex *V[3] = {&f.vert[tri[t][0]], &f.vert[tri[t][1]], &f.vert[tri[t][2]]};
+    double wf[3], wb[3];
+    for (int k = 0; k < 3; ++k) {
+      /* Back to w: the nearer depth is the larger w in perspective. */
+      wf[k] = view->parallel ? V[k]->front : 1.0 / V[k]->back;
+      wb[k] = view->parallel ? V[k]->back : 1.0 / V[k]->front;
+    }
+    const double area = fabs(tri_area(V[0], V[1], V[2]));
+    integral += area * ((wb[0] - wf[0]) + (wb[1] - wf[1]) + (wb[2] - wf[2])) / 3;
+    area_sum += area;
     if (area < 1e-12 * size * size) continue;
+    double tri_l1 = 0;
     for (int s = 0; s < samples; ++s) {
-      double u = phx_rng_uniform(rng), v = phx_rng_uniform(rng);
+      long double u = phx_rng_uniform(rng), v = phx_rng_uniform(rng);
       if (u + v > 1) {
         u = 1 - u;
         v = 1 - v;
       }
-      const double w = 1 - u - v;
-      const double x = w * A->x + u * B->x + v * C->x, y = w * A->y + u * B->y + v * C->y;
-      const double fr = w * A->front + u * B->front + v * C->front;
-      const double bk = w * A->back + u * B->back + v * C->back;
-      double ef, eb;
-      if (!check_chord(&ef, &eb, p, x, y)) {
-        ef = eb = fr; /* a miss is only possible within rounding of the silhouette */
-        if (bk - fr > 1e-9 * size) r->thick_err = INFINITY;
-        continue;
-      }
-      const double e = fmax(fabs(fr - ef), fabs(bk - eb)) / size;
+      const long double w = 1 - u - v;
+      const long double x = w * V[0]->x + u * V[1]->x + v * V[2]->x;
+      const long double y = w * V[0]->y + u * V[1]->y + v * V[2]->y;
+      const long double fr = w * wf[0] + u * wf[1] + v * wf[2];
+      const long double bk = w * wb[0] + u * wb[1] + v * wb[2];
+      long double ef, eb;
+      if (!chord_ld(&ef, &eb, p, x, y)) ef = eb = 0.5L * (fr + bk); /* rounding at the rim */
+      const double e = (double)(fmaxl(fabsl(fr - ef), fabsl(bk - eb)) / size);
       if (e > r->thick_err) r->thick_err = e;
+      tri_l1 += e;
     }
+    l1 += area * tri_l1 / samples;
   }
-  const double vol = check_volume(p);
-  r->volume_rel_err = vol > 0 ? fabs(integral - vol) / vol : fabs(integral);
+  r->thick_l1 = area_sum > 0 ? l1 / area_sum : 0;
+  if (view->parallel) {
+    /* Relative to silhouette area x size, so that a 1e-7-thin cell's volume does not
+     * amplify the rounding of its (well-conditioned) thickness. */
+    const double vol = check_volume(p), scale = area_sum * size;
+    r->volume_rel_err = scale > 0 ? fabs(integral - vol) / scale : fabs(integral);
+  }
 }

@@ -17,9 +17,10 @@ typedef struct check_result {
   int drawn;               /* fans emitted (else: a counted fallback) */
   int tiling_ok;           /* sampled points covered exactly once, no fold-over */
   double area_rel_err;     /* |sum of triangle areas - silhouette area| / silhouette area */
-  double thick_err;        /* max |front/back - exact| at sampled points / cell size
-                              (only when planar != 0 and the view is parallel) */
-  double volume_rel_err;   /* |sum area * mean thickness - volume| / volume (planar only) */
+  double thick_err;        /* max |front/back - exact| at sampled points / cell size, in
+                              w (depth for parallel, 1/depth for perspective); planar only */
+  double thick_l1;         /* the same error averaged over the silhouette's area */
+  double volume_rel_err;   /* |sum area * mean thickness - volume| / (area * size) */
   int finite;              /* every emitted number finite */
   int crossings_match;     /* new vertices == proper crossings of the 12 projected edges */
 } check_result;
@@ -27,9 +28,10 @@ typedef struct check_result {
 /*
  * Classifies and emits one projected cell (p: x, y, w; w = depth in a parallel view), then
  * checks the output: tiling of the silhouette (area sum and `samples` random points),
- * finiteness, the count of proper edge crossings, and, for planar-faced cells in parallel
- * views, front/back depth against the exact half-space intersection at `samples` points
- * per triangle, and the volume identity.
+ * finiteness, the count of proper edge crossings, and, for planar-faced cells, front/back
+ * against the exact half-space intersection (in extended precision) at `samples` points
+ * per triangle, and for parallel views the volume identity: the thickness integrated over
+ * the fans equals the cell's volume.
  */
 void check_cell(check_result *r, const double p[8][3], const int64_t ids[8],
                 const phx_view *view, int planar, int samples, phx_rng *rng);

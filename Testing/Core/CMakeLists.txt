@@ -1,0 +1,30 @@
+# Core tests: one plain C executable, checks always on (its own CHECK macro, not assert).
+add_library(phx_check STATIC check.c)
+target_include_directories(phx_check PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(phx_check PUBLIC phx)
+target_compile_options(phx_check PRIVATE ${PHX_WARNINGS})
+
+add_executable(test_core test_core.c)
+target_link_libraries(test_core PRIVATE phx_check)
+target_compile_options(test_core PRIVATE ${PHX_WARNINGS})
+target_compile_definitions(test_core PRIVATE _POSIX_C_SOURCE=200809L)
+
+# Each section is its own CTest test. Under the sanitizers the random sections run on fewer
+# cells (the full 10^6 per mode runs in the plain build).
+if(PHX_SANITIZE)
+  set(PHX_CELLS 100000)
+else()
+  set(PHX_CELLS 1000000)
+endif()
+foreach(section predicates random cases extremes views tets badinput batch)
+  add_test(NAME core.${section} COMMAND test_core ${section} --cells ${PHX_CELLS})
+endforeach()
+
+if(PHX_FUZZ)
+  add_executable(fuzz_classify fuzz_classify.c)
+  target_link_libraries(fuzz_classify PRIVATE phx_check)
+  target_compile_options(fuzz_classify PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_classify PRIVATE -fsanitize=fuzzer,address,undefined)
+  add_test(NAME core.fuzz COMMAND fuzz_classify -max_total_time=60 -seed=1
+                                  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus)
+endif()

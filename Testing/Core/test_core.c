@@ -1,0 +1,872 @@
+/*
+ * test_core.c - property tests of the C core: predicates, classification, fans, tets.
+ * One plain executable; checks stay on in every build type. Usage:
+ *   test_core [section] [--cells N]
+ * with section one of predicates, random, cases, extremes, views, tets, badinput, batch
+ * (default: all). --cells sets the random cells per mode (default 1000000).
+ */
+#include "check.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static int failures = 0, checks = 0;
+
+#define CHECK(cond, ...)                                                                    \
+  do {                                                                                      \
+    ++checks;                                                                               \
+    if (!(cond)) {                                                                          \
+      ++failures;                                                                           \
+      if (failures < 50) {                                                                  \
+        fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond);                     \
+        fprintf(stderr, __VA_ARGS__);                                                       \
+        fputc('\n', stderr);                                                                \
+      }                                                                                     \
+    }                                                                                       \
+  } while (0)
+
+static const double unit_cube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                       {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+
+/* A parallel or perspective view looking along dir at the point at. */
+static phx_view view_along(const double dir[3], const double at[3], int parallel, double dist) {
+  phx_camera_desc d;
+  memset(&d, 0, sizeof d);
+  const double n = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+  for (int i = 0; i < 3; ++i) {
+    d.focal_point[i] = at[i];
+    d.position[i] = at[i] - dist * dir[i] / n;
+  }
+  /* An up vector well away from the view direction. */
+  const double ay = fabs(dir[1] / n);
+  d.view_up[ay > 0.9 ? 2 : 1] = 1;
+  d.parallel = parallel;
+  phx_view v;
+  const int s = phx_view_init(&v, &d);
+  CHECK(s == PHX_OK, "view init");
+  return v;
+}
+
+/* Returns the number of points at or behind the eye (perspective only). */
+static size_t project(double p[8][3], const double xyz[8][3], const phx_view *v) {
+  return phx_view_project(&p[0][0], v, &xyz[0][0], 8, 3);
+}
+
+/* ------------------------------------------------------------ predicates */
+
+__extension__ typedef __int128 i128;
+
+/* Exact orientation of integer points (coordinates below 2^40) in 128-bit integers. */
+static int orient_i128(const int64_t a[2], const int64_t b[2], const int64_t c[2]) {
+  const i128 det = (i128)(b[0] - a[0]) * (c[1] - a[1]) - (i128)(b[1] - a[1]) * (c[0] - a[0]);
+  return det > 0 ? 1 : det < 0 ? -1 : 0;
+}
+
+static void test_predicates(void) {
+  phx_rng rng;
+  phx_rng_seed(&rng, 11);
+  /* Near-collinear points on a 2^-40 lattice around (0.5, 0.5), scaled by powers of two
+   * from 2^-100 to 2^100: the filter cannot decide these, the exact stage must. */
+  int mismatches = 0, zeros = 0, value_bad = 0;
+  for (int t = 0; t < 200000; ++t) {
+    int64_t k[3][2];
+    const int64_t base = (int64_t)1 << 39;
+    const int64_t dx = (int64_t)(phx_rng_next(&rng) % 2000) - 1000;
+    const int64_t dy = (int64_t)(phx_rng_next(&rng) % 2000) - 1000;
+    for (int i = 0; i < 3; ++i) {
+      const int64_t s = (int64_t)(phx_rng_next(&rng) % 7) - 3;
+      const int64_t jitter = (int64_t)(phx_rng_next(&rng) % 3) - 1;
+      k[i][0] = base + s * dx + (t & 1 ? jitter : 0);
+      k[i][1] = base + s * dy;
+    }
+    const int scale_exp = (int)(phx_rng_next(&rng) % 201) - 100;
+    double a[2], b[2], c[2];
+    for (int i = 0; i < 2; ++i) {
+      a[i] = ldexp((double)k[0][i], scale_exp - 40);
+      b[i] = ldexp((double)k[1][i], scale_exp - 40);
+      c[i] = ldexp((double)k[2][i], scale_exp - 40);
+    }
+    const int want = orient_i128(k[0], k[1], k[2]);
+    const int got = phx_orient2d(a, b, c);
+    mismatches += want != got;
+    zeros += want == 0;
+    /* Antisymmetry and cyclic symmetry. */
+    mismatches += phx_orient2d(b, a, c) != -got;
+    mismatches += phx_orient2d(b, c, a) != got;
+    /* The value has the exact sign and a small relative error. */
+    const i128 det = (i128)(k[1][0] - k[0][0]) * (k[2][1] - k[0][1]) -
+                     (i128)(k[1][1] - k[0][1]) * (k[2][0] - k[0][0]);
+    const double exact = ldexp((double)det, 2 * (scale_exp - 40));
+    const double val = phx_orient2d_value(a, b, c);
+    if ((val > 0) != (want > 0) || (val < 0) != (want < 0)) ++value_bad;
+    if (exact != 0 && fabs(val - exact) > 0x1p-40 * fabs(exact)) ++value_bad;
+  }
+  CHECK(mismatches == 0, "%d orientation mismatches against 128-bit integers", mismatches);
+  CHECK(value_bad == 0, "%d orient2d_value errors", value_bad);
+  CHECK(zeros > 1000, "the adversarial set has exact collinear triples (%d)", zeros);
+
+  /* SoS: never zero for points that are not collinear in 3D, antisymmetric, and equal to
+   * the plain orientation whenever that is nonzero. */
+  int sos_bad = 0;
+  for (int t = 0; t < 100000; ++t) {
+    double p[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) p[i][j] = (double)(phx_rng_next(&rng) % 3);
+    const int s = phx_orient2d_sos(p[0], p[1], p[2]);
+    const int plain = phx_orient2d(p[0], p[1], p[2]);
+    if (plain && s != plain) ++sos_bad;
+    if (s != -phx_orient2d_sos(p[1], p[0], p[2])) ++sos_bad;
+    if (s != phx_orient2d_sos(p[1], p[2], p[0])) ++sos_bad;
+    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const double v[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    const double cx = u[1] * v[2] - u[2] * v[1], cy = u[2] * v[0] - u[0] * v[2],
+                 cz = u[0] * v[1] - u[1] * v[0];
+    const int collinear3d = cx == 0 && cy == 0 && cz == 0;
+    if ((s == 0) != collinear3d) ++sos_bad;
+  }
+  CHECK(sos_bad == 0, "%d symbolic-perturbation errors", sos_bad);
+}
+
+/* ------------------------------------------------------- random cells */
+
+static long cells_per_mode = 1000000;
+
+static void test_random(void) {
+  static const char *names[3] = {"cube", "planar", "perturbed"};
+  for (int mode = 0; mode < 3; ++mode) {
+    for (int parallel = 1; parallel >= 0; --parallel) {
+      /* The paper's experiment is parallel only; planar and perturbed cells are also seen in
+       * perspective, from close by so that the view rays fan out. */
+      if (!parallel && mode == PHX_RANDOM_CUBE) continue;
+      phx_rng rng;
+      phx_rng_seed(&rng, 1000 + (uint64_t)mode * 2 + (uint64_t)parallel);
+      const double dir[3] = {0, 0, -1}, at[3] = {0.5, 0.5, 0.5};
+      const phx_view view = view_along(dir, at, parallel, 3.0);
+      long count[PHX_CASE_COUNT_] = {0}, bad_tile = 0, bad_cross = 0, bad_finite = 0,
+           undrawn = 0, behind = 0;
+      double thick = 0, l1 = 0, vol = 0, area = 0;
+      const long n = parallel ? cells_per_mode : cells_per_mode / 4;
+      for (long i = 0; i < n; ++i) {
+        double xyz[8][3], p[8][3];
+        phx_random_hex(xyz, &rng, (phx_random_mode)mode);
+        if (project(p, (const double(*)[3])xyz, &view)) {
+          ++behind; /* the batch path counts these as degenerate; not a classification */
+          continue;
+        }
+        int64_t ids[8];
+        for (int v = 0; v < 8; ++v) ids[v] = (int64_t)(phx_rng_next(&rng) % 1000000);
+        check_result r;
+        check_cell(&r, (const double(*)[3])p, ids, &view, mode == PHX_RANDOM_PLANAR, 2, &rng);
+        count[r.kase]++;
+        if (!phx_case_is_fans(r.kase)) continue;
+        undrawn += !r.drawn;
+        bad_tile += !r.tiling_ok;
+        bad_cross += !r.crossings_match;
+        bad_finite += !r.finite;
+        thick = fmax(thick, r.thick_err);
+        l1 = fmax(l1, r.thick_l1);
+        vol = fmax(vol, r.volume_rel_err);
+        area = fmax(area, r.area_rel_err);
+      }
+      printf("random %-9s %-11s %ld cells:", names[mode], parallel ? "parallel" : "perspective", n);
+      for (int k = 0; k < PHX_CASE_COUNT_; ++k) printf(" %s=%ld", phx_case_name((phx_case)k), count[k]);
+      printf(" (behind the eye %ld)", behind);
+      printf("\n  max area err %.2e, thickness err %.2e (mean %.2e), volume err %.2e\n", area,
+             thick, l1, vol);
+      CHECK(count[PHX_CASE_UNCLASSIFIED] == 0, "%s: %ld unclassified", names[mode],
+            count[PHX_CASE_UNCLASSIFIED]);
+      CHECK(undrawn == 0, "%s: %ld accepted cells could not be placed", names[mode], undrawn);
+      CHECK(bad_tile == 0, "%s: %ld cells do not tile their silhouette", names[mode], bad_tile);
+      CHECK(bad_cross == 0, "%s: %ld cells whose new vertices are not the edge crossings",
+            names[mode], bad_cross);
+      CHECK(bad_finite == 0, "%s: %ld cells with non-finite or inverted depths", names[mode],
+            bad_finite);
+      if (mode == PHX_RANDOM_PLANAR) {
+        CHECK(thick <= 1e-9, "planar: thickness error %.3e > 1e-9 of the cell size", thick);
+        if (parallel) CHECK(vol <= 1e-12, "planar: volume identity error %.3e", vol);
+        CHECK(count[PHX_CASE_NONCONVEX] == 0 && count[PHX_CASE_DEGENERATE] == 0,
+              "planar convex cells are never rejected");
+      }
+      for (int k = PHX_CASE_STANDARD; k <= PHX_CASE_COUNT0; ++k)
+        CHECK(n < 100000 || count[k] > 0 || mode == PHX_RANDOM_CUBE,
+              "%s: case %s never reached", names[mode], phx_case_name((phx_case)k));
+    }
+  }
+}
+
+/* -------------------------------------------------------- named cases */
+
+typedef struct named_cell {
+  const char *why;
+  phx_case want;
+  double xyz[8][3];
+} named_cell;
+
+/* Each is seen in parallel projection looking down -z (x, y in the image). */
+static const named_cell named[] = {
+    {"standard: a cube seen from a generic corner direction; 7 and 1 both interior, the"
+     " common case of real grids",
+     PHX_CASE_STANDARD,
+     {{0.5, 0.2, -0.4}, {1.1, 0.5, 0.3}, {0.9, 1.3, 0.6}, {-0.1, 1.2, 0.1},
+      {0.5, -0.2, 0.5}, {1, 0.1, 0.7}, {0.5, 0.6, 1.1}, {-0.3, 0.5, 0.9}}},
+    {"alt A: 7-4 crosses both 12 and 15, so vertex 1's ray face is 3047, not the"
+     " opposite face the paper names",
+     PHX_CASE_A,
+     {{0.5, 0, 1.1}, {1.1, -0.4, 0.2}, {0.1, 0, -0.3}, {0, 0.2, 0.4},
+      {0.9, 1.2, 1}, {1, 0.8, 0.3}, {0.8, 0.8, -0.3}, {-0.2, 1.3, 0.6}}},
+    {"alt B: the mirror of A: 7-6 crosses 01 and 15, vertex 1's ray face is 2376",
+     PHX_CASE_B,
+     {{0.8, 1.3, 1}, {1.4, 0.8, 0.3}, {1, 0, 0.6}, {0.5, 0.2, 1.3},
+      {-0.1, 0.9, 0}, {0.6, 0.7, -0.4}, {0.5, 0.1, 0.3}, {-0.4, 0.4, 0.5}}},
+    {"alt C: both 7-4 and 7-6 cross 12 and the third crossing is 12x04; vertex 4 becomes"
+     " interior",
+     PHX_CASE_C,
+     {{0.4, 0.8, 1.3}, {0.6, 0.1, 1.2}, {-0.2, 0, 0.7}, {-0.1, 1.1, 0.3},
+      {1.4, 0.7, 0.6}, {1.2, 0, 0.5}, {0.3, -0.1, -0.3}, {0.9, 1, -0.5}}},
+    {"alt D: both cross 01 and the third crossing is 01x26 (the paper prints 26x15, which"
+     " cannot occur)",
+     PHX_CASE_D,
+     {{-0.1, 0.2, -0.2}, {-0.2, 1, 0.4}, {0.1, 0.5, 1.4}, {0.5, -0.4, 0.4},
+      {1.1, 0.7, -0.2}, {0.7, 1.5, 0.5}, {0.7, 0.5, 1.3}, {1.3, 0.2, 0.9}}},
+    {"count 2: a top face slid half off its base; 6 and 7 project inside 0123 and the fan"
+     " must pair with a strip",
+     PHX_CASE_COUNT2,
+     {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+      {0.2, -0.5, 1}, {0.8, -0.5, 1}, {0.8, 0.5, 1}, {0.2, 0.5, 1}}},
+    {"count 4: a frustum seen from above; the whole top face is inside the base, no"
+     " crossings at all",
+     PHX_CASE_COUNT4,
+     {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+      {0.3, 0.3, 1}, {0.7, 0.3, 1}, {0.7, 0.7, 1}, {0.3, 0.7, 1}}},
+    {"count 0: a roof whose gable ends lean out; front faces 0154, 4567, 2376 form a strip"
+     " and the outline is an octagon (the paper's printed strip overlaps itself here)",
+     PHX_CASE_COUNT0,
+     {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+      {-0.2, 0.4, 1}, {1.2, 0.4, 1}, {1.2, 0.6, 1}, {-0.2, 0.6, 1}}},
+    {"nonconvex: the top face twisted by 45 degrees makes side faces bow-ties",
+     PHX_CASE_NONCONVEX,
+     {{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0},
+      {0.7071, 0.7071, 1}, {-0.7071, 0.7071, 1}, {-0.7071, -0.7071, 1}, {0.7071, -0.7071, 1}}},
+    {"degenerate: a wedge, two corners coincide (as in the blunt fin's collapsed line)",
+     PHX_CASE_DEGENERATE,
+     {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+      {0, 0, 0}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}}},
+};
+
+static void test_cases(void) {
+  const double dir[3] = {0, 0, -1}, at[3] = {0.5, 0.5, 0.5};
+  const phx_view view = view_along(dir, at, 1, 10);
+  phx_rng rng;
+  phx_rng_seed(&rng, 5);
+  for (size_t i = 0; i < sizeof named / sizeof named[0]; ++i) {
+    double p[8][3];
+    project(p, named[i].xyz, &view);
+    check_result r;
+    check_cell(&r, (const double(*)[3])p, NULL, &view, 0, 20000, &rng);
+    CHECK(r.kase == named[i].want, "%s: got %s", named[i].why, phx_case_name(r.kase));
+    if (phx_case_is_fans(named[i].want)) {
+      CHECK(r.drawn && r.tiling_ok && r.finite && r.crossings_match,
+            "%s: drawn %d tiling %d finite %d crossings %d", named[i].why, r.drawn,
+            r.tiling_ok, r.finite, r.crossings_match);
+    }
+  }
+  /* The planar named cells also get exact thickness. */
+  for (int i = 5; i <= 7; ++i) {
+    double p[8][3];
+    project(p, named[i].xyz, &view);
+    check_result r;
+    check_cell(&r, (const double(*)[3])p, NULL, &view, 1, 20000, &rng);
+    CHECK(r.thick_err < 1e-12 && r.volume_rel_err < 1e-12, "%s: thickness %.3e volume %.3e",
+          named[i].why, r.thick_err, r.volume_rel_err);
+  }
+  /* Bounds of the header hold for every case. */
+  for (size_t i = 0; i < 8; ++i) {
+    double p[8][3];
+    project(p, named[i].xyz, &view);
+    phx_hex_class c;
+    phx_classify_hex(&c, (const double(*)[3])p);
+    phx_fans f;
+    const int tris = phx_emit_fans(&f, &c, (const double(*)[3])p, NULL, &view);
+    CHECK(tris > 0 && tris <= PHX_MAX_FAN_TRIANGLES && f.nvert <= PHX_MAX_FAN_VERTS &&
+              f.start[f.nlist] <= PHX_MAX_FAN_INDICES,
+          "bounds for %s", phx_case_name(c.kase));
+    uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
+    CHECK(phx_fans_triangles(tri, &f) <= tris, "triangle expansion");
+  }
+}
+
+/* ------------------------------------------------------------- extremes */
+
+/* Classify + check with a given scale; the output must be valid fans or a counted
+ * fallback, never NaN, never an overlap. */
+static void check_valid(const double xyz[8][3], const phx_view *view, int planar,
+                        const char *what, phx_rng *rng) {
+  double p[8][3];
+  project(p, xyz, view);
+  check_result r;
+  check_cell(&r, (const double(*)[3])p, NULL, view, planar, 200, rng);
+  if (!phx_case_is_fans(r.kase) || !r.drawn) {
+    /* Counted fallback: the tets must exist unless the cell is non-finite. */
+    uint8_t tets[PHX_MAX_TETS][4];
+    const int nt = phx_split_tets(tets, xyz, NULL);
+    CHECK(nt >= 1 || r.kase == PHX_CASE_DEGENERATE, "%s: fallback without tets", what);
+    return;
+  }
+  CHECK(r.tiling_ok && r.finite, "%s (%s): tiling %d finite %d area %.3e", what,
+        phx_case_name(r.kase), r.tiling_ok, r.finite, r.area_rel_err);
+  if (planar)
+    CHECK(r.thick_err < 1e-9 && r.volume_rel_err < 1e-9, "%s: thickness %.3e volume %.3e",
+          what, r.thick_err, r.volume_rel_err);
+}
+
+static void test_extremes(void) {
+  phx_rng rng;
+  phx_rng_seed(&rng, 21);
+  static const double scales[] = {1e-30, 1e-15, 1, 1e15, 1e30};
+  for (int s = 0; s < 5; ++s) {
+    for (int t = 0; t < 2000; ++t) {
+      double xyz[8][3];
+      const int mode = t & 1 ? PHX_RANDOM_PLANAR : PHX_RANDOM_PERTURBED;
+      phx_random_hex(xyz, &rng, (phx_random_mode)mode);
+      for (int v = 0; v < 8; ++v)
+        for (int k = 0; k < 3; ++k) xyz[v][k] *= scales[s];
+      const double dir[3] = {0.3, -0.2, -1}, at[3] = {0, 0, 0};
+      const phx_view view = view_along(dir, at, 1, 10 * scales[s]);
+      char what[64];
+      snprintf(what, sizeof what, "scale %g", scales[s]);
+      check_valid((const double(*)[3])xyz, &view, mode == PHX_RANDOM_PLANAR, what, &rng);
+    }
+  }
+  /* Cells 1e-7 thin along each axis, in generic and axis views. */
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int t = 0; t < 2000; ++t) {
+      double xyz[8][3];
+      phx_random_hex(xyz, &rng, PHX_RANDOM_PLANAR);
+      for (int v = 0; v < 8; ++v) xyz[v][axis] *= 1e-7;
+      double dir[3] = {0.2, 0.1, -1};
+      if (t & 1) dir[0] = dir[1] = 0;
+      const double at[3] = {0, 0, 0};
+      const phx_view view = view_along(dir, at, 1, 10);
+      check_valid((const double(*)[3])xyz, &view, 1, "1e-7 thin", &rng);
+    }
+  }
+  const double down[3] = {0, 0, -1}, at[3] = {0.5, 0.5, 0.5};
+  const phx_view view = view_along(down, at, 1, 10);
+  /* A vertex exactly on another edge's projection: vertex 6 over edge 1-2. */
+  {
+    double xyz[8][3];
+    memcpy(xyz, unit_cube, sizeof xyz);
+    xyz[6][0] = 1;
+    xyz[6][1] = 0.5;
+    check_valid((const double(*)[3])xyz, &view, 0, "vertex on an edge's projection", &rng);
+  }
+  /* Edges seen exactly end-on: a box viewed along its edges (all four i+4 edges). */
+  {
+    double xyz[8][3];
+    memcpy(xyz, unit_cube, sizeof xyz);
+    check_valid((const double(*)[3])xyz, &view, 1, "edges end-on", &rng);
+  }
+  /* View directions along a face: the face 0154 (y = 0) contains the view direction. */
+  for (int t = 0; t < 200; ++t) {
+    const double a = 6.283185307179586 * t / 200;
+    const double dir[3] = {cos(a), 0, sin(a)};
+    const phx_view v2 = view_along(dir, at, 1, 10);
+    check_valid(unit_cube, &v2, 1, "view along a face", &rng);
+  }
+  /* A whole random planar cell seen along one of its own faces. */
+  for (int t = 0; t < 2000; ++t) {
+    double xyz[8][3];
+    phx_random_hex(xyz, &rng, PHX_RANDOM_PLANAR);
+    const int f = t % 6;
+    static const int fv[6][3] = {{0, 1, 2}, {4, 5, 6}, {0, 1, 5}, {1, 2, 6}, {2, 3, 7}, {3, 0, 4}};
+    const double *A = xyz[fv[f][0]], *B = xyz[fv[f][1]];
+    const double dir[3] = {B[0] - A[0], B[1] - A[1], B[2] - A[2]}; /* along a face edge */
+    const phx_view v2 = view_along(dir, A, 1, 10);
+    check_valid((const double(*)[3])xyz, &v2, 1, "planar cell along its own edge", &rng);
+  }
+}
+
+/* ----------------------------------------------------- degenerate views */
+
+/* Thickness error bound near a degenerate view at angle theta: a vertex position is known
+ * to eps of the cell size and the thickness across a sliver of width theta changes by the
+ * cell size, so the pointwise error is at most ~eps / theta (the problem's conditioning);
+ * the area-averaged error stays at rounding level. */
+static double view_bound(double theta) { return 1e-9 + (theta > 0 ? 16 * 2.2e-16 / theta : 0); }
+
+static void sweep_family(const char *name, const double dir[3], const double tilt_axis[3],
+                         const double (*cells)[8][3], int ncells, phx_rng *rng, long *fans,
+                         long *fallback, double *worst_ratio, double *worst_l1) {
+  const double at[3] = {0.5, 0.5, 0.5};
+  for (int e = -1; e <= 12; ++e) {
+    const double theta = e < 0 ? 0 : pow(10.0, -e);
+    double d[3];
+    /* Rotate dir towards tilt_axis by theta (tilt_axis is orthogonal to dir). */
+    const double n = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    for (int i = 0; i < 3; ++i) d[i] = cos(theta) * dir[i] / n + sin(theta) * tilt_axis[i];
+    for (int par = 1; par >= 0; --par) {
+      const phx_view view = view_along(d, at, par, 5);
+      for (int c = 0; c < ncells; ++c) {
+        double p[8][3];
+        project(p, cells[c], &view);
+        check_result r;
+        check_cell(&r, (const double(*)[3])p, NULL, &view, 1, 64, rng);
+        if (!phx_case_is_fans(r.kase) || !r.drawn) {
+          ++*fallback;
+          continue;
+        }
+        ++*fans;
+        CHECK(r.tiling_ok && r.finite, "%s at %.0e rad: tiling %d finite %d", name, theta,
+              r.tiling_ok, r.finite);
+        const double ratio = r.thick_err / view_bound(theta);
+        CHECK(ratio <= 1, "%s at %.0e rad (%s): thickness error %.3e > bound %.3e", name, theta,
+              par ? "parallel" : "perspective", r.thick_err, view_bound(theta));
+        CHECK(r.thick_l1 <= 1e-12, "%s at %.0e rad: mean thickness error %.3e", name, theta,
+              r.thick_l1);
+        if (par) CHECK(r.volume_rel_err <= 1e-12, "%s: volume %.3e", name, r.volume_rel_err);
+        *worst_ratio = fmax(*worst_ratio, ratio);
+        *worst_l1 = fmax(*worst_l1, r.thick_l1);
+      }
+    }
+  }
+}
+
+static void test_views(void) {
+  phx_rng rng;
+  phx_rng_seed(&rng, 31);
+  /* The cells: the unit cube, and the 27 cells of a 3x3x3 axis-aligned grid with unequal
+   * spacings (so that no cell is a cube and the grid's diagonal is no cell's diagonal). */
+  static const double xs[4] = {0, 0.2, 0.7, 1.0}, ys[4] = {0, 0.45, 0.6, 1.0},
+                      zs[4] = {0, 0.3, 0.35, 1.0};
+  double cells[28][8][3];
+  memcpy(cells[0], unit_cube, sizeof cells[0]);
+  int nc = 1;
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i, ++nc)
+        for (int v = 0; v < 8; ++v) {
+          cells[nc][v][0] = xs[i + (int)unit_cube[v][0]];
+          cells[nc][v][1] = ys[j + (int)unit_cube[v][1]];
+          cells[nc][v][2] = zs[k + (int)unit_cube[v][2]];
+        }
+  const double s2 = sqrt(0.5), s6 = sqrt(1.0 / 6.0);
+  struct {
+    const char *name;
+    double dir[3], tilt[3];
+  } fam[] = {
+      {"along z", {0, 0, -1}, {s2, s2 * 0.5, 0}},
+      {"along x", {-1, 0, 0}, {0, 0.6, 0.8}},
+      {"along y", {0, -1, 0}, {0.8, 0, 0.6}},
+      {"in a diagonal plane", {-1, -1, 0}, {0, 0, 1}},
+      {"in a diagonal plane (xz)", {-1, 0, -1}, {s2, 0, -s2}},
+      {"along a body diagonal", {-1, -1, -1}, {s6, s6, -2 * s6}},
+      {"along a body diagonal (2)", {1, -1, -1}, {s2, s2, 0}},
+  };
+  for (size_t f = 0; f < sizeof fam / sizeof fam[0]; ++f) {
+    /* Normalise the tilt axis orthogonal to dir. */
+    double t[3], n = 0, dd = 0, dn = 0;
+    for (int i = 0; i < 3; ++i) dd += fam[f].dir[i] * fam[f].dir[i];
+    for (int i = 0; i < 3; ++i) dn += fam[f].dir[i] * fam[f].tilt[i];
+    for (int i = 0; i < 3; ++i) t[i] = fam[f].tilt[i] - dn / dd * fam[f].dir[i];
+    for (int i = 0; i < 3; ++i) n += t[i] * t[i];
+    for (int i = 0; i < 3; ++i) t[i] /= sqrt(n);
+    long fans = 0, fallback = 0;
+    double worst = 0, l1 = 0;
+    sweep_family(fam[f].name, fam[f].dir, t, (const double(*)[8][3])cells, nc, &rng, &fans,
+                 &fallback, &worst, &l1);
+    printf("views %-26s: %ld fans, %ld to tets, worst error / bound %.2e, mean error %.2e\n",
+           fam[f].name, fans, fallback, worst, l1);
+    CHECK(fallback == 0, "%s: box cells sent to tets", fam[f].name);
+  }
+}
+
+/* ------------------------------------------------------------------ tets */
+
+static double tet_vol(const double xyz[8][3], const uint8_t t[4]) {
+  return check_tet_volume(xyz[t[0]], xyz[t[1]], xyz[t[2]], xyz[t[3]]);
+}
+
+/* The triangles of the tets that lie on hex face f (all three corners on it), sorted. */
+static int face_triangles(int out[][3], const uint8_t (*tets)[4], int nt, const int64_t ids[8],
+                          int f) {
+  static const int faces[6][4] = {{0, 1, 2, 3}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                                  {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  int n = 0;
+  for (int t = 0; t < nt; ++t)
+    for (int drop = 0; drop < 4; ++drop) {
+      int tri[3], m = 0, on = 1;
+      for (int k = 0; k < 4; ++k) {
+        if (k == drop) continue;
+        const int v = tets[t][k];
+        on &= v == faces[f][0] || v == faces[f][1] || v == faces[f][2] || v == faces[f][3];
+        tri[m++] = (int)ids[v];
+      }
+      if (!on) continue;
+      /* sort the global ids */
+      for (int a = 0; a < 3; ++a)
+        for (int b = a + 1; b < 3; ++b)
+          if (tri[b] < tri[a]) {
+            const int x = tri[a];
+            tri[a] = tri[b];
+            tri[b] = x;
+          }
+      memcpy(out[n++], tri, sizeof tri);
+    }
+  return n;
+}
+
+/* Volume enclosed by the hex's faces, each split along its min-id diagonal. */
+static double divergence_volume(const double xyz[8][3], const int64_t ids[8]) {
+  /* Outward cycles for a right-handed cell (VTK lists 0123 inward). */
+  static const int out_faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                                      {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  double v = 0;
+  for (int f = 0; f < 6; ++f) {
+    const int *F = out_faces[f];
+    int lo = 0;
+    for (int k = 1; k < 4; ++k)
+      if (ids[F[k]] < ids[F[lo]]) lo = k;
+    const double *a = xyz[F[lo]], *b = xyz[F[(lo + 1) & 3]], *c = xyz[F[(lo + 2) & 3]],
+                 *d = xyz[F[(lo + 3) & 3]];
+    const double o[3] = {0, 0, 0};
+    v += check_tet_volume(o, a, b, c) + check_tet_volume(o, a, c, d);
+  }
+  return v;
+}
+
+static int tri_cmp(const void *a, const void *b) {
+  const int *x = (const int *)a, *y = (const int *)b;
+  for (int i = 0; i < 3; ++i)
+    if (x[i] != y[i]) return x[i] < y[i] ? -1 : 1;
+  return 0;
+}
+
+static void test_tets(void) {
+  phx_rng rng;
+  phx_rng_seed(&rng, 41);
+  /* A 3x3x3-point grid (8 cells) with random global ids: every cell's tets fill it, and the
+   * two cells at each interior face split it identically. */
+  long patterns[7] = {0};
+  int vol_bad = 0, conform_bad = 0, face_bad = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    double pts[27][3];
+    int64_t gid[27];
+    for (int i = 0; i < 27; ++i) {
+      pts[i][0] = i % 3 + 0.15 * (phx_rng_uniform(&rng) - 0.5);
+      pts[i][1] = (i / 3) % 3 + 0.15 * (phx_rng_uniform(&rng) - 0.5);
+      pts[i][2] = i / 9 + 0.15 * (phx_rng_uniform(&rng) - 0.5);
+      gid[i] = i;
+    }
+    for (int i = 26; i > 0; --i) { /* random id permutation */
+      const int j = (int)(phx_rng_next(&rng) % (uint64_t)(i + 1));
+      const int64_t x = gid[i];
+      gid[i] = gid[j];
+      gid[j] = x;
+    }
+    const phx_block blk = {&pts[0][0], {3, 3, 3}, 0};
+    int tris[8][6][12][3], ntris[8][6];
+    for (int c = 0; c < 8; ++c) {
+      double xyz[8][3];
+      int64_t lid[8], ids[8];
+      phx_block_cell(xyz, lid, &blk, c & 1, (c >> 1) & 1, c >> 2);
+      for (int v = 0; v < 8; ++v) ids[v] = gid[lid[v]];
+      uint8_t tets[PHX_MAX_TETS][4];
+      const int nt = phx_split_tets(tets, (const double(*)[3])xyz, ids);
+      patterns[nt]++;
+      double sum = 0;
+      for (int t = 0; t < nt; ++t) sum += fabs(tet_vol((const double(*)[3])xyz, tets[t]));
+      for (int f = 0; f < 6; ++f) {
+        const int nf = face_triangles(tris[c][f], (const uint8_t(*)[4])tets, nt, ids, f);
+        ntris[c][f] = nf;
+        if (nf != 2) ++face_bad;
+      }
+      /* The cells are not planar: compare with the volume that the min-id face
+       * triangulation encloses, by the divergence theorem. Equality means the tets fill
+       * the cell without overlap. */
+      const double want = divergence_volume((const double(*)[3])xyz, ids);
+      if (fabs(sum - want) > 1e-12 * want) ++vol_bad;
+    }
+    /* Shared faces: cell c's +i face against c+1's -i face, and so on. */
+    for (int c = 0; c < 8; ++c) {
+      static const int plus[3] = {3, 4, 1}, minus[3] = {5, 2, 0}, step[3] = {1, 2, 4};
+      for (int a = 0; a < 3; ++a) {
+        if ((c & step[a]) != 0) continue;
+        const int d = c + step[a];
+        int A[12][3], B[12][3];
+        memcpy(A, tris[c][plus[a]], sizeof A);
+        memcpy(B, tris[d][minus[a]], sizeof B);
+        const int na = ntris[c][plus[a]], nb = ntris[d][minus[a]];
+        qsort(A, (size_t)na, sizeof A[0], tri_cmp);
+        qsort(B, (size_t)nb, sizeof B[0], tri_cmp);
+        if (na != nb || memcmp(A, B, (size_t)na * sizeof A[0]) != 0) ++conform_bad;
+      }
+    }
+  }
+  CHECK(face_bad == 0, "%d hex faces not covered by exactly two tet triangles", face_bad);
+  CHECK(conform_bad == 0, "%d shared faces split differently by neighbours", conform_bad);
+  CHECK(vol_bad == 0, "%d cells whose tets overlap or do not fill them", vol_bad);
+  CHECK(patterns[5] > 0 && patterns[6] > 0, "both 5- and 6-tet splits occur");
+
+  /* Planar convex cells: the tets' volumes sum to the cell's volume exactly; each n
+   * pattern (5 tets for n = 0, 6 for n = 1, 2, 3) is reached by choosing ids. */
+  for (int trial = 0; trial < 20000; ++trial) {
+    double xyz[8][3];
+    phx_random_hex(xyz, &rng, PHX_RANDOM_PLANAR);
+    int64_t ids[8];
+    for (int v = 0; v < 8; ++v) ids[v] = (int64_t)(phx_rng_next(&rng) % 100);
+    uint8_t tets[PHX_MAX_TETS][4];
+    const int nt = phx_split_tets(tets, (const double(*)[3])xyz, ids);
+    double sum = 0;
+    for (int t = 0; t < nt; ++t) sum += fabs(tet_vol((const double(*)[3])xyz, tets[t]));
+    const double want = check_volume((const double(*)[3])xyz);
+    CHECK(fabs(sum - want) <= 1e-12 * want, "planar cell: tets %.17g vs cell %.17g", sum, want);
+  }
+  /* The n = 1 and n = 2 patterns explicitly: ids chosen so that 0 is the minimum and the
+   * faces at 6 are cut through 6 exactly as listed. */
+  {
+    /* n = 1: only face 1265 is cut through 6 (id of 1 small); n = 2: also 2376. */
+    const int64_t n1[8] = {0, 1, 10, 11, 12, 13, 14, 15};
+    const int64_t n2[8] = {0, 1, 10, 2, 12, 13, 14, 15};
+    const int64_t n3[8] = {0, 1, 10, 2, 3, 13, 14, 15};
+    const int64_t n0[8] = {0, 20, 1, 21, 22, 2, 23, 3};
+    const int64_t *sets[4] = {n0, n1, n2, n3};
+    for (int s = 0; s < 4; ++s) {
+      uint8_t tets[PHX_MAX_TETS][4];
+      const int nt = phx_split_tets(tets, unit_cube, sets[s]);
+      double sum = 0;
+      for (int t = 0; t < nt; ++t) sum += fabs(tet_vol(unit_cube, tets[t]));
+      CHECK(nt == (s == 0 ? 5 : 6) && fabs(sum - 1) < 1e-15, "pattern n=%d: %d tets, volume %g",
+            s, nt, sum);
+      int bad = 0;
+      for (int f = 0; f < 6; ++f) {
+        int tr[24][3];
+        bad += face_triangles(tr, (const uint8_t(*)[4])tets, nt, sets[s], f) != 2;
+      }
+      CHECK(bad == 0, "pattern n=%d: faces not split in two", s);
+    }
+  }
+  /* Degenerate cells: a wedge (edge 0-4 collapsed) and a pyramid (top face collapsed to a
+   * point) become 3 and 2 tets with no repeated vertex, filling the shape. */
+  {
+    double wedge[8][3];
+    memcpy(wedge, unit_cube, sizeof wedge);
+    memcpy(wedge[4], wedge[0], sizeof wedge[0]);
+    memcpy(wedge[7], wedge[3], sizeof wedge[0]);
+    uint8_t tets[PHX_MAX_TETS][4];
+    int nt = phx_split_tets(tets, (const double(*)[3])wedge, NULL);
+    double sum = 0;
+    for (int t = 0; t < nt; ++t) sum += fabs(tet_vol((const double(*)[3])wedge, tets[t]));
+    CHECK(fabs(sum - 0.5) < 1e-15 && nt <= 4, "wedge: %d tets, volume %g", nt, sum);
+    double pyr[8][3];
+    memcpy(pyr, unit_cube, sizeof pyr);
+    for (int v = 5; v < 8; ++v) memcpy(pyr[v], pyr[4], sizeof pyr[4]);
+    nt = phx_split_tets(tets, (const double(*)[3])pyr, NULL);
+    sum = 0;
+    int repeats = 0;
+    for (int t = 0; t < nt; ++t) {
+      sum += fabs(tet_vol((const double(*)[3])pyr, tets[t]));
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) repeats += tets[t][a] == tets[t][b];
+    }
+    CHECK(fabs(sum - 1.0 / 3) < 1e-15 && repeats == 0, "pyramid: %d tets, volume %g", nt, sum);
+  }
+  /* Projected tets: tiling and exact thickness (a tet is always planar). */
+  int proj_bad = 0;
+  double worst = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    const int par = trial & 1;
+    const double dir[3] = {0.1, 0.2, -1}, at[3] = {0.5, 0.5, 0.5};
+    const phx_view view = view_along(dir, at, par, 4);
+    double q[4][3], xyz[4][3];
+    for (int v = 0; v < 4; ++v)
+      for (int k = 0; k < 3; ++k) xyz[v][k] = phx_rng_uniform(&rng);
+    phx_view_project(&q[0][0], &view, &xyz[0][0], 4, 3);
+    phx_fans f;
+    const int tris = phx_project_tet(&f, (const double(*)[3])q, &view);
+    if (tris != 3 && tris != 4) {
+      ++proj_bad;
+      continue;
+    }
+    double err;
+    if (!check_tiling(&err, &f, (const double(*)[3])q, 4, 4, &rng)) ++proj_bad;
+    /* Thickness at the centre vertex against the tet as a degenerate hex: duplicate into 8
+     * points so that check_chord's planes are the tet's faces. */
+    const int ncent = 1;
+    for (int c = 0; c < ncent; ++c) {
+      const phx_fan_vertex *V = &f.vert[0];
+      /* Half-space intersection of the 4 tet planes at the centre vertex, in w. */
+      double tin = -INFINITY, tout = INFINITY;
+      static const int tf[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+      const int opp[4] = {0, 1, 2, 3};
+      for (int face = 0; face < 4; ++face) {
+        const double *A = q[tf[face][0]], *B = q[tf[face][1]], *C = q[tf[face][2]];
+        const double u[3] = {B[0] - A[0], B[1] - A[1], B[2] - A[2]};
+        const double w[3] = {C[0] - A[0], C[1] - A[1], C[2] - A[2]};
+        double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                       u[0] * w[1] - u[1] * w[0]};
+        const double *O = q[opp[face]];
+        const double s = n[0] * (O[0] - A[0]) + n[1] * (O[1] - A[1]) + n[2] * (O[2] - A[2]);
+        if (s > 0)
+          for (int i = 0; i < 3; ++i) n[i] = -n[i];
+        const double rhs = n[0] * (A[0] - V->x) + n[1] * (A[1] - V->y) + n[2] * A[2];
+        if (n[2] > 0) tout = fmin(tout, rhs / n[2]);
+        if (n[2] < 0) tin = fmax(tin, rhs / n[2]);
+      }
+      const double wf = par ? V->front : 1 / V->back, wb = par ? V->back : 1 / V->front;
+      const double e = fmax(fabs(wf - tin), fabs(wb - tout));
+      worst = fmax(worst, e);
+    }
+  }
+  CHECK(proj_bad == 0, "%d projected tets fail to tile", proj_bad);
+  CHECK(worst < 1e-9, "projected tet thickness error %.3e", worst);
+  printf("tets: 5-tet cells %ld, 6-tet cells %ld; projected tet thickness error %.2e\n",
+         patterns[5], patterns[6], worst);
+}
+
+/* ------------------------------------------------------------- bad input */
+
+static void test_badinput(void) {
+  const double down[3] = {0, 0, -1}, at[3] = {0.5, 0.5, 0.5};
+  const phx_view view = view_along(down, at, 1, 10);
+  double xyz[8][3], p[8][3];
+  memcpy(xyz, unit_cube, sizeof xyz);
+  xyz[3][1] = NAN;
+  project(p, (const double(*)[3])xyz, &view);
+  phx_hex_class c;
+  CHECK(phx_classify_hex(&c, (const double(*)[3])p) == PHX_CASE_DEGENERATE, "NaN vertex");
+  xyz[3][1] = INFINITY;
+  project(p, (const double(*)[3])xyz, &view);
+  CHECK(phx_classify_hex(&c, (const double(*)[3])p) == PHX_CASE_DEGENERATE, "Inf vertex");
+  phx_fans f;
+  CHECK(phx_emit_fans(&f, &c, (const double(*)[3])p, NULL, &view) == PHX_E_INVALID,
+        "no fans for a degenerate cell");
+
+  /* A block with a NaN point: the 8 cells around it are degenerate, counted, the rest
+   * classified; NaN never reaches an output. */
+  double pts[4 * 4 * 4][3];
+  for (int i = 0; i < 64; ++i) {
+    pts[i][0] = i % 4;
+    pts[i][1] = (i / 4) % 4 + 0.01 * (i % 4);
+    pts[i][2] = i / 16 + 0.02 * ((i / 4) % 4);
+  }
+  pts[21][0] = NAN; /* interior point (1,1,1) */
+  const phx_block blk = {&pts[0][0], {4, 4, 4}, 0};
+  const double d2[3] = {0.3, 0.2, -1}, at2[3] = {1.5, 1.5, 1.5};
+  const phx_view v2 = view_along(d2, at2, 1, 10);
+  phx_stats st;
+  memset(&st, 0, sizeof st);
+  const phx_batch_desc desc = {2, 1};
+  CHECK(phx_classify_block(&st, &blk, &v2, &desc) == PHX_OK, "block with NaN");
+  CHECK(phx_stats_total(&st) == 27 && st.count[PHX_CASE_DEGENERATE] == 8 &&
+            st.nonfinite_cells == 8,
+        "NaN cells counted: total %llu degenerate %llu", (unsigned long long)phx_stats_total(&st),
+        (unsigned long long)st.count[PHX_CASE_DEGENERATE]);
+
+  /* Bad dims, empty and 1-thick blocks. */
+  const phx_block bad = {&pts[0][0], {0, 4, 4}, 0};
+  memset(&st, 0, sizeof st);
+  CHECK(phx_classify_block(&st, &bad, &v2, &desc) == PHX_E_INVALID, "zero dims rejected");
+  const phx_block thin = {&pts[0][0], {4, 4, 1}, 0};
+  CHECK(phx_classify_block(&st, &thin, &v2, &desc) == PHX_OK && phx_stats_total(&st) == 0,
+        "1-thick block has no cells");
+
+  /* Perspective: points behind the eye make their cells degenerate, counted. */
+  const double d3[3] = {0, 0, -1}, at3[3] = {1.5, 1.5, 1.5};
+  phx_view v3 = view_along(d3, at3, 0, 1.0); /* eye at z = 2.5, inside the grid */
+  memset(&st, 0, sizeof st);
+  CHECK(phx_classify_block(&st, &blk, &v3, &desc) == PHX_OK, "camera inside the grid");
+  CHECK(st.behind_eye_cells > 0 && phx_stats_total(&st) == 27, "behind-eye cells counted");
+
+  /* Invalid cameras. */
+  phx_camera_desc cd;
+  memset(&cd, 0, sizeof cd);
+  phx_view v4;
+  CHECK(phx_view_init(&v4, &cd) == PHX_E_INVALID, "position == focal point");
+  cd.position[2] = 1;
+  cd.view_up[2] = 1;
+  CHECK(phx_view_init(&v4, &cd) == PHX_E_INVALID, "view up along the view direction");
+  cd.view_up[2] = 0;
+  cd.position[0] = NAN;
+  CHECK(phx_view_init(&v4, &cd) == PHX_E_INVALID, "NaN camera");
+  CHECK(strcmp(phx_status_string(PHX_E_NOMEM), "out of memory") == 0, "status strings");
+}
+
+/* ----------------------------------------------------------------- batch */
+
+static void test_batch(void) {
+  /* A perturbed 30x20x10 grid: the batch counts equal the per-cell loop, for 1 and 3
+   * threads, with and without emission. */
+  enum { NI = 30, NJ = 20, NK = 10 };
+  static double pts[NI * NJ * NK][3];
+  phx_rng rng;
+  phx_rng_seed(&rng, 51);
+  for (int k = 0; k < NK; ++k)
+    for (int j = 0; j < NJ; ++j)
+      for (int i = 0; i < NI; ++i) {
+        double *q = pts[i + NI * (j + NJ * k)];
+        q[0] = i + 0.3 * phx_rng_normal(&rng);
+        q[1] = j + 0.3 * phx_rng_normal(&rng);
+        q[2] = k + 0.3 * phx_rng_normal(&rng);
+      }
+  const phx_block blk = {&pts[0][0], {NI, NJ, NK}, 100};
+  const double dir[3] = {0.3, -0.4, -1}, at[3] = {15, 10, 5};
+  const phx_view view = view_along(dir, at, 1, 100);
+  phx_stats ref;
+  memset(&ref, 0, sizeof ref);
+  for (int k = 0; k < NK - 1; ++k)
+    for (int j = 0; j < NJ - 1; ++j)
+      for (int i = 0; i < NI - 1; ++i) {
+        double xyz[8][3], p[8][3];
+        int64_t ids[8];
+        phx_block_cell(xyz, ids, &blk, i, j, k);
+        CHECK(ids[0] == 100 + i + NI * (j + NJ * k), "global ids");
+        project(p, (const double(*)[3])xyz, &view);
+        phx_hex_class c;
+        phx_classify_hex(&c, (const double(*)[3])p);
+        ref.count[c.kase]++;
+      }
+  for (int threads = 1; threads <= 3; threads += 2)
+    for (int emit = 0; emit <= 1; ++emit) {
+      phx_stats st;
+      memset(&st, 0, sizeof st);
+      const phx_batch_desc desc = {threads, emit};
+      CHECK(phx_classify_block(&st, &blk, &view, &desc) == PHX_OK, "batch");
+      CHECK(memcmp(st.count, ref.count, sizeof st.count) == 0, "batch counts (threads %d)",
+            threads);
+      if (emit) CHECK(st.triangles > 0, "emission counts triangles");
+    }
+}
+
+int main(int argc, char **argv) {
+  const char *only = NULL;
+  for (int i = 1; i < argc; ++i) {
+    if (strcmp(argv[i], "--cells") == 0 && i + 1 < argc) cells_per_mode = atol(argv[++i]);
+    else only = argv[i];
+  }
+  struct {
+    const char *name;
+    void (*fn)(void);
+  } tests[] = {{"predicates", test_predicates}, {"random", test_random},
+               {"cases", test_cases},           {"extremes", test_extremes},
+               {"views", test_views},           {"tets", test_tets},
+               {"badinput", test_badinput},     {"batch", test_batch}};
+  int ran = 0;
+  for (size_t t = 0; t < sizeof tests / sizeof tests[0]; ++t) {
+    if (only && strcmp(only, tests[t].name) != 0) continue;
+    const clock_t c0 = clock();
+    const int f0 = failures;
+    tests[t].fn();
+    printf("[%s] %s in %.1f s\n", failures == f0 ? "pass" : "FAIL", tests[t].name,
+           (double)(clock() - c0) / CLOCKS_PER_SEC);
+    ++ran;
+  }
+  if (!ran) {
+    fprintf(stderr, "unknown section %s\n", only);
+    return 2;
+  }
+  printf("%d checks, %d failed\n", checks, failures);
+  return failures ? 1 : 0;
+}

@@ -1,0 +1,12 @@
+# test_io: phx_vtkio's readers on the real files in shared/data (see its README.md) and on
+# bad inputs written under /tmp. Skips (code 77) when the data directory is missing.
+set(PHX_DATA_DIR ${CMAKE_SOURCE_DIR}/../shared/data CACHE PATH
+  "Directory of the curvilinear-grid test data (shared/data)")
+
+add_executable(test_io test_io.cxx)
+target_compile_options(test_io PRIVATE -Wall -Wextra -Werror)
+target_link_libraries(test_io PRIVATE phx_vtkio)
+set_target_properties(test_io PROPERTIES LINKER_LANGUAGE CXX)
+
+add_test(NAME io_readers COMMAND test_io ${PHX_DATA_DIR})
+set_tests_properties(io_readers PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
