@@ -2,9 +2,9 @@
 # rendering), in the phx_vtkio library defined by vtkio.cmake.
 include(${CMAKE_CURRENT_SOURCE_DIR}/vtkio.cmake)
 
-add_executable(phx phx.c cli.c)
-target_compile_options(phx PRIVATE ${PHX_WARNINGS})
-target_compile_definitions(phx PRIVATE _POSIX_C_SOURCE=200809L)
-target_link_libraries(phx PRIVATE phx phx_vtkio)
-set_target_properties(phx PROPERTIES LINKER_LANGUAGE CXX
+add_executable(phx_cli phx.c cli.c)
+target_compile_options(phx_cli PRIVATE ${PHX_WARNINGS})
+target_compile_definitions(phx_cli PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(phx_cli PRIVATE phx phx_vtkio)
+set_target_properties(phx_cli PROPERTIES OUTPUT_NAME phx LINKER_LANGUAGE CXX
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

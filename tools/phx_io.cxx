@@ -2,6 +2,7 @@
 // The adapter only copies points out of VTK objects; it holds no geometry.
 #include "phx_io.h"
 
+#include <vtkAlgorithm.h>
 #include <vtkCGNSReader.h>
 #include <vtkCallbackCommand.h>
 #include <vtkCommand.h>
@@ -10,6 +11,7 @@
 #include <vtkDataArray.h>
 #include <vtkDataObject.h>
 #include <vtkDataObjectTypes.h>
+#include <vtkDataSet.h>
 #include <vtkDataSetReader.h>
 #include <vtkDoubleArray.h>
 #include <vtkFloatArray.h>
@@ -45,62 +47,50 @@
 #include <zlib.h>
 #endif
 
-namespace
-{
+namespace {
 
 // ------------------------------------------------------------------ messages
 
 // VTK messages arrive as "ERROR: In file.cxx, line N\nvtkClass (0x...): text\n\n", with
 // some readers adding more lines. Keep the text on one line, without the source location
 // and the object prefix.
-std::string OneLine(const char* text)
-{
+std::string OneLine(const char *text) {
   std::string out;
-  const char* p = text ? text : "";
-  while (*p)
-  {
-    const char* e = std::strchr(p, '\n');
+  const char *p = text ? text : "";
+  while (*p) {
+    const char *e = std::strchr(p, '\n');
     std::string line = e ? std::string(p, e) : std::string(p);
     p = e ? e + 1 : p + line.size();
-    for (char& c : line)
-    {
-      if (c == '\r' || c == '\t' || c == '\f' || c == '\v')
-      {
+    for (char &c : line) {
+      if (c == '\r' || c == '\t' || c == '\f' || c == '\v') {
         c = ' ';
       }
     }
     size_t b = line.find_first_not_of(' ');
-    if (b == std::string::npos)
-    {
+    if (b == std::string::npos) {
       continue;
     }
     line.erase(0, b);
     line.erase(line.find_last_not_of(' ') + 1);
-    static const char* const kHeaders[] = { "ERROR: In ", "Warning: In ", "Generic Warning: In ",
-      "Debug: In " };
+    static const char *const kHeaders[] = {"ERROR: In ", "Warning: In ", "Generic Warning: In ",
+                                           "Debug: In "};
     bool header = false;
-    for (const char* h : kHeaders)
-    {
+    for (const char *h : kHeaders) {
       header = header || line.compare(0, std::strlen(h), h) == 0;
     }
-    if (header)
-    {
+    if (header) {
       continue;
     }
     // "vtkSomeClass (0x55d0c1a0): " or "(nullptr): "
     size_t open = line.find(" (0x");
     size_t close = line.find("): ");
     if (open != std::string::npos && close != std::string::npos && open < close &&
-      line.find(' ') == open)
-    {
+        line.find(' ') == open) {
       line.erase(0, close + 3);
-    }
-    else if (line.compare(0, 11, "(nullptr): ") == 0)
-    {
+    } else if (line.compare(0, 11, "(nullptr): ") == 0) {
       line.erase(0, 11);
     }
-    if (!out.empty())
-    {
+    if (!out.empty()) {
       out += ' ';
     }
     out += line;
@@ -110,28 +100,23 @@ std::string OneLine(const char* text)
 
 // Some readers report a failed read only as a warning, e.g. vtkDataReader's "Error reading
 // ascii data. Possible mismatch of datasize with declaration." on a truncated file.
-bool IsErrorLike(const std::string& line)
-{
-  static const char* const kWords[] = { "error", "Error", "ERROR", "premature", "Premature",
-    "corrupt", "truncat", "mismatch", "Mismatch" };
-  for (const char* w : kWords)
-  {
-    if (line.find(w) != std::string::npos)
-    {
+bool IsErrorLike(const std::string &line) {
+  static const char *const kWords[] = {"error",   "Error",   "ERROR",    "premature", "Premature",
+                                       "corrupt", "truncat", "mismatch", "Mismatch"};
+  for (const char *w : kWords) {
+    if (line.find(w) != std::string::npos) {
       return true;
     }
   }
   return false;
 }
 
-struct Messages
-{
+struct Messages {
   std::vector<std::string> reader;   // errors the reader itself raised
   std::vector<std::string> errors;   // errors from any VTK object
   std::vector<std::string> warnings; // warnings from any VTK object
 
-  void Clear()
-  {
+  void Clear() {
     reader.clear();
     errors.clear();
     warnings.clear();
@@ -140,25 +125,19 @@ struct Messages
 
   // The most telling line: the reader's own first error, else the first error that is
   // not the executive's "returned failure for request" echo, else the first warning.
-  std::string First() const
-  {
-    if (!reader.empty())
-    {
+  std::string First() const {
+    if (!reader.empty()) {
       return reader.front();
     }
-    for (const std::string& e : errors)
-    {
-      if (e.find("returned failure for request") == std::string::npos)
-      {
+    for (const std::string &e : errors) {
+      if (e.find("returned failure for request") == std::string::npos) {
         return e;
       }
     }
-    if (!errors.empty())
-    {
+    if (!errors.empty()) {
       return errors.front();
     }
-    if (!warnings.empty())
-    {
+    if (!warnings.empty()) {
       return warnings.front();
     }
     return std::string();
@@ -166,50 +145,43 @@ struct Messages
 };
 
 // An output window that records messages and prints nothing.
-class CaptureWindow : public vtkOutputWindow
-{
+class CaptureWindow : public vtkOutputWindow {
 public:
-  static CaptureWindow* New();
+  static CaptureWindow *New();
   vtkTypeMacro(CaptureWindow, vtkOutputWindow);
 
-  void DisplayText(const char*) override {}
-  void DisplayErrorText(const char* text) override
-  {
-    if (this->Sink)
-    {
+  void DisplayText(const char *) override {}
+  void DisplayErrorText(const char *text) override {
+    if (this->Sink) {
       this->Sink->errors.push_back(OneLine(text));
     }
   }
-  void DisplayWarningText(const char* text) override
-  {
-    if (this->Sink)
-    {
+  void DisplayWarningText(const char *text) override {
+    if (this->Sink) {
       std::string line = OneLine(text);
       (IsErrorLike(line) ? this->Sink->errors : this->Sink->warnings).push_back(line);
     }
   }
-  void DisplayGenericWarningText(const char* text) override { this->DisplayWarningText(text); }
-  void DisplayDebugText(const char*) override {}
+  void DisplayGenericWarningText(const char *text) override { this->DisplayWarningText(text); }
+  void DisplayDebugText(const char *) override {}
 
-  Messages* Sink = nullptr;
+  Messages *Sink = nullptr;
 
 protected:
   CaptureWindow() = default;
   ~CaptureWindow() override = default;
 
 private:
-  CaptureWindow(const CaptureWindow&) = delete;
-  void operator=(const CaptureWindow&) = delete;
+  CaptureWindow(const CaptureWindow &) = delete;
+  void operator=(const CaptureWindow &) = delete;
 };
 vtkStandardNewMacro(CaptureWindow);
 
 // For the duration of a read: VTK's messages go to a CaptureWindow, and vtkLogger (which
 // prints every error to stderr itself, before the output window sees it) is silenced.
-class QuietVTK
-{
+class QuietVTK {
 public:
-  explicit QuietVTK(Messages* sink)
-  {
+  explicit QuietVTK(Messages *sink) {
     this->Previous = vtkOutputWindow::GetInstance();
     vtkNew<CaptureWindow> window;
     window->Sink = sink;
@@ -219,8 +191,7 @@ public:
     this->Verbosity = vtkLogger::GetCurrentVerbosityCutoff();
     vtkLogger::SetStderrVerbosity(vtkLogger::VERBOSITY_OFF);
   }
-  ~QuietVTK()
-  {
+  ~QuietVTK() {
     vtkLogger::SetStderrVerbosity(this->Verbosity);
     vtkOutputWindow::SetInstance(this->Previous);
   }
@@ -228,55 +199,44 @@ public:
 private:
   vtkSmartPointer<vtkOutputWindow> Previous;
   vtkLogger::Verbosity Verbosity;
-  QuietVTK(const QuietVTK&) = delete;
-  void operator=(const QuietVTK&) = delete;
+  QuietVTK(const QuietVTK &) = delete;
+  void operator=(const QuietVTK &) = delete;
 };
 
 // Libraries under the readers (the CGNS library's ADF core, HDF5) print to stderr
 // themselves. For the read, file descriptor 2 goes to a temporary file, whose first line
 // is kept for the message.
-class StderrCapture
-{
+class StderrCapture {
 public:
-  StderrCapture()
-  {
+  StderrCapture() {
     std::fflush(stderr);
     this->File = std::tmpfile();
-    if (!this->File)
-    {
+    if (!this->File) {
       return;
     }
     this->Saved = dup(2);
-    if (this->Saved >= 0 && dup2(fileno(this->File), 2) < 0)
-    {
+    if (this->Saved >= 0 && dup2(fileno(this->File), 2) < 0) {
       close(this->Saved);
       this->Saved = -1;
     }
   }
-  ~StderrCapture()
-  {
-    this->Finish();
-  }
+  ~StderrCapture() { this->Finish(); }
 
   // Restores stderr and returns the first non-empty line written to it meanwhile.
-  std::string Finish()
-  {
+  std::string Finish() {
     std::string first;
-    if (this->Saved >= 0)
-    {
+    if (this->Saved >= 0) {
       std::fflush(stderr);
       dup2(this->Saved, 2);
       close(this->Saved);
       this->Saved = -1;
       std::rewind(this->File);
       char line[1024];
-      while (first.empty() && std::fgets(line, sizeof(line), this->File))
-      {
+      while (first.empty() && std::fgets(line, sizeof(line), this->File)) {
         first = OneLine(line);
       }
     }
-    if (this->File)
-    {
+    if (this->File) {
       std::fclose(this->File);
       this->File = nullptr;
     }
@@ -284,22 +244,18 @@ public:
   }
 
 private:
-  FILE* File = nullptr;
+  FILE *File = nullptr;
   int Saved = -1;
-  StderrCapture(const StderrCapture&) = delete;
-  void operator=(const StderrCapture&) = delete;
+  StderrCapture(const StderrCapture &) = delete;
+  void operator=(const StderrCapture &) = delete;
 };
 
-void OnReaderMessage(vtkObject*, unsigned long event, void* clientData, void* callData)
-{
-  Messages* m = static_cast<Messages*>(clientData);
-  std::string line = OneLine(static_cast<const char*>(callData));
-  if (event == vtkCommand::ErrorEvent || IsErrorLike(line))
-  {
+void OnReaderMessage(vtkObject *, unsigned long event, void *clientData, void *callData) {
+  Messages *m = static_cast<Messages *>(clientData);
+  std::string line = OneLine(static_cast<const char *>(callData));
+  if (event == vtkCommand::ErrorEvent || IsErrorLike(line)) {
     m->reader.push_back(line);
-  }
-  else
-  {
+  } else {
     m->warnings.push_back(line);
   }
 }
@@ -308,8 +264,7 @@ void OnReaderMessage(vtkObject*, unsigned long event, void* clientData, void* ca
 // after a failed information pass matters: vtkMultiBlockPLOT3DReader reports a failed
 // format detection there but would go on to read with half-detected settings.
 // between: optional set-up that needs the information pass (e.g. CGNS base selection).
-bool RunReader(vtkAlgorithm* reader, Messages& m, const std::function<void()>& between)
-{
+bool RunReader(vtkAlgorithm *reader, Messages &m, const std::function<void()> &between) {
   vtkNew<vtkCallbackCommand> cb;
   cb->SetCallback(OnReaderMessage);
   cb->SetClientData(&m);
@@ -317,10 +272,8 @@ bool RunReader(vtkAlgorithm* reader, Messages& m, const std::function<void()>& b
   unsigned long w = reader->AddObserver(vtkCommand::WarningEvent, cb);
   m.Clear();
   reader->UpdateInformation();
-  if (!m.AnyError())
-  {
-    if (between)
-    {
+  if (!m.AnyError()) {
+    if (between) {
       between();
     }
     reader->Update();
@@ -332,21 +285,18 @@ bool RunReader(vtkAlgorithm* reader, Messages& m, const std::function<void()>& b
 
 // ------------------------------------------------------------------- results
 
-struct Storage
-{
+struct Storage {
   std::vector<std::vector<double>> xyz;
   std::vector<phx_block> blocks;
 };
 
-struct Failure
-{
+struct Failure {
   int status = PHX_OK;
   std::string where; // the file to name
   std::string what;
 };
 
-Failure Fail(int status, const std::string& where, const std::string& what)
-{
+Failure Fail(int status, const std::string &where, const std::string &what) {
   Failure f;
   f.status = status;
   f.where = where;
@@ -354,29 +304,22 @@ Failure Fail(int status, const std::string& where, const std::string& what)
   return f;
 }
 
-void ReplaceAll(std::string& s, const std::string& from, const std::string& to)
-{
-  if (from.empty())
-  {
+void ReplaceAll(std::string &s, const std::string &from, const std::string &to) {
+  if (from.empty()) {
     return;
   }
-  for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
-  {
+  for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) {
     s.replace(at, from.size(), to);
   }
 }
 
-void WriteError(char* err, size_t errlen, const std::string& where, const std::string& what)
-{
-  if (!err || errlen == 0)
-  {
+void WriteError(char *err, size_t errlen, const std::string &where, const std::string &what) {
+  if (!err || errlen == 0) {
     return;
   }
   std::string line = where + ": " + what;
-  for (char& c : line)
-  {
-    if (c == '\n' || c == '\r' || c == '\t')
-    {
+  for (char &c : line) {
+    if (c == '\n' || c == '\r' || c == '\t') {
       c = ' ';
     }
   }
@@ -385,57 +328,47 @@ void WriteError(char* err, size_t errlen, const std::string& where, const std::s
 
 // ---------------------------------------------------------------- file checks
 
-std::string Lower(std::string s)
-{
-  for (char& c : s)
-  {
+std::string Lower(std::string s) {
+  for (char &c : s) {
     c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   }
   return s;
 }
 
-bool EndsWith(const std::string& s, const char* suffix)
-{
+bool EndsWith(const std::string &s, const char *suffix) {
   size_t n = std::strlen(suffix);
   return s.size() >= n && s.compare(s.size() - n, n, suffix) == 0;
 }
 
 // The extension of the file name part, lower case, with its dot ("" when none).
-std::string Extension(const std::string& path)
-{
+std::string Extension(const std::string &path) {
   size_t slash = path.find_last_of('/');
   std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
   size_t dot = name.find_last_of('.');
   return dot == std::string::npos || dot == 0 ? std::string() : Lower(name.substr(dot));
 }
 
-bool CheckFile(const std::string& path, Failure& f)
-{
+bool CheckFile(const std::string &path, Failure &f) {
   struct stat st;
-  if (stat(path.c_str(), &st) != 0)
-  {
+  if (stat(path.c_str(), &st) != 0) {
     f = Fail(PHX_E_IO, path, std::strerror(errno));
     return false;
   }
-  if (S_ISDIR(st.st_mode))
-  {
+  if (S_ISDIR(st.st_mode)) {
     f = Fail(PHX_E_IO, path, "is a directory");
     return false;
   }
-  if (!S_ISREG(st.st_mode))
-  {
+  if (!S_ISREG(st.st_mode)) {
     f = Fail(PHX_E_IO, path, "not a regular file");
     return false;
   }
-  FILE* fp = std::fopen(path.c_str(), "rb");
-  if (!fp)
-  {
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
     f = Fail(PHX_E_IO, path, std::strerror(errno));
     return false;
   }
   std::fclose(fp);
-  if (st.st_size == 0)
-  {
+  if (st.st_size == 0) {
     f = Fail(PHX_E_FORMAT, path, "empty file");
     return false;
   }
@@ -444,21 +377,17 @@ bool CheckFile(const std::string& path, Failure& f)
 
 // True when the first 4 KiB are printable ASCII and white space, as in a formatted PLOT3D
 // file; binary PLOT3D starts with small integers, hence zero bytes.
-bool LooksLikeText(const std::string& path)
-{
-  FILE* fp = std::fopen(path.c_str(), "rb");
-  if (!fp)
-  {
+bool LooksLikeText(const std::string &path) {
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
     return false;
   }
   unsigned char buf[4096];
   size_t n = std::fread(buf, 1, sizeof(buf), fp);
   std::fclose(fp);
-  for (size_t i = 0; i < n; ++i)
-  {
+  for (size_t i = 0; i < n; ++i) {
     unsigned char c = buf[i];
-    if (!(c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v' || (c >= 32 && c < 127)))
-    {
+    if (!(c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v' || (c >= 32 && c < 127))) {
       return false;
     }
   }
@@ -466,13 +395,10 @@ bool LooksLikeText(const std::string& path)
 }
 
 // A temporary file that is removed when this goes out of scope.
-struct TempFile
-{
+struct TempFile {
   std::string path;
-  ~TempFile()
-  {
-    if (!path.empty())
-    {
+  ~TempFile() {
+    if (!path.empty()) {
       unlink(path.c_str());
     }
   }
@@ -480,55 +406,47 @@ struct TempFile
 
 // Unpacks a gzip file into a new temporary file whose name ends like the original minus
 // ".gz", so the format can still be chosen by extension.
-bool Gunzip(const std::string& path, TempFile& tmp, Failure& f)
-{
+bool Gunzip(const std::string &path, TempFile &tmp, Failure &f) {
 #ifdef PHX_HAVE_ZLIB
   std::string inner = path.substr(0, path.size() - 3);
   std::string ext = Extension(inner);
-  const char* dir = std::getenv("TMPDIR");
+  const char *dir = std::getenv("TMPDIR");
   std::string templ = std::string(dir && *dir ? dir : "/tmp") + "/phx-XXXXXX" + ext;
   std::vector<char> name(templ.begin(), templ.end());
   name.push_back('\0');
   int fd = mkstemps(name.data(), static_cast<int>(ext.size()));
-  if (fd < 0)
-  {
-    f = Fail(PHX_E_IO, path, std::string("cannot create a temporary file to unpack into: ") +
-        std::strerror(errno));
+  if (fd < 0) {
+    f = Fail(PHX_E_IO, path,
+             std::string("cannot create a temporary file to unpack into: ") + std::strerror(errno));
     return false;
   }
   tmp.path = name.data();
   gzFile gz = gzopen(path.c_str(), "rb");
-  if (!gz)
-  {
+  if (!gz) {
     close(fd);
     f = Fail(PHX_E_IO, path, "cannot open for gzip decompression");
     return false;
   }
   std::vector<char> buf(1 << 16);
-  for (;;)
-  {
+  for (;;) {
     int n = gzread(gz, buf.data(), static_cast<unsigned>(buf.size()));
-    if (n < 0)
-    {
+    if (n < 0) {
       int code = 0;
-      const char* msg = gzerror(gz, &code);
+      const char *msg = gzerror(gz, &code);
       f = Fail(code == Z_ERRNO ? PHX_E_IO : PHX_E_FORMAT, path,
-        std::string("gzip decompression failed: ") + (msg ? msg : "unknown error"));
+               std::string("gzip decompression failed: ") + (msg ? msg : "unknown error"));
       gzclose(gz);
       close(fd);
       return false;
     }
-    if (n == 0)
-    {
+    if (n == 0) {
       break;
     }
-    for (ssize_t done = 0; done < n;)
-    {
+    for (ssize_t done = 0; done < n;) {
       ssize_t w = write(fd, buf.data() + done, static_cast<size_t>(n - done));
-      if (w < 0)
-      {
-        f = Fail(PHX_E_IO, path, std::string("cannot write the unpacked copy: ") +
-            std::strerror(errno));
+      if (w < 0) {
+        f = Fail(PHX_E_IO, path,
+                 std::string("cannot write the unpacked copy: ") + std::strerror(errno));
         gzclose(gz);
         close(fd);
         return false;
@@ -537,13 +455,11 @@ bool Gunzip(const std::string& path, TempFile& tmp, Failure& f)
     }
   }
   int code = Z_OK;
-  const char* msg = gzerror(gz, &code);
-  if (code != Z_OK)
-  {
+  const char *msg = gzerror(gz, &code);
+  if (code != Z_OK) {
     // zlib reports a truncated stream only here, after returning what it could.
     std::string text = msg && *msg ? msg : "unknown error";
-    if (text.compare(0, path.size() + 2, path + ": ") == 0)
-    {
+    if (text.compare(0, path.size() + 2, path + ": ") == 0) {
       text.erase(0, path.size() + 2);
     }
     f = Fail(PHX_E_FORMAT, path, "gzip decompression failed: " + text);
@@ -552,15 +468,13 @@ bool Gunzip(const std::string& path, TempFile& tmp, Failure& f)
     return false;
   }
   gzclose(gz);
-  if (close(fd) != 0)
-  {
-    f = Fail(PHX_E_IO, path, std::string("cannot write the unpacked copy: ") +
-        std::strerror(errno));
+  if (close(fd) != 0) {
+    f = Fail(PHX_E_IO, path,
+             std::string("cannot write the unpacked copy: ") + std::strerror(errno));
     return false;
   }
   struct stat st;
-  if (stat(tmp.path.c_str(), &st) != 0 || st.st_size == 0)
-  {
+  if (stat(tmp.path.c_str(), &st) != 0 || st.st_size == 0) {
     f = Fail(PHX_E_FORMAT, path, "gzip file unpacks to nothing");
     return false;
   }
@@ -575,32 +489,26 @@ bool Gunzip(const std::string& path, TempFile& tmp, Failure& f)
 // ------------------------------------------------------------------- readers
 
 // A read attempt's outcome: the output, or the failure message.
-struct Output
-{
+struct Output {
   vtkSmartPointer<vtkDataObject> data;
   std::string why;
 };
 
-bool HasPoints(vtkDataObject* d)
-{
-  if (!d)
-  {
+bool HasPoints(vtkDataObject *d) {
+  if (!d) {
     return false;
   }
-  if (vtkCompositeDataSet* cd = vtkCompositeDataSet::SafeDownCast(d))
-  {
+  if (vtkCompositeDataSet *cd = vtkCompositeDataSet::SafeDownCast(d)) {
     return cd->GetNumberOfPoints() > 0;
   }
-  vtkDataSet* ds = vtkDataSet::SafeDownCast(d);
+  vtkDataSet *ds = vtkDataSet::SafeDownCast(d);
   return ds && ds->GetNumberOfPoints() > 0;
 }
 
 // Runs a reader; on success out holds its output, else out.why the first message.
-bool Run(vtkAlgorithm* reader, Messages& m, Output& out,
-  const std::function<void()>& between = std::function<void()>())
-{
-  if (!RunReader(reader, m, between))
-  {
+bool Run(vtkAlgorithm *reader, Messages &m, Output &out,
+         const std::function<void()> &between = std::function<void()>()) {
+  if (!RunReader(reader, m, between)) {
     out.why = m.First();
     return false;
   }
@@ -608,38 +516,26 @@ bool Run(vtkAlgorithm* reader, Messages& m, Output& out,
   return true;
 }
 
-enum Plot3DMode
-{
-  P3D_AUTO,
-  P3D_ASCII_MULTI,
-  P3D_ASCII_SINGLE
-};
+enum Plot3DMode { P3D_AUTO, P3D_ASCII_MULTI, P3D_ASCII_SINGLE };
 
-bool ReadPlot3DOnce(const std::string& xyz, const char* q, Plot3DMode mode, Messages& m,
-  Output& out)
-{
+bool ReadPlot3DOnce(const std::string &xyz, const char *q, Plot3DMode mode, Messages &m,
+                    Output &out) {
   vtkNew<vtkMultiBlockPLOT3DReader> r;
   r->SetFileName(xyz.c_str());
-  if (q)
-  {
+  if (q) {
     r->SetQFileName(q);
   }
-  if (mode == P3D_AUTO)
-  {
+  if (mode == P3D_AUTO) {
     r->AutoDetectFormatOn();
-  }
-  else
-  {
+  } else {
     r->AutoDetectFormatOff();
     r->BinaryFileOff();
     r->SetMultiGrid(mode == P3D_ASCII_MULTI ? 1 : 0);
   }
-  if (!Run(r, m, out))
-  {
+  if (!Run(r, m, out)) {
     return false;
   }
-  if (!HasPoints(out.data))
-  {
+  if (!HasPoints(out.data)) {
     out.data = nullptr;
     out.why = m.warnings.empty() ? std::string("no grid points read (not a PLOT3D file?)")
                                  : m.warnings.front();
@@ -651,120 +547,117 @@ bool ReadPlot3DOnce(const std::string& xyz, const char* q, Plot3DMode mode, Mess
 // A guard, not a reader: VTK's formatted (ASCII) PLOT3D mode trusts the dimensions at the
 // top of the file and allocates for them before reading a value, so a text file whose
 // leading integers are not PLOT3D dimensions can exhaust memory and abort. Read those
-// integers as VTK would (multi-grid: the grid count first) and check that the file holds
-// at least the 3 coordinates per point they announce.
-bool AsciiHeaderFits(const std::string& path, bool multi, std::string& why)
-{
-  FILE* fp = std::fopen(path.c_str(), "r");
-  if (!fp)
-  {
+// integers as VTK would (multi-grid: the grid count first) and check that the rest of the
+// file holds exactly 3 (x, y, z) or 4 (and iblank) values per point they announce. This
+// also tells a multi-grid file from a single-grid one.
+// Returns 2 when the file fits, 1 when the header is plausible but the value count is not
+// (the likely layout, damaged), 0 when the header is not one of this layout.
+int AsciiHeaderFits(const std::string &path, bool multi, std::string &why) {
+  FILE *fp = std::fopen(path.c_str(), "r");
+  if (!fp) {
     why = std::strerror(errno);
-    return false;
+    return 0;
   }
   long long grids = 1;
   bool ok = !multi || std::fscanf(fp, "%lld", &grids) == 1;
-  if (!ok || grids < 1 || grids > (1LL << 24))
-  {
+  if (!ok || grids < 1 || grids > (1LL << 24)) {
     std::fclose(fp);
     why = "not a formatted PLOT3D file (no plausible grid count)";
-    return false;
+    return 0;
   }
   long long points = 0;
-  for (long long g = 0; g < grids; ++g)
-  {
+  for (long long g = 0; g < grids; ++g) {
     long long n = 1;
-    for (int a = 0; a < 3; ++a)
-    {
+    for (int a = 0; a < 3; ++a) {
       long long d = 0;
-      if (std::fscanf(fp, "%lld", &d) != 1 || d < 1 || d > (1LL << 24))
-      {
+      if (std::fscanf(fp, "%lld", &d) != 1 || d < 1 || d > (1LL << 24)) {
         std::fclose(fp);
         why = "not a formatted PLOT3D file (no plausible grid dimensions)";
-        return false;
+        return 0;
       }
       n *= d;
-      if (n > (1LL << 40))
-      {
+      if (n > (1LL << 40)) {
         std::fclose(fp);
         why = "not a formatted PLOT3D file (grid dimensions too large)";
-        return false;
+        return 0;
       }
     }
     points += n;
-    if (points > (1LL << 40))
-    {
+    if (points > (1LL << 40)) {
       std::fclose(fp);
       why = "not a formatted PLOT3D file (grid dimensions too large)";
-      return false;
+      return 0;
     }
   }
   long long numbers = 0;
   bool inToken = false;
-  for (int c = std::getc(fp); c != EOF; c = std::getc(fp))
-  {
+  for (int c = std::getc(fp); c != EOF; c = std::getc(fp)) {
     bool space = std::isspace(c) != 0;
     numbers += (!space && !inToken) ? 1 : 0;
     inToken = !space;
   }
   std::fclose(fp);
-  if (numbers < 3 * points)
-  {
-    why = "formatted PLOT3D header announces " + std::to_string(points) +
-      " points but the file holds only " + std::to_string(numbers) + " more values";
-    return false;
+  // x, y, z per point, or x, y, z and iblank.
+  if (numbers != 3 * points && numbers != 4 * points) {
+    why = std::string(multi ? "multi-grid" : "single-grid") +
+          " formatted PLOT3D header announces " + std::to_string(points) +
+          " points, but the file holds " + std::to_string(numbers) +
+          " further values, not 3 or 4 per point (truncated?)";
+    return 1;
   }
-  return true;
+  return 2;
 }
 
 // PLOT3D xyz (+ Q). Auto-detection only understands binary files: on a formatted file it
 // reads garbage without an error. The ASCII settings on a binary file are no better (they
 // fscanf dimensions out of binary data), so the file's look picks one family of settings.
-bool ReadPlot3D(const std::string& xyz, const char* q, const std::string& qShown, Messages& m,
-  Output& out, bool& blameQ)
-{
+bool ReadPlot3D(const std::string &xyz, const char *q, const std::string &qShown, Messages &m,
+                Output &out, bool &blameQ) {
   std::vector<Plot3DMode> modes;
-  if (LooksLikeText(xyz))
-  {
+  if (LooksLikeText(xyz)) {
     modes.push_back(P3D_ASCII_MULTI);
     modes.push_back(P3D_ASCII_SINGLE);
-  }
-  else
-  {
+  } else {
     modes.push_back(P3D_AUTO);
   }
-  std::string first;
-  for (Plot3DMode mode : modes)
-  {
+  // Report the failure of the most plausible layout: a VTK read error (3) over a header
+  // that fits with the wrong value count (1) over a header that does not fit at all (0).
+  std::string best;
+  int bestLevel = -1;
+  for (Plot3DMode mode : modes) {
     Output o;
-    if (mode != P3D_AUTO && !AsciiHeaderFits(xyz, mode == P3D_ASCII_MULTI, o.why))
-    {
-      first = first.empty() ? o.why : first;
+    int level = 3;
+    if (mode != P3D_AUTO && (level = AsciiHeaderFits(xyz, mode == P3D_ASCII_MULTI, o.why)) < 2) {
+      if (level > bestLevel) {
+        best = o.why;
+        bestLevel = level;
+      }
       continue;
     }
-    if (ReadPlot3DOnce(xyz, q, mode, m, o))
-    {
+    level = 3;
+    if (ReadPlot3DOnce(xyz, q, mode, m, o)) {
       out = o;
       return true;
     }
-    if (q)
-    {
+    if (q) {
       // Does the xyz file read without the Q file? Then the Q file is at fault.
       Output alone;
-      if (ReadPlot3DOnce(xyz, nullptr, mode, m, alone))
-      {
+      if (ReadPlot3DOnce(xyz, nullptr, mode, m, alone)) {
         blameQ = true;
         out.why = o.why.empty() ? "cannot read the Q file " + qShown : o.why;
         return false;
       }
     }
-    first = first.empty() ? o.why : first;
+    if (level > bestLevel) {
+      best = o.why;
+      bestLevel = level;
+    }
   }
-  out.why = first;
+  out.why = best;
   return false;
 }
 
-bool ReadPlot3DMeta(const std::string& path, Messages& m, Output& out)
-{
+bool ReadPlot3DMeta(const std::string &path, Messages &m, Output &out) {
   vtkNew<vtkPlot3DMetaReader> r;
   r->SetFileName(path.c_str());
   return Run(r, m, out);
@@ -773,23 +666,19 @@ bool ReadPlot3DMeta(const std::string& path, Messages& m, Output& out)
 // CGNS files are ADF ("ADF Database Version" after a 4-byte tag) or HDF5 (its signature
 // at 0, 512, 1024, ...). Other files must not reach the CGNS library: after a failed read
 // its ADF core can abort() on the next unrecognised file.
-bool HasCGNSSignature(const std::string& path)
-{
-  FILE* fp = std::fopen(path.c_str(), "rb");
-  if (!fp)
-  {
+bool HasCGNSSignature(const std::string &path) {
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
     return false;
   }
   static const char kADF[] = "ADF Database Version";
-  static const unsigned char kHDF5[8] = { 0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n' };
-  char head[32] = { 0 };
+  static const unsigned char kHDF5[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  char head[32] = {0};
   bool found = std::fread(head, 1, sizeof(head), fp) >= 4 + sizeof(kADF) - 1 &&
-    std::memcmp(head + 4, kADF, sizeof(kADF) - 1) == 0;
-  for (long at = 0; !found && at < (1L << 30); at = at ? 2 * at : 512)
-  {
+               std::memcmp(head + 4, kADF, sizeof(kADF) - 1) == 0;
+  for (long at = 0; !found && at < (1L << 30); at = at ? 2 * at : 512) {
     unsigned char sig[8];
-    if (std::fseek(fp, at, SEEK_SET) != 0 || std::fread(sig, 1, 8, fp) != 8)
-    {
+    if (std::fseek(fp, at, SEEK_SET) != 0 || std::fread(sig, 1, 8, fp) != 8) {
       break;
     }
     found = std::memcmp(sig, kHDF5, 8) == 0;
@@ -798,22 +687,19 @@ bool HasCGNSSignature(const std::string& path)
   return found;
 }
 
-bool ReadCGNS(const std::string& path, Messages& m, Output& out)
-{
+bool ReadCGNS(const std::string &path, Messages &m, Output &out) {
   vtkNew<vtkCGNSReader> r;
   m.Clear();
-  if (!HasCGNSSignature(path))
-  {
+  if (!HasCGNSSignature(path)) {
     out.why = "not a CGNS file (neither ADF nor HDF5)";
     return false;
   }
-  if (!r->CanReadFile(path.c_str()))
-  {
+  if (!r->CanReadFile(path.c_str())) {
     out.why = m.First().empty() ? std::string("not a CGNS file") : m.First();
     return false;
   }
   r->SetFileName(path.c_str());
-  vtkCGNSReader* cgns = r;
+  vtkCGNSReader *cgns = r;
   std::function<void()> select = [cgns]() {
     cgns->EnableAllBases();
     cgns->EnableAllFamilies();
@@ -824,12 +710,10 @@ bool ReadCGNS(const std::string& path, Messages& m, Output& out)
   return Run(r, m, out, select);
 }
 
-bool ReadXML(const std::string& path, Messages& m, Output& out)
-{
+bool ReadXML(const std::string &path, Messages &m, Output &out) {
   vtkNew<vtkXMLStructuredGridReader> r;
   m.Clear();
-  if (!r->CanReadFile(path.c_str()))
-  {
+  if (!r->CanReadFile(path.c_str())) {
     out.why = m.First().empty() ? std::string("not a VTK XML StructuredGrid file") : m.First();
     return false;
   }
@@ -837,22 +721,19 @@ bool ReadXML(const std::string& path, Messages& m, Output& out)
   return Run(r, m, out);
 }
 
-bool ReadLegacy(const std::string& path, Messages& m, Output& out)
-{
+bool ReadLegacy(const std::string &path, Messages &m, Output &out) {
   vtkNew<vtkDataSetReader> r;
   r->SetFileName(path.c_str());
   m.Clear();
   int type = r->ReadOutputType();
-  if (type < 0 || m.AnyError())
-  {
+  if (type < 0 || m.AnyError()) {
     out.why = m.First().empty() ? std::string("not a legacy VTK file") : m.First();
     return false;
   }
-  if (type != VTK_STRUCTURED_GRID)
-  {
-    const char* name = vtkDataObjectTypes::GetClassNameFromTypeId(type);
+  if (type != VTK_STRUCTURED_GRID) {
+    const char *name = vtkDataObjectTypes::GetClassNameFromTypeId(type);
     out.why = std::string("legacy VTK dataset is ") + (name ? name : "of an unknown type") +
-      ", not a STRUCTURED_GRID";
+              ", not a STRUCTURED_GRID";
     return false;
   }
   return Run(r, m, out);
@@ -860,97 +741,75 @@ bool ReadLegacy(const std::string& path, Messages& m, Output& out)
 
 // ------------------------------------------------------------------ conversion
 
-struct Leaves
-{
-  std::vector<vtkStructuredGrid*> grids;
+struct Leaves {
+  std::vector<vtkStructuredGrid *> grids;
   size_t other = 0; // leaves with points that are not structured grids
 };
 
-void CollectLeaves(vtkDataObject* d, Leaves& leaves)
-{
-  if (!d)
-  {
+void CollectLeaves(vtkDataObject *d, Leaves &leaves) {
+  if (!d) {
     return;
   }
-  if (vtkCompositeDataSet* cd = vtkCompositeDataSet::SafeDownCast(d))
-  {
+  if (vtkCompositeDataSet *cd = vtkCompositeDataSet::SafeDownCast(d)) {
     vtkSmartPointer<vtkCompositeDataIterator> it;
     it.TakeReference(cd->NewIterator());
     it->SkipEmptyNodesOn();
-    for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem())
-    {
+    for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem()) {
       CollectLeaves(it->GetCurrentDataObject(), leaves);
     }
     return;
   }
-  if (vtkStructuredGrid* sg = vtkStructuredGrid::SafeDownCast(d))
-  {
+  if (vtkStructuredGrid *sg = vtkStructuredGrid::SafeDownCast(d)) {
     leaves.grids.push_back(sg);
-  }
-  else if (vtkDataSet* ds = vtkDataSet::SafeDownCast(d))
-  {
+  } else if (vtkDataSet *ds = vtkDataSet::SafeDownCast(d)) {
     leaves.other += ds->GetNumberOfPoints() > 0 ? 1 : 0;
   }
 }
 
-template <typename T>
-void CopyPoints(double* dst, const T* src, vtkIdType n)
-{
-  for (vtkIdType i = 0; i < 3 * n; ++i)
-  {
+template <typename T> void CopyPoints(double *dst, const T *src, vtkIdType n) {
+  for (vtkIdType i = 0; i < 3 * n; ++i) {
     dst[i] = static_cast<double>(src[i]);
   }
 }
 
 // Fills storage and grid from the structured-grid leaves. Returns PHX_OK or a status with
 // the problem in why.
-int Convert(vtkDataObject* data, Storage& s, phx_grid& g, std::string& why)
-{
+int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
   Leaves leaves;
   CollectLeaves(data, leaves);
   int64_t offset = 0, cells = 0;
   size_t skipped = 0, index = 0;
-  for (vtkStructuredGrid* sg : leaves.grids)
-  {
+  for (vtkStructuredGrid *sg : leaves.grids) {
     ++index;
     int d[3];
     sg->GetDimensions(d);
-    vtkPoints* pts = sg->GetPoints();
+    vtkPoints *pts = sg->GetPoints();
     vtkIdType n = pts ? pts->GetNumberOfPoints() : 0;
-    if (n == 0)
-    {
+    if (n == 0) {
       continue;
     }
-    if (d[0] < 2 || d[1] < 2 || d[2] < 2)
-    {
+    if (d[0] < 2 || d[1] < 2 || d[2] < 2) {
       ++skipped;
       continue;
     }
     int64_t expect = static_cast<int64_t>(d[0]) * d[1] * d[2];
-    if (expect != static_cast<int64_t>(n))
-    {
+    if (expect != static_cast<int64_t>(n)) {
       why = "block " + std::to_string(index) + " has " + std::to_string(n) +
-        " points for dimensions " + std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" +
-        std::to_string(d[2]);
+            " points for dimensions " + std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" +
+            std::to_string(d[2]);
       return PHX_E_FORMAT;
     }
     s.xyz.emplace_back(static_cast<size_t>(3 * n));
-    double* dst = s.xyz.back().data();
-    vtkDataArray* arr = pts->GetData();
-    vtkFloatArray* fa = vtkFloatArray::SafeDownCast(arr);
-    vtkDoubleArray* da = vtkDoubleArray::SafeDownCast(arr);
-    if (fa && fa->GetNumberOfComponents() == 3)
-    {
+    double *dst = s.xyz.back().data();
+    vtkDataArray *arr = pts->GetData();
+    vtkFloatArray *fa = vtkFloatArray::SafeDownCast(arr);
+    vtkDoubleArray *da = vtkDoubleArray::SafeDownCast(arr);
+    if (fa && fa->GetNumberOfComponents() == 3) {
       CopyPoints(dst, fa->GetPointer(0), n);
-    }
-    else if (da && da->GetNumberOfComponents() == 3)
-    {
+    } else if (da && da->GetNumberOfComponents() == 3) {
       CopyPoints(dst, da->GetPointer(0), n);
-    }
-    else
-    {
-      for (vtkIdType i = 0; i < n; ++i)
-      {
+    } else {
+      for (vtkIdType i = 0; i < n; ++i) {
         pts->GetPoint(i, dst + 3 * i);
       }
     }
@@ -964,20 +823,14 @@ int Convert(vtkDataObject* data, Storage& s, phx_grid& g, std::string& why)
     offset += expect;
     cells += static_cast<int64_t>(d[0] - 1) * (d[1] - 1) * (d[2] - 1);
   }
-  if (s.blocks.empty())
-  {
-    if (skipped > 0)
-    {
+  if (s.blocks.empty()) {
+    if (skipped > 0) {
       why = "no 3D structured blocks (2D grid?): " + std::to_string(skipped) +
-        " block(s) one point thick along some axis";
-    }
-    else if (leaves.other > 0)
-    {
+            " block(s) one point thick along some axis";
+    } else if (leaves.other > 0) {
       why = "no structured-grid blocks (the file holds " + std::to_string(leaves.other) +
-        " dataset(s) of other types)";
-    }
-    else
-    {
+            " dataset(s) of other types)";
+    } else {
       why = "no grid points (empty dataset)";
     }
     return PHX_E_FORMAT;
@@ -992,46 +845,33 @@ int Convert(vtkDataObject* data, Storage& s, phx_grid& g, std::string& why)
 
 // -------------------------------------------------------------------- driver
 
-int Read(phx_grid* grid, const char* path_c, const char* q_c, Failure& f)
-{
+int Read(phx_grid *grid, const char *path_c, const char *q_c, Failure &f) {
   const std::string path = path_c;
-  if (!CheckFile(path, f))
-  {
+  const bool gz = EndsWith(Lower(path), ".gz");
+  const std::string ext = Extension(gz ? path.substr(0, path.size() - 3) : path);
+  const bool plot3d = ext != ".vts" && ext != ".vtk" && ext != ".cgns" && ext != ".p3d";
+  if (q_c && !plot3d) {
+    f = Fail(PHX_E_INVALID, path, "a Q file only goes with a PLOT3D xyz file");
     return f.status;
   }
-  if (q_c && !CheckFile(q_c, f))
-  {
+  if (!CheckFile(path, f) || (q_c && !CheckFile(q_c, f))) {
     return f.status;
   }
 
   // Unpack .gz files; the format is then chosen from the name without ".gz".
   TempFile tmpMain, tmpQ;
   std::string readPath = path, readQ = q_c ? q_c : "";
-  if (EndsWith(Lower(path), ".gz"))
-  {
-    if (!Gunzip(path, tmpMain, f))
-    {
+  if (gz) {
+    if (!Gunzip(path, tmpMain, f)) {
       return f.status;
     }
     readPath = tmpMain.path;
   }
-  if (q_c && EndsWith(Lower(readQ), ".gz"))
-  {
-    if (!Gunzip(q_c, tmpQ, f))
-    {
+  if (q_c && EndsWith(Lower(readQ), ".gz")) {
+    if (!Gunzip(q_c, tmpQ, f)) {
       return f.status;
     }
     readQ = tmpQ.path;
-  }
-
-  const std::string ext = Extension(EndsWith(Lower(path), ".gz") ? path.substr(0, path.size() - 3)
-                                                                  : path);
-  const bool plot3d =
-    ext != ".vts" && ext != ".vtk" && ext != ".cgns" && ext != ".p3d";
-  if (q_c && !plot3d)
-  {
-    f = Fail(PHX_E_INVALID, path, "a Q file only goes with a PLOT3D xyz file");
-    return f.status;
   }
 
   Messages m;
@@ -1041,42 +881,28 @@ int Read(phx_grid* grid, const char* path_c, const char* q_c, Failure& f)
   {
     StderrCapture capture;
     QuietVTK quiet(&m);
-    if (ext == ".vts")
-    {
+    if (ext == ".vts") {
       ok = ReadXML(readPath, m, out);
-    }
-    else if (ext == ".vtk")
-    {
+    } else if (ext == ".vtk") {
       ok = ReadLegacy(readPath, m, out);
-    }
-    else if (ext == ".cgns")
-    {
+    } else if (ext == ".cgns") {
       ok = ReadCGNS(readPath, m, out);
-    }
-    else if (ext == ".p3d")
-    {
+    } else if (ext == ".p3d") {
       ok = ReadPlot3DMeta(readPath, m, out);
-    }
-    else
-    {
+    } else {
       ok = ReadPlot3D(readPath, q_c ? readQ.c_str() : nullptr, q_c ? q_c : "", m, out, blameQ);
     }
     printed = capture.Finish();
   }
-  if (!ok)
-  {
+  if (!ok) {
     std::string why = out.why;
-    if (why.empty())
-    {
+    if (why.empty()) {
       why = printed;
-    }
-    else if (!printed.empty() && why.find(printed) == std::string::npos)
-    {
+    } else if (!printed.empty() && why.find(printed) == std::string::npos) {
       why += " (" + printed + ")";
     }
     ReplaceAll(why, tmpMain.path, path);
-    if (q_c)
-    {
+    if (q_c) {
       ReplaceAll(why, tmpQ.path, q_c);
     }
     f = Fail(PHX_E_FORMAT, blameQ ? std::string(q_c) : path, why);
@@ -1088,8 +914,7 @@ int Read(phx_grid* grid, const char* path_c, const char* q_c, Failure& f)
   std::memset(&g, 0, sizeof(g));
   std::string why;
   int status = Convert(out.data, *s, g, why);
-  if (status != PHX_OK)
-  {
+  if (status != PHX_OK) {
     f = Fail(status, path, why);
     return status;
   }
@@ -1100,19 +925,15 @@ int Read(phx_grid* grid, const char* path_c, const char* q_c, Failure& f)
 
 } // namespace
 
-extern "C" int phx_grid_read(phx_grid* grid, const char* path, const char* q_path, char* err,
-  size_t errlen)
-{
-  if (err && errlen > 0)
-  {
+extern "C" int phx_grid_read(phx_grid *grid, const char *path, const char *q_path, char *err,
+                             size_t errlen) {
+  if (err && errlen > 0) {
     err[0] = '\0';
   }
-  if (!grid || !path || !*path)
-  {
+  if (!grid || !path || !*path) {
     WriteError(err, errlen, path && *path ? path : "(no path)",
-      grid ? "no file name given" : "no grid to read into");
-    if (grid)
-    {
+               grid ? "no file name given" : "no grid to read into");
+    if (grid) {
       std::memset(grid, 0, sizeof(*grid));
     }
     return PHX_E_INVALID;
@@ -1120,76 +941,58 @@ extern "C" int phx_grid_read(phx_grid* grid, const char* path, const char* q_pat
   std::memset(grid, 0, sizeof(*grid));
   Failure f;
   int status;
-  try
-  {
+  try {
     status = Read(grid, path, q_path, f);
-  }
-  catch (const std::bad_alloc&)
-  {
+  } catch (const std::bad_alloc &) {
     f = Fail(PHX_E_NOMEM, path, "out of memory");
     status = PHX_E_NOMEM;
-  }
-  catch (const std::exception& e)
-  {
+  } catch (const std::exception &e) {
     f = Fail(PHX_E_FORMAT, path, e.what());
     status = PHX_E_FORMAT;
-  }
-  catch (...)
-  {
+  } catch (...) {
     f = Fail(PHX_E_FORMAT, path, "unexpected exception while reading");
     status = PHX_E_FORMAT;
   }
-  if (status != PHX_OK)
-  {
+  if (status != PHX_OK) {
     std::memset(grid, 0, sizeof(*grid));
     WriteError(err, errlen, f.where, f.what);
   }
   return status;
 }
 
-extern "C" void phx_grid_free(phx_grid* grid)
-{
-  if (!grid)
-  {
+extern "C" void phx_grid_free(phx_grid *grid) {
+  if (!grid) {
     return;
   }
-  delete static_cast<Storage*>(grid->internal_);
+  delete static_cast<Storage *>(grid->internal_);
   std::memset(grid, 0, sizeof(*grid));
 }
 
-extern "C" int phx_grid_bounds(const phx_grid* grid, double bounds[6])
-{
-  if (!grid || !bounds)
-  {
+extern "C" int phx_grid_bounds(const phx_grid *grid, double bounds[6]) {
+  if (!grid || !bounds) {
     return PHX_E_INVALID;
   }
-  double b[6] = { HUGE_VAL, -HUGE_VAL, HUGE_VAL, -HUGE_VAL, HUGE_VAL, -HUGE_VAL };
+  double b[6] = {HUGE_VAL, -HUGE_VAL, HUGE_VAL, -HUGE_VAL, HUGE_VAL, -HUGE_VAL};
   bool any = false;
-  for (size_t k = 0; k < grid->nblocks; ++k)
-  {
-    const phx_block& blk = grid->blocks[k];
-    if (!blk.xyz)
-    {
+  for (size_t k = 0; k < grid->nblocks; ++k) {
+    const phx_block &blk = grid->blocks[k];
+    if (!blk.xyz) {
       continue;
     }
     const int64_t n = blk.dims[0] * blk.dims[1] * blk.dims[2];
-    for (int64_t i = 0; i < n; ++i)
-    {
-      const double* p = blk.xyz + 3 * i;
-      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
-      {
+    for (int64_t i = 0; i < n; ++i) {
+      const double *p = blk.xyz + 3 * i;
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
         continue;
       }
       any = true;
-      for (int a = 0; a < 3; ++a)
-      {
+      for (int a = 0; a < 3; ++a) {
         b[2 * a] = p[a] < b[2 * a] ? p[a] : b[2 * a];
         b[2 * a + 1] = p[a] > b[2 * a + 1] ? p[a] : b[2 * a + 1];
       }
     }
   }
-  if (!any)
-  {
+  if (!any) {
     return PHX_E_INVALID;
   }
   std::memcpy(bounds, b, sizeof(b));

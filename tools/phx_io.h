@@ -39,24 +39,26 @@ typedef struct phx_grid {
  *  - .cgns: CGNS (ADF or HDF5), all bases, families and structured zones;
  *  - .p3d: PLOT3D JSON meta file (vtkPlot3DMetaReader);
  *  - .gz: gunzipped to a temporary file first, then read by the name without .gz;
- *  - anything else: a PLOT3D xyz file. Binary layouts are auto-detected; formatted
- *    (ASCII) files are read as multi-grid, then as single-grid.
+ *  - anything else: a PLOT3D xyz file. Binary layouts are auto-detected; a file that
+ *    looks like text is read as formatted (ASCII) PLOT3D, multi-grid or single-grid,
+ *    whichever layout its leading integers and value count fit.
  * q_path: an optional PLOT3D solution (Q) file for a PLOT3D xyz path, or NULL. It is
- * checked by reading it; its values are not kept. Any other format with a q_path gives
- * PHX_E_INVALID.
+ * checked by reading it (its values are not kept); when it is at fault, the message
+ * names q_path. Any other format with a q_path gives PHX_E_INVALID.
  * Points are converted to double; NaN and Inf pass through unchanged.
  * Returns PHX_OK, or a negative phx_status: PHX_E_IO (missing or unreadable file),
  * PHX_E_FORMAT (empty, truncated, malformed or unsupported content, no 3D structured
- * block), PHX_E_NOMEM, PHX_E_INVALID (NULL grid or path). On failure grid is left
- * zeroed and err gets one line "PATH: problem" (VTK's own messages are captured and
- * never printed).
+ * block), PHX_E_NOMEM, PHX_E_INVALID (NULL grid or path, misplaced q_path). On failure
+ * grid is left zeroed and err gets one line "PATH: problem" (VTK's own messages are
+ * captured and never printed).
  * Preconditions: grid is zeroed or was freed with phx_grid_free (its contents are
  * overwritten, not freed). err holds errlen bytes and is always NUL-terminated when
- * errlen > 0; err may be NULL when errlen is 0. Not thread-safe: VTK's global output
- * window and stderr log level are swapped for the duration of the call.
+ * errlen > 0; err may be NULL when errlen is 0. Not thread-safe: for the duration of the
+ * call VTK's global output window and stderr log level are swapped, and file descriptor 2
+ * goes to a temporary file (the CGNS and HDF5 libraries print there themselves), so other
+ * threads' stderr output is lost meanwhile.
  */
-int phx_grid_read(phx_grid *grid, const char *path, const char *q_path, char *err,
-                  size_t errlen);
+int phx_grid_read(phx_grid *grid, const char *path, const char *q_path, char *err, size_t errlen);
 
 /* Frees what phx_grid_read allocated and zeroes grid. Safe on a zeroed grid and NULL. */
 void phx_grid_free(phx_grid *grid);

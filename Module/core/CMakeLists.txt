@@ -16,5 +16,5 @@ find_package(Threads REQUIRED)
 find_library(PHX_LIBM m)
 target_link_libraries(phx PUBLIC Threads::Threads $<$<BOOL:${PHX_LIBM}>:${PHX_LIBM}>)
 set_target_properties(phx PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# two_sum in the exact predicates needs every operation rounded once.
-set_source_files_properties(predicates.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# two_sum in the exact predicates and the sign filter need every operation rounded once.
+set_source_files_properties(predicates.c classify.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

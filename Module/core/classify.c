@@ -30,9 +30,15 @@ static int8_t rot1[6][8];
  * the vertex that becomes 7 (count 2; both orders are tried). */
 static int8_t rot2[6][8][8];
 static int8_t rot4[6];
+/* Face f's k-th edge (F[k] -> F[k+1]) as an edge index, and whether it runs backwards. */
+static uint8_t face_edge[6][4];
+static uint8_t face_rev[6][4]; /* 1 when the face runs the edge backwards */
 static pthread_once_t tables_once = PTHREAD_ONCE_INIT;
 
+static void pick_filter(void);
+
 static void build_tables(void) {
+  pick_filter();
   /* Vertex v of the unit cube sits at bits (x, y, z) below. */
   static const int cube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
                                  {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
@@ -64,6 +70,12 @@ static void build_tables(void) {
     edge_id[phx_hex_edges[e][0]][phx_hex_edges[e][1]] = (int8_t)(e + 1);
     edge_id[phx_hex_edges[e][1]][phx_hex_edges[e][0]] = (int8_t)(-(e + 1));
   }
+  for (int f = 0; f < 6; ++f)
+    for (int k = 0; k < 4; ++k) {
+      const int id = edge_id[phx_hex_faces[f][k]][phx_hex_faces[f][(k + 1) & 3]];
+      face_edge[f][k] = (uint8_t)((id > 0 ? id : -id) - 1);
+      face_rev[f][k] = id < 0;
+    }
   memset(rot1, -1, sizeof rot1);
   memset(rot2, -1, sizeof rot2);
   memset(rot4, -1, sizeof rot4);
@@ -89,39 +101,125 @@ const uint8_t (*phx_cube_rotations(void))[8] {
   return (const uint8_t(*)[8])rotations;
 }
 
-/* ----------------------------------------------------- memoised signs */
+/* ------------------------------------------------------------- sign masks */
 
-/* Signs of orient(edge a->b, vertex v) for the twelve edges, filled on demand. */
+/*
+ * The sign of orient(edge a->b, v) for all 12 edges and the 6 vertices off each edge, as
+ * two bit masks per edge (bit v of pos / neg). These 72 signs are every decision the
+ * classification makes: face convexity, containment and crossings. The filtered
+ * determinants are computed in one pass the compiler can vectorise; the few it cannot
+ * certify go to the exact symbolic predicate.
+ */
 typedef struct signs {
-  const double (*p)[3];
-  int8_t s[12][8]; /* 2 = not yet computed */
+  uint8_t side[2][12]; /* side[0] = pos, side[1] = neg */
 } signs;
 
-static void signs_init(signs *S, const double p[8][3]) {
-  S->p = p;
-  memset(S->s, 2, sizeof S->s);
+/*
+ * The filter for all 12 x 8 (edge, vertex) determinants at once: bit v of gt[e] is set when
+ * orient(edge e, v) certainly exceeds its error bound, of lt[e] when it is certainly below
+ * minus it. Same arithmetic in every variant (no FMA), so the bound holds in each; the
+ * variants differ only in vector width.
+ */
+static void filter_scalar(unsigned gt[12], unsigned lt[12], const double X[8], const double Y[8]) {
+  for (int e = 0; e < 12; ++e) {
+    const int a = phx_hex_edges[e][0], b = phx_hex_edges[e][1];
+    const double ax = X[a], ay = Y[a], dx = X[b] - ax, dy = Y[b] - ay;
+    unsigned g = 0, l = 0;
+    for (int v = 0; v < 8; ++v) {
+      /* orient(a, b, v) = (b - a) x (v - a): the rounding structure of Shewchuk's. */
+      const double lf = dx * (Y[v] - ay), rt = dy * (X[v] - ax);
+      const double det = lf - rt, bound = 3.4e-16 * (fabs(lf) + fabs(rt));
+      g |= (unsigned)(det > bound) << v;
+      l |= (unsigned)(det < -bound) << v;
+    }
+    gt[e] = g;
+    lt[e] = l;
+  }
 }
 
-/* orient(a, b, v) where a-b is an edge of the hexahedron. */
-static int edge_sign(signs *S, int a, int b, int v) {
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+
+__attribute__((target("avx2"))) static void filter_avx2(unsigned gt[12], unsigned lt[12],
+                                                        const double X[8], const double Y[8]) {
+  const __m256d x0 = _mm256_loadu_pd(X), x1 = _mm256_loadu_pd(X + 4);
+  const __m256d y0 = _mm256_loadu_pd(Y), y1 = _mm256_loadu_pd(Y + 4);
+  const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  const __m256d k = _mm256_set1_pd(3.4e-16);
+  for (int e = 0; e < 12; ++e) {
+    const int a = phx_hex_edges[e][0], b = phx_hex_edges[e][1];
+    const __m256d ax = _mm256_set1_pd(X[a]), ay = _mm256_set1_pd(Y[a]);
+    const __m256d dx = _mm256_set1_pd(X[b] - X[a]), dy = _mm256_set1_pd(Y[b] - Y[a]);
+    const __m256d l0 = _mm256_mul_pd(dx, _mm256_sub_pd(y0, ay));
+    const __m256d r0 = _mm256_mul_pd(dy, _mm256_sub_pd(x0, ax));
+    const __m256d l1 = _mm256_mul_pd(dx, _mm256_sub_pd(y1, ay));
+    const __m256d r1 = _mm256_mul_pd(dy, _mm256_sub_pd(x1, ax));
+    const __m256d d0 = _mm256_sub_pd(l0, r0), d1 = _mm256_sub_pd(l1, r1);
+    const __m256d b0 = _mm256_mul_pd(
+        k, _mm256_add_pd(_mm256_and_pd(l0, absmask), _mm256_and_pd(r0, absmask)));
+    const __m256d b1 = _mm256_mul_pd(
+        k, _mm256_add_pd(_mm256_and_pd(l1, absmask), _mm256_and_pd(r1, absmask)));
+    const __m256d nb0 = _mm256_sub_pd(_mm256_setzero_pd(), b0);
+    const __m256d nb1 = _mm256_sub_pd(_mm256_setzero_pd(), b1);
+    gt[e] = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d0, b0, _CMP_GT_OQ)) |
+            (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d1, b1, _CMP_GT_OQ)) << 4;
+    lt[e] = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d0, nb0, _CMP_LT_OQ)) |
+            (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d1, nb1, _CMP_LT_OQ)) << 4;
+  }
+}
+
+typedef void (*filter_fn)(unsigned *, unsigned *, const double *, const double *);
+static filter_fn filter_impl = filter_scalar;
+
+static void pick_filter(void) {
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2")) filter_impl = filter_avx2;
+}
+#else
+static void pick_filter(void) {}
+#define filter_impl filter_scalar
+#endif
+
+static void signs_init(signs *S, const double p[8][3]) {
+  double X[8], Y[8];
+  for (int v = 0; v < 8; ++v) {
+    X[v] = p[v][0];
+    Y[v] = p[v][1];
+  }
+  unsigned gt[12], lt[12];
+  filter_impl(gt, lt, X, Y);
+  for (int e = 0; e < 12; ++e) {
+    const int a = phx_hex_edges[e][0], b = phx_hex_edges[e][1];
+    const unsigned ends = (1u << a) | (1u << b);
+    unsigned pos = gt[e] & ~ends, neg = lt[e] & ~ends;
+    /* The filter leaves near-ties undecided: the exact symbolic predicate decides them. */
+    for (unsigned open = 0xffu & ~(pos | neg | ends); open; open &= open - 1) {
+      const int v = __builtin_ctz(open);
+      const int s = phx_orient_sos_slow(p[a], p[b], p[v]);
+      pos |= (unsigned)(s > 0) << v;
+      neg |= (unsigned)(s < 0) << v;
+    }
+    S->side[0][e] = (uint8_t)pos;
+    S->side[1][e] = (uint8_t)neg;
+  }
+}
+
+/* orient(a, b, v) where a-b is an edge of the hexahedron and v is not on it. */
+static inline int edge_sign(const signs *S, int a, int b, int v) {
   const int id = edge_id[a][b];
   const int e = (id > 0 ? id : -id) - 1;
-  int s = S->s[e][v];
-  if (s == 2) {
-    s = phx_sos_sign(S->p[phx_hex_edges[e][0]], S->p[phx_hex_edges[e][1]], S->p[v]);
-    S->s[e][v] = (int8_t)s;
-  }
+  const int s = ((S->side[0][e] >> v) & 1) - ((S->side[1][e] >> v) & 1);
   return id > 0 ? s : -s;
 }
 
 /* Whether edges ab and cd (edges of the cell, in cell numbering) cross properly. */
-static int crosses(signs *S, int a, int b, int c, int d) {
+static int crosses(const signs *S, int a, int b, int c, int d) {
   return edge_sign(S, a, b, c) * edge_sign(S, a, b, d) < 0 &&
          edge_sign(S, c, d, a) * edge_sign(S, c, d, b) < 0;
 }
 
 /* Crossing test in the table's labels, through the permutation R. */
-static int crosses_l(signs *S, const uint8_t R[8], int a, int b, int c, int d) {
+static int crosses_l(const signs *S, const uint8_t R[8], int a, int b, int c, int d) {
   return crosses(S, R[a], R[b], R[c], R[d]);
 }
 
@@ -192,46 +290,55 @@ static int set_case(phx_hex_class *out, phx_case kase, const uint8_t *perm) {
 int phx_classify_hex(phx_hex_class *out, const double p[8][3]) {
   pthread_once(&tables_once, build_tables);
 
+  /* Non-finite coordinates poison the sum (x * 0 is NaN for Inf and NaN). */
+  double poison[3] = {0, 0, 0}; /* independent sums, so the additions do not serialise */
   for (int v = 0; v < 8; ++v)
-    if (!isfinite(p[v][0]) || !isfinite(p[v][1]) || !isfinite(p[v][2]))
-      return set_case(out, PHX_CASE_DEGENERATE, NULL);
-  for (int a = 0; a < 8; ++a)
-    for (int b = a + 1; b < 8; ++b)
-      if (p[a][0] == p[b][0] && p[a][1] == p[b][1] && p[a][2] == p[b][2])
-        return set_case(out, PHX_CASE_DEGENERATE, NULL);
+    for (int k = 0; k < 3; ++k) poison[k] += p[v][k] * 0;
+  const double any = poison[0] + poison[1] + poison[2];
+  if (any != 0 || any != any) return set_case(out, PHX_CASE_DEGENERATE, NULL);
 
   signs S;
   signs_init(&S, p);
+  /* A zero sign means an edge and a third vertex are collinear in 3D, which is what two
+   * coincident vertices also give (each vertex has an edge not through the other): a
+   * degenerate cell. */
+  for (int e = 0; e < 12; ++e) {
+    const unsigned ends = (1u << phx_hex_edges[e][0]) | (1u << phx_hex_edges[e][1]);
+    if ((S.side[0][e] | S.side[1][e] | ends) != 0xffu) return set_case(out, PHX_CASE_DEGENERATE, NULL);
+  }
 
-  /* 1. All six faces convex, with their orientation (front or back facing). A zero sign
-   *    means three vertices of a face are collinear in 3D: a degenerate cell. */
+  /* 1. All six faces convex, with their orientation (front or back facing): each edge of
+   *    the face has the face's next-but-one vertex on the same side. left[f][k] is the mask
+   *    of vertices left of the face's k-th directed edge. */
+  unsigned left[6][4], right[6][4];
   int face_sign[6];
   for (int f = 0; f < 6; ++f) {
     const uint8_t *F = phx_hex_faces[f];
-    const int s0 = edge_sign(&S, F[0], F[1], F[2]);
-    const int s1 = edge_sign(&S, F[1], F[2], F[3]);
-    const int s2 = edge_sign(&S, F[2], F[3], F[0]);
-    const int s3 = edge_sign(&S, F[3], F[0], F[1]);
-    if (!s0 || !s1 || !s2 || !s3) return set_case(out, PHX_CASE_DEGENERATE, NULL);
-    if (s0 != s1 || s1 != s2 || s2 != s3) return set_case(out, PHX_CASE_NONCONVEX, NULL);
-    face_sign[f] = s0;
+    unsigned all_left = 1, all_right = 1;
+    for (int k = 0; k < 4; ++k) {
+      const int e = face_edge[f][k];
+      left[f][k] = S.side[face_rev[f][k]][e];
+      right[f][k] = S.side[!face_rev[f][k]][e];
+      const unsigned next = 1u << F[(k + 2) & 3];
+      all_left &= (left[f][k] & next) != 0;
+      all_right &= (right[f][k] & next) != 0;
+    }
+    if (!all_left && !all_right) return set_case(out, PHX_CASE_NONCONVEX, NULL);
+    face_sign[f] = all_left ? 1 : -1;
   }
 
-  /* 2. The first face that strictly contains one of the other four vertices. */
+  /* 2. The first face that strictly contains one of the other four vertices: v is inside
+   *    when it is on the face's side of all four of its edges. */
   for (int f = 0; f < 6; ++f) {
-    const uint8_t *F = phx_hex_faces[f];
+    const unsigned(*side)[4] = face_sign[f] > 0 ? left : right;
+    unsigned in = side[f][0] & side[f][1] & side[f][2] & side[f][3];
+    const unsigned face_mask = (1u << phx_hex_faces[f][0]) | (1u << phx_hex_faces[f][1]) |
+                               (1u << phx_hex_faces[f][2]) | (1u << phx_hex_faces[f][3]);
+    in &= ~face_mask & 0xffu;
+    if (!in) continue;
     int inside[4], count = 0;
-    for (int v = 0; v < 8; ++v) {
-      if (v == F[0] || v == F[1] || v == F[2] || v == F[3]) continue;
-      int in = 1;
-      for (int k = 0; k < 4 && in; ++k) {
-        const int s = edge_sign(&S, F[k], F[(k + 1) & 3], v);
-        if (!s) return set_case(out, PHX_CASE_DEGENERATE, NULL);
-        in = s == face_sign[f];
-      }
-      if (in) inside[count++] = v;
-    }
-    if (count == 0) continue;
+    for (int v = 0; v < 8; ++v)
+      if ((in >> v) & 1) inside[count++] = v;
 
     if (count == 1) {
       const uint8_t *R = rotations[rot1[f][inside[0]]];

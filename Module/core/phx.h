@@ -164,9 +164,9 @@ typedef struct phx_hex_class {
 } phx_hex_class;
 
 /*
- * Classifies one projected hexahedron. p holds 8 projected points (x, y, w). ids holds
- * the 8 global point ids (only used to pick the min-id diagonal of non-planar faces in
- * phx_emit_fans; pass NULL for the local numbers 0..7). Every sign decision goes through
+ * Classifies one projected hexahedron. p holds 8 projected points (x, y, w) (points
+ * behind a perspective eye must be screened out by the caller, see phx_view_project).
+ * Every sign decision goes through
  * phx_orient2d_sos, so the result is total: each cell gets exactly one case.
  * Returns the case (>= 0).
  */
@@ -293,6 +293,15 @@ typedef struct phx_batch_desc {
  */
 int phx_classify_block(phx_stats *stats, const phx_block *block, const phx_view *view,
                        const phx_batch_desc *desc);
+
+/*
+ * The same for independent cells: xyz holds count cells of 8 world points (VTK hex order,
+ * 24 doubles a cell), ids count x 8 global ids or NULL (then each cell uses 0..7). Each
+ * cell is projected on its own thread. Returns PHX_OK, PHX_E_INVALID, PHX_E_NOMEM or
+ * PHX_E_THREAD.
+ */
+int phx_classify_cells(phx_stats *stats, const double *xyz, const int64_t *ids, size_t count,
+                       const phx_view *view, const phx_batch_desc *desc);
 
 /* Gathers cell (i, j, k)'s 8 points (VTK hex order) and global ids from a block. */
 void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *block, int64_t i,

@@ -108,26 +108,51 @@ static void tet_vertex(phx_fan_vertex *v, const phx_view *view, double x, double
   v->back = d0 < d1 ? d1 : d0;
 }
 
+/* Orientation value and its symbolic sign (the value decides unless it is exactly 0). */
+static int orient_both(double *val, const double a[3], const double b[3], const double c[3]) {
+  *val = phx_orient2d_value(a, b, c);
+  return *val > 0 ? 1 : *val < 0 ? -1 : phx_orient_sos_slow(a, b, c);
+}
+
 int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = 0;
-  /* Class 1: vertex i inside the triangle of the other three. */
-  for (int i = 0; i < 4; ++i) {
-    const int a = (i + 1) & 3, b = (i + 2) & 3, c = (i + 3) & 3;
-    const int s = phx_sos_sign(p[a], p[b], p[c]);
-    if (!s) continue;
-    if (phx_sos_sign(p[a], p[b], p[i]) != s || phx_sos_sign(p[b], p[c], p[i]) != s ||
-        phx_sos_sign(p[c], p[a], p[i]) != s)
-      continue;
-    const double la = phx_orient2d_value(p[b], p[c], p[i]);
-    const double lb = phx_orient2d_value(p[c], p[a], p[i]);
-    const double lc = phx_orient2d_value(p[a], p[b], p[i]);
-    const double sum = la + lb + lc;
-    const double wf = sum != 0 ? (la * p[a][2] + lb * p[b][2] + lc * p[c][2]) / sum : p[i][2];
+  /*
+   * o[k] is the orientation of the triangle without vertex k, in increasing vertex order,
+   * with alternating signs: t = (o(1,2,3), -o(0,2,3), o(0,1,3), -o(0,1,2)). They sum to
+   * zero, so they split 3-1 (the odd vertex projects inside the other three) or 2-2 (the
+   * edge joining the equal pair crosses the edge joining the other pair).
+   */
+  static const int tri[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+  double o[4];
+  int t[4];
+  for (int k = 0; k < 4; ++k) {
+    t[k] = orient_both(&o[k], p[tri[k][0]], p[tri[k][1]], p[tri[k][2]]);
+    if (k & 1) {
+      t[k] = -t[k];
+      o[k] = -o[k];
+    }
+    if (!t[k]) return 0; /* three vertices collinear in 3D: nothing to draw */
+  }
+  const int plus = (t[0] > 0) + (t[1] > 0) + (t[2] > 0) + (t[3] > 0);
+  if (plus == 1 || plus == 3) {
+    /* Class 1: vertex i inside; its barycentric weights are the other o's. */
+    const int odd_sign = plus == 1 ? 1 : -1;
+    int i = 0;
+    while (t[i] != odd_sign) ++i;
+    double num = 0, den = 0;
+    for (int k = 0; k < 4; ++k) {
+      if (k == i) continue;
+      num += o[k] * p[k][2];
+      den += o[k];
+    }
+    const double wf = den != 0 ? num / den : p[i][2];
     tet_vertex(&out->vert[0], view, p[i][0], p[i][1], p[i][2], wf);
-    const int rim[3] = {a, b, c};
-    for (int k = 0; k < 3; ++k)
-      tet_vertex(&out->vert[1 + k], view, p[rim[k]][0], p[rim[k]][1], p[rim[k]][2],
-                 p[rim[k]][2]);
+    int n = 1;
+    for (int k = 0; k < 4; ++k)
+      if (k != i) {
+        tet_vertex(&out->vert[n], view, p[k][0], p[k][1], p[k][2], p[k][2]);
+        ++n;
+      }
     static const uint8_t fan1[5] = {0, 1, 2, 3, 1};
     memcpy(out->index, fan1, 5);
     out->nvert = 4;
@@ -136,34 +161,33 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
     out->start[1] = 5;
     return 3;
   }
-  /* Class 2: two opposite edges cross; the fan goes round a, c, b, d. */
-  static const int pairs[3][4] = {{0, 1, 2, 3}, {0, 2, 1, 3}, {0, 3, 1, 2}};
-  for (int k = 0; k < 3; ++k) {
-    const int a = pairs[k][0], b = pairs[k][1], c = pairs[k][2], d = pairs[k][3];
-    const int sc = phx_sos_sign(p[a], p[b], p[c]), sd = phx_sos_sign(p[a], p[b], p[d]);
-    const int sa = phx_sos_sign(p[c], p[d], p[a]), sb = phx_sos_sign(p[c], p[d], p[b]);
-    if (!(sc * sd < 0 && sa * sb < 0)) continue;
-    const double oa = phx_orient2d_value(p[c], p[d], p[a]);
-    const double ob = phx_orient2d_value(p[c], p[d], p[b]);
-    const double oc = phx_orient2d_value(p[a], p[b], p[c]);
-    const double od = phx_orient2d_value(p[a], p[b], p[d]);
-    const double t = oa - ob != 0 ? oa / (oa - ob) : 0.5;
-    const double u = oc - od != 0 ? oc / (oc - od) : 0.5;
-    const double x = p[a][0] + t * (p[b][0] - p[a][0]);
-    const double y = p[a][1] + t * (p[b][1] - p[a][1]);
-    tet_vertex(&out->vert[0], view, x, y, p[a][2] + t * (p[b][2] - p[a][2]),
-               p[c][2] + u * (p[d][2] - p[c][2]));
-    const int rim[4] = {a, c, b, d};
-    for (int j = 0; j < 4; ++j)
-      tet_vertex(&out->vert[1 + j], view, p[rim[j]][0], p[rim[j]][1], p[rim[j]][2],
-                 p[rim[j]][2]);
-    static const uint8_t fan2[6] = {0, 1, 2, 3, 4, 1};
-    memcpy(out->index, fan2, 6);
-    out->nvert = 5;
-    out->nlist = 1;
-    out->start[0] = 0;
-    out->start[1] = 6;
-    return 4;
-  }
-  return 0;
+  /* Class 2: a-b (the equal pair) crosses c-d. */
+  int a = 0, b = 1;
+  while (t[b] != t[a]) ++b;
+  int c = -1, d = -1;
+  for (int k = 0; k < 4; ++k)
+    if (k != a && k != b) {
+      if (c < 0) c = k;
+      else d = k;
+    }
+  /* orient(c, d, a) is the o of the triangle without b, up to sign; likewise the others.
+   * Only ratios are used, and each pair has opposite signs, so no cancellation occurs. */
+  const double oa = fabs(o[b]), ob = fabs(o[a]), oc = fabs(o[d]), od = fabs(o[c]);
+  const double tt = oa + ob > 0 ? oa / (oa + ob) : 0.5;
+  const double u = oc + od > 0 ? oc / (oc + od) : 0.5;
+  const double x = p[a][0] + tt * (p[b][0] - p[a][0]);
+  const double y = p[a][1] + tt * (p[b][1] - p[a][1]);
+  tet_vertex(&out->vert[0], view, x, y, p[a][2] + tt * (p[b][2] - p[a][2]),
+             p[c][2] + u * (p[d][2] - p[c][2]));
+  const int rim[4] = {a, c, b, d};
+  for (int j = 0; j < 4; ++j)
+    tet_vertex(&out->vert[1 + j], view, p[rim[j]][0], p[rim[j]][1], p[rim[j]][2],
+               p[rim[j]][2]);
+  static const uint8_t fan2[6] = {0, 1, 2, 3, 4, 1};
+  memcpy(out->index, fan2, 6);
+  out->nvert = 5;
+  out->nlist = 1;
+  out->start[0] = 0;
+  out->start[1] = 6;
+  return 4;
 }

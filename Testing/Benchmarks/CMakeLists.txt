@@ -1,0 +1,6 @@
+# Benchmarks: built with the project, run by hand or by `make bench`, never by CTest
+# timing assertions.
+add_executable(bench_classify bench_classify.c)
+target_link_libraries(bench_classify PRIVATE phx)
+target_compile_options(bench_classify PRIVATE ${PHX_WARNINGS})
+target_compile_definitions(bench_classify PRIVATE _POSIX_C_SOURCE=200809L)
