@@ -16,44 +16,14 @@ if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
 endif()
 find_package(Python3 COMPONENTS Interpreter Development)
 
-# IOParallel and IOCGNSReader (through hdf5) make VTK's config look for MPI C. With
-# Debian's openmpi-bin but no libopenmpi-dev, mpicc names include directories that do not
-# exist and FindMPI stops the configure with an error. The readers never use MPI, so then
-# do not look for it (VTK only marks its optional mpi component as missing).
-if(NOT DEFINED CMAKE_DISABLE_FIND_PACKAGE_MPI)
-  find_program(PHX_MPICC NAMES mpicc)
-  mark_as_advanced(PHX_MPICC)
-  if(PHX_MPICC)
-    execute_process(COMMAND ${PHX_MPICC} --showme:incdirs
-      OUTPUT_VARIABLE _phx_mpi_incdirs RESULT_VARIABLE _phx_mpi_rc
-      ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE)
-    if(_phx_mpi_rc EQUAL 0 AND _phx_mpi_incdirs)
-      separate_arguments(_phx_mpi_incdirs)
-      foreach(_phx_dir IN LISTS _phx_mpi_incdirs)
-        if(NOT EXISTS ${_phx_dir})
-          message(STATUS "phx_vtkio: ${PHX_MPICC} names missing ${_phx_dir} "
-            "(no MPI headers installed); VTK is found without MPI")
-          set(CMAKE_DISABLE_FIND_PACKAGE_MPI TRUE)
-          break()
-        endif()
-      endforeach()
-    endif()
-  endif()
-endif()
+# IOParallel and IOCGNSReader (through hdf5) make VTK's config look for MPI C and HDF5:
+# the Makefile installs their development packages (mpi-default-dev, libhdf5-mpi-dev).
 
 # vtkMultiBlockPLOT3DReader and vtkPlot3DMetaReader live in IOParallel, vtkCGNSReader in
 # IOCGNSReader, vtkXMLStructuredGridReader in IOXML, vtkDataSetReader in IOLegacy.
 set(PHX_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel IOXML IOLegacy
   IOParallel IOCGNSReader)
 find_package(VTK REQUIRED COMPONENTS ${PHX_VTK_COMPONENTS})
-# Without MPI or HDF5 development files, VTK's imported wrappers VTK::mpi and VTK::hdf5
-# name targets that nobody defined, and generation fails. The VTK shared libraries carry
-# their own dependencies on the MPI and HDF5 runtime libraries, so empty stand-ins do.
-foreach(_phx_t MPI::MPI_C hdf5::hdf5 hdf5::hdf5_hl)
-  if(NOT TARGET ${_phx_t})
-    add_library(${_phx_t} INTERFACE IMPORTED)
-  endif()
-endforeach()
 set(PHX_VTK_TARGETS)
 foreach(_phx_c IN LISTS PHX_VTK_COMPONENTS)
   list(APPEND PHX_VTK_TARGETS VTK::${_phx_c})

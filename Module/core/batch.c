@@ -1,7 +1,9 @@
 /*
- * batch.c - whole-grid classification: project every point once, then classify (and
- * optionally emit) each cell on caller-chosen POSIX threads, with per-thread counts merged
- * at the end. No allocation happens per cell.
+ * batch.c - whole-grid classification on caller-chosen POSIX threads. A block is split
+ * into runs of k-slabs, one per thread; each thread streams through its slabs with two
+ * projected k-planes in a ring, so every point is projected once (twice at a thread's
+ * boundary plane) and the projected copy stays in cache. Per-thread counts are merged at
+ * the end. No allocation happens per cell.
  */
 #include "phx_internal.h"
 
@@ -40,39 +42,31 @@ void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *b, int64_
   }
 }
 
-typedef struct job {
-  const phx_block *block;   /* a structured block, or */
-  const double *cells;      /* independent cells, 8 points each (ids: cell_ids or local) */
-  const int64_t *cell_ids;
-  const phx_view *view;
-  const double *proj;      /* projected points, 3 per point */
-  const uint8_t *invalid;  /* per point: 1 non-finite, 2 behind the eye */
-  int64_t cell_begin, cell_end;
-  int64_t project_begin, project_end; /* nonempty: this run projects points instead */
-  int emit;
-  phx_stats stats;
-} job;
+/* ------------------------------------------------------------ one cell */
 
-/* Classifies one gathered cell and, when asked, builds what a renderer would draw. The
- * world points are only needed (and gathered, by the callback) for the tet fallback. */
+/* The world points are only needed, and gathered through the callback, for tets. */
 typedef void (*gather_fn)(double xyz[8][3], const void *ctx);
 
+/* Classifies one projected cell and, when asked, builds what a renderer would draw. */
 static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
                          const void *ctx, const int64_t ids[8], uint8_t bad,
                          const phx_view *view, int emit) {
   phx_hex_class c;
-  if (bad) {
+  if (bad || !phx_coords_in_range(&p[0][0], 24)) {
     st->count[PHX_CASE_DEGENERATE]++;
     if (bad & 1) st->nonfinite_cells++;
     if (bad & 2) st->behind_eye_cells++;
     return;
   }
-  phx_classify_hex(&c, p);
+  /* One orientation table serves both classification and emission. */
+  phx_edge_table table;
+  phx_edge_table_init(&table, p);
+  phx_classify_table(&c, &table, p);
   st->count[c.kase]++;
   if (phx_case_is_fans(c.kase)) {
     if (!emit) return;
     phx_fans fans;
-    const int tris = phx_emit_fans(&fans, &c, p, ids, view);
+    const int tris = phx_emit_table(&fans, &c, &table, p, ids, view);
     if (tris >= 0) {
       st->triangles += (uint64_t)tris;
       return;
@@ -89,15 +83,60 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
     double q[4][3];
     for (int k = 0; k < 4; ++k) memcpy(q[k], p[tets[t][k]], sizeof q[k]);
     phx_fans f;
-    st->triangles += (uint64_t)phx_project_tet(&f, q, view);
+    st->triangles += (uint64_t)phx_project_tet(&f, (const double(*)[3])q, view);
   }
 }
+
+/* Projects n points as phx_view_project does, and flags the unusable ones
+ * (1: non-finite, 2: at or behind a perspective eye). */
+static void project_points(double *proj, uint8_t *invalid, const double *xyz, int64_t n,
+                           const phx_view *v) {
+  const double *R = v->right, *U = v->up, *F = v->forward, *E = v->eye;
+  for (int64_t i = 0; i < n; ++i) {
+    const double *q = xyz + 3 * i;
+    double *o = proj + 3 * i;
+    const double r0 = q[0] - E[0], r1 = q[1] - E[1], r2 = q[2] - E[2];
+    const double x = r0 * R[0] + r1 * R[1] + r2 * R[2];
+    const double y = r0 * U[0] + r1 * U[1] + r2 * U[2];
+    const double d = r0 * F[0] + r1 * F[1] + r2 * F[2];
+    uint8_t bad = !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]));
+    if (v->parallel) {
+      o[0] = x;
+      o[1] = y;
+      o[2] = d;
+    } else {
+      bad |= (uint8_t)(!(d > 0) && !bad) << 1;
+      o[0] = x / d;
+      o[1] = y / d;
+      o[2] = 1.0 / d;
+    }
+    if (bad) o[0] = o[1] = o[2] = 0;
+    invalid[i] = bad;
+  }
+}
+
+/* ----------------------------------------------------------------- jobs */
+
+typedef struct job {
+  const phx_view *view;
+  int emit;
+  phx_stats stats;
+  /* A structured block and this job's k-slabs [k_begin, k_end), with room for two
+   * projected planes (3 doubles and a flag per point each), or ... */
+  const phx_block *block;
+  int64_t k_begin, k_end;
+  double *plane[2];
+  uint8_t *plane_bad[2];
+  /* ... independent cells [cell_begin, cell_end), 8 points each (ids: cell_ids or 0..7). */
+  const double *cells;
+  const int64_t *cell_ids;
+  int64_t cell_begin, cell_end;
+} job;
 
 static void gather_cell(double xyz[8][3], const void *ctx) {
   memcpy(xyz, ctx, 24 * sizeof(double));
 }
 
-/* Block cells gather their world points through their 8 point indices. */
 typedef struct block_ctx {
   const double *xyz;
   const int64_t *index;
@@ -108,80 +147,68 @@ static void gather_block(double xyz[8][3], const void *ctx) {
   for (int v = 0; v < 8; ++v) memcpy(xyz[v], c->xyz + 3 * c->index[v], sizeof xyz[v]);
 }
 
-/* Projects points [begin, end) and flags the unusable ones. */
-static void project_points(double *proj, uint8_t *invalid, const double *xyz, int64_t begin,
-                           int64_t end, const phx_view *view) {
-  for (int64_t i = begin; i < end; ++i) {
-    const double *q = xyz + 3 * i;
-    invalid[i] = !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]));
-    if (invalid[i]) {
-      proj[3 * i] = proj[3 * i + 1] = proj[3 * i + 2] = 0;
-    } else if (phx_view_project(proj + 3 * i, view, q, 1, 3)) {
-      invalid[i] = 2;
-    }
-  }
-}
-
-static void *run_cells(void *arg) {
-  job *J = (job *)arg;
+static void run_cells(job *J) {
+  static const int64_t local[8] = {0, 1, 2, 3, 4, 5, 6, 7};
   for (int64_t cell = J->cell_begin; cell < J->cell_end; ++cell) {
     const double(*xyz)[3] = (const double(*)[3])(J->cells + 24 * cell);
     double p[8][3];
-    uint8_t bad = 0;
-    for (int v = 0; v < 8; ++v) {
-      if (!(isfinite(xyz[v][0]) && isfinite(xyz[v][1]) && isfinite(xyz[v][2]))) bad |= 1;
-      else if (phx_view_project(p[v], J->view, xyz[v], 1, 3)) bad |= 2;
-    }
-    static const int64_t local[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+    uint8_t bad[8], any = 0;
+    project_points(&p[0][0], bad, &xyz[0][0], 8, J->view);
+    for (int v = 0; v < 8; ++v) any |= bad[v];
     const int64_t *ids = J->cell_ids ? J->cell_ids + 8 * cell : local;
-    process_cell(&J->stats, (const double(*)[3])p, gather_cell, xyz, ids, bad, J->view,
-                 J->emit);
+    process_cell(&J->stats, (const double(*)[3])p, gather_cell, xyz, ids, any, J->view, J->emit);
   }
-  return NULL;
+}
+
+static void run_block(job *J) {
+  const phx_block *b = J->block;
+  const int64_t ni = b->dims[0], nj = b->dims[1], plane_pts = ni * nj;
+  /* Vertex v of cell (i, j) sits at offset i + ni * j + dij[v] of plane kz[v] (0 or 1). */
+  const int64_t dij[8] = {0, 1, 1 + ni, ni, 0, 1, 1 + ni, ni};
+  static const int kz[8] = {0, 0, 0, 0, 1, 1, 1, 1};
+  int cur = 0; /* plane[cur] holds k, plane[!cur] holds k + 1 */
+  project_points(J->plane[cur], J->plane_bad[cur], b->xyz + 3 * plane_pts * J->k_begin,
+                 plane_pts, J->view);
+  for (int64_t k = J->k_begin; k < J->k_end; ++k) {
+    project_points(J->plane[!cur], J->plane_bad[!cur], b->xyz + 3 * plane_pts * (k + 1),
+                   plane_pts, J->view);
+    const double *P[2] = {J->plane[cur], J->plane[!cur]};
+    const uint8_t *B[2] = {J->plane_bad[cur], J->plane_bad[!cur]};
+    for (int64_t j = 0; j + 1 < nj; ++j)
+      for (int64_t i = 0; i + 1 < ni; ++i) {
+        const int64_t at = i + ni * j, base = at + plane_pts * k;
+        double p[8][3];
+        int64_t ids[8], index[8];
+        uint8_t bad = 0;
+        for (int v = 0; v < 8; ++v) {
+          const int64_t o = at + dij[v];
+          memcpy(p[v], P[kz[v]] + 3 * o, sizeof p[v]);
+          bad |= B[kz[v]][o];
+          index[v] = base + dij[v] + plane_pts * kz[v];
+          ids[v] = b->id_offset + index[v];
+        }
+        const block_ctx ctx = {b->xyz, index};
+        process_cell(&J->stats, (const double(*)[3])p, gather_block, &ctx, ids, bad, J->view,
+                     J->emit);
+      }
+    cur = !cur;
+  }
 }
 
 static void *run_job(void *arg) {
   job *J = (job *)arg;
-  if (J->cells) return run_cells(arg);
-  const phx_block *b = J->block;
-  if (J->project_end > J->project_begin) {
-    /* Phase 1: this job's share of the points. */
-    project_points((double *)J->proj, (uint8_t *)J->invalid, b->xyz, J->project_begin,
-                   J->project_end, J->view);
-    return NULL;
-  }
-  const int64_t ni = b->dims[0] - 1, nj = b->dims[1] - 1;
-  const int64_t di = 1, dj = b->dims[0], dk = b->dims[0] * b->dims[1];
-  const int64_t offs[8] = {0, di, di + dj, dj, dk, di + dk, di + dj + dk, dj + dk};
-  for (int64_t cell = J->cell_begin; cell < J->cell_end; ++cell) {
-    const int64_t i = cell % ni, j = (cell / ni) % nj, k = cell / (ni * nj);
-    const int64_t base = point_index(b, i, j, k);
-    double p[8][3];
-    int64_t ids[8], index[8];
-    uint8_t bad = 0;
-    for (int v = 0; v < 8; ++v) {
-      const int64_t id = base + offs[v];
-      memcpy(p[v], J->proj + 3 * id, sizeof p[v]);
-      index[v] = id;
-      ids[v] = b->id_offset + id;
-      bad |= J->invalid[id];
-    }
-    const block_ctx ctx = {b->xyz, index};
-    process_cell(&J->stats, (const double(*)[3])p, gather_block, &ctx, ids, bad, J->view,
-                 J->emit);
-  }
+  if (J->block) run_block(J);
+  else run_cells(J);
   return NULL;
 }
 
-/* Splits cells [0, ncells) evenly over the jobs, runs them (job 0 on the calling thread)
- * and merges their counts into stats. */
-static int run_jobs(phx_stats *stats, job *jobs, int threads, pthread_t *tid, int64_t ncells,
-                    const phx_view *view, const phx_batch_desc *desc) {
+/* Runs the jobs (job 0 on the calling thread) and merges their counts into stats. */
+static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *view,
+                    const phx_batch_desc *desc) {
+  pthread_t tid[256];
   int status = PHX_OK, started = 0;
   for (int t = 0; t < threads; ++t) {
     jobs[t].view = view;
-    jobs[t].cell_begin = ncells * t / threads;
-    jobs[t].cell_end = ncells * (t + 1) / threads;
     jobs[t].emit = desc ? desc->emit : 0;
   }
   for (int t = 1; t < threads; ++t) {
@@ -191,7 +218,7 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, pthread_t *tid, in
     }
     ++started;
   }
-  run_job(&jobs[0]);
+  if (status == PHX_OK) run_job(&jobs[0]);
   for (int t = 1; t <= started; ++t) pthread_join(tid[t], NULL);
   if (status == PHX_OK)
     for (int t = 0; t < threads; ++t) phx_stats_add(stats, &jobs[t].stats);
@@ -208,18 +235,35 @@ int phx_classify_cells(phx_stats *stats, const double *xyz, const int64_t *ids, 
   if (!stats || !view || (!xyz && count)) return PHX_E_INVALID;
   const int threads = thread_count(desc);
   job *jobs = (job *)calloc((size_t)threads, sizeof(job));
-  pthread_t *tid = (pthread_t *)calloc((size_t)threads, sizeof(pthread_t));
-  int status = PHX_E_NOMEM;
-  if (jobs && tid) {
-    for (int t = 0; t < threads; ++t) {
-      jobs[t].cells = xyz;
-      jobs[t].cell_ids = ids;
-    }
-    status = run_jobs(stats, jobs, threads, tid, (int64_t)count, view, desc);
+  if (!jobs) return PHX_E_NOMEM;
+  for (int t = 0; t < threads; ++t) {
+    jobs[t].cells = xyz;
+    jobs[t].cell_ids = ids;
+    jobs[t].cell_begin = (int64_t)count * t / threads;
+    jobs[t].cell_end = (int64_t)count * (t + 1) / threads;
   }
+  const int status = run_jobs(stats, jobs, threads, view, desc);
   free(jobs);
-  free(tid);
   return status;
+}
+
+/* Threads actually used for a block: no more than it has k-slabs. */
+static int block_threads(const phx_block *b, const phx_batch_desc *desc) {
+  const int64_t slabs = b->dims[2] - 1;
+  const int t = thread_count(desc);
+  return slabs < t ? (int)(slabs > 0 ? slabs : 1) : t;
+}
+
+/* One projected plane: 3 doubles and a flag per point, rounded up to keep the next plane's
+ * doubles aligned. */
+static size_t plane_bytes(const phx_block *b) {
+  const size_t n = (size_t)b->dims[0] * (size_t)b->dims[1] * (3 * sizeof(double) + 1);
+  return (n + 63) & ~(size_t)63;
+}
+
+size_t phx_block_scratch_bytes(const phx_block *b, const phx_batch_desc *desc) {
+  if (!b || b->dims[0] < 1 || b->dims[1] < 1 || b->dims[2] < 1) return 0;
+  return 2 * plane_bytes(b) * (size_t)block_threads(b, desc);
 }
 
 int phx_classify_block(phx_stats *stats, const phx_block *block, const phx_view *view,
@@ -227,38 +271,31 @@ int phx_classify_block(phx_stats *stats, const phx_block *block, const phx_view 
   if (!stats || !block || !view || !block->xyz) return PHX_E_INVALID;
   for (int a = 0; a < 3; ++a)
     if (block->dims[a] < 1) return PHX_E_INVALID;
-  const int64_t npts = block->dims[0] * block->dims[1] * block->dims[2];
-  const int64_t ncells =
-      (block->dims[0] - 1) * (block->dims[1] - 1) * (block->dims[2] - 1);
-  if (ncells <= 0) return PHX_OK; /* 2D or 1-thick: no hexahedra */
-  const int threads = thread_count(desc);
-
-  double *proj = (double *)malloc((size_t)npts * 3 * sizeof(double));
-  uint8_t *invalid = (uint8_t *)malloc((size_t)npts);
+  if (block->dims[0] < 2 || block->dims[1] < 2 || block->dims[2] < 2)
+    return PHX_OK; /* 2D or 1-thick: no hexahedra */
+  const int threads = block_threads(block, desc);
+  const size_t need = phx_block_scratch_bytes(block, desc);
+  const int own = !(desc && desc->scratch && desc->scratch_bytes >= need);
+  char *scratch = own ? (char *)malloc(need) : (char *)desc->scratch;
   job *jobs = (job *)calloc((size_t)threads, sizeof(job));
-  pthread_t *tid = (pthread_t *)calloc((size_t)threads, sizeof(pthread_t));
-  int status = PHX_OK;
-  if (!proj || !invalid || !jobs || !tid) {
-    status = PHX_E_NOMEM;
-    goto done;
+  int status = PHX_E_NOMEM;
+  if (scratch && jobs) {
+    const int64_t slabs = block->dims[2] - 1;
+    const size_t pts = (size_t)block->dims[0] * (size_t)block->dims[1];
+    for (int t = 0; t < threads; ++t) {
+      job *J = &jobs[t];
+      J->block = block;
+      J->k_begin = slabs * t / threads;
+      J->k_end = slabs * (t + 1) / threads;
+      char *mine = scratch + 2 * plane_bytes(block) * (size_t)t;
+      for (int h = 0; h < 2; ++h) {
+        J->plane[h] = (double *)(mine + h * plane_bytes(block));
+        J->plane_bad[h] = (uint8_t *)(J->plane[h] + 3 * pts);
+      }
+    }
+    status = run_jobs(stats, jobs, threads, view, desc);
   }
-  for (int t = 0; t < threads; ++t) {
-    jobs[t].block = block;
-    jobs[t].proj = proj;
-    jobs[t].invalid = invalid;
-    jobs[t].project_begin = npts * t / threads;
-    jobs[t].project_end = npts * (t + 1) / threads;
-  }
-  /* Phase 1 projects each point once; phase 2 classifies the cells. */
-  phx_stats none;
-  memset(&none, 0, sizeof none);
-  status = run_jobs(&none, jobs, threads, tid, 0, view, desc);
-  for (int t = 0; t < threads; ++t) jobs[t].project_begin = jobs[t].project_end = 0;
-  if (status == PHX_OK) status = run_jobs(stats, jobs, threads, tid, ncells, view, desc);
-done:
-  free(proj);
-  free(invalid);
+  if (own) free(scratch);
   free(jobs);
-  free(tid);
   return status;
 }

@@ -33,6 +33,10 @@ static int8_t rot4[6];
 /* Face f's k-th edge (F[k] -> F[k+1]) as an edge index, and whether it runs backwards. */
 static uint8_t face_edge[6][4];
 static uint8_t face_rev[6][4]; /* 1 when the face runs the edge backwards */
+/* Bits 8e + a and 8e + b of every edge e = (a, b). */
+static uint64_t edge_ends[2];
+/* Convexity bits: for face f, edge k, the bit of its next-but-one vertex. */
+static uint64_t conv_fwd[6][2], conv_rev[6][2];
 static pthread_once_t tables_once = PTHREAD_ONCE_INIT;
 
 static void pick_filter(void);
@@ -67,6 +71,8 @@ static void build_tables(void) {
   }
   memset(edge_id, 0, sizeof edge_id);
   for (int e = 0; e < 12; ++e) {
+    for (int k = 0; k < 2; ++k)
+      edge_ends[e >> 3] |= (uint64_t)1 << (8 * (e & 7) + phx_hex_edges[e][k]);
     edge_id[phx_hex_edges[e][0]][phx_hex_edges[e][1]] = (int8_t)(e + 1);
     edge_id[phx_hex_edges[e][1]][phx_hex_edges[e][0]] = (int8_t)(-(e + 1));
   }
@@ -75,6 +81,9 @@ static void build_tables(void) {
       const int id = edge_id[phx_hex_faces[f][k]][phx_hex_faces[f][(k + 1) & 3]];
       face_edge[f][k] = (uint8_t)((id > 0 ? id : -id) - 1);
       face_rev[f][k] = id < 0;
+      const int e = face_edge[f][k], next = phx_hex_faces[f][(k + 2) & 3];
+      uint64_t *m = id > 0 ? conv_fwd[f] : conv_rev[f];
+      m[e >> 3] |= (uint64_t)1 << (8 * (e & 7) + next);
     }
   memset(rot1, -1, sizeof rot1);
   memset(rot2, -1, sizeof rot2);
@@ -101,74 +110,61 @@ const uint8_t (*phx_cube_rotations(void))[8] {
   return (const uint8_t(*)[8])rotations;
 }
 
-/* ------------------------------------------------------------- sign masks */
+/* ------------------------------------------------------------- edge table */
 
 /*
- * The sign of orient(edge a->b, v) for all 12 edges and the 6 vertices off each edge, as
- * two bit masks per edge (bit v of pos / neg). These 72 signs are every decision the
- * classification makes: face convexity, containment and crossings. The filtered
- * determinants are computed in one pass the compiler can vectorise; the few it cannot
- * certify go to the exact symbolic predicate.
+ * The filter for all 12 x 8 (edge, vertex) orientations at once, with one static error
+ * bound for the cell: with Wx, Wy the cell's extents in x and y, each product of the
+ * determinant is at most (1 + eps)^3 Wx Wy, so Shewchuk's (3 + 16 eps) eps (|l| + |r|)
+ * is below 7e-16 Wx Wy. The determinants are kept for phx_edge_value. Same arithmetic in
+ * every variant (no FMA), so the bound holds in each; they differ only in vector width.
  */
-typedef struct signs {
-  uint8_t side[2][12]; /* side[0] = pos, side[1] = neg */
-} signs;
-
-/*
- * The filter for all 12 x 8 (edge, vertex) determinants at once: bit v of gt[e] is set when
- * orient(edge e, v) certainly exceeds its error bound, of lt[e] when it is certainly below
- * minus it. Same arithmetic in every variant (no FMA), so the bound holds in each; the
- * variants differ only in vector width.
- */
-static void filter_scalar(unsigned gt[12], unsigned lt[12], const double X[8], const double Y[8]) {
+static void filter_scalar(phx_edge_table *t, const double X[8], const double Y[8]) {
+  const double B = t->bound;
   for (int e = 0; e < 12; ++e) {
     const int a = phx_hex_edges[e][0], b = phx_hex_edges[e][1];
     const double ax = X[a], ay = Y[a], dx = X[b] - ax, dy = Y[b] - ay;
     unsigned g = 0, l = 0;
     for (int v = 0; v < 8; ++v) {
       /* orient(a, b, v) = (b - a) x (v - a): the rounding structure of Shewchuk's. */
-      const double lf = dx * (Y[v] - ay), rt = dy * (X[v] - ax);
-      const double det = lf - rt, bound = 3.4e-16 * (fabs(lf) + fabs(rt));
-      g |= (unsigned)(det > bound) << v;
-      l |= (unsigned)(det < -bound) << v;
+      const double det = dx * (Y[v] - ay) - dy * (X[v] - ax);
+      t->det[e][v] = det;
+      g |= (unsigned)(det > B) << v;
+      l |= (unsigned)(det < -B) << v;
     }
-    gt[e] = g;
-    lt[e] = l;
+    t->pos[e >> 3] |= (uint64_t)g << (8 * (e & 7));
+    t->neg[e >> 3] |= (uint64_t)l << (8 * (e & 7));
   }
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 
-__attribute__((target("avx2"))) static void filter_avx2(unsigned gt[12], unsigned lt[12],
-                                                        const double X[8], const double Y[8]) {
+__attribute__((target("avx2"))) static void filter_avx2(phx_edge_table *t, const double X[8],
+                                                        const double Y[8]) {
   const __m256d x0 = _mm256_loadu_pd(X), x1 = _mm256_loadu_pd(X + 4);
   const __m256d y0 = _mm256_loadu_pd(Y), y1 = _mm256_loadu_pd(Y + 4);
-  const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
-  const __m256d k = _mm256_set1_pd(3.4e-16);
+  const __m256d B = _mm256_set1_pd(t->bound), nB = _mm256_set1_pd(-t->bound);
   for (int e = 0; e < 12; ++e) {
     const int a = phx_hex_edges[e][0], b = phx_hex_edges[e][1];
     const __m256d ax = _mm256_set1_pd(X[a]), ay = _mm256_set1_pd(Y[a]);
     const __m256d dx = _mm256_set1_pd(X[b] - X[a]), dy = _mm256_set1_pd(Y[b] - Y[a]);
-    const __m256d l0 = _mm256_mul_pd(dx, _mm256_sub_pd(y0, ay));
-    const __m256d r0 = _mm256_mul_pd(dy, _mm256_sub_pd(x0, ax));
-    const __m256d l1 = _mm256_mul_pd(dx, _mm256_sub_pd(y1, ay));
-    const __m256d r1 = _mm256_mul_pd(dy, _mm256_sub_pd(x1, ax));
-    const __m256d d0 = _mm256_sub_pd(l0, r0), d1 = _mm256_sub_pd(l1, r1);
-    const __m256d b0 = _mm256_mul_pd(
-        k, _mm256_add_pd(_mm256_and_pd(l0, absmask), _mm256_and_pd(r0, absmask)));
-    const __m256d b1 = _mm256_mul_pd(
-        k, _mm256_add_pd(_mm256_and_pd(l1, absmask), _mm256_and_pd(r1, absmask)));
-    const __m256d nb0 = _mm256_sub_pd(_mm256_setzero_pd(), b0);
-    const __m256d nb1 = _mm256_sub_pd(_mm256_setzero_pd(), b1);
-    gt[e] = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d0, b0, _CMP_GT_OQ)) |
-            (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d1, b1, _CMP_GT_OQ)) << 4;
-    lt[e] = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d0, nb0, _CMP_LT_OQ)) |
-            (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d1, nb1, _CMP_LT_OQ)) << 4;
+    const __m256d d0 = _mm256_sub_pd(_mm256_mul_pd(dx, _mm256_sub_pd(y0, ay)),
+                                     _mm256_mul_pd(dy, _mm256_sub_pd(x0, ax)));
+    const __m256d d1 = _mm256_sub_pd(_mm256_mul_pd(dx, _mm256_sub_pd(y1, ay)),
+                                     _mm256_mul_pd(dy, _mm256_sub_pd(x1, ax)));
+    _mm256_storeu_pd(t->det[e], d0);
+    _mm256_storeu_pd(t->det[e] + 4, d1);
+    const unsigned g = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d0, B, _CMP_GT_OQ)) |
+                       (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d1, B, _CMP_GT_OQ)) << 4;
+    const unsigned l = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d0, nB, _CMP_LT_OQ)) |
+                       (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d1, nB, _CMP_LT_OQ)) << 4;
+    t->pos[e >> 3] |= (uint64_t)g << (8 * (e & 7));
+    t->neg[e >> 3] |= (uint64_t)l << (8 * (e & 7));
   }
 }
 
-typedef void (*filter_fn)(unsigned *, unsigned *, const double *, const double *);
+typedef void (*filter_fn)(phx_edge_table *, const double *, const double *);
 static filter_fn filter_impl = filter_scalar;
 
 static void pick_filter(void) {
@@ -180,46 +176,66 @@ static void pick_filter(void) {}
 #define filter_impl filter_scalar
 #endif
 
-static void signs_init(signs *S, const double p[8][3]) {
+void phx_edge_table_init(phx_edge_table *t, const double p[8][3]) {
+  pthread_once(&tables_once, build_tables);
   double X[8], Y[8];
+  double xlo = p[0][0], xhi = p[0][0], ylo = p[0][1], yhi = p[0][1];
   for (int v = 0; v < 8; ++v) {
     X[v] = p[v][0];
     Y[v] = p[v][1];
+    xlo = X[v] < xlo ? X[v] : xlo; /* not fmin: that is a libm call without -ffast-math */
+    xhi = X[v] > xhi ? X[v] : xhi;
+    ylo = Y[v] < ylo ? Y[v] : ylo;
+    yhi = Y[v] > yhi ? Y[v] : yhi;
   }
-  unsigned gt[12], lt[12];
-  filter_impl(gt, lt, X, Y);
-  for (int e = 0; e < 12; ++e) {
-    const int a = phx_hex_edges[e][0], b = phx_hex_edges[e][1];
-    const unsigned ends = (1u << a) | (1u << b);
-    unsigned pos = gt[e] & ~ends, neg = lt[e] & ~ends;
-    /* The filter leaves near-ties undecided: the exact symbolic predicate decides them. */
-    for (unsigned open = 0xffu & ~(pos | neg | ends); open; open &= open - 1) {
-      const int v = __builtin_ctz(open);
-      const int s = phx_orient_sos_slow(p[a], p[b], p[v]);
-      pos |= (unsigned)(s > 0) << v;
-      neg |= (unsigned)(s < 0) << v;
+  t->bound = 7e-16 * (xhi - xlo) * (yhi - ylo);
+  t->pos[0] = t->pos[1] = t->neg[0] = t->neg[1] = 0;
+  filter_impl(t, X, Y);
+  /* The filter leaves near-ties undecided (and an edge's own endpoints, which are never
+   * asked for): the exact symbolic predicate decides the rest. */
+  uint64_t open[2];
+  for (int w = 0; w < 2; ++w) {
+    t->pos[w] &= ~edge_ends[w];
+    t->neg[w] &= ~edge_ends[w];
+    open[w] = ~(t->pos[w] | t->neg[w] | edge_ends[w]) & (w ? UINT64_C(0xffffffff) : ~UINT64_C(0));
+  }
+  for (int w = 0; w < 2; ++w)
+    for (uint64_t o = open[w]; o; o &= o - 1) {
+      const int bit = __builtin_ctzll(o), e = 8 * w + bit / 8, v = bit % 8;
+      const int s = phx_orient_sos_slow(p[phx_hex_edges[e][0]], p[phx_hex_edges[e][1]], p[v]);
+      t->pos[w] |= (uint64_t)(s > 0) << bit;
+      t->neg[w] |= (uint64_t)(s < 0) << bit;
     }
-    S->side[0][e] = (uint8_t)pos;
-    S->side[1][e] = (uint8_t)neg;
-  }
+}
+
+double phx_edge_value(const phx_edge_table *t, const double p[8][3], int a, int b, int v) {
+  const int id = edge_id[a][b];
+  const int e = (id > 0 ? id : -id) - 1;
+  const double det = t->det[e][v];
+  /* Absolute error <= bound: accept when that is below 2^-40 of the value. */
+  const double val = fabs(det) > 0x1p40 * t->bound
+                         ? det
+                         : phx_orient2d_value(p[phx_hex_edges[e][0]], p[phx_hex_edges[e][1]], p[v]);
+  return id > 0 ? val : -val;
 }
 
 /* orient(a, b, v) where a-b is an edge of the hexahedron and v is not on it. */
-static inline int edge_sign(const signs *S, int a, int b, int v) {
+static inline int edge_sign(const phx_edge_table *S, int a, int b, int v) {
   const int id = edge_id[a][b];
   const int e = (id > 0 ? id : -id) - 1;
-  const int s = ((S->side[0][e] >> v) & 1) - ((S->side[1][e] >> v) & 1);
+  const int s =
+      (int)((phx_sign_byte(S->pos, e) >> v) & 1) - (int)((phx_sign_byte(S->neg, e) >> v) & 1);
   return id > 0 ? s : -s;
 }
 
 /* Whether edges ab and cd (edges of the cell, in cell numbering) cross properly. */
-static int crosses(const signs *S, int a, int b, int c, int d) {
+static int crosses(const phx_edge_table *S, int a, int b, int c, int d) {
   return edge_sign(S, a, b, c) * edge_sign(S, a, b, d) < 0 &&
          edge_sign(S, c, d, a) * edge_sign(S, c, d, b) < 0;
 }
 
 /* Crossing test in the table's labels, through the permutation R. */
-static int crosses_l(const signs *S, const uint8_t R[8], int a, int b, int c, int d) {
+static int crosses_l(const phx_edge_table *S, const uint8_t R[8], int a, int b, int c, int d) {
   return crosses(S, R[a], R[b], R[c], R[d]);
 }
 
@@ -288,50 +304,47 @@ static int set_case(phx_hex_class *out, phx_case kase, const uint8_t *perm) {
 }
 
 int phx_classify_hex(phx_hex_class *out, const double p[8][3]) {
-  pthread_once(&tables_once, build_tables);
+  /* Non-finite or out-of-range coordinates (see phx_coords_in_range). */
+  if (!phx_coords_in_range(&p[0][0], 24)) return set_case(out, PHX_CASE_DEGENERATE, NULL);
+  phx_edge_table t;
+  phx_edge_table_init(&t, p);
+  return phx_classify_table(out, &t, p);
+}
 
-  /* Non-finite coordinates poison the sum (x * 0 is NaN for Inf and NaN). */
-  double poison[3] = {0, 0, 0}; /* independent sums, so the additions do not serialise */
-  for (int v = 0; v < 8; ++v)
-    for (int k = 0; k < 3; ++k) poison[k] += p[v][k] * 0;
-  const double any = poison[0] + poison[1] + poison[2];
-  if (any != 0 || any != any) return set_case(out, PHX_CASE_DEGENERATE, NULL);
-
-  signs S;
-  signs_init(&S, p);
+int phx_classify_table(phx_hex_class *out, const phx_edge_table *S, const double p[8][3]) {
   /* A zero sign means an edge and a third vertex are collinear in 3D, which is what two
    * coincident vertices also give (each vertex has an edge not through the other): a
    * degenerate cell. */
   for (int e = 0; e < 12; ++e) {
     const unsigned ends = (1u << phx_hex_edges[e][0]) | (1u << phx_hex_edges[e][1]);
-    if ((S.side[0][e] | S.side[1][e] | ends) != 0xffu) return set_case(out, PHX_CASE_DEGENERATE, NULL);
+    if ((phx_sign_byte(S->pos, e) | phx_sign_byte(S->neg, e) | ends) != 0xffu)
+      return set_case(out, PHX_CASE_DEGENERATE, NULL);
   }
 
   /* 1. All six faces convex, with their orientation (front or back facing): each edge of
-   *    the face has the face's next-but-one vertex on the same side. left[f][k] is the mask
-   *    of vertices left of the face's k-th directed edge. */
-  unsigned left[6][4], right[6][4];
+   *    the face has the face's next-but-one vertex on the same side, which is a fixed set
+   *    of four bits of the sign masks per face (conv_fwd for edges the face runs as
+   *    listed, conv_rev for the others). */
   int face_sign[6];
   for (int f = 0; f < 6; ++f) {
-    const uint8_t *F = phx_hex_faces[f];
-    unsigned all_left = 1, all_right = 1;
-    for (int k = 0; k < 4; ++k) {
-      const int e = face_edge[f][k];
-      left[f][k] = S.side[face_rev[f][k]][e];
-      right[f][k] = S.side[!face_rev[f][k]][e];
-      const unsigned next = 1u << F[(k + 2) & 3];
-      all_left &= (left[f][k] & next) != 0;
-      all_right &= (right[f][k] & next) != 0;
-    }
-    if (!all_left && !all_right) return set_case(out, PHX_CASE_NONCONVEX, NULL);
-    face_sign[f] = all_left ? 1 : -1;
+    const uint64_t *F = conv_fwd[f], *R = conv_rev[f];
+    const int l = ((S->pos[0] & F[0]) == F[0]) & ((S->pos[1] & F[1]) == F[1]) &
+                  ((S->neg[0] & R[0]) == R[0]) & ((S->neg[1] & R[1]) == R[1]);
+    const int r = ((S->neg[0] & F[0]) == F[0]) & ((S->neg[1] & F[1]) == F[1]) &
+                  ((S->pos[0] & R[0]) == R[0]) & ((S->pos[1] & R[1]) == R[1]);
+    if (!l && !r) return set_case(out, PHX_CASE_NONCONVEX, NULL);
+    face_sign[f] = l ? 1 : -1;
   }
 
   /* 2. The first face that strictly contains one of the other four vertices: v is inside
    *    when it is on the face's side of all four of its edges. */
   for (int f = 0; f < 6; ++f) {
-    const unsigned(*side)[4] = face_sign[f] > 0 ? left : right;
-    unsigned in = side[f][0] & side[f][1] & side[f][2] & side[f][3];
+    unsigned in = 0xffu;
+    for (int k = 0; k < 4; ++k) {
+      /* Left of the k-th directed edge: pos when the face runs it as listed. */
+      const int want_pos = face_rev[f][k] == (face_sign[f] < 0);
+      in &= phx_sign_byte(want_pos ? S->pos : S->neg, face_edge[f][k]);
+    }
     const unsigned face_mask = (1u << phx_hex_faces[f][0]) | (1u << phx_hex_faces[f][1]) |
                                (1u << phx_hex_faces[f][2]) | (1u << phx_hex_faces[f][3]);
     in &= ~face_mask & 0xffu;
@@ -343,17 +356,17 @@ int phx_classify_hex(phx_hex_class *out, const double p[8][3]) {
     if (count == 1) {
       const uint8_t *R = rotations[rot1[f][inside[0]]];
       /* 3. Count 1: which of 01, 12, 15 the edges 7-4 and 7-6 cross. */
-      const int x74_01 = crosses_l(&S, R, 7, 4, 0, 1);
-      const int x76_12 = crosses_l(&S, R, 7, 6, 1, 2);
+      const int x74_01 = crosses_l(S, R, 7, 4, 0, 1);
+      const int x76_12 = crosses_l(S, R, 7, 6, 1, 2);
       if (x74_01 && x76_12) return set_case(out, PHX_CASE_STANDARD, R);
-      if (x76_12 && crosses_l(&S, R, 7, 4, 1, 2)) {
-        if (crosses_l(&S, R, 7, 4, 1, 5)) return set_case(out, PHX_CASE_A, R);
-        if (crosses_l(&S, R, 1, 2, 0, 4)) return set_case(out, PHX_CASE_C, R);
+      if (x76_12 && crosses_l(S, R, 7, 4, 1, 2)) {
+        if (crosses_l(S, R, 7, 4, 1, 5)) return set_case(out, PHX_CASE_A, R);
+        if (crosses_l(S, R, 1, 2, 0, 4)) return set_case(out, PHX_CASE_C, R);
         return set_case(out, PHX_CASE_UNCLASSIFIED, R);
       }
-      if (x74_01 && crosses_l(&S, R, 7, 6, 0, 1)) {
-        if (crosses_l(&S, R, 7, 6, 1, 5)) return set_case(out, PHX_CASE_B, R);
-        if (crosses_l(&S, R, 0, 1, 2, 6)) return set_case(out, PHX_CASE_D, R);
+      if (x74_01 && crosses_l(S, R, 7, 6, 0, 1)) {
+        if (crosses_l(S, R, 7, 6, 1, 5)) return set_case(out, PHX_CASE_B, R);
+        if (crosses_l(S, R, 0, 1, 2, 6)) return set_case(out, PHX_CASE_D, R);
         return set_case(out, PHX_CASE_UNCLASSIFIED, R);
       }
       return set_case(out, PHX_CASE_UNCLASSIFIED, R);
@@ -363,7 +376,7 @@ int phx_classify_hex(phx_hex_class *out, const double p[8][3]) {
       if (r < 0) r = rot2[f][inside[1]][inside[0]];
       if (r < 0) return set_case(out, PHX_CASE_UNCLASSIFIED, NULL); /* a diagonal pair */
       const uint8_t *R = rotations[r];
-      if (crosses_l(&S, R, 7, 4, 0, 1) && crosses_l(&S, R, 6, 5, 0, 1))
+      if (crosses_l(S, R, 7, 4, 0, 1) && crosses_l(S, R, 6, 5, 0, 1))
         return set_case(out, PHX_CASE_COUNT2, R);
       return set_case(out, PHX_CASE_UNCLASSIFIED, R);
     }

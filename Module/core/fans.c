@@ -61,43 +61,43 @@ static const case_table tables[8] = {
      {8, 0, 1, 2, 9, 10, 11, 7, 0, 7, 6, 11, 5, 10, 4, 9, 3, 2}},
 };
 
-/* w of edge ab where it crosses line cd, and the crossing's image position. Returns 0 when
- * the edge lies on the line (both orientations exactly zero). */
-static int edge_at_crossing(double *w, double xy[2], const double a[3], const double b[3],
-                            const double c[3], const double d[3]) {
-  const double oa = phx_orient2d_value(c, d, a);
-  const double ob = phx_orient2d_value(c, d, b);
+/* w of edge ab where it crosses edge cd, and the crossing's image position; all four are
+ * cell vertices and both are edges, so the orientations come from the table. Returns 0
+ * when the edge lies on the other's line (both orientations exactly zero). */
+static int edge_at_crossing(double *w, double xy[2], const phx_edge_table *t,
+                            const double p[8][3], int a, int b, int c, int d) {
+  const double oa = phx_edge_value(t, p, c, d, a);
+  const double ob = phx_edge_value(t, p, c, d, b);
   const double den = oa - ob; /* opposite signs: no cancellation */
   if (den == 0) return 0;
-  double t = oa / den;
-  t = t < 0 ? 0 : t > 1 ? 1 : t;
-  *w = a[2] + t * (b[2] - a[2]);
+  double s = oa / den;
+  s = s < 0 ? 0 : s > 1 ? 1 : s;
+  *w = p[a][2] + s * (p[b][2] - p[a][2]);
   if (xy) {
-    xy[0] = a[0] + t * (b[0] - a[0]);
-    xy[1] = a[1] + t * (b[1] - a[1]);
+    xy[0] = p[a][0] + s * (p[b][0] - p[a][0]);
+    xy[1] = p[a][1] + s * (p[b][1] - p[a][1]);
   }
   return 1;
 }
 
 /* w of the quad face f (cell vertices) at the image position of v, on the face's triangle
  * (split along the diagonal from its lowest global id) that contains v. */
-static int face_w_at(double *w, const uint8_t f[4], const double p[8][3],
-                     const int64_t *ids, int v) {
+static int face_w_at(double *w, const uint8_t f[4], const phx_edge_table *t,
+                     const double p[8][3], const int64_t *ids, int v) {
   int lo = 0;
   for (int k = 1; k < 4; ++k)
     if ((ids ? ids[f[k]] : f[k]) < (ids ? ids[f[lo]] : f[lo])) lo = k;
-  /* Diagonal from corner lo to lo+2; the triangles are (lo, lo+1, lo+2), (lo, lo+2, lo+3). */
-  const double *a = p[f[lo]], *c = p[f[(lo + 2) & 3]];
-  const double *b1 = p[f[(lo + 1) & 3]], *b3 = p[f[(lo + 3) & 3]];
-  const double *q = p[v];
-  const int side_v = phx_sos_sign(a, c, q);
-  const double *b = side_v == phx_sos_sign(a, c, b1) ? b1 : b3;
-  const double la = phx_orient2d_value(b, c, q);
-  const double lb = phx_orient2d_value(c, a, q);
-  const double lc = phx_orient2d_value(a, b, q);
+  /* Diagonal from corner lo to lo+2; the triangles are (lo, lo+1, lo+2), (lo, lo+3, lo+2). */
+  const int a = f[lo], c = f[(lo + 2) & 3];
+  const int b1 = f[(lo + 1) & 3], b3 = f[(lo + 3) & 3];
+  const int b = phx_sos_sign(p[a], p[c], p[v]) == phx_sos_sign(p[a], p[c], p[b1]) ? b1 : b3;
+  /* Barycentric weights: a-b and b-c are edges of the cell, c-a is the diagonal. */
+  const double la = phx_edge_value(t, p, b, c, v);
+  const double lb = phx_orient2d_value(p[c], p[a], p[v]);
+  const double lc = phx_edge_value(t, p, a, b, v);
   const double sum = la + lb + lc;
   if (sum == 0 || !isfinite(sum)) return 0;
-  *w = (la * a[2] + lb * b[2] + lc * c[2]) / sum;
+  *w = (la * p[a][2] + lb * p[b][2] + lc * p[c][2]) / sum;
   return isfinite(*w);
 }
 
@@ -113,7 +113,16 @@ static void set_vertex(phx_fan_vertex *out, const phx_view *view, double x, doub
 int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
                   const int64_t ids[8], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = 0;
-  if (!phx_case_is_fans(c->kase) || !view) return PHX_E_INVALID;
+  if (!phx_case_is_fans(c->kase) || !view || !phx_coords_in_range(&p[0][0], 24))
+    return PHX_E_INVALID;
+  phx_edge_table t;
+  phx_edge_table_init(&t, p);
+  return phx_emit_table(out, c, &t, p, ids, view);
+}
+
+int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *t,
+                   const double p[8][3], const int64_t ids[8], const phx_view *view) {
+  out->nvert = out->nlist = out->strip_mask = 0;
   const case_table *T = &tables[c->kase - PHX_CASE_STANDARD];
   const uint8_t *R = c->perm;
 
@@ -126,14 +135,15 @@ int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
     uint8_t f[4];
     for (int k = 0; k < 4; ++k) f[k] = R[T->ray_face[i][k]];
     double wf;
-    if (!face_w_at(&wf, f, p, ids, v)) return PHX_E_INVALID;
+    if (!face_w_at(&wf, f, t, p, ids, v)) return PHX_E_INVALID;
     set_vertex(&out->vert[T->interior[i]], view, p[v][0], p[v][1], p[v][2], wf);
   }
   for (int i = 0; i < T->nnew; ++i) {
     const uint8_t *X = T->cross[i];
-    const double *a = p[R[X[0]]], *b = p[R[X[1]]], *cc = p[R[X[2]]], *d = p[R[X[3]]];
+    const int a = R[X[0]], b = R[X[1]], cc = R[X[2]], d = R[X[3]];
     double w0, w1, xy[2];
-    if (!edge_at_crossing(&w0, xy, a, b, cc, d) || !edge_at_crossing(&w1, NULL, cc, d, a, b))
+    if (!edge_at_crossing(&w0, xy, t, p, a, b, cc, d) ||
+        !edge_at_crossing(&w1, NULL, t, p, cc, d, a, b))
       return PHX_E_INVALID;
     set_vertex(&out->vert[8 + i], view, xy[0], xy[1], w0, w1);
   }

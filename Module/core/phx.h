@@ -166,6 +166,8 @@ typedef struct phx_hex_class {
 /*
  * Classifies one projected hexahedron. p holds 8 projected points (x, y, w) (points
  * behind a perspective eye must be screened out by the caller, see phx_view_project).
+ * A cell with a NaN, an Inf, or a coordinate outside the exact predicates' range (nonzero
+ * magnitudes in [2^-400, 2^400], about 1e-120 to 1e120) is DEGENERATE.
  * Every sign decision goes through
  * phx_orient2d_sos, so the result is total: each cell gets exactly one case.
  * Returns the case (>= 0).
@@ -243,8 +245,8 @@ int phx_split_tets(uint8_t tets[][4], const double xyz[8][3], const int64_t ids[
  * Shirley-Tuchman projection of one tetrahedron given as 4 projected points: one vertex
  * inside the others' triangle gives a fan of 3 triangles; two crossing edges give a fan of
  * 4 around the crossing point. The fan is written into out (1 list, <= 5 vertices).
- * Returns the number of triangles (3 or 4), or 0 for a tet collinear in 3D (nothing to
- * draw).
+ * Returns the number of triangles (3 or 4), or 0 for a tet collinear in 3D or with a
+ * coordinate outside the range of phx_classify_hex (nothing to draw).
  */
 int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view);
 
@@ -284,12 +286,23 @@ typedef struct phx_block {
 typedef struct phx_batch_desc {
   int threads;
   int emit;
+  /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a
+   * renderer classifies every frame): when scratch_bytes >= phx_block_scratch_bytes(),
+   * nothing is allocated. */
+  void *scratch;
+  size_t scratch_bytes;
 } phx_batch_desc;
+
+/* Bytes of scratch phx_classify_block needs for a block with these options (two projected
+ * k-planes per thread). */
+size_t phx_block_scratch_bytes(const phx_block *block, const phx_batch_desc *desc);
 
 /*
  * Projects and classifies every cell of a block, with the given number of threads, and
- * adds the counts to stats. Scratch memory (one projected copy of the points) is allocated
- * once per call. Returns PHX_OK, PHX_E_INVALID for bad dims, PHX_E_NOMEM or PHX_E_THREAD.
+ * adds the counts to stats. Threads take runs of k-slabs and stream through them with two
+ * projected k-planes each, so every point is projected about once. That scratch comes from
+ * desc->scratch when it is big enough, else it is allocated once per call. Returns PHX_OK,
+ * PHX_E_INVALID for bad dims, PHX_E_NOMEM or PHX_E_THREAD.
  */
 int phx_classify_block(phx_stats *stats, const phx_block *block, const phx_view *view,
                        const phx_batch_desc *desc);

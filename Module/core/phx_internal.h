@@ -5,6 +5,7 @@
 #include "phx.h"
 
 #include <math.h>
+#include <string.h>
 
 /* The twelve edges of VTK_HEXAHEDRON as (a, b). */
 extern const uint8_t phx_hex_edges[12][2];
@@ -31,6 +32,52 @@ static inline int phx_sos_sign(const double a[3], const double b[3], const doubl
   if (det > bound) return 1;
   if (det < -bound) return -1;
   return phx_orient_sos_slow(a, b, c);
+}
+
+/*
+ * The 12 x 8 orientations orient(edge e, v) of one projected cell, computed once and
+ * shared by classification and fan emission (classify.c). det holds the filtered values,
+ * each within bound of the exact one; bit 8e + v of pos[e / 8] / neg[e / 8] holds the
+ * exact symbolic sign (phx_orient2d_sos) for every v off edge e.
+ */
+typedef struct phx_edge_table {
+  double det[12][8];
+  double bound;
+  uint64_t pos[2], neg[2];
+} phx_edge_table;
+
+static inline unsigned phx_sign_byte(const uint64_t m[2], int e) {
+  return (unsigned)(m[e >> 3] >> (8 * (e & 7))) & 0xffu;
+}
+
+/* Fills the table; p must pass phx_coords_in_range. */
+void phx_edge_table_init(phx_edge_table *t, const double p[8][3]);
+
+/* orient(a, b, v) for an edge a-b of the cell, within 2^-40 relative of the exact value. */
+double phx_edge_value(const phx_edge_table *t, const double p[8][3], int a, int b, int v);
+
+/* phx_classify_hex and phx_emit_fans on a filled table. */
+int phx_classify_table(phx_hex_class *out, const phx_edge_table *t, const double p[8][3]);
+int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *t,
+                   const double p[8][3], const int64_t ids[8], const phx_view *view);
+
+/*
+ * Whether n coordinates are in the range where the exact predicates are exact: each is 0
+ * or has magnitude in [2^-400, 2^400] (about 3.9e-121 to 2.6e120), so that no product of
+ * coordinate differences overflows or underflows. NaN and Inf fail.
+ */
+static inline int phx_coords_in_range(const double *v, int n) {
+  /* On the bit patterns: |x| as an integer is monotonic in |x|, NaN and Inf lie above
+   * 2^400 and subnormals below 2^-400, so one unsigned range test per value decides. */
+  const uint64_t lo = UINT64_C(0x26f0000000000000), span = UINT64_C(0x58f0000000000000) - lo;
+  uint64_t bad = 0;
+  for (int i = 0; i < n; ++i) {
+    uint64_t u;
+    memcpy(&u, &v[i], sizeof u);
+    u &= UINT64_C(0x7fffffffffffffff);
+    bad |= (uint64_t)((u - lo) > span) & (uint64_t)(u != 0);
+  }
+  return !bad;
 }
 
 /* Depth of a projected w for a view (parallel: w; perspective: 1 / w). */

@@ -116,6 +116,7 @@ static int orient_both(double *val, const double a[3], const double b[3], const 
 
 int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = 0;
+  if (!phx_coords_in_range(&p[0][0], 12)) return 0;
   /*
    * o[k] is the orientation of the triangle without vertex k, in increasing vertex order,
    * with alternating signs: t = (o(1,2,3), -o(0,2,3), o(0,1,3), -o(0,1,2)). They sum to

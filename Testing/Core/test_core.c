@@ -758,7 +758,7 @@ static void test_badinput(void) {
   const phx_view v2 = view_along(d2, at2, 1, 10);
   phx_stats st;
   memset(&st, 0, sizeof st);
-  const phx_batch_desc desc = {2, 1};
+  const phx_batch_desc desc = {.threads = 2, .emit = 1};
   CHECK(phx_classify_block(&st, &blk, &v2, &desc) == PHX_OK, "block with NaN");
   CHECK(phx_stats_total(&st) == 27 && st.count[PHX_CASE_DEGENERATE] == 8 &&
             st.nonfinite_cells == 8,
@@ -832,7 +832,7 @@ static void test_batch(void) {
     for (int emit = 0; emit <= 1; ++emit) {
       phx_stats st;
       memset(&st, 0, sizeof st);
-      const phx_batch_desc desc = {threads, emit};
+      const phx_batch_desc desc = {.threads = threads, .emit = emit};
       CHECK(phx_classify_block(&st, &blk, &view, &desc) == PHX_OK, "batch");
       CHECK(memcmp(st.count, ref.count, sizeof st.count) == 0, "batch counts (threads %d)",
             threads);
