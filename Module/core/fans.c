@@ -70,12 +70,16 @@ static int edge_at_crossing(double *w, double xy[2], const phx_edge_table *t,
   const double ob = phx_edge_value(t, p, c, d, b);
   const double den = oa - ob; /* opposite signs: no cancellation */
   if (den == 0) return 0;
-  double s = oa / den;
+  /* Interpolate from the nearer endpoint, so that a crossing next to a short edge's end
+   * stays accurate when the other endpoint is far away. */
+  const int from_a = fabs(oa) <= fabs(ob);
+  const int n = from_a ? a : b, f = from_a ? b : a;
+  double s = from_a ? oa / den : -ob / den;
   s = s < 0 ? 0 : s > 1 ? 1 : s;
-  *w = p[a][2] + s * (p[b][2] - p[a][2]);
+  *w = p[n][2] + s * (p[f][2] - p[n][2]);
   if (xy) {
-    xy[0] = p[a][0] + s * (p[b][0] - p[a][0]);
-    xy[1] = p[a][1] + s * (p[b][1] - p[a][1]);
+    xy[0] = p[n][0] + s * (p[f][0] - p[n][0]);
+    xy[1] = p[n][1] + s * (p[f][1] - p[n][1]);
   }
   return 1;
 }

@@ -108,6 +108,18 @@ static void tet_vertex(phx_fan_vertex *v, const phx_view *view, double x, double
   v->back = d0 < d1 ? d1 : d0;
 }
 
+/* The point of segment ab at the crossing, given |orient| of a and of b against the other
+ * line; from the nearer endpoint. */
+static void crossing_point(double *x, double *y, double *w, const double a[3], const double b[3],
+                           double oa, double ob) {
+  const int from_a = oa <= ob;
+  const double *n = from_a ? a : b, *f = from_a ? b : a;
+  const double s = oa + ob > 0 ? (from_a ? oa : ob) / (oa + ob) : 0.5;
+  if (x) *x = n[0] + s * (f[0] - n[0]);
+  if (y) *y = n[1] + s * (f[1] - n[1]);
+  *w = n[2] + s * (f[2] - n[2]);
+}
+
 /* Orientation value and its symbolic sign (the value decides unless it is exactly 0). */
 static int orient_both(double *val, const double a[3], const double b[3], const double c[3]) {
   *val = phx_orient2d_value(a, b, c);
@@ -174,12 +186,11 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
   /* orient(c, d, a) is the o of the triangle without b, up to sign; likewise the others.
    * Only ratios are used, and each pair has opposite signs, so no cancellation occurs. */
   const double oa = fabs(o[b]), ob = fabs(o[a]), oc = fabs(o[d]), od = fabs(o[c]);
-  const double tt = oa + ob > 0 ? oa / (oa + ob) : 0.5;
-  const double u = oc + od > 0 ? oc / (oc + od) : 0.5;
-  const double x = p[a][0] + tt * (p[b][0] - p[a][0]);
-  const double y = p[a][1] + tt * (p[b][1] - p[a][1]);
-  tet_vertex(&out->vert[0], view, x, y, p[a][2] + tt * (p[b][2] - p[a][2]),
-             p[c][2] + u * (p[d][2] - p[c][2]));
+  /* Each parameter runs from the nearer endpoint (see fans.c, edge_at_crossing). */
+  double x, y, w0, w1;
+  crossing_point(&x, &y, &w0, p[a], p[b], oa, ob);
+  crossing_point(NULL, NULL, &w1, p[c], p[d], oc, od);
+  tet_vertex(&out->vert[0], view, x, y, w0, w1);
   const int rim[4] = {a, c, b, d};
   for (int j = 0; j < 4; ++j)
     tet_vertex(&out->vert[1 + j], view, p[rim[j]][0], p[rim[j]][1], p[rim[j]][2],

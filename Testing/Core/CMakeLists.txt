@@ -20,11 +20,17 @@ foreach(section predicates random cases extremes views tets badinput batch)
   add_test(NAME core.${section} COMMAND test_core ${section} --cells ${PHX_CELLS})
 endforeach()
 
+# libFuzzer (clang): the fuzz build (`make test` configures it with PHX_FUZZ=ON and
+# PHX_SANITIZE=ON) runs it for PHX_FUZZ_SECONDS; new inputs go to the build tree, the
+# seeds in fuzz_corpus/ are only read.
 if(PHX_FUZZ)
+  set(PHX_FUZZ_SECONDS 60 CACHE STRING "Seconds the fuzz test runs")
   add_executable(fuzz_classify fuzz_classify.c)
   target_link_libraries(fuzz_classify PRIVATE phx_check)
-  target_compile_options(fuzz_classify PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz_classify PRIVATE -fsanitize=fuzzer,address,undefined)
-  add_test(NAME core.fuzz COMMAND fuzz_classify -max_total_time=60 -seed=1
-                                  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus)
+  target_compile_options(fuzz_classify PRIVATE -fsanitize=fuzzer)
+  target_link_options(fuzz_classify PRIVATE -fsanitize=fuzzer)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz_work)
+  add_test(NAME core.fuzz
+    COMMAND fuzz_classify -max_total_time=${PHX_FUZZ_SECONDS} -seed=1 -print_final_stats=1
+            ${CMAKE_CURRENT_BINARY_DIR}/fuzz_work ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus)
 endif()

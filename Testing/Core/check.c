@@ -106,9 +106,11 @@ static int hull_of(double out[][2], const double (*pts)[3], int n) {
   return m;
 }
 
+/* Signed area, accurate whatever the cancellation (the exact predicate's value). */
 static double tri_area(const phx_fan_vertex *a, const phx_fan_vertex *b,
                        const phx_fan_vertex *c) {
-  return 0.5 * ((b->x - a->x) * (c->y - a->y) - (b->y - a->y) * (c->x - a->x));
+  const double A[2] = {a->x, a->y}, B[2] = {b->x, b->y}, C[2] = {c->x, c->y};
+  return 0.5 * phx_orient2d_value(A, B, C);
 }
 
 /* Distance from q to segment ab. */
@@ -153,7 +155,8 @@ int check_tiling(double *area_rel_err, const phx_fans *f, const double (*pts)[3]
   double harea = 0, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
   for (int i = 0; i < nh; ++i) {
     const double *a = hull[i], *b = hull[(i + 1) % nh];
-    harea += 0.5 * (a[0] * b[1] - a[1] * b[0]);
+    /* A fan of positive triangles from hull[0]: no cancellation. */
+    if (i >= 1 && i + 1 < nh) harea += 0.5 * phx_orient2d_value(hull[0], a, b);
     for (int k = 0; k < 2; ++k) {
       if (a[k] < lo[k]) lo[k] = a[k];
       if (a[k] > hi[k]) hi[k] = a[k];

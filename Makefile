@@ -1,0 +1,79 @@
+# Projected Hexahedra: the two front-door commands (see README.md).
+#   make demo   install what is missing, build, and run the main job
+#   make test   the same set-up, then every test through CTest (plain, ASan+UBSan, fuzz)
+# Both are idempotent and quick when nothing changed.
+
+JOBS    ?= $(shell nproc)
+BUILD   ?= build
+ASAN    ?= build-asan
+FUZZ    ?= build-fuzz
+FUZZ_SECONDS ?= 60
+OUT     ?= out
+
+# Debian bookworm packages: compilers and CMake, the VTK readers (ParaView 5.11's VTK 9.2,
+# whose CMake config needs the MPI and HDF5 development files), clang's libFuzzer runtime,
+# and what the rendering issues use (OSMesa, OpenEXR, Xvfb).
+PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev \
+            paraview-dev python3-paraview mpi-default-dev libhdf5-mpi-dev \
+            libosmesa6-dev libopenexr-dev xvfb xauth
+
+SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
+
+.PHONY: all deps build demo test test-plain test-asan test-fuzz bench format clean
+
+all: build
+
+# Installs only the packages that are missing (one dpkg query when all are present).
+deps:
+	@missing=$$(dpkg-query -W -f='$${db:Status-Abbrev} $${Package}\n' $(PACKAGES) 2>/dev/null \
+	  | awk '$$1 == "ii" { print $$2 }' | sort > .deps-present; \
+	  for p in $(PACKAGES); do grep -qx "$$p" .deps-present || echo $$p; done); \
+	rm -f .deps-present; \
+	if [ -n "$$missing" ]; then \
+	  echo "make deps: installing" $$missing; \
+	  $(SUDO) apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+$(BUILD)/CMakeCache.txt:
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+
+$(ASAN)/CMakeCache.txt:
+	cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPHX_SANITIZE=ON -DPHX_WITH_VTK=OFF
+
+$(FUZZ)/CMakeCache.txt:
+	CC=clang CXX=clang++ cmake -S . -B $(FUZZ) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DPHX_SANITIZE=ON -DPHX_FUZZ=ON -DPHX_WITH_VTK=OFF -DPHX_FUZZ_SECONDS=$(FUZZ_SECONDS)
+
+build: deps $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j $(JOBS)
+
+# The main job. For now: the paper's experiment on a million random cells.
+demo: build
+	$(BUILD)/bin/phx stats --random 1000000 --seed 1 --mode cube
+
+test-plain: build
+	cd $(BUILD) && ctest --output-on-failure -j 1
+
+test-asan: deps $(ASAN)/CMakeCache.txt
+	cmake --build $(ASAN) -j $(JOBS)
+	cd $(ASAN) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j 1
+
+test-fuzz: deps $(FUZZ)/CMakeCache.txt
+	cmake --build $(FUZZ) -j $(JOBS) --target fuzz_classify
+	cd $(FUZZ) && ctest --output-on-failure -R '^core\.fuzz$$'
+
+test: test-plain test-asan test-fuzz
+
+bench: build
+	@mkdir -p $(OUT)
+	$(BUILD)/Testing/Benchmarks/bench_classify --sigma 0.05 --json $(OUT)/bench_classify_mild.json
+	$(BUILD)/Testing/Benchmarks/bench_classify --sigma 0.15 --json $(OUT)/bench_classify_harsh.json
+
+format:
+	clang-format -i Module/core/*.[ch] tools/*.[ch] tools/*.cxx Testing/Core/*.[ch] \
+	  Testing/Tools/*.cxx Testing/Benchmarks/*.c
+
+clean:
+	rm -rf $(BUILD) $(ASAN) $(FUZZ) $(OUT)
