@@ -10,3 +10,12 @@ set_target_properties(test_io PROPERTIES LINKER_LANGUAGE CXX)
 
 add_test(NAME io_readers COMMAND test_io ${PHX_DATA_DIR})
 set_tests_properties(io_readers PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# test_realdata: the core's properties (tiling, exact thickness on the axis-aligned office
+# grid in every camera-button view, counted fallbacks) on every cell of real grids.
+add_executable(test_realdata test_realdata.c)
+target_compile_options(test_realdata PRIVATE ${PHX_WARNINGS})
+target_link_libraries(test_realdata PRIVATE phx_vtkio phx_check)
+set_target_properties(test_realdata PROPERTIES LINKER_LANGUAGE CXX)
+add_test(NAME core.realdata COMMAND test_realdata ${PHX_DATA_DIR})
+set_tests_properties(core.realdata PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
