@@ -107,11 +107,25 @@ static int face_w_at(double *w, const uint8_t f[4], const phx_edge_table *t,
 
 static void set_vertex(phx_fan_vertex *out, const phx_view *view, double x, double y,
                        double w0, double w1) {
-  const double d0 = phx_depth_of(view, w0), d1 = phx_depth_of(view, w1);
+  double d0 = w0, d1 = w1;
+  if (!view->parallel) {
+    /* Both reciprocals from one division (the hot spot of emission), within 2 ulps; w is
+     * in [2^-400, 2^400] (phx_coords_in_range), so the product cannot overflow. */
+    const double inv = 1.0 / (w0 * w1);
+    d0 = w1 * inv;
+    d1 = w0 * inv;
+  }
   out->x = x;
   out->y = y;
   out->front = d0 < d1 ? d0 : d1;
   out->back = d0 < d1 ? d1 : d0;
+}
+
+/* A silhouette vertex: the ray touches the cell at one depth. */
+static void set_rim_vertex(phx_fan_vertex *out, const phx_view *view, const double q[3]) {
+  out->x = q[0];
+  out->y = q[1];
+  out->front = out->back = phx_depth_of(view, q[2]);
 }
 
 int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
@@ -130,10 +144,7 @@ int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *
   const case_table *T = &tables[c->kase - PHX_CASE_STANDARD];
   const uint8_t *R = c->perm;
 
-  for (int L = 0; L < 8; ++L) {
-    const double *q = p[R[L]];
-    set_vertex(&out->vert[L], view, q[0], q[1], q[2], q[2]);
-  }
+  for (int L = 0; L < 8; ++L) set_rim_vertex(&out->vert[L], view, p[R[L]]);
   for (int i = 0; i < T->ninterior; ++i) {
     const int v = R[T->interior[i]];
     uint8_t f[4];
