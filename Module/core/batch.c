@@ -52,7 +52,7 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
                          const void *ctx, const int64_t ids[8], uint8_t bad,
                          const phx_view *view, int emit) {
   phx_hex_class c;
-  if (bad || !phx_coords_in_range(&p[0][0], 24)) {
+  if (bad) {
     st->count[PHX_CASE_DEGENERATE]++;
     if (bad & 1) st->nonfinite_cells++;
     if (bad & 2) st->behind_eye_cells++;
@@ -87,8 +87,9 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
   }
 }
 
-/* Projects n points as phx_view_project does, and flags the unusable ones
- * (1: non-finite, 2: at or behind a perspective eye). */
+/* Projects n points as phx_view_project does, and flags the unusable ones (1: non-finite
+ * or, once projected, outside the exact predicates' range; 2: at or behind a perspective
+ * eye), so that each point is checked once rather than once per cell. */
 static void project_points(double *proj, uint8_t *invalid, const double *xyz, int64_t n,
                            const phx_view *v) {
   const double *R = v->right, *U = v->up, *F = v->forward, *E = v->eye;
@@ -110,6 +111,7 @@ static void project_points(double *proj, uint8_t *invalid, const double *xyz, in
       o[1] = y / d;
       o[2] = 1.0 / d;
     }
+    if (!bad && !phx_coords_in_range(o, 3)) bad = 1;
     if (bad) o[0] = o[1] = o[2] = 0;
     invalid[i] = bad;
   }

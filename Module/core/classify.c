@@ -229,13 +229,13 @@ static inline int edge_sign(const phx_edge_table *S, int a, int b, int v) {
 }
 
 /* Whether edges ab and cd (edges of the cell, in cell numbering) cross properly. */
-static int crosses(const phx_edge_table *S, int a, int b, int c, int d) {
+static inline int crosses(const phx_edge_table *S, int a, int b, int c, int d) {
   return edge_sign(S, a, b, c) * edge_sign(S, a, b, d) < 0 &&
          edge_sign(S, c, d, a) * edge_sign(S, c, d, b) < 0;
 }
 
 /* Crossing test in the table's labels, through the permutation R. */
-static int crosses_l(const phx_edge_table *S, const uint8_t R[8], int a, int b, int c, int d) {
+static inline int crosses_l(const phx_edge_table *S, const uint8_t R[8], int a, int b, int c, int d) {
   return crosses(S, R[a], R[b], R[c], R[d]);
 }
 
@@ -315,11 +315,9 @@ int phx_classify_table(phx_hex_class *out, const phx_edge_table *S, const double
   /* A zero sign means an edge and a third vertex are collinear in 3D, which is what two
    * coincident vertices also give (each vertex has an edge not through the other): a
    * degenerate cell. */
-  for (int e = 0; e < 12; ++e) {
-    const unsigned ends = (1u << phx_hex_edges[e][0]) | (1u << phx_hex_edges[e][1]);
-    if ((phx_sign_byte(S->pos, e) | phx_sign_byte(S->neg, e) | ends) != 0xffu)
-      return set_case(out, PHX_CASE_DEGENERATE, NULL);
-  }
+  if ((S->pos[0] | S->neg[0] | edge_ends[0]) != ~UINT64_C(0) ||
+      (S->pos[1] | S->neg[1] | edge_ends[1]) != UINT64_C(0xffffffff))
+    return set_case(out, PHX_CASE_DEGENERATE, NULL);
 
   /* 1. All six faces convex, with their orientation (front or back facing): each edge of
    *    the face has the face's next-but-one vertex on the same side, which is a fixed set
