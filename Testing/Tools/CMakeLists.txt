@@ -19,3 +19,7 @@ target_link_libraries(test_realdata PRIVATE phx_vtkio phx_check)
 set_target_properties(test_realdata PROPERTIES LINKER_LANGUAGE CXX)
 add_test(NAME core.realdata COMMAND test_realdata ${PHX_DATA_DIR})
 set_tests_properties(core.realdata PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The phx tool's contract: JSON counts add up; bad usage and bad files exit 2 with one line.
+add_test(NAME phx.cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:phx_cli>
+                              ${PHX_DATA_DIR})

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# test_cli.sh PHX DATA_DIR - the phx tool's contract: JSON whose counts add up, and one-line
+# errors with exit status 2 for bad usage and bad files.
+set -u
+phx=$1 data=$2
+tmp=$(mktemp -d) && trap 'rm -rf "$tmp"' EXIT
+fails=0 checks=0
+check() { # description, condition (a command)
+  checks=$((checks + 1))
+  if ! eval "$2"; then echo "FAIL: $1"; fails=$((fails + 1)); fi
+}
+# JSON: the case counts add up to total, all keys present.
+sums_up='/usr/bin/python3 -c "
+import json,sys
+s=json.load(open(sys.argv[1]))
+keys=[\"degenerate\",\"nonconvex\",\"standard\",\"alt_a\",\"alt_b\",\"alt_c\",\"alt_d\",\"count2\",\"count4\",\"count0\",\"unclassified\"]
+need=keys+[\"total\",\"tets_emitted\",\"seconds\",\"cells_per_second\"]
+assert all(k in s for k in need), [k for k in need if k not in s]
+assert sum(s[k] for k in keys)==s[\"total\"]
+assert s[\"total\"]==int(sys.argv[2]), (s[\"total\"], sys.argv[2])
+"'
+"$phx" stats --random 20000 --seed 3 --mode perturbed > "$tmp/r.json"; rc=$?
+check "stats --random exits 0" "[ $rc -eq 0 ]"
+check "stats --random counts add up" "$sums_up $tmp/r.json 20000"
+"$phx" stats --random 5000 --mode planar --threads 1 > "$tmp/p.json"
+check "planar cells are never rejected" "/usr/bin/python3 -c \"import json; s=json.load(open('$tmp/p.json')); assert s['nonconvex']==0 and s['unclassified']==0\""
+if [ -f "$data/combustor/combxyz.bin" ]; then
+  "$phx" stats "$data/combustor/combxyz.bin" --q "$data/combustor/combq.bin" \
+    --position 0,0,80 --focal-point 8,0,30 --view-up 0,1,0 --view-angle 25 > "$tmp/c.json"; rc=$?
+  check "stats on the combustor exits 0" "[ $rc -eq 0 ]"
+  check "combustor counts add up" "$sums_up $tmp/c.json 43008"
+  "$phx" stats "$data/combustor/combxyz.bin" --parallel-scale 10 > "$tmp/cp.json"
+  check "parallel camera recorded" "grep -q '\"parallel\": true' $tmp/cp.json"
+fi
+# Bad usage and bad input: exit status 2 and exactly one line on stderr.
+bad() { # description, args...
+  local what=$1; shift
+  "$phx" "$@" > "$tmp/out" 2> "$tmp/err"; local rc=$?
+  check "$what: exit status 2 (got $rc)" "[ $rc -eq 2 ]"
+  check "$what: one line on stderr" "[ \$(wc -l < $tmp/err) -eq 1 ]"
+  check "$what: nothing on stdout" "[ ! -s $tmp/out ]"
+}
+bad "unknown verb" frobnicate
+bad "unknown option" stats --random 10 --bogus
+bad "bad count" stats --random -5
+bad "bad mode" stats --random 10 --mode sphere
+bad "bad vector" stats --random 10 --position 1,2
+bad "bad angle" stats --random 10 --view-angle 200
+bad "missing file" stats "$tmp/nope.vts"
+printf 'not a grid' > "$tmp/junk.vts"
+bad "malformed file" stats "$tmp/junk.vts"
+bad "no input" stats
+bad "camera at the focal point" stats --random 10 --position 1,1,1 --focal-point 1,1,1
+"$phx" stats "$tmp/nope.vts" 2> "$tmp/err"
+check "the error names the file" "grep -q 'nope.vts' $tmp/err"
+echo "$checks checks, $fails failed"
+[ $fails -eq 0 ]
