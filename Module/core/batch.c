@@ -48,9 +48,16 @@ void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *b, int64_
 typedef void (*gather_fn)(double xyz[8][3], const void *ctx);
 
 /* Classifies one projected cell and, when asked, builds what a renderer would draw. */
+typedef struct emit_to {
+  int on;             /* build the fans */
+  phx_fans_sink sink; /* and hand them over, when set */
+  void *user;
+  int thread;
+} emit_to;
+
 static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
                          const void *ctx, const int64_t ids[8], uint8_t bad,
-                         const phx_view *view, int emit) {
+                         const phx_view *view, const emit_to *emit, int64_t cell) {
   phx_hex_class c;
   if (bad) {
     st->count[PHX_CASE_DEGENERATE]++;
@@ -64,11 +71,12 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
   phx_classify_table(&c, &table, p);
   st->count[c.kase]++;
   if (phx_case_is_fans(c.kase)) {
-    if (!emit) return;
+    if (!emit->on) return;
     phx_fans fans;
     const int tris = phx_emit_table(&fans, &c, &table, p, ids, view);
     if (tris >= 0) {
       st->triangles += (uint64_t)tris;
+      if (emit->sink) emit->sink(emit->user, emit->thread, cell, c.kase, &fans);
       return;
     }
     st->fan_fallbacks++;
@@ -78,12 +86,14 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
   uint8_t tets[PHX_MAX_TETS][4];
   const int nt = phx_split_tets(tets, (const double(*)[3])xyz, ids);
   st->tets_emitted += (uint64_t)nt;
-  if (!emit) return;
+  if (!emit->on) return;
   for (int t = 0; t < nt; ++t) {
     double q[4][3];
     for (int k = 0; k < 4; ++k) memcpy(q[k], p[tets[t][k]], sizeof q[k]);
     phx_fans f;
-    st->triangles += (uint64_t)phx_project_tet(&f, (const double(*)[3])q, view);
+    const int tris = phx_project_tet(&f, (const double(*)[3])q, view);
+    st->triangles += (uint64_t)tris;
+    if (tris > 0 && emit->sink) emit->sink(emit->user, emit->thread, cell, c.kase, &f);
   }
 }
 
@@ -121,7 +131,7 @@ static void project_points(double *proj, uint8_t *invalid, const double *xyz, in
 
 typedef struct job {
   const phx_view *view;
-  int emit;
+  emit_to emit;
   phx_stats stats;
   /* A structured block and this job's k-slabs [k_begin, k_end), with room for two
    * projected planes (3 doubles and a flag per point each), or ... */
@@ -158,7 +168,8 @@ static void run_cells(job *J) {
     project_points(&p[0][0], bad, &xyz[0][0], 8, J->view);
     for (int v = 0; v < 8; ++v) any |= bad[v];
     const int64_t *ids = J->cell_ids ? J->cell_ids + 8 * cell : local;
-    process_cell(&J->stats, (const double(*)[3])p, gather_cell, xyz, ids, any, J->view, J->emit);
+    process_cell(&J->stats, (const double(*)[3])p, gather_cell, xyz, ids, any, J->view,
+                 &J->emit, cell);
   }
 }
 
@@ -191,7 +202,7 @@ static void run_block(job *J) {
         }
         const block_ctx ctx = {b->xyz, index};
         process_cell(&J->stats, (const double(*)[3])p, gather_block, &ctx, ids, bad, J->view,
-                     J->emit);
+                     &J->emit, i + (ni - 1) * (j + (nj - 1) * k));
       }
     cur = !cur;
   }
@@ -211,7 +222,10 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
   int status = PHX_OK, started = 0;
   for (int t = 0; t < threads; ++t) {
     jobs[t].view = view;
-    jobs[t].emit = desc ? desc->emit : 0;
+    jobs[t].emit.on = desc ? desc->emit : 0;
+    jobs[t].emit.sink = desc ? desc->sink : NULL;
+    jobs[t].emit.user = desc ? desc->sink_user : NULL;
+    jobs[t].emit.thread = t;
   }
   for (int t = 1; t < threads; ++t) {
     if (pthread_create(&tid[t], NULL, run_job, &jobs[t]) != 0) {

@@ -279,13 +279,24 @@ typedef struct phx_block {
 } phx_block;
 
 /*
- * Options for phx_classify_block. threads: 0 means 1. emit: when nonzero the fans (and
- * fallback tets) are built as well, which is what a renderer pays for; the counts are
- * the same either way.
+ * Receives what a batch draws, from the worker threads: the fans of a cell drawn whole,
+ * or one fan per projected tet of a cell sent to the fallback. cell is the cell's index
+ * in its block (i fastest) or in the cell array; thread is 0 .. threads-1, so a sink can
+ * keep per-thread buffers without locks. fans is only valid during the call.
+ */
+typedef void (*phx_fans_sink)(void *user, int thread, int64_t cell, phx_case kase,
+                              const phx_fans *fans);
+
+/*
+ * Options for phx_classify_block and phx_classify_cells. threads: 0 means 1. emit: when
+ * nonzero the fans (and fallback tets) are built as well, which is what a renderer pays
+ * for, and handed to sink when it is set; the counts are the same either way.
  */
 typedef struct phx_batch_desc {
   int threads;
   int emit;
+  phx_fans_sink sink;
+  void *sink_user;
   /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a
    * renderer classifies every frame): when scratch_bytes >= phx_block_scratch_bytes(),
    * nothing is allocated. */

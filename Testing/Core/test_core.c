@@ -796,7 +796,68 @@ static void test_badinput(void) {
 
 /* ----------------------------------------------------------------- batch */
 
+/* A sink that integrates thickness over everything a batch draws, per thread. */
+typedef struct integral_sink {
+  double sum[4];
+  long fans[4], cells_seen[4];
+  int64_t last_cell[4];
+} integral_sink;
+
+static void integrate(void *user, int thread, int64_t cell, phx_case kase, const phx_fans *f) {
+  integral_sink *s = (integral_sink *)user;
+  (void)kase;
+  uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
+  const int n = phx_fans_triangles(tri, f);
+  for (int t = 0; t < n; ++t) {
+    const phx_fan_vertex *A = &f->vert[tri[t][0]], *B = &f->vert[tri[t][1]], *C = &f->vert[tri[t][2]];
+    const double area = 0.5 * ((B->x - A->x) * (C->y - A->y) - (B->y - A->y) * (C->x - A->x));
+    s->sum[thread] += area * ((A->back - A->front) + (B->back - B->front) + (C->back - C->front)) / 3;
+  }
+  s->fans[thread]++;
+  if (cell != s->last_cell[thread]) s->cells_seen[thread]++;
+  s->last_cell[thread] = cell;
+}
+
+static void test_batch_output(void) {
+  /* An affinely sheared 12x10x8 grid: every cell is a parallelepiped with planar faces,
+   * so the thickness integrated over all the fans the batch hands out equals the grid's
+   * volume, det(A) x cells, in a parallel view. Each cell reaches the sink. */
+  enum { NI = 13, NJ = 11, NK = 9 };
+  static double pts[NI * NJ * NK][3];
+  const double A[3][3] = {{1.0, 0.3, -0.2}, {0.1, 0.8, 0.25}, {-0.15, 0.2, 1.1}};
+  for (int k = 0; k < NK; ++k)
+    for (int j = 0; j < NJ; ++j)
+      for (int i = 0; i < NI; ++i)
+        for (int a = 0; a < 3; ++a)
+          pts[i + NI * (j + NJ * k)][a] = A[a][0] * i + A[a][1] * j + A[a][2] * k;
+  const double det = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) -
+                     A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
+                     A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
+  const double want = det * (NI - 1) * (NJ - 1) * (NK - 1);
+  const phx_block blk = {&pts[0][0], {NI, NJ, NK}, 0};
+  static const double dirs[3][3] = {{0.3, -0.4, -1}, {0, 0, -1}, {1, 1, 1}};
+  for (int d = 0; d < 3; ++d)
+    for (int threads = 1; threads <= 3; threads += 2) {
+      const double at[3] = {6, 5, 4};
+      const phx_view view = view_along(dirs[d], at, 1, 100);
+      integral_sink s;
+      memset(&s, 0, sizeof s);
+      for (int t = 0; t < 4; ++t) s.last_cell[t] = -1;
+      phx_stats st;
+      memset(&st, 0, sizeof st);
+      const phx_batch_desc desc = {
+          .threads = threads, .emit = 1, .sink = integrate, .sink_user = &s};
+      CHECK(phx_classify_block(&st, &blk, &view, &desc) == PHX_OK, "batch with a sink");
+      const double got = s.sum[0] + s.sum[1] + s.sum[2] + s.sum[3];
+      const long cells = s.cells_seen[0] + s.cells_seen[1] + s.cells_seen[2] + s.cells_seen[3];
+      CHECK(fabs(got - want) <= 1e-10 * want, "integrated thickness %.15g, volume %.15g", got,
+            want);
+      CHECK(cells == (NI - 1) * (NJ - 1) * (NK - 1), "%ld cells reached the sink", cells);
+    }
+}
+
 static void test_batch(void) {
+  test_batch_output();
   /* A perturbed 30x20x10 grid: the batch counts equal the per-cell loop, for 1 and 3
    * threads, with and without emission. */
   enum { NI = 30, NJ = 20, NK = 10 };
