@@ -66,20 +66,14 @@ static const case_table tables[8] = {
  * when the edge lies on the other's line (both orientations exactly zero). */
 static int edge_at_crossing(double *w, double xy[2], const phx_edge_table *t,
                             const double p[8][3], int a, int b, int c, int d) {
-  const double oa = phx_edge_value(t, p, c, d, a);
-  const double ob = phx_edge_value(t, p, c, d, b);
-  const double den = oa - ob; /* opposite signs: no cancellation */
-  if (den == 0) return 0;
-  /* Interpolate from the nearer endpoint, so that a crossing next to a short edge's end
-   * stays accurate when the other endpoint is far away. */
-  const int from_a = fabs(oa) <= fabs(ob);
-  const int n = from_a ? a : b, f = from_a ? b : a;
-  double s = from_a ? oa / den : -ob / den;
-  s = s < 0 ? 0 : s > 1 ? 1 : s;
-  *w = p[n][2] + s * (p[f][2] - p[n][2]);
+  double q[3];
+  if (!phx_crossing_point(q, p[a], p[b], fabs(phx_edge_value(t, p, c, d, a)),
+                          fabs(phx_edge_value(t, p, c, d, b))))
+    return 0;
+  *w = q[2];
   if (xy) {
-    xy[0] = p[n][0] + s * (p[f][0] - p[n][0]);
-    xy[1] = p[n][1] + s * (p[f][1] - p[n][1]);
+    xy[0] = q[0];
+    xy[1] = q[1];
   }
   return 1;
 }
@@ -105,29 +99,6 @@ static int face_w_at(double *w, const uint8_t f[4], const phx_edge_table *t,
   return isfinite(*w);
 }
 
-static void set_vertex(phx_fan_vertex *out, const phx_view *view, double x, double y,
-                       double w0, double w1) {
-  double d0 = w0, d1 = w1;
-  if (!view->parallel) {
-    /* Both reciprocals from one division (the hot spot of emission), within 2 ulps; w is
-     * in [2^-400, 2^400] (phx_coords_in_range), so the product cannot overflow. */
-    const double inv = 1.0 / (w0 * w1);
-    d0 = w1 * inv;
-    d1 = w0 * inv;
-  }
-  out->x = x;
-  out->y = y;
-  out->front = d0 < d1 ? d0 : d1;
-  out->back = d0 < d1 ? d1 : d0;
-}
-
-/* A silhouette vertex: the ray touches the cell at one depth. */
-static void set_rim_vertex(phx_fan_vertex *out, const phx_view *view, const double q[3]) {
-  out->x = q[0];
-  out->y = q[1];
-  out->front = out->back = phx_depth_of(view, q[2]);
-}
-
 int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
                   const int64_t ids[8], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = 0;
@@ -144,14 +115,14 @@ int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *
   const case_table *T = &tables[c->kase - PHX_CASE_STANDARD];
   const uint8_t *R = c->perm;
 
-  for (int L = 0; L < 8; ++L) set_rim_vertex(&out->vert[L], view, p[R[L]]);
+  for (int L = 0; L < 8; ++L) phx_set_rim_vertex(&out->vert[L], view, p[R[L]]);
   for (int i = 0; i < T->ninterior; ++i) {
     const int v = R[T->interior[i]];
     uint8_t f[4];
     for (int k = 0; k < 4; ++k) f[k] = R[T->ray_face[i][k]];
     double wf;
     if (!face_w_at(&wf, f, t, p, ids, v)) return PHX_E_INVALID;
-    set_vertex(&out->vert[T->interior[i]], view, p[v][0], p[v][1], p[v][2], wf);
+    phx_set_vertex(&out->vert[T->interior[i]], view, p[v][0], p[v][1], p[v][2], wf);
   }
   for (int i = 0; i < T->nnew; ++i) {
     const uint8_t *X = T->cross[i];
@@ -160,7 +131,7 @@ int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *
     if (!edge_at_crossing(&w0, xy, t, p, a, b, cc, d) ||
         !edge_at_crossing(&w1, NULL, t, p, cc, d, a, b))
       return PHX_E_INVALID;
-    set_vertex(&out->vert[8 + i], view, xy[0], xy[1], w0, w1);
+    phx_set_vertex(&out->vert[8 + i], view, xy[0], xy[1], w0, w1);
   }
   out->nvert = (uint8_t)(8 + T->nnew);
 

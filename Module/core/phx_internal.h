@@ -85,4 +85,57 @@ static inline double phx_depth_of(const phx_view *view, double w) {
   return view->parallel ? w : 1.0 / w;
 }
 
+/*
+ * The point (x, y, w) of segment ab where it crosses another line, given |orient| of a and
+ * of b against that line (they had opposite signs). Interpolates from the nearer endpoint,
+ * so that a crossing next to a short edge's end stays accurate when the other endpoint is
+ * far away. Returns 0 when both are zero (the segment lies on the line).
+ */
+static inline int phx_crossing_point(double out[3], const double a[3], const double b[3],
+                                     double oa, double ob) {
+  const double den = oa + ob;
+  if (!(den > 0)) return 0;
+  const int from_a = oa <= ob;
+  const double *n = from_a ? a : b, *f = from_a ? b : a;
+  double s = (from_a ? oa : ob) / den;
+  s = s > 1 ? 1 : s;
+  for (int k = 0; k < 3; ++k) out[k] = n[k] + s * (f[k] - n[k]);
+  return 1;
+}
+
+/* A fan vertex at (x, y) whose ray meets the cell at w0 and w1 (either order). */
+static inline void phx_set_vertex(phx_fan_vertex *out, const phx_view *view, double x,
+                                  double y, double w0, double w1) {
+  double d0 = w0, d1 = w1;
+  if (!view->parallel) {
+    /* Both reciprocals from one division (the hot spot of emission), within 2 ulps; w is
+     * in [2^-400, 2^400] (phx_coords_in_range), so the product cannot overflow. */
+    const double inv = 1.0 / (w0 * w1);
+    d0 = w1 * inv;
+    d1 = w0 * inv;
+  }
+  out->x = x;
+  out->y = y;
+  out->front = d0 < d1 ? d0 : d1;
+  out->back = d0 < d1 ? d1 : d0;
+}
+
+/* A silhouette vertex: the ray touches the cell at one depth. */
+static inline void phx_set_rim_vertex(phx_fan_vertex *out, const phx_view *view,
+                                      const double q[3]) {
+  out->x = q[0];
+  out->y = q[1];
+  out->front = out->back = phx_depth_of(view, q[2]);
+}
+
+/* Makes out a single fan over its first nvert vertices with the given index list. */
+static inline void phx_set_single_fan(phx_fans *out, int nvert, const uint8_t *index, int len) {
+  memcpy(out->index, index, (size_t)len);
+  out->nvert = (uint8_t)nvert;
+  out->nlist = 1;
+  out->strip_mask = 0;
+  out->start[0] = 0;
+  out->start[1] = (uint8_t)len;
+}
+
 #endif

@@ -98,28 +98,6 @@ int phx_split_tets(uint8_t tets[][4], const double xyz[8][3], const int64_t ids[
   return out;
 }
 
-/* Depth pair of a fan vertex at an image position whose ray meets w0 and w1. */
-static void tet_vertex(phx_fan_vertex *v, const phx_view *view, double x, double y, double w0,
-                       double w1) {
-  const double d0 = phx_depth_of(view, w0), d1 = phx_depth_of(view, w1);
-  v->x = x;
-  v->y = y;
-  v->front = d0 < d1 ? d0 : d1;
-  v->back = d0 < d1 ? d1 : d0;
-}
-
-/* The point of segment ab at the crossing, given |orient| of a and of b against the other
- * line; from the nearer endpoint. */
-static void crossing_point(double *x, double *y, double *w, const double a[3], const double b[3],
-                           double oa, double ob) {
-  const int from_a = oa <= ob;
-  const double *n = from_a ? a : b, *f = from_a ? b : a;
-  const double s = oa + ob > 0 ? (from_a ? oa : ob) / (oa + ob) : 0.5;
-  if (x) *x = n[0] + s * (f[0] - n[0]);
-  if (y) *y = n[1] + s * (f[1] - n[1]);
-  *w = n[2] + s * (f[2] - n[2]);
-}
-
 /* Orientation value and its symbolic sign (the value decides unless it is exactly 0). */
 static int orient_both(double *val, const double a[3], const double b[3], const double c[3]) {
   *val = phx_orient2d_value(a, b, c);
@@ -159,19 +137,15 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
       den += o[k];
     }
     const double wf = den != 0 ? num / den : p[i][2];
-    tet_vertex(&out->vert[0], view, p[i][0], p[i][1], p[i][2], wf);
+    phx_set_vertex(&out->vert[0], view, p[i][0], p[i][1], p[i][2], wf);
     int n = 1;
     for (int k = 0; k < 4; ++k)
       if (k != i) {
-        tet_vertex(&out->vert[n], view, p[k][0], p[k][1], p[k][2], p[k][2]);
+        phx_set_rim_vertex(&out->vert[n], view, p[k]);
         ++n;
       }
     static const uint8_t fan1[5] = {0, 1, 2, 3, 1};
-    memcpy(out->index, fan1, 5);
-    out->nvert = 4;
-    out->nlist = 1;
-    out->start[0] = 0;
-    out->start[1] = 5;
+    phx_set_single_fan(out, 4, fan1, 5);
     return 3;
   }
   /* Class 2: a-b (the equal pair) crosses c-d. */
@@ -186,20 +160,14 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
   /* orient(c, d, a) is the o of the triangle without b, up to sign; likewise the others.
    * Only ratios are used, and each pair has opposite signs, so no cancellation occurs. */
   const double oa = fabs(o[b]), ob = fabs(o[a]), oc = fabs(o[d]), od = fabs(o[c]);
-  /* Each parameter runs from the nearer endpoint (see fans.c, edge_at_crossing). */
-  double x, y, w0, w1;
-  crossing_point(&x, &y, &w0, p[a], p[b], oa, ob);
-  crossing_point(NULL, NULL, &w1, p[c], p[d], oc, od);
-  tet_vertex(&out->vert[0], view, x, y, w0, w1);
+  double q0[3], q1[3];
+  if (!phx_crossing_point(q0, p[a], p[b], oa, ob) || !phx_crossing_point(q1, p[c], p[d], oc, od))
+    return 0; /* unreachable: both pairs have nonzero orientations */
+  phx_set_vertex(&out->vert[0], view, q0[0], q0[1], q0[2], q1[2]);
   const int rim[4] = {a, c, b, d};
   for (int j = 0; j < 4; ++j)
-    tet_vertex(&out->vert[1 + j], view, p[rim[j]][0], p[rim[j]][1], p[rim[j]][2],
-               p[rim[j]][2]);
+    phx_set_rim_vertex(&out->vert[1 + j], view, p[rim[j]]);
   static const uint8_t fan2[6] = {0, 1, 2, 3, 4, 1};
-  memcpy(out->index, fan2, 6);
-  out->nvert = 5;
-  out->nlist = 1;
-  out->start[0] = 0;
-  out->start[1] = 6;
+  phx_set_single_fan(out, 5, fan2, 6);
   return 4;
 }

@@ -6,11 +6,29 @@
 #ifndef PHX_CHECK_H
 #define PHX_CHECK_H
 
+#include <stdio.h>
+
 #include "phx.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* Checks that stay on in every build type: they count, print the first 50 failures to
+ * stderr, and never abort. check_checks / check_failures hold the totals. */
+extern int check_checks, check_failures;
+#define CHECK(cond, ...)                                                                    \
+  do {                                                                                      \
+    ++check_checks;                                                                         \
+    if (!(cond)) {                                                                          \
+      ++check_failures;                                                                     \
+      if (check_failures < 50) {                                                            \
+        fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond);                     \
+        fprintf(stderr, __VA_ARGS__);                                                       \
+        fputc('\n', stderr);                                                                \
+      }                                                                                     \
+    }                                                                                       \
+  } while (0)
 
 typedef struct check_result {
   phx_case kase;

@@ -15,20 +15,6 @@
 #include "check.h"
 #include "phx_io.h"
 
-static int checks = 0, failures = 0;
-
-#define CHECK(cond, ...)                                                                    \
-  do {                                                                                      \
-    ++checks;                                                                               \
-    if (!(cond)) {                                                                          \
-      ++failures;                                                                           \
-      if (failures < 40) {                                                                  \
-        fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond);                     \
-        fprintf(stderr, __VA_ARGS__);                                                       \
-        fputc('\n', stderr);                                                                \
-      }                                                                                     \
-    }                                                                                       \
-  } while (0)
 
 static int read_grid(phx_grid *g, const char *dir, const char *file, const char *q) {
   char path[4096], qpath[4096], err[1024];
@@ -183,6 +169,6 @@ int main(int argc, char **argv) {
                    37479, 39);
   test_curvilinear(argv[1], "LOX post", "lox-post/postxyz.bin", "lox-post/postq.bin", 102675, 0);
   test_curvilinear(argv[1], "S-duct", "cfl3d-sduct/sduct.new.x.bin", NULL, 87600, 2280);
-  printf("%d checks, %d failed\n", checks, failures);
-  return failures ? 1 : 0;
+  printf("%d checks, %d failed\n", check_checks, check_failures);
+  return check_failures ? 1 : 0;
 }
