@@ -706,10 +706,47 @@ static void test_tets(void) {
       worst = fmax(worst, e);
     }
   }
+  /* Every tet of phx_split_tets, projected: over a planar cell's tets the integrated
+   * thickness equals the cell's volume, in every view, welded cells included. */
+  double split_worst = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    double xyz[8][3];
+    phx_random_hex(xyz, &rng, PHX_RANDOM_PLANAR);
+    if (trial % 4 == 0) memcpy(xyz[4], xyz[0], sizeof xyz[0]); /* a wedge-like weld */
+    int64_t ids[8];
+    for (int v = 0; v < 8; ++v) ids[v] = (int64_t)(phx_rng_next(&rng) % 100);
+    const double dir[3] = {phx_rng_normal(&rng), phx_rng_normal(&rng), phx_rng_normal(&rng)};
+    const double at[3] = {0, 0, 0};
+    const phx_view view = view_along(dir, at, 1, 10);
+    double p[8][3];
+    project(p, (const double(*)[3])xyz, &view);
+    uint8_t tets[PHX_MAX_TETS][4];
+    const int nt = phx_split_tets(tets, (const double(*)[3])xyz, ids);
+    double integral = 0, vol = 0;
+    for (int t = 0; t < nt; ++t) {
+      double q[4][3];
+      for (int k = 0; k < 4; ++k) memcpy(q[k], p[tets[t][k]], sizeof q[k]);
+      vol += fabs(check_tet_volume(q[0], q[1], q[2], q[3]));
+      phx_fans f;
+      if (phx_project_tet(&f, (const double(*)[3])q, &view) <= 0) continue;
+      uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
+      const int n = phx_fans_triangles(tri, &f);
+      for (int k = 0; k < n; ++k) {
+        const phx_fan_vertex *A = &f.vert[tri[k][0]], *B = &f.vert[tri[k][1]],
+                             *C = &f.vert[tri[k][2]];
+        const double area =
+            0.5 * ((B->x - A->x) * (C->y - A->y) - (B->y - A->y) * (C->x - A->x));
+        integral += area * ((A->back - A->front) + (B->back - B->front) + (C->back - C->front)) / 3;
+      }
+    }
+    if (vol > 0) split_worst = fmax(split_worst, fabs(integral - vol) / vol);
+  }
+  CHECK(split_worst < 1e-12, "split tets: integrated thickness vs volume %.3e", split_worst);
   CHECK(proj_bad == 0, "%d projected tets fail to tile", proj_bad);
   CHECK(worst < 1e-9, "projected tet thickness error %.3e", worst);
-  printf("tets: 5-tet cells %ld, 6-tet cells %ld; projected tet thickness error %.2e\n",
-         patterns[5], patterns[6], worst);
+  printf("tets: 5-tet cells %ld, 6-tet cells %ld; projected tet thickness error %.2e; split "
+         "tets' integrated thickness vs volume %.2e\n",
+         patterns[5], patterns[6], worst, split_worst);
 }
 
 /* ------------------------------------------------------------- bad input */
