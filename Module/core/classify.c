@@ -12,6 +12,7 @@
 #include "phx_internal.h"
 
 #include <pthread.h>
+#include <stdlib.h>
 #include <string.h>
 
 const uint8_t phx_hex_edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
@@ -165,15 +166,38 @@ __attribute__((target("avx2"))) static void filter_avx2(phx_edge_table *t, const
 }
 
 typedef void (*filter_fn)(phx_edge_table *, const double *, const double *);
+static const struct {
+  const char *name, *isa; /* isa: the CPU feature it needs, or NULL */
+  filter_fn fn;
+} filters[] = {{"scalar", NULL, filter_scalar},
+               {"avx2", "avx2", filter_avx2}};
 static filter_fn filter_impl = filter_scalar;
 
-static void pick_filter(void) {
+static int filter_supported(int i) {
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) filter_impl = filter_avx2;
+  return !filters[i].isa || __builtin_cpu_supports("avx2");
+}
+
+/* The widest filter the CPU runs, unless PHX_FILTER names another (for measurements). */
+static void pick_filter(void) {
+  const char *want = getenv("PHX_FILTER");
+  for (int i = 0; i < (int)(sizeof filters / sizeof filters[0]); ++i)
+    if (filter_supported(i) && (!want || !strcmp(want, filters[i].name)))
+      filter_impl = filters[i].fn;
+}
+
+const char *phx_filter_select(int i) {
+  pthread_once(&tables_once, build_tables);
+  if (i < 0 || i >= (int)(sizeof filters / sizeof filters[0]) || !filter_supported(i))
+    return NULL;
+  filter_impl = filters[i].fn;
+  return filters[i].name;
 }
 #else
 static void pick_filter(void) {}
 #define filter_impl filter_scalar
+
+const char *phx_filter_select(int i) { return i == 0 ? "scalar" : NULL; }
 #endif
 
 void phx_edge_table_init(phx_edge_table *t, const double p[8][3]) {

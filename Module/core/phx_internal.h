@@ -56,6 +56,15 @@ void phx_edge_table_init(phx_edge_table *t, const double p[8][3]);
 /* orient(a, b, v) for an edge a-b of the cell, within 2^-40 relative of the exact value. */
 double phx_edge_value(const phx_edge_table *t, const double p[8][3], int a, int b, int v);
 
+/*
+ * Selects the sign filter variant i (0 scalar, 1 AVX2) for all later calls, and
+ * returns its name, or NULL when the CPU cannot run it (nothing changes then). For tests
+ * and measurements; not thread-safe against running classifications. By default the
+ * widest supported variant runs (environment PHX_FILTER=scalar|avx2 overrides). An AVX-512
+ * variant measured no faster than AVX2 here (10.1 vs 10.2 M cells/s), so there is none.
+ */
+const char *phx_filter_select(int i);
+
 /* phx_classify_hex and phx_emit_fans on a filled table. */
 int phx_classify_table(phx_hex_class *out, const phx_edge_table *t, const double p[8][3]);
 int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *t,

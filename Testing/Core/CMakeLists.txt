@@ -8,6 +8,8 @@ add_executable(test_core test_core.c)
 target_link_libraries(test_core PRIVATE phx_check)
 target_compile_options(test_core PRIVATE ${PHX_WARNINGS})
 target_compile_definitions(test_core PRIVATE _POSIX_C_SOURCE=200809L)
+# test_core also reaches one internal hook (phx_filter_select) through phx_internal.h.
+target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/Module/core)
 
 # Each section is its own CTest test. Under the sanitizers the random sections run on fewer
 # cells (the full 10^6 per mode runs in the plain build).
@@ -16,7 +18,7 @@ if(PHX_SANITIZE)
 else()
   set(PHX_CELLS 1000000)
 endif()
-foreach(section predicates random cases extremes views tets badinput batch)
+foreach(section predicates random cases extremes views tets badinput batch filters)
   add_test(NAME core.${section} COMMAND test_core ${section} --cells ${PHX_CELLS})
 endforeach()
 

@@ -6,6 +6,7 @@
  * (default: all). --cells sets the random cells per mode (default 1000000).
  */
 #include "check.h"
+#include "phx_internal.h" /* phx_filter_select, to test every sign-filter variant */
 
 #include <math.h>
 #include <stdio.h>
@@ -749,6 +750,55 @@ static void test_tets(void) {
          patterns[5], patterns[6], worst, split_worst);
 }
 
+/* ---------------------------------------------------------- filter variants */
+
+/* Every sign-filter variant the CPU runs (scalar, AVX2) gives bitwise the same
+ * classification and fans, on random cells and on tie-heavy lattice cells. */
+static void test_filters(void) {
+  enum { N = 60000 };
+  static phx_hex_class ref_c[N];
+  static phx_fans ref_f[N];
+  int ran = 0;
+  for (int variant = 0; variant < 2; ++variant) {
+    const char *name = phx_filter_select(variant);
+    if (!name) {
+      printf("filters: %d not supported by this CPU, skipped\n", variant);
+      continue;
+    }
+    ++ran;
+    phx_rng rng;
+    phx_rng_seed(&rng, 77);
+    long differ = 0;
+    for (int i = 0; i < N; ++i) {
+      double xyz[8][3], p[8][3];
+      if (i % 3 == 2) { /* lattice points: exact ties everywhere */
+        for (int v = 0; v < 8; ++v)
+          for (int k = 0; k < 3; ++k) xyz[v][k] = (double)(phx_rng_next(&rng) % 3);
+      } else {
+        phx_random_hex(xyz, &rng, i % 3 ? PHX_RANDOM_PLANAR : PHX_RANDOM_PERTURBED);
+      }
+      const double dir[3] = {0, i % 2 ? 0.0 : 0.3, -1}, at[3] = {0.5, 0.5, 0.5};
+      const phx_view view = view_along(dir, at, i % 4 != 0, 6);
+      if (project(p, (const double(*)[3])xyz, &view)) continue;
+      phx_hex_class c;
+      phx_fans f;
+      memset(&f, 0, sizeof f);
+      phx_classify_hex(&c, (const double(*)[3])p);
+      if (phx_case_is_fans(c.kase)) phx_emit_fans(&f, &c, (const double(*)[3])p, NULL, &view);
+      if (variant == 0) {
+        ref_c[i] = c;
+        ref_f[i] = f;
+      } else if (memcmp(&c, &ref_c[i], sizeof c) || memcmp(&f, &ref_f[i], sizeof f)) {
+        ++differ;
+      }
+    }
+    CHECK(differ == 0, "filter %s: %ld cells differ from the scalar filter", name, differ);
+    printf("filters: %s agrees with scalar on %d cells\n", name, N);
+  }
+  CHECK(ran >= 1, "at least the scalar filter runs");
+  phx_filter_select(1); /* back to the widest (a no-op without AVX2) */
+}
+
 /* ------------------------------------------------------------- bad input */
 
 static void test_badinput(void) {
@@ -936,7 +986,8 @@ int main(int argc, char **argv) {
   } tests[] = {{"predicates", test_predicates}, {"random", test_random},
                {"cases", test_cases},           {"extremes", test_extremes},
                {"views", test_views},           {"tets", test_tets},
-               {"badinput", test_badinput},     {"batch", test_batch}};
+               {"badinput", test_badinput},     {"batch", test_batch},
+               {"filters", test_filters}};
   int ran = 0;
   for (size_t t = 0; t < sizeof tests / sizeof tests[0]; ++t) {
     if (only && strcmp(only, tests[t].name) != 0) continue;

@@ -1,0 +1,187 @@
+/*
+ * phx_ref.h - the accuracy references of the core (DESIGN.md "References for accuracy"):
+ * built-in grids (gen.c) and the CPU reference ray caster in double precision
+ * (raycast.c). Same conventions as phx.h, into which these declarations will be merged.
+ *
+ * Cell data layout, used by every function here: cell (i, j, k) of a block with
+ * dims[0..2] points has the linear index c = i + ci * (j + cj * k), ci = dims[0] - 1,
+ * cj = dims[1] - 1, and per-band arrays hold nbands values per cell, band fastest:
+ * kappa[c * nbands + band].
+ */
+#ifndef PHX_REF_H
+#define PHX_REF_H
+
+#include "phx.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Up to 4 bands (RGBA). */
+#define PHX_MAX_BANDS 4
+
+/* ------------------------------------------------------------ built-in grids */
+
+/*
+ * A generated grid: one structured block with its own arrays (freed by phx_gen_free).
+ * Cell arrays kappa (extinction) and emission, ncells * nbands each; point array density,
+ * npoints. Band b of a generator's documented value v is v * (1 + b / 2).
+ */
+typedef struct phx_gen_grid {
+  phx_block block;  /* block.xyz == xyz, id_offset 0 */
+  double *xyz;      /* 3 * npoints, block point order */
+  double *kappa;    /* ncells * nbands */
+  double *emission; /* ncells * nbands */
+  double *density;  /* npoints: exp(-4 |p - centre|^2 / r^2) over the bounds' sphere */
+  int nbands;
+  int64_t ncells, npoints;
+  char name[16]; /* "shell", "warpedbox", "slabs" or "random" */
+} phx_gen_grid;
+
+/*
+ * Builds a grid from a spec "gen:NAME[?KEY=VALUE&KEY=VALUE...]". Every generator takes
+ * bands=1..4 (default 1). NAME and its keys (defaults in brackets):
+ *  - shell: half a cylindrical shell, angle 0..pi, radii rin..rout, height, twisted about
+ *    its axis (z) by twist degrees from bottom to top, so its faces are not planar (the
+ *    paper's figures 14 and 15). ni cells along the angle, nj radial, nk along z.
+ *    twist [30] (-720..720), ni [24], nj [8], nk [4], rin [0.5], rout [1], height [1].
+ *    kappa = 1 + 0.5 sin(3 theta) (j + 1/2) / nj, emission = 0.5 + (k + 1/2) / nk, at the
+ *    cell's untwisted centre angle theta.
+ *  - warpedbox: the unit cube as n^3 cells. Interior points are displaced by
+ *    (amp / pi) sin(pi x) sin(pi y + 0.5) sin(pi z + 1.1) (and its cyclic permutations for
+ *    y and z); the factor sin(pi x) is exactly 0 on x = 0 and x = 1, so boundary points move
+ *    only within their faces, edges stay on edges and corners are fixed. Every cell has a
+ *    positive Jacobian for |amp| < 1/3. amp [0.2] (-0.3..0.3), n [8], kappa [1],
+ *    emission [1] (both constant).
+ *  - slabs: the unit cube as n x n x 2nz cells; z in [0, 0.5] holds material 0 and
+ *    z in [0.5, 1] material 1, so the emission-absorption answer depends on the order.
+ *    n [4], nz [2], kappa0 [2], emission0 [0.5], kappa1 [0.5], emission1 [2].
+ *  - random: the unit cube as n^3 cells of a lattice whose every point gets Gaussian noise
+ *    of sigma cell sizes per coordinate (phx_rng with the given seed); kappa is uniform in
+ *    [0.5, 1.5) and emission uniform in [0, 2) per cell. n [8], seed [1], sigma [0.1]
+ *    (0..1).
+ * Cell counts are 1..4096 per axis, at most 2^26 points in all. Returns PHX_OK;
+ * PHX_E_INVALID with a one-line message in err for an unknown generator or key, a key
+ * given twice, or a value that is not a number, not an integer where one is needed, or
+ * out of range; PHX_E_NOMEM. On failure *out is zeroed (phx_gen_free is still safe).
+ * err may be NULL; errlen is its size in bytes (160 is enough for every message).
+ */
+int phx_gen_parse(phx_gen_grid *out, char *err, size_t errlen, const char *spec);
+
+/* Frees a grid's arrays and zeroes it. NULL and zeroed grids are fine. */
+void phx_gen_free(phx_gen_grid *grid);
+
+/* ------------------------------------------------------- reference ray caster */
+
+/*
+ * Face models. BILINEAR: each quad face is the bilinear patch of its 4 points, the true
+ * boundary of a trilinear cell. TRIANGLES: each quad face is two triangles split along
+ * the diagonal through its lowest global point id, the model the GPU modes share.
+ */
+typedef enum phx_face_model {
+  PHX_FACE_BILINEAR = 0,
+  PHX_FACE_TRIANGLES = 1
+} phx_face_model;
+
+/* What an image holds per band. */
+typedef enum phx_raycast_quantity {
+  PHX_QUANTITY_OPTICAL_DEPTH = 0, /* tau = sum of kappa l (absorption only) */
+  PHX_QUANTITY_RADIANCE = 1       /* emission + absorption, reaching the eye over 0 */
+} phx_raycast_quantity;
+
+/* A block and its cell data (layout at the top of this header). */
+typedef struct phx_raycast_block {
+  phx_block block;
+  const double *kappa;    /* ncells * nbands extinctions, finite and >= 0 */
+  const double *emission; /* ncells * nbands, finite; NULL means 0 everywhere */
+} phx_raycast_block;
+
+/* The blocks and a BVH over each block's boundary faces (opaque). */
+typedef struct phx_raycast_scene phx_raycast_scene;
+
+/*
+ * Validates the blocks and builds the scene. The scene keeps pointers to the blocks'
+ * arrays (not copies): they must outlive it, unchanged. Returns PHX_OK, or
+ * PHX_E_INVALID with a one-line message in err naming the first bad item: a block with
+ * fewer than 2 points along an axis, a NULL array, a point that is not finite or beyond
+ * 1e100 in magnitude, a kappa that is not finite or is negative, an emission that is not
+ * finite (cells in index order, block by block), nbands outside 1..PHX_MAX_BANDS;
+ * PHX_E_NOMEM. err may be NULL; errlen its size (200 bytes is enough).
+ */
+int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
+                             const phx_raycast_block *blocks, size_t nblocks, int nbands);
+
+void phx_raycast_scene_destroy(phx_raycast_scene *scene);
+
+/* One cell's stretch of a ray: distances t0 <= t1 from the ray's origin. */
+typedef struct phx_raycast_segment {
+  double t0, t1;
+  int64_t cell;  /* linear cell index in its block */
+  int32_t block; /* index into the scene's blocks */
+  int32_t pad_;
+} phx_raycast_segment;
+
+/*
+ * Every cell the half-line origin + t dir (t >= 0; dir is normalised here, so t is a
+ * distance) crosses, with entry and exit distances, sorted by t0; segments that start
+ * behind the origin are clipped to t0 = 0 (a camera inside the grid works). Segments of
+ * zero length appear where the ray only touches a cell. Which faces a ray crosses is
+ * decided by exact orientation signs in ray coordinates (phx_orient2d_sos), so a ray
+ * through an edge or a corner is counted in exactly one of the cells there.
+ * Returns the number of segments written, PHX_E_RANGE when there are more than
+ * max_segs (nothing useful is written), PHX_E_INVALID for a zero or non-finite dir or
+ * origin, or PHX_E_NOMEM. segs must hold max_segs entries.
+ */
+int phx_raycast_ray(phx_raycast_segment *segs, size_t max_segs,
+                    const phx_raycast_scene *scene, const double origin[3],
+                    const double dir[3], phx_face_model model);
+
+/*
+ * The ray of pixel (i, j) of a width x height image: column i from the left, row j from
+ * the top, sampled at the pixel's centre, as vtkCamera frames it. With
+ *   sx = (2i + 1 - width) / height,  sy = (height - 2j - 1) / height:
+ *  - parallel: origin = eye + parallel_scale (sx right + sy up), dir = forward
+ *    (parallel_scale is half the view height);
+ *  - perspective: origin = eye, dir = normalise(forward + tan_half_angle (sx right +
+ *    sy up)) (the view angle is vertical).
+ * The centre pixel of an odd-sized image looks exactly along forward.
+ */
+void phx_raycast_pixel_ray(double origin[3], double dir[3], const phx_view *view, int width,
+                           int height, int i, int j);
+
+/* Options of phx_raycast_image. */
+typedef struct phx_raycast_desc {
+  int width, height;             /* pixels, both >= 1 (required) */
+  phx_face_model face_model;     /* 0: bilinear */
+  phx_raycast_quantity quantity; /* 0: optical depth */
+  int threads;                   /* 0: 1; rows are dealt to threads round-robin */
+} phx_raycast_desc;
+
+typedef struct phx_raycast_stats {
+  uint64_t rays;
+  uint64_t segments;      /* cell segments integrated (t >= 0, zero-length ones too) */
+  uint64_t boundary_hits; /* ray crossings of exterior faces (whole lines) */
+  uint64_t broken_walks;  /* walks that found no exit from a cell (bad cells): stopped */
+  uint64_t long_walks;    /* walks stopped after 2 ncells + 16 steps (never on valid grids) */
+  double seconds;         /* wall clock of the whole call */
+} phx_raycast_stats;
+
+/*
+ * Renders the scene: image[(j * width + i) * nbands + band] for pixel (i, j) of
+ * phx_raycast_pixel_ray, so row 0 is the top of the image. Optical depth sums kappa l;
+ * radiance composites each segment back to front with T = exp(-kappa l),
+ * out = in T + (E / kappa)(1 - T), 1 - T from expm1 and E l as kappa l -> 0, over a
+ * background of 0. stats may be NULL. Returns the number of values written
+ * (width * height * nbands); PHX_E_INVALID for a bad desc; PHX_E_RANGE when image_count
+ * is smaller than that; PHX_E_NOMEM. A thread that cannot start has its rows done by the
+ * calling thread. image must hold width * height * nbands doubles.
+ */
+int phx_raycast_image(double *image, size_t image_count, phx_raycast_stats *stats,
+                      const phx_raycast_scene *scene, const phx_view *view,
+                      const phx_raycast_desc *desc);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* PHX_REF_H */
