@@ -14,6 +14,8 @@
  */
 #include "phx_internal.h"
 
+#include <string.h>
+
 enum { MAX_NEW = 4, MAX_INTERIOR = 4 };
 
 typedef struct case_table {
@@ -138,10 +140,10 @@ int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *
   int n = 0, tris = 0;
   for (int l = 0; l < T->nlist; ++l) {
     out->start[l] = (uint8_t)n;
-    for (int k = 0; k < T->len[l]; ++k) out->index[n + k] = T->index[n + k];
     n += T->len[l];
     tris += T->len[l] - 2;
   }
+  memcpy(out->index, T->index, sizeof out->index);
   out->start[T->nlist] = (uint8_t)n;
   out->nlist = T->nlist;
   out->strip_mask = T->strip_mask;
