@@ -7,6 +7,8 @@ add_library(phx STATIC
   tets.c
   batch.c
   random.c
+  gen.c
+  raycast.c
   status.c)
 target_include_directories(phx PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(phx PRIVATE ${PHX_WARNINGS})
@@ -16,5 +18,6 @@ find_package(Threads REQUIRED)
 find_library(PHX_LIBM m)
 target_link_libraries(phx PUBLIC Threads::Threads $<$<BOOL:${PHX_LIBM}>:${PHX_LIBM}>)
 set_target_properties(phx PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# two_sum in the exact predicates and the sign filter need every operation rounded once.
-set_source_files_properties(predicates.c classify.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# two_sum in the exact predicates and the sign filter need every operation rounded once;
+# the ray caster, so that a shared point gets bitwise the same ray coordinates everywhere.
+set_source_files_properties(predicates.c classify.c raycast.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -40,8 +40,8 @@ static void set_err(char *err, size_t errlen, const char *fmt, ...) {
 }
 
 /* Allocates the arrays of an ni x nj x nk-cell grid. */
-static int alloc_grid(phx_gen_grid *g, int64_t ni, int64_t nj, int64_t nk, int nbands,
-                      char *err, size_t errlen) {
+static int alloc_grid(phx_gen_grid *g, int64_t ni, int64_t nj, int64_t nk, int nbands, char *err,
+                      size_t errlen) {
   const int64_t np = (ni + 1) * (nj + 1) * (nk + 1);
   if (np > MAX_POINTS) {
     set_err(err, errlen, "gen:%s: %lld points is more than the limit of %lld", g->name,
@@ -208,7 +208,8 @@ static int build_random(phx_gen_grid *g, const double *v, char *err, size_t errl
 }
 
 #define CELLS_ 1, 1, MAX_CELLS_AXIS
-#define BANDS_ {"bands", 1, 1, PHX_MAX_BANDS, 1}
+#define BANDS_                                                                                     \
+  { "bands", 1, 1, PHX_MAX_BANDS, 1 }
 
 static const generator generators[] = {
     {"shell",
@@ -268,8 +269,8 @@ static void list_keys(char *buf, size_t len, const generator *g) {
 }
 
 /* Parses one value; returns 0 and writes a message on failure. */
-static int parse_value(double *out, const char *text, size_t len, const param *p,
-                       const char *gname, char *err, size_t errlen) {
+static int parse_value(double *out, const char *text, size_t len, const param *p, const char *gname,
+                       char *err, size_t errlen) {
   char buf[64];
   if (len == 0 || len >= sizeof buf) {
     set_err(err, errlen, "gen:%s: %s needs a value", gname, p->name);
@@ -289,8 +290,8 @@ static int parse_value(double *out, const char *text, size_t len, const param *p
     return 0;
   }
   if (x < p->lo || x > p->hi) {
-    set_err(err, errlen, "gen:%s: %s=%s is out of range [%.17g, %.17g]", gname, p->name, buf,
-            p->lo, p->hi);
+    set_err(err, errlen, "gen:%s: %s=%s is out of range [%.17g, %.17g]", gname, p->name, buf, p->lo,
+            p->hi);
     return 0;
   }
   *out = x;
@@ -352,8 +353,8 @@ int phx_gen_parse(phx_gen_grid *out, char *err, size_t errlen, const char *spec)
         return PHX_E_INVALID;
       }
       seen[found] = 1;
-      if (!parse_value(&val[found], q + klen + 1, len - klen - 1, &g->params[found], g->name,
-                       err, errlen))
+      if (!parse_value(&val[found], q + klen + 1, len - klen - 1, &g->params[found], g->name, err,
+                       errlen))
         return PHX_E_INVALID;
       if (q[len] == 0) break;
       q += len + 1;

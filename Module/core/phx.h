@@ -359,4 +359,7 @@ int phx_random_hex(double xyz[8][3], phx_rng *rng, phx_random_mode mode);
 }
 #endif
 
+/* The accuracy references: built-in grids and the CPU reference ray caster. */
+#include "phx_ref.h"
+
 #endif /* PHX_H */

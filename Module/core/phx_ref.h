@@ -78,10 +78,7 @@ void phx_gen_free(phx_gen_grid *grid);
  * boundary of a trilinear cell. TRIANGLES: each quad face is two triangles split along
  * the diagonal through its lowest global point id, the model the GPU modes share.
  */
-typedef enum phx_face_model {
-  PHX_FACE_BILINEAR = 0,
-  PHX_FACE_TRIANGLES = 1
-} phx_face_model;
+typedef enum phx_face_model { PHX_FACE_BILINEAR = 0, PHX_FACE_TRIANGLES = 1 } phx_face_model;
 
 /* What an image holds per band. */
 typedef enum phx_raycast_quantity {
@@ -132,9 +129,8 @@ typedef struct phx_raycast_segment {
  * max_segs (nothing useful is written), PHX_E_INVALID for a zero or non-finite dir or
  * origin, or PHX_E_NOMEM. segs must hold max_segs entries.
  */
-int phx_raycast_ray(phx_raycast_segment *segs, size_t max_segs,
-                    const phx_raycast_scene *scene, const double origin[3],
-                    const double dir[3], phx_face_model model);
+int phx_raycast_ray(phx_raycast_segment *segs, size_t max_segs, const phx_raycast_scene *scene,
+                    const double origin[3], const double dir[3], phx_face_model model);
 
 /*
  * The ray of pixel (i, j) of a width x height image: column i from the left, row j from
@@ -161,9 +157,13 @@ typedef struct phx_raycast_stats {
   uint64_t rays;
   uint64_t segments;      /* cell segments integrated (t >= 0, zero-length ones too) */
   uint64_t boundary_hits; /* ray crossings of exterior faces (whole lines) */
-  uint64_t broken_walks;  /* walks that found no exit from a cell (bad cells): stopped */
-  uint64_t long_walks;    /* walks stopped after 2 ncells + 16 steps (never on valid grids) */
-  double seconds;         /* wall clock of the whole call */
+  /* Walks stopped early, which happens only on tangled (self-intersecting or inverted)
+   * cells: a cell with no exit, or a face crossing reached a second time (on valid cells
+   * a line crosses each face point once, so a repeat would start a cycle). The rest of the
+   * ray is still walked from its next exterior crossing. */
+  uint64_t broken_walks;
+  uint64_t long_walks; /* walks stopped after 2 ncells + 16 steps (a guard; none seen) */
+  double seconds;      /* wall clock of the whole call */
 } phx_raycast_stats;
 
 /*

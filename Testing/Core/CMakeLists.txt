@@ -25,6 +25,21 @@ endforeach()
 # libFuzzer (clang): the fuzz build (`make test` configures it with PHX_FUZZ=ON and
 # PHX_SANITIZE=ON) runs it for PHX_FUZZ_SECONDS; new inputs go to the build tree, the
 # seeds in fuzz_corpus/ are only read.
+# The reference ray caster and the built-in grids (issue 3): analytic chords, slabs in
+# order, face models, multiblock, degenerate cells, bad input.
+add_executable(test_ref test_ref.c)
+target_link_libraries(test_ref PRIVATE phx)
+target_compile_options(test_ref PRIVATE ${PHX_WARNINGS})
+target_compile_definitions(test_ref PRIVATE _POSIX_C_SOURCE=200809L)
+if(PHX_SANITIZE)
+  set(PHX_REF_ARGS --quick)
+else()
+  set(PHX_REF_ARGS)
+endif()
+foreach(section chord slabs faces multiblock degenerate badinput)
+  add_test(NAME ref.${section} COMMAND test_ref ${section} ${PHX_REF_ARGS})
+endforeach()
+
 if(PHX_FUZZ)
   set(PHX_FUZZ_SECONDS 60 CACHE STRING "Seconds the fuzz test runs")
   add_executable(fuzz_classify fuzz_classify.c)
