@@ -28,6 +28,9 @@ include(CTest)
 
 add_subdirectory(Module/core)
 if(PHX_WITH_VTK)
+  # Image formats of the tools (found here so that the tests see the imported targets).
+  find_package(OpenEXR CONFIG REQUIRED)
+  find_package(PNG REQUIRED)
   add_subdirectory(tools)
   add_subdirectory(Testing/Tools)
 endif()

@@ -13,7 +13,7 @@ OUT     ?= out
 # Debian bookworm packages: compilers and CMake, the VTK readers (ParaView 5.11's VTK 9.2,
 # whose CMake config needs the MPI and HDF5 development files), clang's libFuzzer runtime,
 # and what the rendering issues use (OSMesa, OpenEXR, Xvfb).
-PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev \
+PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev python3-numpy \
             paraview-dev python3-paraview mpi-default-dev libhdf5-mpi-dev \
             libosmesa6-dev libopenexr-dev xvfb xauth
 
@@ -48,8 +48,16 @@ $(FUZZ)/CMakeCache.txt:
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
-# The main job. For now: the paper's experiment on a million random cells.
+# The main job: the twisted shell of the paper's figures, rendered with the reference ray
+# caster (emission + absorption, 3 bands) to EXR (float) and PNG (display), then the case
+# counts of the paper's experiment on a million random cells.
+DEMO_GRID := gen:shell?twist=30&bands=3
+DEMO_VIEW := --position 2.2,-2.6,2.4 --focal-point 0,0.3,0.5 --view-up 0,0,1 --size 640x480
 demo: build
+	@mkdir -p $(OUT)
+	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission $(DEMO_VIEW) -o $(OUT)/demo.exr
+	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission $(DEMO_VIEW) -o $(OUT)/demo.png
+	@echo "demo: wrote $(OUT)/demo.exr (32-bit float radiance, R G B) and $(OUT)/demo.png"
 	$(BUILD)/bin/phx stats --random 1000000 --seed 1 --mode cube
 
 test-plain: build

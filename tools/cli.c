@@ -120,6 +120,45 @@ int cli_cpu_count(void) {
   return n > 0 ? (int)n : 1;
 }
 
+int cli_input_open(cli_input *in, const char *path, const char *q) {
+  memset(in, 0, sizeof *in);
+  char err[1024];
+  if (!strncmp(path, "gen:", 4)) {
+    if (q) return cli_error("%s: --q is only for PLOT3D files", path);
+    if (phx_gen_parse(&in->gen, err, sizeof err, path) != PHX_OK)
+      return cli_error("%s", err);
+    in->is_gen = 1;
+    in->blocks = &in->gen.block;
+    in->nblocks = 1;
+    double *b = in->bounds;
+    for (int a = 0; a < 3; ++a) b[2 * a] = INFINITY, b[2 * a + 1] = -INFINITY;
+    for (int64_t p = 0; p < in->gen.npoints; ++p)
+      for (int a = 0; a < 3; ++a) {
+        const double x = in->gen.xyz[3 * p + a];
+        if (x < b[2 * a]) b[2 * a] = x;
+        if (x > b[2 * a + 1]) b[2 * a + 1] = x;
+      }
+    return 0;
+  }
+  if (phx_grid_read(&in->grid, path, q, err, sizeof err) != PHX_OK) {
+    fprintf(stderr, "phx: %s\n", err);
+    return PHX_EXIT_USAGE;
+  }
+  in->blocks = in->grid.blocks;
+  in->nblocks = in->grid.nblocks;
+  if (phx_grid_bounds(&in->grid, in->bounds) != PHX_OK) {
+    cli_input_close(in);
+    return cli_error("%s: no finite points", path);
+  }
+  return 0;
+}
+
+void cli_input_close(cli_input *in) {
+  if (in->is_gen) phx_gen_free(&in->gen);
+  else phx_grid_free(&in->grid);
+  memset(in, 0, sizeof *in);
+}
+
 void cli_json_string(FILE *out, const char *s) {
   fputc('"', out);
   for (const unsigned char *p = (const unsigned char *)s; *p; ++p) {

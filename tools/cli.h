@@ -5,6 +5,7 @@
 #include <stdio.h>
 
 #include "phx.h"
+#include "phx_io.h"
 
 /* Exit statuses: 0 success, 1 internal failure, 2 bad usage or bad input. */
 enum { PHX_EXIT_OK = 0, PHX_EXIT_FAIL = 1, PHX_EXIT_USAGE = 2 };
@@ -41,6 +42,25 @@ long long cli_parse_count(const char *option, const char *value, long long min);
 
 /* The usable CPU count (at least 1). */
 int cli_cpu_count(void);
+
+/*
+ * A verb's INPUT: a grid file (read through VTK, see phx_io.h) or a built-in grid
+ * ("gen:NAME?KEY=VALUE...", see phx_gen_parse), with the bounds of its finite points.
+ * Built-in grids also carry their cell arrays kappa and emission.
+ */
+typedef struct cli_input {
+  int is_gen;
+  phx_grid grid;
+  phx_gen_grid gen;
+  const phx_block *blocks;
+  size_t nblocks;
+  double bounds[6];
+} cli_input;
+
+/* Opens INPUT (q: optional PLOT3D solution file). Returns 0, or prints a one-line error
+ * naming the input and returns PHX_EXIT_USAGE. */
+int cli_input_open(cli_input *in, const char *path, const char *q);
+void cli_input_close(cli_input *in);
 
 /* Writes the camera as a JSON object. */
 void cli_json_camera(FILE *out, const phx_camera_desc *cam);

@@ -3,6 +3,8 @@
  *
  *   phx stats INPUT [--q QFILE] [camera options] [--threads N] [--no-emit]
  *   phx stats --random N [--seed S] [--mode cube|planar|perturbed] [...]
+ *   phx render INPUT -o OUT [--model xray|emission] [--method reference] [...]
+ *   phx compare A B [--mask-nonzero]
  *
  * Camera options, shared by every verb, are vtkCamera's:
  *   --position x,y,z --focal-point x,y,z --view-up x,y,z
@@ -12,10 +14,14 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <time.h>
+
+#include <math.h>
 
 #include "cli.h"
 #include "phx.h"
+#include "phx_image.h"
 #include "phx_io.h"
 
 static const char usage[] =
@@ -29,7 +35,19 @@ static const char usage[] =
     "  --parallel-scale S | --view-angle DEG   (default: ResetCamera, perspective 30 deg)\n"
     "  --threads N                  worker threads (default: all CPUs)\n"
     "  --no-emit                    classify only, do not build the fans\n"
-    "INPUT: .vts, legacy .vtk, .cgns (also .gz), PLOT3D xyz (with --q), .p3d\n";
+    "  render INPUT -o OUT          render to OUT (.exr, .pfm, .npy or .png)\n"
+    "    --model xray|emission      absorption only (default) or emission + absorption\n"
+    "    --method reference         the CPU reference ray caster (the GPU methods come later)\n"
+    "    --face-model bilinear|triangles   reference faces (default bilinear)\n"
+    "    --size WxH                 image size (default 512x512)\n"
+    "    --quantity intensity|optical-depth   xray output (default intensity)\n"
+    "    --source-intensity I0      xray source (default 1)\n"
+    "    --extinction-array NAME --emission-array NAME   cell arrays (built-in grids:\n"
+    "                               kappa, emission; grid files: kappa = 1, emission = 0)\n"
+    "  compare A B [--mask-nonzero] RMSE and max error of two float images (JSON); exit 1\n"
+    "                               when their sizes or bands differ\n"
+    "INPUT: .vts, legacy .vtk, .cgns (also .gz), PLOT3D xyz (with --q), .p3d, or a built-in\n"
+    "grid gen:shell, gen:warpedbox, gen:slabs, gen:random (options: gen:NAME?KEY=VALUE&...)\n";
 
 static double now(void) {
   struct timespec ts;
@@ -113,24 +131,14 @@ static int stats_random(const stats_opts *o) {
 }
 
 static int stats_file(const stats_opts *o) {
-  phx_grid grid;
-  memset(&grid, 0, sizeof grid);
-  char err[1024];
-  const int rs = phx_grid_read(&grid, o->input, o->q, err, sizeof err);
-  if (rs != PHX_OK) {
-    fprintf(stderr, "phx: %s\n", err);
-    return PHX_EXIT_USAGE;
-  }
-  double bounds[6];
-  if (phx_grid_bounds(&grid, bounds) != PHX_OK) {
-    phx_grid_free(&grid);
-    return cli_error("%s: no finite points", o->input);
-  }
+  cli_input in;
+  const int open_status = cli_input_open(&in, o->input, o->q);
+  if (open_status) return open_status;
   phx_camera_desc desc;
-  cli_camera_resolve(&desc, &o->cam, bounds);
+  cli_camera_resolve(&desc, &o->cam, in.bounds);
   phx_view view;
   if (phx_view_init(&view, &desc) != PHX_OK) {
-    phx_grid_free(&grid);
+    cli_input_close(&in);
     return cli_error("invalid camera (position equals focal point, or view-up along the "
                      "view direction)");
   }
@@ -138,22 +146,22 @@ static int stats_file(const stats_opts *o) {
   memset(&st, 0, sizeof st);
   const phx_batch_desc bd = {.threads = o->threads, .emit = o->emit};
   const double t0 = now();
-  for (size_t b = 0; b < grid.nblocks; ++b) {
-    const int s = phx_classify_block(&st, &grid.blocks[b], &view, &bd);
+  for (size_t b = 0; b < in.nblocks; ++b) {
+    const int s = phx_classify_block(&st, &in.blocks[b], &view, &bd);
     if (s != PHX_OK) {
-      phx_grid_free(&grid);
+      cli_input_close(&in);
       return cli_error("%s: block %zu: %s", o->input, b, phx_status_string(s));
     }
   }
   const double seconds = now() - t0;
   printf("{\n  \"input\": ");
   cli_json_string(stdout, o->input);
-  printf(",\n  \"blocks\": %zu,\n  \"camera\": ", grid.nblocks);
+  printf(",\n  \"blocks\": %zu,\n  \"camera\": ", in.nblocks);
   cli_json_camera(stdout, &desc);
   printf(",\n  \"threads\": %d,\n  \"emit\": %s,\n", o->threads, o->emit ? "true" : "false");
   print_stats(&st, seconds);
   printf("}\n");
-  phx_grid_free(&grid);
+  cli_input_close(&in);
   return PHX_EXIT_OK;
 }
 
@@ -207,6 +215,251 @@ static int cmd_stats(int argc, char **argv) {
   return stats_file(&o);
 }
 
+/* ----------------------------------------------------------------- render */
+
+typedef struct render_opts {
+  const char *input, *q, *out, *model, *method, *face, *quantity, *ext_array, *emi_array;
+  int width, height, threads, quiet;
+  double source;
+  cli_camera cam;
+} render_opts;
+
+static int parse_size(int *w, int *h, const char *s) {
+  char *end;
+  const long a = strtol(s, &end, 10);
+  if (end == s || *end != 'x') return 0;
+  const char *t = end + 1;
+  const long b = strtol(t, &end, 10);
+  if (end == t || *end || a < 1 || b < 1 || a > 16384 || b > 16384) return 0;
+  *w = (int)a;
+  *h = (int)b;
+  return 1;
+}
+
+/* The cell array a name selects: built-in grids have kappa and emission. */
+static int pick_array(const double **out, const cli_input *in, const char *name,
+                      const char *fallback, const char *option) {
+  if (!name) name = fallback;
+  if (!in->is_gen)
+    return cli_error("%s: cell arrays are not read from grid files yet (%s %s); files render "
+                     "with kappa = 1 and emission = 0", option, option, name);
+  if (!strcmp(name, "kappa")) *out = in->gen.kappa;
+  else if (!strcmp(name, "emission")) *out = in->gen.emission;
+  else return cli_error("%s: no cell array '%s' (the grid has: kappa, emission)", option, name);
+  return 0;
+}
+
+static int render_with(const render_opts *o, cli_input *in, double **unit) {
+  const int absorb = !strcmp(o->model, "xray");
+  /* Cell data per block. */
+  phx_raycast_block rb[64];
+  if (in->nblocks > sizeof rb / sizeof rb[0])
+    return cli_error("%s: %zu blocks (at most 64 for now)", o->input, in->nblocks);
+  int nbands = 1;
+  for (size_t b = 0; b < in->nblocks; ++b) {
+    rb[b].block = in->blocks[b];
+    if (in->is_gen) {
+      nbands = in->gen.nbands;
+      if (pick_array(&rb[b].kappa, in, o->ext_array, "kappa", "--extinction-array") ||
+          pick_array(&rb[b].emission, in, o->emi_array, "emission", "--emission-array"))
+        return PHX_EXIT_USAGE;
+    } else {
+      if (o->ext_array || o->emi_array)
+        return pick_array(&rb[b].kappa, in, o->ext_array ? o->ext_array : o->emi_array, "",
+                          o->ext_array ? "--extinction-array" : "--emission-array");
+      const phx_block *B = &in->blocks[b];
+      const int64_t n = (B->dims[0] - 1) * (B->dims[1] - 1) * (B->dims[2] - 1);
+      unit[b] = (double *)malloc((size_t)(n > 0 ? n : 1) * sizeof(double));
+      if (!unit[b]) return cli_error("out of memory");
+      for (int64_t c = 0; c < n; ++c) unit[b][c] = 1.0;
+      rb[b].kappa = unit[b];
+      rb[b].emission = NULL;
+    }
+  }
+  phx_camera_desc cam;
+  cli_camera_resolve(&cam, &o->cam, in->bounds);
+  phx_view view;
+  if (phx_view_init(&view, &cam) != PHX_OK)
+    return cli_error("invalid camera (position equals focal point, or view-up along the "
+                     "view direction)");
+  char err[512];
+  phx_raycast_scene *scene = NULL;
+  if (phx_raycast_scene_create(&scene, err, sizeof err, rb, in->nblocks, nbands) != PHX_OK)
+    return cli_error("%s: %s", o->input, err);
+  const size_t count = (size_t)o->width * (size_t)o->height * (size_t)nbands;
+  double *pixels = (double *)malloc(count * sizeof(double));
+  phx_image im;
+  memset(&im, 0, sizeof im);
+  if (!pixels || phx_image_alloc(&im, o->width, o->height, nbands) != PHX_OK) {
+    free(pixels);
+    phx_raycast_scene_destroy(scene);
+    return cli_error("out of memory for a %dx%d image", o->width, o->height);
+  }
+  const phx_raycast_desc rd = {
+      .width = o->width,
+      .height = o->height,
+      .face_model = !strcmp(o->face, "triangles") ? PHX_FACE_TRIANGLES : PHX_FACE_BILINEAR,
+      .quantity = absorb ? PHX_QUANTITY_OPTICAL_DEPTH : PHX_QUANTITY_RADIANCE,
+      .threads = o->threads};
+  phx_raycast_stats st;
+  const int rs = phx_raycast_image(pixels, count, &st, scene, &view, &rd);
+  phx_raycast_scene_destroy(scene);
+  if (rs < 0) {
+    free(pixels);
+    phx_image_free(&im);
+    return cli_error("render failed: %s", phx_status_string(rs));
+  }
+  /* PNG is a display image: intensity for xray, tone-mapped radiance otherwise. */
+  const size_t len = strlen(o->out);
+  const int png = len >= 4 && !strcasecmp(o->out + len - 4, ".png");
+  const int intensity = absorb && (png || !strcmp(o->quantity, "intensity"));
+  for (size_t k = 0; k < count; ++k)
+    im.data[k] = (float)(intensity ? o->source * exp(-pixels[k]) : pixels[k]);
+  free(pixels);
+  int ws;
+  if (png) {
+    const phx_display_desc dd = {.mode = absorb ? PHX_DISPLAY_INTENSITY : PHX_DISPLAY_RADIANCE};
+    ws = phx_image_to_display(&im, &im, &dd); /* in place */
+    if (ws == PHX_OK) ws = phx_image_write(&im, o->out, err, sizeof err);
+    else snprintf(err, sizeof err, "%s: cannot map the image for display", o->out);
+  } else {
+    ws = phx_image_write(&im, o->out, err, sizeof err);
+  }
+  phx_image_free(&im);
+  if (ws != PHX_OK) {
+    fprintf(stderr, "phx: %s\n", err);
+    return PHX_EXIT_USAGE;
+  }
+  printf("{\"output\": ");
+  cli_json_string(stdout, o->out);
+  printf(", \"width\": %d, \"height\": %d, \"bands\": %d, \"model\": \"%s\", "
+         "\"quantity\": \"%s\", \"method\": \"reference\", \"face_model\": \"%s\", "
+         "\"camera\": ",
+         o->width, o->height, nbands, o->model,
+         absorb ? (intensity ? "intensity" : "optical-depth") : "radiance", o->face);
+  cli_json_camera(stdout, &cam);
+  printf(", \"segments\": %llu, \"seconds\": %.6f}\n", (unsigned long long)st.segments,
+         st.seconds);
+  return PHX_EXIT_OK;
+}
+
+static int cmd_render(int argc, char **argv) {
+  render_opts o;
+  memset(&o, 0, sizeof o);
+  o.model = "xray";
+  o.method = "reference";
+  o.face = "bilinear";
+  o.quantity = "intensity";
+  o.width = o.height = 512;
+  o.threads = cli_cpu_count();
+  o.source = 1;
+  for (int i = 0; i < argc; ++i) {
+    const char *a = argv[i];
+    const int c = cli_camera_option(&o.cam, &i, argc, argv);
+    if (c < 0) return PHX_EXIT_USAGE;
+    if (c > 0) continue;
+    const char *val = i + 1 < argc ? argv[i + 1] : NULL;
+    const char **str = NULL;
+    if (!strcmp(a, "-o")) str = &o.out;
+    else if (!strcmp(a, "--model")) str = &o.model;
+    else if (!strcmp(a, "--method")) str = &o.method;
+    else if (!strcmp(a, "--face-model")) str = &o.face;
+    else if (!strcmp(a, "--quantity")) str = &o.quantity;
+    else if (!strcmp(a, "--extinction-array")) str = &o.ext_array;
+    else if (!strcmp(a, "--emission-array")) str = &o.emi_array;
+    else if (!strcmp(a, "--q")) str = &o.q;
+    if (str) {
+      if (!val) return cli_error("%s needs a value", a);
+      *str = val;
+      ++i;
+    } else if (!strcmp(a, "--size")) {
+      if (!val || !parse_size(&o.width, &o.height, val))
+        return cli_error("--size wants WxH (1..16384 each), got '%s'", val ? val : "");
+      ++i;
+    } else if (!strcmp(a, "--threads")) {
+      const long long t = cli_parse_count(a, val, 1);
+      if (t < 0) return PHX_EXIT_USAGE;
+      o.threads = t > 256 ? 256 : (int)t;
+      ++i;
+    } else if (!strcmp(a, "--source-intensity")) {
+      char *end;
+      o.source = val ? strtod(val, &end) : -1;
+      if (!val || *end || !(o.source > 0) || !isfinite(o.source))
+        return cli_error("--source-intensity wants a positive number, got '%s'", val ? val : "");
+      ++i;
+    } else if (!strcmp(a, "--quiet")) {
+      o.quiet = 1;
+    } else if (a[0] == '-') {
+      return cli_error("render: unknown option %s (see phx --help)", a);
+    } else if (!o.input) {
+      o.input = a;
+    } else {
+      return cli_error("render: more than one INPUT ('%s' and '%s')", o.input, a);
+    }
+  }
+  if (!o.input) return cli_error("render: give INPUT (see phx --help)");
+  if (!o.out) return cli_error("render: give -o OUT (.exr, .pfm, .npy or .png)");
+  if (strcmp(o.model, "xray") && strcmp(o.model, "emission"))
+    return cli_error("--model wants xray or emission, got '%s' (tf comes with issue 3's next "
+                     "slice)", o.model);
+  if (strcmp(o.method, "reference"))
+    return cli_error("--method %s is not available yet (only reference)", o.method);
+  if (strcmp(o.face, "bilinear") && strcmp(o.face, "triangles"))
+    return cli_error("--face-model wants bilinear or triangles, got '%s'", o.face);
+  if (strcmp(o.quantity, "intensity") && strcmp(o.quantity, "optical-depth"))
+    return cli_error("--quantity wants intensity or optical-depth, got '%s'", o.quantity);
+  cli_input in;
+  const int open_status = cli_input_open(&in, o.input, o.q);
+  if (open_status) return open_status;
+  double *unit[64] = {NULL};
+  const int status = render_with(&o, &in, unit);
+  for (int b = 0; b < 64; ++b) free(unit[b]);
+  cli_input_close(&in);
+  return status;
+}
+
+/* ---------------------------------------------------------------- compare */
+
+static int cmd_compare(int argc, char **argv) {
+  const char *a = NULL, *b = NULL;
+  int mask = 0;
+  for (int i = 0; i < argc; ++i) {
+    if (!strcmp(argv[i], "--mask-nonzero")) mask = 1;
+    else if (argv[i][0] == '-') return cli_error("compare: unknown option %s", argv[i]);
+    else if (!a) a = argv[i];
+    else if (!b) b = argv[i];
+    else return cli_error("compare: give exactly two images");
+  }
+  if (!a || !b) return cli_error("compare: give two images A B");
+  phx_image ia, ib;
+  memset(&ia, 0, sizeof ia);
+  memset(&ib, 0, sizeof ib);
+  char err[512];
+  if (phx_image_read(&ia, a, err, sizeof err) != PHX_OK ||
+      phx_image_read(&ib, b, err, sizeof err) != PHX_OK) {
+    phx_image_free(&ia);
+    phx_image_free(&ib);
+    fprintf(stderr, "phx: %s\n", err);
+    return PHX_EXIT_USAGE;
+  }
+  phx_image_diff d;
+  const int s = phx_image_compare(&d, &ia, &ib, mask);
+  if (s != PHX_OK) {
+    fprintf(stderr, "phx: compare: %s is %dx%dx%d, %s is %dx%dx%d\n", a, ia.width, ia.height,
+            ia.bands, b, ib.width, ib.height, ib.bands);
+    phx_image_free(&ia);
+    phx_image_free(&ib);
+    return PHX_EXIT_FAIL;
+  }
+  printf("{\"rmse\": %.9g, \"max_abs\": %.9g, \"max_rel\": %.9g, \"mean_a\": %.9g, "
+         "\"mean_b\": %.9g, \"max_pixel\": [%d, %d, %d], \"pixels\": %lld}\n",
+         d.rmse, d.max_abs, d.max_rel, d.mean_a, d.mean_b, d.max_i, d.max_j, d.max_band,
+         d.count);
+  phx_image_free(&ia);
+  phx_image_free(&ib);
+  return PHX_EXIT_OK;
+}
+
 int main(int argc, char **argv) {
   if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") ||
       !strcmp(argv[1], "help")) {
@@ -218,5 +471,7 @@ int main(int argc, char **argv) {
     return PHX_EXIT_OK;
   }
   if (!strcmp(argv[1], "stats")) return cmd_stats(argc - 2, argv + 2);
+  if (!strcmp(argv[1], "render")) return cmd_render(argc - 2, argv + 2);
+  if (!strcmp(argv[1], "compare")) return cmd_compare(argc - 2, argv + 2);
   return cli_error("unknown verb '%s' (see phx --help)", argv[1]);
 }

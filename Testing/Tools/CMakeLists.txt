@@ -23,3 +23,14 @@ set_tests_properties(core.realdata PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 # The phx tool's contract: JSON counts add up; bad usage and bad files exit 2 with one line.
 add_test(NAME phx.cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:phx_cli>
                               ${PHX_DATA_DIR})
+
+# test_image: phx_image's round trips, row order per format, error lines, compare().
+add_executable(test_image test_image.c)
+target_compile_options(test_image PRIVATE ${PHX_WARNINGS})
+target_compile_definitions(test_image PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(test_image PRIVATE phx_image OpenEXR::OpenEXRCore PNG::PNG)
+add_test(NAME image.io COMMAND test_image)
+set_tests_properties(image.io PROPERTIES TIMEOUT 120)
+
+# phx render (reference method) and phx compare end to end.
+add_test(NAME phx.render COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_render.sh $<TARGET_FILE:phx_cli>)

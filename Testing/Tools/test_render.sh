@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# test_render.sh PHX - phx render with the reference method, end to end: analytic optical
+# depth of gen:warpedbox at the image centre, face models and thread counts agree where
+# they must, every output format is written, bad options exit 2 with one line.
+set -u
+phx=$1
+tmp=$(mktemp -d) && trap 'rm -rf "$tmp"' EXIT
+fails=0 checks=0
+check() { checks=$((checks + 1)); if ! eval "$2"; then echo "FAIL: $1"; fails=$((fails + 1)); fi; }
+py=/usr/bin/python3
+box='gen:warpedbox?n=6&amp=0.25&kappa=2'
+cam='--position 0.5,0.5,5 --focal-point 0.5,0.5,0.5 --view-up 0,1,0 --parallel-scale 0.8'
+# Looking down -z through the unit cube: every ray inside crosses a chord of length 1.
+"$phx" render "$box" $cam --size 33x33 --quantity optical-depth -o "$tmp/b.npy" > "$tmp/b.json"
+check "render exits 0" "[ $? -eq 0 ]"
+check "centre optical depth is kappa x chord = 2" "$py -c \"
+import numpy as np; a=np.load('$tmp/b.npy'); assert a.shape==(33,33,1), a.shape
+assert abs(a[16,16,0]-2.0)<1e-6, a[16,16,0]
+assert abs(a[0,0,0])<1e-6  # corner pixel misses the cube
+\""
+# The warp keeps the boundary planar: triangles and bilinear faces give the same image.
+"$phx" render "$box" $cam --size 33x33 --quantity optical-depth --face-model triangles \
+  -o "$tmp/t.npy" > /dev/null
+"$phx" compare "$tmp/b.npy" "$tmp/t.npy" > "$tmp/c.json"
+check "face models agree on a planar boundary" "$py -c \"import json; d=json.load(open('$tmp/c.json')); assert d['max_abs']<1e-5, d\""
+# Threads change nothing.
+"$phx" render "$box" $cam --size 33x33 --quantity optical-depth --threads 1 -o "$tmp/one.npy" > /dev/null
+"$phx" compare "$tmp/b.npy" "$tmp/one.npy" > "$tmp/c1.json"
+check "1 and N threads give the same image" "$py -c \"import json; d=json.load(open('$tmp/c1.json')); assert d['max_abs']==0, d\""
+# Intensity is exp(-tau) with the default source 1.
+"$phx" render "$box" $cam --size 33x33 -o "$tmp/i.npy" > /dev/null
+check "intensity = exp(-optical depth)" "$py -c \"
+import numpy as np; t=np.load('$tmp/b.npy'); i=np.load('$tmp/i.npy')
+assert np.allclose(i, np.exp(-t), rtol=1e-6, atol=1e-7)
+\""
+# Every format, and emission on the shell.
+for ext in exr pfm npy png; do
+  "$phx" render 'gen:shell?twist=30' --model emission --size 40x30 -o "$tmp/s.$ext" > /dev/null
+  check "writes .$ext" "[ -s $tmp/s.$ext ]"
+done
+"$phx" compare "$tmp/s.exr" "$tmp/s.npy" > "$tmp/c2.json"
+check "exr and npy hold the same floats" "$py -c \"import json; d=json.load(open('$tmp/c2.json')); assert d['max_abs']==0, d\""
+"$phx" render "$box" --size 8x9 -o "$tmp/small.npy" > /dev/null
+"$phx" compare "$tmp/b.npy" "$tmp/small.npy" > /dev/null 2>&1
+check "compare exits 1 on a size mismatch" "[ $? -eq 1 ]"
+bad() { local what=$1; shift; "$phx" "$@" > "$tmp/out" 2> "$tmp/err"; local rc=$?
+  check "$what: exit 2 (got $rc)" "[ $rc -eq 2 ]"
+  check "$what: one line" "[ \$(wc -l < $tmp/err) -eq 1 ]"; }
+bad "no output" render "$box"
+bad "bad size" render "$box" --size 0x10 -o "$tmp/x.npy"
+bad "bad extension" render "$box" -o "$tmp/x.tiff"
+bad "camera at the focal point" render "$box" --position 1,1,1 --focal-point 1,1,1 -o "$tmp/x.npy"
+bad "unknown option" render "$box" --frobnicate -o "$tmp/x.npy"
+bad "missing array" render "$box" --extinction-array density -o "$tmp/x.npy"
+check "the missing-array error lists the arrays" "grep -q 'kappa, emission' $tmp/err"
+bad "unknown method" render "$box" --method hex -o "$tmp/x.npy"
+echo "$checks checks, $fails failed"
+[ $fails -eq 0 ]
