@@ -104,6 +104,14 @@ void cli_camera_resolve(phx_camera_desc *out, const cli_camera *cam, const doubl
   }
 }
 
+int cli_view(phx_view *view, phx_camera_desc *out, const cli_camera *cam,
+             const double bounds[6]) {
+  cli_camera_resolve(out, cam, bounds);
+  if (phx_view_init(view, out) == PHX_OK) return 0;
+  return cli_error("invalid camera (position equals focal point, or view-up along the view "
+                   "direction)");
+}
+
 long long cli_parse_count(const char *option, const char *value, long long min) {
   char *end;
   errno = 0;

@@ -37,6 +37,10 @@ int cli_camera_option(cli_camera *cam, int *i, int argc, char **argv);
  */
 void cli_camera_resolve(phx_camera_desc *out, const cli_camera *cam, const double bounds[6]);
 
+/* cli_camera_resolve, then the view: returns 0, or prints why the camera is invalid and
+ * returns PHX_EXIT_USAGE. */
+int cli_view(phx_view *view, phx_camera_desc *out, const cli_camera *cam, const double bounds[6]);
+
 /* Parses a positive integer option value; returns -1 after printing an error. */
 long long cli_parse_count(const char *option, const char *value, long long min);
 

@@ -90,9 +90,8 @@ static int stats_random(const stats_opts *o) {
   }
   const double bounds[6] = {0, 1, 0, 1, 0, 1};
   phx_camera_desc desc;
-  cli_camera_resolve(&desc, &cam, bounds);
   phx_view view;
-  if (phx_view_init(&view, &desc) != PHX_OK) return cli_error("invalid camera");
+  if (cli_view(&view, &desc, &cam, bounds)) return PHX_EXIT_USAGE;
 
   enum { CHUNK = 1 << 16 };
   double *cells = (double *)malloc(sizeof(double) * 24 * CHUNK);
@@ -135,12 +134,10 @@ static int stats_file(const stats_opts *o) {
   const int open_status = cli_input_open(&in, o->input, o->q);
   if (open_status) return open_status;
   phx_camera_desc desc;
-  cli_camera_resolve(&desc, &o->cam, in.bounds);
   phx_view view;
-  if (phx_view_init(&view, &desc) != PHX_OK) {
+  if (cli_view(&view, &desc, &o->cam, in.bounds)) {
     cli_input_close(&in);
-    return cli_error("invalid camera (position equals focal point, or view-up along the "
-                     "view direction)");
+    return PHX_EXIT_USAGE;
   }
   phx_stats st;
   memset(&st, 0, sizeof st);
@@ -277,11 +274,8 @@ static int render_with(const render_opts *o, cli_input *in, double **unit) {
     }
   }
   phx_camera_desc cam;
-  cli_camera_resolve(&cam, &o->cam, in->bounds);
   phx_view view;
-  if (phx_view_init(&view, &cam) != PHX_OK)
-    return cli_error("invalid camera (position equals focal point, or view-up along the "
-                     "view direction)");
+  if (cli_view(&view, &cam, &o->cam, in->bounds)) return PHX_EXIT_USAGE;
   char err[512];
   phx_raycast_scene *scene = NULL;
   if (phx_raycast_scene_create(&scene, err, sizeof err, rb, in->nblocks, nbands) != PHX_OK)

@@ -5,11 +5,11 @@
  * depends on the order) and a randomly perturbed lattice. Specs and their keys are
  * documented in phx_ref.h (phx_gen_parse).
  */
+#include "phx_internal.h"
 #include "phx_ref.h"
 
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -31,20 +31,13 @@ typedef struct generator {
   int (*build)(phx_gen_grid *g, const double *v, char *err, size_t errlen);
 } generator;
 
-static void set_err(char *err, size_t errlen, const char *fmt, ...) {
-  if (!err || errlen == 0) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, errlen, fmt, ap);
-  va_end(ap);
-}
 
 /* Allocates the arrays of an ni x nj x nk-cell grid. */
 static int alloc_grid(phx_gen_grid *g, int64_t ni, int64_t nj, int64_t nk, int nbands, char *err,
                       size_t errlen) {
   const int64_t np = (ni + 1) * (nj + 1) * (nk + 1);
   if (np > MAX_POINTS) {
-    set_err(err, errlen, "gen:%s: %lld points is more than the limit of %lld", g->name,
+    phx_set_error(err, errlen, "gen:%s: %lld points is more than the limit of %lld", g->name,
             (long long)np, (long long)MAX_POINTS);
     return PHX_E_INVALID;
   }
@@ -56,7 +49,7 @@ static int alloc_grid(phx_gen_grid *g, int64_t ni, int64_t nj, int64_t nk, int n
   g->kappa = malloc((size_t)g->ncells * (size_t)nbands * sizeof(double));
   g->emission = malloc((size_t)g->ncells * (size_t)nbands * sizeof(double));
   if (!g->xyz || !g->density || !g->kappa || !g->emission) {
-    set_err(err, errlen, "gen:%s: out of memory", g->name);
+    phx_set_error(err, errlen, "gen:%s: out of memory", g->name);
     return PHX_E_NOMEM;
   }
   g->block.xyz = g->xyz;
@@ -101,7 +94,7 @@ static int build_shell(phx_gen_grid *g, const double *v, char *err, size_t errle
   const double twist = v[0] * PI / 180.0, rin = v[4], rout = v[5], height = v[6];
   const int64_t ni = (int64_t)v[1], nj = (int64_t)v[2], nk = (int64_t)v[3];
   if (!(rout > rin)) {
-    set_err(err, errlen, "gen:shell: rout=%g must be greater than rin=%g", rout, rin);
+    phx_set_error(err, errlen, "gen:shell: rout=%g must be greater than rin=%g", rout, rin);
     return PHX_E_INVALID;
   }
   const int s = alloc_grid(g, ni, nj, nk, (int)v[7], err, errlen);
@@ -273,7 +266,7 @@ static int parse_value(double *out, const char *text, size_t len, const param *p
                        char *err, size_t errlen) {
   char buf[64];
   if (len == 0 || len >= sizeof buf) {
-    set_err(err, errlen, "gen:%s: %s needs a value", gname, p->name);
+    phx_set_error(err, errlen, "gen:%s: %s needs a value", gname, p->name);
     return 0;
   }
   memcpy(buf, text, len);
@@ -282,15 +275,15 @@ static int parse_value(double *out, const char *text, size_t len, const param *p
   errno = 0;
   const double x = strtod(buf, &end);
   if (end == buf || *end != 0 || !isfinite(x) || errno == ERANGE) {
-    set_err(err, errlen, "gen:%s: %s=%s is not a finite number", gname, p->name, buf);
+    phx_set_error(err, errlen, "gen:%s: %s=%s is not a finite number", gname, p->name, buf);
     return 0;
   }
   if (p->is_int && x != floor(x)) {
-    set_err(err, errlen, "gen:%s: %s=%s is not an integer", gname, p->name, buf);
+    phx_set_error(err, errlen, "gen:%s: %s=%s is not an integer", gname, p->name, buf);
     return 0;
   }
   if (x < p->lo || x > p->hi) {
-    set_err(err, errlen, "gen:%s: %s=%s is out of range [%.17g, %.17g]", gname, p->name, buf, p->lo,
+    phx_set_error(err, errlen, "gen:%s: %s=%s is out of range [%.17g, %.17g]", gname, p->name, buf, p->lo,
             p->hi);
     return 0;
   }
@@ -301,12 +294,12 @@ static int parse_value(double *out, const char *text, size_t len, const param *p
 int phx_gen_parse(phx_gen_grid *out, char *err, size_t errlen, const char *spec) {
   if (err && errlen) err[0] = 0;
   if (!out) {
-    set_err(err, errlen, "gen: no output grid");
+    phx_set_error(err, errlen, "gen: no output grid");
     return PHX_E_INVALID;
   }
   memset(out, 0, sizeof *out);
   if (!spec || strncmp(spec, "gen:", 4) != 0) {
-    set_err(err, errlen, "'%s' is not a generator spec (gen:NAME[?KEY=VALUE&...])",
+    phx_set_error(err, errlen, "'%s' is not a generator spec (gen:NAME[?KEY=VALUE&...])",
             spec ? spec : "(null)");
     return PHX_E_INVALID;
   }
@@ -317,7 +310,7 @@ int phx_gen_parse(phx_gen_grid *out, char *err, size_t errlen, const char *spec)
     if (strlen(generators[i].name) == nlen && strncmp(generators[i].name, name, nlen) == 0)
       g = &generators[i];
   if (!g) {
-    set_err(err, errlen, "unknown generator 'gen:%.*s' (known: shell, warpedbox, slabs, random)",
+    phx_set_error(err, errlen, "unknown generator 'gen:%.*s' (known: shell, warpedbox, slabs, random)",
             (int)(nlen < 40 ? nlen : 40), name);
     return PHX_E_INVALID;
   }
@@ -333,7 +326,7 @@ int phx_gen_parse(phx_gen_grid *out, char *err, size_t errlen, const char *spec)
       if (klen == 0 || klen >= len) {
         char keys[120];
         list_keys(keys, sizeof keys, g);
-        set_err(err, errlen, "gen:%s: expected KEY=VALUE at '%.*s' (keys: %s)", g->name,
+        phx_set_error(err, errlen, "gen:%s: expected KEY=VALUE at '%.*s' (keys: %s)", g->name,
                 (int)(len < 40 ? len : 40), q, keys);
         return PHX_E_INVALID;
       }
@@ -344,12 +337,12 @@ int phx_gen_parse(phx_gen_grid *out, char *err, size_t errlen, const char *spec)
       if (found < 0) {
         char keys[120];
         list_keys(keys, sizeof keys, g);
-        set_err(err, errlen, "gen:%s: unknown key '%.*s' (keys: %s)", g->name,
+        phx_set_error(err, errlen, "gen:%s: unknown key '%.*s' (keys: %s)", g->name,
                 (int)(klen < 40 ? klen : 40), q, keys);
         return PHX_E_INVALID;
       }
       if (seen[found]) {
-        set_err(err, errlen, "gen:%s: %s is given twice", g->name, g->params[found].name);
+        phx_set_error(err, errlen, "gen:%s: %s is given twice", g->name, g->params[found].name);
         return PHX_E_INVALID;
       }
       seen[found] = 1;

@@ -89,6 +89,13 @@ static inline int phx_coords_in_range(const double *v, int n) {
   return !bad;
 }
 
+/* Formats a one-line message into err (errlen bytes; nothing when err is NULL or errlen 0). */
+void phx_set_error(char *err, size_t errlen, const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
 /* Depth of a projected w for a view (parallel: w; perspective: 1 / w). */
 static inline double phx_depth_of(const phx_view *view, double w) {
   return view->parallel ? w : 1.0 / w;

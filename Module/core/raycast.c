@@ -17,7 +17,6 @@
 #include "phx_ref.h"
 
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -67,13 +66,6 @@ struct phx_raycast_scene {
 static const int face_bits[6][4] = {{0, 2, 6, 4}, {1, 3, 7, 5}, {0, 1, 5, 4},
                                     {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 5, 7, 6}};
 
-static void set_err(char *err, size_t errlen, const char *fmt, ...) {
-  if (!err || errlen == 0) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, errlen, fmt, ap);
-  va_end(ap);
-}
 
 static int64_t point_index(const rblock *B, int64_t i, int64_t j, int64_t k) {
   return i + B->b.dims[0] * (j + B->b.dims[1] * k);
@@ -226,17 +218,17 @@ static int validate_block(const phx_raycast_block *rb, size_t bi, int nbands, ch
   const phx_block *b = &rb->block;
   for (int a = 0; a < 3; ++a)
     if (b->dims[a] < 2 || b->dims[a] > ((int64_t)1 << 24)) {
-      set_err(err, errlen,
+      phx_set_error(err, errlen,
               "block %zu has dims %lldx%lldx%lld: needs 2 to 2^24 points along each axis", bi,
               (long long)b->dims[0], (long long)b->dims[1], (long long)b->dims[2]);
       return PHX_E_INVALID;
     }
   if ((double)b->dims[0] * (double)b->dims[1] * (double)b->dims[2] > 0x1p40) {
-    set_err(err, errlen, "block %zu has more than 2^40 points", bi);
+    phx_set_error(err, errlen, "block %zu has more than 2^40 points", bi);
     return PHX_E_INVALID;
   }
   if (!b->xyz || !rb->kappa) {
-    set_err(err, errlen, "block %zu: %s is NULL", bi, b->xyz ? "kappa" : "xyz");
+    phx_set_error(err, errlen, "block %zu: %s is NULL", bi, b->xyz ? "kappa" : "xyz");
     return PHX_E_INVALID;
   }
   const int64_t np = b->dims[0] * b->dims[1] * b->dims[2];
@@ -244,7 +236,7 @@ static int validate_block(const phx_raycast_block *rb, size_t bi, int nbands, ch
     for (int a = 0; a < 3; ++a) {
       const double x = b->xyz[3 * p + a];
       if (!(fabs(x) <= 1e100)) {
-        set_err(err, errlen,
+        phx_set_error(err, errlen,
                 "block %zu point (%lld, %lld, %lld): coordinate %d is %g (must be finite, "
                 "|x| <= 1e100)",
                 bi, (long long)(p % b->dims[0]), (long long)((p / b->dims[0]) % b->dims[1]),
@@ -260,7 +252,7 @@ static int validate_block(const phx_raycast_block *rb, size_t bi, int nbands, ch
       const double e = rb->emission ? rb->emission[c * nbands + band] : 0.0;
       const int bad_k = !(kap >= 0) || !isfinite(kap), bad_e = !isfinite(e);
       if (bad_k || bad_e) {
-        set_err(err, errlen, "block %zu cell (%lld, %lld, %lld): %s[band %d] is %g (%s)", bi,
+        phx_set_error(err, errlen, "block %zu cell (%lld, %lld, %lld): %s[band %d] is %g (%s)", bi,
                 (long long)(c % ci), (long long)((c / ci) % cj), (long long)(c / (ci * cj)),
                 bad_k ? "kappa" : "emission", band, bad_k ? kap : e,
                 bad_k ? "must be finite and >= 0" : "must be finite");
@@ -274,16 +266,16 @@ int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
                              const phx_raycast_block *blocks, size_t nblocks, int nbands) {
   if (err && errlen) err[0] = 0;
   if (!out) {
-    set_err(err, errlen, "raycast: no output scene");
+    phx_set_error(err, errlen, "raycast: no output scene");
     return PHX_E_INVALID;
   }
   *out = NULL;
   if (!blocks || nblocks == 0 || nblocks > INT32_MAX) {
-    set_err(err, errlen, "raycast: need 1 or more blocks, got %zu", blocks ? nblocks : 0);
+    phx_set_error(err, errlen, "raycast: need 1 or more blocks, got %zu", blocks ? nblocks : 0);
     return PHX_E_INVALID;
   }
   if (nbands < 1 || nbands > PHX_MAX_BANDS) {
-    set_err(err, errlen, "raycast: nbands %d is not in 1..%d", nbands, PHX_MAX_BANDS);
+    phx_set_error(err, errlen, "raycast: nbands %d is not in 1..%d", nbands, PHX_MAX_BANDS);
     return PHX_E_INVALID;
   }
   for (size_t b = 0; b < nblocks; ++b) {
@@ -293,7 +285,7 @@ int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
   phx_raycast_scene *sc = calloc(1, sizeof *sc);
   if (!sc || !(sc->blocks = calloc(nblocks, sizeof *sc->blocks))) {
     free(sc);
-    set_err(err, errlen, "raycast: out of memory");
+    phx_set_error(err, errlen, "raycast: out of memory");
     return PHX_E_NOMEM;
   }
   sc->nblocks = nblocks;
@@ -307,7 +299,7 @@ int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
     B->ncells = B->n[0] * B->n[1] * B->n[2];
     if (build_bvh(B) != PHX_OK) {
       phx_raycast_scene_destroy(sc);
-      set_err(err, errlen, "raycast: out of memory");
+      phx_set_error(err, errlen, "raycast: out of memory");
       return PHX_E_NOMEM;
     }
   }

@@ -1,5 +1,16 @@
-/* status.c - status strings. */
-#include "phx.h"
+/* status.c - status strings and error messages. */
+#include "phx_internal.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+
+void phx_set_error(char *err, size_t errlen, const char *fmt, ...) {
+  if (!err || errlen == 0) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(err, errlen, fmt, ap);
+  va_end(ap);
+}
 
 const char *phx_status_string(int status) {
   switch (status) {

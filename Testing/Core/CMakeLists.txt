@@ -28,7 +28,7 @@ endforeach()
 # The reference ray caster and the built-in grids (issue 3): analytic chords, slabs in
 # order, face models, multiblock, degenerate cells, bad input.
 add_executable(test_ref test_ref.c)
-target_link_libraries(test_ref PRIVATE phx)
+target_link_libraries(test_ref PRIVATE phx_check)
 target_compile_options(test_ref PRIVATE ${PHX_WARNINGS})
 target_compile_definitions(test_ref PRIVATE _POSIX_C_SOURCE=200809L)
 if(PHX_SANITIZE)

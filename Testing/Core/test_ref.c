@@ -6,6 +6,7 @@
  * with section one of chord, slabs, faces, multiblock, degenerate, badinput (default:
  * all). --quick uses smaller grids and images (for the sanitizer builds).
  */
+#include "check.h"
 #include "phx_ref.h"
 
 #include <math.h>
@@ -14,20 +15,7 @@
 #include <string.h>
 #include <time.h>
 
-static int failures = 0, checks = 0, quick = 0;
-
-#define CHECK(cond, ...)                                                                           \
-  do {                                                                                             \
-    ++checks;                                                                                      \
-    if (!(cond)) {                                                                                 \
-      ++failures;                                                                                  \
-      if (failures < 50) {                                                                         \
-        fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond);                            \
-        fprintf(stderr, __VA_ARGS__);                                                              \
-        fputc('\n', stderr);                                                                       \
-      }                                                                                            \
-    }                                                                                              \
-  } while (0)
+static int quick = 0;
 
 /* ---------------------------------------------------------------- helpers */
 
@@ -854,9 +842,9 @@ int main(int argc, char **argv) {
   for (size_t t = 0; t < sizeof tests / sizeof tests[0]; ++t) {
     if (only && strcmp(only, tests[t].name) != 0) continue;
     const clock_t c0 = clock();
-    const int f0 = failures;
+    const int f0 = check_failures;
     tests[t].fn();
-    printf("[%s] %s in %.1f s (CPU)\n", failures == f0 ? "pass" : "FAIL", tests[t].name,
+    printf("[%s] %s in %.1f s (CPU)\n", check_failures == f0 ? "pass" : "FAIL", tests[t].name,
            (double)(clock() - c0) / CLOCKS_PER_SEC);
     ++ran;
   }
@@ -864,6 +852,6 @@ int main(int argc, char **argv) {
     fprintf(stderr, "unknown section %s\n", only);
     return 2;
   }
-  printf("%d checks, %d failed\n", checks, failures);
-  return failures ? 1 : 0;
+  printf("%d checks, %d failed\n", check_checks, check_failures);
+  return check_failures ? 1 : 0;
 }
