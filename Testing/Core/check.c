@@ -3,8 +3,28 @@
 
 #include <math.h>
 #include <string.h>
+#include <time.h>
 
 int check_checks = 0, check_failures = 0;
+
+int check_run(const check_section *sections, int count, const char *only) {
+  int ran = 0;
+  for (int t = 0; t < count; ++t) {
+    if (only && strcmp(only, sections[t].name) != 0) continue;
+    const clock_t c0 = clock();
+    const int f0 = check_failures;
+    sections[t].fn();
+    printf("[%s] %s in %.1f s (CPU)\n", check_failures == f0 ? "pass" : "FAIL", sections[t].name,
+           (double)(clock() - c0) / CLOCKS_PER_SEC);
+    ++ran;
+  }
+  if (!ran) {
+    fprintf(stderr, "unknown section %s\n", only);
+    return 2;
+  }
+  printf("%d checks, %d failed\n", check_checks, check_failures);
+  return check_failures ? 1 : 0;
+}
 
 static const int faces[6][4] = {{0, 1, 2, 3}, {4, 5, 6, 7}, {0, 1, 5, 4},
                                 {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};

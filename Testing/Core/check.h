@@ -30,6 +30,16 @@ extern int check_checks, check_failures;
     }                                                                                       \
   } while (0)
 
+/* A named test section, and the runner both test programs share: runs the section named
+ * `only` (NULL: all), prints "[pass|FAIL] name in T s" per section and the totals, and
+ * returns the exit status (0 pass, 1 fail, 2 unknown section). */
+typedef struct check_section {
+  const char *name;
+  void (*fn)(void);
+} check_section;
+
+int check_run(const check_section *sections, int count, const char *only);
+
 typedef struct check_result {
   phx_case kase;
   int drawn;               /* fans emitted (else: a counted fallback) */

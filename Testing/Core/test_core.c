@@ -980,28 +980,9 @@ int main(int argc, char **argv) {
     if (strcmp(argv[i], "--cells") == 0 && i + 1 < argc) cells_per_mode = atol(argv[++i]);
     else only = argv[i];
   }
-  struct {
-    const char *name;
-    void (*fn)(void);
-  } tests[] = {{"predicates", test_predicates}, {"random", test_random},
-               {"cases", test_cases},           {"extremes", test_extremes},
-               {"views", test_views},           {"tets", test_tets},
-               {"badinput", test_badinput},     {"batch", test_batch},
-               {"filters", test_filters}};
-  int ran = 0;
-  for (size_t t = 0; t < sizeof tests / sizeof tests[0]; ++t) {
-    if (only && strcmp(only, tests[t].name) != 0) continue;
-    const clock_t c0 = clock();
-    const int f0 = check_failures;
-    tests[t].fn();
-    printf("[%s] %s in %.1f s\n", check_failures == f0 ? "pass" : "FAIL", tests[t].name,
-           (double)(clock() - c0) / CLOCKS_PER_SEC);
-    ++ran;
-  }
-  if (!ran) {
-    fprintf(stderr, "unknown section %s\n", only);
-    return 2;
-  }
-  printf("%d checks, %d failed\n", check_checks, check_failures);
-  return check_failures ? 1 : 0;
+  const check_section sections[] = {
+      {"predicates", test_predicates}, {"random", test_random},   {"cases", test_cases},
+      {"extremes", test_extremes},     {"views", test_views},     {"tets", test_tets},
+      {"badinput", test_badinput},     {"batch", test_batch},     {"filters", test_filters}};
+  return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }

@@ -832,26 +832,9 @@ int main(int argc, char **argv) {
     else
       only = argv[i];
   }
-  struct {
-    const char *name;
-    void (*fn)(void);
-  } tests[] = {{"chord", test_chord},           {"slabs", test_slabs},
-               {"faces", test_faces},           {"multiblock", test_multiblock},
-               {"degenerate", test_degenerate}, {"badinput", test_badinput}};
-  int ran = 0;
-  for (size_t t = 0; t < sizeof tests / sizeof tests[0]; ++t) {
-    if (only && strcmp(only, tests[t].name) != 0) continue;
-    const clock_t c0 = clock();
-    const int f0 = check_failures;
-    tests[t].fn();
-    printf("[%s] %s in %.1f s (CPU)\n", check_failures == f0 ? "pass" : "FAIL", tests[t].name,
-           (double)(clock() - c0) / CLOCKS_PER_SEC);
-    ++ran;
-  }
-  if (!ran) {
-    fprintf(stderr, "unknown section %s\n", only);
-    return 2;
-  }
-  printf("%d checks, %d failed\n", check_checks, check_failures);
-  return check_failures ? 1 : 0;
+  const check_section sections[] = {
+      {"chord", test_chord},           {"slabs", test_slabs},
+      {"faces", test_faces},           {"multiblock", test_multiblock},
+      {"degenerate", test_degenerate}, {"badinput", test_badinput}};
+  return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
