@@ -20,4 +20,4 @@ target_link_libraries(phx PUBLIC Threads::Threads $<$<BOOL:${PHX_LIBM}>:${PHX_LI
 set_target_properties(phx PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # two_sum in the exact predicates and the sign filter need every operation rounded once;
 # the ray caster, so that a shared point gets bitwise the same ray coordinates everywhere.
-set_source_files_properties(predicates.c classify.c raycast.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(predicates.c classify.c fans.c raycast.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

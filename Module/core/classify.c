@@ -117,7 +117,7 @@ const uint8_t (*phx_cube_rotations(void))[8] {
  * The filter for all 12 x 8 (edge, vertex) orientations at once, with one static error
  * bound for the cell: with Wx, Wy the cell's extents in x and y, each product of the
  * determinant is at most (1 + eps)^3 Wx Wy, so Shewchuk's (3 + 16 eps) eps (|l| + |r|)
- * is below 7e-16 Wx Wy. The determinants are kept for phx_edge_value. Same arithmetic in
+ * is below 7e-16 Wx Wy. The determinants are kept for phx_edge_det. Same arithmetic in
  * every variant (no FMA), so the bound holds in each; they differ only in vector width.
  */
 static void filter_scalar(phx_edge_table *t, const double X[8], const double Y[8]) {
@@ -232,15 +232,10 @@ void phx_edge_table_init(phx_edge_table *t, const double p[8][3]) {
     }
 }
 
-double phx_edge_value(const phx_edge_table *t, const double p[8][3], int a, int b, int v) {
+double phx_edge_det(const phx_edge_table *t, int a, int b, int v) {
   const int id = edge_id[a][b];
-  const int e = (id > 0 ? id : -id) - 1;
-  const double det = t->det[e][v];
-  /* Absolute error <= bound: accept when that is below 2^-40 of the value. */
-  const double val = fabs(det) > 0x1p40 * t->bound
-                         ? det
-                         : phx_orient2d_value(p[phx_hex_edges[e][0]], p[phx_hex_edges[e][1]], p[v]);
-  return id > 0 ? val : -val;
+  const double det = t->det[(id > 0 ? id : -id) - 1][v];
+  return id > 0 ? det : -det;
 }
 
 /* orient(a, b, v) where a-b is an edge of the hexahedron and v is not on it. */

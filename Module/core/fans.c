@@ -68,10 +68,15 @@ static const case_table tables[8] = {
  * when the edge lies on the other's line (both orientations exactly zero). */
 static int edge_at_crossing(double *w, double xy[2], const phx_edge_table *t,
                             const double p[8][3], int a, int b, int c, int d) {
+  /* s = |oa| / (|oa| + |ob|) has an absolute error below 2 bound / (|oa| + |ob|): accept
+   * the filtered values when that is under 2^-40, else evaluate exactly. */
+  double oa = fabs(phx_edge_det(t, c, d, a)), ob = fabs(phx_edge_det(t, c, d, b));
+  if (oa + ob <= 0x1p40 * t->bound) {
+    oa = fabs(phx_orient2d_value(p[c], p[d], p[a]));
+    ob = fabs(phx_orient2d_value(p[c], p[d], p[b]));
+  }
   double q[3];
-  if (!phx_crossing_point(q, p[a], p[b], fabs(phx_edge_value(t, p, c, d, a)),
-                          fabs(phx_edge_value(t, p, c, d, b))))
-    return 0;
+  if (!phx_crossing_point(q, p[a], p[b], oa, ob)) return 0;
   *w = q[2];
   if (xy) {
     xy[0] = q[0];
@@ -92,9 +97,18 @@ static int face_w_at(double *w, const uint8_t f[4], const phx_edge_table *t,
   const int b1 = f[(lo + 1) & 3], b3 = f[(lo + 3) & 3];
   const int b = phx_sos_sign(p[a], p[c], p[v]) == phx_sos_sign(p[a], p[c], p[b1]) ? b1 : b3;
   /* Barycentric weights: a-b and b-c are edges of the cell, c-a is the diagonal. */
-  const double la = phx_edge_value(t, p, b, c, v);
-  const double lb = phx_orient2d_value(p[c], p[a], p[v]);
-  const double lc = phx_edge_value(t, p, a, b, v);
+  /* Same-signed weights: their ratios are accurate when their sum is large against the
+   * filter's bound (as for the crossings); otherwise all three are evaluated exactly. */
+  double la = phx_edge_det(t, b, c, v), lc = phx_edge_det(t, a, b, v);
+  /* orient(c, a, v) = -(c - a) x (v - a), filtered like the table's entries (all three
+   * points are cell vertices, so the same bound holds). */
+  double lb = -((p[c][0] - p[a][0]) * (p[v][1] - p[a][1]) -
+                (p[c][1] - p[a][1]) * (p[v][0] - p[a][0]));
+  if (fabs(la) + fabs(lb) + fabs(lc) <= 0x1p40 * t->bound) {
+    la = phx_orient2d_value(p[b], p[c], p[v]);
+    lb = phx_orient2d_value(p[c], p[a], p[v]);
+    lc = phx_orient2d_value(p[a], p[b], p[v]);
+  }
   const double sum = la + lb + lc;
   if (sum == 0 || !isfinite(sum)) return 0;
   *w = (la * p[a][2] + lb * p[b][2] + lc * p[c][2]) / sum;

@@ -53,8 +53,13 @@ static inline unsigned phx_sign_byte(const uint64_t m[2], int e) {
 /* Fills the table; p must pass phx_coords_in_range. */
 void phx_edge_table_init(phx_edge_table *t, const double p[8][3]);
 
-/* orient(a, b, v) for an edge a-b of the cell, within 2^-40 relative of the exact value. */
-double phx_edge_value(const phx_edge_table *t, const double p[8][3], int a, int b, int v);
+/*
+ * The filtered orient(a, b, v) for an edge a-b of the cell: within t->bound of the exact
+ * value. Callers that form ratios of several of them (crossing parameters, barycentric
+ * weights) need only their sum to be large against the bound, and recompute exactly
+ * (phx_orient2d_value) when it is not.
+ */
+double phx_edge_det(const phx_edge_table *t, int a, int b, int v);
 
 /*
  * Selects the sign filter variant i (0 scalar, 1 AVX2) for all later calls, and
