@@ -42,8 +42,9 @@ static const char usage[] =
     "    --size WxH                 image size (default 512x512)\n"
     "    --quantity intensity|optical-depth   xray output (default intensity)\n"
     "    --source-intensity I0      xray source (default 1)\n"
-    "    --extinction-array NAME --emission-array NAME   cell arrays (built-in grids:\n"
-    "                               kappa, emission; grid files: kappa = 1, emission = 0)\n"
+    "    --extinction-array NAME --emission-array NAME   cell arrays of 1-4 components\n"
+    "                               (defaults: built-in grids kappa, emission; grid files\n"
+    "                               kappa = 1 and no emission)\n"
     "  compare A B [--mask-nonzero] RMSE and max error of two float images (JSON); exit 1\n"
     "                               when their sizes or bands differ\n"
     "INPUT: .vts, legacy .vtk, .cgns (also .gz), PLOT3D xyz (with --q), .p3d, or a built-in\n"
@@ -233,16 +234,30 @@ static int parse_size(int *w, int *h, const char *s) {
   return 1;
 }
 
-/* The cell array a name selects: built-in grids have kappa and emission. */
-static int pick_array(const double **out, const cli_input *in, const char *name,
-                      const char *fallback, const char *option) {
-  if (!name) name = fallback;
-  if (!in->is_gen)
-    return cli_error("%s: cell arrays are not read from grid files yet (%s %s); files render "
-                     "with kappa = 1 and emission = 0", option, option, name);
-  if (!strcmp(name, "kappa")) *out = in->gen.kappa;
-  else if (!strcmp(name, "emission")) *out = in->gen.emission;
-  else return cli_error("%s: no cell array '%s' (the grid has: kappa, emission)", option, name);
+/* The cell array a name selects in block b, with its component count (bands). Built-in
+ * grids have kappa and emission; grid files have whatever cell arrays they carry. */
+static int pick_array(const double **out, int *bands, const cli_input *in, size_t b,
+                      const char *name, const char *option) {
+  if (in->is_gen) {
+    *bands = in->gen.nbands;
+    if (!strcmp(name, "kappa")) *out = in->gen.kappa;
+    else if (!strcmp(name, "emission")) *out = in->gen.emission;
+    else return cli_error("%s: no cell array '%s' (the grid has: kappa, emission)", option, name);
+    return 0;
+  }
+  const phx_grid_array *arr = phx_grid_find_array(&in->grid, b, name, PHX_CELL_DATA);
+  if (!arr) {
+    char names[512] = "";
+    phx_grid_array_names(&in->grid, names, sizeof names, PHX_CELL_DATA);
+    const int point = phx_grid_find_array(&in->grid, b, name, PHX_POINT_DATA) != NULL;
+    return cli_error("%s: no cell array '%s'%s (the grid's cell arrays: %s)", option, name,
+                     point ? " (it is a point array)" : "", names[0] ? names : "none");
+  }
+  if (arr->components < 1 || arr->components > PHX_MAX_BANDS)
+    return cli_error("%s: '%s' has %d components (1 to %d give 1 to %d bands)", option, name,
+                     arr->components, PHX_MAX_BANDS, PHX_MAX_BANDS);
+  *out = arr->values;
+  *bands = arr->components;
   return 0;
 }
 
@@ -255,23 +270,29 @@ static int render_with(const render_opts *o, cli_input *in, double **unit) {
   int nbands = 1;
   for (size_t b = 0; b < in->nblocks; ++b) {
     rb[b].block = in->blocks[b];
-    if (in->is_gen) {
-      nbands = in->gen.nbands;
-      if (pick_array(&rb[b].kappa, in, o->ext_array, "kappa", "--extinction-array") ||
-          pick_array(&rb[b].emission, in, o->emi_array, "emission", "--emission-array"))
-        return PHX_EXIT_USAGE;
+    rb[b].emission = NULL;
+    const char *ext = o->ext_array ? o->ext_array : in->is_gen ? "kappa" : NULL;
+    const char *emi = o->emi_array ? o->emi_array : in->is_gen ? "emission" : NULL;
+    int kb = 1, eb = 1;
+    if (ext) {
+      if (pick_array(&rb[b].kappa, &kb, in, b, ext, "--extinction-array")) return PHX_EXIT_USAGE;
     } else {
-      if (o->ext_array || o->emi_array)
-        return pick_array(&rb[b].kappa, in, o->ext_array ? o->ext_array : o->emi_array, "",
-                          o->ext_array ? "--extinction-array" : "--emission-array");
+      /* A grid file without --extinction-array: a unit absorber (kappa = 1). */
       const phx_block *B = &in->blocks[b];
       const int64_t n = (B->dims[0] - 1) * (B->dims[1] - 1) * (B->dims[2] - 1);
       unit[b] = (double *)malloc((size_t)(n > 0 ? n : 1) * sizeof(double));
       if (!unit[b]) return cli_error("out of memory");
       for (int64_t c = 0; c < n; ++c) unit[b][c] = 1.0;
       rb[b].kappa = unit[b];
-      rb[b].emission = NULL;
     }
+    if (emi && pick_array(&rb[b].emission, &eb, in, b, emi, "--emission-array"))
+      return PHX_EXIT_USAGE;
+    if (emi && eb != kb)
+      return cli_error("--emission-array '%s' has %d components, --extinction-array '%s' %d",
+                       emi, eb, ext ? ext : "(kappa = 1)", kb);
+    if (b > 0 && kb != nbands)
+      return cli_error("%s: block %zu has %d bands, block 0 has %d", o->input, b, kb, nbands);
+    nbands = kb;
   }
   phx_camera_desc cam;
   phx_view view;

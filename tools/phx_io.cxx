@@ -1,10 +1,11 @@
 // phx_io.cxx - structured-grid files into phx_block arrays through VTK's IO readers.
-// The adapter only copies points out of VTK objects; it holds no geometry.
+// The adapter only copies points and data arrays out of VTK objects; it holds no geometry.
 #include "phx_io.h"
 
 #include <vtkAlgorithm.h>
 #include <vtkCGNSReader.h>
 #include <vtkCallbackCommand.h>
+#include <vtkCellData.h>
 #include <vtkCommand.h>
 #include <vtkCompositeDataIterator.h>
 #include <vtkCompositeDataSet.h>
@@ -12,6 +13,7 @@
 #include <vtkDataObject.h>
 #include <vtkDataObjectTypes.h>
 #include <vtkDataSet.h>
+#include <vtkDataSetAttributes.h>
 #include <vtkDataSetReader.h>
 #include <vtkDoubleArray.h>
 #include <vtkFloatArray.h>
@@ -21,6 +23,7 @@
 #include <vtkObjectFactory.h>
 #include <vtkOutputWindow.h>
 #include <vtkPlot3DMetaReader.h>
+#include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkSmartPointer.h>
 #include <vtkStructuredGrid.h>
@@ -285,9 +288,21 @@ bool RunReader(vtkAlgorithm *reader, Messages &m, const std::function<void()> &b
 
 // ------------------------------------------------------------------- results
 
+// One data array as kept: the grid's phx_grid_array entries point into these.
+struct ArrayData {
+  std::string name;
+  int association = PHX_POINT_DATA;
+  int components = 1;
+  std::vector<double> values;
+};
+
 struct Storage {
   std::vector<std::vector<double>> xyz;
   std::vector<phx_block> blocks;
+  std::vector<std::vector<ArrayData>> data;        // data[b]: block b's arrays
+  std::vector<std::vector<phx_grid_array>> arrays; // the views handed out, per block
+  std::vector<phx_grid_array *> arrayPtrs;         // phx_grid::arrays
+  std::vector<size_t> arrayCounts;                 // phx_grid::narrays
 };
 
 struct Failure {
@@ -703,9 +718,10 @@ bool ReadCGNS(const std::string &path, Messages &m, Output &out) {
   std::function<void()> select = [cgns]() {
     cgns->EnableAllBases();
     cgns->EnableAllFamilies();
-    // Only the mesh is kept, so skip the solution arrays.
-    cgns->DisableAllPointArrays();
-    cgns->DisableAllCellArrays();
+    // The solution arrays are kept too (vertex solutions as point data, cell-centred
+    // ones as cell data).
+    cgns->EnableAllPointArrays();
+    cgns->EnableAllCellArrays();
   };
   return Run(r, m, out, select);
 }
@@ -772,6 +788,50 @@ template <typename T> void CopyPoints(double *dst, const T *src, vtkIdType n) {
   }
 }
 
+// Copies the named numeric arrays of attrs whose tuple count is `tuples` into out.
+// Skips string and other abstract arrays, unnamed arrays, VTK's ghost (blanking) array
+// and arrays of any other length.
+void CopyArrays(vtkDataSetAttributes *attrs, int association, vtkIdType tuples,
+                std::vector<ArrayData> &out) {
+  if (!attrs) {
+    return;
+  }
+  const char *ghost = vtkDataSetAttributes::GhostArrayName();
+  for (int a = 0; a < attrs->GetNumberOfArrays(); ++a) {
+    vtkDataArray *arr = vtkDataArray::SafeDownCast(attrs->GetAbstractArray(a));
+    if (!arr) {
+      continue;
+    }
+    const char *name = arr->GetName();
+    const int nc = arr->GetNumberOfComponents();
+    if (!name || !*name || (ghost && std::strcmp(name, ghost) == 0) || nc < 1 ||
+        arr->GetNumberOfTuples() != tuples) {
+      continue;
+    }
+    ArrayData d;
+    d.name = name;
+    d.association = association;
+    d.components = nc;
+    d.values.resize(static_cast<size_t>(tuples) * static_cast<size_t>(nc));
+    double *dst = d.values.data();
+    if (vtkDoubleArray *da = vtkDoubleArray::SafeDownCast(arr)) {
+      std::memcpy(dst, da->GetPointer(0), d.values.size() * sizeof(double));
+    } else if (vtkFloatArray *fa = vtkFloatArray::SafeDownCast(arr)) {
+      const float *src = fa->GetPointer(0);
+      for (size_t i = 0; i < d.values.size(); ++i) {
+        dst[i] = static_cast<double>(src[i]);
+      }
+    } else {
+      for (vtkIdType t = 0; t < tuples; ++t) {
+        for (int c = 0; c < nc; ++c) {
+          dst[static_cast<size_t>(t) * nc + c] = arr->GetComponent(t, c);
+        }
+      }
+    }
+    out.push_back(std::move(d));
+  }
+}
+
 // Fills storage and grid from the structured-grid leaves. Returns PHX_OK or a status with
 // the problem in why.
 int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
@@ -820,8 +880,12 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
     b.dims[2] = d[2];
     b.id_offset = offset;
     s.blocks.push_back(b);
+    const int64_t ncells = static_cast<int64_t>(d[0] - 1) * (d[1] - 1) * (d[2] - 1);
+    s.data.emplace_back();
+    CopyArrays(sg->GetPointData(), PHX_POINT_DATA, static_cast<vtkIdType>(expect), s.data.back());
+    CopyArrays(sg->GetCellData(), PHX_CELL_DATA, static_cast<vtkIdType>(ncells), s.data.back());
     offset += expect;
-    cells += static_cast<int64_t>(d[0] - 1) * (d[1] - 1) * (d[2] - 1);
+    cells += ncells;
   }
   if (s.blocks.empty()) {
     if (skipped > 0) {
@@ -835,8 +899,27 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
     }
     return PHX_E_FORMAT;
   }
-  g.nblocks = s.blocks.size();
+  // The views: no vector of s.data grows after this, so the pointers stay valid.
+  const size_t nb = s.blocks.size();
+  s.arrays.resize(nb);
+  s.arrayPtrs.assign(nb, nullptr);
+  s.arrayCounts.assign(nb, 0);
+  for (size_t k = 0; k < nb; ++k) {
+    for (const ArrayData &a : s.data[k]) {
+      phx_grid_array v;
+      v.name = a.name.c_str();
+      v.association = a.association;
+      v.components = a.components;
+      v.values = a.values.data();
+      s.arrays[k].push_back(v);
+    }
+    s.arrayCounts[k] = s.arrays[k].size();
+    s.arrayPtrs[k] = s.arrays[k].empty() ? nullptr : s.arrays[k].data();
+  }
+  g.nblocks = nb;
   g.blocks = s.blocks.data();
+  g.arrays = s.arrayPtrs.data();
+  g.narrays = s.arrayCounts.data();
   g.total_points = offset;
   g.total_cells = cells;
   g.skipped_2d = skipped;
@@ -966,6 +1049,56 @@ extern "C" void phx_grid_free(phx_grid *grid) {
   }
   delete static_cast<Storage *>(grid->internal_);
   std::memset(grid, 0, sizeof(*grid));
+}
+
+extern "C" const phx_grid_array *phx_grid_find_array(const phx_grid *grid, size_t block,
+                                                     const char *name, int association) {
+  if (!grid || !name || block >= grid->nblocks || !grid->arrays || !grid->narrays) {
+    return nullptr;
+  }
+  const phx_grid_array *list = grid->arrays[block];
+  for (size_t i = 0; list && i < grid->narrays[block]; ++i) {
+    if ((association == PHX_ANY_DATA || list[i].association == association) && list[i].name &&
+        std::strcmp(list[i].name, name) == 0) {
+      return &list[i];
+    }
+  }
+  return nullptr;
+}
+
+extern "C" int phx_grid_array_names(const phx_grid *grid, char *out, size_t outlen,
+                                    int association) {
+  if (!grid || (!out && outlen > 0)) {
+    return PHX_E_INVALID;
+  }
+  std::vector<const char *> names;
+  for (size_t b = 0; grid->arrays && grid->narrays && b < grid->nblocks; ++b) {
+    for (size_t i = 0; grid->arrays[b] && i < grid->narrays[b]; ++i) {
+      const phx_grid_array &a = grid->arrays[b][i];
+      if (!a.name || (association != PHX_ANY_DATA && a.association != association)) {
+        continue;
+      }
+      bool seen = false;
+      for (const char *n : names) {
+        seen = seen || std::strcmp(n, a.name) == 0;
+      }
+      if (!seen) {
+        names.push_back(a.name);
+      }
+    }
+  }
+  if (outlen > 0) {
+    size_t at = 0;
+    out[0] = '\0';
+    for (size_t i = 0; i < names.size() && at + 1 < outlen; ++i) {
+      int w = std::snprintf(out + at, outlen - at, "%s%s", i ? ", " : "", names[i]);
+      if (w < 0) {
+        break;
+      }
+      at += static_cast<size_t>(w);
+    }
+  }
+  return names.size() > static_cast<size_t>(INT32_MAX) ? INT32_MAX : static_cast<int>(names.size());
 }
 
 extern "C" int phx_grid_bounds(const phx_grid *grid, double bounds[6]) {

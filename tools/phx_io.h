@@ -16,6 +16,25 @@
 extern "C" {
 #endif
 
+/* Where a data array lives: on the points or on the cells of its block. */
+enum { PHX_POINT_DATA = 0, PHX_CELL_DATA = 1, PHX_ANY_DATA = -1 };
+
+/*
+ * One data array of one block, as the file's reader (VTK) gives it, converted to double.
+ * name: the VTK array name (never NULL or empty). association: PHX_POINT_DATA or
+ * PHX_CELL_DATA. components: 1 or more (Momentum: 3). values: tuples * components
+ * doubles, tuple-major (the components of a tuple are adjacent), with tuples the points
+ * of the block in its i-fastest order (i + ni*(j + nj*k), as phx_block's xyz), or its
+ * cells in the same order over cell indices (i + (ni-1)*(j + (nj-1)*k)). NaN and Inf
+ * pass through unchanged. name and values are owned by the grid.
+ */
+typedef struct phx_grid_array {
+  const char *name;
+  int association;
+  int components;
+  const double *values;
+} phx_grid_array;
+
 /*
  * A grid read from a file: one phx_block per 3D structured block, in file order.
  * blocks[b].xyz points to double arrays owned by the grid (i fastest, see phx_block);
@@ -23,12 +42,18 @@ extern "C" {
  * are distinct across blocks. total_points and total_cells sum over blocks; skipped_2d
  * counts the structured blocks dropped because they have fewer than 2 points along some
  * axis (no hexahedra). Zero-initialise before the first phx_grid_read.
+ * arrays[b] (b < nblocks) holds narrays[b] data arrays of block b: its point arrays in
+ * the reader's order, then its cell arrays. Blocks differ when the file's blocks do (a
+ * name may be on some blocks only, or on points in one block and cells in another).
+ * arrays and narrays are NULL when nblocks is 0; arrays[b] is NULL when narrays[b] is 0.
  */
 typedef struct phx_grid {
   size_t nblocks;
   phx_block *blocks;
   int64_t total_points, total_cells;
   size_t skipped_2d;
+  phx_grid_array **arrays; /* arrays[b]: narrays[b] entries, owned by the grid */
+  size_t *narrays;
   void *internal_; /* owned storage */
 } phx_grid;
 
@@ -42,10 +67,20 @@ typedef struct phx_grid {
  *  - anything else: a PLOT3D xyz file. Binary layouts are auto-detected; a file that
  *    looks like text is read as formatted (ASCII) PLOT3D, multi-grid or single-grid,
  *    whichever layout its leading integers and value count fit.
- * q_path: an optional PLOT3D solution (Q) file for a PLOT3D xyz path, or NULL. It is
- * checked by reading it (its values are not kept); when it is at fault, the message
- * names q_path. Any other format with a q_path gives PHX_E_INVALID.
+ * q_path: an optional PLOT3D solution (Q) file for a PLOT3D xyz path, or NULL. Its
+ * values become point arrays (below); when it is at fault, the message names q_path.
+ * Any other format with a q_path gives PHX_E_INVALID.
  * Points are converted to double; NaN and Inf pass through unchanged.
+ * Data arrays (see phx_grid): every named numeric point and cell data array of each
+ * structured block is kept, converted to double: PLOT3D Q files give point arrays
+ * (Density, Momentum, StagnationEnergy, ...; the IBlank of an xyz file with iblank is a
+ * point array too), function files Function0, ...; CGNS vertex solutions point arrays
+ * and cell-centred ones cell arrays; .vts and .vtk files whatever point and cell data
+ * they hold. Skipped without an error: string and other non-numeric arrays, unnamed
+ * arrays, VTK's blanking bookkeeping (vtkGhostType) and arrays whose tuple count is not
+ * the block's point or cell count. Field data is not kept. A file without data arrays
+ * reads with narrays[b] == 0 for every block. The arrays take 8 bytes per value, on top
+ * of VTK's copy while the file is read.
  * Returns PHX_OK, or a negative phx_status: PHX_E_IO (missing or unreadable file),
  * PHX_E_FORMAT (empty, truncated, malformed or unsupported content, no 3D structured
  * block), PHX_E_NOMEM, PHX_E_INVALID (NULL grid or path, misplaced q_path). On failure
@@ -60,8 +95,31 @@ typedef struct phx_grid {
  */
 int phx_grid_read(phx_grid *grid, const char *path, const char *q_path, char *err, size_t errlen);
 
-/* Frees what phx_grid_read allocated and zeroes grid. Safe on a zeroed grid and NULL. */
+/* Frees what phx_grid_read allocated, arrays included, and zeroes grid. Safe on a zeroed
+ * grid and NULL. Every pointer into the grid (blocks, xyz, arrays, names, values) is
+ * invalid afterwards. */
 void phx_grid_free(phx_grid *grid);
+
+/*
+ * The first array of block `block` named `name` (exact, case-sensitive) whose association
+ * is `association` (PHX_POINT_DATA or PHX_CELL_DATA), or of either association when it
+ * is PHX_ANY_DATA (point arrays come first). Returns NULL when grid or name is NULL,
+ * block >= grid->nblocks, or there is no such array. The result is owned by the grid.
+ */
+const phx_grid_array *phx_grid_find_array(const phx_grid *grid, size_t block, const char *name,
+                                          int association);
+
+/*
+ * Writes the distinct names of the arrays of `association` (PHX_POINT_DATA,
+ * PHX_CELL_DATA or PHX_ANY_DATA) over all blocks, in order of first appearance (block 0
+ * first), joined by ", ", into out, e.g. "Density, Momentum, StagnationEnergy": the list
+ * for a message like "no array 'X' (the grid has: Density, Momentum)". An empty string
+ * when there are none. out holds outlen bytes and is always NUL-terminated when
+ * outlen > 0 (a list that does not fit is cut short); out may be NULL when outlen is 0.
+ * Returns the number of distinct names (all of them, also when the list was cut), or
+ * PHX_E_INVALID when grid is NULL or out is NULL with outlen > 0.
+ */
+int phx_grid_array_names(const phx_grid *grid, char *out, size_t outlen, int association);
 
 /*
  * Axis-aligned bounds {xmin,xmax,ymin,ymax,zmin,zmax} over every point whose three

@@ -33,4 +33,5 @@ add_test(NAME image.io COMMAND test_image)
 set_tests_properties(image.io PROPERTIES TIMEOUT 120)
 
 # phx render (reference method) and phx compare end to end.
-add_test(NAME phx.render COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_render.sh $<TARGET_FILE:phx_cli>)
+add_test(NAME phx.render COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_render.sh $<TARGET_FILE:phx_cli>
+                                 ${PHX_DATA_DIR})

@@ -70,6 +70,76 @@ int ReadQuiet(phx_grid *g, const std::string &path, const char *q, char *err, si
   return status;
 }
 
+// The data arrays of any grid that read: one list per block, well-formed entries, each
+// found again by name and association.
+void CheckArrayInvariants(const phx_grid &g) {
+  CHECK(g.arrays != nullptr && g.narrays != nullptr);
+  if (!g.arrays || !g.narrays) {
+    return;
+  }
+  for (size_t b = 0; b < g.nblocks; ++b) {
+    CHECK((g.narrays[b] == 0) == (g.arrays[b] == nullptr));
+    for (size_t i = 0; i < g.narrays[b]; ++i) {
+      const phx_grid_array &a = g.arrays[b][i];
+      CHECK(a.name != nullptr && a.name[0] != '\0');
+      CHECK(a.association == PHX_POINT_DATA || a.association == PHX_CELL_DATA);
+      CHECK(a.components >= 1);
+      CHECK(a.values != nullptr);
+      const phx_grid_array *f = phx_grid_find_array(&g, b, a.name, a.association);
+      CHECK(f != nullptr && std::strcmp(f->name, a.name) == 0 && f->association == a.association);
+      CHECK(phx_grid_find_array(&g, b, a.name, PHX_ANY_DATA) != nullptr);
+    }
+  }
+}
+
+// Min and max of component c (finite values only) of the array `name` of `association`
+// over every block that has it; returns the number of blocks that have it.
+size_t ArrayRange(const phx_grid &g, const char *name, int association, int c, double *lo,
+                  double *hi, int *components) {
+  size_t found = 0;
+  *lo = HUGE_VAL;
+  *hi = -HUGE_VAL;
+  *components = 0;
+  for (size_t b = 0; b < g.nblocks; ++b) {
+    const phx_grid_array *a = phx_grid_find_array(&g, b, name, association);
+    if (!a) {
+      continue;
+    }
+    ++found;
+    const phx_block &blk = g.blocks[b];
+    const int64_t tuples = association == PHX_POINT_DATA
+                               ? blk.dims[0] * blk.dims[1] * blk.dims[2]
+                               : (blk.dims[0] - 1) * (blk.dims[1] - 1) * (blk.dims[2] - 1);
+    *components = a->components;
+    for (int64_t t = 0; c < a->components && t < tuples; ++t) {
+      const double v = a->values[t * a->components + c];
+      if (std::isfinite(v)) {
+        *lo = v < *lo ? v : *lo;
+        *hi = v > *hi ? v : *hi;
+      }
+    }
+  }
+  return found;
+}
+
+// The array is on `blocks` blocks with `components` components and component c spans
+// lo..hi to within tol.
+void CheckRange(const phx_grid &g, const char *file, const char *name, int association, int c,
+                int components, size_t blocks, double lo, double hi, double tol) {
+  double l = 0, h = 0;
+  int nc = 0;
+  size_t found = ArrayRange(g, name, association, c, &l, &h, &nc);
+  const bool ok =
+      found == blocks && nc == components && std::fabs(l - lo) <= tol && std::fabs(h - hi) <= tol;
+  std::printf("%-4s %s %s %s[%d]: %zu block(s), %d comp(s), %.4g..%.4g (want %.4g..%.4g)\n",
+              ok ? "ok" : "FAIL", file, association == PHX_POINT_DATA ? "point" : "cell", name, c,
+              found, nc, l, h, lo, hi);
+  CHECK(found == blocks);
+  CHECK(nc == components);
+  CHECK(std::fabs(l - lo) <= tol);
+  CHECK(std::fabs(h - hi) <= tol);
+}
+
 struct Expect {
   const char *file; // relative to the data directory
   const char *q;    // optional Q file, relative too
@@ -122,8 +192,15 @@ void CheckGood(const Expect &e) {
   double bounds[6];
   CHECK(phx_grid_bounds(&g, bounds) == PHX_OK);
   CHECK(bounds[0] < bounds[1] && bounds[2] < bounds[3] && bounds[4] < bounds[5]);
+  CheckArrayInvariants(g);
+  char names[512];
+  CHECK(phx_grid_array_names(&g, names, sizeof(names), PHX_POINT_DATA) >= 0);
+  std::printf("     point arrays: %s\n", names[0] ? names : "-");
+  CHECK(phx_grid_array_names(&g, names, sizeof(names), PHX_CELL_DATA) >= 0);
+  std::printf("     cell arrays: %s\n", names[0] ? names : "-");
   phx_grid_free(&g);
   CHECK(g.nblocks == 0 && g.blocks == nullptr && g.internal_ == nullptr);
+  CHECK(g.arrays == nullptr && g.narrays == nullptr);
 }
 
 // A read that must fail: negative status, one line naming the file, no stderr output.
@@ -215,6 +292,14 @@ void CheckNonFinite() {
     }
   }
   s += "\n";
+  // Data arrays with NaN and Inf: a cell array (NaN) and a point array (Inf at point 2).
+  s += "CELL_DATA 1\nSCALARS kappa float 1\nLOOKUP_TABLE default\n";
+  PutBE32(s, std::nanf(""));
+  s += "\nPOINT_DATA 8\nSCALARS p float 1\nLOOKUP_TABLE default\n";
+  for (int i = 0; i < 8; ++i) {
+    PutBE32(s, i == 2 ? HUGE_VALF : static_cast<float>(i));
+  }
+  s += "\n";
   std::string path = g_tmp + "/nonfinite.vtk";
   WriteFile(path, s.data(), s.size());
   phx_grid g;
@@ -236,6 +321,10 @@ void CheckNonFinite() {
   double b[6];
   CHECK(phx_grid_bounds(&g, b) == PHX_OK);
   CHECK(b[0] == 0 && b[1] == 1 && b[2] == 0 && b[3] == 1 && b[4] == 0 && b[5] == 1);
+  const phx_grid_array *k = phx_grid_find_array(&g, 0, "kappa", PHX_CELL_DATA);
+  CHECK(k && k->components == 1 && std::isnan(k->values[0]));
+  const phx_grid_array *p = phx_grid_find_array(&g, 0, "p", PHX_POINT_DATA);
+  CHECK(p && p->values[1] == 1.0 && std::isinf(p->values[2]) && p->values[7] == 7.0);
   phx_grid_free(&g);
 }
 
@@ -414,6 +503,207 @@ void CheckBadInputs() {
   phx_grid_free(nullptr);
 }
 
+// Reads a data file quietly; false (and a failed check) when it does not read.
+bool ReadData(phx_grid *g, const char *rel, const char *qrel) {
+  std::memset(g, 0, sizeof(*g));
+  std::string q = qrel ? g_data + "/" + qrel : std::string();
+  char err[512];
+  long noise = 0;
+  int status =
+      ReadQuiet(g, g_data + "/" + rel, qrel ? q.c_str() : nullptr, err, sizeof(err), &noise);
+  CHECK(status == PHX_OK);
+  CHECK(noise == 0);
+  if (status != PHX_OK) {
+    std::printf("FAIL %s: %s\n", rel, err);
+    return false;
+  }
+  return true;
+}
+
+// The data arrays of real files, against the figures of shared/data/README.md.
+void CheckArrays() {
+  phx_grid g;
+  char names[512];
+
+  // Combustor with its Q file: point arrays, Momentum with 3 components.
+  const char *comb = "combustor/combxyz.bin";
+  if (ReadData(&g, comb, "combustor/combq.bin")) {
+    CheckRange(g, comb, "Density", PHX_POINT_DATA, 0, 1, 1, 0.198, 0.710, 1e-3);
+    CheckRange(g, comb, "Momentum", PHX_POINT_DATA, 0, 3, 1, -368.5, 368.4, 0.1);
+    CheckRange(g, comb, "Momentum", PHX_POINT_DATA, 1, 3, 1, -392.3, 380.3, 0.1);
+    CheckRange(g, comb, "Momentum", PHX_POINT_DATA, 2, 3, 1, -287.3, 297.9, 0.1);
+    CheckRange(g, comb, "StagnationEnergy", PHX_POINT_DATA, 0, 1, 1, 0, 0, 0);
+    CHECK(phx_grid_find_array(&g, 0, "Density", PHX_CELL_DATA) == nullptr);
+    CHECK(phx_grid_find_array(&g, 0, "Density", PHX_ANY_DATA) ==
+          phx_grid_find_array(&g, 0, "Density", PHX_POINT_DATA));
+    CHECK(phx_grid_find_array(&g, 0, "density", PHX_ANY_DATA) == nullptr);
+    CHECK(phx_grid_find_array(&g, 1, "Density", PHX_ANY_DATA) == nullptr);
+    CHECK(phx_grid_find_array(&g, 0, nullptr, PHX_ANY_DATA) == nullptr);
+    CHECK(phx_grid_find_array(nullptr, 0, "Density", PHX_ANY_DATA) == nullptr);
+    const int n = phx_grid_array_names(&g, names, sizeof(names), PHX_POINT_DATA);
+    std::printf("     %s point arrays (%d): %s\n", comb, n, names);
+    CHECK(n >= 3);
+    const std::string list = std::string(", ") + names + ", ";
+    CHECK(list.find(", Density, ") != std::string::npos);
+    CHECK(list.find(", Momentum, ") != std::string::npos);
+    CHECK(list.find(", StagnationEnergy, ") != std::string::npos);
+    CHECK(phx_grid_array_names(&g, names, sizeof(names), PHX_CELL_DATA) == 0 && !names[0]);
+    CHECK(phx_grid_array_names(&g, names, sizeof(names), PHX_ANY_DATA) == n);
+    // A short buffer: a terminated prefix, the full count.
+    char small[10];
+    std::memset(small, 'x', sizeof(small));
+    CHECK(phx_grid_array_names(&g, small, sizeof(small), PHX_POINT_DATA) == n);
+    CHECK(small[sizeof(small) - 1] == '\0' && std::strncmp(small, names, sizeof(small) - 1) == 0);
+    CHECK(phx_grid_array_names(&g, nullptr, 0, PHX_POINT_DATA) == n);
+    CHECK(phx_grid_array_names(&g, nullptr, 4, PHX_POINT_DATA) == PHX_E_INVALID);
+    CHECK(phx_grid_array_names(nullptr, names, sizeof(names), PHX_ANY_DATA) == PHX_E_INVALID);
+    // Values follow the block's point order: the Q file has Density at the first point.
+    const phx_grid_array *d = phx_grid_find_array(&g, 0, "Density", PHX_POINT_DATA);
+    CHECK(d && d->values[0] > 0.1 && d->values[0] < 1.0);
+    phx_grid_free(&g);
+    CHECK(g.arrays == nullptr && g.narrays == nullptr && g.nblocks == 0);
+  }
+
+  // Without the Q file: no arrays at all.
+  if (ReadData(&g, comb, nullptr)) {
+    CHECK(g.nblocks == 1 && g.narrays != nullptr && g.narrays[0] == 0 && g.arrays[0] == nullptr);
+    CHECK(phx_grid_array_names(&g, names, sizeof(names), PHX_ANY_DATA) == 0 && !names[0]);
+    CHECK(phx_grid_find_array(&g, 0, "Density", PHX_ANY_DATA) == nullptr);
+    std::printf("%-4s %s without Q: no arrays\n", g.narrays[0] == 0 ? "ok" : "FAIL", comb);
+    phx_grid_free(&g);
+  }
+  // A grid-only CGNS file: no arrays on any block.
+  if (ReadData(&g, "cgns-5blocks/5blocks.cgns", nullptr)) {
+    size_t total = 0;
+    for (size_t b = 0; b < g.nblocks; ++b) {
+      total += g.narrays[b];
+    }
+    std::printf("%-4s 5blocks.cgns: %zu arrays\n", total == 0 ? "ok" : "FAIL", total);
+    CHECK(total == 0);
+    phx_grid_free(&g);
+  }
+
+  // Legacy VTK: point and cell "scalars" under the same name.
+  const char *sample = "sample-struct-grid-vtk/SampleStructGrid.vtk";
+  if (ReadData(&g, sample, nullptr)) {
+    CheckRange(g, sample, "scalars", PHX_POINT_DATA, 0, 1, 1, 0, 1.305, 1e-3);
+    CheckRange(g, sample, "scalars", PHX_CELL_DATA, 0, 1, 1, -0.263, 1.0, 1e-3);
+    const phx_grid_array *p = phx_grid_find_array(&g, 0, "scalars", PHX_POINT_DATA);
+    const phx_grid_array *c = phx_grid_find_array(&g, 0, "scalars", PHX_CELL_DATA);
+    CHECK(p && c && p != c && p->association == PHX_POINT_DATA && c->association == PHX_CELL_DATA);
+    CHECK(phx_grid_find_array(&g, 0, "scalars", PHX_ANY_DATA) == p); // points first
+    CHECK(phx_grid_array_names(&g, names, sizeof(names), PHX_ANY_DATA) == 1 &&
+          std::strcmp(names, "scalars") == 0);
+    CHECK(phx_grid_array_names(&g, names, sizeof(names), PHX_CELL_DATA) == 1 &&
+          std::strcmp(names, "scalars") == 0);
+    phx_grid_free(&g);
+  }
+
+  // CGNS cell-centred solution with rind, 4 zones: cell arrays only.
+  const char *airfoil = "cgns-multi-airfoil/multi.cgns";
+  if (ReadData(&g, airfoil, nullptr)) {
+    CheckRange(g, airfoil, "Density", PHX_CELL_DATA, 0, 1, 4, 0.706, 1.020, 1e-3);
+    CheckRange(g, airfoil, "TurbulentDistance", PHX_CELL_DATA, 0, 1, 4, 0, 12.5, 0.05);
+    CHECK(phx_grid_find_array(&g, 0, "Momentum", PHX_CELL_DATA) != nullptr &&
+          phx_grid_find_array(&g, 0, "Momentum", PHX_CELL_DATA)->components == 3);
+    CHECK(phx_grid_find_array(&g, 3, "Density", PHX_POINT_DATA) == nullptr);
+    CHECK(phx_grid_find_array(&g, 3, "Density", PHX_ANY_DATA) ==
+          phx_grid_find_array(&g, 3, "Density", PHX_CELL_DATA));
+    CHECK(phx_grid_find_array(&g, 4, "Density", PHX_ANY_DATA) == nullptr);
+    const int n = phx_grid_array_names(&g, names, sizeof(names), PHX_CELL_DATA);
+    std::printf("     %s cell arrays (%d): %s\n", airfoil, n, names);
+    CHECK(n >= 6);
+    CHECK(std::strstr(names, "Density") != nullptr);
+    CHECK(std::strstr(names, "ViscosityEddy") != nullptr);
+    CHECK(phx_grid_array_names(&g, names, sizeof(names), PHX_POINT_DATA) == 0);
+    phx_grid_free(&g);
+  }
+
+  // CGNS vertex solution (gzipped): point arrays.
+  const char *delta = "cgns-delta-wing/delta_vertex.cgns.gz";
+  if (ReadData(&g, delta, nullptr)) {
+    CheckRange(g, delta, "Density", PHX_POINT_DATA, 0, 1, 1, 0.864, 1.016, 1e-3);
+    phx_grid_free(&g);
+  }
+
+  // PLOT3D with iblank: IBlank is an ordinary point array.
+  const char *lox = "lox-post/postxyz.bin";
+  if (ReadData(&g, lox, "lox-post/postq.bin")) {
+    CheckRange(g, lox, "IBlank", PHX_POINT_DATA, 0, 1, 1, -1, 1, 0);
+    CheckRange(g, lox, "Density", PHX_POINT_DATA, 0, 1, 1, 1, 1, 1e-6);
+    phx_grid_free(&g);
+  }
+
+  // Multi-block PLOT3D: the arrays of both blocks.
+  const char *mb = "plot3d-multiblock-bluntfin/multi-bin.xyz";
+  if (ReadData(&g, mb, "plot3d-multiblock-bluntfin/multi-bin.q")) {
+    CheckRange(g, mb, "Density", PHX_POINT_DATA, 0, 1, 2, 0.199, 4.83, 5e-3);
+    CheckRange(g, mb, "StagnationEnergy", PHX_POINT_DATA, 0, 1, 2, 0.789, 24.08, 5e-3);
+    phx_grid_free(&g);
+  }
+  const char *vts = "combustor-multiblock-vts/multicomb_0.vts";
+  if (ReadData(&g, vts, nullptr)) {
+    const phx_grid_array *m = phx_grid_find_array(&g, 0, "Momentum", PHX_POINT_DATA);
+    CHECK(m != nullptr && m->components == 3);
+    CHECK(phx_grid_find_array(&g, 0, "Density", PHX_POINT_DATA) != nullptr);
+    phx_grid_free(&g);
+  }
+}
+
+// A written legacy file: point and cell values keep their order, and string arrays and
+// arrays of the wrong length (both reach VTK's cell data) are skipped without an error.
+// VTK's ASCII reader does not take "nan"; CheckNonFinite passes NaN in a binary file.
+void CheckArrayEdgeCases() {
+  const char text[] = "# vtk DataFile Version 3.0\narrays\nASCII\nDATASET STRUCTURED_GRID\n"
+                      "DIMENSIONS 3 2 2\nPOINTS 12 float\n"
+                      "0 0 0 1 0 0 2 0 0 0 1 0 1 1 0 2 1 0\n"
+                      "0 0 1 1 0 1 2 0 1 0 1 1 1 1 1 2 1 1\n"
+                      "CELL_DATA 2\nSCALARS kappa double 1\nLOOKUP_TABLE default\n0.5 0.25\n"
+                      "FIELD extra 2\nlabel 1 2 string\nleft\nright\n"
+                      "short 1 1 float\n7\n"
+                      "POINT_DATA 12\nSCALARS id int 1\nLOOKUP_TABLE default\n"
+                      "0 1 2 3 4 5 6 7 8 9 10 11\n"
+                      "VECTORS v float\n"
+                      "0 0 0 1 0 0 2 0 0 0 1 0 1 1 0 2 1 0\n"
+                      "0 0 1 1 0 1 2 0 1 0 1 1 1 1 1 2 1 1\n";
+  const std::string path = g_tmp + "/arrays.vtk";
+  WriteFile(path, text, sizeof(text) - 1);
+  phx_grid g;
+  std::memset(&g, 0, sizeof(g));
+  char err[512];
+  long noise = 0;
+  int status = ReadQuiet(&g, path, nullptr, err, sizeof(err), &noise);
+  std::printf("%-4s %-55s %s\n", status == PHX_OK ? "ok" : "FAIL",
+              "arrays.vtk (string, short arrays)", status == PHX_OK ? "" : err);
+  CHECK(status == PHX_OK);
+  CHECK(noise == 0);
+  if (status != PHX_OK) {
+    return;
+  }
+  CheckArrayInvariants(g);
+  char names[256];
+  phx_grid_array_names(&g, names, sizeof(names), PHX_ANY_DATA);
+  std::printf("     arrays: %s\n", names);
+  CHECK(g.nblocks == 1 && g.total_cells == 2);
+  const phx_grid_array *k = phx_grid_find_array(&g, 0, "kappa", PHX_CELL_DATA);
+  CHECK(k && k->components == 1 && k->values[0] == 0.5 && k->values[1] == 0.25);
+  const phx_grid_array *id = phx_grid_find_array(&g, 0, "id", PHX_POINT_DATA);
+  CHECK(id && id->components == 1);
+  for (int i = 0; id && i < 12; ++i) {
+    CHECK(id->values[i] == i);
+  }
+  const phx_grid_array *v = phx_grid_find_array(&g, 0, "v", PHX_POINT_DATA);
+  CHECK(v && v->components == 3);
+  for (int i = 0; v && i < 36; ++i) {
+    CHECK(v->values[i] == g.blocks[0].xyz[i]);
+  }
+  CHECK(phx_grid_find_array(&g, 0, "label", PHX_ANY_DATA) == nullptr);
+  CHECK(phx_grid_find_array(&g, 0, "short", PHX_ANY_DATA) == nullptr);
+  CHECK(phx_grid_array_names(&g, names, sizeof(names), PHX_ANY_DATA) == 3);
+  CHECK(std::strcmp(names, "id, v, kappa") == 0);
+  phx_grid_free(&g);
+}
+
 void RemoveTree(const std::string &dir) {
   if (DIR *d = opendir(dir.c_str())) {
     while (struct dirent *e = readdir(d)) {
@@ -513,6 +803,8 @@ int main(int argc, char **argv) {
   }
 
   CheckNonFinite();
+  CheckArrays();
+  CheckArrayEdgeCases();
   CheckFormattedPlot3D();
   CheckBadInputs();
 

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# test_render.sh PHX - phx render with the reference method, end to end: analytic optical
+# test_render.sh PHX [DATA_DIR] - phx render with the reference method, end to end: analytic optical
 # depth of gen:warpedbox at the image centre, face models and thread counts agree where
 # they must, every output format is written, bad options exit 2 with one line.
 set -u
-phx=$1
+phx=$1 data=${2:-}
 tmp=$(mktemp -d) && trap 'rm -rf "$tmp"' EXIT
 fails=0 checks=0
 check() { checks=$((checks + 1)); if ! eval "$2"; then echo "FAIL: $1"; fails=$((fails + 1)); fi; }
@@ -54,5 +54,17 @@ bad "unknown option" render "$box" --frobnicate -o "$tmp/x.npy"
 bad "missing array" render "$box" --extinction-array density -o "$tmp/x.npy"
 check "the missing-array error lists the arrays" "grep -q 'kappa, emission' $tmp/err"
 bad "unknown method" render "$box" --method hex -o "$tmp/x.npy"
+# Grid files: cell arrays by name; a bad kappa names its cell; a point array is not taken.
+if [ -n "$data" ] && [ -f "$data/cgns-multi-airfoil/multi.cgns" ]; then
+  "$phx" render "$data/cgns-multi-airfoil/multi.cgns" --extinction-array Density --size 48x32 \
+    --quantity optical-depth -o "$tmp/m.npy" > /dev/null
+  check "CGNS cell array as extinction" "[ $? -eq 0 ] && $py -c \"import numpy as np; a=np.load('$tmp/m.npy'); assert a.max()>0 and np.isfinite(a).all()\""
+  bad "negative kappa" render "$data/sample-struct-grid-vtk/SampleStructGrid.vtk" \
+    --extinction-array scalars --size 8x8 -o "$tmp/x.npy"
+  check "the bad-kappa error names the cell" "grep -q 'cell (' $tmp/err"
+  bad "point array as extinction" render "$data/combustor/combxyz.bin" --q "$data/combustor/combq.bin" \
+    --extinction-array Density --size 8x8 -o "$tmp/x.npy"
+  check "the error says it is a point array" "grep -q 'point array' $tmp/err"
+fi
 echo "$checks checks, $fails failed"
 [ $fails -eq 0 ]
