@@ -16,6 +16,7 @@
 #include <string.h>
 #include <strings.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <math.h>
 
@@ -42,6 +43,7 @@ static const char usage[] =
     "    --size WxH                 image size (default 512x512)\n"
     "    --quantity intensity|optical-depth   xray output (default intensity)\n"
     "    --source-intensity I0      xray source (default 1)\n"
+    "    --quiet                    no progress on stderr (shown after a second)\n"
     "    --extinction-array NAME --emission-array NAME   cell arrays of 1-4 components\n"
     "                               (defaults: built-in grids kappa, emission; grid files\n"
     "                               kappa = 1 and no emission)\n"
@@ -215,6 +217,31 @@ static int cmd_stats(int argc, char **argv) {
 
 /* ----------------------------------------------------------------- render */
 
+/* Progress on stderr once work has taken a second: a bar on a terminal, a line per 10%
+ * otherwise; nothing with --quiet. */
+typedef struct progress_out {
+  double start;
+  int tty, last;
+} progress_out;
+
+static void show_progress(void *user, int done, int total) {
+  progress_out *p = (progress_out *)user;
+  if (now() - p->start < 1.0 && done < total) return;
+  const int pct = (int)(100.0 * done / total);
+  if (p->tty) {
+    if (pct == p->last && done < total) return;
+    char bar[41];
+    for (int k = 0; k < 40; ++k) bar[k] = k < pct * 40 / 100 ? '#' : ' ';
+    bar[40] = '\0';
+    fprintf(stderr, "\rphx: render [%s] %3d%%%s", bar, pct, done == total ? "\n" : "");
+  } else {
+    if (pct / 10 == p->last / 10 && done < total) return;
+    fprintf(stderr, "phx: render %d%% (%d of %d rows)\n", pct, done, total);
+  }
+  p->last = pct;
+  fflush(stderr);
+}
+
 typedef struct render_opts {
   const char *input, *q, *out, *model, *method, *face, *quantity, *ext_array, *emi_array;
   int width, height, threads, quiet;
@@ -261,6 +288,19 @@ static int pick_array(const double **out, int *bands, const cli_input *in, size_
   return 0;
 }
 
+/* Checks OUT's format before any work: .exr, .npy and .png hold 1-4 bands, .pfm 1 or 3. */
+static int check_output(const char *out, int bands) {
+  const char *dot = strrchr(out, '.');
+  const char *ext = dot ? dot + 1 : "";
+  if (!strcasecmp(ext, "exr") || !strcasecmp(ext, "npy") || !strcasecmp(ext, "png")) return 0;
+  if (!strcasecmp(ext, "pfm")) {
+    if (bands == 1 || bands == 3) return 0;
+    return cli_error("%s: .pfm holds 1 or 3 bands, this image has %d (use .exr or .npy)", out,
+                     bands);
+  }
+  return cli_error("%s: cannot write .%s (use .exr, .pfm, .npy or .png)", out, ext);
+}
+
 static int render_with(const render_opts *o, cli_input *in, double **unit) {
   const int absorb = !strcmp(o->model, "xray");
   /* Cell data per block. */
@@ -294,6 +334,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit) {
       return cli_error("%s: block %zu has %d bands, block 0 has %d", o->input, b, kb, nbands);
     nbands = kb;
   }
+  if (check_output(o->out, nbands)) return PHX_EXIT_USAGE;
   phx_camera_desc cam;
   phx_view view;
   if (cli_view(&view, &cam, &o->cam, in->bounds)) return PHX_EXIT_USAGE;
@@ -310,12 +351,15 @@ static int render_with(const render_opts *o, cli_input *in, double **unit) {
     phx_raycast_scene_destroy(scene);
     return cli_error("out of memory for a %dx%d image", o->width, o->height);
   }
+  progress_out prog = {now(), isatty(2), -1};
   const phx_raycast_desc rd = {
       .width = o->width,
       .height = o->height,
       .face_model = !strcmp(o->face, "triangles") ? PHX_FACE_TRIANGLES : PHX_FACE_BILINEAR,
       .quantity = absorb ? PHX_QUANTITY_OPTICAL_DEPTH : PHX_QUANTITY_RADIANCE,
-      .threads = o->threads};
+      .threads = o->threads,
+      .progress = o->quiet ? NULL : show_progress,
+      .progress_user = &prog};
   phx_raycast_stats st;
   const int rs = phx_raycast_image(pixels, count, &st, scene, &view, &rd);
   phx_raycast_scene_destroy(scene);

@@ -145,12 +145,18 @@ int phx_raycast_ray(phx_raycast_segment *segs, size_t max_segs, const phx_raycas
 void phx_raycast_pixel_ray(double origin[3], double dir[3], const phx_view *view, int width,
                            int height, int i, int j);
 
+/* Progress of a long call: rows done out of rows in all, called once per finished row,
+ * from the worker threads but never two at a time. */
+typedef void (*phx_progress_fn)(void *user, int done, int total);
+
 /* Options of phx_raycast_image. */
 typedef struct phx_raycast_desc {
   int width, height;             /* pixels, both >= 1 (required) */
   phx_face_model face_model;     /* 0: bilinear */
   phx_raycast_quantity quantity; /* 0: optical depth */
   int threads;                   /* 0: 1; rows are dealt to threads round-robin */
+  phx_progress_fn progress;      /* optional */
+  void *progress_user;
 } phx_raycast_desc;
 
 typedef struct phx_raycast_stats {

@@ -940,7 +940,14 @@ void phx_raycast_pixel_ray(double origin[3], double dir[3], const phx_view *v, i
   for (int a = 0; a < 3; ++a) dir[a] /= n;
 }
 
+/* Rows finished across all threads, for the progress callback. */
+typedef struct progress {
+  pthread_mutex_t lock;
+  int done;
+} progress;
+
 typedef struct job {
+  progress *prog;
   const phx_raycast_scene *sc;
   const phx_view *view;
   const phx_raycast_desc *desc;
@@ -968,6 +975,11 @@ static void *run_job(void *arg) {
       trace(&jb->s, jb->sc, &r, jb->desc->face_model, radiance);
       jb->segments += jb->s.nseg;
       integrate(px, &jb->s, jb->sc, jb->desc->quantity);
+      if (i + 1 == W && jb->desc->progress) {
+        pthread_mutex_lock(&jb->prog->lock);
+        jb->desc->progress(jb->desc->progress_user, ++jb->prog->done, H);
+        pthread_mutex_unlock(&jb->prog->lock);
+      }
     }
   return NULL;
 }
@@ -1001,7 +1013,11 @@ int phx_raycast_image(double *image, size_t image_count, phx_raycast_stats *stat
     free(started);
     return PHX_E_NOMEM;
   }
+  progress prog;
+  prog.done = 0;
+  pthread_mutex_init(&prog.lock, NULL);
   for (int t = 0; t < nt; ++t) {
+    jobs[t].prog = &prog;
     jobs[t].sc = sc;
     jobs[t].view = view;
     jobs[t].desc = desc;
@@ -1035,6 +1051,7 @@ int phx_raycast_image(double *image, size_t image_count, phx_raycast_stats *stat
   free(jobs);
   free(tid);
   free(started);
+  pthread_mutex_destroy(&prog.lock);
   st.seconds = now_seconds() - t0;
   if (stats) *stats = st;
   return nomem ? PHX_E_NOMEM : (int)need;

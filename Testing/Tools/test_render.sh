@@ -54,6 +54,13 @@ bad "unknown option" render "$box" --frobnicate -o "$tmp/x.npy"
 bad "missing array" render "$box" --extinction-array density -o "$tmp/x.npy"
 check "the missing-array error lists the arrays" "grep -q 'kappa, emission' $tmp/err"
 bad "unknown method" render "$box" --method hex -o "$tmp/x.npy"
+# Progress: plain lines on stderr (not a terminal) once a render takes a second, none with
+# --quiet. This render takes a few seconds.
+"$phx" render 'gen:random?n=40' --size 1400x1400 --face-model bilinear -o "$tmp/p.npy" \
+  > /dev/null 2> "$tmp/progress"
+check "progress reaches 100% on stderr" "grep -q 'render 100%' $tmp/progress"
+"$phx" render 'gen:random?n=40' --size 300x300 --quiet -o "$tmp/p.npy" > /dev/null 2> "$tmp/progress"
+check "--quiet prints nothing" "[ ! -s $tmp/progress ]"
 # Grid files: cell arrays by name; a bad kappa names its cell; a point array is not taken.
 if [ -n "$data" ] && [ -f "$data/cgns-multi-airfoil/multi.cgns" ]; then
   "$phx" render "$data/cgns-multi-airfoil/multi.cgns" --extinction-array Density --size 48x32 \
