@@ -195,3 +195,18 @@ int phx_fans_triangles(uint8_t tri[][3], const phx_fans *fans) {
   }
   return n;
 }
+
+int phx_fans_pack(float *out, const phx_fans *fans) {
+  uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
+  const int n = phx_fans_triangles(tri, fans);
+  for (int t = 0; t < n; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const phx_fan_vertex *v = &fans->vert[tri[t][k]];
+      float *o = out + 12 * t + 4 * k;
+      o[0] = (float)v->x;
+      o[1] = (float)v->y;
+      o[2] = (float)v->front;
+      o[3] = (float)v->back;
+    }
+  return n;
+}

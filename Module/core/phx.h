@@ -225,6 +225,14 @@ int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
  */
 int phx_fans_triangles(uint8_t tri[][3], const phx_fans *fans);
 
+/*
+ * Packs the fans as GPU-ready triangles: for each triangle of phx_fans_triangles, three
+ * vertices of 4 floats (x, y, front, back), 12 floats a triangle, counter-clockwise.
+ * out must hold PHX_MAX_PACKED_FLOATS floats. Returns the number of triangles written.
+ */
+#define PHX_MAX_PACKED_FLOATS (PHX_MAX_FAN_TRIANGLES * 12)
+int phx_fans_pack(float *out, const phx_fans *fans);
+
 /* ------------------------------------------------------------- tetrahedra */
 
 #define PHX_MAX_TETS 6
