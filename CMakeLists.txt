@@ -23,6 +23,12 @@ if(PHX_SANITIZE)
   add_link_options(${PHX_SANITIZE_FLAGS})
 endif()
 
+if(PHX_FUZZ)
+  # Coverage instrumentation of everything the fuzzer explores (the core, not only the
+  # entry point), so that libFuzzer is guided by the core's branches.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 enable_testing()
 include(CTest)
 
