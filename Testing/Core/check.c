@@ -97,6 +97,18 @@ int check_chord(double *front, double *back, const double p[8][3], double x, dou
   return 1;
 }
 
+double check_fans_integral(const phx_fans *f) {
+  uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
+  const int n = phx_fans_triangles(tri, f);
+  double integral = 0;
+  for (int t = 0; t < n; ++t) {
+    const phx_fan_vertex *A = &f->vert[tri[t][0]], *B = &f->vert[tri[t][1]], *C = &f->vert[tri[t][2]];
+    const double area = 0.5 * ((B->x - A->x) * (C->y - A->y) - (B->y - A->y) * (C->x - A->x));
+    integral += area * ((A->back - A->front) + (B->back - B->front) + (C->back - C->front)) / 3;
+  }
+  return integral;
+}
+
 /* Convex hull (counter-clockwise, collinear points dropped) by gift wrapping. */
 static int hull_of(double out[][2], const double (*pts)[3], int n) {
   int start = 0;

@@ -68,6 +68,10 @@ void check_cell(check_result *r, const double p[8][3], const int64_t ids[8],
  * in parallel projected coordinates; returns 0 when the ray misses. */
 int check_chord(double *front, double *back, const double p[8][3], double x, double y);
 
+/* The thickness (back - front) integrated over the fans' triangles, in a parallel view:
+ * a planar cell's volume. */
+double check_fans_integral(const phx_fans *fans);
+
 /* Volume of a convex cell (six tets around the diagonal 0-6). */
 double check_volume(const double p[8][3]);
 

@@ -269,40 +269,9 @@ static void test_cases(void) {
     CHECK(r.thick_err < 1e-12 && r.volume_rel_err < 1e-12, "%s: thickness %.3e volume %.3e",
           named[i].why, r.thick_err, r.volume_rel_err);
   }
-  /* Packed fp32 triangles (what a GPU gets) are the fans to float precision: the same
-   * orientation, the same integrated thickness (and, for the planar cells 5-7, the cell's
-   * volume), for every case. */
-  for (size_t i = 0; i < 8; ++i) {
-    double p[8][3];
-    project(p, named[i].xyz, &view);
-    phx_hex_class c;
-    phx_classify_hex(&c, (const double(*)[3])p);
-    phx_fans f;
-    phx_emit_fans(&f, &c, (const double(*)[3])p, NULL, &view);
-    float packed[PHX_MAX_PACKED_FLOATS];
-    const int n = phx_fans_pack(packed, &f);
-    uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
-    CHECK(n > 0 && n == phx_fans_triangles(tri, &f), "%s: packed triangle count", named[i].why);
-    double packed_integral = 0, exact_integral = 0;
-    for (int k = 0; k < n; ++k) {
-      const float *a = packed + 12 * k, *b = a + 4, *q = a + 8;
-      const double ar = 0.5 * (((double)b[0] - a[0]) * ((double)q[1] - a[1]) -
-                               ((double)b[1] - a[1]) * ((double)q[0] - a[0]));
-      CHECK(ar >= 0, "%s: packed triangle %d is clockwise", named[i].why, k);
-      packed_integral +=
-          ar * (((double)a[3] - a[2]) + ((double)b[3] - b[2]) + ((double)q[3] - q[2])) / 3;
-      const phx_fan_vertex *A = &f.vert[tri[k][0]], *B = &f.vert[tri[k][1]], *C = &f.vert[tri[k][2]];
-      const double ad = 0.5 * ((B->x - A->x) * (C->y - A->y) - (B->y - A->y) * (C->x - A->x));
-      exact_integral += ad * ((A->back - A->front) + (B->back - B->front) + (C->back - C->front)) / 3;
-    }
-    CHECK(fabs(packed_integral - exact_integral) <= 1e-5 * exact_integral,
-          "%s: packed %.9g vs double %.9g", named[i].why, packed_integral, exact_integral);
-    if (i >= 5)
-      CHECK(fabs(exact_integral - check_volume((const double(*)[3])p)) <= 1e-12,
-            "%s: fans integrate to %.15g, volume %.15g", named[i].why, exact_integral,
-            check_volume((const double(*)[3])p));
-  }
-  /* Bounds of the header hold for every case. */
+  /* For every case: the header's bounds hold, and the packed fp32 triangles (what a GPU
+   * gets) are the fans to float precision: the same orientation and integrated thickness
+   * (and, for the planar cells 5-7, the cell's volume). */
   for (size_t i = 0; i < 8; ++i) {
     double p[8][3];
     project(p, named[i].xyz, &view);
@@ -314,7 +283,27 @@ static void test_cases(void) {
               f.start[f.nlist] <= PHX_MAX_FAN_INDICES,
           "bounds for %s", phx_case_name(c.kase));
     uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
-    CHECK(phx_fans_triangles(tri, &f) <= tris, "triangle expansion");
+    const int ntri = phx_fans_triangles(tri, &f);
+    CHECK(ntri <= tris, "triangle expansion");
+    float packed[PHX_MAX_PACKED_FLOATS];
+    const int n = phx_fans_pack(packed, &f);
+    CHECK(n > 0 && n == ntri, "%s: packed triangle count", named[i].why);
+    double packed_integral = 0;
+    for (int k = 0; k < n; ++k) {
+      const float *a = packed + 12 * k, *b = a + 4, *q = a + 8;
+      const double ar = 0.5 * (((double)b[0] - a[0]) * ((double)q[1] - a[1]) -
+                               ((double)b[1] - a[1]) * ((double)q[0] - a[0]));
+      CHECK(ar >= 0, "%s: packed triangle %d is clockwise", named[i].why, k);
+      packed_integral +=
+          ar * (((double)a[3] - a[2]) + ((double)b[3] - b[2]) + ((double)q[3] - q[2])) / 3;
+    }
+    const double exact_integral = check_fans_integral(&f);
+    CHECK(fabs(packed_integral - exact_integral) <= 1e-5 * exact_integral,
+          "%s: packed %.9g vs double %.9g", named[i].why, packed_integral, exact_integral);
+    if (i >= 5)
+      CHECK(fabs(exact_integral - check_volume((const double(*)[3])p)) <= 1e-12,
+            "%s: fans integrate to %.15g, volume %.15g", named[i].why, exact_integral,
+            check_volume((const double(*)[3])p));
   }
 }
 
@@ -762,16 +751,7 @@ static void test_tets(void) {
       for (int k = 0; k < 4; ++k) memcpy(q[k], p[tets[t][k]], sizeof q[k]);
       vol += fabs(check_tet_volume(q[0], q[1], q[2], q[3]));
       phx_fans f;
-      if (phx_project_tet(&f, (const double(*)[3])q, &view) <= 0) continue;
-      uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
-      const int n = phx_fans_triangles(tri, &f);
-      for (int k = 0; k < n; ++k) {
-        const phx_fan_vertex *A = &f.vert[tri[k][0]], *B = &f.vert[tri[k][1]],
-                             *C = &f.vert[tri[k][2]];
-        const double area =
-            0.5 * ((B->x - A->x) * (C->y - A->y) - (B->y - A->y) * (C->x - A->x));
-        integral += area * ((A->back - A->front) + (B->back - B->front) + (C->back - C->front)) / 3;
-      }
+      if (phx_project_tet(&f, (const double(*)[3])q, &view) > 0) integral += check_fans_integral(&f);
     }
     if (vol > 0) split_worst = fmax(split_worst, fabs(integral - vol) / vol);
   }
@@ -912,13 +892,7 @@ typedef struct integral_sink {
 static void integrate(void *user, int thread, int64_t cell, phx_case kase, const phx_fans *f) {
   integral_sink *s = (integral_sink *)user;
   (void)kase;
-  uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
-  const int n = phx_fans_triangles(tri, f);
-  for (int t = 0; t < n; ++t) {
-    const phx_fan_vertex *A = &f->vert[tri[t][0]], *B = &f->vert[tri[t][1]], *C = &f->vert[tri[t][2]];
-    const double area = 0.5 * ((B->x - A->x) * (C->y - A->y) - (B->y - A->y) * (C->x - A->x));
-    s->sum[thread] += area * ((A->back - A->front) + (B->back - B->front) + (C->back - C->front)) / 3;
-  }
+  s->sum[thread] += check_fans_integral(f);
   s->fans[thread]++;
   if (cell != s->last_cell[thread]) s->cells_seen[thread]++;
   s->last_cell[thread] = cell;

@@ -136,46 +136,41 @@ static float le_f32(const unsigned char *p) {
 
 /* ------------------------------------------------------------ round trips */
 
-static void round_trip(const char *ext, int w, int h, int bands) {
+/* Writes im to a temporary file named prefix_WxHxB.ext, reads it back and checks that the
+ * two are bitwise equal; frees im. */
+static void check_round_trip(phx_image *a, const char *prefix, const char *ext) {
   char name[64], err[512];
-  phx_image a, b;
-  int rc;
-  snprintf(name, sizeof name, "rt_%dx%dx%d%s", w, h, bands, ext);
+  phx_image b;
+  snprintf(name, sizeof name, "%s_%dx%dx%d%s", prefix, a->width, a->height, a->bands, ext);
   const char *path = tmp_path(name);
-  CHECK(phx_image_alloc(&a, w, h, bands) == PHX_OK);
-  fill(&a);
-  rc = phx_image_write(&a, path, err, sizeof err);
+  int rc = phx_image_write(a, path, err, sizeof err);
   CHECK_MSG(rc == PHX_OK, "write %s: %s", path, err);
   rc = phx_image_read(&b, path, err, sizeof err);
   CHECK_MSG(rc == PHX_OK, "read %s: %s", path, err);
-  CHECK_MSG(rc != PHX_OK || same_bits(&a, &b), "%s: round trip not bitwise equal", path);
-  phx_image_free(&a);
+  CHECK_MSG(rc != PHX_OK || same_bits(a, &b), "%s: round trip not bitwise equal", path);
+  phx_image_free(a);
   phx_image_free(&b);
+}
+
+static void round_trip(const char *ext, int w, int h, int bands) {
+  phx_image a;
+  CHECK(phx_image_alloc(&a, w, h, bands) == PHX_OK);
+  fill(&a);
+  check_round_trip(&a, "rt", ext);
 }
 
 /* Random bits (NaNs included): incompressible, so compressed chunks would be larger than
  * raw ones, the case where an EXR writer must store the chunk raw. */
 static void round_trip_random(const char *ext, int w, int h, int bands, unsigned seed) {
-  char name[64], err[512];
-  phx_image a, b;
-  size_t k;
-  int rc;
-  snprintf(name, sizeof name, "rnd_%dx%dx%d%s", w, h, bands, ext);
-  const char *path = tmp_path(name);
+  phx_image a;
   CHECK(phx_image_alloc(&a, w, h, bands) == PHX_OK);
-  for (k = 0; k < (size_t)w * h * bands; k++) {
+  for (size_t k = 0; k < (size_t)w * h * bands; k++) {
     uint32_t u;
     seed = seed * 1664525u + 1013904223u;
     u = seed ^ (seed >> 16) * 0x45d9f3bu;
     memcpy(&a.data[k], &u, 4);
   }
-  rc = phx_image_write(&a, path, err, sizeof err);
-  CHECK_MSG(rc == PHX_OK, "write %s: %s", path, err);
-  rc = phx_image_read(&b, path, err, sizeof err);
-  CHECK_MSG(rc == PHX_OK, "read %s: %s", path, err);
-  CHECK_MSG(rc != PHX_OK || same_bits(&a, &b), "%s: random round trip not bitwise equal", path);
-  phx_image_free(&a);
-  phx_image_free(&b);
+  check_round_trip(&a, "rnd", ext);
 }
 
 /* --------------------------------------------------------------- PFM */
