@@ -13,7 +13,7 @@ OUT     ?= out
 # Debian bookworm packages: compilers and CMake, the VTK readers (ParaView 5.11's VTK 9.2,
 # whose CMake config needs the MPI and HDF5 development files), clang's libFuzzer runtime,
 # and what the rendering issues use (OSMesa, OpenEXR, Xvfb).
-PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev python3-numpy \
+PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev libcjson-dev python3-numpy \
             paraview-dev python3-paraview mpi-default-dev libhdf5-mpi-dev \
             libosmesa6-dev libopenexr-dev xvfb xauth
 

@@ -10,9 +10,11 @@ target_compile_options(phx_image PRIVATE ${PHX_WARNINGS})
 target_compile_definitions(phx_image PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(phx_image PUBLIC phx PRIVATE OpenEXR::OpenEXRCore PNG::PNG)
 
-add_executable(phx_cli phx.c cli.c)
+# cJSON (libcjson-dev) reads transfer-function presets.
+find_package(cJSON REQUIRED CONFIG)
+add_executable(phx_cli phx.c cli.c tf_json.c)
 target_compile_options(phx_cli PRIVATE ${PHX_WARNINGS})
 target_compile_definitions(phx_cli PRIVATE _POSIX_C_SOURCE=200809L)
-target_link_libraries(phx_cli PRIVATE phx phx_vtkio phx_image)
+target_link_libraries(phx_cli PRIVATE phx phx_vtkio phx_image cjson)
 set_target_properties(phx_cli PROPERTIES OUTPUT_NAME phx LINKER_LANGUAGE CXX
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -18,22 +18,23 @@ int cli_error(const char *fmt, ...) {
   return PHX_EXIT_USAGE;
 }
 
-/* "x,y,z" with three finite numbers and nothing else. */
-static int parse_vec3(double out[3], const char *s) {
+int cli_parse_numbers(double *out, int n, const char *s) {
   const char *p = s;
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < n; ++k) {
     char *end;
     errno = 0;
     out[k] = strtod(p, &end);
     if (end == p || errno == ERANGE || !isfinite(out[k])) return 0;
     p = end;
-    if (k < 2) {
+    if (k < n - 1) {
       if (*p != ',') return 0;
       ++p;
     }
   }
   return *p == '\0';
 }
+
+static int parse_vec3(double out[3], const char *s) { return cli_parse_numbers(out, 3, s); }
 
 static int parse_positive(double *out, const char *s) {
   char *end;

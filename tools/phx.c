@@ -24,6 +24,7 @@
 #include "phx.h"
 #include "phx_image.h"
 #include "phx_io.h"
+#include "tf_json.h"
 
 static const char usage[] =
     "usage: phx <verb> [options]\n"
@@ -37,7 +38,16 @@ static const char usage[] =
     "  --threads N                  worker threads (default: all CPUs)\n"
     "  --no-emit                    classify only, do not build the fans\n"
     "  render INPUT -o OUT          render to OUT (.exr, .pfm, .npy or .png)\n"
-    "    --model xray|emission      absorption only (default) or emission + absorption\n"
+    "    --model xray|emission|tf   absorption only (default), emission + absorption, or a\n"
+    "                               scalar through a transfer function (RGB)\n"
+    "    --scalars NAME[:K]         tf: point or cell array (component K; default magnitude)\n"
+    "                               (default: density for built-in grids, else the first\n"
+    "                               point array)\n"
+    "    --tf FILE                  tf: ParaView colour-map preset JSON (default Cool to\n"
+    "                               Warm with an opacity ramp over the data range)\n"
+    "    --tf-range data|LO,HI      tf: rescale the preset's nodes onto this range\n"
+    "    --tf-tolerance X           tf: error per ray of the adaptive integration (1e-5)\n"
+    "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
     "    --method reference         the CPU reference ray caster (the GPU methods come later)\n"
     "    --face-model bilinear|triangles   reference faces (default bilinear)\n"
     "    --size WxH                 image size (default 512x512)\n"
@@ -226,7 +236,7 @@ typedef struct progress_out {
 
 static void show_progress(void *user, int done, int total) {
   progress_out *p = (progress_out *)user;
-  if (now() - p->start < 1.0 && done < total) return;
+  if (now() - p->start < 1.0 && p->last < 0) return; /* quick renders print nothing */
   const int pct = (int)(100.0 * done / total);
   if (p->tty) {
     if (pct == p->last && done < total) return;
@@ -244,8 +254,11 @@ static void show_progress(void *user, int done, int total) {
 
 typedef struct render_opts {
   const char *input, *q, *out, *model, *method, *face, *quantity, *ext_array, *emi_array;
+  const char *scalars, *tf_file, *tf_range;
   int width, height, threads, quiet;
-  double source;
+  double source, tf_tolerance;
+  double background[PHX_MAX_BANDS];
+  int nbackground;
   cli_camera cam;
 } render_opts;
 
@@ -301,14 +314,143 @@ static int check_output(const char *out, int bands) {
   return cli_error("%s: cannot write .%s (use .exr, .pfm, .npy or .png)", out, ext);
 }
 
-static int render_with(const render_opts *o, cli_input *in, double **unit) {
-  const int absorb = !strcmp(o->model, "xray");
+/* The scalar a name selects in block b, as one double per point or cell in scal (owned
+ * by the caller): NAME is a point or cell array, NAME:K its component K, and a NAME of
+ * several components gives their magnitude (ParaView's default). */
+static int pick_scalars(double **scal, int *on_cells, const cli_input *in, size_t b,
+                        const char *spec) {
+  char name[256];
+  snprintf(name, sizeof name, "%s", spec);
+  char *colon = strrchr(name, ':');
+  long comp = -1;
+  if (colon) {
+    char *end;
+    comp = strtol(colon + 1, &end, 10);
+    if (end == colon + 1 || *end || comp < 0) return cli_error("--scalars: bad component in '%s'", spec);
+    *colon = '\0';
+  }
+  const double *values = NULL;
+  int ncomp = 1;
+  int64_t count = 0;
+  const phx_block *B = &in->blocks[b];
+  const int64_t np = B->dims[0] * B->dims[1] * B->dims[2];
+  const int64_t nc = (B->dims[0] - 1) * (B->dims[1] - 1) * (B->dims[2] - 1);
+  if (in->is_gen) {
+    if (!strcmp(name, "density")) values = in->gen.density, *on_cells = 0, count = np;
+    else if (!strcmp(name, "kappa")) values = in->gen.kappa, *on_cells = 1, count = nc;
+    else if (!strcmp(name, "emission")) values = in->gen.emission, *on_cells = 1, count = nc;
+    else return cli_error("--scalars: no array '%s' (the grid has: density (points), kappa, "
+                          "emission (cells))", name);
+    if (*on_cells) ncomp = in->gen.nbands;
+  } else {
+    const phx_grid_array *arr = phx_grid_find_array(&in->grid, b, name, PHX_POINT_DATA);
+    if (!arr) arr = phx_grid_find_array(&in->grid, b, name, PHX_CELL_DATA);
+    if (!arr) {
+      char names[512] = "";
+      phx_grid_array_names(&in->grid, names, sizeof names, PHX_ANY_DATA);
+      return cli_error("--scalars: block %zu has no array '%s' (the grid's arrays: %s)", b, name,
+                       names[0] ? names : "none");
+    }
+    values = arr->values;
+    ncomp = arr->components;
+    *on_cells = arr->association == PHX_CELL_DATA;
+    count = *on_cells ? nc : np;
+  }
+  if (comp >= ncomp) return cli_error("--scalars: '%s' has %d components", name, ncomp);
+  *scal = (double *)malloc((size_t)(count > 0 ? count : 1) * sizeof(double));
+  if (!*scal) return cli_error("out of memory");
+  for (int64_t t = 0; t < count; ++t) {
+    const double *v = values + t * ncomp;
+    if (comp >= 0 || ncomp == 1) {
+      (*scal)[t] = v[comp >= 0 ? comp : 0];
+    } else {
+      double m = 0;
+      for (int c = 0; c < ncomp; ++c) m += v[c] * v[c];
+      (*scal)[t] = sqrt(m);
+    }
+  }
+  return 0;
+}
+
+/* The default --scalars: density on built-in grids, else the first point array of block
+ * 0, else its first cell array. */
+static const char *default_scalars(const cli_input *in) {
+  if (in->is_gen) return "density";
+  if (in->grid.nblocks == 0) return NULL;
+  for (int pass = 0; pass < 2; ++pass)
+    for (size_t a = 0; a < in->grid.narrays[0]; ++a)
+      if (in->grid.arrays[0][a].association == (pass ? PHX_CELL_DATA : PHX_POINT_DATA))
+        return in->grid.arrays[0][a].name;
+  return NULL;
+}
+
+/* The transfer function of --tf / --tf-range for scalars of range [lo, hi], with the
+ * default unit distance, ParaView's approximate cell length: the bounds' diagonal over the
+ * cube root of the cell count. */
+static int make_tf(cli_tf *tf, const render_opts *o, const cli_input *in, double lo, double hi) {
+  char err[512];
+  if (o->tf_file) {
+    if (cli_tf_read(tf, o->tf_file, err, sizeof err)) return cli_error("%s", err);
+  } else if (cli_tf_default(tf)) {
+    return cli_error("out of memory");
+  }
+  const char *range = o->tf_range ? o->tf_range : o->tf_file ? NULL : "data";
+  if (range) {
+    double a = lo, b = hi;
+    if (strcmp(range, "data")) {
+      double v[2];
+      if (!cli_parse_numbers(v, 2, range) || !(v[1] > v[0])) {
+        cli_tf_free(tf);
+        return cli_error("--tf-range wants data or LO,HI with LO < HI, got '%s'", range);
+      }
+      a = v[0];
+      b = v[1];
+    }
+    if (!(b > a)) b = a + 1; /* constant data */
+    cli_tf_rescale(tf, a, b);
+  }
+  if (!tf->has_unit_distance) {
+    double d2 = 0, cells = 0;
+    for (int a = 0; a < 3; ++a)
+      d2 += (in->bounds[2 * a + 1] - in->bounds[2 * a]) * (in->bounds[2 * a + 1] - in->bounds[2 * a]);
+    for (size_t b = 0; b < in->nblocks; ++b) {
+      const phx_block *B = &in->blocks[b];
+      cells += (double)(B->dims[0] - 1) * (double)(B->dims[1] - 1) * (double)(B->dims[2] - 1);
+    }
+    tf->tf.unit_distance = sqrt(d2) / cbrt(cells > 1 ? cells : 1);
+    if (!(tf->tf.unit_distance > 0)) tf->tf.unit_distance = 1;
+  }
+  return 0;
+}
+
+static int render_with(const render_opts *o, cli_input *in, double **unit, double **scal) {
+  const int absorb = !strcmp(o->model, "xray"), tfm = !strcmp(o->model, "tf");
   /* Cell data per block. */
   phx_raycast_block rb[64];
+  memset(rb, 0, sizeof rb);
   if (in->nblocks > sizeof rb / sizeof rb[0])
     return cli_error("%s: %zu blocks (at most 64 for now)", o->input, in->nblocks);
   int nbands = 1;
-  for (size_t b = 0; b < in->nblocks; ++b) {
+  const char *scalars_name = NULL;
+  double srange[2] = {INFINITY, -INFINITY};
+  for (size_t b = 0; b < in->nblocks && tfm; ++b) {
+    rb[b].block = in->blocks[b];
+    scalars_name = o->scalars ? o->scalars : default_scalars(in);
+    if (!scalars_name) return cli_error("%s: --model tf needs a point or cell array, and the grid has none", o->input);
+    if (pick_scalars(&scal[b], &rb[b].scalars_on_cells, in, b, scalars_name)) return PHX_EXIT_USAGE;
+    rb[b].scalars = scal[b];
+    const phx_block *B = &in->blocks[b];
+    const int64_t n = rb[b].scalars_on_cells
+                          ? (B->dims[0] - 1) * (B->dims[1] - 1) * (B->dims[2] - 1)
+                          : B->dims[0] * B->dims[1] * B->dims[2];
+    for (int64_t t = 0; t < n; ++t) {
+      if (!isfinite(scal[b][t])) continue; /* the scene names it */
+      srange[0] = fmin(srange[0], scal[b][t]);
+      srange[1] = fmax(srange[1], scal[b][t]);
+    }
+    nbands = 3;
+  }
+  for (size_t b = 0; b < in->nblocks && !tfm; ++b) {
     rb[b].block = in->blocks[b];
     rb[b].emission = NULL;
     const char *ext = o->ext_array ? o->ext_array : in->is_gen ? "kappa" : NULL;
@@ -335,13 +477,24 @@ static int render_with(const render_opts *o, cli_input *in, double **unit) {
     nbands = kb;
   }
   if (check_output(o->out, nbands)) return PHX_EXIT_USAGE;
+  if (o->nbackground > 1 && o->nbackground != nbands)
+    return cli_error("--background: %d values for an image of %d bands (give 1 or %d)",
+                     o->nbackground, nbands, nbands);
+  cli_tf tf;
+  memset(&tf, 0, sizeof tf);
+  if (tfm && make_tf(&tf, o, in, srange[0], srange[1])) return PHX_EXIT_USAGE;
   phx_camera_desc cam;
   phx_view view;
-  if (cli_view(&view, &cam, &o->cam, in->bounds)) return PHX_EXIT_USAGE;
   char err[512];
   phx_raycast_scene *scene = NULL;
-  if (phx_raycast_scene_create(&scene, err, sizeof err, rb, in->nblocks, nbands) != PHX_OK)
+  if (cli_view(&view, &cam, &o->cam, in->bounds)) {
+    cli_tf_free(&tf);
+    return PHX_EXIT_USAGE;
+  }
+  if (phx_raycast_scene_create(&scene, err, sizeof err, rb, in->nblocks, nbands) != PHX_OK) {
+    cli_tf_free(&tf);
     return cli_error("%s: %s", o->input, err);
+  }
   const size_t count = (size_t)o->width * (size_t)o->height * (size_t)nbands;
   double *pixels = (double *)malloc(count * sizeof(double));
   phx_image im;
@@ -352,20 +505,25 @@ static int render_with(const render_opts *o, cli_input *in, double **unit) {
     return cli_error("out of memory for a %dx%d image", o->width, o->height);
   }
   progress_out prog = {now(), isatty(2), -1};
-  const phx_raycast_desc rd = {
+  phx_raycast_desc rd = {
       .width = o->width,
       .height = o->height,
       .face_model = !strcmp(o->face, "triangles") ? PHX_FACE_TRIANGLES : PHX_FACE_BILINEAR,
       .quantity = absorb ? PHX_QUANTITY_OPTICAL_DEPTH : PHX_QUANTITY_RADIANCE,
       .threads = o->threads,
       .progress = o->quiet ? NULL : show_progress,
-      .progress_user = &prog};
+      .progress_user = &prog,
+      .tf = tfm ? &tf.tf : NULL,
+      .tf_tolerance = o->tf_tolerance};
+  for (int b = 0; b < nbands && o->nbackground; ++b)
+    rd.background[b] = o->background[o->nbackground > 1 ? b : 0];
   phx_raycast_stats st;
   const int rs = phx_raycast_image(pixels, count, &st, scene, &view, &rd);
   phx_raycast_scene_destroy(scene);
   if (rs < 0) {
     free(pixels);
     phx_image_free(&im);
+    cli_tf_free(&tf);
     return cli_error("render failed: %s", phx_status_string(rs));
   }
   /* PNG is a display image: intensity for xray, tone-mapped radiance otherwise. */
@@ -377,7 +535,10 @@ static int render_with(const render_opts *o, cli_input *in, double **unit) {
   free(pixels);
   int ws;
   if (png) {
-    const phx_display_desc dd = {.mode = absorb ? PHX_DISPLAY_INTENSITY : PHX_DISPLAY_RADIANCE};
+    /* tf colours are display colours, as in VTK: clamped, not tone-mapped or encoded. */
+    const phx_display_desc dd = {.mode = absorb || tfm ? PHX_DISPLAY_INTENSITY
+                                                       : PHX_DISPLAY_RADIANCE,
+                                 .linear = tfm};
     ws = phx_image_to_display(&im, &im, &dd); /* in place */
     if (ws == PHX_OK) ws = phx_image_write(&im, o->out, err, sizeof err);
     else snprintf(err, sizeof err, "%s: cannot map the image for display", o->out);
@@ -386,6 +547,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit) {
   }
   phx_image_free(&im);
   if (ws != PHX_OK) {
+    cli_tf_free(&tf);
     fprintf(stderr, "phx: %s\n", err);
     return PHX_EXIT_USAGE;
   }
@@ -397,8 +559,21 @@ static int render_with(const render_opts *o, cli_input *in, double **unit) {
          o->width, o->height, nbands, o->model,
          absorb ? (intensity ? "intensity" : "optical-depth") : "radiance", o->face);
   cli_json_camera(stdout, &cam);
-  printf(", \"segments\": %llu, \"seconds\": %.6f}\n", (unsigned long long)st.segments,
-         st.seconds);
+  if (tfm) {
+    printf(", \"scalars\": ");
+    cli_json_string(stdout, scalars_name);
+    printf(", \"scalar_range\": [%.17g, %.17g], \"tf\": ", srange[0], srange[1]);
+    cli_json_string(stdout, tf.name);
+    printf(", \"tf_range\": [%.17g, %.17g], \"unit_distance\": %.17g, \"tf_tolerance\": %g, "
+           "\"tf_samples\": %llu, \"newton_failures\": %llu",
+           tf.tf.ncolor ? fmin(tf.tf.color[0], tf.tf.opacity[0]) : 0,
+           fmax(tf.tf.color[4 * (tf.tf.ncolor - 1)], tf.tf.opacity[2 * (tf.tf.nopacity - 1)]),
+           tf.tf.unit_distance, o->tf_tolerance > 0 ? o->tf_tolerance : 1e-5,
+           (unsigned long long)st.tf_samples, (unsigned long long)st.tf_newton_failures);
+  }
+  cli_tf_free(&tf);
+  printf(", \"segments\": %llu, \"broken_walks\": %llu, \"seconds\": %.6f}\n",
+         (unsigned long long)st.segments, (unsigned long long)st.broken_walks, st.seconds);
   return PHX_EXIT_OK;
 }
 
@@ -427,6 +602,9 @@ static int cmd_render(int argc, char **argv) {
     else if (!strcmp(a, "--extinction-array")) str = &o.ext_array;
     else if (!strcmp(a, "--emission-array")) str = &o.emi_array;
     else if (!strcmp(a, "--q")) str = &o.q;
+    else if (!strcmp(a, "--scalars")) str = &o.scalars;
+    else if (!strcmp(a, "--tf")) str = &o.tf_file;
+    else if (!strcmp(a, "--tf-range")) str = &o.tf_range;
     if (str) {
       if (!val) return cli_error("%s needs a value", a);
       *str = val;
@@ -446,6 +624,20 @@ static int cmd_render(int argc, char **argv) {
       if (!val || *end || !(o.source > 0) || !isfinite(o.source))
         return cli_error("--source-intensity wants a positive number, got '%s'", val ? val : "");
       ++i;
+    } else if (!strcmp(a, "--tf-tolerance")) {
+      char *end;
+      o.tf_tolerance = val ? strtod(val, &end) : -1;
+      if (!val || *end || !(o.tf_tolerance >= 1e-12 && o.tf_tolerance <= 1))
+        return cli_error("--tf-tolerance wants a number in [1e-12, 1], got '%s'", val ? val : "");
+      ++i;
+    } else if (!strcmp(a, "--background")) {
+      if (!val) return cli_error("--background needs V or R,G,B[,A]");
+      int n = 1;
+      for (const char *c = val; *c; ++c) n += *c == ',';
+      if (n > PHX_MAX_BANDS || !cli_parse_numbers(o.background, n, val))
+        return cli_error("--background wants 1 to %d numbers, got '%s'", PHX_MAX_BANDS, val);
+      o.nbackground = n;
+      ++i;
     } else if (!strcmp(a, "--quiet")) {
       o.quiet = 1;
     } else if (a[0] == '-') {
@@ -458,9 +650,13 @@ static int cmd_render(int argc, char **argv) {
   }
   if (!o.input) return cli_error("render: give INPUT (see phx --help)");
   if (!o.out) return cli_error("render: give -o OUT (.exr, .pfm, .npy or .png)");
-  if (strcmp(o.model, "xray") && strcmp(o.model, "emission"))
-    return cli_error("--model wants xray or emission, got '%s' (tf comes with issue 3's next "
-                     "slice)", o.model);
+  if (strcmp(o.model, "xray") && strcmp(o.model, "emission") && strcmp(o.model, "tf"))
+    return cli_error("--model wants xray, emission or tf, got '%s'", o.model);
+  if (strcmp(o.model, "tf") && (o.scalars || o.tf_file || o.tf_range || o.tf_tolerance > 0))
+    return cli_error("--scalars, --tf, --tf-range and --tf-tolerance need --model tf");
+  if (!strcmp(o.model, "xray") && o.nbackground)
+    return cli_error("--background is for --model emission and tf (xray's background is "
+                     "--source-intensity)");
   if (strcmp(o.method, "reference"))
     return cli_error("--method %s is not available yet (only reference)", o.method);
   if (strcmp(o.face, "bilinear") && strcmp(o.face, "triangles"))
@@ -470,9 +666,12 @@ static int cmd_render(int argc, char **argv) {
   cli_input in;
   const int open_status = cli_input_open(&in, o.input, o.q);
   if (open_status) return open_status;
-  double *unit[64] = {NULL};
-  const int status = render_with(&o, &in, unit);
-  for (int b = 0; b < 64; ++b) free(unit[b]);
+  double *unit[64] = {NULL}, *scal[64] = {NULL};
+  const int status = render_with(&o, &in, unit, scal);
+  for (int b = 0; b < 64; ++b) {
+    free(unit[b]);
+    free(scal[b]);
+  }
   cli_input_close(&in);
   return status;
 }

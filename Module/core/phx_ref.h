@@ -71,6 +71,34 @@ int phx_gen_parse(phx_gen_grid *out, char *err, size_t errlen, const char *spec)
 /* Frees a grid's arrays and zeroes it. NULL and zeroed grids are fine. */
 void phx_gen_free(phx_gen_grid *grid);
 
+/* ---------------------------------------------------------- transfer functions */
+
+#define PHX_TF_MAX_NODES 4096
+
+/*
+ * A transfer function, in VTK's terms: a colour function (vtkColorTransferFunction, RGB)
+ * and an opacity function (vtkPiecewiseFunction), both piecewise linear between their
+ * nodes and clamped to the end nodes' values beyond them, and the opacity unit distance u
+ * (vtkVolumeProperty::ScalarOpacityUnitDistance): alpha(s) is the opacity of a slab of
+ * thickness u. The optical model it defines, per unit length:
+ *   kappa(s) = -log(1 - alpha(s)) / u  (alpha capped at 1 - 1e-6, so kappa <= 13.8 / u),
+ *   E(s)     = C(s) kappa(s)  per RGB band,
+ * so a slab of constant s and length l gives out = in T + C (1 - T), T = (1 - alpha)^(l/u):
+ * the continuous limit of VTK's compositing of samples of colour C and opacity alpha.
+ */
+typedef struct phx_tf {
+  const double *color;   /* ncolor nodes (x, r, g, b), x increasing, r, g, b in [0, 1] */
+  const double *opacity; /* nopacity nodes (x, alpha), x increasing, alpha in [0, 1] */
+  int ncolor, nopacity;  /* 1..PHX_TF_MAX_NODES each */
+  double unit_distance;  /* u > 0, in the grid's length unit */
+} phx_tf;
+
+/* PHX_OK, or PHX_E_INVALID with a one-line message in err naming the first bad item. */
+int phx_tf_check(phx_tf const *tf, char *err, size_t errlen);
+
+/* The extinction kappa(s), and C(s) in rgb, of a checked transfer function. */
+double phx_tf_eval(double rgb[3], const phx_tf *tf, double s);
+
 /* ------------------------------------------------------- reference ray caster */
 
 /*
@@ -86,11 +114,17 @@ typedef enum phx_raycast_quantity {
   PHX_QUANTITY_RADIANCE = 1       /* emission + absorption, reaching the eye over 0 */
 } phx_raycast_quantity;
 
-/* A block and its cell data (layout at the top of this header). */
+/* A block and its data (cell layout at the top of this header). */
 typedef struct phx_raycast_block {
   phx_block block;
-  const double *kappa;    /* ncells * nbands extinctions, finite and >= 0 */
+  const double *kappa;    /* ncells * nbands extinctions, finite and >= 0; may be NULL
+                           * when scalars are given (transfer-function scenes) */
   const double *emission; /* ncells * nbands, finite; NULL means 0 everywhere */
+  /* Optional, for transfer-function renders: one finite scalar per point (npoints, block
+   * point order), or per cell (ncells) when scalars_on_cells is nonzero. Inside a cell,
+   * point scalars are interpolated trilinearly in the cell's parametric coordinates. */
+  const double *scalars;
+  int scalars_on_cells;
 } phx_raycast_block;
 
 /* The blocks and a BVH over each block's boundary faces (opaque). */
@@ -157,6 +191,18 @@ typedef struct phx_raycast_desc {
   int threads;                   /* 0: 1; rows are dealt to threads round-robin */
   phx_progress_fn progress;      /* optional */
   void *progress_user;
+  /* Transfer-function renders (optional): with tf set, every block needs scalars, the
+   * scene 3 bands (RGB) and quantity RADIANCE; kappa and emission are then unused. Point
+   * scalars vary along a ray inside a cell, and each cell segment is integrated by
+   * adaptive bisection (midpoint pieces, halved until a piece and its two halves agree to
+   * tf_tolerance * h / D on the transmittance and on each band of the radiance, where h
+   * is the piece's length and D the diagonal of the scene's bounds; so the estimated
+   * error of a whole ray is below tf_tolerance). tf_tolerance 0 means 1e-5; pieces are
+   * never halved more than 24 times. Cell scalars are constant per cell: exact. */
+  const phx_tf *tf;
+  double tf_tolerance;
+  /* Radiance behind the volume per band, seen through it (RADIANCE only); 0 default. */
+  double background[PHX_MAX_BANDS];
 } phx_raycast_desc;
 
 typedef struct phx_raycast_stats {
@@ -169,6 +215,10 @@ typedef struct phx_raycast_stats {
    * ray is still walked from its next exterior crossing. */
   uint64_t broken_walks;
   uint64_t long_walks; /* walks stopped after 2 ncells + 16 steps (a guard; none seen) */
+  uint64_t tf_samples; /* transfer-function renders: scalar samples taken */
+  /* samples whose parametric coordinates did not converge in 20 Newton steps (tangled
+   * cells); they use the last iterate, clamped to the cell's parameter box */
+  uint64_t tf_newton_failures;
   double seconds;      /* wall clock of the whole call */
 } phx_raycast_stats;
 
@@ -176,9 +226,12 @@ typedef struct phx_raycast_stats {
  * Renders the scene: image[(j * width + i) * nbands + band] for pixel (i, j) of
  * phx_raycast_pixel_ray, so row 0 is the top of the image. Optical depth sums kappa l;
  * radiance composites each segment back to front with T = exp(-kappa l),
- * out = in T + (E / kappa)(1 - T), 1 - T from expm1 and E l as kappa l -> 0, over a
- * background of 0. stats may be NULL. Returns the number of values written
- * (width * height * nbands); PHX_E_INVALID for a bad desc; PHX_E_RANGE when image_count
+ * out = in T + (E / kappa)(1 - T), 1 - T from expm1 and E l as kappa l -> 0, over
+ * desc->background (or with desc->tf, the transfer function's kappa and E of the scalars,
+ * integrated as described there). stats may be NULL. Returns the number of values written
+ * (width * height * nbands); PHX_E_INVALID for a bad desc (or, with a tf, a block without
+ * scalars, nbands other than 3 or a tf that fails phx_tf_check; without one, a block
+ * without kappa); PHX_E_RANGE when image_count
  * is smaller than that; PHX_E_NOMEM. A thread that cannot start has its rows done by the
  * calling thread. image must hold width * height * nbands doubles.
  */

@@ -17,6 +17,7 @@
 #include "phx_ref.h"
 
 #include <pthread.h>
+#include <float.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -42,6 +43,8 @@ typedef struct bnode {
 typedef struct rblock {
   phx_block b;
   const double *kappa, *emission;
+  const double *scalars;
+  int scalars_on_cells;
   int64_t n[3]; /* cells per axis */
   int64_t ncells;
   bface *faces;
@@ -54,6 +57,7 @@ struct phx_raycast_scene {
   rblock *blocks;
   size_t nblocks;
   int nbands;
+  double diagonal; /* of the bounds of all points */
 };
 
 /*
@@ -227,8 +231,9 @@ static int validate_block(const phx_raycast_block *rb, size_t bi, int nbands, ch
     phx_set_error(err, errlen, "block %zu has more than 2^40 points", bi);
     return PHX_E_INVALID;
   }
-  if (!b->xyz || !rb->kappa) {
-    phx_set_error(err, errlen, "block %zu: %s is NULL", bi, b->xyz ? "kappa" : "xyz");
+  if (!b->xyz || (!rb->kappa && !rb->scalars)) {
+    phx_set_error(err, errlen, "block %zu: %s is NULL", bi,
+                  b->xyz ? "kappa (and there are no scalars)" : "xyz");
     return PHX_E_INVALID;
   }
   const int64_t np = b->dims[0] * b->dims[1] * b->dims[2];
@@ -246,7 +251,19 @@ static int validate_block(const phx_raycast_block *rb, size_t bi, int nbands, ch
     }
   const int64_t ci = b->dims[0] - 1, cj = b->dims[1] - 1;
   const int64_t nc = ci * cj * (b->dims[2] - 1);
-  for (int64_t c = 0; c < nc; ++c)
+  if (rb->scalars) {
+    const int64_t ns = rb->scalars_on_cells ? nc : np;
+    for (int64_t p = 0; p < ns; ++p)
+      if (!isfinite(rb->scalars[p])) {
+        const int64_t ni = rb->scalars_on_cells ? ci : b->dims[0];
+        const int64_t nj = rb->scalars_on_cells ? cj : b->dims[1];
+        phx_set_error(err, errlen, "block %zu %s (%lld, %lld, %lld): scalar is %g (must be finite)",
+                      bi, rb->scalars_on_cells ? "cell" : "point", (long long)(p % ni),
+                      (long long)((p / ni) % nj), (long long)(p / (ni * nj)), rb->scalars[p]);
+        return PHX_E_INVALID;
+      }
+  }
+  for (int64_t c = 0; c < nc && rb->kappa; ++c)
     for (int band = 0; band < nbands; ++band) {
       const double kap = rb->kappa[c * nbands + band];
       const double e = rb->emission ? rb->emission[c * nbands + band] : 0.0;
@@ -295,6 +312,8 @@ int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
     B->b = blocks[b].block;
     B->kappa = blocks[b].kappa;
     B->emission = blocks[b].emission;
+    B->scalars = blocks[b].scalars;
+    B->scalars_on_cells = blocks[b].scalars_on_cells;
     for (int a = 0; a < 3; ++a) B->n[a] = B->b.dims[a] - 1;
     B->ncells = B->n[0] * B->n[1] * B->n[2];
     if (build_bvh(B) != PHX_OK) {
@@ -303,6 +322,18 @@ int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
       return PHX_E_NOMEM;
     }
   }
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t b = 0; b < nblocks; ++b) {
+    const phx_block *B = &blocks[b].block;
+    const int64_t np = B->dims[0] * B->dims[1] * B->dims[2];
+    for (int64_t p = 0; p < np; ++p)
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = fmin(lo[a], B->xyz[3 * p + a]);
+        hi[a] = fmax(hi[a], B->xyz[3 * p + a]);
+      }
+  }
+  sc->diagonal = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                      (hi[2] - lo[2]) * (hi[2] - lo[2]));
   *out = sc;
   return PHX_OK;
 }
@@ -565,6 +596,7 @@ typedef struct scratch {
   uint32_t gen;
   int nomem;
   uint64_t broken, long_walks, boundary_hits;
+  uint64_t tf_samples, tf_newton_failures;
 } scratch;
 
 static void crossings_reset(scratch *s) {
@@ -863,11 +895,172 @@ static void trace(scratch *s, const phx_raycast_scene *sc, const ray *r, phx_fac
 /* (1 - exp(-x)) / x, accurate for every x >= 0 (1 - x/2 below 1e-12). */
 static double phi(double x) { return x > 1e-12 ? -expm1(-x) / x : 1.0 - 0.5 * x; }
 
-static void integrate(double *out, const scratch *s, const phx_raycast_scene *sc,
-                      phx_raycast_quantity quantity) {
+/* ------------------------------------------------ transfer-function segments */
+
+/* A cell's 8 points (corner bits di + 2 dj + 4 dk) and point scalars. */
+typedef struct tf_cell {
+  double x[8][3], s[8];
+  double scale; /* the largest coordinate magnitude: what a residual can resolve */
+} tf_cell;
+
+/* Trilinear shape functions at r and their derivatives along each parameter. */
+static void shape(double N[8], double dN[3][8], const double r[3]) {
+  for (int v = 0; v < 8; ++v) {
+    const double f[3] = {(v & 1) ? r[0] : 1 - r[0], (v & 2) ? r[1] : 1 - r[1],
+                         (v & 4) ? r[2] : 1 - r[2]};
+    const double g[3] = {(v & 1) ? 1 : -1, (v & 2) ? 1 : -1, (v & 4) ? 1 : -1};
+    N[v] = f[0] * f[1] * f[2];
+    dN[0][v] = g[0] * f[1] * f[2];
+    dN[1][v] = f[0] * g[1] * f[2];
+    dN[2][v] = f[0] * f[1] * g[2];
+  }
+}
+
+/* The point scalar at p: Newton's method on x(r) = p from r (updated in place), then the
+ * trilinear interpolation at r. Returns 0 when Newton did not converge (r is then the
+ * last iterate clamped to the parameter box). */
+static int tf_scalar(double *value, double r[3], const tf_cell *c, const double p[3]) {
+  double N[8], dN[3][8];
+  int ok = 0;
+  for (int it = 0; it < 20 && !ok; ++it) {
+    shape(N, dN, r);
+    double f[3] = {-p[0], -p[1], -p[2]}, J[3][3] = {{0}};
+    for (int v = 0; v < 8; ++v)
+      for (int a = 0; a < 3; ++a) {
+        f[a] += N[v] * c->x[v][a];
+        for (int q = 0; q < 3; ++q) J[a][q] += dN[q][v] * c->x[v][a];
+      }
+    /* At the resolution of the coordinates: x(r) = p as well as doubles can say. */
+    if (fmax(fabs(f[0]), fmax(fabs(f[1]), fabs(f[2]))) <= 16 * DBL_EPSILON * c->scale) {
+      ok = 1;
+      break;
+    }
+    /* Solve J d = f by Cramer's rule. */
+    const double det = J[0][0] * (J[1][1] * J[2][2] - J[1][2] * J[2][1]) -
+                       J[0][1] * (J[1][0] * J[2][2] - J[1][2] * J[2][0]) +
+                       J[0][2] * (J[1][0] * J[2][1] - J[1][1] * J[2][0]);
+    if (!(fabs(det) > 0) || !isfinite(det)) break;
+    double d[3];
+    for (int q = 0; q < 3; ++q) {
+      double M[3][3];
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) M[a][b] = b == q ? f[a] : J[a][b];
+      d[q] = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) -
+              M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+              M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0])) / det;
+    }
+    double step = 0;
+    for (int q = 0; q < 3; ++q) {
+      r[q] = clamp(r[q] - d[q], -0.5, 1.5);
+      step = fmax(step, fabs(d[q]));
+    }
+    ok = step < 1e-12;
+  }
+  if (!ok)
+    for (int q = 0; q < 3; ++q) r[q] = clamp(r[q], 0, 1);
+  shape(N, dN, r);
+  double v = 0;
+  for (int k = 0; k < 8; ++k) v += N[k] * c->s[k];
+  *value = v;
+  return ok;
+}
+
+/* One sample of the transfer function along the segment: extinction, colour, and the
+ * parametric coordinates found (the start of the next Newton solve nearby). */
+typedef struct tf_sample {
+  double kappa, rgb[3], r[3];
+} tf_sample;
+
+/* The piece of a segment of one cell: radiance I reaching its front end and its
+ * transmittance T. */
+typedef struct tf_piece {
+  double I[3], T;
+} tf_piece;
+
+typedef struct tf_ctx {
+  const tf_cell *cell;
+  const phx_tf *tf;
+  const ray *r;
+  double per_length; /* tolerance per unit length */
+  scratch *s;
+} tf_ctx;
+
+static void tf_at(tf_sample *out, const tf_ctx *cx, double t, const double r0[3]) {
+  double p[3], value;
+  for (int a = 0; a < 3; ++a) {
+    p[a] = cx->r->o[a] + t * cx->r->d[a];
+    out->r[a] = r0[a];
+  }
+  ++cx->s->tf_samples;
+  if (!tf_scalar(&value, out->r, cx->cell, p)) ++cx->s->tf_newton_failures;
+  out->kappa = phx_tf_eval(out->rgb, cx->tf, value);
+}
+
+/* A piece of length h with the constant values of one sample. */
+static tf_piece tf_flat(const tf_sample *m, double h) {
+  tf_piece q;
+  const double x = m->kappa * h;
+  q.T = exp(-x);
+  const double one_minus_t = x * phi(x);
+  for (int b = 0; b < 3; ++b) q.I[b] = m->rgb[b] * one_minus_t;
+  return q;
+}
+
+/* front then back */
+static tf_piece tf_join(const tf_piece *f, const tf_piece *b) {
+  tf_piece q;
+  for (int c = 0; c < 3; ++c) q.I[c] = f->I[c] + f->T * b->I[c];
+  q.T = f->T * b->T;
+  return q;
+}
+
+/* The piece [a, b] whose midpoint sample is mid, halved until it and its halves agree. */
+static tf_piece tf_refine(const tf_ctx *cx, double a, double b, const tf_sample *mid,
+                          const tf_piece *coarse, int depth) {
+  const double h = b - a, m = 0.5 * (a + b);
+  tf_sample ql, qr;
+  tf_at(&ql, cx, a + 0.25 * h, mid->r);
+  tf_at(&qr, cx, a + 0.75 * h, mid->r);
+  const tf_piece fl = tf_flat(&ql, 0.5 * h), fr = tf_flat(&qr, 0.5 * h);
+  const tf_piece fine = tf_join(&fl, &fr);
+  double diff = fabs(fine.T - coarse->T);
+  for (int c = 0; c < 3; ++c) diff = fmax(diff, fabs(fine.I[c] - coarse->I[c]));
+  if (diff <= cx->per_length * h || depth >= 24) return fine;
+  const tf_piece left = tf_refine(cx, a, m, &ql, &fl, depth + 1);
+  const tf_piece right = tf_refine(cx, m, b, &qr, &fr, depth + 1);
+  return tf_join(&left, &right);
+}
+
+/* A transfer-function segment of a cell with point scalars. */
+static tf_piece tf_segment(scratch *s, const rblock *B, const phx_raycast_segment *sg,
+                           const ray *r, const phx_tf *tf, double per_length) {
+  tf_cell cell;
+  int64_t ijk[3];
+  cell_ijk(ijk, B, sg->cell);
+  cell.scale = 0;
+  for (int v = 0; v < 8; ++v) {
+    const int64_t p = corner_index(B, ijk, v);
+    for (int a = 0; a < 3; ++a) {
+      cell.x[v][a] = B->b.xyz[3 * p + a];
+      cell.scale = fmax(cell.scale, fabs(cell.x[v][a]));
+    }
+    cell.s[v] = B->scalars[p];
+  }
+  const tf_ctx cx = {&cell, tf, r, per_length, s};
+  const double centre[3] = {0.5, 0.5, 0.5};
+  tf_sample mid;
+  tf_at(&mid, &cx, 0.5 * (sg->t0 + sg->t1), centre);
+  const tf_piece coarse = tf_flat(&mid, sg->t1 - sg->t0);
+  return tf_refine(&cx, sg->t0, sg->t1, &mid, &coarse, 0);
+}
+
+/* ------------------------------------------------------------- integration */
+
+static void integrate(double *out, scratch *s, const phx_raycast_scene *sc, const ray *r,
+                      const phx_raycast_desc *desc) {
   const int nb = sc->nbands;
   for (int b = 0; b < nb; ++b) out[b] = 0;
-  if (quantity == PHX_QUANTITY_OPTICAL_DEPTH) {
+  if (desc->quantity == PHX_QUANTITY_OPTICAL_DEPTH) {
     for (size_t g = 0; g < s->nseg; ++g) {
       const phx_raycast_segment *sg = &s->seg[g];
       const double *kap = sc->blocks[sg->block].kappa + sg->cell * nb;
@@ -876,13 +1069,29 @@ static void integrate(double *out, const scratch *s, const phx_raycast_scene *sc
     }
     return;
   }
-  /* Back to front over a background of 0: out = in T + (E / kappa)(1 - T). */
+  /* Back to front over the background: out = in T + (E / kappa)(1 - T). */
+  for (int b = 0; b < nb; ++b) out[b] = desc->background[b];
+  const double tol = desc->tf_tolerance > 0 ? desc->tf_tolerance : 1e-5;
+  const double per_length = sc->diagonal > 0 ? tol / sc->diagonal : tol;
   for (size_t g = s->nseg; g-- > 0;) {
     const phx_raycast_segment *sg = &s->seg[g];
     const rblock *B = &sc->blocks[sg->block];
+    const double l = sg->t1 - sg->t0;
+    if (desc->tf) {
+      if (!(l > 0)) continue;
+      tf_piece q;
+      if (B->scalars_on_cells) {
+        tf_sample m;
+        m.kappa = phx_tf_eval(m.rgb, desc->tf, B->scalars[sg->cell]);
+        q = tf_flat(&m, l);
+      } else {
+        q = tf_segment(s, B, sg, r, desc->tf, per_length);
+      }
+      for (int b = 0; b < 3; ++b) out[b] = out[b] * q.T + q.I[b];
+      continue;
+    }
     const double *kap = B->kappa + sg->cell * nb;
     const double *em = B->emission ? B->emission + sg->cell * nb : NULL;
-    const double l = sg->t1 - sg->t0;
     for (int b = 0; b < nb; ++b) {
       const double x = kap[b] * l;
       const double e = em ? em[b] : 0.0;
@@ -969,12 +1178,12 @@ static void *run_job(void *arg) {
       ray r;
       ++jb->rays;
       if (!ray_init(&r, o, d)) {
-        for (int b = 0; b < nb; ++b) px[b] = 0;
+        for (int b = 0; b < nb; ++b) px[b] = radiance ? jb->desc->background[b] : 0;
         continue;
       }
       trace(&jb->s, jb->sc, &r, jb->desc->face_model, radiance);
       jb->segments += jb->s.nseg;
-      integrate(px, &jb->s, jb->sc, jb->desc->quantity);
+      integrate(px, &jb->s, jb->sc, &r, jb->desc);
       if (i + 1 == W && jb->desc->progress) {
         pthread_mutex_lock(&jb->prog->lock);
         jb->desc->progress(jb->desc->progress_user, ++jb->prog->done, H);
@@ -1000,6 +1209,18 @@ int phx_raycast_image(double *image, size_t image_count, phx_raycast_stats *stat
       (desc->face_model != PHX_FACE_BILINEAR && desc->face_model != PHX_FACE_TRIANGLES) ||
       (desc->quantity != PHX_QUANTITY_OPTICAL_DEPTH && desc->quantity != PHX_QUANTITY_RADIANCE))
     return PHX_E_INVALID;
+  for (int b = 0; b < PHX_MAX_BANDS; ++b)
+    if (!isfinite(desc->background[b])) return PHX_E_INVALID;
+  if (desc->tf) {
+    if (phx_tf_check(desc->tf, NULL, 0) != PHX_OK || sc->nbands != 3 ||
+        desc->quantity != PHX_QUANTITY_RADIANCE || !(desc->tf_tolerance >= 0))
+      return PHX_E_INVALID;
+    for (size_t b = 0; b < sc->nblocks; ++b)
+      if (!sc->blocks[b].scalars) return PHX_E_INVALID;
+  } else {
+    for (size_t b = 0; b < sc->nblocks; ++b)
+      if (!sc->blocks[b].kappa) return PHX_E_INVALID;
+  }
   const double need = (double)desc->width * (double)desc->height * (double)sc->nbands;
   if (need > (double)INT32_MAX) return PHX_E_INVALID;
   if ((double)image_count < need) return PHX_E_RANGE;
@@ -1043,6 +1264,8 @@ int phx_raycast_image(double *image, size_t image_count, phx_raycast_stats *stat
     st.boundary_hits += jobs[t].s.boundary_hits;
     st.broken_walks += jobs[t].s.broken;
     st.long_walks += jobs[t].s.long_walks;
+    st.tf_samples += jobs[t].s.tf_samples;
+    st.tf_newton_failures += jobs[t].s.tf_newton_failures;
     free(jobs[t].s.bh);
     free(jobs[t].s.seg);
     free(jobs[t].s.key);

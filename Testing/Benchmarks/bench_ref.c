@@ -23,7 +23,7 @@ int main(int argc, char **argv) {
     fprintf(stderr, "bench_ref: %s\n", err);
     return 2;
   }
-  const phx_raycast_block rb = {g.block, g.kappa, g.emission};
+  const phx_raycast_block rb = {g.block, g.kappa, g.emission, NULL, 0};
   phx_raycast_scene *scene = NULL;
   if (phx_raycast_scene_create(&scene, err, sizeof err, &rb, 1, g.nbands) != PHX_OK) {
     fprintf(stderr, "bench_ref: %s\n", err);

@@ -101,6 +101,7 @@ static const double unit_lo[3] = {0, 0, 0}, unit_hi[3] = {1, 1, 1};
 
 static phx_raycast_scene *scene_of(const phx_gen_grid *g) {
   phx_raycast_block rb;
+  memset(&rb, 0, sizeof rb);
   rb.block = g->block;
   rb.kappa = g->kappa;
   rb.emission = g->emission;
@@ -417,6 +418,208 @@ static void test_slabs(void) {
   }
 }
 
+/* ------------------------------------------------------- transfer functions */
+
+/* The tf tests' linear point field s(p) = 0.2 + 0.6 x + 0.3 y - 0.2 z: 0 to 1.1 on the
+ * unit cube. A trilinear cell reproduces a linear field exactly, however it is warped, so
+ * s along a ray is known in closed form. */
+static const double tf_coef[4] = {0.2, 0.6, 0.3, -0.2};
+#define TF_SMAX 1.1
+#define TF_AMAX 0.9
+#define TF_UNIT 0.25
+
+static double tf_field(const double p[3]) {
+  return tf_coef[0] + tf_coef[1] * p[0] + tf_coef[2] * p[1] + tf_coef[3] * p[2];
+}
+
+/* The test's own reading of the opacity ramp alpha = a s (a = TF_AMAX / TF_SMAX) as an
+ * extinction, kappa = -log(1 - a s) / u, and its antiderivative in s. */
+static double tf_kappa(double s) { return -log1p(-(TF_AMAX / TF_SMAX) * s) / TF_UNIT; }
+static double tf_kappa_int(double s) {
+  const double a = TF_AMAX / TF_SMAX, q = 1 - a * s;
+  return -q * (1 - log(q)) / a / TF_UNIT;
+}
+
+/* Optical depth from the entry to distance t along a chord where s runs linearly s0 -> s1
+ * over length L. */
+static double tf_tau(double s0, double s1, double L, double t) {
+  const double st = s0 + (s1 - s0) * t / L;
+  if (fabs(s1 - s0) < 1e-9) return tf_kappa(0.5 * (s0 + st)) * t;
+  return L / (s1 - s0) * (tf_kappa_int(st) - tf_kappa_int(s0));
+}
+
+/* Checks a tf render of the linear field on gen:warpedbox against the closed form
+ * (constant colour) or a composite Simpson quadrature of the test's own (colour ramp). */
+static void tf_compare(double *worst, uint64_t *samples, const phx_gen_grid *g,
+                       const phx_raycast_scene *sc, const phx_tf *tf, int ramp, const cam *c,
+                       int W, double tol) {
+  const phx_view v = make_view(c);
+  const double bg[3] = {0.05, 0.1, 0.15};
+  const size_t n = (size_t)W * W * 3;
+  double *img = malloc(n * sizeof *img);
+  phx_raycast_desc d;
+  memset(&d, 0, sizeof d);
+  d.width = d.height = W;
+  d.quantity = PHX_QUANTITY_RADIANCE;
+  d.threads = 2;
+  d.tf = tf;
+  d.tf_tolerance = tol;
+  for (int b = 0; b < 3; ++b) d.background[b] = bg[b];
+  phx_raycast_stats st;
+  const int r = phx_raycast_image(img, n, &st, sc, &v, &d);
+  CHECK(r == (int)n, "tf render returned %d", r);
+  CHECK(st.tf_newton_failures == 0, "%s: %llu Newton failures on a valid grid", c->what,
+        (unsigned long long)st.tf_newton_failures);
+  *samples += st.tf_samples;
+  (void)g;
+  for (int j = 0; j < W && r == (int)n; ++j)
+    for (int i = 0; i < W; ++i) {
+      double o[3], dir[3], tn, tf_, p0[3], p1[3];
+      int amb;
+      own_ray(o, dir, &v, W, W, i, j);
+      const double L = chord_box(&tn, &tf_, &amb, o, dir, unit_lo, unit_hi);
+      if (amb) continue;
+      for (int a = 0; a < 3; ++a) {
+        p0[a] = o[a] + tn * dir[a];
+        p1[a] = o[a] + tf_ * dir[a];
+      }
+      const double s0 = tf_field(p0), s1 = tf_field(p1);
+      double want[3];
+      const double T = L > 0 ? exp(-tf_tau(s0, s1, L, L)) : 1;
+      if (!ramp) {
+        for (int b = 0; b < 3; ++b) want[b] = tf->color[1 + b] * (1 - T) + bg[b] * T;
+      } else {
+        /* I = int_0^L C(s) kappa(s) exp(-tau(t)) dt, Simpson with 2000 intervals. */
+        const int m = 2000;
+        for (int b = 0; b < 3; ++b) want[b] = bg[b] * T;
+        for (int k = 0; k <= m && L > 0; ++k) {
+          const double t = L * k / m, sv = s0 + (s1 - s0) * k / m;
+          const double wgt = (k == 0 || k == m ? 1.0 : (k & 1) ? 4.0 : 2.0) * L / m / 3;
+          const double f = sv / TF_SMAX; /* the colour ramp: node 0 at 0, node 1 at 1.1 */
+          const double e = tf_kappa(sv) * exp(-tf_tau(s0, s1, L, t));
+          for (int b = 0; b < 3; ++b)
+            want[b] += wgt * e * (tf->color[1 + b] + f * (tf->color[5 + b] - tf->color[1 + b]));
+        }
+      }
+      for (int b = 0; b < 3; ++b) {
+        const double err = fabs(img[((size_t)j * W + i) * 3 + b] - want[b]);
+        if (err > *worst) *worst = err;
+        CHECK(err <= tol, "%s pixel (%d,%d) band %d: %.12g, want %.12g (tolerance %g)", c->what,
+              i, j, b, img[((size_t)j * W + i) * 3 + b], want[b], tol);
+      }
+    }
+  free(img);
+}
+
+static void test_tf(void) {
+  const int W = quick ? 13 : 31;
+  phx_gen_grid g = gen("gen:warpedbox?n=6&amp=0.25");
+  if (!g.xyz) return;
+  double *field = malloc((size_t)g.npoints * sizeof *field);
+  for (int64_t p = 0; p < g.npoints; ++p) field[p] = tf_field(g.xyz + 3 * p);
+  phx_raycast_block rb = {g.block, NULL, NULL, field, 0};
+  phx_raycast_scene *sc = NULL;
+  char err[200];
+  CHECK(phx_raycast_scene_create(&sc, err, sizeof err, &rb, 1, 3) == PHX_OK, "tf scene: %s", err);
+  const double opacity[4] = {0, 0, TF_SMAX, TF_AMAX};
+  const double flat[4] = {0, 0.2, 0.5, 0.9};
+  const double ramp[8] = {0, 1, 0.25, 0, TF_SMAX, 0, 0.5, 1};
+  const phx_tf tfs[2] = {{flat, opacity, 1, 2, TF_UNIT}, {ramp, opacity, 2, 2, TF_UNIT}};
+  const cam cams[] = {
+      {{0.5, 0.5, 0.5}, {0.3, 0.2, -1}, 1, 0.9, 3, "tf parallel"},
+      {{0.5, 0.5, 0.5}, {-0.7, 0.4, 0.3}, 0, 40, 3, "tf perspective"},
+      {{0.5, 0.5, 0.5}, {1, 0, 0}, 1, 0.7, 3, "tf along x, through edges"},
+  };
+  for (int f = 0; f < 2 && sc; ++f)
+    for (int t = 0; t < 2; ++t) {
+      const double tol = t ? 1e-7 : 1e-3;
+      double worst = 0;
+      uint64_t samples = 0;
+      for (size_t c = 0; c < sizeof cams / sizeof cams[0]; ++c)
+        tf_compare(&worst, &samples, &g, sc, &tfs[f], f, &cams[c], W, tol);
+      printf("  warpedbox, linear field, %s colour, tolerance %g: worst error %.3g, %.1f "
+             "samples per ray\n",
+             f ? "ramp" : "constant", tol, worst, (double)samples / (3.0 * W * W));
+    }
+  phx_raycast_scene_destroy(sc);
+
+  /* Cell scalars are constant per cell: two slabs of scalar 0 and 1 in closed form. */
+  phx_gen_grid sl = gen("gen:slabs?n=3&nz=2");
+  if (sl.xyz) {
+    double *cs = malloc((size_t)sl.ncells * sizeof *cs);
+    const int64_t per_layer = (sl.block.dims[0] - 1) * (sl.block.dims[1] - 1);
+    for (int64_t c = 0; c < sl.ncells; ++c) cs[c] = c / per_layer >= (sl.block.dims[2] - 1) / 2;
+    phx_raycast_block sb = {sl.block, NULL, NULL, cs, 1};
+    phx_raycast_scene *ss = NULL;
+    CHECK(phx_raycast_scene_create(&ss, err, sizeof err, &sb, 1, 3) == PHX_OK, "slabs: %s", err);
+    const double op2[4] = {0, 0.6, 1, 0.2};
+    const double col2[8] = {0, 1, 0.5, 0, 1, 0, 0.3, 1};
+    const phx_tf tf2 = {col2, op2, 2, 2, 0.3};
+    const double kap[2] = {-log(1 - 0.6) / 0.3, -log(1 - 0.2) / 0.3};
+    double worst = 0;
+    for (int side = 0; side < 2 && ss; ++side) {
+      const cam c = {{0.5, 0.5, 0.5}, {0.3, 0.2, side ? 1 : -1}, 0, 40, 3, "tf slabs"};
+      const phx_view v = make_view(&c);
+      double img[15 * 15 * 3];
+      phx_raycast_desc d;
+      memset(&d, 0, sizeof d);
+      d.width = d.height = 15;
+      d.quantity = PHX_QUANTITY_RADIANCE;
+      d.tf = &tf2;
+      d.background[0] = d.background[1] = d.background[2] = 0.3;
+      CHECK(phx_raycast_image(img, 15 * 15 * 3, NULL, ss, &v, &d) == 15 * 15 * 3, "tf slabs");
+      for (int j = 0; j < 15; ++j)
+        for (int i = 0; i < 15; ++i) {
+          double o[3], dir[3];
+          own_ray(o, dir, &v, 15, 15, i, j);
+          const double T = 1 - slabs_closed(o, dir, kap, kap); /* emission = kappa: 1 - T */
+          for (int b = 0; b < 3; ++b) {
+            const double e[2] = {col2[1 + b] * kap[0], col2[5 + b] * kap[1]};
+            const double want = slabs_closed(o, dir, kap, e) + 0.3 * T;
+            const double er = fabs(img[(j * 15 + i) * 3 + b] - want);
+            if (er > worst) worst = er;
+            CHECK(er <= 1e-12, "tf slabs side %d pixel (%d,%d) band %d: %.17g, want %.17g", side,
+                  i, j, b, img[(j * 15 + i) * 3 + b], want);
+          }
+        }
+    }
+    printf("  slabs, cell scalars, both sides over a background: worst error %.3g\n", worst);
+    phx_raycast_scene_destroy(ss);
+    free(cs);
+    phx_gen_free(&sl);
+  }
+
+  /* Bad input: a NaN scalar names its point; bad functions name their node; a tf render
+   * needs scalars and 3 bands. */
+  field[3 + g.block.dims[0] * 2] = NAN;
+  phx_raycast_scene *bad = NULL;
+  CHECK(phx_raycast_scene_create(&bad, err, sizeof err, &rb, 1, 3) == PHX_E_INVALID &&
+            strstr(err, "point (3, 2, 0)") && strstr(err, "nan"),
+        "NaN scalar: '%s'", err);
+  const double dec[4] = {1, 0, 0.5, 0.3};
+  const phx_tf badtf = {flat, dec, 1, 2, 1};
+  CHECK(phx_tf_check(&badtf, err, sizeof err) == PHX_E_INVALID && strstr(err, "opacity node 1"),
+        "decreasing nodes: '%s'", err);
+  const phx_tf badu = {flat, opacity, 1, 2, 0};
+  CHECK(phx_tf_check(&badu, err, sizeof err) == PHX_E_INVALID && strstr(err, "unit distance"),
+        "unit distance 0: '%s'", err);
+  phx_raycast_block nos = {g.block, g.kappa, NULL, NULL, 0};
+  phx_raycast_scene *sk = NULL;
+  CHECK(phx_raycast_scene_create(&sk, err, sizeof err, &nos, 1, 1) == PHX_OK, "%s", err);
+  double px[3];
+  phx_raycast_desc d;
+  memset(&d, 0, sizeof d);
+  d.width = d.height = 1;
+  d.quantity = PHX_QUANTITY_RADIANCE;
+  d.tf = &tfs[0];
+  const phx_view v = make_view(&cams[0]);
+  CHECK(phx_raycast_image(px, 3, NULL, sk, &v, &d) == PHX_E_INVALID,
+        "a tf render of a scene without scalars (and 1 band) must be refused");
+  phx_raycast_scene_destroy(sk);
+  free(field);
+  phx_gen_free(&g);
+}
+
 /* ------------------------------------------------------------------ faces */
 
 /* max |a - b| / max |a|, and the rms of a - b over max |a|. */
@@ -577,6 +780,7 @@ static void test_multiblock(void) {
     phx_gen_grid g = gen(specs[sp]);
     if (!g.xyz) continue;
     phx_raycast_block rb[2];
+    memset(rb, 0, sizeof rb);
     double *xyz[2] = {0, 0}, *kap[2] = {0, 0}, *em[2] = {0, 0};
     const int64_t ks = (g.block.dims[2] - 1) / 2;
     phx_raycast_scene *one = scene_of(&g), *two = NULL;
@@ -749,7 +953,7 @@ static void test_badinput(void) {
   /* NaN in kappa: the error names the first bad cell, in index order. */
   phx_gen_grid g = gen("gen:warpedbox?n=4&bands=2");
   if (!g.xyz) return;
-  phx_raycast_block rb = {g.block, g.kappa, g.emission};
+  phx_raycast_block rb = {g.block, g.kappa, g.emission, NULL, 0};
   phx_raycast_scene *sc = NULL;
   char err[200];
   const int64_t first = 2 + 4 * (1 + 4 * 0), later = 3 + 4 * (3 + 4 * 2);
@@ -835,6 +1039,7 @@ int main(int argc, char **argv) {
   const check_section sections[] = {
       {"chord", test_chord},           {"slabs", test_slabs},
       {"faces", test_faces},           {"multiblock", test_multiblock},
-      {"degenerate", test_degenerate}, {"badinput", test_badinput}};
+      {"degenerate", test_degenerate}, {"tf", test_tf},
+      {"badinput", test_badinput}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }

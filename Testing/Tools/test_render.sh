@@ -54,6 +54,38 @@ bad "unknown option" render "$box" --frobnicate -o "$tmp/x.npy"
 bad "missing array" render "$box" --extinction-array density -o "$tmp/x.npy"
 check "the missing-array error lists the arrays" "grep -q 'kappa, emission' $tmp/err"
 bad "unknown method" render "$box" --method hex -o "$tmp/x.npy"
+# --model tf: a constant scalar field (the cell array kappa of gen:slabs, one value per
+# slab) through a one-node preset: each slab is C (1 - (1 - alpha)^(l/u)), so a ray down
+# z through both (l = 0.5 each, u = 0.25, alpha = 0.5) gives C (1 - 0.5^4) over the
+# background B times 0.5^4.
+cat > "$tmp/one.json" <<'JSON'
+[{"Name": "flat", "RGBPoints": [0, 0.2, 0.4, 0.8], "Points": [0, 0.5, 0.5, 0.0],
+  "ScalarOpacityUnitDistance": 0.25}]
+JSON
+"$phx" render 'gen:slabs' --model tf --scalars kappa --tf "$tmp/one.json" --background 0.1,0.2,0.3 \
+  $cam --size 9x9 -o "$tmp/tf.npy" > "$tmp/tf.json"
+check "tf of a flat preset matches the closed form" "$py -c \"
+import numpy as np; a=np.load('$tmp/tf.npy'); T=0.5**4
+want=np.array([0.2,0.4,0.8])*(1-T)+np.array([0.1,0.2,0.3])*T
+assert np.allclose(a[4,4], want, atol=1e-6), (a[4,4], want)
+assert np.allclose(a[0,0], [0.1,0.2,0.3], atol=1e-7), a[0,0]  # misses: the background
+\""
+check "tf JSON names the scalars and the preset" "grep -q '\"scalars\": \"kappa\"' $tmp/tf.json && grep -q '\"tf\": \"flat\"' $tmp/tf.json"
+"$phx" render 'gen:shell' --model tf --size 24x24 -o "$tmp/tfd.png" > /dev/null
+check "tf with the default preset on density writes a PNG" "[ -s $tmp/tfd.png ]"
+echo '[{"RGBPoints": [0, 0.2, 0.4]}]' > "$tmp/bad3.json"
+bad "tf preset with a broken RGBPoints" render 'gen:shell' --model tf --tf "$tmp/bad3.json" -o "$tmp/x.npy"
+check "the preset error names RGBPoints" "grep -q 'RGBPoints' $tmp/err"
+echo '{"RGBPoints": [0, 0, 0, 0], "Points": [0, 0.5, 0.3, 0]}' > "$tmp/mid.json"
+bad "tf preset with a midpoint" render 'gen:shell' --model tf --tf "$tmp/mid.json" -o "$tmp/x.npy"
+echo '{"RGBPoints": [0, 0, 0' > "$tmp/trunc.json"
+bad "tf preset that is not JSON" render 'gen:shell' --model tf --tf "$tmp/trunc.json" -o "$tmp/x.npy"
+bad "tf preset missing" render 'gen:shell' --model tf --tf "$tmp/none.json" -o "$tmp/x.npy"
+bad "tf scalars missing" render 'gen:shell' --model tf --scalars pressure -o "$tmp/x.npy"
+check "the missing-scalars error lists the arrays" "grep -q 'density' $tmp/err"
+bad "--scalars without --model tf" render 'gen:shell' --scalars density -o "$tmp/x.npy"
+bad "--background for xray" render 'gen:shell' --background 1 -o "$tmp/x.npy"
+bad "--background with 2 values for 3 bands" render 'gen:shell' --model tf --background 1,2 -o "$tmp/x.npy"
 # Progress: plain lines on stderr (not a terminal) once a render takes a second, none with
 # --quiet. This render takes a few seconds.
 "$phx" render 'gen:random?n=40' --size 1400x1400 --face-model bilinear -o "$tmp/p.npy" \
@@ -72,6 +104,9 @@ if [ -n "$data" ] && [ -f "$data/cgns-multi-airfoil/multi.cgns" ]; then
   bad "point array as extinction" render "$data/combustor/combxyz.bin" --q "$data/combustor/combq.bin" \
     --extinction-array Density --size 8x8 -o "$tmp/x.npy"
   check "the error says it is a point array" "grep -q 'point array' $tmp/err"
+  bad "tf scalars missing in a file" render "$data/combustor/combxyz.bin" --q "$data/combustor/combq.bin" \
+    --model tf --scalars Pressure --size 8x8 -o "$tmp/x.npy"
+  check "the error lists the file's arrays" "grep -q 'Density, Momentum' $tmp/err"
 fi
 echo "$checks checks, $fails failed"
 [ $fails -eq 0 ]
