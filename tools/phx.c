@@ -48,6 +48,8 @@ static const char usage[] =
     "    --tf-range data|LO,HI      tf: rescale the preset's nodes onto this range\n"
     "    --tf-tolerance X           tf: error per ray of the adaptive integration (1e-5)\n"
     "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
+    "    --sort auto|none|centroid|mpvo|exact   cell order of the GPU methods (the\n"
+    "                               reference orders each ray's segments exactly)\n"
     "    --method reference         the CPU reference ray caster (the GPU methods come later)\n"
     "    --face-model bilinear|triangles   reference faces (default bilinear)\n"
     "    --size WxH                 image size (default 512x512)\n"
@@ -254,7 +256,7 @@ static void show_progress(void *user, int done, int total) {
 
 typedef struct render_opts {
   const char *input, *q, *out, *model, *method, *face, *quantity, *ext_array, *emi_array;
-  const char *scalars, *tf_file, *tf_range;
+  const char *scalars, *tf_file, *tf_range, *sort;
   int width, height, threads, quiet;
   double source, tf_tolerance;
   double background[PHX_MAX_BANDS];
@@ -554,7 +556,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
   printf("{\"output\": ");
   cli_json_string(stdout, o->out);
   printf(", \"width\": %d, \"height\": %d, \"bands\": %d, \"model\": \"%s\", "
-         "\"quantity\": \"%s\", \"method\": \"reference\", \"face_model\": \"%s\", "
+         "\"quantity\": \"%s\", \"method\": \"reference\", \"sort\": \"exact per ray\", \"face_model\": \"%s\", "
          "\"camera\": ",
          o->width, o->height, nbands, o->model,
          absorb ? (intensity ? "intensity" : "optical-depth") : "radiance", o->face);
@@ -605,6 +607,7 @@ static int cmd_render(int argc, char **argv) {
     else if (!strcmp(a, "--scalars")) str = &o.scalars;
     else if (!strcmp(a, "--tf")) str = &o.tf_file;
     else if (!strcmp(a, "--tf-range")) str = &o.tf_range;
+    else if (!strcmp(a, "--sort")) str = &o.sort;
     if (str) {
       if (!val) return cli_error("%s needs a value", a);
       *str = val;
@@ -659,6 +662,9 @@ static int cmd_render(int argc, char **argv) {
                      "--source-intensity)");
   if (strcmp(o.method, "reference"))
     return cli_error("--method %s is not available yet (only reference)", o.method);
+  if (o.sort && strcmp(o.sort, "auto") && strcmp(o.sort, "none") && strcmp(o.sort, "centroid") &&
+      strcmp(o.sort, "mpvo") && strcmp(o.sort, "exact"))
+    return cli_error("--sort wants auto, none, centroid, mpvo or exact, got '%s'", o.sort);
   if (strcmp(o.face, "bilinear") && strcmp(o.face, "triangles"))
     return cli_error("--face-model wants bilinear or triangles, got '%s'", o.face);
   if (strcmp(o.quantity, "intensity") && strcmp(o.quantity, "optical-depth"))
