@@ -33,6 +33,7 @@ enable_testing()
 include(CTest)
 
 add_subdirectory(Module/core)
+add_subdirectory(Module/gl)
 if(PHX_WITH_VTK)
   # Image formats of the tools (found here so that the tests see the imported targets).
   find_package(OpenEXR CONFIG REQUIRED)
@@ -41,4 +42,5 @@ if(PHX_WITH_VTK)
   add_subdirectory(Testing/Tools)
 endif()
 add_subdirectory(Testing/Core)
+add_subdirectory(Testing/GL)
 add_subdirectory(Testing/Benchmarks)

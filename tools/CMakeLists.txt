@@ -12,9 +12,9 @@ target_link_libraries(phx_image PUBLIC phx PRIVATE OpenEXR::OpenEXRCore PNG::PNG
 
 # cJSON (libcjson-dev) reads transfer-function presets.
 find_package(cJSON REQUIRED CONFIG)
-add_executable(phx_cli phx.c cli.c tf_json.c)
+add_executable(phx_cli phx.c cli.c tf_json.c gpu.c)
 target_compile_options(phx_cli PRIVATE ${PHX_WARNINGS})
 target_compile_definitions(phx_cli PRIVATE _POSIX_C_SOURCE=200809L)
-target_link_libraries(phx_cli PRIVATE phx phx_vtkio phx_image cjson)
+target_link_libraries(phx_cli PRIVATE phx phx_gl_osmesa phx_vtkio phx_image cjson)
 set_target_properties(phx_cli PROPERTIES OUTPUT_NAME phx LINKER_LANGUAGE CXX
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

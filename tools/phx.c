@@ -23,6 +23,7 @@
 #include "cli.h"
 #include "phx.h"
 #include "phx_image.h"
+#include "gpu.h"
 #include "phx_io.h"
 #include "tf_json.h"
 
@@ -50,7 +51,9 @@ static const char usage[] =
     "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
     "    --sort auto|none|centroid|mpvo|exact   cell order of the GPU methods (the\n"
     "                               reference orders each ray's segments exactly)\n"
-    "    --method reference         the CPU reference ray caster (the GPU methods come later)\n"
+    "    --method reference|hex|tets   the CPU reference ray caster (default), or the GPU\n"
+    "                               compositor on OSMesa: projected hexahedra (fans) or\n"
+    "                               every cell as tets\n"
     "    --face-model bilinear|triangles   reference faces (default bilinear)\n"
     "    --size WxH                 image size (default 512x512)\n"
     "    --quantity intensity|optical-depth   xray output (default intensity)\n"
@@ -488,14 +491,9 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
   phx_camera_desc cam;
   phx_view view;
   char err[512];
-  phx_raycast_scene *scene = NULL;
   if (cli_view(&view, &cam, &o->cam, in->bounds)) {
     cli_tf_free(&tf);
     return PHX_EXIT_USAGE;
-  }
-  if (phx_raycast_scene_create(&scene, err, sizeof err, rb, in->nblocks, nbands) != PHX_OK) {
-    cli_tf_free(&tf);
-    return cli_error("%s: %s", o->input, err);
   }
   const size_t count = (size_t)o->width * (size_t)o->height * (size_t)nbands;
   double *pixels = (double *)malloc(count * sizeof(double));
@@ -503,30 +501,60 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
   memset(&im, 0, sizeof im);
   if (!pixels || phx_image_alloc(&im, o->width, o->height, nbands) != PHX_OK) {
     free(pixels);
-    phx_raycast_scene_destroy(scene);
+    cli_tf_free(&tf);
     return cli_error("out of memory for a %dx%d image", o->width, o->height);
   }
-  progress_out prog = {now(), isatty(2), -1};
-  phx_raycast_desc rd = {
-      .width = o->width,
-      .height = o->height,
-      .face_model = !strcmp(o->face, "triangles") ? PHX_FACE_TRIANGLES : PHX_FACE_BILINEAR,
-      .quantity = absorb ? PHX_QUANTITY_OPTICAL_DEPTH : PHX_QUANTITY_RADIANCE,
-      .threads = o->threads,
-      .progress = o->quiet ? NULL : show_progress,
-      .progress_user = &prog,
-      .tf = tfm ? &tf.tf : NULL,
-      .tf_tolerance = o->tf_tolerance};
-  for (int b = 0; b < nbands && o->nbackground; ++b)
-    rd.background[b] = o->background[o->nbackground > 1 ? b : 0];
+  const int reference = !strcmp(o->method, "reference");
   phx_raycast_stats st;
-  const int rs = phx_raycast_image(pixels, count, &st, scene, &view, &rd);
-  phx_raycast_scene_destroy(scene);
-  if (rs < 0) {
-    free(pixels);
-    phx_image_free(&im);
-    cli_tf_free(&tf);
-    return cli_error("render failed: %s", phx_status_string(rs));
+  memset(&st, 0, sizeof st);
+  cli_gpu_report gr;
+  memset(&gr, 0, sizeof gr);
+  int rs = 0;
+  if (reference) {
+    phx_raycast_scene *scene = NULL;
+    if (phx_raycast_scene_create(&scene, err, sizeof err, rb, in->nblocks, nbands) != PHX_OK) {
+      free(pixels);
+      phx_image_free(&im);
+      cli_tf_free(&tf);
+      return cli_error("%s: %s", o->input, err);
+    }
+    progress_out prog = {now(), isatty(2), -1};
+    phx_raycast_desc rd = {
+        .width = o->width,
+        .height = o->height,
+        .face_model = !strcmp(o->face, "triangles") ? PHX_FACE_TRIANGLES : PHX_FACE_BILINEAR,
+        .quantity = absorb ? PHX_QUANTITY_OPTICAL_DEPTH : PHX_QUANTITY_RADIANCE,
+        .threads = o->threads,
+        .progress = o->quiet ? NULL : show_progress,
+        .progress_user = &prog,
+        .tf = tfm ? &tf.tf : NULL,
+        .tf_tolerance = o->tf_tolerance};
+    for (int b = 0; b < nbands && o->nbackground; ++b)
+      rd.background[b] = o->background[o->nbackground > 1 ? b : 0];
+    rs = phx_raycast_image(pixels, count, &st, scene, &view, &rd);
+    phx_raycast_scene_destroy(scene);
+    if (rs < 0) {
+      free(pixels);
+      phx_image_free(&im);
+      cli_tf_free(&tf);
+      return cli_error("render failed: %s", phx_status_string(rs));
+    }
+  } else {
+    cli_gpu_desc gd;
+    memset(&gd, 0, sizeof gd);
+    gd.width = o->width;
+    gd.height = o->height;
+    gd.threads = o->threads;
+    gd.tets = !strcmp(o->method, "tets");
+    gd.emission = !absorb;
+    for (int b = 0; b < nbands && o->nbackground; ++b)
+      gd.background[b] = o->background[o->nbackground > 1 ? b : 0];
+    rs = cli_render_gpu(pixels, &gr, rb, in->nblocks, nbands, &view, &gd);
+    if (rs) {
+      free(pixels);
+      phx_image_free(&im);
+      return rs;
+    }
   }
   /* PNG is a display image: intensity for xray, tone-mapped radiance otherwise. */
   const size_t len = strlen(o->out);
@@ -556,11 +584,18 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
   printf("{\"output\": ");
   cli_json_string(stdout, o->out);
   printf(", \"width\": %d, \"height\": %d, \"bands\": %d, \"model\": \"%s\", "
-         "\"quantity\": \"%s\", \"method\": \"reference\", \"sort\": \"exact per ray\", \"face_model\": \"%s\", "
-         "\"camera\": ",
+         "\"quantity\": \"%s\", \"method\": \"%s\", \"sort\": \"%s\", ",
          o->width, o->height, nbands, o->model,
-         absorb ? (intensity ? "intensity" : "optical-depth") : "radiance", o->face);
+         absorb ? (intensity ? "intensity" : "optical-depth") : "radiance", o->method,
+         reference ? "exact per ray" : absorb ? "none" : o->sort ? o->sort : "auto");
+  if (reference) printf("\"face_model\": \"%s\", ", o->face);
+  printf("\"camera\": ");
   cli_json_camera(stdout, &cam);
+  if (!reference) {
+    cli_gpu_report_json(stdout, &gr);
+    printf("}\n");
+    return PHX_EXIT_OK;
+  }
   if (tfm) {
     printf(", \"scalars\": ");
     cli_json_string(stdout, scalars_name);
@@ -660,8 +695,14 @@ static int cmd_render(int argc, char **argv) {
   if (!strcmp(o.model, "xray") && o.nbackground)
     return cli_error("--background is for --model emission and tf (xray's background is "
                      "--source-intensity)");
-  if (strcmp(o.method, "reference"))
-    return cli_error("--method %s is not available yet (only reference)", o.method);
+  if (strcmp(o.method, "reference") && strcmp(o.method, "hex") && strcmp(o.method, "tets"))
+    return cli_error("--method wants reference, hex or tets, got '%s'", o.method);
+  if (strcmp(o.method, "reference") && !strcmp(o.model, "tf"))
+    return cli_error("--model tf with --method %s is not available yet (use --method "
+                     "reference)", o.method);
+  if (strcmp(o.method, "reference") && !strcmp(o.model, "emission"))
+    return cli_error("--model emission with --method %s needs the visibility sort, which is "
+                     "not available yet (use --method reference)", o.method);
   if (o.sort && strcmp(o.sort, "auto") && strcmp(o.sort, "none") && strcmp(o.sort, "centroid") &&
       strcmp(o.sort, "mpvo") && strcmp(o.sort, "exact"))
     return cli_error("--sort wants auto, none, centroid, mpvo or exact, got '%s'", o.sort);

@@ -10,6 +10,7 @@ add_library(phx STATIC
   gen.c
   raycast.c
   tf.c
+  frame.c
   status.c)
 target_include_directories(phx PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(phx PRIVATE ${PHX_WARNINGS})

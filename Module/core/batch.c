@@ -50,6 +50,7 @@ typedef void (*gather_fn)(double xyz[8][3], const void *ctx);
 /* Classifies one projected cell and, when asked, builds what a renderer would draw. */
 typedef struct emit_to {
   int on;             /* build the fans */
+  int tets;           /* every cell as tets */
   phx_fans_sink sink; /* and hand them over, when set */
   void *user;
   int thread;
@@ -70,7 +71,7 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
   phx_edge_table_init(&table, p);
   phx_classify_table(&c, &table, p);
   st->count[c.kase]++;
-  if (phx_case_is_fans(c.kase)) {
+  if (phx_case_is_fans(c.kase) && !emit->tets) {
     if (!emit->on) return;
     phx_fans fans;
     const int tris = phx_emit_table(&fans, &c, &table, p, ids, view);
@@ -226,6 +227,7 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
     jobs[t].emit.sink = desc ? desc->sink : NULL;
     jobs[t].emit.user = desc ? desc->sink_user : NULL;
     jobs[t].emit.thread = t;
+    jobs[t].emit.tets = desc ? desc->tets : 0;
   }
   for (int t = 1; t < threads; ++t) {
     if (pthread_create(&tid[t], NULL, run_job, &jobs[t]) != 0) {

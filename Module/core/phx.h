@@ -38,7 +38,8 @@ typedef enum phx_status {
   PHX_E_RANGE = -3,   /* a caller buffer is too small */
   PHX_E_IO = -4,      /* reading or writing a file failed */
   PHX_E_FORMAT = -5,  /* an input file or grid is malformed */
-  PHX_E_THREAD = -6   /* a worker thread could not be started */
+  PHX_E_THREAD = -6,  /* a worker thread could not be started */
+  PHX_E_GL = -7       /* GL: a missing capability, a failed compile or allocation, an error */
 } phx_status;
 
 /* A static, human-readable string for a phx_status (or any negative return value). */
@@ -303,6 +304,9 @@ typedef void (*phx_fans_sink)(void *user, int thread, int64_t cell, phx_case kas
 typedef struct phx_batch_desc {
   int threads;
   int emit;
+  /* Nonzero: every cell is drawn as tets (the comparison mode), whatever its case; the
+   * case counts still classify it. */
+  int tets;
   phx_fans_sink sink;
   void *sink_user;
   /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a
@@ -338,6 +342,49 @@ int phx_classify_cells(phx_stats *stats, const double *xyz, const int64_t *ids, 
 /* Gathers cell (i, j, k)'s 8 points (VTK hex order) and global ids from a block. */
 void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *block, int64_t i,
                     int64_t j, int64_t k);
+
+/* ------------------------------------------------------------ GPU frames */
+
+/*
+ * One vertex of the GPU stage (20 bytes, the layout Module/gl reads): the projected x, y,
+ * the front and back of the ray segment, and the cell's global index (the cells of block
+ * b are numbered after those of blocks 0 .. b-1). For a parallel view front and back are
+ * eye depths; for a perspective view they are 1 / depth, which (unlike depth) is linear
+ * over a planar face in the image, so linear interpolation across a triangle is exact on
+ * planar cells in both projections.
+ */
+typedef struct phx_gpu_vertex {
+  float x, y, front, back;
+  uint32_t cell;
+} phx_gpu_vertex;
+
+/* The triangles of a frame, with buffers reused from frame to frame (opaque). */
+typedef struct phx_frame phx_frame;
+
+int phx_frame_create(phx_frame **out);
+void phx_frame_destroy(phx_frame *frame);
+
+typedef struct phx_frame_desc {
+  int threads; /* 0: 1 */
+  int tets;    /* nonzero: every cell as tets (phx_batch_desc.tets) */
+  /* Optional draw order: norder global cell indices, back to front. Cells not listed
+   * are not drawn. NULL: every cell, in no particular order (order-independent models). */
+  const int64_t *order;
+  size_t norder;
+} phx_frame_desc;
+
+/*
+ * Classifies every cell of the blocks and collects their triangles (3 vertices each,
+ * counter-clockwise) as GPU vertices, a cell's triangles together and, with an order,
+ * cells in that order. *verts points into the frame until its next build. stats
+ * receives the counts (it is zeroed first). Returns the number of vertices (>= 0), or
+ * PHX_E_INVALID (bad blocks, more than 2^32 - 1 cells, an order index out of range),
+ * PHX_E_NOMEM or PHX_E_THREAD. Buffers grow geometrically and are kept, so a frame that
+ * is no bigger than an earlier one allocates nothing.
+ */
+int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_frame *frame,
+                        const phx_block *blocks, size_t nblocks, const phx_view *view,
+                        const phx_frame_desc *desc);
 
 /* ----------------------------------------------------- random test cells */
 

@@ -142,6 +142,11 @@ typedef struct phx_raycast_scene phx_raycast_scene;
 int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
                              const phx_raycast_block *blocks, size_t nblocks, int nbands);
 
+/* The validation of phx_raycast_scene_create alone (the GPU methods check their input
+ * with it): PHX_OK, or PHX_E_INVALID with the same message. */
+int phx_raycast_check_blocks(char *err, size_t errlen,
+                             const phx_raycast_block *blocks, size_t nblocks, int nbands);
+
 void phx_raycast_scene_destroy(phx_raycast_scene *scene);
 
 /* One cell's stretch of a ray: distances t0 <= t1 from the ray's origin. */

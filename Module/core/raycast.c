@@ -279,14 +279,9 @@ static int validate_block(const phx_raycast_block *rb, size_t bi, int nbands, ch
   return PHX_OK;
 }
 
-int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
-                             const phx_raycast_block *blocks, size_t nblocks, int nbands) {
+int phx_raycast_check_blocks(char *err, size_t errlen, const phx_raycast_block *blocks,
+                             size_t nblocks, int nbands) {
   if (err && errlen) err[0] = 0;
-  if (!out) {
-    phx_set_error(err, errlen, "raycast: no output scene");
-    return PHX_E_INVALID;
-  }
-  *out = NULL;
   if (!blocks || nblocks == 0 || nblocks > INT32_MAX) {
     phx_set_error(err, errlen, "raycast: need 1 or more blocks, got %zu", blocks ? nblocks : 0);
     return PHX_E_INVALID;
@@ -299,6 +294,23 @@ int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
     const int s = validate_block(&blocks[b], b, nbands, err, errlen);
     if (s != PHX_OK) return s;
   }
+  return PHX_OK;
+}
+
+int phx_raycast_scene_create(phx_raycast_scene **out, char *err, size_t errlen,
+                             const phx_raycast_block *blocks, size_t nblocks, int nbands) {
+  if (err && errlen) err[0] = 0;
+  if (!out) {
+    phx_set_error(err, errlen, "raycast: no output scene");
+    return PHX_E_INVALID;
+  }
+  *out = NULL;
+  if (!blocks || nblocks == 0 || nblocks > INT32_MAX) {
+    phx_set_error(err, errlen, "raycast: need 1 or more blocks, got %zu", blocks ? nblocks : 0);
+    return PHX_E_INVALID;
+  }
+  const int valid = phx_raycast_check_blocks(err, errlen, blocks, nblocks, nbands);
+  if (valid != PHX_OK) return valid;
   phx_raycast_scene *sc = calloc(1, sizeof *sc);
   if (!sc || !(sc->blocks = calloc(nblocks, sizeof *sc->blocks))) {
     free(sc);

@@ -21,6 +21,7 @@ const char *phx_status_string(int status) {
   case PHX_E_IO: return "input/output error";
   case PHX_E_FORMAT: return "malformed input";
   case PHX_E_THREAD: return "could not start a thread";
+  case PHX_E_GL: return "GL failure";
   default: return status > 0 ? "ok (count)" : "unknown error";
   }
 }

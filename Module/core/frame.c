@@ -1,0 +1,171 @@
+/*
+ * frame.c - a frame's triangles for the GPU stage (phx.h, "GPU frames").
+ *
+ * The batch classifies the blocks on worker threads and hands each drawn cell to a sink;
+ * the sink packs the cell's triangles into its thread's buffer. Without an order the
+ * thread buffers are concatenated; with one, each cell's range is recorded and the cells
+ * are gathered in that order.
+ */
+#include "phx_internal.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_THREADS 256
+
+typedef struct vbuf {
+  phx_gpu_vertex *v;
+  size_t n, cap;
+  int nomem;
+} vbuf;
+
+struct phx_frame {
+  vbuf thread[MAX_THREADS];
+  phx_gpu_vertex *out;
+  size_t out_cap;
+  /* With an order: where each cell's vertices are (thread, first, count). */
+  uint8_t *cell_thread;
+  uint64_t *cell_first;
+  uint16_t *cell_count;
+  size_t cells_cap;
+};
+
+typedef struct sink_ctx {
+  phx_frame *f;
+  int64_t base;    /* global index of the block's first cell */
+  int perspective; /* store 1 / depth */
+  int ranges;      /* record each cell's range */
+} sink_ctx;
+
+static int reserve(void **p, size_t *cap, size_t need, size_t elem) {
+  if (need <= *cap) return 1;
+  size_t c = *cap ? *cap : 4096;
+  while (c < need) c *= 2;
+  void *q = realloc(*p, c * elem);
+  if (!q) return 0;
+  *p = q;
+  *cap = c;
+  return 1;
+}
+
+static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_fans *fans) {
+  (void)kase;
+  const sink_ctx *cx = (const sink_ctx *)user;
+  vbuf *b = &cx->f->thread[thread];
+  if (b->nomem) return;
+  float packed[PHX_MAX_PACKED_FLOATS];
+  const int tris = phx_fans_pack(packed, fans);
+  if (!reserve((void **)&b->v, &b->cap, b->n + 3 * (size_t)tris, sizeof *b->v)) {
+    b->nomem = 1;
+    return;
+  }
+  const int64_t g = cx->base + cell;
+  for (int k = 0; k < 3 * tris; ++k) {
+    phx_gpu_vertex *o = &b->v[b->n + (size_t)k];
+    const float *q = packed + 4 * k;
+    o->x = q[0];
+    o->y = q[1];
+    o->front = cx->perspective ? 1.0f / q[2] : q[2];
+    o->back = cx->perspective ? 1.0f / q[3] : q[3];
+    o->cell = (uint32_t)g;
+  }
+  if (cx->ranges) {
+    phx_frame *f = cx->f;
+    /* The tets of one fallback cell arrive one after another on one thread. */
+    if (f->cell_count[g] == 0) {
+      f->cell_thread[g] = (uint8_t)thread;
+      f->cell_first[g] = b->n;
+    }
+    f->cell_count[g] = (uint16_t)(f->cell_count[g] + 3 * tris);
+  }
+  b->n += 3 * (size_t)tris;
+}
+
+int phx_frame_create(phx_frame **out) {
+  if (!out) return PHX_E_INVALID;
+  *out = (phx_frame *)calloc(1, sizeof **out);
+  return *out ? PHX_OK : PHX_E_NOMEM;
+}
+
+void phx_frame_destroy(phx_frame *f) {
+  if (!f) return;
+  for (int t = 0; t < MAX_THREADS; ++t) free(f->thread[t].v);
+  free(f->out);
+  free(f->cell_thread);
+  free(f->cell_first);
+  free(f->cell_count);
+  free(f);
+}
+
+int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_frame *f,
+                        const phx_block *blocks, size_t nblocks, const phx_view *view,
+                        const phx_frame_desc *desc) {
+  if (!verts || !stats || !f || !view || (!blocks && nblocks)) return PHX_E_INVALID;
+  memset(stats, 0, sizeof *stats);
+  *verts = NULL;
+  const int threads = desc && desc->threads > 0 ? (desc->threads < MAX_THREADS ? desc->threads
+                                                                                 : MAX_THREADS)
+                                                : 1;
+  int64_t ncells = 0;
+  for (size_t b = 0; b < nblocks; ++b) {
+    const phx_block *B = &blocks[b];
+    if (B->dims[0] < 2 || B->dims[1] < 2 || B->dims[2] < 2) return PHX_E_INVALID;
+    ncells += (B->dims[0] - 1) * (B->dims[1] - 1) * (B->dims[2] - 1);
+    if (ncells > (int64_t)UINT32_MAX) return PHX_E_INVALID;
+  }
+  const int ranges = desc && desc->order;
+  if (ranges) {
+    for (size_t k = 0; k < desc->norder; ++k)
+      if (desc->order[k] < 0 || desc->order[k] >= ncells) return PHX_E_INVALID;
+    size_t c1 = f->cells_cap, c2 = f->cells_cap, c3 = f->cells_cap;
+    if (!reserve((void **)&f->cell_thread, &c1, (size_t)ncells, sizeof *f->cell_thread) ||
+        !reserve((void **)&f->cell_first, &c2, (size_t)ncells, sizeof *f->cell_first) ||
+        !reserve((void **)&f->cell_count, &c3, (size_t)ncells, sizeof *f->cell_count))
+      return PHX_E_NOMEM;
+    f->cells_cap = c1 < c2 ? (c1 < c3 ? c1 : c3) : (c2 < c3 ? c2 : c3);
+    memset(f->cell_count, 0, (size_t)ncells * sizeof *f->cell_count);
+  }
+  for (int t = 0; t < threads; ++t) f->thread[t].n = 0, f->thread[t].nomem = 0;
+  sink_ctx cx = {f, 0, !view->parallel, ranges};
+  phx_batch_desc bd;
+  memset(&bd, 0, sizeof bd);
+  bd.threads = threads;
+  bd.emit = 1;
+  bd.tets = desc ? desc->tets : 0;
+  bd.sink = sink;
+  bd.sink_user = &cx;
+  for (size_t b = 0; b < nblocks; ++b) {
+    const int s = phx_classify_block(stats, &blocks[b], view, &bd);
+    if (s != PHX_OK) return s;
+    cx.base += (blocks[b].dims[0] - 1) * (blocks[b].dims[1] - 1) * (blocks[b].dims[2] - 1);
+  }
+  size_t total = 0;
+  for (int t = 0; t < threads; ++t) {
+    if (f->thread[t].nomem) return PHX_E_NOMEM;
+    total += f->thread[t].n;
+  }
+  if (ranges) {
+    total = 0;
+    for (size_t k = 0; k < desc->norder; ++k) total += f->cell_count[desc->order[k]];
+  }
+  if (total > (size_t)INT64_MAX / 2 ||
+      !reserve((void **)&f->out, &f->out_cap, total ? total : 1, sizeof *f->out))
+    return PHX_E_NOMEM;
+  size_t n = 0;
+  if (ranges) {
+    for (size_t k = 0; k < desc->norder; ++k) {
+      const int64_t g = desc->order[k];
+      const size_t c = f->cell_count[g];
+      if (!c) continue;
+      memcpy(f->out + n, f->thread[f->cell_thread[g]].v + f->cell_first[g], c * sizeof *f->out);
+      n += c;
+    }
+  } else {
+    for (int t = 0; t < threads; ++t) {
+      if (f->thread[t].n) memcpy(f->out + n, f->thread[t].v, f->thread[t].n * sizeof *f->out);
+      n += f->thread[t].n;
+    }
+  }
+  *verts = f->out;
+  return (int64_t)n;
+}

@@ -1,0 +1,359 @@
+/* compositor.c - the GL compositor (phx_gl.h). */
+#include "phx_gl.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <GL/glcorearb.h>
+
+/* The shaders, embedded from the GLSL files of shaders/ at build time (cmake/phx_embed.cmake). */
+extern const char phx_shader_fan_vert[], phx_shader_fan_frag[];
+
+typedef struct gl_api {
+#define PHX_GL_FUNC(ret, name, args) ret(APIENTRY *name) args;
+#include "gl_funcs.h"
+#undef PHX_GL_FUNC
+} gl_api;
+
+struct phx_gl {
+  gl_api f;
+  char renderer[128], version[128];
+  GLint max_tbo, max_size;
+  GLuint program, vao, vbo, cells_buf, cells_tex, fbo, target;
+  GLint u_ndc, u_perspective, u_model, u_cells;
+  GLuint queries[2];
+  int width, height; /* of the target */
+  size_t ncells;
+};
+
+static void set_err(char *err, size_t errlen, const char *fmt, ...) {
+  if (!err || !errlen) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(err, errlen, fmt, ap);
+  va_end(ap);
+}
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* PHX_OK, or PHX_E_GL naming the pass and the first pending GL error. */
+static int check(phx_gl *gl, char *err, size_t errlen, const char *pass) {
+  const GLenum e = gl->f.GetError();
+  if (e == GL_NO_ERROR) return PHX_OK;
+  while (gl->f.GetError() != GL_NO_ERROR) {
+  }
+  set_err(err, errlen, "GL error 0x%04x in %s", (unsigned)e, pass);
+  return PHX_E_GL;
+}
+
+static GLuint compile(phx_gl *gl, char *err, size_t errlen, GLenum type, const char *src,
+                      const char *name) {
+  const GLchar *parts[2] = {"#version 330 core\n", src};
+  const GLuint s = gl->f.CreateShader(type);
+  gl->f.ShaderSource(s, 2, parts, NULL);
+  gl->f.CompileShader(s);
+  GLint ok = 0;
+  gl->f.GetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[512] = "";
+    gl->f.GetShaderInfoLog(s, sizeof log, NULL, log);
+    for (char *c = log; *c; ++c)
+      if (*c == '\n') *c = ' ';
+    set_err(err, errlen, "shader %s does not compile: %s", name, log);
+    gl->f.DeleteShader(s);
+    return 0;
+  }
+  return s;
+}
+
+static int build_program(phx_gl *gl, char *err, size_t errlen) {
+  const GLuint vs = compile(gl, err, errlen, GL_VERTEX_SHADER, phx_shader_fan_vert, "fan.vert");
+  if (!vs) return PHX_E_GL;
+  const GLuint fs = compile(gl, err, errlen, GL_FRAGMENT_SHADER, phx_shader_fan_frag, "fan.frag");
+  if (!fs) {
+    gl->f.DeleteShader(vs);
+    return PHX_E_GL;
+  }
+  gl->program = gl->f.CreateProgram();
+  gl->f.AttachShader(gl->program, vs);
+  gl->f.AttachShader(gl->program, fs);
+  gl->f.LinkProgram(gl->program);
+  gl->f.DeleteShader(vs);
+  gl->f.DeleteShader(fs);
+  GLint ok = 0;
+  gl->f.GetProgramiv(gl->program, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[512] = "";
+    gl->f.GetProgramInfoLog(gl->program, sizeof log, NULL, log);
+    set_err(err, errlen, "the fan program does not link: %s", log);
+    return PHX_E_GL;
+  }
+  gl->u_ndc = gl->f.GetUniformLocation(gl->program, "u_ndc");
+  gl->u_perspective = gl->f.GetUniformLocation(gl->program, "u_perspective");
+  gl->u_model = gl->f.GetUniformLocation(gl->program, "u_model");
+  gl->u_cells = gl->f.GetUniformLocation(gl->program, "u_cells");
+  return PHX_OK;
+}
+
+int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getproc,
+                  void *user) {
+  if (err && errlen) err[0] = '\0';
+  if (!out || !getproc) {
+    set_err(err, errlen, "phx_gl_create: no output or no getproc");
+    return PHX_E_INVALID;
+  }
+  *out = NULL;
+  phx_gl *gl = (phx_gl *)calloc(1, sizeof *gl);
+  if (!gl) {
+    set_err(err, errlen, "phx_gl_create: out of memory");
+    return PHX_E_NOMEM;
+  }
+  /* Fill the table; a missing entry point is named. */
+#define PHX_GL_FUNC(ret, name, args)                                                       \
+  {                                                                                        \
+    const phx_gl_proc p = getproc(user, "gl" #name);                                       \
+    if (!p) {                                                                              \
+      set_err(err, errlen, "the GL context has no gl" #name " (needs GL 3.3 core)");      \
+      free(gl);                                                                            \
+      return PHX_E_GL;                                                                     \
+    }                                                                                      \
+    memcpy(&gl->f.name, &p, sizeof p);                                                     \
+  }
+#include "gl_funcs.h"
+#undef PHX_GL_FUNC
+  const char *ren = (const char *)gl->f.GetString(GL_RENDERER);
+  const char *ver = (const char *)gl->f.GetString(GL_VERSION);
+  snprintf(gl->renderer, sizeof gl->renderer, "%s", ren ? ren : "?");
+  snprintf(gl->version, sizeof gl->version, "%s", ver ? ver : "?");
+  GLint major = 0, minor = 0, dual = 0;
+  gl->f.GetIntegerv(GL_MAJOR_VERSION, &major);
+  gl->f.GetIntegerv(GL_MINOR_VERSION, &minor);
+  if (major * 10 + minor < 33) {
+    set_err(err, errlen, "GL %d.%d context (%s): the compositor needs GL 3.3 core", major,
+            minor, gl->renderer);
+    free(gl);
+    return PHX_E_GL;
+  }
+  gl->f.GetIntegerv(GL_MAX_DUAL_SOURCE_DRAW_BUFFERS, &dual);
+  gl->f.GetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &gl->max_tbo);
+  gl->f.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &gl->max_size);
+  if (dual < 1) {
+    set_err(err, errlen, "%s has no dual-source blending (GL_MAX_DUAL_SOURCE_DRAW_BUFFERS %d)",
+            gl->renderer, dual);
+    free(gl);
+    return PHX_E_GL;
+  }
+  int s = build_program(gl, err, errlen);
+  if (s == PHX_OK) {
+    gl->f.GenVertexArrays(1, &gl->vao);
+    gl->f.GenBuffers(1, &gl->vbo);
+    gl->f.GenBuffers(1, &gl->cells_buf);
+    gl->f.GenTextures(1, &gl->cells_tex);
+    gl->f.GenFramebuffers(1, &gl->fbo);
+    gl->f.GenTextures(1, &gl->target);
+    gl->f.GenQueries(2, gl->queries);
+    gl->f.BindVertexArray(gl->vao);
+    gl->f.BindBuffer(GL_ARRAY_BUFFER, gl->vbo);
+    gl->f.EnableVertexAttribArray(0);
+    gl->f.VertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(phx_gpu_vertex), (void *)0);
+    gl->f.EnableVertexAttribArray(1);
+    gl->f.VertexAttribIPointer(1, 1, GL_UNSIGNED_INT, sizeof(phx_gpu_vertex),
+                               (void *)offsetof(phx_gpu_vertex, cell));
+    gl->f.BindVertexArray(0);
+    s = check(gl, err, errlen, "setup");
+  }
+  if (s != PHX_OK) {
+    phx_gl_destroy(gl);
+    return s;
+  }
+  *out = gl;
+  return PHX_OK;
+}
+
+void phx_gl_destroy(phx_gl *gl) {
+  if (!gl) return;
+  if (gl->program) gl->f.DeleteProgram(gl->program);
+  if (gl->vao) gl->f.DeleteVertexArrays(1, &gl->vao);
+  if (gl->vbo) gl->f.DeleteBuffers(1, &gl->vbo);
+  if (gl->cells_buf) gl->f.DeleteBuffers(1, &gl->cells_buf);
+  if (gl->cells_tex) gl->f.DeleteTextures(1, &gl->cells_tex);
+  if (gl->target) gl->f.DeleteTextures(1, &gl->target);
+  if (gl->fbo) gl->f.DeleteFramebuffers(1, &gl->fbo);
+  if (gl->queries[0]) gl->f.DeleteQueries(2, gl->queries);
+  free(gl);
+}
+
+const char *phx_gl_renderer(const phx_gl *gl) { return gl ? gl->renderer : ""; }
+const char *phx_gl_version(const phx_gl *gl) { return gl ? gl->version : ""; }
+
+int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t ncells) {
+  if (!gl || (!data && ncells)) return PHX_E_INVALID;
+  if (ncells > (size_t)gl->max_tbo / 2) {
+    set_err(err, errlen,
+            "%zu cells exceed the texture-buffer limit of %s (GL_MAX_TEXTURE_BUFFER_SIZE %d, 2 "
+            "texels a cell)",
+            ncells, gl->renderer, gl->max_tbo);
+    return PHX_E_GL;
+  }
+  gl->f.BindBuffer(GL_TEXTURE_BUFFER, gl->cells_buf);
+  gl->f.BufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)((ncells ? ncells : 1) * 8 * sizeof(float)),
+                   data, GL_STATIC_DRAW);
+  gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->cells_tex);
+  gl->f.TexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, gl->cells_buf);
+  gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
+  gl->ncells = ncells;
+  const GLenum e = gl->f.GetError();
+  if (e == GL_OUT_OF_MEMORY) {
+    set_err(err, errlen, "out of GL memory for %zu cells of data", ncells);
+    return PHX_E_GL;
+  }
+  if (e != GL_NO_ERROR) {
+    set_err(err, errlen, "GL error 0x%04x uploading the cell data", (unsigned)e);
+    return PHX_E_GL;
+  }
+  return PHX_OK;
+}
+
+/* The RGBA32F target of the frame's size, attached to the framebuffer. */
+static int ensure_target(phx_gl *gl, char *err, size_t errlen, int w, int h) {
+  gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo);
+  if (w == gl->width && h == gl->height) return PHX_OK;
+  gl->f.BindTexture(GL_TEXTURE_2D, gl->target);
+  gl->f.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, w, h, 0, GL_RGBA, GL_FLOAT, NULL);
+  gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  gl->f.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gl->target, 0);
+  const GLenum st = gl->f.CheckFramebufferStatus(GL_FRAMEBUFFER);
+  if (st != GL_FRAMEBUFFER_COMPLETE) {
+    set_err(err, errlen, "%s cannot render to a %dx%d RGBA32F target (framebuffer status 0x%04x)",
+            gl->renderer, w, h, (unsigned)st);
+    gl->width = gl->height = 0;
+    return PHX_E_GL;
+  }
+  const int s = check(gl, err, errlen, "allocating the float target");
+  if (s != PHX_OK) return s;
+  gl->width = w;
+  gl->height = h;
+  return PHX_OK;
+}
+
+int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
+                  const phx_gl_frame *frame, const phx_gpu_vertex *verts, size_t nverts) {
+  phx_gl_stats st;
+  memset(&st, 0, sizeof st);
+  if (err && errlen) err[0] = '\0';
+  if (!gl || !frame || !frame->view || (!verts && nverts) || nverts % 3 ||
+      frame->chunk_vertices % 3 ||
+      (frame->model != PHX_GL_ABSORPTION && frame->model != PHX_GL_EMISSION)) {
+    set_err(err, errlen, "phx_gl_render: bad arguments");
+    return PHX_E_INVALID;
+  }
+  if (frame->width < 1 || frame->height < 1 || frame->width > gl->max_size ||
+      frame->height > gl->max_size) {
+    set_err(err, errlen, "image %dx%d: the context allows 1 to %d pixels a side", frame->width,
+            frame->height, gl->max_size);
+    return PHX_E_INVALID;
+  }
+  int s = ensure_target(gl, err, errlen, frame->width, frame->height);
+  if (s != PHX_OK) return s;
+  const GLenum draw = GL_COLOR_ATTACHMENT0;
+  gl->f.DrawBuffers(1, &draw);
+  gl->f.Viewport(0, 0, frame->width, frame->height);
+  const float *bg = frame->background;
+  if (frame->model == PHX_GL_EMISSION)
+    gl->f.ClearColor(bg[0], bg[1], bg[2], bg[3]);
+  else
+    gl->f.ClearColor(0, 0, 0, 0);
+  gl->f.Clear(GL_COLOR_BUFFER_BIT);
+  gl->f.Disable(GL_DEPTH_TEST);
+  gl->f.Disable(GL_CULL_FACE);
+  gl->f.Disable(GL_SCISSOR_TEST);
+  gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  gl->f.Enable(GL_BLEND);
+  gl->f.BlendEquation(GL_FUNC_ADD);
+  if (frame->model == PHX_GL_EMISSION)
+    gl->f.BlendFunc(GL_ONE, GL_SRC1_COLOR);
+  else
+    gl->f.BlendFunc(GL_ONE, GL_ONE);
+  if ((s = check(gl, err, errlen, "clear")) != PHX_OK) return s;
+
+  const phx_view *v = frame->view;
+  const double aspect = (double)frame->width / frame->height;
+  const double half = v->parallel ? v->parallel_scale : v->tan_half_angle;
+  gl->f.UseProgram(gl->program);
+  gl->f.Uniform2f(gl->u_ndc, (float)(1.0 / (half * aspect)), (float)(1.0 / half));
+  gl->f.Uniform1i(gl->u_perspective, !v->parallel);
+  gl->f.Uniform1i(gl->u_model, frame->model == PHX_GL_EMISSION);
+  gl->f.Uniform1i(gl->u_cells, 0);
+  gl->f.ActiveTexture(GL_TEXTURE0);
+  gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->cells_tex);
+  gl->f.BindVertexArray(gl->vao);
+  gl->f.BindBuffer(GL_ARRAY_BUFFER, gl->vbo);
+  gl->f.Finish(); /* the clear and state changes are not the draw's time */
+  const double t_draw = now();
+  gl->f.BeginQuery(GL_SAMPLES_PASSED, gl->queries[0]);
+  gl->f.BeginQuery(GL_TIME_ELAPSED, gl->queries[1]);
+  const size_t chunk = frame->chunk_vertices ? frame->chunk_vertices : PHX_GL_CHUNK_VERTICES;
+  for (size_t first = 0; first < nverts; first += chunk) {
+    const size_t n = nverts - first < chunk ? nverts - first : chunk;
+    const double t0 = now();
+    gl->f.BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(n * sizeof *verts), verts + first,
+                     GL_STREAM_DRAW);
+    st.upload_seconds += now() - t0;
+    if (gl->f.GetError() == GL_OUT_OF_MEMORY) {
+      gl->f.EndQuery(GL_TIME_ELAPSED);
+      gl->f.EndQuery(GL_SAMPLES_PASSED);
+      set_err(err, errlen, "out of GL memory for a chunk of %zu vertices", n);
+      return PHX_E_GL;
+    }
+    gl->f.DrawArrays(GL_TRIANGLES, 0, (GLsizei)n);
+    ++st.draws;
+  }
+  gl->f.EndQuery(GL_TIME_ELAPSED);
+  gl->f.EndQuery(GL_SAMPLES_PASSED);
+  gl->f.Finish();
+  st.draw_seconds = now() - t_draw - st.upload_seconds;
+  gl->f.BindVertexArray(0);
+  gl->f.Disable(GL_BLEND);
+  gl->f.UseProgram(0);
+  if ((s = check(gl, err, errlen, "draw")) != PHX_OK) return s;
+  GLuint64 samples = 0, ns = 0;
+  gl->f.GetQueryObjectui64v(gl->queries[0], GL_QUERY_RESULT, &samples);
+  gl->f.GetQueryObjectui64v(gl->queries[1], GL_QUERY_RESULT, &ns);
+  st.vertices = nverts;
+  st.triangles = nverts / 3;
+  st.fragments = samples;
+  st.gpu_seconds = 1e-9 * (double)ns;
+  if (stats) *stats = st;
+  return check(gl, err, errlen, "queries");
+}
+
+int phx_gl_read(phx_gl *gl, float *image, size_t count, phx_gl_stats *stats) {
+  if (!gl || !image || gl->width < 1) return PHX_E_INVALID;
+  const size_t W = (size_t)gl->width, H = (size_t)gl->height, row = W * 4;
+  if (count < W * H * 4) return PHX_E_RANGE;
+  const double t0 = now();
+  gl->f.BindFramebuffer(GL_READ_FRAMEBUFFER, gl->fbo);
+  gl->f.ReadBuffer(GL_COLOR_ATTACHMENT0);
+  gl->f.PixelStorei(GL_PACK_ALIGNMENT, 4);
+  gl->f.ReadPixels(0, 0, gl->width, gl->height, GL_RGBA, GL_FLOAT, image);
+  if (gl->f.GetError() != GL_NO_ERROR) return PHX_E_GL;
+  /* GL's row 0 is the bottom: flip to row 0 at the top. */
+  for (size_t j = 0; j < H / 2; ++j) {
+    float *a = image + j * row, *b = image + (H - 1 - j) * row;
+    for (size_t k = 0; k < row; ++k) {
+      const float t = a[k];
+      a[k] = b[k];
+      b[k] = t;
+    }
+  }
+  if (stats) stats->read_seconds = now() - t0;
+  return PHX_OK;
+}

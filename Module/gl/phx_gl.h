@@ -1,0 +1,103 @@
+/*
+ * phx_gl.h - the GL compositor of Projected Hexahedra (C99): scan-converts the fans of
+ * the core (phx_frame_build) and composites them in 32-bit float.
+ *
+ * It runs in any current GL 3.3 core (or later) context: OSMesa in the phx tool, GLX or
+ * VTK's render window elsewhere. Entry points come from the caller's getproc (OSMesa's,
+ * GLX's, VTK's), so no GL symbol is linked. All calls need the context current, on the
+ * thread that made it current.
+ *
+ * Optical models (DESIGN.md, "Optics and compositing"), per band (RGBA):
+ *  - absorption only: the optical depth tau = sum of kappa l, blended additively; needs
+ *    no order;
+ *  - emission + absorption: out = in T + (E / kappa)(1 - T), T = exp(-kappa l), with
+ *    dual-source blending (GL_ONE, GL_SRC1_COLOR), back to front: the vertices must come
+ *    in visibility order.
+ * Errors: functions return PHX_OK or a negative phx_status; PHX_E_GL with a one-line
+ * message in err names what is missing or what failed.
+ */
+#ifndef PHX_GL_H
+#define PHX_GL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "phx.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef void (*phx_gl_proc)(void);
+/* Returns the GL function called name ("glDrawArrays"), or NULL. */
+typedef phx_gl_proc (*phx_gl_getproc_fn)(void *user, const char *name);
+
+typedef struct phx_gl phx_gl;
+
+/*
+ * Loads the entry points and checks what the compositor needs: GL 3.3 or later, dual-source
+ * blending (GL_MAX_DUAL_SOURCE_DRAW_BUFFERS >= 1), float (RGBA32F) render targets with
+ * blending, texture buffers; then compiles the shaders. On failure *out is NULL and err
+ * says what is missing (err may be NULL; 256 bytes hold any message).
+ */
+int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getproc,
+                  void *user);
+
+/* Frees the GL objects (the context must be current) and the compositor. NULL is fine. */
+void phx_gl_destroy(phx_gl *gl);
+
+/* GL_RENDERER and GL_VERSION of the context, for reports. */
+const char *phx_gl_renderer(const phx_gl *gl);
+const char *phx_gl_version(const phx_gl *gl);
+
+typedef enum phx_gl_model { PHX_GL_ABSORPTION = 0, PHX_GL_EMISSION = 1 } phx_gl_model;
+
+/*
+ * Cell data: 8 floats per global cell index, kappa[4] then E[4] (bands beyond the
+ * image's are ignored). Kept until replaced. Fails with PHX_E_GL when ncells exceeds the
+ * context's texture-buffer limit (GL_MAX_TEXTURE_BUFFER_SIZE / 2 cells).
+ */
+int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t ncells);
+
+typedef struct phx_gl_frame {
+  int width, height;    /* pixels, 1 .. GL_MAX_RENDERBUFFER_SIZE */
+  phx_gl_model model;   /* 0: absorption */
+  const phx_view *view; /* the camera the vertices were built for (required) */
+  float background[4];  /* emission: the radiance behind the volume; 0 default */
+  size_t chunk_vertices; /* vertices per draw call (a multiple of 3); 0: PHX_GL_CHUNK_VERTICES */
+} phx_gl_frame;
+
+typedef struct phx_gl_stats {
+  uint64_t vertices, triangles;
+  uint64_t draws;        /* draw calls (chunks of at most PHX_GL_CHUNK_VERTICES) */
+  uint64_t fragments;    /* GL_SAMPLES_PASSED over the draws */
+  double upload_seconds; /* wall clock of the vertex uploads */
+  double draw_seconds;   /* wall clock of the draws to glFinish, less the uploads */
+  double gpu_seconds;    /* GL_TIME_ELAPSED over the draws and uploads (0 where the
+                          * driver does not measure it, as llvmpipe) */
+  double read_seconds;   /* wall clock of the read back */
+} phx_gl_stats;
+
+#define PHX_GL_CHUNK_VERTICES (3u << 19) /* 1.5 M vertices, 30 MB a chunk */
+
+/*
+ * Draws one frame: clears an RGBA32F target of the frame's size (to 0, or to the
+ * background for emission), draws the triangles (3 vertices each, phx_gpu_vertex) in the
+ * order given, chunk after chunk, and checks for GL errors after each pass. stats may be
+ * NULL. The cell data must cover every cell index the vertices use.
+ */
+int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
+                  const phx_gl_frame *frame, const phx_gpu_vertex *verts, size_t nverts);
+
+/*
+ * Reads the last frame back as floats: image[(j * width + i) * 4 + band] for pixel (i, j),
+ * row 0 at the top (the reference ray caster's layout, with 4 bands). count must be at
+ * least width * height * 4.
+ */
+int phx_gl_read(phx_gl *gl, float *image, size_t count, phx_gl_stats *stats);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* PHX_GL_H */

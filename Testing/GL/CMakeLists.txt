@@ -1,0 +1,9 @@
+# The GL compositor on OSMesa (no X server) against the reference ray caster.
+add_executable(test_gl test_gl.c)
+target_link_libraries(test_gl PRIVATE phx_check phx_gl_osmesa)
+target_compile_options(test_gl PRIVATE ${PHX_WARNINGS})
+target_compile_definitions(test_gl PRIVATE _POSIX_C_SOURCE=200809L)
+foreach(section planar warped chunks badinput)
+  add_test(NAME gl.${section} COMMAND test_gl ${section})
+  set_tests_properties(gl.${section} PROPERTIES TIMEOUT 600)
+endforeach()

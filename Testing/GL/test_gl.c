@@ -1,0 +1,269 @@
+/*
+ * test_gl.c - the GL compositor on OSMesa against the CPU reference ray caster.
+ *
+ * Sections (each a CTest test gl.<name>):
+ *  - planar: grids with planar faces (slabs, an unwarped box, a sheared lattice), parallel
+ *    and perspective: hex and tets match the reference to rasterisation precision, and
+ *    the hex fragments are the reference's cell segments (each pixel covered once per
+ *    cell its ray crosses);
+ *  - warped: gen:warpedbox (non-planar interior faces): tets match the reference's
+ *    triangle faces; the hex projection error is measured and bounded;
+ *  - chunks: drawing in many small chunks gives bitwise the same image;
+ *  - badinput: a context without an entry point, bad frames.
+ * Every render checks for GL errors after each pass (phx_gl_render fails on any).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "phx.h"
+#include "phx_gl.h"
+#include "phx_gl_osmesa.h"
+
+static phx_osmesa *ctx;
+static phx_gl *gl;
+
+static phx_view make_view(const double pos[3], const double at[3], int parallel, double scale) {
+  phx_camera_desc d;
+  memset(&d, 0, sizeof d);
+  for (int a = 0; a < 3; ++a) {
+    d.position[a] = pos[a];
+    d.focal_point[a] = at[a];
+  }
+  d.view_up[1] = 1;
+  d.parallel = parallel;
+  if (parallel)
+    d.parallel_scale = scale;
+  else
+    d.view_angle = scale;
+  phx_view v;
+  CHECK(phx_view_init(&v, &d) == PHX_OK, "view");
+  return v;
+}
+
+typedef struct result {
+  double rmse, max_abs, mean_ref;
+  int outliers; /* pixels off by more than 3e-3 (1 + mean) */
+  uint64_t fragments, segments, triangles;
+} result;
+
+/* Renders g's optical depth (band 0) with the GPU (hex or tets) and the reference with
+ * triangle faces, and compares. */
+static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, int tets,
+                      size_t chunk, float *keep) {
+  result r;
+  memset(&r, 0, sizeof r);
+  const size_t npx = (size_t)W * H;
+  /* Reference. */
+  phx_raycast_block rb;
+  memset(&rb, 0, sizeof rb);
+  rb.block = g->block;
+  rb.kappa = g->kappa;
+  phx_raycast_scene *sc = NULL;
+  char err[256];
+  CHECK(phx_raycast_scene_create(&sc, err, sizeof err, &rb, 1, g->nbands) == PHX_OK, "%s", err);
+  double *ref = malloc(npx * g->nbands * sizeof *ref);
+  phx_raycast_desc rd;
+  memset(&rd, 0, sizeof rd);
+  rd.width = W;
+  rd.height = H;
+  rd.face_model = PHX_FACE_TRIANGLES;
+  rd.threads = 2;
+  phx_raycast_stats rs;
+  CHECK(sc && phx_raycast_image(ref, npx * g->nbands, &rs, sc, v, &rd) == (int)(npx * g->nbands),
+        "reference");
+  phx_raycast_scene_destroy(sc);
+  r.segments = rs.segments;
+  /* GPU. */
+  float *cells = calloc((size_t)g->ncells * 8, sizeof *cells);
+  for (int64_t c = 0; c < g->ncells; ++c)
+    for (int b = 0; b < g->nbands; ++b) cells[8 * c + b] = (float)g->kappa[c * g->nbands + b];
+  CHECK(phx_gl_set_cells(gl, err, sizeof err, cells, (size_t)g->ncells) == PHX_OK, "cells: %s",
+        err);
+  phx_frame *fr = NULL;
+  CHECK(phx_frame_create(&fr) == PHX_OK, "frame");
+  const phx_frame_desc fd = {2, tets, NULL, 0};
+  const phx_gpu_vertex *vv = NULL;
+  phx_stats st;
+  const int64_t nv = phx_frame_build(&vv, &st, fr, &g->block, 1, v, &fd);
+  CHECK(nv > 0, "frame build %lld", (long long)nv);
+  phx_gl_frame gf;
+  memset(&gf, 0, sizeof gf);
+  gf.width = W;
+  gf.height = H;
+  gf.view = v;
+  gf.chunk_vertices = chunk;
+  phx_gl_stats gs;
+  float *img = malloc(npx * 4 * sizeof *img);
+  CHECK(phx_gl_render(gl, &gs, err, sizeof err, &gf, vv, nv > 0 ? (size_t)nv : 0) == PHX_OK,
+        "render: %s", err);
+  CHECK(phx_gl_read(gl, img, npx * 4, &gs) == PHX_OK, "read");
+  r.fragments = gs.fragments;
+  r.triangles = gs.triangles;
+  double se = 0, sum = 0;
+  for (size_t p = 0; p < npx; ++p) {
+    const double d = fabs(img[4 * p] - ref[p * g->nbands]);
+    se += d * d;
+    sum += ref[p * g->nbands];
+    if (d > r.max_abs) r.max_abs = d;
+  }
+  r.rmse = sqrt(se / npx);
+  r.mean_ref = sum / npx;
+  for (size_t p = 0; p < npx; ++p)
+    r.outliers += fabs(img[4 * p] - ref[p * g->nbands]) > 3e-3 * (1 + r.mean_ref);
+  if (keep) memcpy(keep, img, npx * 4 * sizeof *img);
+  phx_frame_destroy(fr);
+  free(img);
+  free(cells);
+  free(ref);
+  return r;
+}
+
+static phx_gen_grid gen(const char *spec) {
+  phx_gen_grid g;
+  char err[200];
+  CHECK(phx_gen_parse(&g, err, sizeof err, spec) == PHX_OK, "%s: %s", spec, err);
+  return g;
+}
+
+typedef struct cam {
+  double pos[3], at[3];
+  int parallel;
+  double scale;
+  const char *what;
+} cam;
+
+static const cam cams[] = {
+    {{0.9, 0.2, 4}, {0.5, 0.5, 0.5}, 1, 0.9, "parallel, oblique"},
+    {{3.2, 2.1, 2.6}, {0.5, 0.5, 0.5}, 0, 30, "perspective, oblique"},
+    {{0.5, 0.5, 1.9}, {0.5, 0.5, 0.5}, 0, 60, "perspective, close"},
+};
+
+static void test_planar(void) {
+  const char *specs[] = {"gen:slabs?n=4&nz=3", "gen:warpedbox?n=6&amp=0&kappa=2"};
+  for (int s = 0; s < 2; ++s) {
+    phx_gen_grid g = gen(specs[s]);
+    for (size_t c = 0; c < sizeof cams / sizeof cams[0]; ++c) {
+      const phx_view v = make_view(cams[c].pos, cams[c].at, cams[c].parallel, cams[c].scale);
+      for (int t = 0; t < 2; ++t) {
+        const result r = compare(&g, &v, 96, 80, t, 0, NULL);
+        printf("  %s, %s, %s: rmse %.3g, max %.3g (mean %.3g), fragments %llu, segments %llu, "
+               "triangles %llu\n",
+               specs[s], cams[c].what, t ? "tets" : "hex", r.rmse, r.max_abs, r.mean_ref,
+               (unsigned long long)r.fragments, (unsigned long long)r.segments,
+               (unsigned long long)r.triangles);
+        /* Rasterisers snap vertices to 1/256 pixel (llvmpipe, like GPUs), which moves a
+         * depth by up to its slope times that: a relative 2e-3 bound at these sizes. */
+        CHECK(r.rmse <= 2e-4 * (1 + r.mean_ref) && r.max_abs <= 3e-3 * (1 + r.mean_ref),
+              "%s %s %s: rmse %g, max %g vs the reference", specs[s], cams[c].what,
+              t ? "tets" : "hex", r.rmse, r.max_abs);
+        if (!t) {
+          const double rel = fabs((double)r.fragments - (double)r.segments) / (double)r.segments;
+          CHECK(rel <= 5e-3, "%s %s: %llu fragments, %llu reference segments", specs[s],
+                cams[c].what, (unsigned long long)r.fragments, (unsigned long long)r.segments);
+        }
+      }
+    }
+    phx_gen_free(&g);
+  }
+}
+
+static void test_warped(void) {
+  const double amps[] = {0.05, 0.1, 0.25};
+  for (int a = 0; a < 3; ++a) {
+    char spec[64];
+    snprintf(spec, sizeof spec, "gen:warpedbox?n=6&amp=%g", amps[a]);
+    phx_gen_grid g = gen(spec);
+    for (size_t c = 0; c < 2; ++c) {
+      const phx_view v = make_view(cams[c].pos, cams[c].at, cams[c].parallel, cams[c].scale);
+      const result h = compare(&g, &v, 96, 80, 0, 0, NULL);
+      const result t = compare(&g, &v, 96, 80, 1, 0, NULL);
+      printf("  %s, %s: hex rmse %.3g max %.3g (%llu fragments); tets rmse %.3g max %.3g (%llu "
+             "fragments); mean %.3g\n",
+             spec, cams[c].what, h.rmse, h.max_abs, (unsigned long long)h.fragments, t.rmse,
+             t.max_abs, (unsigned long long)t.fragments, h.mean_ref);
+      /* Tets have exactly the reference's triangle faces. A sliver tet's thickness rises
+       * from 0 within a fraction of a pixel, so the rasteriser's vertex snapping (1/256
+       * pixel) can move a pixel's value by more: allow 2 such pixels of 7680. */
+      CHECK(t.rmse <= 1e-3 * (1 + t.mean_ref) && t.outliers <= 2,
+            "%s %s tets: rmse %g, max %g, %d outliers", spec, cams[c].what, t.rmse, t.max_abs,
+            t.outliers);
+      /* Hex interpolates depth linearly over fan triangles that cross non-planar faces:
+       * an error that grows with the warp, bounded here at 12% of the optical depth. */
+      CHECK(h.rmse <= 0.02 * h.mean_ref && h.max_abs <= 0.12 * (1 + h.mean_ref),
+            "%s %s hex: rmse %g, max %g", spec, cams[c].what, h.rmse, h.max_abs);
+    }
+    phx_gen_free(&g);
+  }
+}
+
+static void test_chunks(void) {
+  phx_gen_grid g = gen("gen:random?n=10&sigma=0.1");
+  const phx_view v = make_view(cams[0].pos, cams[0].at, 1, 0.9);
+  float *a = malloc(64 * 64 * 4 * sizeof *a), *b = malloc(64 * 64 * 4 * sizeof *b);
+  const result ra = compare(&g, &v, 64, 64, 0, 0, a);
+  const result rb = compare(&g, &v, 64, 64, 0, 3 * 37, b);
+  CHECK(!memcmp(a, b, 64 * 64 * 4 * sizeof *a), "chunked draws differ from one draw");
+  printf("  random n=10: %llu triangles in chunks of 111 vertices: identical; rmse vs "
+         "reference %.3g\n",
+         (unsigned long long)rb.triangles, ra.rmse);
+  free(a);
+  free(b);
+  phx_gen_free(&g);
+}
+
+/* A getproc without glTexBuffer. */
+static phx_gl_proc no_texbuffer(void *user, const char *name) {
+  if (!strcmp(name, "glTexBuffer")) return NULL;
+  return phx_osmesa_getproc(user, name);
+}
+
+static void test_badinput(void) {
+  phx_gl *bad = NULL;
+  char err[256];
+  CHECK(phx_gl_create(&bad, err, sizeof err, no_texbuffer, NULL) == PHX_E_GL && !bad &&
+            strstr(err, "glTexBuffer"),
+        "a missing entry point: '%s'", err);
+  CHECK(phx_gl_create(&bad, err, sizeof err, NULL, NULL) == PHX_E_INVALID, "no getproc");
+  phx_gl_frame f;
+  memset(&f, 0, sizeof f);
+  f.width = 0;
+  f.height = 10;
+  const phx_view v = make_view(cams[0].pos, cams[0].at, 1, 1);
+  f.view = &v;
+  CHECK(phx_gl_render(gl, NULL, err, sizeof err, &f, NULL, 0) == PHX_E_INVALID, "width 0");
+  f.width = 1 << 20;
+  CHECK(phx_gl_render(gl, NULL, err, sizeof err, &f, NULL, 0) == PHX_E_INVALID &&
+            strstr(err, "pixels a side"),
+        "a huge image: '%s'", err);
+  f.width = 10;
+  phx_gpu_vertex one[2];
+  memset(one, 0, sizeof one);
+  CHECK(phx_gl_render(gl, NULL, err, sizeof err, &f, one, 2) == PHX_E_INVALID,
+        "a vertex count that is not a multiple of 3");
+  CHECK(phx_gl_render(gl, NULL, err, sizeof err, &f, NULL, 0) == PHX_OK, "an empty frame: %s",
+        err);
+}
+
+int main(int argc, char **argv) {
+  char err[256];
+  if (phx_osmesa_open(&ctx, err, sizeof err) != PHX_OK) {
+    fprintf(stderr, "%s\n", err);
+    return 1;
+  }
+  if (phx_gl_create(&gl, err, sizeof err, phx_osmesa_getproc, NULL) != PHX_OK) {
+    fprintf(stderr, "%s\n", err);
+    return 1;
+  }
+  printf("GL: %s, %s\n", phx_gl_renderer(gl), phx_gl_version(gl));
+  const check_section sections[] = {{"planar", test_planar},
+                                    {"warped", test_warped},
+                                    {"chunks", test_chunks},
+                                    {"badinput", test_badinput}};
+  const int rc = check_run(sections, 4, argc > 1 ? argv[1] : NULL);
+  phx_gl_destroy(gl);
+  phx_osmesa_close(ctx);
+  return rc;
+}

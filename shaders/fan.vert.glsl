@@ -1,0 +1,25 @@
+// fan.vert.glsl - projected fans of hexahedra (and of fallback tets).
+//
+// A vertex is (x, y, front, back) in the core's projected coordinates (phx.h): for a
+// parallel view x, y are eye-space and front, back are eye depths; for a perspective view
+// x, y are tangents X / d, Y / d and front, back are 1 / depth, because 1 / depth (not
+// depth) is linear over a planar face in the image. Both are interpolated linearly in
+// screen space (noperspective). u_ndc maps x, y to normalised device coordinates, so that
+// pixel centres land where the reference ray caster samples (vtkCamera's framing).
+// The #version line is prepended by the compositor.
+
+layout(location = 0) in vec4 a_vert;
+layout(location = 1) in uint a_cell;
+
+uniform vec2 u_ndc;
+
+noperspective out vec2 v_xy;
+noperspective out vec2 v_depth;
+flat out uint v_cell;
+
+void main() {
+  v_xy = a_vert.xy;
+  v_depth = a_vert.zw;
+  v_cell = a_cell;
+  gl_Position = vec4(a_vert.xy * u_ndc, 0.0, 1.0);
+}

@@ -1,0 +1,135 @@
+/* gpu.c - phx render's GPU methods on OSMesa (gpu.h). */
+#include "gpu.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+#include "phx_gl.h"
+#include "phx_gl_osmesa.h"
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *rb,
+                   size_t nblocks, int nbands, const phx_view *view, const cli_gpu_desc *d) {
+  const double t_start = now();
+  memset(rep, 0, sizeof *rep);
+  char err[512];
+  if (phx_raycast_check_blocks(err, sizeof err, rb, nblocks, nbands) != PHX_OK)
+    return cli_error("%s", err);
+  /* Cell data: kappa[4], E[4] per global cell. */
+  size_t ncells = 0;
+  phx_block blocks[64];
+  if (nblocks > 64) return cli_error("at most 64 blocks");
+  for (size_t b = 0; b < nblocks; ++b) {
+    blocks[b] = rb[b].block;
+    const int64_t *n = rb[b].block.dims;
+    ncells += (size_t)((n[0] - 1) * (n[1] - 1) * (n[2] - 1));
+  }
+  float *cells = (float *)calloc(ncells ? ncells * 8 : 1, sizeof(float));
+  if (!cells) return cli_error("out of memory for %zu cells", ncells);
+  size_t g = 0;
+  for (size_t b = 0; b < nblocks; ++b) {
+    const int64_t *n = rb[b].block.dims;
+    const int64_t nc = (n[0] - 1) * (n[1] - 1) * (n[2] - 1);
+    for (int64_t c = 0; c < nc; ++c, ++g)
+      for (int k = 0; k < nbands; ++k) {
+        cells[8 * g + k] = (float)rb[b].kappa[c * nbands + k];
+        cells[8 * g + 4 + k] = rb[b].emission ? (float)rb[b].emission[c * nbands + k] : 0.0f;
+      }
+  }
+  /* Classify and emit. */
+  phx_frame *frame = NULL;
+  if (phx_frame_create(&frame) != PHX_OK) {
+    free(cells);
+    return cli_error("out of memory");
+  }
+  const phx_frame_desc fd = {d->threads, d->tets, d->order, d->norder};
+  const phx_gpu_vertex *verts = NULL;
+  const double t0 = now();
+  const int64_t nv = phx_frame_build(&verts, &rep->cases, frame, blocks, nblocks, view, &fd);
+  rep->classify_seconds = now() - t0;
+  if (nv < 0) {
+    free(cells);
+    phx_frame_destroy(frame);
+    return cli_error("building the frame failed: %s", phx_status_string((int)nv));
+  }
+  /* Draw. */
+  phx_osmesa *m = NULL;
+  if (phx_osmesa_open(&m, err, sizeof err) != PHX_OK) {
+    free(cells);
+    phx_frame_destroy(frame);
+    fprintf(stderr, "phx: %s\n", err);
+    return PHX_EXIT_FAIL;
+  }
+  phx_gl *gl = NULL;
+  int status = 0;
+  float *rgba = NULL;
+  if (phx_gl_create(&gl, err, sizeof err, phx_osmesa_getproc, NULL) != PHX_OK ||
+      phx_gl_set_cells(gl, err, sizeof err, cells, ncells) != PHX_OK) {
+    status = cli_error("GL: %s", err);
+    goto done;
+  }
+  snprintf(rep->renderer, sizeof rep->renderer, "%s", phx_gl_renderer(gl));
+  snprintf(rep->version, sizeof rep->version, "%s", phx_gl_version(gl));
+  phx_gl_frame gf;
+  memset(&gf, 0, sizeof gf);
+  gf.width = d->width;
+  gf.height = d->height;
+  gf.model = d->emission ? PHX_GL_EMISSION : PHX_GL_ABSORPTION;
+  gf.view = view;
+  for (int k = 0; k < nbands; ++k) gf.background[k] = (float)d->background[k];
+  phx_gl_stats gs;
+  if (phx_gl_render(gl, &gs, err, sizeof err, &gf, verts, (size_t)nv) != PHX_OK) {
+    status = cli_error("GL: %s", err);
+    goto done;
+  }
+  const size_t npx = (size_t)d->width * (size_t)d->height;
+  rgba = (float *)malloc(npx * 4 * sizeof(float));
+  if (!rgba || phx_gl_read(gl, rgba, npx * 4, &gs) != PHX_OK) {
+    status = cli_error("GL: cannot read the image back");
+    goto done;
+  }
+  for (size_t p = 0; p < npx; ++p)
+    for (int k = 0; k < nbands; ++k) image[p * (size_t)nbands + (size_t)k] = rgba[4 * p + (size_t)k];
+  rep->upload_seconds = gs.upload_seconds;
+  rep->draw_seconds = gs.draw_seconds;
+  rep->read_seconds = gs.read_seconds;
+  rep->triangles = gs.triangles;
+  rep->fragments = gs.fragments;
+  rep->draws = gs.draws;
+  rep->cells_data = ncells;
+done:
+  free(rgba);
+  phx_gl_destroy(gl);
+  phx_osmesa_close(m);
+  phx_frame_destroy(frame);
+  free(cells);
+  rep->total_seconds = now() - t_start;
+  return status;
+}
+
+void cli_gpu_report_json(FILE *out, const cli_gpu_report *r) {
+  fprintf(out, ", \"renderer\": ");
+  cli_json_string(out, r->renderer);
+  fprintf(out, ", \"gl_version\": ");
+  cli_json_string(out, r->version);
+  fprintf(out,
+          ", \"classify_seconds\": %.6f, \"upload_seconds\": %.6f, \"draw_seconds\": %.6f, "
+          "\"read_seconds\": %.6f, \"triangles\": %llu, \"fragments\": %llu, \"draws\": %llu, "
+          "\"cases\": {",
+          r->classify_seconds, r->upload_seconds, r->draw_seconds, r->read_seconds,
+          (unsigned long long)r->triangles, (unsigned long long)r->fragments,
+          (unsigned long long)r->draws);
+  for (int k = 0; k < PHX_CASE_COUNT_; ++k)
+    fprintf(out, "%s\"%s\": %llu", k ? ", " : "", phx_case_name((phx_case)k),
+            (unsigned long long)r->cases.count[k]);
+  fprintf(out, "}, \"fan_fallbacks\": %llu, \"tets_emitted\": %llu, \"seconds\": %.6f",
+          (unsigned long long)r->cases.fan_fallbacks, (unsigned long long)r->cases.tets_emitted,
+          r->total_seconds);
+}

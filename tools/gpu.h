@@ -1,0 +1,49 @@
+/*
+ * gpu.h - phx render --method hex|tets: the core's fans through the GL compositor in a
+ * headless OSMesa GL 3.3+ core context (no X server).
+ */
+#ifndef PHX_CLI_GPU_H
+#define PHX_CLI_GPU_H
+
+#include <stdio.h>
+
+#include "phx.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct cli_gpu_desc {
+  int width, height, threads;
+  int tets;     /* --method tets: every cell as tets */
+  int emission; /* emission + absorption (else absorption only: optical depth) */
+  double background[PHX_MAX_BANDS];
+  const int64_t *order; /* emission: global cell indices back to front */
+  size_t norder;
+} cli_gpu_desc;
+
+/* What a GPU render did, for the JSON report. */
+typedef struct cli_gpu_report {
+  phx_stats cases;
+  double classify_seconds, upload_seconds, draw_seconds, read_seconds, total_seconds;
+  uint64_t triangles, fragments, draws, cells_data;
+  char renderer[128], version[128];
+} cli_gpu_report;
+
+/*
+ * Renders the blocks (validated like the reference's scene) into image (width x height x
+ * nbands doubles, row 0 at the top): optical depth per band, or radiance for emission.
+ * Returns 0, or prints a one-line error and returns PHX_EXIT_USAGE (bad data) or
+ * PHX_EXIT_FAIL (no usable GL).
+ */
+int cli_render_gpu(double *image, cli_gpu_report *report, const phx_raycast_block *blocks,
+                   size_t nblocks, int nbands, const phx_view *view, const cli_gpu_desc *desc);
+
+/* Writes the report's fields as JSON members (", \"renderer\": ..."), no braces. */
+void cli_gpu_report_json(FILE *out, const cli_gpu_report *r);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
