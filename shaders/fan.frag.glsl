@@ -9,14 +9,93 @@
 //    T = exp(-kappa l), blended back to front with (GL_ONE, GL_SRC1_COLOR):
 //    out = in T + (E / kappa)(1 - T).
 // Cell data: texel 2 cell of u_cells is kappa, texel 2 cell + 1 is E.
+//
+// Thickness, u_thickness:
+//  - 0, fans (the paper): front and back interpolated over the fan triangles;
+//  - 1, exact per fragment: the fans only give coverage; the fragment's own ray, through
+//    the pixel centre, is intersected with the cell's 12 triangles (each face split along
+//    the diagonal through its lowest global id, the reference's triangle faces). With
+//    the triangles oriented consistently, the length inside the cell is |sum of
+//    sign(det) t| over the hits, for convex and non-convex cells alike. Geometry:
+//    texels 8 cell .. 8 cell + 7 of u_points hold the world points (VTK_HEXAHEDRON order);
+//    the w of the first holds the rank of each point's global id, 3 bits a point.
 
 noperspective in vec2 v_xy;
 noperspective in vec2 v_depth;
 flat in uint v_cell;
 
 uniform samplerBuffer u_cells;
+uniform samplerBuffer u_points;
 uniform int u_perspective;
 uniform int u_model;
+uniform int u_thickness;
+uniform vec2 u_ndc;   // projected x, y to NDC (as in the vertex shader)
+uniform vec2 u_pixel; // 2 / width, 2 / height
+uniform vec3 u_eye, u_right, u_up, u_forward;
+
+// VTK_HEXAHEDRON's faces, outward for a positive Jacobian.
+const ivec4 FACES[6] = ivec4[6](ivec4(0, 4, 7, 3), ivec4(1, 2, 6, 5), ivec4(0, 1, 5, 4),
+                                ivec4(3, 7, 6, 2), ivec4(0, 3, 2, 1), ivec4(4, 5, 6, 7));
+
+// The ray o + t d against triangle (a, b, c): adds t to *enter or *exit (by the side the
+// ray crosses from, for consistently oriented triangles) and counts the hit. skip_u /
+// skip_v make the u = 0 / v = 0 edge exclusive, so that a ray through the diagonal of a
+// face counts in one of its two triangles only. A triangle within 1e-4 rad of edge-on is
+// skipped: its hit is ill-conditioned (and a plane through a perspective eye is edge-on
+// to every ray); if the ray really crosses it the counts disagree and the caller falls
+// back to the fans.
+void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, bool skip_u, bool skip_v, inout vec2 sum,
+         inout ivec2 count) {
+  vec3 e1 = b - a, e2 = c - a, pv = cross(d, e2);
+  float det = dot(e1, pv);
+  if (abs(det) <= 1e-4 * length(d) * length(cross(e1, e2))) return;
+  float inv = 1.0 / det;
+  vec3 tv = o - a;
+  float u = dot(tv, pv) * inv;
+  if (u < 0.0 || u > 1.0 || (skip_u && u == 0.0)) return;
+  vec3 qv = cross(tv, e1);
+  float v = dot(d, qv) * inv;
+  if (v < 0.0 || u + v > 1.0 || (skip_v && v == 0.0)) return;
+  float t = dot(e2, qv) * inv;
+  if (det > 0.0) {
+    sum.x += t;
+    count.x += 1;
+  } else {
+    sum.y += t;
+    count.y += 1;
+  }
+}
+
+// The exact length of the fragment's ray inside cell c, or -1 when its hits do not pair
+// up (a grazing face, a tangled cell): then the caller uses the fans' thickness.
+float exact_length(int c) {
+  vec3 P[8];
+  int rank[8];
+  uint ranks = uint(texelFetch(u_points, 8 * c).w);
+  for (int v = 0; v < 8; ++v) {
+    vec3 q = texelFetch(u_points, 8 * c + v).xyz - u_eye;
+    P[v] = vec3(dot(q, u_right), dot(q, u_up), dot(q, u_forward));
+    rank[v] = int((ranks >> uint(3 * v)) & 7u);
+  }
+  vec2 xy = (gl_FragCoord.xy * u_pixel - 1.0) / u_ndc;
+  vec3 o = u_perspective != 0 ? vec3(0.0) : vec3(xy, 0.0);
+  vec3 d = u_perspective != 0 ? vec3(xy, 1.0) : vec3(0.0, 0.0, 1.0);
+  vec2 sum = vec2(0.0);   // entering, exiting distances
+  ivec2 count = ivec2(0);
+  for (int f = 0; f < 6; ++f) {
+    ivec4 q = FACES[f];
+    int lo = 0;
+    for (int k = 1; k < 4; ++k)
+      if (rank[q[k]] < rank[q[lo]]) lo = k;
+    // The diagonal from corner lo to lo + 2; triangles (lo, lo+1, lo+2), (lo, lo+2, lo+3).
+    vec3 a = P[q[lo]], b = P[q[(lo + 1) & 3]], cc = P[q[(lo + 2) & 3]], dd = P[q[(lo + 3) & 3]];
+    hit(o, d, a, b, cc, true, false, sum, count);
+    hit(o, d, a, cc, dd, false, false, sum, count);
+  }
+  if (count.x != count.y || count.x == 0) return -1.0;
+  // t is the eye depth along d = (x, y, 1): the length is t |d|.
+  return abs(sum.x - sum.y) * length(d);
+}
 
 layout(location = 0, index = 0) out vec4 o_color;
 layout(location = 0, index = 1) out vec4 o_transmittance;
@@ -30,15 +109,22 @@ vec4 phi(vec4 x) {
 }
 
 void main() {
-  float front = v_depth.x, back = v_depth.y;
-  float scale = 1.0;
-  if (u_perspective != 0) {
-    front = 1.0 / front;
-    back = 1.0 / back;
-    scale = sqrt(1.0 + dot(v_xy, v_xy));
+  // Bit 31 marks the fans of one tet of the cell (tets mode or the fallback): their
+  // thickness is the tet's own, from the fans, in every mode.
+  int c = int(v_cell & 0x7fffffffu);
+  bool tet = (v_cell & 0x80000000u) != 0u;
+  float l;
+  l = u_thickness == 1 && !tet ? exact_length(c) : -1.0;
+  if (l < 0.0) {
+    float front = v_depth.x, back = v_depth.y;
+    float scale = 1.0;
+    if (u_perspective != 0) {
+      front = 1.0 / front;
+      back = 1.0 / back;
+      scale = sqrt(1.0 + dot(v_xy, v_xy));
+    }
+    l = max(back - front, 0.0) * scale;
   }
-  float l = max(back - front, 0.0) * scale;
-  int c = int(v_cell);
   vec4 kappa = texelFetch(u_cells, 2 * c);
   vec4 x = kappa * l;
   if (u_model == 0) {

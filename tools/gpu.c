@@ -75,6 +75,31 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     status = cli_error("GL: %s", err);
     goto done;
   }
+  if (d->exact) {
+    float *pts = (float *)malloc((ncells ? ncells : 1) * 32 * sizeof(float));
+    if (!pts) {
+      status = cli_error("out of memory for the points of %zu cells", ncells);
+      goto done;
+    }
+    size_t c = 0;
+    for (size_t b = 0; b < nblocks; ++b) {
+      const int64_t *n = blocks[b].dims;
+      for (int64_t k = 0; k < n[2] - 1; ++k)
+        for (int64_t j = 0; j < n[1] - 1; ++j)
+          for (int64_t i = 0; i < n[0] - 1; ++i, ++c) {
+            double xyz[8][3];
+            int64_t ids[8];
+            phx_block_cell(xyz, ids, &blocks[b], i, j, k);
+            phx_gl_cell_points(pts + 32 * c, (const double(*)[3])xyz, ids);
+          }
+    }
+    const int ps = phx_gl_set_points(gl, err, sizeof err, pts, ncells);
+    free(pts);
+    if (ps != PHX_OK) {
+      status = cli_error("GL: %s", err);
+      goto done;
+    }
+  }
   snprintf(rep->renderer, sizeof rep->renderer, "%s", phx_gl_renderer(gl));
   snprintf(rep->version, sizeof rep->version, "%s", phx_gl_version(gl));
   phx_gl_frame gf;
@@ -83,6 +108,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   gf.height = d->height;
   gf.model = d->emission ? PHX_GL_EMISSION : PHX_GL_ABSORPTION;
   gf.view = view;
+  gf.thickness = d->exact ? PHX_GL_EXACT : PHX_GL_FANS;
   for (int k = 0; k < nbands; ++k) gf.background[k] = (float)d->background[k];
   phx_gl_stats gs;
   if (phx_gl_render(gl, &gs, err, sizeof err, &gf, verts, (size_t)nv) != PHX_OK) {

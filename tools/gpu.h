@@ -16,6 +16,7 @@ extern "C" {
 typedef struct cli_gpu_desc {
   int width, height, threads;
   int tets;     /* --method tets: every cell as tets */
+  int exact;    /* --method exact: fans for coverage, exact thickness per fragment */
   int emission; /* emission + absorption (else absorption only: optical depth) */
   double background[PHX_MAX_BANDS];
   const int64_t *order; /* emission: global cell indices back to front */

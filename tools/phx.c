@@ -51,9 +51,10 @@ static const char usage[] =
     "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
     "    --sort auto|none|centroid|mpvo|exact   cell order of the GPU methods (the\n"
     "                               reference orders each ray's segments exactly)\n"
-    "    --method reference|hex|tets   the CPU reference ray caster (default), or the GPU\n"
-    "                               compositor on OSMesa: projected hexahedra (fans) or\n"
-    "                               every cell as tets\n"
+    "    --method reference|hex|exact|tets   the CPU reference ray caster (default), or\n"
+    "                               the GPU compositor on OSMesa: projected hexahedra with\n"
+    "                               fan thickness (hex) or exact thickness per fragment\n"
+    "                               (exact), or every cell as tets\n"
     "    --face-model bilinear|triangles   reference faces (default bilinear)\n"
     "    --size WxH                 image size (default 512x512)\n"
     "    --quantity intensity|optical-depth   xray output (default intensity)\n"
@@ -546,6 +547,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     gd.height = o->height;
     gd.threads = o->threads;
     gd.tets = !strcmp(o->method, "tets");
+    gd.exact = !strcmp(o->method, "exact");
     gd.emission = !absorb;
     for (int b = 0; b < nbands && o->nbackground; ++b)
       gd.background[b] = o->background[o->nbackground > 1 ? b : 0];
@@ -695,8 +697,9 @@ static int cmd_render(int argc, char **argv) {
   if (!strcmp(o.model, "xray") && o.nbackground)
     return cli_error("--background is for --model emission and tf (xray's background is "
                      "--source-intensity)");
-  if (strcmp(o.method, "reference") && strcmp(o.method, "hex") && strcmp(o.method, "tets"))
-    return cli_error("--method wants reference, hex or tets, got '%s'", o.method);
+  if (strcmp(o.method, "reference") && strcmp(o.method, "hex") && strcmp(o.method, "tets") &&
+      strcmp(o.method, "exact"))
+    return cli_error("--method wants reference, hex, exact or tets, got '%s'", o.method);
   if (strcmp(o.method, "reference") && !strcmp(o.model, "tf"))
     return cli_error("--model tf with --method %s is not available yet (use --method "
                      "reference)", o.method);

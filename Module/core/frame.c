@@ -60,6 +60,7 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
     return;
   }
   const int64_t g = cx->base + cell;
+  const uint32_t id = (uint32_t)g | (fans->tet ? PHX_GPU_TET_BIT : 0u);
   for (int k = 0; k < 3 * tris; ++k) {
     phx_gpu_vertex *o = &b->v[b->n + (size_t)k];
     const float *q = packed + 4 * k;
@@ -67,7 +68,7 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
     o->y = q[1];
     o->front = cx->perspective ? 1.0f / q[2] : q[2];
     o->back = cx->perspective ? 1.0f / q[3] : q[3];
-    o->cell = (uint32_t)g;
+    o->cell = id;
   }
   if (cx->ranges) {
     phx_frame *f = cx->f;
@@ -111,7 +112,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     const phx_block *B = &blocks[b];
     if (B->dims[0] < 2 || B->dims[1] < 2 || B->dims[2] < 2) return PHX_E_INVALID;
     ncells += (B->dims[0] - 1) * (B->dims[1] - 1) * (B->dims[2] - 1);
-    if (ncells > (int64_t)UINT32_MAX) return PHX_E_INVALID;
+    if (ncells > (int64_t)INT32_MAX) return PHX_E_INVALID;
   }
   const int ranges = desc && desc->order;
   if (ranges) {

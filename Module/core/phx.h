@@ -203,6 +203,7 @@ typedef struct phx_fans {
   uint8_t index[PHX_MAX_FAN_INDICES];
   uint8_t start[PHX_MAX_FAN_LISTS + 1];
   uint8_t nvert, nlist, strip_mask;
+  uint8_t tet; /* 1 when these are the fans of one projected tet (phx_project_tet) */
 } phx_fans;
 
 /*
@@ -348,11 +349,15 @@ void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *block, in
 /*
  * One vertex of the GPU stage (20 bytes, the layout Module/gl reads): the projected x, y,
  * the front and back of the ray segment, and the cell's global index (the cells of block
- * b are numbered after those of blocks 0 .. b-1). For a parallel view front and back are
+ * b are numbered after those of blocks 0 .. b-1) in bits 0..30, with bit 31
+ * (PHX_GPU_TET_BIT) set when the triangle belongs to a projected tet of the cell (tets
+ * mode, or a cell sent to the fallback) rather than to the whole cell's fans. For a parallel view front and back are
  * eye depths; for a perspective view they are 1 / depth, which (unlike depth) is linear
  * over a planar face in the image, so linear interpolation across a triangle is exact on
  * planar cells in both projections.
  */
+#define PHX_GPU_TET_BIT 0x80000000u
+
 typedef struct phx_gpu_vertex {
   float x, y, front, back;
   uint32_t cell;
@@ -378,7 +383,7 @@ typedef struct phx_frame_desc {
  * counter-clockwise) as GPU vertices, a cell's triangles together and, with an order,
  * cells in that order. *verts points into the frame until its next build. stats
  * receives the counts (it is zeroed first). Returns the number of vertices (>= 0), or
- * PHX_E_INVALID (bad blocks, more than 2^32 - 1 cells, an order index out of range),
+ * PHX_E_INVALID (bad blocks, more than 2^31 - 1 cells, an order index out of range),
  * PHX_E_NOMEM or PHX_E_THREAD. Buffers grow geometrically and are kept, so a frame that
  * is no bigger than an earlier one allocates nothing.
  */

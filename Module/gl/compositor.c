@@ -22,11 +22,12 @@ struct phx_gl {
   gl_api f;
   char renderer[128], version[128];
   GLint max_tbo, max_size;
-  GLuint program, vao, vbo, cells_buf, cells_tex, fbo, target;
-  GLint u_ndc, u_perspective, u_model, u_cells;
+  GLuint program, vao, vbo, cells_buf, cells_tex, points_buf, points_tex, fbo, target;
+  GLint u_ndc, u_perspective, u_model, u_cells, u_points, u_thickness, u_pixel;
+  GLint u_eye, u_right, u_up, u_forward;
   GLuint queries[2];
   int width, height; /* of the target */
-  size_t ncells;
+  size_t ncells, npoints_cells;
 };
 
 static void set_err(char *err, size_t errlen, const char *fmt, ...) {
@@ -99,6 +100,13 @@ static int build_program(phx_gl *gl, char *err, size_t errlen) {
   gl->u_perspective = gl->f.GetUniformLocation(gl->program, "u_perspective");
   gl->u_model = gl->f.GetUniformLocation(gl->program, "u_model");
   gl->u_cells = gl->f.GetUniformLocation(gl->program, "u_cells");
+  gl->u_points = gl->f.GetUniformLocation(gl->program, "u_points");
+  gl->u_thickness = gl->f.GetUniformLocation(gl->program, "u_thickness");
+  gl->u_pixel = gl->f.GetUniformLocation(gl->program, "u_pixel");
+  gl->u_eye = gl->f.GetUniformLocation(gl->program, "u_eye");
+  gl->u_right = gl->f.GetUniformLocation(gl->program, "u_right");
+  gl->u_up = gl->f.GetUniformLocation(gl->program, "u_up");
+  gl->u_forward = gl->f.GetUniformLocation(gl->program, "u_forward");
   return PHX_OK;
 }
 
@@ -156,6 +164,8 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
     gl->f.GenBuffers(1, &gl->vbo);
     gl->f.GenBuffers(1, &gl->cells_buf);
     gl->f.GenTextures(1, &gl->cells_tex);
+    gl->f.GenBuffers(1, &gl->points_buf);
+    gl->f.GenTextures(1, &gl->points_tex);
     gl->f.GenFramebuffers(1, &gl->fbo);
     gl->f.GenTextures(1, &gl->target);
     gl->f.GenQueries(2, gl->queries);
@@ -184,6 +194,8 @@ void phx_gl_destroy(phx_gl *gl) {
   if (gl->vbo) gl->f.DeleteBuffers(1, &gl->vbo);
   if (gl->cells_buf) gl->f.DeleteBuffers(1, &gl->cells_buf);
   if (gl->cells_tex) gl->f.DeleteTextures(1, &gl->cells_tex);
+  if (gl->points_buf) gl->f.DeleteBuffers(1, &gl->points_buf);
+  if (gl->points_tex) gl->f.DeleteTextures(1, &gl->points_tex);
   if (gl->target) gl->f.DeleteTextures(1, &gl->target);
   if (gl->fbo) gl->f.DeleteFramebuffers(1, &gl->fbo);
   if (gl->queries[0]) gl->f.DeleteQueries(2, gl->queries);
@@ -193,32 +205,46 @@ void phx_gl_destroy(phx_gl *gl) {
 const char *phx_gl_renderer(const phx_gl *gl) { return gl ? gl->renderer : ""; }
 const char *phx_gl_version(const phx_gl *gl) { return gl ? gl->version : ""; }
 
-int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t ncells) {
-  if (!gl || (!data && ncells)) return PHX_E_INVALID;
-  if (ncells > (size_t)gl->max_tbo / 2) {
-    set_err(err, errlen,
-            "%zu cells exceed the texture-buffer limit of %s (GL_MAX_TEXTURE_BUFFER_SIZE %d, 2 "
-            "texels a cell)",
-            ncells, gl->renderer, gl->max_tbo);
+/* Uploads texels RGBA32F texels into a texture buffer. */
+static int upload_tbo(phx_gl *gl, char *err, size_t errlen, GLuint buf, GLuint tex,
+                      const float *data, size_t texels, const char *what) {
+  if (texels > (size_t)gl->max_tbo) {
+    set_err(err, errlen, "%s: %zu texels exceed the texture-buffer limit of %s "
+            "(GL_MAX_TEXTURE_BUFFER_SIZE %d)", what, texels, gl->renderer, gl->max_tbo);
     return PHX_E_GL;
   }
-  gl->f.BindBuffer(GL_TEXTURE_BUFFER, gl->cells_buf);
-  gl->f.BufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)((ncells ? ncells : 1) * 8 * sizeof(float)),
+  gl->f.BindBuffer(GL_TEXTURE_BUFFER, buf);
+  gl->f.BufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)((texels ? texels : 1) * 4 * sizeof(float)),
                    data, GL_STATIC_DRAW);
-  gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->cells_tex);
-  gl->f.TexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, gl->cells_buf);
+  gl->f.BindTexture(GL_TEXTURE_BUFFER, tex);
+  gl->f.TexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, buf);
   gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
-  gl->ncells = ncells;
   const GLenum e = gl->f.GetError();
   if (e == GL_OUT_OF_MEMORY) {
-    set_err(err, errlen, "out of GL memory for %zu cells of data", ncells);
+    set_err(err, errlen, "out of GL memory for %s (%zu texels)", what, texels);
     return PHX_E_GL;
   }
   if (e != GL_NO_ERROR) {
-    set_err(err, errlen, "GL error 0x%04x uploading the cell data", (unsigned)e);
+    set_err(err, errlen, "GL error 0x%04x uploading %s", (unsigned)e, what);
     return PHX_E_GL;
   }
   return PHX_OK;
+}
+
+int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t ncells) {
+  if (!gl || (!data && ncells)) return PHX_E_INVALID;
+  const int s = upload_tbo(gl, err, errlen, gl->cells_buf, gl->cells_tex, data, 2 * ncells,
+                           "the cell data");
+  gl->ncells = s == PHX_OK ? ncells : 0;
+  return s;
+}
+
+int phx_gl_set_points(phx_gl *gl, char *err, size_t errlen, const float *points, size_t ncells) {
+  if (!gl || (!points && ncells)) return PHX_E_INVALID;
+  const int s = upload_tbo(gl, err, errlen, gl->points_buf, gl->points_tex, points, 8 * ncells,
+                           "the cell points");
+  gl->npoints_cells = s == PHX_OK ? ncells : 0;
+  return s;
 }
 
 /* The RGBA32F target of the frame's size, attached to the framebuffer. */
@@ -251,7 +277,8 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
   if (err && errlen) err[0] = '\0';
   if (!gl || !frame || !frame->view || (!verts && nverts) || nverts % 3 ||
       frame->chunk_vertices % 3 ||
-      (frame->model != PHX_GL_ABSORPTION && frame->model != PHX_GL_EMISSION)) {
+      (frame->model != PHX_GL_ABSORPTION && frame->model != PHX_GL_EMISSION) ||
+      (frame->thickness != PHX_GL_FANS && frame->thickness != PHX_GL_EXACT)) {
     set_err(err, errlen, "phx_gl_render: bad arguments");
     return PHX_E_INVALID;
   }
@@ -283,6 +310,12 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
   else
     gl->f.BlendFunc(GL_ONE, GL_ONE);
   if ((s = check(gl, err, errlen, "clear")) != PHX_OK) return s;
+  const int exact = frame->thickness == PHX_GL_EXACT;
+  if (exact && gl->npoints_cells < gl->ncells) {
+    set_err(err, errlen, "exact thickness needs the cell points (phx_gl_set_points) of all "
+            "%zu cells, has %zu", gl->ncells, gl->npoints_cells);
+    return PHX_E_INVALID;
+  }
 
   const phx_view *v = frame->view;
   const double aspect = (double)frame->width / frame->height;
@@ -291,7 +324,17 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
   gl->f.Uniform2f(gl->u_ndc, (float)(1.0 / (half * aspect)), (float)(1.0 / half));
   gl->f.Uniform1i(gl->u_perspective, !v->parallel);
   gl->f.Uniform1i(gl->u_model, frame->model == PHX_GL_EMISSION);
+  gl->f.Uniform1i(gl->u_thickness, exact);
+  gl->f.Uniform2f(gl->u_pixel, 2.0f / (float)frame->width, 2.0f / (float)frame->height);
+  gl->f.Uniform3f(gl->u_eye, (float)v->eye[0], (float)v->eye[1], (float)v->eye[2]);
+  gl->f.Uniform3f(gl->u_right, (float)v->right[0], (float)v->right[1], (float)v->right[2]);
+  gl->f.Uniform3f(gl->u_up, (float)v->up[0], (float)v->up[1], (float)v->up[2]);
+  gl->f.Uniform3f(gl->u_forward, (float)v->forward[0], (float)v->forward[1],
+                  (float)v->forward[2]);
   gl->f.Uniform1i(gl->u_cells, 0);
+  gl->f.Uniform1i(gl->u_points, 1);
+  gl->f.ActiveTexture(GL_TEXTURE1);
+  gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->points_tex);
   gl->f.ActiveTexture(GL_TEXTURE0);
   gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->cells_tex);
   gl->f.BindVertexArray(gl->vao);
@@ -356,4 +399,16 @@ int phx_gl_read(phx_gl *gl, float *image, size_t count, phx_gl_stats *stats) {
   }
   if (stats) stats->read_seconds = now() - t0;
   return PHX_OK;
+}
+
+void phx_gl_cell_points(float out[32], const double xyz[8][3], const int64_t ids[8]) {
+  uint32_t ranks = 0;
+  for (int v = 0; v < 8; ++v) {
+    uint32_t r = 0;
+    for (int u = 0; u < 8; ++u) r += ids[u] < ids[v] || (ids[u] == ids[v] && u < v);
+    ranks |= r << (3 * v);
+    for (int a = 0; a < 3; ++a) out[4 * v + a] = (float)xyz[v][a];
+    out[4 * v + 3] = 0;
+  }
+  out[3] = (float)ranks; /* 24 bits: exact in a float */
 }

@@ -59,12 +59,28 @@ typedef enum phx_gl_model { PHX_GL_ABSORPTION = 0, PHX_GL_EMISSION = 1 } phx_gl_
  */
 int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t ncells);
 
+/*
+ * Cell geometry for exact thickness: 8 texels (32 floats) per global cell, the cell's
+ * world points in VTK_HEXAHEDRON order as (x, y, z, ·); the 4th float of the first texel
+ * holds the rank (0..7) of each point's global id, 3 bits a point (bits 3v..3v+2 for
+ * point v), which decides each face's diagonal (see phx_gl_cell_points).
+ */
+int phx_gl_set_points(phx_gl *gl, char *err, size_t errlen, const float *points,
+                      size_t ncells);
+
+/* Fills the 32 floats of one cell for phx_gl_set_points from its points and ids. */
+void phx_gl_cell_points(float out[32], const double xyz[8][3], const int64_t ids[8]);
+
+/* Thickness modes: the paper's fans, or the exact intersection per fragment. */
+typedef enum phx_gl_thickness { PHX_GL_FANS = 0, PHX_GL_EXACT = 1 } phx_gl_thickness;
+
 typedef struct phx_gl_frame {
   int width, height;    /* pixels, 1 .. GL_MAX_RENDERBUFFER_SIZE */
   phx_gl_model model;   /* 0: absorption */
   const phx_view *view; /* the camera the vertices were built for (required) */
   float background[4];  /* emission: the radiance behind the volume; 0 default */
   size_t chunk_vertices; /* vertices per draw call (a multiple of 3); 0: PHX_GL_CHUNK_VERTICES */
+  phx_gl_thickness thickness; /* 0: fans; exact needs phx_gl_set_points */
 } phx_gl_frame;
 
 typedef struct phx_gl_stats {

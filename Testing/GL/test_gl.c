@@ -49,9 +49,12 @@ typedef struct result {
   uint64_t fragments, segments, triangles;
 } result;
 
-/* Renders g's optical depth (band 0) with the GPU (hex or tets) and the reference with
- * triangle faces, and compares. */
-static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, int tets,
+enum { HEX = 0, TETS = 1, EXACT = 2 };
+static const char *mode_name[3] = {"hex", "tets", "exact"};
+
+/* Renders g's optical depth (band 0) with the GPU (mode HEX, TETS or EXACT) and the
+ * reference with triangle faces, and compares. */
+static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, int mode,
                       size_t chunk, float *keep) {
   result r;
   memset(&r, 0, sizeof r);
@@ -84,7 +87,23 @@ static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, in
         err);
   phx_frame *fr = NULL;
   CHECK(phx_frame_create(&fr) == PHX_OK, "frame");
-  const phx_frame_desc fd = {2, tets, NULL, 0};
+  if (mode == EXACT) {
+    float *pts = malloc((size_t)g->ncells * 32 * sizeof *pts);
+    const int64_t *n = g->block.dims;
+    int64_t c = 0;
+    for (int64_t k = 0; k < n[2] - 1; ++k)
+      for (int64_t j = 0; j < n[1] - 1; ++j)
+        for (int64_t i = 0; i < n[0] - 1; ++i, ++c) {
+          double xyz[8][3];
+          int64_t ids[8];
+          phx_block_cell(xyz, ids, &g->block, i, j, k);
+          phx_gl_cell_points(pts + 32 * c, (const double(*)[3])xyz, ids);
+        }
+    CHECK(phx_gl_set_points(gl, err, sizeof err, pts, (size_t)g->ncells) == PHX_OK, "points: %s",
+          err);
+    free(pts);
+  }
+  const phx_frame_desc fd = {2, mode == TETS, NULL, 0};
   const phx_gpu_vertex *vv = NULL;
   phx_stats st;
   const int64_t nv = phx_frame_build(&vv, &st, fr, &g->block, 1, v, &fd);
@@ -95,6 +114,7 @@ static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, in
   gf.height = H;
   gf.view = v;
   gf.chunk_vertices = chunk;
+  gf.thickness = mode == EXACT ? PHX_GL_EXACT : PHX_GL_FANS;
   phx_gl_stats gs;
   float *img = malloc(npx * 4 * sizeof *img);
   CHECK(phx_gl_render(gl, &gs, err, sizeof err, &gf, vv, nv > 0 ? (size_t)nv : 0) == PHX_OK,
@@ -147,19 +167,23 @@ static void test_planar(void) {
     phx_gen_grid g = gen(specs[s]);
     for (size_t c = 0; c < sizeof cams / sizeof cams[0]; ++c) {
       const phx_view v = make_view(cams[c].pos, cams[c].at, cams[c].parallel, cams[c].scale);
-      for (int t = 0; t < 2; ++t) {
+      for (int t = 0; t < 3; ++t) {
         const result r = compare(&g, &v, 96, 80, t, 0, NULL);
-        printf("  %s, %s, %s: rmse %.3g, max %.3g (mean %.3g), fragments %llu, segments %llu, "
-               "triangles %llu\n",
-               specs[s], cams[c].what, t ? "tets" : "hex", r.rmse, r.max_abs, r.mean_ref,
+        printf("  %s, %s, %s: rmse %.3g, max %.3g (mean %.3g), %d outliers, fragments %llu, "
+               "segments %llu, triangles %llu\n",
+               specs[s], cams[c].what, mode_name[t], r.rmse, r.max_abs, r.mean_ref, r.outliers,
                (unsigned long long)r.fragments, (unsigned long long)r.segments,
                (unsigned long long)r.triangles);
         /* Rasterisers snap vertices to 1/256 pixel (llvmpipe, like GPUs), which moves a
          * depth by up to its slope times that: a relative 2e-3 bound at these sizes. */
-        CHECK(r.rmse <= 2e-4 * (1 + r.mean_ref) && r.max_abs <= 3e-3 * (1 + r.mean_ref),
-              "%s %s %s: rmse %g, max %g vs the reference", specs[s], cams[c].what,
-              t ? "tets" : "hex", r.rmse, r.max_abs);
-        if (!t) {
+        /* Exact thickness: a camera on a lattice plane (the close one) makes that plane's
+         * faces edge-on to every ray; rays through their edges can be mis-paired. Allow
+         * 0.1% of the pixels there. */
+        CHECK(r.rmse <= (t == EXACT ? 3e-3 : 2e-4) * (1 + r.mean_ref) &&
+                  (t == EXACT ? r.outliers <= 8 : r.max_abs <= 3e-3 * (1 + r.mean_ref)),
+              "%s %s %s: rmse %g, max %g, %d outliers vs the reference", specs[s], cams[c].what,
+              mode_name[t], r.rmse, r.max_abs, r.outliers);
+        if (t != TETS) {
           const double rel = fabs((double)r.fragments - (double)r.segments) / (double)r.segments;
           CHECK(rel <= 5e-3, "%s %s: %llu fragments, %llu reference segments", specs[s],
                 cams[c].what, (unsigned long long)r.fragments, (unsigned long long)r.segments);
@@ -178,12 +202,17 @@ static void test_warped(void) {
     phx_gen_grid g = gen(spec);
     for (size_t c = 0; c < 2; ++c) {
       const phx_view v = make_view(cams[c].pos, cams[c].at, cams[c].parallel, cams[c].scale);
-      const result h = compare(&g, &v, 96, 80, 0, 0, NULL);
-      const result t = compare(&g, &v, 96, 80, 1, 0, NULL);
-      printf("  %s, %s: hex rmse %.3g max %.3g (%llu fragments); tets rmse %.3g max %.3g (%llu "
-             "fragments); mean %.3g\n",
-             spec, cams[c].what, h.rmse, h.max_abs, (unsigned long long)h.fragments, t.rmse,
-             t.max_abs, (unsigned long long)t.fragments, h.mean_ref);
+      const result h = compare(&g, &v, 96, 80, HEX, 0, NULL);
+      const result t = compare(&g, &v, 96, 80, TETS, 0, NULL);
+      const result e = compare(&g, &v, 96, 80, EXACT, 0, NULL);
+      printf("  %s, %s: hex rmse %.3g max %.3g (%llu fragments); exact rmse %.3g max %.3g; tets "
+             "rmse %.3g max %.3g (%llu fragments); mean %.3g\n",
+             spec, cams[c].what, h.rmse, h.max_abs, (unsigned long long)h.fragments, e.rmse,
+             e.max_abs, t.rmse, t.max_abs, (unsigned long long)t.fragments, h.mean_ref);
+      /* Exact thickness intersects the reference's own triangles. */
+      CHECK(e.rmse <= 2e-4 * (1 + e.mean_ref) && e.outliers <= 2,
+            "%s %s exact: rmse %g, max %g, %d outliers", spec, cams[c].what, e.rmse, e.max_abs,
+            e.outliers);
       /* Tets have exactly the reference's triangle faces. A sliver tet's thickness rises
        * from 0 within a fraction of a pixel, so the rasteriser's vertex snapping (1/256
        * pixel) can move a pixel's value by more: allow 2 such pixels of 7680. */

@@ -1,0 +1,125 @@
+/*
+ * phx_sort.h - the visibility order of a structured block's cells (DESIGN.md "Visibility
+ * order"): Williams' MPVO on the implicit face-adjacency graph, for compositing back to
+ * front. Same conventions as phx.h, which includes this header:
+ *  - caller-owned output first, then inputs, then counts;
+ *  - functions return a count written (>= 0) or a negative phx_status;
+ *  - nothing in a per-cell path allocates (scratch is one up-front block, or the caller's);
+ *  - *_desc structs are zero-initialised and 0 means the documented default.
+ *
+ * The graph. Every interior face between cell c and its +axis neighbour is one potential
+ * edge, decided once per face (so both cells always agree): the face is the quad of its 4
+ * points split into two triangles along the diagonal through its lowest global point id
+ * (the split the whole core uses), and the sign of
+ *   perspective: det(a - eye, b - eye, c - eye) summed over the two triangles,
+ *   parallel:    the triangles' area-weighted normals summed, dotted with forward,
+ * tells which cell the eye looks through first (phx_sort_face_side). The cell in front
+ * is drawn after the one behind. An exactly edge-on face gives no edge. Nothing is stored
+ * per edge: the grid's (i, j, k) neighbours are the adjacency.
+ *
+ * The order is exact for a convex grid of convex cells, whatever the camera (Williams
+ * 1992). Curved faces, non-convex grids and tangled cells can give cycles or wrong pairs;
+ * cycles are broken deterministically and counted, never looped on.
+ */
+#ifndef PHX_SORT_H
+#define PHX_SORT_H
+
+#include "phx.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Which order phx_sort_block writes. */
+typedef enum phx_sort_mode {
+  PHX_SORT_AUTO = 0, /* the default: PHX_SORT_MPVO */
+  PHX_SORT_NONE,     /* cell index order (absorption only needs no order) */
+  PHX_SORT_CENTROID, /* farthest cell centroid first, as vtkProjectedTetrahedraMapper sorts:
+                      * approximate, for comparison */
+  PHX_SORT_MPVO      /* Williams' MPVO, back to front, in layers */
+} phx_sort_mode;
+
+/*
+ * Options of phx_sort_block. threads: 0 means 1; the projection of the points and the
+ * per-face pass run on that many POSIX threads, the topological sort itself on the calling
+ * thread. scratch: optional caller-owned memory, reused from frame to frame; when
+ * scratch_bytes >= phx_sort_scratch_bytes(), nothing is allocated, else one block is
+ * allocated and freed per call.
+ */
+typedef struct phx_sort_desc {
+  phx_sort_mode mode; /* 0: PHX_SORT_AUTO */
+  int threads;        /* 0: 1; at most 256 are used */
+  void *scratch;
+  size_t scratch_bytes;
+} phx_sort_desc;
+
+/* What a sort found. Overwritten by each call. */
+typedef struct phx_sort_stats {
+  int64_t cells;
+  int64_t faces;         /* interior faces (MPVO): each one a potential edge */
+  int64_t edges;         /* faces that order their two cells */
+  int64_t edge_on_faces; /* faces seen exactly edge-on: no edge */
+  int64_t skipped_faces; /* no edge either: a point not finite or beyond 2^250 in eye space,
+                          * a face of zero area, or the two cells' centroids on the face's
+                          * plane (degenerate or tangled cells) */
+  int64_t exact_faces;   /* faces whose sign the floating-point filter left to exact
+                          * arithmetic (near edge-on; exactly edge-on ones included) */
+  int64_t layers;        /* MPVO: groups of cells no two of which share a face with an edge */
+  int64_t cycles_broken; /* MPVO: cells emitted with cells behind them still pending */
+  double seconds;        /* wall clock of the whole call */
+} phx_sort_stats;
+
+/*
+ * The exact side test of one face, the predicate phx_sort_block decides every edge with.
+ * q holds the face's 4 world points in order around it, q[0]-q[2] being the diagonal that
+ * splits it into the triangles (q0, q1, q2) and (q0, q2, q3); N is their summed normal,
+ * (q1 - q0) x (q2 - q0) + (q2 - q0) x (q3 - q0). Returns
+ *   +1 when N points away from the eye (the cell on N's side is the farther one),
+ *   -1 when N points towards it, 0 when the face is exactly edge-on,
+ * the sign of det(q0 - eye, q1 - eye, q2 - eye) + det(q0 - eye, q2 - eye, q3 - eye) in a
+ * perspective view and of N . forward in a parallel one. Each point is first taken to eye
+ * coordinates ((p - eye) . right, up, forward), rounded once; on those the sign is exact
+ * (a floating-point filter, then exact expansion arithmetic). Eye coordinates below 2^-250
+ * in magnitude count as 0; a point not finite or beyond 2^250 gives 0.
+ */
+int phx_sort_face_side(const double q[4][3], const phx_view *view);
+
+/* Bytes of scratch phx_sort_block needs for this block and mode (0 for bad arguments):
+ * 24 a point and 22 a cell for MPVO, 24 a point and 16 a cell for CENTROID, 0 for NONE. */
+size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc);
+
+/*
+ * Orders the cells of a block back to front for view. order receives every cell index
+ * (c = i + ci * (j + cj * k), ci = dims[0] - 1, cj = dims[1] - 1) exactly once, the
+ * farthest first:
+ *  - MPVO (and AUTO): a FIFO topological sort (Kahn). A cell is emitted once every cell
+ *    behind it across a shared face has been. Sources are taken in index order, so the
+ *    result is deterministic and independent of the thread count. The FIFO is cut into
+ *    layers: layer L is order[layer_end[L - 1] .. layer_end[L] - 1] (layer_end[-1] = 0);
+ *    no two cells of a layer share a face that has an edge (cells across an edge-on face
+ *    may). When cells remain but none is ready (a cycle), the remaining cell whose
+ *    centroid is farthest (eye depth along forward for a parallel view, distance to the
+ *    eye for a perspective one; ties to the lowest index) is emitted alone as a layer and
+ *    counted in cycles_broken. Cells behind a perspective eye are ordered like any other.
+ *  - CENTROID: by centroid (same measure), farthest first, ties to the lowest index.
+ *  - NONE: 0, 1, 2, ...
+ * Layers exist for MPVO only: the other modes report 0 and write nothing to layer_end.
+ * layer_end may be NULL (max_layers is then ignored); max_layers = number of cells always
+ * suffices. stats may be NULL.
+ * Returns the number of cells written (the block's cell count); PHX_E_INVALID for a NULL
+ * order, block, block->xyz or view, dims below 2, more than INT_MAX cells, a view with a
+ * non-finite value, a mode out of range or negative threads; PHX_E_RANGE when order_count
+ * is below the cell count (nothing written), or when there are more layers than max_layers
+ * (order and stats are then complete and layer_end holds the first max_layers ends);
+ * PHX_E_NOMEM. A worker thread that cannot start has its share done by the calling thread.
+ * order must hold order_count entries, layer_end max_layers.
+ */
+int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
+                   phx_sort_stats *stats, const phx_block *block, const phx_view *view,
+                   const phx_sort_desc *desc);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* PHX_SORT_H */
