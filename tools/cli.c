@@ -18,6 +18,17 @@ int cli_error(const char *fmt, ...) {
   return PHX_EXIT_USAGE;
 }
 
+static int cmp_double(const void *a, const void *b) {
+  const double x = *(const double *)a, y = *(const double *)b;
+  return x < y ? -1 : x > y;
+}
+
+double cli_median(double *v, int n) {
+  if (n <= 0) return 0;
+  qsort(v, (size_t)n, sizeof *v, cmp_double);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 int cli_parse_numbers(double *out, int n, const char *s) {
   const char *p = s;
   for (int k = 0; k < n; ++k) {

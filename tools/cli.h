@@ -42,6 +42,9 @@ void cli_camera_resolve(phx_camera_desc *out, const cli_camera *cam, const doubl
 int cli_view(phx_view *view, phx_camera_desc *out, const cli_camera *cam, const double bounds[6]);
 
 /* Parses a positive integer option value; returns -1 after printing an error. */
+/* The median of n values (sorted in place); 0 for n = 0. */
+double cli_median(double *v, int n);
+
 /* "a,b,..." with exactly n finite numbers and nothing else: 1, else 0. */
 int cli_parse_numbers(double *out, int n, const char *s);
 

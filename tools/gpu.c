@@ -43,23 +43,12 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
         cells[8 * g + 4 + k] = rb[b].emission ? (float)rb[b].emission[c * nbands + k] : 0.0f;
       }
   }
-  /* Classify and emit. */
+  /* The GL context and the data (uploaded once, as a renderer does). */
   phx_frame *frame = NULL;
   if (phx_frame_create(&frame) != PHX_OK) {
     free(cells);
     return cli_error("out of memory");
   }
-  const phx_frame_desc fd = {d->threads, d->tets, d->order, d->norder};
-  const phx_gpu_vertex *verts = NULL;
-  const double t0 = now();
-  const int64_t nv = phx_frame_build(&verts, &rep->cases, frame, blocks, nblocks, view, &fd);
-  rep->classify_seconds = now() - t0;
-  if (nv < 0) {
-    free(cells);
-    phx_frame_destroy(frame);
-    return cli_error("building the frame failed: %s", phx_status_string((int)nv));
-  }
-  /* Draw. */
   phx_osmesa *m = NULL;
   if (phx_osmesa_open(&m, err, sizeof err) != PHX_OK) {
     free(cells);
@@ -70,6 +59,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   phx_gl *gl = NULL;
   int status = 0;
   float *rgba = NULL;
+  double *times = NULL;
   if (phx_gl_create(&gl, err, sizeof err, phx_osmesa_getproc, NULL) != PHX_OK ||
       phx_gl_set_cells(gl, err, sizeof err, cells, ncells) != PHX_OK) {
     status = cli_error("GL: %s", err);
@@ -110,27 +100,59 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   gf.view = view;
   gf.thickness = d->exact ? PHX_GL_EXACT : PHX_GL_FANS;
   for (int k = 0; k < nbands; ++k) gf.background[k] = (float)d->background[k];
-  phx_gl_stats gs;
-  if (phx_gl_render(gl, &gs, err, sizeof err, &gf, verts, (size_t)nv) != PHX_OK) {
-    status = cli_error("GL: %s", err);
-    goto done;
-  }
   const size_t npx = (size_t)d->width * (size_t)d->height;
   rgba = (float *)malloc(npx * 4 * sizeof(float));
-  if (!rgba || phx_gl_read(gl, rgba, npx * 4, &gs) != PHX_OK) {
-    status = cli_error("GL: cannot read the image back");
+  const int repeat = d->repeat > 0 ? d->repeat : 1;
+  times = (double *)malloc((size_t)repeat * 4 * sizeof(double));
+  if (!rgba || !times) {
+    status = cli_error("out of memory for a %dx%d image", d->width, d->height);
     goto done;
+  }
+  /* Each frame: classify and emit, draw, read back. */
+  for (int r = 0; r < repeat; ++r) {
+    const phx_frame_desc fd = {d->threads, d->tets, d->order, d->norder};
+    const phx_gpu_vertex *verts = NULL;
+    const double t0 = now();
+    const int64_t nv = phx_frame_build(&verts, &rep->cases, frame, blocks, nblocks, view, &fd);
+    times[4 * r] = now() - t0;
+    if (nv < 0) {
+      status = cli_error("building the frame failed: %s", phx_status_string((int)nv));
+      goto done;
+    }
+    phx_gl_stats gs;
+    if (phx_gl_render(gl, &gs, err, sizeof err, &gf, verts, (size_t)nv) != PHX_OK) {
+      status = cli_error("GL: %s", err);
+      goto done;
+    }
+    if (phx_gl_read(gl, rgba, npx * 4, &gs) != PHX_OK) {
+      status = cli_error("GL: cannot read the image back");
+      goto done;
+    }
+    times[4 * r + 1] = gs.upload_seconds;
+    times[4 * r + 2] = gs.draw_seconds;
+    times[4 * r + 3] = gs.read_seconds;
+    rep->triangles = gs.triangles;
+    rep->fragments = gs.fragments;
+    rep->draws = gs.draws;
   }
   for (size_t p = 0; p < npx; ++p)
     for (int k = 0; k < nbands; ++k) image[p * (size_t)nbands + (size_t)k] = rgba[4 * p + (size_t)k];
-  rep->upload_seconds = gs.upload_seconds;
-  rep->draw_seconds = gs.draw_seconds;
-  rep->read_seconds = gs.read_seconds;
-  rep->triangles = gs.triangles;
-  rep->fragments = gs.fragments;
-  rep->draws = gs.draws;
+  /* The medians of the warm frames (all but the first, when there are several). */
+  {
+    double *phase[4] = {&rep->classify_seconds, &rep->upload_seconds, &rep->draw_seconds,
+                        &rep->read_seconds};
+    const int first = repeat > 1 ? 1 : 0;
+    for (int q = 0; q < 4; ++q) {
+      double col[256];
+      int n = 0;
+      for (int r = first; r < repeat && n < 256; ++r) col[n++] = times[4 * r + q];
+      *phase[q] = cli_median(col, n);
+    }
+  }
+  rep->frames = repeat;
   rep->cells_data = ncells;
 done:
+  free(times);
   free(rgba);
   phx_gl_destroy(gl);
   phx_osmesa_close(m);
@@ -146,10 +168,10 @@ void cli_gpu_report_json(FILE *out, const cli_gpu_report *r) {
   fprintf(out, ", \"gl_version\": ");
   cli_json_string(out, r->version);
   fprintf(out,
-          ", \"classify_seconds\": %.6f, \"upload_seconds\": %.6f, \"draw_seconds\": %.6f, "
+          ", \"frames\": %d, \"classify_seconds\": %.6f, \"upload_seconds\": %.6f, \"draw_seconds\": %.6f, "
           "\"read_seconds\": %.6f, \"triangles\": %llu, \"fragments\": %llu, \"draws\": %llu, "
           "\"cases\": {",
-          r->classify_seconds, r->upload_seconds, r->draw_seconds, r->read_seconds,
+          r->frames, r->classify_seconds, r->upload_seconds, r->draw_seconds, r->read_seconds,
           (unsigned long long)r->triangles, (unsigned long long)r->fragments,
           (unsigned long long)r->draws);
   for (int k = 0; k < PHX_CASE_COUNT_; ++k)

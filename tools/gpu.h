@@ -21,6 +21,7 @@ typedef struct cli_gpu_desc {
   double background[PHX_MAX_BANDS];
   const int64_t *order; /* emission: global cell indices back to front */
   size_t norder;
+  int repeat; /* frames to render (0: 1); times are the medians of all but the first */
 } cli_gpu_desc;
 
 /* What a GPU render did, for the JSON report. */
@@ -28,6 +29,7 @@ typedef struct cli_gpu_report {
   phx_stats cases;
   double classify_seconds, upload_seconds, draw_seconds, read_seconds, total_seconds;
   uint64_t triangles, fragments, draws, cells_data;
+  int frames;
   char renderer[128], version[128];
 } cli_gpu_report;
 

@@ -49,6 +49,8 @@ static const char usage[] =
     "    --tf-range data|LO,HI      tf: rescale the preset's nodes onto this range\n"
     "    --tf-tolerance X           tf: error per ray of the adaptive integration (1e-5)\n"
     "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
+    "    --repeat N                 GPU methods: render N frames, report the medians of the\n"
+    "                               warm ones (all but the first)\n"
     "    --sort auto|none|centroid|mpvo|exact   cell order of the GPU methods (the\n"
     "                               reference orders each ray's segments exactly)\n"
     "    --method reference|hex|exact|tets   the CPU reference ray caster (default), or\n"
@@ -261,7 +263,7 @@ static void show_progress(void *user, int done, int total) {
 typedef struct render_opts {
   const char *input, *q, *out, *model, *method, *face, *quantity, *ext_array, *emi_array;
   const char *scalars, *tf_file, *tf_range, *sort;
-  int width, height, threads, quiet;
+  int width, height, threads, quiet, repeat;
   double source, tf_tolerance;
   double background[PHX_MAX_BANDS];
   int nbackground;
@@ -548,6 +550,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     gd.threads = o->threads;
     gd.tets = !strcmp(o->method, "tets");
     gd.exact = !strcmp(o->method, "exact");
+    gd.repeat = o->repeat;
     gd.emission = !absorb;
     for (int b = 0; b < nbands && o->nbackground; ++b)
       gd.background[b] = o->background[o->nbackground > 1 ? b : 0];
@@ -663,6 +666,12 @@ static int cmd_render(int argc, char **argv) {
       o.source = val ? strtod(val, &end) : -1;
       if (!val || *end || !(o.source > 0) || !isfinite(o.source))
         return cli_error("--source-intensity wants a positive number, got '%s'", val ? val : "");
+      ++i;
+    } else if (!strcmp(a, "--repeat")) {
+      const long long r = cli_parse_count(a, val, 1);
+      if (r < 0) return PHX_EXIT_USAGE;
+      if (r > 256) return cli_error("--repeat: at most 256");
+      o.repeat = (int)r;
       ++i;
     } else if (!strcmp(a, "--tf-tolerance")) {
       char *end;
