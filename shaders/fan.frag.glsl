@@ -32,20 +32,23 @@ uniform int u_thickness;
 uniform vec2 u_ndc;   // projected x, y to NDC (as in the vertex shader)
 uniform vec2 u_pixel; // 2 / width, 2 / height
 uniform vec3 u_eye, u_right, u_up, u_forward;
+// Opaque geometry: the eye depth of the scene per pixel (+inf where there is none).
+uniform sampler2D u_scene_depth;
+uniform int u_clip;
 
 // VTK_HEXAHEDRON's faces, outward for a positive Jacobian.
 const ivec4 FACES[6] = ivec4[6](ivec4(0, 4, 7, 3), ivec4(1, 2, 6, 5), ivec4(0, 1, 5, 4),
                                 ivec4(3, 7, 6, 2), ivec4(0, 3, 2, 1), ivec4(4, 5, 6, 7));
 
-// The ray o + t d against triangle (a, b, c): adds t to *enter or *exit (by the side the
+// The ray o + t d against triangle (a, b, c): adds t (clipped at stop) to enter or exit (by the side the
 // ray crosses from, for consistently oriented triangles) and counts the hit. skip_u /
 // skip_v make the u = 0 / v = 0 edge exclusive, so that a ray through the diagonal of a
 // face counts in one of its two triangles only. A triangle within 1e-4 rad of edge-on is
 // skipped: its hit is ill-conditioned (and a plane through a perspective eye is edge-on
 // to every ray); if the ray really crosses it the counts disagree and the caller falls
 // back to the fans.
-void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, bool skip_u, bool skip_v, inout vec2 sum,
-         inout ivec2 count) {
+void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, bool skip_u, bool skip_v, float stop,
+         inout vec2 sum, inout ivec2 count) {
   vec3 e1 = b - a, e2 = c - a, pv = cross(d, e2);
   float det = dot(e1, pv);
   if (abs(det) <= 1e-4 * length(d) * length(cross(e1, e2))) return;
@@ -56,7 +59,7 @@ void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, bool skip_u, bool skip_v, inout
   vec3 qv = cross(tv, e1);
   float v = dot(d, qv) * inv;
   if (v < 0.0 || u + v > 1.0 || (skip_v && v == 0.0)) return;
-  float t = dot(e2, qv) * inv;
+  float t = min(dot(e2, qv) * inv, stop);
   if (det > 0.0) {
     sum.x += t;
     count.x += 1;
@@ -66,9 +69,11 @@ void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, bool skip_u, bool skip_v, inout
   }
 }
 
-// The exact length of the fragment's ray inside cell c, or -1 when its hits do not pair
-// up (a grazing face, a tangled cell): then the caller uses the fans' thickness.
-float exact_length(int c) {
+// The exact length of the fragment's ray inside cell c before depth `stop`, or -1 when
+// its hits do not pair up (a grazing face, a tangled cell): then the caller uses the
+// fans' thickness. Each pair [enter, exit] clipped at stop is min(exit, stop) -
+// min(enter, stop), so the clipped sums stay a difference.
+float exact_length(int c, float stop) {
   vec3 P[8];
   int rank[8];
   uint ranks = uint(texelFetch(u_points, 8 * c).w);
@@ -89,8 +94,8 @@ float exact_length(int c) {
       if (rank[q[k]] < rank[q[lo]]) lo = k;
     // The diagonal from corner lo to lo + 2; triangles (lo, lo+1, lo+2), (lo, lo+2, lo+3).
     vec3 a = P[q[lo]], b = P[q[(lo + 1) & 3]], cc = P[q[(lo + 2) & 3]], dd = P[q[(lo + 3) & 3]];
-    hit(o, d, a, b, cc, true, false, sum, count);
-    hit(o, d, a, cc, dd, false, false, sum, count);
+    hit(o, d, a, b, cc, true, false, stop, sum, count);
+    hit(o, d, a, cc, dd, false, false, stop, sum, count);
   }
   if (count.x != count.y || count.x == 0) return -1.0;
   // t is the eye depth along d = (x, y, 1): the length is t |d|.
@@ -113,8 +118,8 @@ void main() {
   // thickness is the tet's own, from the fans, in every mode.
   int c = int(v_cell & 0x7fffffffu);
   bool tet = (v_cell & 0x80000000u) != 0u;
-  float l;
-  l = u_thickness == 1 && !tet ? exact_length(c) : -1.0;
+  float stop = u_clip != 0 ? texelFetch(u_scene_depth, ivec2(gl_FragCoord.xy), 0).r : 3.0e38;
+  float l = u_thickness == 1 && !tet ? exact_length(c, stop) : -1.0;
   if (l < 0.0) {
     float front = v_depth.x, back = v_depth.y;
     float scale = 1.0;
@@ -123,7 +128,7 @@ void main() {
       back = 1.0 / back;
       scale = sqrt(1.0 + dot(v_xy, v_xy));
     }
-    l = max(back - front, 0.0) * scale;
+    l = max(min(back, stop) - front, 0.0) * scale;
   }
   vec4 kappa = texelFetch(u_cells, 2 * c);
   vec4 x = kappa * l;

@@ -208,6 +208,10 @@ typedef struct phx_raycast_desc {
   double tf_tolerance;
   /* Radiance behind the volume per band, seen through it (RADIANCE only); 0 default. */
   double background[PHX_MAX_BANDS];
+  /* Opaque geometry (optional): width * height eye depths (along the view direction),
+   * row 0 at the top; each pixel's ray stops there: its segments are clipped, nothing
+   * else changes (+inf, or any depth beyond the volume, clips nothing). */
+  const double *clip_depth;
 } phx_raycast_desc;
 
 typedef struct phx_raycast_stats {

@@ -1068,6 +1068,18 @@ static tf_piece tf_segment(scratch *s, const rblock *B, const phx_raycast_segmen
 
 /* ------------------------------------------------------------- integration */
 
+/* Clips the ray's segments at distance tmax (opaque geometry). */
+static void clip_segments(scratch *s, double tmax) {
+  size_t m = 0;
+  for (size_t g = 0; g < s->nseg; ++g) {
+    phx_raycast_segment sg = s->seg[g];
+    if (sg.t0 >= tmax) continue;
+    if (sg.t1 > tmax) sg.t1 = tmax;
+    s->seg[m++] = sg;
+  }
+  s->nseg = m;
+}
+
 static void integrate(double *out, scratch *s, const phx_raycast_scene *sc, const ray *r,
                       const phx_raycast_desc *desc) {
   const int nb = sc->nbands;
@@ -1194,6 +1206,12 @@ static void *run_job(void *arg) {
         continue;
       }
       trace(&jb->s, jb->sc, &r, jb->desc->face_model, radiance);
+      if (jb->desc->clip_depth) {
+        const double dz = jb->desc->clip_depth[(size_t)j * (size_t)W + (size_t)i];
+        const double cosv = r.d[0] * jb->view->forward[0] + r.d[1] * jb->view->forward[1] +
+                            r.d[2] * jb->view->forward[2];
+        if (dz < INFINITY && cosv > 0) clip_segments(&jb->s, dz / cosv);
+      }
       jb->segments += jb->s.nseg;
       integrate(px, &jb->s, jb->sc, &r, jb->desc);
       if (i + 1 == W && jb->desc->progress) {

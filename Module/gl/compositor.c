@@ -24,7 +24,10 @@ struct phx_gl {
   GLint max_tbo, max_size;
   GLuint program, vao, vbo, cells_buf, cells_tex, points_buf, points_tex, fbo, target;
   GLint u_ndc, u_perspective, u_model, u_cells, u_points, u_thickness, u_pixel;
-  GLint u_eye, u_right, u_up, u_forward;
+  GLint u_eye, u_right, u_up, u_forward, u_scene_depth, u_clip;
+  GLuint depth_tex;
+  float *depth_rows; /* the scene depth flipped to GL's row order */
+  size_t depth_cap;
   GLuint queries[2];
   int width, height; /* of the target */
   size_t ncells, npoints_cells;
@@ -107,6 +110,8 @@ static int build_program(phx_gl *gl, char *err, size_t errlen) {
   gl->u_right = gl->f.GetUniformLocation(gl->program, "u_right");
   gl->u_up = gl->f.GetUniformLocation(gl->program, "u_up");
   gl->u_forward = gl->f.GetUniformLocation(gl->program, "u_forward");
+  gl->u_scene_depth = gl->f.GetUniformLocation(gl->program, "u_scene_depth");
+  gl->u_clip = gl->f.GetUniformLocation(gl->program, "u_clip");
   return PHX_OK;
 }
 
@@ -166,6 +171,7 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
     gl->f.GenTextures(1, &gl->cells_tex);
     gl->f.GenBuffers(1, &gl->points_buf);
     gl->f.GenTextures(1, &gl->points_tex);
+    gl->f.GenTextures(1, &gl->depth_tex);
     gl->f.GenFramebuffers(1, &gl->fbo);
     gl->f.GenTextures(1, &gl->target);
     gl->f.GenQueries(2, gl->queries);
@@ -196,6 +202,8 @@ void phx_gl_destroy(phx_gl *gl) {
   if (gl->cells_tex) gl->f.DeleteTextures(1, &gl->cells_tex);
   if (gl->points_buf) gl->f.DeleteBuffers(1, &gl->points_buf);
   if (gl->points_tex) gl->f.DeleteTextures(1, &gl->points_tex);
+  if (gl->depth_tex) gl->f.DeleteTextures(1, &gl->depth_tex);
+  free(gl->depth_rows);
   if (gl->target) gl->f.DeleteTextures(1, &gl->target);
   if (gl->fbo) gl->f.DeleteFramebuffers(1, &gl->fbo);
   if (gl->queries[0]) gl->f.DeleteQueries(2, gl->queries);
@@ -331,6 +339,30 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
   gl->f.Uniform3f(gl->u_up, (float)v->up[0], (float)v->up[1], (float)v->up[2]);
   gl->f.Uniform3f(gl->u_forward, (float)v->forward[0], (float)v->forward[1],
                   (float)v->forward[2]);
+  if (frame->scene_depth) {
+    /* GL's row 0 is the bottom. */
+    const size_t W = (size_t)frame->width, H = (size_t)frame->height;
+    if (gl->depth_cap < W * H) {
+      float *p = (float *)realloc(gl->depth_rows, W * H * sizeof *p);
+      if (!p) {
+        set_err(err, errlen, "out of memory for the scene depth");
+        return PHX_E_NOMEM;
+      }
+      gl->depth_rows = p;
+      gl->depth_cap = W * H;
+    }
+    for (size_t j = 0; j < H; ++j)
+      memcpy(gl->depth_rows + (H - 1 - j) * W, frame->scene_depth + j * W, W * sizeof(float));
+    gl->f.ActiveTexture(GL_TEXTURE2);
+    gl->f.BindTexture(GL_TEXTURE_2D, gl->depth_tex);
+    gl->f.TexImage2D(GL_TEXTURE_2D, 0, GL_R32F, frame->width, frame->height, 0, GL_RED, GL_FLOAT,
+                     gl->depth_rows);
+    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    if ((s = check(gl, err, errlen, "uploading the scene depth")) != PHX_OK) return s;
+  }
+  gl->f.Uniform1i(gl->u_clip, frame->scene_depth != NULL);
+  gl->f.Uniform1i(gl->u_scene_depth, 2);
   gl->f.Uniform1i(gl->u_cells, 0);
   gl->f.Uniform1i(gl->u_points, 1);
   gl->f.ActiveTexture(GL_TEXTURE1);

@@ -81,6 +81,10 @@ typedef struct phx_gl_frame {
   float background[4];  /* emission: the radiance behind the volume; 0 default */
   size_t chunk_vertices; /* vertices per draw call (a multiple of 3); 0: PHX_GL_CHUNK_VERTICES */
   phx_gl_thickness thickness; /* 0: fans; exact needs phx_gl_set_points */
+  /* Opaque geometry (optional): width * height eye depths (along the view direction), row
+   * 0 at the top, +inf (or anything beyond the volume) where there is none. Each
+   * fragment's segment is clipped there, in every thickness mode. */
+  const float *scene_depth;
 } phx_gl_frame;
 
 typedef struct phx_gl_stats {

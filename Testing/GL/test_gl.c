@@ -8,6 +8,8 @@
  *    cell its ray crosses);
  *  - warped: gen:warpedbox (non-planar interior faces): tets match the reference's
  *    triangle faces; the hex projection error is measured and bounded;
+ *  - clip: opaque geometry (a depth per pixel) clips every mode, against the analytic
+ *    clipped chord and the reference with the same depths;
  *  - chunks: drawing in many small chunks gives bitwise the same image;
  *  - badinput: a context without an entry point, bad frames.
  * Every render checks for GL errors after each pass (phx_gl_render fails on any).
@@ -24,6 +26,8 @@
 
 static phx_osmesa *ctx;
 static phx_gl *gl;
+/* Opaque geometry for compare(): an eye depth per pixel (row 0 at the top), or NULL. */
+static const double *clip;
 
 static phx_view make_view(const double pos[3], const double at[3], int parallel, double scale) {
   phx_camera_desc d;
@@ -74,6 +78,7 @@ static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, in
   rd.height = H;
   rd.face_model = PHX_FACE_TRIANGLES;
   rd.threads = 2;
+  rd.clip_depth = clip;
   phx_raycast_stats rs;
   CHECK(sc && phx_raycast_image(ref, npx * g->nbands, &rs, sc, v, &rd) == (int)(npx * g->nbands),
         "reference");
@@ -115,6 +120,12 @@ static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, in
   gf.view = v;
   gf.chunk_vertices = chunk;
   gf.thickness = mode == EXACT ? PHX_GL_EXACT : PHX_GL_FANS;
+  float *depth = NULL;
+  if (clip) {
+    depth = malloc(npx * sizeof *depth);
+    for (size_t p = 0; p < npx; ++p) depth[p] = (float)clip[p];
+    gf.scene_depth = depth;
+  }
   phx_gl_stats gs;
   float *img = malloc(npx * 4 * sizeof *img);
   CHECK(phx_gl_render(gl, &gs, err, sizeof err, &gf, vv, nv > 0 ? (size_t)nv : 0) == PHX_OK,
@@ -135,6 +146,7 @@ static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, in
     r.outliers += fabs(img[4 * p] - ref[p * g->nbands]) > 3e-3 * (1 + r.mean_ref);
   if (keep) memcpy(keep, img, npx * 4 * sizeof *img);
   phx_frame_destroy(fr);
+  free(depth);
   free(img);
   free(cells);
   free(ref);
@@ -228,6 +240,55 @@ static void test_warped(void) {
   }
 }
 
+/* Opaque geometry: a depth ramp across the image, from in front of the volume to behind
+ * it. The parallel camera down -z sees the unit cube between depths 3 and 4, so the
+ * optical depth is kappa clamp(depth - 3, 0, 1): checked analytically, then every mode
+ * against the reference with the same depths, in parallel and perspective views. */
+static void test_clip(void) {
+  const int W = 96, H = 80;
+  double *d = malloc((size_t)W * H * sizeof *d);
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) d[j * W + i] = j < 8 ? INFINITY : 2.8 + 1.4 * i / (W - 1.0);
+  clip = d;
+  phx_gen_grid g = gen("gen:warpedbox?n=6&amp=0.2&kappa=2");
+  const double top[3] = {0.5, 0.5, 4}, at[3] = {0.5, 0.5, 0.5};
+  const phx_view v = make_view(top, at, 1, 0.8);
+  float *img = malloc((size_t)W * H * 4 * sizeof *img);
+  for (int m = 0; m < 3; ++m) {
+    const result r = compare(&g, &v, W, H, m, 0, img);
+    double worst = 0;
+    for (int j = 8; j < H; ++j)
+      for (int i = 0; i < W; ++i) {
+        /* Pixel centres inside the cube's footprint (|x - 0.5|, |y - 0.5| < 0.5). */
+        const double x = 0.8 * (2 * i + 1 - W) / H, y = 0.8 * (H - 2 * j - 1) / H;
+        if (fabs(x) >= 0.49 || fabs(y) >= 0.49) continue;
+        const double want = 2 * fmin(fmax(d[j * W + i] - 3, 0), 1);
+        worst = fmax(worst, fabs(img[4 * (j * W + i)] - want));
+      }
+    printf("  clip, parallel, %s: worst error vs the analytic clipped chord %.3g; vs the clipped "
+           "reference rmse %.3g, max %.3g\n",
+           mode_name[m], worst, r.rmse, r.max_abs);
+    /* Hex keeps its projection error on the warped interior (see warped); the clip adds
+     * none of its own, so only its rmse is bounded here. */
+    CHECK(m == HEX || worst <= 2e-3, "clip %s: analytic error %g", mode_name[m], worst);
+    CHECK(r.rmse <= (m == HEX ? 0.02 : 1e-3), "clip %s: rmse %g", mode_name[m], r.rmse);
+  }
+  const double side[3] = {3.2, 2.1, 2.6};
+  const phx_view pv = make_view(side, at, 0, 30);
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) d[j * W + i] = 3.0 + 1.5 * i / (W - 1.0);
+  for (int m = 1; m < 3; ++m) {
+    const result r = compare(&g, &pv, W, H, m, 0, NULL);
+    printf("  clip, perspective, %s: vs the clipped reference rmse %.3g, max %.3g, %d outliers\n",
+           mode_name[m], r.rmse, r.max_abs, r.outliers);
+    CHECK(r.rmse <= 1e-3 && r.outliers <= 2, "clip perspective %s: rmse %g", mode_name[m], r.rmse);
+  }
+  clip = NULL;
+  free(img);
+  free(d);
+  phx_gen_free(&g);
+}
+
 static void test_chunks(void) {
   phx_gen_grid g = gen("gen:random?n=10&sigma=0.1");
   const phx_view v = make_view(cams[0].pos, cams[0].at, 1, 0.9);
@@ -289,9 +350,11 @@ int main(int argc, char **argv) {
   printf("GL: %s, %s\n", phx_gl_renderer(gl), phx_gl_version(gl));
   const check_section sections[] = {{"planar", test_planar},
                                     {"warped", test_warped},
+                                    {"clip", test_clip},
                                     {"chunks", test_chunks},
                                     {"badinput", test_badinput}};
-  const int rc = check_run(sections, 4, argc > 1 ? argv[1] : NULL);
+  const int rc = check_run(sections, (int)(sizeof sections / sizeof sections[0]),
+                           argc > 1 ? argv[1] : NULL);
   phx_gl_destroy(gl);
   phx_osmesa_close(ctx);
   return rc;
