@@ -33,25 +33,37 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   }
   float *cells = (float *)calloc(ncells ? ncells * 8 : 1, sizeof(float));
   if (!cells) return cli_error("out of memory for %zu cells", ncells);
+  /* Cells that neither absorb nor emit in any band are culled before classification. */
+  uint8_t *skip = (uint8_t *)malloc(ncells ? ncells : 1);
+  if (!skip) {
+    free(cells);
+    return cli_error("out of memory for %zu cells", ncells);
+  }
   size_t g = 0;
   for (size_t b = 0; b < nblocks; ++b) {
     const int64_t *n = rb[b].block.dims;
     const int64_t nc = (n[0] - 1) * (n[1] - 1) * (n[2] - 1);
-    for (int64_t c = 0; c < nc; ++c, ++g)
+    for (int64_t c = 0; c < nc; ++c, ++g) {
+      int empty = 1;
       for (int k = 0; k < nbands; ++k) {
         cells[8 * g + k] = (float)rb[b].kappa[c * nbands + k];
         cells[8 * g + 4 + k] = rb[b].emission ? (float)rb[b].emission[c * nbands + k] : 0.0f;
+        empty &= cells[8 * g + k] == 0 && cells[8 * g + 4 + k] == 0;
       }
+      skip[g] = (uint8_t)empty;
+    }
   }
   /* The GL context and the data (uploaded once, as a renderer does). */
   phx_frame *frame = NULL;
   if (phx_frame_create(&frame) != PHX_OK) {
     free(cells);
+    free(skip);
     return cli_error("out of memory");
   }
   phx_osmesa *m = NULL;
   if (phx_osmesa_open(&m, err, sizeof err) != PHX_OK) {
     free(cells);
+    free(skip);
     phx_frame_destroy(frame);
     fprintf(stderr, "phx: %s\n", err);
     return PHX_EXIT_FAIL;
@@ -110,7 +122,20 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   }
   /* Each frame: classify and emit, draw, read back. */
   for (int r = 0; r < repeat; ++r) {
-    const phx_frame_desc fd = {d->threads, d->tets, d->order, d->norder};
+    phx_frame_desc fd;
+    memset(&fd, 0, sizeof fd);
+    fd.threads = d->threads;
+    fd.tets = d->tets;
+    fd.order = d->order;
+    fd.norder = d->norder;
+    fd.skip = skip;
+    /* The visible rectangle in projected coordinates (vtkCamera's framing). */
+    const double half = view->parallel ? view->parallel_scale : view->tan_half_angle;
+    const double aspect = (double)d->width / d->height;
+    fd.window[0] = -half * aspect;
+    fd.window[1] = half * aspect;
+    fd.window[2] = -half;
+    fd.window[3] = half;
     const phx_gpu_vertex *verts = NULL;
     const double t0 = now();
     const int64_t nv = phx_frame_build(&verts, &rep->cases, frame, blocks, nblocks, view, &fd);
@@ -152,6 +177,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   rep->frames = repeat;
   rep->cells_data = ncells;
 done:
+  free(skip);
   free(times);
   free(rgba);
   phx_gl_destroy(gl);
@@ -177,7 +203,10 @@ void cli_gpu_report_json(FILE *out, const cli_gpu_report *r) {
   for (int k = 0; k < PHX_CASE_COUNT_; ++k)
     fprintf(out, "%s\"%s\": %llu", k ? ", " : "", phx_case_name((phx_case)k),
             (unsigned long long)r->cases.count[k]);
-  fprintf(out, "}, \"fan_fallbacks\": %llu, \"tets_emitted\": %llu, \"seconds\": %.6f",
+  fprintf(out,
+          "}, \"culled_empty\": %llu, \"culled_frustum\": %llu, \"fan_fallbacks\": %llu, "
+          "\"tets_emitted\": %llu, \"seconds\": %.6f",
+          (unsigned long long)r->cases.culled_empty, (unsigned long long)r->cases.culled_frustum,
           (unsigned long long)r->cases.fan_fallbacks, (unsigned long long)r->cases.tets_emitted,
           r->total_seconds);
 }

@@ -18,6 +18,8 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->triangles += add->triangles;
   sum->nonfinite_cells += add->nonfinite_cells;
   sum->behind_eye_cells += add->behind_eye_cells;
+  sum->culled_empty += add->culled_empty;
+  sum->culled_frustum += add->culled_frustum;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {
@@ -144,7 +146,22 @@ typedef struct job {
   const double *cells;
   const int64_t *cell_ids;
   int64_t cell_begin, cell_end;
+  /* Culling (structured blocks). */
+  const uint8_t *skip;
+  double window[4];
 } job;
+
+/* 1 when the cell's projected points all lie beyond one side of the window. */
+static int outside_window(const double p[8][3], const double w[4]) {
+  int out[4] = {1, 1, 1, 1};
+  for (int v = 0; v < 8; ++v) {
+    out[0] &= p[v][0] < w[0];
+    out[1] &= p[v][0] > w[1];
+    out[2] &= p[v][1] < w[2];
+    out[3] &= p[v][1] > w[3];
+  }
+  return out[0] | out[1] | out[2] | out[3];
+}
 
 static void gather_cell(double xyz[8][3], const void *ctx) {
   memcpy(xyz, ctx, 24 * sizeof(double));
@@ -191,6 +208,11 @@ static void run_block(job *J) {
     for (int64_t j = 0; j + 1 < nj; ++j)
       for (int64_t i = 0; i + 1 < ni; ++i) {
         const int64_t at = i + ni * j, base = at + plane_pts * k;
+        const int64_t cell = i + (ni - 1) * (j + (nj - 1) * k);
+        if (J->skip && J->skip[cell]) {
+          J->stats.culled_empty++;
+          continue;
+        }
         double p[8][3];
         int64_t ids[8], index[8];
         uint8_t bad = 0;
@@ -201,9 +223,13 @@ static void run_block(job *J) {
           index[v] = base + dij[v] + plane_pts * kz[v];
           ids[v] = b->id_offset + index[v];
         }
+        if (!bad && J->window[1] > J->window[0] && outside_window((const double(*)[3])p, J->window)) {
+          J->stats.culled_frustum++;
+          continue;
+        }
         const block_ctx ctx = {b->xyz, index};
         process_cell(&J->stats, (const double(*)[3])p, gather_block, &ctx, ids, bad, J->view,
-                     &J->emit, i + (ni - 1) * (j + (nj - 1) * k));
+                     &J->emit, cell);
       }
     cur = !cur;
   }
@@ -228,6 +254,8 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
     jobs[t].emit.user = desc ? desc->sink_user : NULL;
     jobs[t].emit.thread = t;
     jobs[t].emit.tets = desc ? desc->tets : 0;
+    jobs[t].skip = desc ? desc->skip : NULL;
+    if (desc) memcpy(jobs[t].window, desc->window, sizeof jobs[t].window);
   }
   for (int t = 1; t < threads; ++t) {
     if (pthread_create(&tid[t], NULL, run_job, &jobs[t]) != 0) {

@@ -133,9 +133,11 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   bd.threads = threads;
   bd.emit = 1;
   bd.tets = desc ? desc->tets : 0;
+  if (desc) memcpy(bd.window, desc->window, sizeof bd.window);
   bd.sink = sink;
   bd.sink_user = &cx;
   for (size_t b = 0; b < nblocks; ++b) {
+    bd.skip = desc && desc->skip ? desc->skip + cx.base : NULL;
     const int s = phx_classify_block(stats, &blocks[b], view, &bd);
     if (s != PHX_OK) return s;
     cx.base += (blocks[b].dims[0] - 1) * (blocks[b].dims[1] - 1) * (blocks[b].dims[2] - 1);

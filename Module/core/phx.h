@@ -270,6 +270,9 @@ typedef struct phx_stats {
   uint64_t triangles;       /* triangles of every fan and projected tet */
   uint64_t nonfinite_cells; /* cells with a NaN/Inf coordinate (also in DEGENERATE) */
   uint64_t behind_eye_cells;/* perspective cells touching d <= 0 (also in DEGENERATE) */
+  /* Cells removed before classification (not in count[]): marked in the batch's skip
+   * mask (e.g. no extinction and no emission), and wholly outside the view window. */
+  uint64_t culled_empty, culled_frustum;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
@@ -308,6 +311,13 @@ typedef struct phx_batch_desc {
   /* Nonzero: every cell is drawn as tets (the comparison mode), whatever its case; the
    * case counts still classify it. */
   int tets;
+  /* Culling before classification (structured blocks): skip, when set, has one byte per
+   * cell of the block (cell index order); a nonzero byte removes the cell. window, when
+   * window[1] > window[0], is the visible rectangle in projected coordinates
+   * {xmin, xmax, ymin, ymax}: a cell whose 8 points all lie beyond one of its sides is
+   * removed. Both are counted in phx_stats (culled_empty, culled_frustum). */
+  const uint8_t *skip;
+  double window[4];
   phx_fans_sink sink;
   void *sink_user;
   /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a
@@ -372,6 +382,9 @@ void phx_frame_destroy(phx_frame *frame);
 typedef struct phx_frame_desc {
   int threads; /* 0: 1 */
   int tets;    /* nonzero: every cell as tets (phx_batch_desc.tets) */
+  /* Culling (phx_batch_desc): skip has one byte per global cell; window as there. */
+  const uint8_t *skip;
+  double window[4];
   /* Optional draw order: norder global cell indices, back to front. Cells not listed
    * are not drawn. NULL: every cell, in no particular order (order-independent models). */
   const int64_t *order;

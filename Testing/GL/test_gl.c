@@ -108,7 +108,10 @@ static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, in
           err);
     free(pts);
   }
-  const phx_frame_desc fd = {2, mode == TETS, NULL, 0};
+  phx_frame_desc fd;
+  memset(&fd, 0, sizeof fd);
+  fd.threads = 2;
+  fd.tets = mode == TETS;
   const phx_gpu_vertex *vv = NULL;
   phx_stats st;
   const int64_t nv = phx_frame_build(&vv, &st, fr, &g->block, 1, v, &fd);
