@@ -53,7 +53,6 @@ bad "camera at the focal point" render "$box" --position 1,1,1 --focal-point 1,1
 bad "unknown option" render "$box" --frobnicate -o "$tmp/x.npy"
 bad "missing array" render "$box" --extinction-array density -o "$tmp/x.npy"
 check "the missing-array error lists the arrays" "grep -q 'kappa, emission' $tmp/err"
-bad "unknown method" render "$box" --method hex -o "$tmp/x.npy"
 # --model tf: a constant scalar field (the cell array kappa of gen:slabs, one value per
 # slab) through a one-node preset: each slab is C (1 - (1 - alpha)^(l/u)), so a ray down
 # z through both (l = 0.5 each, u = 0.25, alpha = 0.5) gives C (1 - 0.5^4) over the
@@ -86,6 +85,29 @@ check "the missing-scalars error lists the arrays" "grep -q 'density' $tmp/err"
 bad "--scalars without --model tf" render 'gen:shell' --scalars density -o "$tmp/x.npy"
 bad "--background for xray" render 'gen:shell' --background 1 -o "$tmp/x.npy"
 bad "--background with 2 values for 3 bands" render 'gen:shell' --model tf --background 1,2 -o "$tmp/x.npy"
+# GPU methods (OSMesa, no X server): the same options and outputs as the reference,
+# against the reference's triangle faces, from a slightly oblique camera (an axis-aligned
+# one puts pixel centres on the lattice planes, where coverage ties are broken differently).
+ocam='--position 0.62,0.41,5 --focal-point 0.5,0.5,0.5 --view-up 0,1,0 --parallel-scale 0.8'
+"$phx" render "$box" $ocam --size 33x33 --quantity optical-depth --face-model triangles -o "$tmp/t.npy" > /dev/null
+for m in hex exact tets; do
+  "$phx" render "$box" $ocam --size 33x33 --quantity optical-depth --method $m -o "$tmp/g$m.npy" > "$tmp/g$m.json"
+  check "--method $m exits 0" "[ $? -eq 0 ]"
+  "$phx" compare "$tmp/t.npy" "$tmp/g$m.npy" > "$tmp/gc$m.json"
+  # hex interpolates over the warped interior (a few % here); exact and tets do not.
+  tol=0.005; [ $m = hex ] && tol=0.3
+  check "--method $m matches the reference" "$py -c \"import json; d=json.load(open('$tmp/gc$m.json')); assert d['rmse']<$tol/10 and d['max_abs']<$tol, d\""
+  check "--method $m reports its phases" "$py -c \"import json; d=json.load(open('$tmp/g$m.json')); assert d['method']=='$m' and d['triangles']>0 and d['fragments']>0 and 'llvmpipe' in d['renderer'] or d['renderer'], d\""
+done
+"$phx" render 'gen:slabs?kappa0=0&emission0=0' --method exact --size 32x32 -o "$tmp/cull.npy" > "$tmp/cull.json"
+check "empty cells are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/cull.json')); assert d['culled_empty']==32, d\""
+"$phx" render 'gen:warpedbox?n=10' --method hex --size 32x32 --position 0.5,0.5,1.6 --focal-point 0.3,0.3,0.5 \
+  --view-angle 20 -o "$tmp/fr.npy" > "$tmp/fr.json"
+check "cells outside the view are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/fr.json')); assert d['culled_frustum']>0, d\""
+"$phx" render "$box" --method hex --repeat 3 --size 16x16 -o "$tmp/rep.npy" > "$tmp/rep.json"
+check "--repeat renders several frames" "grep -q '\"frames\": 3' $tmp/rep.json"
+bad "tf on the GPU (not yet)" render "$box" --model tf --method hex -o "$tmp/x.npy"
+bad "bad --method" render "$box" --method splat -o "$tmp/x.npy"
 # Progress: plain lines on stderr (not a terminal) once a render takes a second, none with
 # --quiet. This render takes a few seconds.
 "$phx" render 'gen:random?n=40' --size 1400x1400 --face-model bilinear -o "$tmp/p.npy" \
