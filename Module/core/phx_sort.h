@@ -39,6 +39,19 @@ typedef enum phx_sort_mode {
   PHX_SORT_MPVO      /* Williams' MPVO, back to front, in layers */
 } phx_sort_mode;
 
+/* How MPVO breaks a cycle: which waiting cell it emits when none is ready. */
+typedef enum phx_sort_cycles {
+  /* The default: the waiting cell whose pending edges (from cells behind it not yet
+   * emitted) weigh least, an edge weighing its face's net projected area, i.e. the rays
+   * that will see the pair in the wrong order; ties to the farthest centroid, then the
+   * lowest index. */
+  PHX_SORT_CYCLES_AREA = 0,
+  /* The farthest centroid (see phx_sort_block), ties to the lowest index. Simpler, and
+   * measured worse: it often forces a cell downstream of the cycle, which breaks nothing
+   * and misorders all of that cell's pending edges. For comparison. */
+  PHX_SORT_CYCLES_FARTHEST
+} phx_sort_cycles;
+
 /*
  * Options of phx_sort_block. threads: 0 means 1; the projection of the points and the
  * per-face pass run on that many POSIX threads, the topological sort itself on the calling
@@ -47,8 +60,9 @@ typedef enum phx_sort_mode {
  * allocated and freed per call.
  */
 typedef struct phx_sort_desc {
-  phx_sort_mode mode; /* 0: PHX_SORT_AUTO */
-  int threads;        /* 0: 1; at most 256 are used */
+  phx_sort_mode mode;     /* 0: PHX_SORT_AUTO */
+  phx_sort_cycles cycles; /* 0: PHX_SORT_CYCLES_AREA */
+  int threads;            /* 0: 1; at most 256 are used */
   void *scratch;
   size_t scratch_bytes;
 } phx_sort_desc;
@@ -64,6 +78,9 @@ typedef struct phx_sort_stats {
                           * plane (degenerate or tangled cells) */
   int64_t exact_faces;   /* faces whose sign the floating-point filter left to exact
                           * arithmetic (near edge-on; exactly edge-on ones included) */
+  int64_t folded_faces;  /* edges across a face whose two triangles face opposite ways
+                          * (it projects as a bow-tie): no order is right for all of its
+                          * rays, and cycles start here */
   int64_t layers;        /* MPVO: groups of cells no two of which share a face with an edge */
   int64_t cycles_broken; /* MPVO: cells emitted with cells behind them still pending */
   double seconds;        /* wall clock of the whole call */
@@ -85,7 +102,8 @@ typedef struct phx_sort_stats {
 int phx_sort_face_side(const double q[4][3], const phx_view *view);
 
 /* Bytes of scratch phx_sort_block needs for this block and mode (0 for bad arguments):
- * 24 a point and 22 a cell for MPVO, 24 a point and 16 a cell for CENTROID, 0 for NONE. */
+ * about 24 a point and 63 a cell for MPVO, 24 a point and 24 a cell for CENTROID, 0 for
+ * NONE. */
 size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc);
 
 /*
@@ -97,20 +115,21 @@ size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc)
  *    result is deterministic and independent of the thread count. The FIFO is cut into
  *    layers: layer L is order[layer_end[L - 1] .. layer_end[L] - 1] (layer_end[-1] = 0);
  *    no two cells of a layer share a face that has an edge (cells across an edge-on face
- *    may). When cells remain but none is ready (a cycle), the remaining cell whose
- *    centroid is farthest (eye depth along forward for a parallel view, distance to the
- *    eye for a perspective one; ties to the lowest index) is emitted alone as a layer and
- *    counted in cycles_broken. Cells behind a perspective eye are ordered like any other.
- *  - CENTROID: by centroid (same measure), farthest first, ties to the lowest index.
+ *    may). When cells remain but none is ready (a cycle), one waiting cell chosen by
+ *    desc->cycles is emitted alone as a layer and counted in cycles_broken; this never
+ *    loops, and costs nothing until the first cycle (then O(E log n)). Cells behind a
+ *    perspective eye are ordered like any other.
+ *  - CENTROID: by centroid, farthest first (eye depth along forward for a parallel view,
+ *    distance to the eye for a perspective one), ties to the lowest index.
  *  - NONE: 0, 1, 2, ...
  * Layers exist for MPVO only: the other modes report 0 and write nothing to layer_end.
  * layer_end may be NULL (max_layers is then ignored); max_layers = number of cells always
  * suffices. stats may be NULL.
  * Returns the number of cells written (the block's cell count); PHX_E_INVALID for a NULL
  * order, block, block->xyz or view, dims below 2, more than INT_MAX cells, a view with a
- * non-finite value, a mode out of range or negative threads; PHX_E_RANGE when order_count
- * is below the cell count (nothing written), or when there are more layers than max_layers
- * (order and stats are then complete and layer_end holds the first max_layers ends);
+ * non-finite value, a mode or cycles value out of range or negative threads; PHX_E_RANGE when
+ * order_count is below the cell count (nothing written), or when there are more layers than
+ * max_layers (order and stats are then complete and layer_end holds the first max_layers ends);
  * PHX_E_NOMEM. A worker thread that cannot start has its share done by the calling thread.
  * order must hold order_count entries, layer_end max_layers.
  */

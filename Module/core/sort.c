@@ -8,9 +8,16 @@
  * Passes, each over up-front arrays only:
  *  1. every point to eye coordinates, once (threads over points);
  *  2. every interior face's edge, once, into 2 bits of its lower cell (threads over rows);
- *  3. every cell's in-degree and the mask of its neighbours in front (threads over rows);
- *  4. Kahn's FIFO sort on the calling thread, through a graph interface (in-degrees and a
- *     "cells in front of" callback), so that a multiblock graph can reuse it.
+ *  3. every cell's in-degree and the masks of its neighbours in front and behind (threads
+ *     over rows);
+ *  4. Kahn's FIFO sort on the calling thread, through a graph interface (in-degrees and
+ *     "cells in front of / behind" callbacks), so that a multiblock graph can reuse it.
+ *
+ * Cycles are broken where they cost least: measured on warped grids seen along an axis,
+ * they start at faces that fold (their triangles face opposite ways, so no order suits all
+ * their rays), and forcing the farthest waiting cell (the simple rule) mostly forced cells
+ * downstream of a cycle: 3.5 times the misordered rays on a warped box (134 against 38
+ * of 22132), 1.15 times on a perturbed lattice (780 against 677; test_sort convex).
  *
  * The edge of a face. With A, B, C, D its points in eye coordinates (eye at the origin),
  * A-C the diagonal through the lowest id, N = (C - A) x (D - B) the summed normal of the
@@ -132,8 +139,7 @@ static int parallel_exact(const double *A, const double *B, const double *C, con
 }
 
 /* Exact sign of det(A, B, C) - det(A, D, C), as 12 products of three inputs. */
-static int perspective_exact(const double *A, const double *B, const double *C,
-                             const double *D) {
+static int perspective_exact(const double *A, const double *B, const double *C, const double *D) {
   static const int perm[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
   static const double sgn[6] = {1, -1, -1, 1, 1, -1};
   double e[49];
@@ -146,11 +152,20 @@ static int perspective_exact(const double *A, const double *B, const double *C,
   return expansion_sign(e, n);
 }
 
-/* The face side in eye coordinates (the world sign negated: the eye frame is left-handed).
- * *exact counts calls the filter could not decide. Points must be finite (in eye range). */
+/*
+ * The face side in eye coordinates (the world sign negated: the eye frame is left-handed).
+ * *exact counts calls the filter could not decide. *folded is set when the two triangles'
+ * own values have opposite signs (in floating point: only a hint for breaking cycles):
+ * the face then projects as a bow-tie, and rays through it disagree on which cell is in
+ * front. Points must be finite (in eye range).
+ */
 static int side_parallel(const double *A, const double *B, const double *C, const double *D,
-                         int64_t *exact) {
-  const double l = (C[0] - A[0]) * (D[1] - B[1]), r = (C[1] - A[1]) * (D[0] - B[0]);
+                         int *folded, int64_t *exact) {
+  const double g0 = C[0] - A[0], g1 = C[1] - A[1];
+  const double t1 = (B[0] - A[0]) * g1 - (B[1] - A[1]) * g0;
+  const double t2 = g0 * (D[1] - A[1]) - g1 * (D[0] - A[0]);
+  *folded = (t1 < 0 && t2 > 0) || (t1 > 0 && t2 < 0);
+  const double l = g0 * (D[1] - B[1]), r = g1 * (D[0] - B[0]);
   const double v = l - r;
   const double t = (fabs(C[0]) + fabs(A[0])) * (fabs(D[1]) + fabs(B[1])) +
                    (fabs(C[1]) + fabs(A[1])) * (fabs(D[0]) + fabs(B[0]));
@@ -161,7 +176,12 @@ static int side_parallel(const double *A, const double *B, const double *C, cons
 }
 
 static int side_perspective(const double *A, const double *B, const double *C, const double *D,
-                            int64_t *exact) {
+                            int *folded, int64_t *exact) {
+  const double t1 = A[0] * (B[1] * C[2] - B[2] * C[1]) + A[1] * (B[2] * C[0] - B[0] * C[2]) +
+                    A[2] * (B[0] * C[1] - B[1] * C[0]);
+  const double t2 = A[0] * (C[1] * D[2] - C[2] * D[1]) + A[1] * (C[2] * D[0] - C[0] * D[2]) +
+                    A[2] * (C[0] * D[1] - C[1] * D[0]);
+  *folded = (t1 < 0 && t2 > 0) || (t1 > 0 && t2 < 0);
   const double u0 = B[0] - D[0], u1 = B[1] - D[1], u2 = B[2] - D[2];
   const double v = A[0] * (u1 * C[2] - u2 * C[1]) + A[1] * (u2 * C[0] - u0 * C[2]) +
                    A[2] * (u0 * C[1] - u1 * C[0]);
@@ -190,8 +210,9 @@ int phx_sort_face_side(const double q[4][3], const phx_view *view) {
   const double *const P[4] = {E[0], E[1], E[2], E[3]};
   if (!all_finite(P)) return 0;
   int64_t exact = 0;
-  const int s = view->parallel ? side_parallel(E[0], E[1], E[2], E[3], &exact)
-                               : side_perspective(E[0], E[1], E[2], E[3], &exact);
+  int folded;
+  const int s = view->parallel ? side_parallel(E[0], E[1], E[2], E[3], &folded, &exact)
+                               : side_perspective(E[0], E[1], E[2], E[3], &folded, &exact);
   return -s;
 }
 
@@ -229,11 +250,14 @@ static int parallel_for(range_fn fn, void *ctx, int threads, int64_t n, int64_t 
     w[t].begin = n * t / threads;
     w[t].end = n * (t + 1) / threads;
   }
-  for (int t = 1; t < threads; ++t) started[t] = pthread_create(&tid[t], NULL, run_worker, &w[t]) == 0;
+  for (int t = 1; t < threads; ++t)
+    started[t] = pthread_create(&tid[t], NULL, run_worker, &w[t]) == 0;
   run_worker(&w[0]);
   for (int t = 1; t < threads; ++t) {
-    if (started[t]) pthread_join(tid[t], NULL);
-    else run_worker(&w[t]);
+    if (started[t])
+      pthread_join(tid[t], NULL);
+    else
+      run_worker(&w[t]);
   }
   return threads;
 }
@@ -241,14 +265,12 @@ static int parallel_for(range_fn fn, void *ctx, int threads, int64_t n, int64_t 
 /* ---------------------------------------------------------- the block passes */
 
 typedef struct face_counts {
-  int64_t edge_on, skipped, exact, edges;
+  int64_t edge_on, skipped, exact, folded, edges;
 } face_counts;
 
-/* A centroid measure and its cell, for the farthest-first orders. */
-typedef struct depth_key {
-  double key;
-  int64_t cell;
-} depth_key;
+/* Face codes: 2 bits a face. */
+#define CODE_LOWER 1u  /* the lower cell is in front: the higher one is drawn first */
+#define CODE_HIGHER 2u /* the higher cell is in front */
 
 typedef struct block_ctx {
   const phx_block *block;
@@ -258,11 +280,10 @@ typedef struct block_ctx {
   int64_t cs[3]; /* cell strides */
   int64_t ncells, npoints;
   double *eye;     /* 3 per point */
-  uint8_t *face;   /* per cell: bits 2a..2a+1 for its +a face: 1 lower (this cell) in
-                    * front, 2 higher in front, 0 no edge */
-  uint8_t *front;  /* per cell: bit 2a: the +a neighbour is in front; 2a+1: the -a one */
+  uint8_t *face;   /* per cell: bits 2a..2a+1, the code of its +a face */
+  uint16_t *mask;  /* per cell: bit 2a: the +a neighbour is in front, 2a+1: the -a one;
+                    * bits 6 + 2a, 7 + 2a: the same neighbours are behind */
   uint32_t *indeg; /* per cell: neighbours behind it */
-  depth_key *keys;
   face_counts counts[MAX_THREADS];
 } block_ctx;
 
@@ -272,23 +293,32 @@ static void project_range(void *vctx, int thread, int64_t begin, int64_t end) {
   for (int64_t p = begin; p < end; ++p) to_eye(x->eye + 3 * p, x->view, x->block->xyz + 3 * p);
 }
 
+/* The 4 points of the face whose lowest point is q: A-C is the diagonal through the
+ * lowest point index, which is the lowest global id. */
+static void face_points(const double *P[4], const block_ctx *x, int64_t q, int64_t sb, int64_t sc) {
+  const double *E = x->eye;
+  P[0] = E + 3 * q;
+  P[1] = E + 3 * (q + sb);
+  P[2] = E + 3 * (q + sb + sc);
+  P[3] = E + 3 * (q + sc);
+}
+
 /*
- * The edge code of the face whose lowest point is q (the face of the cell below it along
- * axis a; b and c are the next axes cyclically, sa, sb, sc their point strides). The
- * lowest point index is the lowest global id, so A-C is the core's diagonal.
+ * The code of the face whose lowest point is q (the +a face of the cell below it; b and
+ * c are the next axes cyclically, sa, sb, sc their point strides).
  */
 static unsigned face_code(const block_ctx *x, int64_t q, int64_t sa, int64_t sb, int64_t sc,
                           face_counts *k) {
-  const double *E = x->eye;
-  const int64_t id[4] = {q, q + sb, q + sb + sc, q + sc};
-  const double *A = E + 3 * id[0], *B = E + 3 * id[1], *C = E + 3 * id[2], *D = E + 3 * id[3];
+  const double *P[4];
+  face_points(P, x, q, sb, sc);
+  const double *A = P[0], *B = P[1], *C = P[2], *D = P[3];
   const double g0 = C[0] - A[0], g1 = C[1] - A[1], g2 = C[2] - A[2];
   const double h0 = D[0] - B[0], h1 = D[1] - B[1], h2 = D[2] - B[2];
   const double N[3] = {g1 * h2 - g2 * h1, g2 * h0 - g0 * h2, g0 * h1 - g1 * h0};
   /* 4 x (higher centroid - lower centroid): which cell N points into. */
   double dir[3] = {0, 0, 0};
   for (int v = 0; v < 4; ++v) {
-    const double *hi = E + 3 * (id[v] + sa), *lo = E + 3 * (id[v] - sa);
+    const double *hi = P[v] + 3 * sa, *lo = P[v] - 3 * sa;
     for (int a = 0; a < 3; ++a) dir[a] += hi[a] - lo[a];
   }
   const double hand = N[0] * dir[0] + N[1] * dir[1] + N[2] * dir[2];
@@ -296,21 +326,55 @@ static unsigned face_code(const block_ctx *x, int64_t q, int64_t sa, int64_t sb,
     ++k->skipped;
     return 0;
   }
-  const int s = x->view->parallel ? side_parallel(A, B, C, D, &k->exact)
-                                  : side_perspective(A, B, C, D, &k->exact);
+  int folded;
+  const int s = x->view->parallel ? side_parallel(A, B, C, D, &folded, &k->exact)
+                                  : side_perspective(A, B, C, D, &folded, &k->exact);
   if (s == 0) {
     ++k->edge_on;
     return 0;
   }
   ++k->edges;
+  k->folded += folded;
   /* s > 0: in eye coordinates the eye lies on the side N points away from. With hand > 0
    * that is the lower cell's side: the lower cell is in front. */
-  return (s > 0) == (hand > 0) ? 1u : 2u;
+  return (s > 0) == (hand > 0) ? CODE_LOWER : CODE_HIGHER;
+}
+
+/*
+ * What misordering a face's two cells costs: twice its net projected area (the triangles'
+ * signed areas summed), in eye units (parallel) or tangent units (perspective), which is
+ * the share of rays that would see the pair in the wrong order. For a folded face it is
+ * the difference of its triangles' areas. Only used to choose which edge of a cycle to
+ * give up; plain floating point.
+ */
+static double face_weight_raw(const block_ctx *x, int64_t q, int64_t sb, int64_t sc) {
+  const double *P[4];
+  face_points(P, x, q, sb, sc);
+  const double *A = P[0], *B = P[1], *C = P[2], *D = P[3];
+  if (x->view->parallel) return fabs((C[0] - A[0]) * (D[1] - B[1]) - (C[1] - A[1]) * (D[0] - B[0]));
+  const double t1 = A[0] * (B[1] * C[2] - B[2] * C[1]) + A[1] * (B[2] * C[0] - B[0] * C[2]) +
+                    A[2] * (B[0] * C[1] - B[1] * C[0]);
+  const double t2 = A[0] * (C[1] * D[2] - C[2] * D[1]) + A[1] * (C[2] * D[0] - C[0] * D[2]) +
+                    A[2] * (C[0] * D[1] - C[1] * D[0]);
+  if (A[2] > 0 && B[2] > 0 && C[2] > 0 && D[2] > 0)
+    return fabs(t1 / (A[2] * B[2] * C[2]) + t2 / (A[2] * C[2] * D[2]));
+  /* Behind the eye no ray sees it: any scale-free measure will do. */
+  double m = 0;
+  for (int v = 0; v < 4; ++v)
+    for (int a = 0; a < 3; ++a) m = fmax(m, fabs(P[v][a]));
+  return m > 0 ? fabs(t1 + t2) / (m * m * m) : 0;
+}
+
+/* Finite and at most 1e300, so that sums of a cell's few weights stay finite (a NaN would
+ * make every heap entry look stale). */
+static double face_weight(const block_ctx *x, int64_t q, int64_t sb, int64_t sc) {
+  const double w = face_weight_raw(x, q, sb, sc);
+  return w >= 0 && w <= 1e300 ? w : w > 1e300 ? 1e300 : 0;
 }
 
 static void face_range(void *vctx, int thread, int64_t begin, int64_t end) {
   block_ctx *x = (block_ctx *)vctx;
-  face_counts k = {0, 0, 0, 0};
+  face_counts k = {0, 0, 0, 0, 0};
   const int64_t ni = x->n[0], nj = x->n[1], nk = x->n[2];
   const int64_t *ps = x->ps;
   for (int64_t r = begin; r < end; ++r) {
@@ -339,18 +403,22 @@ static void degree_range(void *vctx, int thread, int64_t begin, int64_t end) {
     for (int64_t i = 0; i < ni; ++i) {
       const int64_t c = i + ni * r, idx[3] = {i, idx1, idx2};
       const unsigned own = x->face[c];
-      unsigned front = 0, deg = 0;
+      unsigned mask = 0, deg = 0;
       for (int a = 0; a < 3; ++a) {
         const unsigned up = (own >> (2 * a)) & 3u; /* +a face, this cell the lower */
-        if (up == 1) ++deg;
-        else if (up == 2) front |= 1u << (2 * a);
+        if (up == CODE_LOWER)
+          ++deg, mask |= 1u << (6 + 2 * a);
+        else if (up == CODE_HIGHER)
+          mask |= 1u << (2 * a);
         if (idx[a] > 0) {
           const unsigned down = (x->face[c - cs[a]] >> (2 * a)) & 3u; /* this cell higher */
-          if (down == 2) ++deg;
-          else if (down == 1) front |= 1u << (2 * a + 1);
+          if (down == CODE_HIGHER)
+            ++deg, mask |= 2u << (6 + 2 * a);
+          else if (down == CODE_LOWER)
+            mask |= 2u << (2 * a);
         }
       }
-      x->front[c] = (uint8_t)front;
+      x->mask[c] = (uint16_t)mask;
       x->indeg[c] = deg;
       edges += deg;
     }
@@ -365,95 +433,156 @@ static double cell_key(const block_ctx *x, int64_t c) {
   const int64_t p = i * x->ps[0] + j * x->ps[1] + k * x->ps[2];
   double s[3] = {0, 0, 0};
   for (int v = 0; v < 8; ++v) {
-    const double *e = x->eye + 3 * (p + (v & 1) * x->ps[0] + ((v >> 1) & 1) * x->ps[1] +
-                                    (v >> 2) * x->ps[2]);
+    const double *e =
+        x->eye + 3 * (p + (v & 1) * x->ps[0] + ((v >> 1) & 1) * x->ps[1] + (v >> 2) * x->ps[2]);
     for (int a = 0; a < 3; ++a) s[a] += e[a];
   }
   const double key = x->view->parallel ? s[2] : s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
   return isfinite(key) ? key : -HUGE_VAL;
 }
 
-static void key_range(void *vctx, int thread, int64_t begin, int64_t end) {
-  block_ctx *x = (block_ctx *)vctx;
-  (void)thread;
-  for (int64_t c = begin; c < end; ++c) {
-    x->keys[c].key = cell_key(x, c);
-    x->keys[c].cell = c;
-  }
+/* ------------------------------------------------------------ cell priorities */
+
+/* A cell with its priority: pending area first (smallest), then centroid (farthest), then
+ * index (lowest), a total order, so every sort and heap here is deterministic. */
+typedef struct cell_prio {
+  double pend, depth;
+  int64_t cell;
+} cell_prio;
+
+static int before(const cell_prio *a, const cell_prio *b) {
+  if (a->pend != b->pend) return a->pend < b->pend;
+  if (a->depth != b->depth) return a->depth > b->depth;
+  return a->cell < b->cell;
 }
 
-/* Farthest first, ties to the lowest index: a total order, so qsort is deterministic. */
-static int cmp_far_first(const void *pa, const void *pb) {
-  const depth_key *a = (const depth_key *)pa, *b = (const depth_key *)pb;
-  if (a->key != b->key) return a->key > b->key ? -1 : 1;
-  return (a->cell > b->cell) - (a->cell < b->cell);
+static int cmp_prio(const void *pa, const void *pb) {
+  const cell_prio *a = (const cell_prio *)pa, *b = (const cell_prio *)pb;
+  return before(a, b) ? -1 : before(b, a) ? 1 : 0;
+}
+
+static void heap_push(cell_prio *h, int64_t *n, cell_prio k) {
+  int64_t i = (*n)++;
+  while (i > 0 && before(&k, &h[(i - 1) / 2])) {
+    h[i] = h[(i - 1) / 2];
+    i = (i - 1) / 2;
+  }
+  h[i] = k;
+}
+
+static cell_prio heap_pop(cell_prio *h, int64_t *n) {
+  const cell_prio top = h[0], last = h[--*n];
+  int64_t i = 0;
+  for (;;) {
+    int64_t c = 2 * i + 1;
+    if (c >= *n) break;
+    if (c + 1 < *n && before(&h[c + 1], &h[c])) ++c;
+    if (!before(&h[c], &last)) break;
+    h[i] = h[c];
+    i = c;
+  }
+  if (*n > 0) h[i] = last;
+  return top;
 }
 
 /* ------------------------------------------------------------ the FIFO sort */
 
-/* The most cells any graph reports in front of one cell (6 for a structured block). */
-#define GRAPH_MAX_FRONTS 64
+/* The most cells any graph reports in front of or behind one cell (6 for a block). */
+#define GRAPH_MAX_DEGREE 64
 
 /*
- * A visibility graph for kahn(). indeg[c] counts the cells behind c (it is used up);
- * fronts() writes the cells in front of c (at most GRAPH_MAX_FRONTS) and returns their
- * count; depth() is the farthest-first measure that breaks cycles. keys has room for
- * ncells entries. A multiblock graph numbers cells block after block and adds the edges
- * of matched block faces in fronts() and indeg.
+ * A visibility graph for kahn(). indeg[c] counts the cells behind c (it is used up).
+ * fronts() and behinds() write the cells in front of / behind c (at most
+ * GRAPH_MAX_DEGREE) and return the count, and when w is not NULL the weight of each edge
+ * (what misordering it costs, >= 0); depth() is the farthest-first measure. pend has room
+ * for ncells entries and heap for 2 ncells. A multiblock graph numbers cells block after
+ * block and adds the edges of matched block faces in these callbacks and indeg.
  */
 typedef struct graph {
   int64_t ncells;
   uint32_t *indeg;
-  int (*fronts)(int64_t out[GRAPH_MAX_FRONTS], const struct graph *g, int64_t cell);
+  int (*fronts)(int64_t out[GRAPH_MAX_DEGREE], double *w, const struct graph *g, int64_t cell);
+  int (*behinds)(int64_t out[GRAPH_MAX_DEGREE], double *w, const struct graph *g, int64_t cell);
   double (*depth)(const struct graph *g, int64_t cell);
   const void *user;
-  depth_key *keys;
+  double *pend;
+  cell_prio *heap;
+  int farthest; /* break cycles at the farthest cell, ignoring the weights */
 } graph;
 
 #define QUEUED 0x80000000u
 
+/* Refills the heap with every waiting cell at its current pending weight. */
+static void heap_rebuild(const graph *g, int64_t *nheap) {
+  *nheap = 0;
+  for (int64_t c = 0; c < g->ncells; ++c)
+    if (!(g->indeg[c] & QUEUED)) {
+      const cell_prio k = {g->pend[c], g->depth(g, c), c};
+      heap_push(g->heap, nheap, k);
+    }
+}
+
 /*
  * Kahn's sort with the output as the FIFO: order[head..tail) is the queue, and the tail
- * at the moment a layer starts being popped is its token. Returns PHX_OK or PHX_E_RANGE
- * (layer_end too small; everything else complete).
+ * at the moment a layer starts being popped is its token.
+ * Cycles. When the queue runs dry with cells left, one waiting cell is forced out: the one
+ * whose pending edges (from cells behind it not yet emitted) weigh least in all, ties to
+ * the farthest centroid, then the lowest index (g->farthest: the farthest, ignoring the
+ * weights). Nothing of this runs before the first cycle. Then the pending weights of the
+ * waiting cells are summed once, and from there on every edge resolved lowers its front
+ * cell's weight and pushes a fresh heap entry; an entry whose weight is no longer the
+ * cell's is stale and skipped. A full heap (2 ncells) is rebuilt from the waiting cells,
+ * after at least ncells pushes, so the whole is O(E log n) after the first cycle and O(n)
+ * without one. Returns PHX_OK or PHX_E_RANGE (layer_end too small; everything else
+ * complete).
  */
 static int kahn(int64_t *order, int64_t *layer_end, size_t max_layers, int64_t *layers_out,
                 int64_t *cycles_out, const graph *g) {
   const int64_t n = g->ncells;
   uint32_t *deg = g->indeg;
-  int64_t head = 0, tail = 0, layers = 0, cycles = 0;
+  int64_t head = 0, tail = 0, layers = 0, cycles = 0, nheap = 0, scan = 0;
+  int weighing = 0; /* set at the first cycle */
   for (int64_t c = 0; c < n; ++c)
     if (deg[c] == 0) {
       deg[c] = QUEUED;
       order[tail++] = c;
     }
-  /* Cycle candidates: the cells still waiting at the first cycle, farthest first. Every
-   * later cycle's cells are among them, so one cursor serves all: O(n) in all. */
-  int64_t ncand = -1, cursor = 0;
-  int64_t buf[GRAPH_MAX_FRONTS];
+  int64_t buf[GRAPH_MAX_DEGREE];
+  double w[GRAPH_MAX_DEGREE];
   while (head < n) {
     if (head == tail) {
-      if (ncand < 0) {
-        ncand = 0;
-        for (int64_t c = 0; c < n; ++c)
-          if (!(deg[c] & QUEUED)) {
-            g->keys[ncand].key = g->depth(g, c);
-            g->keys[ncand].cell = c;
-            ++ncand;
-          }
-        qsort(g->keys, (size_t)ncand, sizeof *g->keys, cmp_far_first);
+      if (!weighing) {
+        weighing = 1;
+        for (int64_t c = 0; c < n; ++c) {
+          g->pend[c] = 0;
+          if ((deg[c] & QUEUED) || g->farthest) continue;
+          const int m = g->behinds(buf, w, g, c);
+          for (int f = 0; f < m; ++f)
+            if (!(deg[buf[f]] & QUEUED)) g->pend[c] += w[f];
+        }
+        heap_rebuild(g, &nheap);
       }
-      while (cursor < ncand && (deg[g->keys[cursor].cell] & QUEUED)) ++cursor;
-      if (cursor == ncand) break; /* cannot happen: head < n means a cell is waiting */
-      const int64_t c = g->keys[cursor++].cell;
+      int64_t c = -1;
+      while (nheap > 0 && c < 0) {
+        const cell_prio k = heap_pop(g->heap, &nheap);
+        if (!(deg[k.cell] & QUEUED) && k.pend == g->pend[k.cell]) c = k.cell;
+      }
+      /* Every waiting cell has a current entry, so this never runs; it only guarantees
+       * that the order is complete whatever the weights (a monotone cursor: O(n)). */
+      while (c < 0 && scan < n) {
+        if (!(deg[scan] & QUEUED)) c = scan;
+        ++scan;
+      }
+      if (c < 0) break; /* unreachable: head < n means a cell is waiting */
       deg[c] = QUEUED;
       order[tail++] = c;
       ++cycles;
     }
     const int64_t stop = tail;
+    const int weigh = weighing && !g->farthest;
     while (head < stop) {
       const int64_t c = order[head++];
-      const int m = g->fronts(buf, g, c);
+      const int m = g->fronts(buf, weigh ? w : NULL, g, c);
       for (int f = 0; f < m; ++f) {
         const int64_t nb = buf[f];
         uint32_t d = deg[nb];
@@ -461,6 +590,11 @@ static int kahn(int64_t *order, int64_t *layer_end, size_t max_layers, int64_t *
         if (--d == 0) {
           d = QUEUED;
           order[tail++] = nb;
+        } else if (weigh) {
+          g->pend[nb] -= w[f];
+          if (nheap == 2 * n) heap_rebuild(g, &nheap);
+          const cell_prio k = {g->pend[nb], g->depth(g, nb), nb};
+          heap_push(g->heap, &nheap, k);
         }
         deg[nb] = d;
       }
@@ -473,19 +607,65 @@ static int kahn(int64_t *order, int64_t *layer_end, size_t max_layers, int64_t *
   return (layer_end && (size_t)layers > max_layers) ? PHX_E_RANGE : PHX_OK;
 }
 
-static int block_fronts(int64_t out[GRAPH_MAX_FRONTS], const graph *g, int64_t c) {
-  const block_ctx *x = (const block_ctx *)g->user;
-  const unsigned m = x->front[c];
+/* The neighbours of c across its faces whose bit is set in mask bits [shift, shift + 6),
+ * with the faces' weights when w is not NULL. */
+static int block_neighbours(int64_t out[GRAPH_MAX_DEGREE], double *w, const block_ctx *x, int64_t c,
+                            int shift) {
+  const unsigned m = (unsigned)x->mask[c] >> shift;
   int n = 0;
+  if (!(m & 63u)) return 0;
+  const int64_t i = c % x->n[0], j = (c / x->n[0]) % x->n[1], k = c / (x->n[0] * x->n[1]);
+  const int64_t p = i * x->ps[0] + j * x->ps[1] + k * x->ps[2];
   for (int a = 0; a < 3; ++a) {
-    if (m & (1u << (2 * a))) out[n++] = c + x->cs[a];
-    if (m & (2u << (2 * a))) out[n++] = c - x->cs[a];
+    const int64_t sb = x->ps[(a + 1) % 3], sc = x->ps[(a + 2) % 3];
+    if (m & (1u << (2 * a))) { /* the +a face: its lowest point is p + ps[a] */
+      if (w) w[n] = face_weight(x, p + x->ps[a], sb, sc);
+      out[n++] = c + x->cs[a];
+    }
+    if (m & (2u << (2 * a))) { /* the -a face: its lowest point is p */
+      if (w) w[n] = face_weight(x, p, sb, sc);
+      out[n++] = c - x->cs[a];
+    }
   }
   return n;
 }
 
+static int block_fronts(int64_t out[GRAPH_MAX_DEGREE], double *w, const graph *g, int64_t c) {
+  const block_ctx *x = (const block_ctx *)g->user;
+  const unsigned m = x->mask[c] & 63u;
+  if (!w) { /* the hot path: no division, no geometry */
+    int n = 0;
+    for (int a = 0; a < 3; ++a) {
+      if (m & (1u << (2 * a))) out[n++] = c + x->cs[a];
+      if (m & (2u << (2 * a))) out[n++] = c - x->cs[a];
+    }
+    return n;
+  }
+  return block_neighbours(out, w, x, c, 0);
+}
+
+static int block_behinds(int64_t out[GRAPH_MAX_DEGREE], double *w, const graph *g, int64_t c) {
+  return block_neighbours(out, w, (const block_ctx *)g->user, c, 6);
+}
+
 static double block_depth(const graph *g, int64_t c) {
   return cell_key((const block_ctx *)g->user, c);
+}
+
+/* CENTROID mode: every cell's measure, farthest first once sorted. */
+typedef struct key_ctx {
+  const block_ctx *x;
+  cell_prio *keys;
+} key_ctx;
+
+static void key_range(void *vctx, int thread, int64_t begin, int64_t end) {
+  key_ctx *kc = (key_ctx *)vctx;
+  (void)thread;
+  for (int64_t c = begin; c < end; ++c) {
+    kc->keys[c].pend = 0;
+    kc->keys[c].depth = cell_key(kc->x, c);
+    kc->keys[c].cell = c;
+  }
 }
 
 /* --------------------------------------------------------------- the entry */
@@ -513,11 +693,11 @@ size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc)
   const int64_t nc = block_size(&np, block);
   const phx_sort_mode mode = mode_of(desc);
   if (nc <= 0 || mode == PHX_SORT_NONE || (int)mode < 0 || mode > PHX_SORT_MPVO) return 0;
-  size_t bytes = align64((size_t)np * 3 * sizeof(double)) +
-                 align64((size_t)nc * sizeof(depth_key));
-  if (mode == PHX_SORT_MPVO)
-    bytes += align64((size_t)nc * sizeof(uint32_t)) + 2 * align64((size_t)nc);
-  return bytes;
+  const size_t cells = (size_t)nc;
+  size_t bytes = align64((size_t)np * 3 * sizeof(double));
+  if (mode == PHX_SORT_CENTROID) return bytes + align64(cells * sizeof(cell_prio));
+  return bytes + align64(2 * cells * sizeof(cell_prio)) + align64(cells * sizeof(double)) +
+         align64(cells * sizeof(uint32_t)) + align64(cells * sizeof(uint16_t)) + align64(cells);
 }
 
 static int view_ok(const phx_view *v) {
@@ -528,14 +708,22 @@ static int view_ok(const phx_view *v) {
   return 1;
 }
 
+/* Carves n bytes (rounded up to 64) off the scratch. */
+static void *carve(char **at, size_t n) {
+  void *p = *at;
+  *at += align64(n);
+  return p;
+}
+
 int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
                    phx_sort_stats *stats, const phx_block *block, const phx_view *view,
                    const phx_sort_desc *desc) {
   const double t0 = now_seconds();
   if (!order || !block || !block->xyz || !view || !view_ok(view)) return PHX_E_INVALID;
   const phx_sort_mode mode = mode_of(desc);
-  if ((int)mode < 0 || mode > PHX_SORT_MPVO || (desc && desc->threads < 0))
-    return PHX_E_INVALID;
+  if ((int)mode < 0 || mode > PHX_SORT_MPVO || (desc && desc->threads < 0)) return PHX_E_INVALID;
+  const phx_sort_cycles breaking = desc ? desc->cycles : PHX_SORT_CYCLES_AREA;
+  if ((int)breaking < 0 || breaking > PHX_SORT_CYCLES_FARTHEST) return PHX_E_INVALID;
   int64_t np = 0;
   const int64_t nc = block_size(&np, block);
   if (nc <= 0) return PHX_E_INVALID;
@@ -571,39 +759,40 @@ int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_
     x->cs[1] = x->n[0];
     x->cs[2] = x->n[0] * x->n[1];
     char *at = mem;
-    x->eye = (double *)at;
-    at += align64((size_t)np * 3 * sizeof(double));
-    x->keys = (depth_key *)at;
-    at += align64((size_t)nc * sizeof(depth_key));
+    const size_t cells = (size_t)nc;
+    x->eye = (double *)carve(&at, (size_t)np * 3 * sizeof(double));
     parallel_for(project_range, x, threads, np, 1);
     const int64_t rows = x->n[1] * x->n[2];
     if (mode == PHX_SORT_CENTROID) {
-      parallel_for(key_range, x, threads, nc, 1);
-      qsort(x->keys, (size_t)nc, sizeof *x->keys, cmp_far_first);
-      for (int64_t c = 0; c < nc; ++c) order[c] = x->keys[c].cell;
+      key_ctx kc = {x, (cell_prio *)carve(&at, cells * sizeof(cell_prio))};
+      parallel_for(key_range, &kc, threads, nc, 1);
+      qsort(kc.keys, cells, sizeof *kc.keys, cmp_prio);
+      for (int64_t c = 0; c < nc; ++c) order[c] = kc.keys[c].cell;
     } else {
-      x->indeg = (uint32_t *)at;
-      at += align64((size_t)nc * sizeof(uint32_t));
-      x->face = (uint8_t *)at;
-      at += align64((size_t)nc);
-      x->front = (uint8_t *)at;
+      graph g;
+      g.heap = (cell_prio *)carve(&at, 2 * cells * sizeof(cell_prio));
+      g.pend = (double *)carve(&at, cells * sizeof(double));
+      x->indeg = (uint32_t *)carve(&at, cells * sizeof(uint32_t));
+      x->mask = (uint16_t *)carve(&at, cells * sizeof(uint16_t));
+      x->face = (uint8_t *)carve(&at, cells);
       const int used = parallel_for(face_range, x, threads, rows, x->n[0]);
       for (int t = 0; t < used; ++t) {
         st.edge_on_faces += x->counts[t].edge_on;
         st.skipped_faces += x->counts[t].skipped;
         st.exact_faces += x->counts[t].exact;
+        st.folded_faces += x->counts[t].folded;
       }
       const int used2 = parallel_for(degree_range, x, threads, rows, x->n[0]);
       for (int t = 0; t < used2; ++t) st.edges += x->counts[t].edges;
       st.faces = x->n[1] * x->n[2] * (x->n[0] - 1) + x->n[2] * x->n[0] * (x->n[1] - 1) +
                  x->n[0] * x->n[1] * (x->n[2] - 1);
-      graph g;
       g.ncells = nc;
       g.indeg = x->indeg;
       g.fronts = block_fronts;
+      g.behinds = block_behinds;
       g.depth = block_depth;
       g.user = x;
-      g.keys = x->keys;
+      g.farthest = breaking == PHX_SORT_CYCLES_FARTHEST;
       status = kahn(order, layer_end, max_layers, &st.layers, &st.cycles_broken, &g);
     }
     if (own) free(mem);

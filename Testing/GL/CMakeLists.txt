@@ -6,4 +6,8 @@ target_compile_definitions(test_gl PRIVATE _POSIX_C_SOURCE=200809L)
 foreach(section planar warped clip chunks badinput)
   add_test(NAME gl.${section} COMMAND test_gl ${section})
   set_tests_properties(gl.${section} PROPERTIES TIMEOUT 600)
+  if(PHX_SANITIZE)
+    set_tests_properties(gl.${section} PROPERTIES ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+  endif()
 endforeach()
