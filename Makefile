@@ -15,7 +15,7 @@ OUT     ?= out
 # and what the rendering issues use (OSMesa, OpenEXR, Xvfb).
 PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev libcjson-dev python3-numpy \
             paraview-dev python3-paraview mpi-default-dev libhdf5-mpi-dev \
-            libosmesa6-dev libopenexr-dev xvfb xauth
+            libosmesa6-dev libgl-dev libopenexr-dev xvfb xauth
 
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
 
@@ -55,9 +55,9 @@ DEMO_GRID := gen:shell?twist=30&bands=3
 DEMO_VIEW := --position 2.2,-2.6,2.4 --focal-point 0,0.3,0.5 --view-up 0,0,1 --size 640x480
 demo: build
 	@mkdir -p $(OUT)
-	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission $(DEMO_VIEW) -o $(OUT)/demo.exr
-	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission $(DEMO_VIEW) -o $(OUT)/demo.png
-	@echo "demo: wrote $(OUT)/demo.exr (32-bit float radiance, R G B) and $(OUT)/demo.png"
+	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission --method hex $(DEMO_VIEW) -o $(OUT)/demo.exr
+	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission --method hex $(DEMO_VIEW) -o $(OUT)/demo.png
+	@echo "demo: wrote $(OUT)/demo.exr (32-bit float radiance, R G B) and $(OUT)/demo.png (projected hexahedra on OSMesa, MPVO order)"
 	$(BUILD)/bin/phx stats --random 1000000 --seed 1 --mode cube
 
 test-plain: build

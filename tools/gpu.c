@@ -15,6 +15,79 @@ static double now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+typedef struct block_depth {
+  double depth;
+  size_t block;
+} block_depth;
+
+static int cmp_block_depth(const void *a, const void *b) {
+  const block_depth *x = (const block_depth *)a, *y = (const block_depth *)b;
+  return x->depth > y->depth ? -1 : x->depth < y->depth ? 1 : (x->block > y->block) - (x->block < y->block);
+}
+
+/* The draw order of emission + absorption, back to front, as global cell indices: each
+ * block by phx_sort_block, blocks by the depth of their centre, farthest first (ordering
+ * across blocks exactly, with matched faces and an A-buffer, is not built yet). */
+static int visibility_order(int64_t *order, cli_gpu_report *rep, const phx_block *blocks,
+                            size_t nblocks, const phx_view *view, const char *sort, int threads) {
+  phx_sort_desc sd;
+  memset(&sd, 0, sizeof sd);
+  sd.threads = threads;
+  if (!sort || !strcmp(sort, "auto") || !strcmp(sort, "mpvo")) {
+    sd.mode = PHX_SORT_MPVO;
+    rep->sort = "mpvo";
+  } else if (!strcmp(sort, "centroid")) {
+    sd.mode = PHX_SORT_CENTROID;
+    rep->sort = "centroid";
+  } else if (!strcmp(sort, "none")) {
+    sd.mode = PHX_SORT_NONE;
+    rep->sort = "none";
+  } else {
+    return cli_error("--sort %s: the image-space exact order (multiblock matching and the "
+                     "exterior-face A-buffer) is not built yet; use auto, mpvo or centroid",
+                     sort);
+  }
+  block_depth bd[64];
+  int64_t first[65];
+  first[0] = 0;
+  for (size_t b = 0; b < nblocks; ++b) {
+    const int64_t *n = blocks[b].dims;
+    first[b + 1] = first[b] + (n[0] - 1) * (n[1] - 1) * (n[2] - 1);
+    /* The block's centre: the mean of its 8 corner points. */
+    double c[3] = {0, 0, 0};
+    for (int v = 0; v < 8; ++v) {
+      const int64_t i = (v & 1) ? n[0] - 1 : 0, j = (v & 2) ? n[1] - 1 : 0,
+                    k = (v & 4) ? n[2] - 1 : 0;
+      const double *p = blocks[b].xyz + 3 * (i + n[0] * (j + n[1] * k));
+      for (int a = 0; a < 3; ++a) c[a] += p[a] / 8;
+    }
+    double d = 0;
+    for (int a = 0; a < 3; ++a) d += (c[a] - view->eye[a]) * view->forward[a];
+    bd[b].depth = d;
+    bd[b].block = b;
+  }
+  qsort(bd, nblocks, sizeof bd[0], cmp_block_depth);
+  const double t0 = now();
+  int64_t at = 0;
+  for (size_t q = 0; q < nblocks; ++q) {
+    const size_t b = bd[q].block;
+    const int64_t nc = first[b + 1] - first[b];
+    phx_sort_stats ss;
+    const int s = phx_sort_block(order + at, (size_t)nc, NULL, 0, &ss, &blocks[b], view, &sd);
+    if (s < 0) return cli_error("sort of block %zu failed: %s", b, phx_status_string(s));
+    for (int64_t k = 0; k < nc; ++k) order[at + k] += first[b];
+    at += nc;
+    rep->sort_stats.cells += ss.cells;
+    rep->sort_stats.edges += ss.edges;
+    rep->sort_stats.edge_on_faces += ss.edge_on_faces;
+    rep->sort_stats.folded_faces += ss.folded_faces;
+    rep->sort_stats.layers += ss.layers;
+    rep->sort_stats.cycles_broken += ss.cycles_broken;
+  }
+  rep->sort_seconds = now() - t0;
+  return 0;
+}
+
 int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *rb,
                    size_t nblocks, int nbands, const phx_view *view, const cli_gpu_desc *d) {
   const double t_start = now();
@@ -72,6 +145,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   int status = 0;
   float *rgba = NULL;
   double *times = NULL;
+  int64_t *order = NULL;
   if (phx_gl_create(&gl, err, sizeof err, phx_osmesa_getproc, NULL) != PHX_OK ||
       phx_gl_set_cells(gl, err, sizeof err, cells, ncells) != PHX_OK) {
     status = cli_error("GL: %s", err);
@@ -115,19 +189,31 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   const size_t npx = (size_t)d->width * (size_t)d->height;
   rgba = (float *)malloc(npx * 4 * sizeof(float));
   const int repeat = d->repeat > 0 ? d->repeat : 1;
-  times = (double *)malloc((size_t)repeat * 4 * sizeof(double));
+  times = (double *)malloc((size_t)repeat * 5 * sizeof(double));
+  if (d->emission && !(order = (int64_t *)malloc((ncells ? ncells : 1) * sizeof *order))) {
+    status = cli_error("out of memory for the order of %zu cells", ncells);
+    goto done;
+  }
   if (!rgba || !times) {
     status = cli_error("out of memory for a %dx%d image", d->width, d->height);
     goto done;
   }
-  /* Each frame: classify and emit, draw, read back. */
+  /* Each frame: order (emission), classify and emit, draw, read back. */
   for (int r = 0; r < repeat; ++r) {
+    if (order) {
+      memset(&rep->sort_stats, 0, sizeof rep->sort_stats);
+      if (visibility_order(order, rep, blocks, nblocks, view, d->sort, d->threads)) {
+        status = PHX_EXIT_USAGE;
+        goto done;
+      }
+    }
+    times[5 * r + 4] = rep->sort_seconds;
     phx_frame_desc fd;
     memset(&fd, 0, sizeof fd);
     fd.threads = d->threads;
     fd.tets = d->tets;
-    fd.order = d->order;
-    fd.norder = d->norder;
+    fd.order = order;
+    fd.norder = order ? ncells : 0;
     fd.skip = skip;
     /* The visible rectangle in projected coordinates (vtkCamera's framing). */
     const double half = view->parallel ? view->parallel_scale : view->tan_half_angle;
@@ -139,7 +225,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     const phx_gpu_vertex *verts = NULL;
     const double t0 = now();
     const int64_t nv = phx_frame_build(&verts, &rep->cases, frame, blocks, nblocks, view, &fd);
-    times[4 * r] = now() - t0;
+    times[5 * r] = now() - t0;
     if (nv < 0) {
       status = cli_error("building the frame failed: %s", phx_status_string((int)nv));
       goto done;
@@ -153,9 +239,9 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
       status = cli_error("GL: cannot read the image back");
       goto done;
     }
-    times[4 * r + 1] = gs.upload_seconds;
-    times[4 * r + 2] = gs.draw_seconds;
-    times[4 * r + 3] = gs.read_seconds;
+    times[5 * r + 1] = gs.upload_seconds;
+    times[5 * r + 2] = gs.draw_seconds;
+    times[5 * r + 3] = gs.read_seconds;
     rep->triangles = gs.triangles;
     rep->fragments = gs.fragments;
     rep->draws = gs.draws;
@@ -164,19 +250,20 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     for (int k = 0; k < nbands; ++k) image[p * (size_t)nbands + (size_t)k] = rgba[4 * p + (size_t)k];
   /* The medians of the warm frames (all but the first, when there are several). */
   {
-    double *phase[4] = {&rep->classify_seconds, &rep->upload_seconds, &rep->draw_seconds,
-                        &rep->read_seconds};
+    double *phase[5] = {&rep->classify_seconds, &rep->upload_seconds, &rep->draw_seconds,
+                        &rep->read_seconds, &rep->sort_seconds};
     const int first = repeat > 1 ? 1 : 0;
-    for (int q = 0; q < 4; ++q) {
+    for (int q = 0; q < 5; ++q) {
       double col[256];
       int n = 0;
-      for (int r = first; r < repeat && n < 256; ++r) col[n++] = times[4 * r + q];
+      for (int r = first; r < repeat && n < 256; ++r) col[n++] = times[5 * r + q];
       *phase[q] = cli_median(col, n);
     }
   }
   rep->frames = repeat;
   rep->cells_data = ncells;
 done:
+  free(order);
   free(skip);
   free(times);
   free(rgba);
@@ -203,6 +290,14 @@ void cli_gpu_report_json(FILE *out, const cli_gpu_report *r) {
   for (int k = 0; k < PHX_CASE_COUNT_; ++k)
     fprintf(out, "%s\"%s\": %llu", k ? ", " : "", phx_case_name((phx_case)k),
             (unsigned long long)r->cases.count[k]);
+  if (r->sort)
+    fprintf(out,
+            "}, \"sort\": {\"mode\": \"%s\", \"seconds\": %.6f, \"edges\": %lld, "
+            "\"edge_on_faces\": %lld, \"folded_faces\": %lld, \"layers\": %lld, "
+            "\"cycles_broken\": %lld",
+            r->sort, r->sort_seconds, (long long)r->sort_stats.edges,
+            (long long)r->sort_stats.edge_on_faces, (long long)r->sort_stats.folded_faces,
+            (long long)r->sort_stats.layers, (long long)r->sort_stats.cycles_broken);
   fprintf(out,
           "}, \"culled_empty\": %llu, \"culled_frustum\": %llu, \"fan_fallbacks\": %llu, "
           "\"tets_emitted\": %llu, \"seconds\": %.6f",

@@ -19,8 +19,7 @@ typedef struct cli_gpu_desc {
   int exact;    /* --method exact: fans for coverage, exact thickness per fragment */
   int emission; /* emission + absorption (else absorption only: optical depth) */
   double background[PHX_MAX_BANDS];
-  const int64_t *order; /* emission: global cell indices back to front */
-  size_t norder;
+  const char *sort;     /* emission: auto, none, centroid, mpvo (NULL: auto) */
   int repeat; /* frames to render (0: 1); times are the medians of all but the first */
 } cli_gpu_desc;
 
@@ -30,6 +29,10 @@ typedef struct cli_gpu_report {
   double classify_seconds, upload_seconds, draw_seconds, read_seconds, total_seconds;
   uint64_t triangles, fragments, draws, cells_data;
   int frames;
+  /* The visibility order (emission): mode used, its time and graph. */
+  const char *sort;
+  double sort_seconds;
+  phx_sort_stats sort_stats; /* summed over blocks */
   char renderer[128], version[128];
 } cli_gpu_report;
 

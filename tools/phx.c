@@ -551,6 +551,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     gd.tets = !strcmp(o->method, "tets");
     gd.exact = !strcmp(o->method, "exact");
     gd.repeat = o->repeat;
+    gd.sort = o->sort;
     gd.emission = !absorb;
     for (int b = 0; b < nbands && o->nbackground; ++b)
       gd.background[b] = o->background[o->nbackground > 1 ? b : 0];
@@ -592,7 +593,8 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
          "\"quantity\": \"%s\", \"method\": \"%s\", \"sort\": \"%s\", ",
          o->width, o->height, nbands, o->model,
          absorb ? (intensity ? "intensity" : "optical-depth") : "radiance", o->method,
-         reference ? "exact per ray" : absorb ? "none" : o->sort ? o->sort : "auto");
+         reference ? "exact per ray" : absorb ? "none (order-independent)"
+                                             : o->sort ? o->sort : "auto");
   if (reference) printf("\"face_model\": \"%s\", ", o->face);
   printf("\"camera\": ");
   cli_json_camera(stdout, &cam);
@@ -712,9 +714,6 @@ static int cmd_render(int argc, char **argv) {
   if (strcmp(o.method, "reference") && !strcmp(o.model, "tf"))
     return cli_error("--model tf with --method %s is not available yet (use --method "
                      "reference)", o.method);
-  if (strcmp(o.method, "reference") && !strcmp(o.model, "emission"))
-    return cli_error("--model emission with --method %s needs the visibility sort, which is "
-                     "not available yet (use --method reference)", o.method);
   if (o.sort && strcmp(o.sort, "auto") && strcmp(o.sort, "none") && strcmp(o.sort, "centroid") &&
       strcmp(o.sort, "mpvo") && strcmp(o.sort, "exact"))
     return cli_error("--sort wants auto, none, centroid, mpvo or exact, got '%s'", o.sort);

@@ -434,5 +434,7 @@ int phx_random_hex(double xyz[8][3], phx_rng *rng, phx_random_mode mode);
 
 /* The accuracy references: built-in grids and the CPU reference ray caster. */
 #include "phx_ref.h"
+/* Visibility order (MPVO). */
+#include "phx_sort.h"
 
 #endif /* PHX_H */

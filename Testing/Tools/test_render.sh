@@ -99,6 +99,30 @@ for m in hex exact tets; do
   check "--method $m matches the reference" "$py -c \"import json; d=json.load(open('$tmp/gc$m.json')); assert d['rmse']<$tol/10 and d['max_abs']<$tol, d\""
   check "--method $m reports its phases" "$py -c \"import json; d=json.load(open('$tmp/g$m.json')); assert d['method']=='$m' and d['triangles']>0 and d['fragments']>0 and 'llvmpipe' in d['renderer'] or d['renderer'], d\""
 done
+# Emission + absorption on the GPU: back to front in the MPVO order. The slabs' answer
+# depends on the order (seen from both sides); the twisted shell is non-convex with curved
+# faces. Against the reference's triangle faces.
+for side in 1 -1; do
+  scam="--position 0.6,0.45,$((side * 4)) --focal-point 0.5,0.5,0.5 --view-up 0,1,0 --view-angle 30"
+  "$phx" render 'gen:slabs?bands=3' --model emission $scam --size 40x40 --face-model triangles -o "$tmp/sr.npy" > /dev/null
+  for m in hex exact tets; do
+    "$phx" render 'gen:slabs?bands=3' --model emission $scam --size 40x40 --method $m -o "$tmp/sg.npy" > "$tmp/sg.json"
+    "$phx" compare "$tmp/sr.npy" "$tmp/sg.npy" > "$tmp/sc.json"
+    # tets: sliver tets meet the rasteriser's 1/256-pixel vertex snapping at single pixels.
+    f=1; [ $m = tets ] && f=3
+    check "emission on the slabs from side $side, $m, matches the reference" "$py -c \"import json; d=json.load(open('$tmp/sc.json')); assert d['rmse']<1e-4*$f and d['max_abs']<2e-3*$f, d\""
+  done
+done
+shcam='--position 2,-3,2.5 --focal-point 0,0.25,0.5 --view-up 0,0,1'
+"$phx" render 'gen:shell?twist=30' --model emission $shcam --size 64x64 --face-model triangles -o "$tmp/hr.npy" > /dev/null
+for m in exact tets; do
+  "$phx" render 'gen:shell?twist=30' --model emission $shcam --size 64x64 --method $m -o "$tmp/hg.npy" > "$tmp/hg.json"
+  "$phx" compare "$tmp/hr.npy" "$tmp/hg.npy" > "$tmp/hc.json"
+  f=1; [ $m = tets ] && f=3
+  check "emission on the twisted shell, $m in MPVO order, matches the reference" "$py -c \"import json; d=json.load(open('$tmp/hc.json')); assert d['rmse']<2e-5*$f and d['max_abs']<1e-3*$f, d\""
+  check "the JSON reports the MPVO sort" "$py -c \"import json; d=json.load(open('$tmp/hg.json')); s=d['sort']; assert s['mode']=='mpvo' and s['layers']>1, s\""
+done
+bad "--sort exact (not built yet)" render 'gen:shell' --model emission --method hex --sort exact -o "$tmp/x.npy"
 "$phx" render 'gen:slabs?kappa0=0&emission0=0' --method exact --size 32x32 -o "$tmp/cull.npy" > "$tmp/cull.json"
 check "empty cells are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/cull.json')); assert d['culled_empty']==32, d\""
 "$phx" render 'gen:warpedbox?n=10' --method hex --size 32x32 --position 0.5,0.5,1.6 --focal-point 0.3,0.3,0.5 \
