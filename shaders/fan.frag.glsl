@@ -7,7 +7,9 @@
 //  - u_model 1, emission + absorption: output 0 is the emitted term E l phi(kappa l)
 //    with phi(x) = (1 - exp(-x)) / x, and output 1 (dual-source) the transmittance
 //    T = exp(-kappa l), blended back to front with (GL_ONE, GL_SRC1_COLOR):
-//    out = in T + (E / kappa)(1 - T).
+//    out = in T + (E / kappa)(1 - T);
+//  - u_model 2, transfer function (RGB): as 1, with kappa and E = C kappa from the
+//    scalar through the transfer function (exact thickness only, below).
 // Cell data: texel 2 cell of u_cells is kappa, texel 2 cell + 1 is E.
 //
 // Thickness, u_thickness:
@@ -32,6 +34,13 @@ uniform int u_thickness;
 uniform vec2 u_ndc;   // projected x, y to NDC (as in the vertex shader)
 uniform vec2 u_pixel; // 2 / width, 2 / height
 uniform vec3 u_eye, u_right, u_up, u_forward;
+// Transfer functions (u_model 2): point scalars per cell, the function as a table of
+// (r, g, b, kappa) over u_tf_range (texel centres at the ends: u_tf_scale, u_tf_offset).
+uniform samplerBuffer u_scalars;
+uniform sampler1D u_tf;
+uniform vec2 u_tf_range;
+uniform float u_tf_scale, u_tf_offset;
+uniform int u_tf_samples;
 // Opaque geometry: the eye depth of the scene per pixel (+inf where there is none).
 uniform sampler2D u_scene_depth;
 uniform int u_clip;
@@ -47,8 +56,16 @@ const ivec4 FACES[6] = ivec4[6](ivec4(0, 4, 7, 3), ivec4(1, 2, 6, 5), ivec4(0, 1
 // skipped: its hit is ill-conditioned (and a plane through a perspective eye is edge-on
 // to every ray); if the ray really crosses it the counts disagree and the caller falls
 // back to the fans.
-void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, bool skip_u, bool skip_v, float stop,
-         inout vec2 sum, inout ivec2 count) {
+// Hits accumulated over a cell's triangles: entering (x) and exiting (y) sums of the
+// clipped distance, of the unclipped distance and of the point scalar at the hit
+// (linear on the triangle), and their counts.
+struct hits {
+  vec2 t, raw, s;
+  ivec2 n;
+};
+
+void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, vec3 sabc, bool skip_u, bool skip_v,
+         float stop, inout hits h) {
   vec3 e1 = b - a, e2 = c - a, pv = cross(d, e2);
   float det = dot(e1, pv);
   if (abs(det) <= 1e-4 * length(d) * length(cross(e1, e2))) return;
@@ -59,47 +76,71 @@ void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, bool skip_u, bool skip_v, float
   vec3 qv = cross(tv, e1);
   float v = dot(d, qv) * inv;
   if (v < 0.0 || u + v > 1.0 || (skip_v && v == 0.0)) return;
-  float t = min(dot(e2, qv) * inv, stop);
-  if (det > 0.0) {
-    sum.x += t;
-    count.x += 1;
-  } else {
-    sum.y += t;
-    count.y += 1;
-  }
+  float raw = dot(e2, qv) * inv;
+  float sv = (1.0 - u - v) * sabc.x + u * sabc.y + v * sabc.z;
+  int side = det > 0.0 ? 0 : 1;
+  h.t[side] += min(raw, stop);
+  h.raw[side] += raw;
+  h.s[side] += sv;
+  h.n[side] += 1;
 }
 
-// The exact length of the fragment's ray inside cell c before depth `stop`, or -1 when
-// its hits do not pair up (a grazing face, a tangled cell): then the caller uses the
-// fans' thickness. Each pair [enter, exit] clipped at stop is min(exit, stop) -
-// min(enter, stop), so the clipped sums stay a difference.
-float exact_length(int c, float stop) {
+// The fragment's segment through a cell: its length, the scalar at its front and back
+// ends, and whether the hits paired up.
+struct segment {
+  float l, sf, sb;
+  bool ok;
+};
+
+// The exact segment of the fragment's ray inside cell c before depth `stop`; not ok when
+// its hits do not pair up (a grazing face, a tangled cell): then the caller uses the fans'
+// thickness. Each pair [enter, exit] clipped at stop is min(exit, stop) - min(enter,
+// stop), so the clipped sums stay a difference. Scalars (u_model 2) come from
+// texels 2 cell, 2 cell + 1 of u_scalars (the 8 point scalars in VTK order); with one
+// pair, a clipped back end takes the scalar interpolated at the stop.
+segment exact_segment(int c, float stop) {
   vec3 P[8];
   int rank[8];
+  float S[8];
   uint ranks = uint(texelFetch(u_points, 8 * c).w);
+  vec4 s03 = u_model == 2 ? texelFetch(u_scalars, 2 * c) : vec4(0.0);
+  vec4 s47 = u_model == 2 ? texelFetch(u_scalars, 2 * c + 1) : vec4(0.0);
   for (int v = 0; v < 8; ++v) {
     vec3 q = texelFetch(u_points, 8 * c + v).xyz - u_eye;
     P[v] = vec3(dot(q, u_right), dot(q, u_up), dot(q, u_forward));
     rank[v] = int((ranks >> uint(3 * v)) & 7u);
+    S[v] = v < 4 ? s03[v] : s47[v - 4];
   }
   vec2 xy = (gl_FragCoord.xy * u_pixel - 1.0) / u_ndc;
   vec3 o = u_perspective != 0 ? vec3(0.0) : vec3(xy, 0.0);
   vec3 d = u_perspective != 0 ? vec3(xy, 1.0) : vec3(0.0, 0.0, 1.0);
-  vec2 sum = vec2(0.0);   // entering, exiting distances
-  ivec2 count = ivec2(0);
+  hits h = hits(vec2(0.0), vec2(0.0), vec2(0.0), ivec2(0));
   for (int f = 0; f < 6; ++f) {
     ivec4 q = FACES[f];
     int lo = 0;
     for (int k = 1; k < 4; ++k)
       if (rank[q[k]] < rank[q[lo]]) lo = k;
     // The diagonal from corner lo to lo + 2; triangles (lo, lo+1, lo+2), (lo, lo+2, lo+3).
-    vec3 a = P[q[lo]], b = P[q[(lo + 1) & 3]], cc = P[q[(lo + 2) & 3]], dd = P[q[(lo + 3) & 3]];
-    hit(o, d, a, b, cc, true, false, stop, sum, count);
-    hit(o, d, a, cc, dd, false, false, stop, sum, count);
+    int ia = q[lo], ib = q[(lo + 1) & 3], ic = q[(lo + 2) & 3], id = q[(lo + 3) & 3];
+    hit(o, d, P[ia], P[ib], P[ic], vec3(S[ia], S[ib], S[ic]), true, false, stop, h);
+    hit(o, d, P[ia], P[ic], P[id], vec3(S[ia], S[ic], S[id]), false, false, stop, h);
   }
-  if (count.x != count.y || count.x == 0) return -1.0;
+  segment g = segment(0.0, 0.0, 0.0, h.n.x == h.n.y && h.n.x > 0);
+  if (!g.ok) return g;
   // t is the eye depth along d = (x, y, 1): the length is t |d|.
-  return abs(sum.x - sum.y) * length(d);
+  g.l = abs(h.t.x - h.t.y) * length(d);
+  float n = float(h.n.x);
+  g.sf = h.s.x / n;
+  g.sb = h.s.y / n;
+  float enter = h.raw.x / n, exit = h.raw.y / n;
+  if (exit > stop && exit > enter) g.sb = mix(g.sf, g.sb, clamp((stop - enter) / (exit - enter), 0.0, 1.0));
+  return g;
+}
+
+// The transfer function at scalar s: colour (rgb) and extinction (a), from the table.
+vec4 tf(float s) {
+  return texture(u_tf, (s - u_tf_range.x) / (u_tf_range.y - u_tf_range.x) * u_tf_scale +
+                       u_tf_offset);
 }
 
 layout(location = 0, index = 0) out vec4 o_color;
@@ -119,8 +160,10 @@ void main() {
   int c = int(v_cell & 0x7fffffffu);
   bool tet = (v_cell & 0x80000000u) != 0u;
   float stop = u_clip != 0 ? texelFetch(u_scene_depth, ivec2(gl_FragCoord.xy), 0).r : 3.0e38;
-  float l = u_thickness == 1 && !tet ? exact_length(c, stop) : -1.0;
-  if (l < 0.0) {
+  segment g = segment(-1.0, 0.0, 0.0, false);
+  if (u_thickness == 1 && !tet) g = exact_segment(c, stop);
+  float l = g.l;
+  if (!g.ok) {
     float front = v_depth.x, back = v_depth.y;
     float scale = 1.0;
     if (u_perspective != 0) {
@@ -129,6 +172,28 @@ void main() {
       scale = sqrt(1.0 + dot(v_xy, v_xy));
     }
     l = max(min(back, stop) - front, 0.0) * scale;
+  }
+  if (u_model == 2) {
+    // Transfer function: kappa(s) and C(s) from the table, s linear from the front to the
+    // back scalar; u_tf_samples midpoint pieces composited front to back (1: the average
+    // scalar). Cells without an exact segment (tets, grazing rays) use their mean scalar.
+    if (!g.ok) {
+      vec4 s03 = texelFetch(u_scalars, 2 * c), s47 = texelFetch(u_scalars, 2 * c + 1);
+      g.sf = g.sb = dot(s03 + s47, vec4(0.125));
+    }
+    float h = l / float(u_tf_samples);
+    vec3 radiance = vec3(0.0);
+    float T = 1.0;
+    for (int k = 0; k < u_tf_samples; ++k) {
+      vec4 m = tf(mix(g.sf, g.sb, (float(k) + 0.5) / float(u_tf_samples)));
+      float x = m.a * h;
+      float t = exp(-x);
+      radiance += T * m.rgb * (x * phi(vec4(x)).x);
+      T *= t;
+    }
+    o_color = vec4(radiance, 0.0);
+    o_transmittance = vec4(T, T, T, 1.0);
+    return;
   }
   vec4 kappa = texelFetch(u_cells, 2 * c);
   vec4 x = kappa * l;

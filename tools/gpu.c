@@ -1,6 +1,7 @@
 /* gpu.c - phx render's GPU methods on OSMesa (gpu.h). */
 #include "gpu.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -95,6 +96,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   char err[512];
   if (phx_raycast_check_blocks(err, sizeof err, rb, nblocks, nbands) != PHX_OK)
     return cli_error("%s", err);
+  const int tfm = d->tf != NULL;
   /* Cell data: kappa[4], E[4] per global cell. */
   size_t ncells = 0;
   phx_block blocks[64];
@@ -118,12 +120,12 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     const int64_t nc = (n[0] - 1) * (n[1] - 1) * (n[2] - 1);
     for (int64_t c = 0; c < nc; ++c, ++g) {
       int empty = 1;
-      for (int k = 0; k < nbands; ++k) {
+      for (int k = 0; k < nbands && !tfm; ++k) {
         cells[8 * g + k] = (float)rb[b].kappa[c * nbands + k];
         cells[8 * g + 4 + k] = rb[b].emission ? (float)rb[b].emission[c * nbands + k] : 0.0f;
         empty &= cells[8 * g + k] == 0 && cells[8 * g + 4 + k] == 0;
       }
-      skip[g] = (uint8_t)empty;
+      skip[g] = (uint8_t)(empty && !tfm);
     }
   }
   /* The GL context and the data (uploaded once, as a renderer does). */
@@ -176,13 +178,54 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
       goto done;
     }
   }
+  if (tfm) {
+    /* The 8 point scalars of every cell (a cell scalar fills all 8), and the table. */
+    float *sc = (float *)malloc((ncells ? ncells : 1) * 8 * sizeof(float));
+    float *table = (float *)malloc(4096 * 4 * sizeof(float));
+    if (!sc || !table) {
+      free(sc);
+      free(table);
+      status = cli_error("out of memory for the scalars of %zu cells", ncells);
+      goto done;
+    }
+    size_t c = 0;
+    for (size_t b = 0; b < nblocks; ++b) {
+      const int64_t *n = blocks[b].dims;
+      for (int64_t k = 0; k < n[2] - 1; ++k)
+        for (int64_t j = 0; j < n[1] - 1; ++j)
+          for (int64_t i = 0; i < n[0] - 1; ++i, ++c) {
+            double xyz[8][3];
+            int64_t ids[8];
+            phx_block_cell(xyz, ids, &blocks[b], i, j, k);
+            for (int v = 0; v < 8; ++v)
+              sc[8 * c + v] = (float)(rb[b].scalars_on_cells
+                                          ? rb[b].scalars[i + (n[0] - 1) * (j + (n[1] - 1) * k)]
+                                          : rb[b].scalars[ids[v] - blocks[b].id_offset]);
+          }
+    }
+    const phx_tf *tf = d->tf;
+    const double lo = fmin(tf->color[0], tf->opacity[0]);
+    const double hi = fmax(tf->color[4 * (tf->ncolor - 1)], tf->opacity[2 * (tf->nopacity - 1)]);
+    phx_tf_table(table, 4096, tf, lo, hi > lo ? hi : lo + 1);
+    const int ss = phx_gl_set_scalars(gl, err, sizeof err, sc, ncells);
+    const int ts = ss == PHX_OK ? phx_gl_set_tf(gl, err, sizeof err, table, 4096, lo,
+                                                hi > lo ? hi : lo + 1)
+                                : ss;
+    free(sc);
+    free(table);
+    if (ts != PHX_OK) {
+      status = cli_error("GL: %s", err);
+      goto done;
+    }
+  }
   snprintf(rep->renderer, sizeof rep->renderer, "%s", phx_gl_renderer(gl));
   snprintf(rep->version, sizeof rep->version, "%s", phx_gl_version(gl));
   phx_gl_frame gf;
   memset(&gf, 0, sizeof gf);
   gf.width = d->width;
   gf.height = d->height;
-  gf.model = d->emission ? PHX_GL_EMISSION : PHX_GL_ABSORPTION;
+  gf.model = tfm ? PHX_GL_TF : d->emission ? PHX_GL_EMISSION : PHX_GL_ABSORPTION;
+  gf.tf_samples = d->tf_samples > 0 ? d->tf_samples : 8;
   gf.view = view;
   gf.thickness = d->exact ? PHX_GL_EXACT : PHX_GL_FANS;
   for (int k = 0; k < nbands; ++k) gf.background[k] = (float)d->background[k];

@@ -21,6 +21,8 @@ typedef struct cli_gpu_desc {
   double background[PHX_MAX_BANDS];
   const char *sort;     /* emission: auto, none, centroid, mpvo (NULL: auto) */
   int repeat; /* frames to render (0: 1); times are the medians of all but the first */
+  const phx_tf *tf; /* --model tf (exact only): the blocks' scalars through it, RGB */
+  int tf_samples;   /* pieces per fragment segment (0: 8) */
 } cli_gpu_desc;
 
 /* What a GPU render did, for the JSON report. */

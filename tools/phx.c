@@ -48,6 +48,8 @@ static const char usage[] =
     "                               Warm with an opacity ramp over the data range)\n"
     "    --tf-range data|LO,HI      tf: rescale the preset's nodes onto this range\n"
     "    --tf-tolerance X           tf: error per ray of the adaptive integration (1e-5)\n"
+    "    --tf-samples N             tf, --method exact: pieces per cell segment (8; 1 is\n"
+    "                               the average scalar)\n"
     "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
     "    --repeat N                 GPU methods: render N frames, report the medians of the\n"
     "                               warm ones (all but the first)\n"
@@ -263,7 +265,7 @@ static void show_progress(void *user, int done, int total) {
 typedef struct render_opts {
   const char *input, *q, *out, *model, *method, *face, *quantity, *ext_array, *emi_array;
   const char *scalars, *tf_file, *tf_range, *sort;
-  int width, height, threads, quiet, repeat;
+  int width, height, threads, quiet, repeat, tf_samples;
   double source, tf_tolerance;
   double background[PHX_MAX_BANDS];
   int nbackground;
@@ -552,6 +554,8 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     gd.exact = !strcmp(o->method, "exact");
     gd.repeat = o->repeat;
     gd.sort = o->sort;
+    gd.tf = tfm ? &tf.tf : NULL;
+    gd.tf_samples = o->tf_samples;
     gd.emission = !absorb;
     for (int b = 0; b < nbands && o->nbackground; ++b)
       gd.background[b] = o->background[o->nbackground > 1 ? b : 0];
@@ -559,6 +563,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     if (rs) {
       free(pixels);
       phx_image_free(&im);
+      cli_tf_free(&tf);
       return rs;
     }
   }
@@ -601,6 +606,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
   if (!reference) {
     cli_gpu_report_json(stdout, &gr);
     printf("}\n");
+    cli_tf_free(&tf);
     return PHX_EXIT_OK;
   }
   if (tfm) {
@@ -669,6 +675,12 @@ static int cmd_render(int argc, char **argv) {
       if (!val || *end || !(o.source > 0) || !isfinite(o.source))
         return cli_error("--source-intensity wants a positive number, got '%s'", val ? val : "");
       ++i;
+    } else if (!strcmp(a, "--tf-samples")) {
+      const long long r = cli_parse_count(a, val, 1);
+      if (r < 0) return PHX_EXIT_USAGE;
+      if (r > 64) return cli_error("--tf-samples: at most 64");
+      o.tf_samples = (int)r;
+      ++i;
     } else if (!strcmp(a, "--repeat")) {
       const long long r = cli_parse_count(a, val, 1);
       if (r < 0) return PHX_EXIT_USAGE;
@@ -711,9 +723,9 @@ static int cmd_render(int argc, char **argv) {
   if (strcmp(o.method, "reference") && strcmp(o.method, "hex") && strcmp(o.method, "tets") &&
       strcmp(o.method, "exact"))
     return cli_error("--method wants reference, hex, exact or tets, got '%s'", o.method);
-  if (strcmp(o.method, "reference") && !strcmp(o.model, "tf"))
-    return cli_error("--model tf with --method %s is not available yet (use --method "
-                     "reference)", o.method);
+  if ((!strcmp(o.method, "hex") || !strcmp(o.method, "tets")) && !strcmp(o.model, "tf"))
+    return cli_error("--model tf on the GPU needs --method exact (the fans carry no scalars "
+                     "yet)");
   if (o.sort && strcmp(o.sort, "auto") && strcmp(o.sort, "none") && strcmp(o.sort, "centroid") &&
       strcmp(o.sort, "mpvo") && strcmp(o.sort, "exact"))
     return cli_error("--sort wants auto, none, centroid, mpvo or exact, got '%s'", o.sort);

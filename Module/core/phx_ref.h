@@ -99,6 +99,10 @@ int phx_tf_check(phx_tf const *tf, char *err, size_t errlen);
 /* The extinction kappa(s), and C(s) in rgb, of a checked transfer function. */
 double phx_tf_eval(double rgb[3], const phx_tf *tf, double s);
 
+/* Samples a checked transfer function at n >= 2 scalars lo + k (hi - lo) / (n - 1) into
+ * out[4 k ..]: r, g, b, kappa (the GPU's table). */
+void phx_tf_table(float *out, int n, const phx_tf *tf, double lo, double hi);
+
 /* ------------------------------------------------------- reference ray caster */
 
 /*

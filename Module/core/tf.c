@@ -79,3 +79,12 @@ double phx_tf_eval(double rgb[3], const phx_tf *tf, double s) {
   if (a > PHX_TF_ALPHA_MAX) a = PHX_TF_ALPHA_MAX;
   return -log1p(-a) / tf->unit_distance;
 }
+
+void phx_tf_table(float *out, int n, const phx_tf *tf, double lo, double hi) {
+  for (int k = 0; k < n; ++k) {
+    double rgb[3];
+    const double kappa = phx_tf_eval(rgb, tf, lo + (hi - lo) * k / (n - 1));
+    for (int c = 0; c < 3; ++c) out[4 * k + c] = (float)rgb[c];
+    out[4 * k + 3] = (float)kappa;
+  }
+}

@@ -25,7 +25,11 @@ struct phx_gl {
   GLuint program, vao, vbo, cells_buf, cells_tex, points_buf, points_tex, fbo, target;
   GLint u_ndc, u_perspective, u_model, u_cells, u_points, u_thickness, u_pixel;
   GLint u_eye, u_right, u_up, u_forward, u_scene_depth, u_clip;
-  GLuint depth_tex;
+  GLuint depth_tex, scalars_buf, scalars_tex, tf_tex;
+  GLint u_scalars, u_tf, u_tf_range, u_tf_scale, u_tf_offset, u_tf_samples;
+  int tf_n;
+  float tf_lo, tf_hi;
+  size_t nscalar_cells;
   float *depth_rows; /* the scene depth flipped to GL's row order */
   size_t depth_cap;
   GLuint queries[2];
@@ -112,6 +116,12 @@ static int build_program(phx_gl *gl, char *err, size_t errlen) {
   gl->u_forward = gl->f.GetUniformLocation(gl->program, "u_forward");
   gl->u_scene_depth = gl->f.GetUniformLocation(gl->program, "u_scene_depth");
   gl->u_clip = gl->f.GetUniformLocation(gl->program, "u_clip");
+  gl->u_scalars = gl->f.GetUniformLocation(gl->program, "u_scalars");
+  gl->u_tf = gl->f.GetUniformLocation(gl->program, "u_tf");
+  gl->u_tf_range = gl->f.GetUniformLocation(gl->program, "u_tf_range");
+  gl->u_tf_scale = gl->f.GetUniformLocation(gl->program, "u_tf_scale");
+  gl->u_tf_offset = gl->f.GetUniformLocation(gl->program, "u_tf_offset");
+  gl->u_tf_samples = gl->f.GetUniformLocation(gl->program, "u_tf_samples");
   return PHX_OK;
 }
 
@@ -172,6 +182,9 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
     gl->f.GenBuffers(1, &gl->points_buf);
     gl->f.GenTextures(1, &gl->points_tex);
     gl->f.GenTextures(1, &gl->depth_tex);
+    gl->f.GenBuffers(1, &gl->scalars_buf);
+    gl->f.GenTextures(1, &gl->scalars_tex);
+    gl->f.GenTextures(1, &gl->tf_tex);
     gl->f.GenFramebuffers(1, &gl->fbo);
     gl->f.GenTextures(1, &gl->target);
     gl->f.GenQueries(2, gl->queries);
@@ -203,6 +216,9 @@ void phx_gl_destroy(phx_gl *gl) {
   if (gl->points_buf) gl->f.DeleteBuffers(1, &gl->points_buf);
   if (gl->points_tex) gl->f.DeleteTextures(1, &gl->points_tex);
   if (gl->depth_tex) gl->f.DeleteTextures(1, &gl->depth_tex);
+  if (gl->scalars_buf) gl->f.DeleteBuffers(1, &gl->scalars_buf);
+  if (gl->scalars_tex) gl->f.DeleteTextures(1, &gl->scalars_tex);
+  if (gl->tf_tex) gl->f.DeleteTextures(1, &gl->tf_tex);
   free(gl->depth_rows);
   if (gl->target) gl->f.DeleteTextures(1, &gl->target);
   if (gl->fbo) gl->f.DeleteFramebuffers(1, &gl->fbo);
@@ -255,6 +271,41 @@ int phx_gl_set_points(phx_gl *gl, char *err, size_t errlen, const float *points,
   return s;
 }
 
+int phx_gl_set_scalars(phx_gl *gl, char *err, size_t errlen, const float *scalars,
+                       size_t ncells) {
+  if (!gl || (!scalars && ncells)) return PHX_E_INVALID;
+  const int s = upload_tbo(gl, err, errlen, gl->scalars_buf, gl->scalars_tex, scalars,
+                           2 * ncells, "the point scalars");
+  gl->nscalar_cells = s == PHX_OK ? ncells : 0;
+  return s;
+}
+
+int phx_gl_set_tf(phx_gl *gl, char *err, size_t errlen, const float *table, int n, double lo,
+                  double hi) {
+  if (!gl || !table || n < 2 || !(hi > lo)) {
+    set_err(err, errlen, "phx_gl_set_tf: needs 2 or more texels and lo < hi");
+    return PHX_E_INVALID;
+  }
+  GLint max = 0;
+  gl->f.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max);
+  if (n > max) {
+    set_err(err, errlen, "a transfer-function table of %d texels exceeds GL_MAX_TEXTURE_SIZE %d",
+            n, max);
+    return PHX_E_GL;
+  }
+  gl->f.ActiveTexture(GL_TEXTURE3);
+  gl->f.BindTexture(GL_TEXTURE_1D, gl->tf_tex);
+  gl->f.TexImage1D(GL_TEXTURE_1D, 0, GL_RGBA32F, n, 0, GL_RGBA, GL_FLOAT, table);
+  gl->f.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  gl->f.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  gl->f.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  gl->f.ActiveTexture(GL_TEXTURE0);
+  gl->tf_n = n;
+  gl->tf_lo = (float)lo;
+  gl->tf_hi = (float)hi;
+  return check(gl, err, errlen, "uploading the transfer function");
+}
+
 /* The RGBA32F target of the frame's size, attached to the framebuffer. */
 static int ensure_target(phx_gl *gl, char *err, size_t errlen, int w, int h) {
   gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo);
@@ -285,7 +336,9 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
   if (err && errlen) err[0] = '\0';
   if (!gl || !frame || !frame->view || (!verts && nverts) || nverts % 3 ||
       frame->chunk_vertices % 3 ||
-      (frame->model != PHX_GL_ABSORPTION && frame->model != PHX_GL_EMISSION) ||
+      (frame->model != PHX_GL_ABSORPTION && frame->model != PHX_GL_EMISSION &&
+       frame->model != PHX_GL_TF) ||
+      frame->tf_samples < 0 || frame->tf_samples > 64 ||
       (frame->thickness != PHX_GL_FANS && frame->thickness != PHX_GL_EXACT)) {
     set_err(err, errlen, "phx_gl_render: bad arguments");
     return PHX_E_INVALID;
@@ -302,7 +355,7 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
   gl->f.DrawBuffers(1, &draw);
   gl->f.Viewport(0, 0, frame->width, frame->height);
   const float *bg = frame->background;
-  if (frame->model == PHX_GL_EMISSION)
+  if (frame->model != PHX_GL_ABSORPTION)
     gl->f.ClearColor(bg[0], bg[1], bg[2], bg[3]);
   else
     gl->f.ClearColor(0, 0, 0, 0);
@@ -313,12 +366,17 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
   gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   gl->f.Enable(GL_BLEND);
   gl->f.BlendEquation(GL_FUNC_ADD);
-  if (frame->model == PHX_GL_EMISSION)
+  if (frame->model != PHX_GL_ABSORPTION)
     gl->f.BlendFunc(GL_ONE, GL_SRC1_COLOR);
   else
     gl->f.BlendFunc(GL_ONE, GL_ONE);
   if ((s = check(gl, err, errlen, "clear")) != PHX_OK) return s;
   const int exact = frame->thickness == PHX_GL_EXACT;
+  if (frame->model == PHX_GL_TF && (!exact || gl->nscalar_cells < gl->ncells || gl->tf_n < 2)) {
+    set_err(err, errlen, "the transfer-function model needs exact thickness, the point scalars "
+            "of every cell and a table (phx_gl_set_scalars, phx_gl_set_tf)");
+    return PHX_E_INVALID;
+  }
   if (exact && gl->npoints_cells < gl->ncells) {
     set_err(err, errlen, "exact thickness needs the cell points (phx_gl_set_points) of all "
             "%zu cells, has %zu", gl->ncells, gl->npoints_cells);
@@ -331,7 +389,18 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
   gl->f.UseProgram(gl->program);
   gl->f.Uniform2f(gl->u_ndc, (float)(1.0 / (half * aspect)), (float)(1.0 / half));
   gl->f.Uniform1i(gl->u_perspective, !v->parallel);
-  gl->f.Uniform1i(gl->u_model, frame->model == PHX_GL_EMISSION);
+  gl->f.Uniform1i(gl->u_model, (int)frame->model);
+  gl->f.Uniform1i(gl->u_scalars, 4);
+  gl->f.Uniform1i(gl->u_tf, 3);
+  gl->f.Uniform2f(gl->u_tf_range, gl->tf_lo, gl->tf_hi);
+  /* Texel k's centre is at (k + 0.5) / n: map [lo, hi] onto the first and last centres. */
+  gl->f.Uniform1f(gl->u_tf_scale, gl->tf_n > 1 ? (float)(gl->tf_n - 1) / (float)gl->tf_n : 1.0f);
+  gl->f.Uniform1f(gl->u_tf_offset, gl->tf_n > 1 ? 0.5f / (float)gl->tf_n : 0.5f);
+  gl->f.Uniform1i(gl->u_tf_samples, frame->tf_samples > 0 ? frame->tf_samples : 1);
+  gl->f.ActiveTexture(GL_TEXTURE4);
+  gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->scalars_tex);
+  gl->f.ActiveTexture(GL_TEXTURE3);
+  gl->f.BindTexture(GL_TEXTURE_1D, gl->tf_tex);
   gl->f.Uniform1i(gl->u_thickness, exact);
   gl->f.Uniform2f(gl->u_pixel, 2.0f / (float)frame->width, 2.0f / (float)frame->height);
   gl->f.Uniform3f(gl->u_eye, (float)v->eye[0], (float)v->eye[1], (float)v->eye[2]);

@@ -35,6 +35,8 @@ PHX_GL_FUNC(void, ActiveTexture, (GLenum texture))
 PHX_GL_FUNC(void, TexImage2D, (GLenum target, GLint level, GLint internalformat, GLsizei w,
                                GLsizei h, GLint border, GLenum format, GLenum type,
                                const void *pixels))
+PHX_GL_FUNC(void, TexImage1D, (GLenum target, GLint level, GLint internalformat, GLsizei w,
+                               GLint border, GLenum format, GLenum type, const void *pixels))
 PHX_GL_FUNC(void, TexParameteri, (GLenum target, GLenum pname, GLint param))
 PHX_GL_FUNC(void, TexBuffer, (GLenum target, GLenum internalformat, GLuint buffer))
 PHX_GL_FUNC(void, GenBuffers, (GLsizei n, GLuint *ids))
@@ -69,6 +71,7 @@ PHX_GL_FUNC(void, UseProgram, (GLuint program))
 PHX_GL_FUNC(void, DeleteProgram, (GLuint program))
 PHX_GL_FUNC(GLint, GetUniformLocation, (GLuint program, const GLchar *name))
 PHX_GL_FUNC(void, Uniform1i, (GLint location, GLint v0))
+PHX_GL_FUNC(void, Uniform1f, (GLint location, GLfloat v0))
 PHX_GL_FUNC(void, Uniform2f, (GLint location, GLfloat v0, GLfloat v1))
 PHX_GL_FUNC(void, Uniform3f, (GLint location, GLfloat v0, GLfloat v1, GLfloat v2))
 PHX_GL_FUNC(void, GenQueries, (GLsizei n, GLuint *ids))

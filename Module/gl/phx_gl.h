@@ -50,7 +50,14 @@ void phx_gl_destroy(phx_gl *gl);
 const char *phx_gl_renderer(const phx_gl *gl);
 const char *phx_gl_version(const phx_gl *gl);
 
-typedef enum phx_gl_model { PHX_GL_ABSORPTION = 0, PHX_GL_EMISSION = 1 } phx_gl_model;
+/* PHX_GL_TF: RGB radiance from point scalars through a transfer function (phx_ref.h's
+ * phx_tf model: kappa(s), E(s) = C(s) kappa(s)), back to front like EMISSION; it needs
+ * exact thickness, phx_gl_set_scalars and phx_gl_set_tf. */
+typedef enum phx_gl_model {
+  PHX_GL_ABSORPTION = 0,
+  PHX_GL_EMISSION = 1,
+  PHX_GL_TF = 2
+} phx_gl_model;
 
 /*
  * Cell data: 8 floats per global cell index, kappa[4] then E[4] (bands beyond the
@@ -67,6 +74,17 @@ int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, si
  */
 int phx_gl_set_points(phx_gl *gl, char *err, size_t errlen, const float *points,
                       size_t ncells);
+
+/* Point scalars for PHX_GL_TF: 8 floats per global cell, its points' scalars in
+ * VTK_HEXAHEDRON order. */
+int phx_gl_set_scalars(phx_gl *gl, char *err, size_t errlen, const float *scalars,
+                       size_t ncells);
+
+/* The transfer function for PHX_GL_TF as a table of n >= 2 texels (r, g, b, kappa),
+ * texel k at scalar lo + k (hi - lo) / (n - 1), linearly interpolated between texels and
+ * clamped beyond (phx_tf_table fills one). */
+int phx_gl_set_tf(phx_gl *gl, char *err, size_t errlen, const float *table, int n, double lo,
+                  double hi);
 
 /* Fills the 32 floats of one cell for phx_gl_set_points from its points and ids. */
 void phx_gl_cell_points(float out[32], const double xyz[8][3], const int64_t ids[8]);
@@ -85,6 +103,9 @@ typedef struct phx_gl_frame {
    * 0 at the top, +inf (or anything beyond the volume) where there is none. Each
    * fragment's segment is clipped there, in every thickness mode. */
   const float *scene_depth;
+  /* PHX_GL_TF: midpoint pieces per fragment segment, the scalar linear from its front to
+   * its back end (0 or 1: the average scalar; at most 64). */
+  int tf_samples;
 } phx_gl_frame;
 
 typedef struct phx_gl_stats {

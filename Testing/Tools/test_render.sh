@@ -130,7 +130,27 @@ check "empty cells are culled and counted" "$py -c \"import json; d=json.load(op
 check "cells outside the view are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/fr.json')); assert d['culled_frustum']>0, d\""
 "$phx" render "$box" --method hex --repeat 3 --size 16x16 -o "$tmp/rep.npy" > "$tmp/rep.json"
 check "--repeat renders several frames" "grep -q '\"frames\": 3' $tmp/rep.json"
-bad "tf on the GPU (not yet)" render "$box" --model tf --method hex -o "$tmp/x.npy"
+bad "tf with hex (the fans carry no scalars)" render "$box" --model tf --method hex -o "$tmp/x.npy"
+# tf on the GPU (--method exact): the flat preset on the slabs' cell scalars has the
+# closed form above; point scalars differ from the reference only by the interpolation
+# model (linear on the faces' triangles and along the ray, against trilinear), which
+# shrinks as the grid is refined.
+"$phx" render 'gen:slabs' --model tf --scalars kappa --tf "$tmp/one.json" --background 0.1,0.2,0.3 \
+  $cam --size 9x9 --method exact -o "$tmp/tfg.npy" > /dev/null
+check "tf on the GPU: flat preset, closed form" "$py -c \"
+import numpy as np; a=np.load('$tmp/tfg.npy'); T=0.5**4
+want=np.array([0.2,0.4,0.8])*(1-T)+np.array([0.1,0.2,0.3])*T
+assert np.allclose(a[4,4], want, atol=1e-5), (a[4,4], want)
+\""
+for res in 'ni=24&nj=8&nk=4' 'ni=96&nj=32&nk=16'; do
+  "$phx" render "gen:shell?twist=30&$res" --model tf $shcam --size 48x48 --face-model triangles --tf-tolerance 1e-5 -o "$tmp/tr.npy" > /dev/null 2>&1
+  "$phx" render "gen:shell?twist=30&$res" --model tf $shcam --size 48x48 --method exact -o "$tmp/tg.npy" > /dev/null
+  "$phx" compare "$tmp/tr.npy" "$tmp/tg.npy" > "$tmp/tc_$res.json"
+done
+check "tf on the GPU converges to the reference under refinement" "$py -c \"
+import json; a=json.load(open('$tmp/tc_ni=24&nj=8&nk=4.json')); b=json.load(open('$tmp/tc_ni=96&nj=32&nk=16.json'))
+assert a['rmse']<0.02 and b['rmse']<0.3*a['rmse'], (a, b)
+\""
 bad "bad --method" render "$box" --method splat -o "$tmp/x.npy"
 # Progress: plain lines on stderr (not a terminal) once a render takes a second, none with
 # --quiet. This render takes a few seconds.
