@@ -67,6 +67,8 @@ static const char usage[] =
     "    --extinction-array NAME --emission-array NAME   cell arrays of 1-4 components\n"
     "                               (defaults: built-in grids kappa, emission; grid files\n"
     "                               kappa = 1 and no emission)\n"
+    "  sort INPUT [camera options] [--mode auto|none|centroid|mpvo] [--threads N]\n"
+    "                               the visibility order of the cells (JSON counts)\n"
     "  compare A B [--mask-nonzero] RMSE and max error of two float images (JSON); exit 1\n"
     "                               when their sizes or bands differ\n"
     "INPUT: .vts, legacy .vtk, .cgns (also .gz), PLOT3D xyz (with --q), .p3d, or a built-in\n"
@@ -746,6 +748,106 @@ static int cmd_render(int argc, char **argv) {
   return status;
 }
 
+/* ------------------------------------------------------------------- sort */
+
+static int cmd_sort(int argc, char **argv) {
+  const char *input = NULL, *q = NULL, *mode = "auto";
+  int threads = cli_cpu_count();
+  cli_camera cam;
+  memset(&cam, 0, sizeof cam);
+  for (int i = 0; i < argc; ++i) {
+    const char *a = argv[i];
+    const int c = cli_camera_option(&cam, &i, argc, argv);
+    if (c < 0) return PHX_EXIT_USAGE;
+    if (c > 0) continue;
+    const char *val = i + 1 < argc ? argv[i + 1] : NULL;
+    if (!strcmp(a, "--mode") || !strcmp(a, "--q")) {
+      if (!val) return cli_error("%s needs a value", a);
+      if (a[2] == 'm') mode = val;
+      else q = val;
+      ++i;
+    } else if (!strcmp(a, "--threads")) {
+      const long long t = cli_parse_count(a, val, 1);
+      if (t < 0) return PHX_EXIT_USAGE;
+      threads = t > 256 ? 256 : (int)t;
+      ++i;
+    } else if (a[0] == '-') {
+      return cli_error("sort: unknown option %s (see phx --help)", a);
+    } else if (!input) {
+      input = a;
+    } else {
+      return cli_error("sort: more than one INPUT ('%s' and '%s')", input, a);
+    }
+  }
+  if (!input) return cli_error("sort: give INPUT (see phx --help)");
+  phx_sort_desc sd;
+  memset(&sd, 0, sizeof sd);
+  sd.threads = threads;
+  if (!strcmp(mode, "auto") || !strcmp(mode, "mpvo")) sd.mode = PHX_SORT_MPVO;
+  else if (!strcmp(mode, "centroid")) sd.mode = PHX_SORT_CENTROID;
+  else if (!strcmp(mode, "none")) sd.mode = PHX_SORT_NONE;
+  else if (!strcmp(mode, "exact"))
+    return cli_error("sort: --mode exact (multiblock matching and the exterior-face A-buffer) "
+                     "is not built yet; use auto, mpvo, centroid or none");
+  else return cli_error("sort: --mode wants auto, none, centroid, mpvo or exact, got '%s'", mode);
+  cli_input in;
+  const int open_status = cli_input_open(&in, input, q);
+  if (open_status) return open_status;
+  phx_camera_desc cd;
+  phx_view view;
+  if (cli_view(&view, &cd, &cam, in.bounds)) {
+    cli_input_close(&in);
+    return PHX_EXIT_USAGE;
+  }
+  phx_sort_stats total;
+  memset(&total, 0, sizeof total);
+  long long exterior = 0;
+  double seconds = 0;
+  int status = PHX_EXIT_OK;
+  for (size_t b = 0; b < in.nblocks && status == PHX_EXIT_OK; ++b) {
+    const int64_t *n = in.blocks[b].dims;
+    const int64_t ni = n[0] - 1, nj = n[1] - 1, nk = n[2] - 1, nc = ni * nj * nk;
+    exterior += 2 * (ni * nj + nj * nk + ni * nk);
+    int64_t *order = (int64_t *)malloc((size_t)(nc > 0 ? nc : 1) * sizeof *order);
+    int64_t *layers = (int64_t *)malloc((size_t)(nc > 0 ? nc : 1) * sizeof *layers);
+    phx_sort_stats st;
+    const int r = order && layers ? phx_sort_block(order, (size_t)nc, layers, (size_t)nc, &st,
+                                                   &in.blocks[b], &view, &sd)
+                                  : PHX_E_NOMEM;
+    free(order);
+    free(layers);
+    if (r < 0) {
+      status = cli_error("%s: block %zu: %s", input, b, phx_status_string(r));
+      break;
+    }
+    total.cells += st.cells;
+    total.edges += st.edges;
+    total.edge_on_faces += st.edge_on_faces;
+    total.folded_faces += st.folded_faces;
+    total.layers += st.layers;
+    total.cycles_broken += st.cycles_broken;
+    seconds += st.seconds;
+  }
+  if (status == PHX_EXIT_OK) {
+    printf("{\"input\": ");
+    cli_json_string(stdout, input);
+    printf(", \"mode\": \"%s\", \"blocks\": %zu, \"camera\": ",
+           sd.mode == PHX_SORT_MPVO ? "mpvo" : sd.mode == PHX_SORT_CENTROID ? "centroid" : "none",
+           in.nblocks);
+    cli_json_camera(stdout, &cd);
+    /* Blocks are sorted one by one: no block faces are matched yet, so every block
+     * boundary face counts as exterior. */
+    printf(", \"cells\": %lld, \"edges\": %lld, \"edge_on_faces\": %lld, "
+           "\"folded_faces\": %lld, \"exterior_faces\": %lld, \"matched_block_faces\": 0, "
+           "\"layers\": %lld, \"cycles_broken\": %lld, \"seconds\": %.6f}\n",
+           (long long)total.cells, (long long)total.edges, (long long)total.edge_on_faces,
+           (long long)total.folded_faces, exterior, (long long)total.layers,
+           (long long)total.cycles_broken, seconds);
+  }
+  cli_input_close(&in);
+  return status;
+}
+
 /* ---------------------------------------------------------------- compare */
 
 static int cmd_compare(int argc, char **argv) {
@@ -801,5 +903,6 @@ int main(int argc, char **argv) {
   if (!strcmp(argv[1], "stats")) return cmd_stats(argc - 2, argv + 2);
   if (!strcmp(argv[1], "render")) return cmd_render(argc - 2, argv + 2);
   if (!strcmp(argv[1], "compare")) return cmd_compare(argc - 2, argv + 2);
+  if (!strcmp(argv[1], "sort")) return cmd_sort(argc - 2, argv + 2);
   return cli_error("unknown verb '%s' (see phx --help)", argv[1]);
 }

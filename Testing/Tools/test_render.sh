@@ -122,6 +122,16 @@ for m in exact tets; do
   check "emission on the twisted shell, $m in MPVO order, matches the reference" "$py -c \"import json; d=json.load(open('$tmp/hc.json')); assert d['rmse']<2e-5*$f and d['max_abs']<1e-3*$f, d\""
   check "the JSON reports the MPVO sort" "$py -c \"import json; d=json.load(open('$tmp/hg.json')); s=d['sort']; assert s['mode']=='mpvo' and s['layers']>1, s\""
 done
+# phx sort: the order's counts as JSON; every interior face of the shell is an edge or
+# edge-on, and 24x8x4 cells have 2 (24*8 + 8*4 + 24*4) = 640 exterior faces.
+"$phx" sort 'gen:shell' $shcam > "$tmp/sort.json"
+check "phx sort prints the graph's counts" "$py -c \"
+import json; d=json.load(open('$tmp/sort.json'))
+interior = 23*8*4 + 24*7*4 + 24*8*3
+assert d['cells']==768 and d['exterior_faces']==640 and d['edges']+d['edge_on_faces']<=interior and d['edges']>0.9*interior and d['layers']>1, d
+\""
+bad "phx sort --mode exact (not built yet)" sort 'gen:shell' --mode exact
+bad "phx sort without input" sort
 bad "--sort exact (not built yet)" render 'gen:shell' --model emission --method hex --sort exact -o "$tmp/x.npy"
 "$phx" render 'gen:slabs?kappa0=0&emission0=0' --method exact --size 32x32 -o "$tmp/cull.npy" > "$tmp/cull.json"
 check "empty cells are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/cull.json')); assert d['culled_empty']==32, d\""
