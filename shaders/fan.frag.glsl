@@ -41,6 +41,9 @@ uniform sampler1D u_tf;
 uniform vec2 u_tf_range;
 uniform float u_tf_scale, u_tf_offset;
 uniform int u_tf_samples;
+uniform int u_tf_integration; // 0 pre-integrated, 1 average scalar, 2 pieces
+uniform sampler2D u_psi;      // psi(gamma_f, gamma_b) of partial pre-integration
+uniform float u_psi_scale, u_psi_offset;
 // Opaque geometry: the eye depth of the scene per pixel (+inf where there is none).
 uniform sampler2D u_scene_depth;
 uniform int u_clip;
@@ -130,9 +133,12 @@ segment exact_segment(int c, float stop) {
   // t is the eye depth along d = (x, y, 1): the length is t |d|.
   g.l = abs(h.t.x - h.t.y) * length(d);
   float n = float(h.n.x);
-  g.sf = h.s.x / n;
-  g.sb = h.s.y / n;
-  float enter = h.raw.x / n, exit = h.raw.y / n;
+  // Which side is the entry depends on the cell's handedness (and the eye frame's, which
+  // is left-handed): the entry is the side nearer the eye.
+  bool swap = h.raw.x > h.raw.y;
+  g.sf = (swap ? h.s.y : h.s.x) / n;
+  g.sb = (swap ? h.s.x : h.s.y) / n;
+  float enter = (swap ? h.raw.y : h.raw.x) / n, exit = (swap ? h.raw.x : h.raw.y) / n;
   if (exit > stop && exit > enter) g.sb = mix(g.sf, g.sb, clamp((stop - enter) / (exit - enter), 0.0, 1.0));
   return g;
 }
@@ -175,21 +181,33 @@ void main() {
   }
   if (u_model == 2) {
     // Transfer function: kappa(s) and C(s) from the table, s linear from the front to the
-    // back scalar; u_tf_samples midpoint pieces composited front to back (1: the average
-    // scalar). Cells without an exact segment (tets, grazing rays) use their mean scalar.
+    // back scalar: pre-integrated, the average scalar, or u_tf_samples midpoint pieces
+    // composited front to back. Cells without an exact segment (tets, grazing rays) use
+    // their mean scalar.
     if (!g.ok) {
       vec4 s03 = texelFetch(u_scalars, 2 * c), s47 = texelFetch(u_scalars, 2 * c + 1);
       g.sf = g.sb = dot(s03 + s47, vec4(0.125));
     }
-    float h = l / float(u_tf_samples);
     vec3 radiance = vec3(0.0);
     float T = 1.0;
-    for (int k = 0; k < u_tf_samples; ++k) {
-      vec4 m = tf(mix(g.sf, g.sb, (float(k) + 0.5) / float(u_tf_samples)));
-      float x = m.a * h;
-      float t = exp(-x);
-      radiance += T * m.rgb * (x * phi(vec4(x)).x);
-      T *= t;
+    if (u_tf_integration == 0) {
+      // Partial pre-integration (Moreland and Angel 2004): kappa and C linear between
+      // the two ends' values; psi from the table, I = C_b (psi - zeta) + C_f (1 - psi).
+      vec4 mf = tf(g.sf), mb = tf(g.sb);
+      float tau_f = mf.a * l, tau_b = mb.a * l;
+      vec2 gamma = vec2(tau_f / (1.0 + tau_f), tau_b / (1.0 + tau_b));
+      float psi = texture(u_psi, gamma * u_psi_scale + u_psi_offset).r;
+      T = exp(-0.5 * (tau_f + tau_b));
+      radiance = mb.rgb * (psi - T) + mf.rgb * (1.0 - psi);
+    } else {
+      int pieces = u_tf_integration == 1 ? 1 : u_tf_samples;
+      float h = l / float(pieces);
+      for (int k = 0; k < pieces; ++k) {
+        vec4 m = tf(mix(g.sf, g.sb, (float(k) + 0.5) / float(pieces)));
+        float x = m.a * h;
+        radiance += T * m.rgb * (x * phi(vec4(x)).x);
+        T *= exp(-x);
+      }
     }
     o_color = vec4(radiance, 0.0);
     o_transmittance = vec4(T, T, T, 1.0);

@@ -226,6 +226,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   gf.height = d->height;
   gf.model = tfm ? PHX_GL_TF : d->emission ? PHX_GL_EMISSION : PHX_GL_ABSORPTION;
   gf.tf_samples = d->tf_samples > 0 ? d->tf_samples : 8;
+  gf.tf_integration = d->tf_integration;
   gf.view = view;
   gf.thickness = d->exact ? PHX_GL_EXACT : PHX_GL_FANS;
   for (int k = 0; k < nbands; ++k) gf.background[k] = (float)d->background[k];

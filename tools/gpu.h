@@ -23,6 +23,7 @@ typedef struct cli_gpu_desc {
   int repeat; /* frames to render (0: 1); times are the medians of all but the first */
   const phx_tf *tf; /* --model tf (exact only): the blocks' scalars through it, RGB */
   int tf_samples;   /* pieces per fragment segment (0: 8) */
+  int tf_integration; /* phx_gl_frame.tf_integration */
 } cli_gpu_desc;
 
 /* What a GPU render did, for the JSON report. */

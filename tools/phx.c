@@ -24,6 +24,7 @@
 #include "phx.h"
 #include "phx_image.h"
 #include "gpu.h"
+#include "phx_gl.h"
 #include "phx_io.h"
 #include "tf_json.h"
 
@@ -48,8 +49,9 @@ static const char usage[] =
     "                               Warm with an opacity ramp over the data range)\n"
     "    --tf-range data|LO,HI      tf: rescale the preset's nodes onto this range\n"
     "    --tf-tolerance X           tf: error per ray of the adaptive integration (1e-5)\n"
-    "    --tf-samples N             tf, --method exact: pieces per cell segment (8; 1 is\n"
-    "                               the average scalar)\n"
+    "    --tf-integration preintegrated|average|pieces   tf, --method exact: partial\n"
+    "                               pre-integration (default), the average scalar, or\n"
+    "    --tf-samples N             N midpoint pieces per cell segment (default 8)\n"
     "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
     "    --repeat N                 GPU methods: render N frames, report the medians of the\n"
     "                               warm ones (all but the first)\n"
@@ -266,7 +268,7 @@ static void show_progress(void *user, int done, int total) {
 
 typedef struct render_opts {
   const char *input, *q, *out, *model, *method, *face, *quantity, *ext_array, *emi_array;
-  const char *scalars, *tf_file, *tf_range, *sort;
+  const char *scalars, *tf_file, *tf_range, *sort, *tf_integration;
   int width, height, threads, quiet, repeat, tf_samples;
   double source, tf_tolerance;
   double background[PHX_MAX_BANDS];
@@ -558,6 +560,10 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     gd.sort = o->sort;
     gd.tf = tfm ? &tf.tf : NULL;
     gd.tf_samples = o->tf_samples;
+    gd.tf_integration = !o->tf_integration || !strcmp(o->tf_integration, "preintegrated")
+                            ? PHX_GL_TF_PREINTEGRATED
+                        : !strcmp(o->tf_integration, "average") ? PHX_GL_TF_AVERAGE
+                                                                : PHX_GL_TF_PIECES;
     gd.emission = !absorb;
     for (int b = 0; b < nbands && o->nbackground; ++b)
       gd.background[b] = o->background[o->nbackground > 1 ? b : 0];
@@ -658,6 +664,7 @@ static int cmd_render(int argc, char **argv) {
     else if (!strcmp(a, "--tf")) str = &o.tf_file;
     else if (!strcmp(a, "--tf-range")) str = &o.tf_range;
     else if (!strcmp(a, "--sort")) str = &o.sort;
+    else if (!strcmp(a, "--tf-integration")) str = &o.tf_integration;
     if (str) {
       if (!val) return cli_error("%s needs a value", a);
       *str = val;
@@ -728,6 +735,10 @@ static int cmd_render(int argc, char **argv) {
   if ((!strcmp(o.method, "hex") || !strcmp(o.method, "tets")) && !strcmp(o.model, "tf"))
     return cli_error("--model tf on the GPU needs --method exact (the fans carry no scalars "
                      "yet)");
+  if (o.tf_integration && strcmp(o.tf_integration, "preintegrated") &&
+      strcmp(o.tf_integration, "average") && strcmp(o.tf_integration, "pieces"))
+    return cli_error("--tf-integration wants preintegrated, average or pieces, got '%s'",
+                     o.tf_integration);
   if (o.sort && strcmp(o.sort, "auto") && strcmp(o.sort, "none") && strcmp(o.sort, "centroid") &&
       strcmp(o.sort, "mpvo") && strcmp(o.sort, "exact"))
     return cli_error("--sort wants auto, none, centroid, mpvo or exact, got '%s'", o.sort);

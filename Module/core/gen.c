@@ -15,7 +15,7 @@
 #include <string.h>
 
 #define PI 3.14159265358979323846
-#define MAX_PARAMS 8
+#define MAX_PARAMS 10
 #define MAX_CELLS_AXIS 4096
 #define MAX_POINTS ((int64_t)1 << 26)
 
@@ -65,8 +65,10 @@ static void set_cell(double *a, int nbands, int64_t c, double v) {
   for (int b = 0; b < nbands; ++b) a[c * nbands + b] = v * (1.0 + 0.5 * b);
 }
 
-/* density = exp(-4 |p - centre|^2 / r^2) over the bounding sphere of the points. */
-static void fill_density(phx_gen_grid *g) {
+/* density = exp(-4 |p - centre|^2 / r^2) over the bounding sphere of the points, or with
+ * linear, 0.2 + 0.6 u + 0.3 v - 0.2 w of the point's position (u, v, w) in the bounds
+ * scaled to [0, 1]^3 (a field every trilinear cell reproduces exactly). */
+static void fill_density(phx_gen_grid *g, int linear) {
   double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
   for (int64_t p = 0; p < g->npoints; ++p)
     for (int a = 0; a < 3; ++a) {
@@ -80,6 +82,15 @@ static void fill_density(phx_gen_grid *g) {
     r2 += 0.25 * (hi[a] - lo[a]) * (hi[a] - lo[a]);
   }
   if (!(r2 > 0)) r2 = 1;
+  if (linear) {
+    for (int64_t p = 0; p < g->npoints; ++p) {
+      double u[3];
+      for (int a = 0; a < 3; ++a)
+        u[a] = hi[a] > lo[a] ? (g->xyz[3 * p + a] - lo[a]) / (hi[a] - lo[a]) : 0.0;
+      g->density[p] = 0.2 + 0.6 * u[0] + 0.3 * u[1] - 0.2 * u[2];
+    }
+    return;
+  }
   for (int64_t p = 0; p < g->npoints; ++p) {
     double d2 = 0;
     for (int a = 0; a < 3; ++a) d2 += (g->xyz[3 * p + a] - c[a]) * (g->xyz[3 * p + a] - c[a]);
@@ -202,7 +213,7 @@ static int build_random(phx_gen_grid *g, const double *v, char *err, size_t errl
 
 #define CELLS_ 1, 1, MAX_CELLS_AXIS
 #define BANDS_                                                                                     \
-  { "bands", 1, 1, PHX_MAX_BANDS, 1 }
+  {"bands", 1, 1, PHX_MAX_BANDS, 1}, { "linear", 1, 0, 1, 0 }
 
 static const generator generators[] = {
     {"shell",
@@ -359,7 +370,10 @@ int phx_gen_parse(phx_gen_grid *out, char *err, size_t errlen, const char *spec)
     phx_gen_free(out);
     return s;
   }
-  fill_density(out);
+  int linear = 0;
+  for (int p = 0; p < np; ++p)
+    if (!strcmp(g->params[p].name, "linear")) linear = val[p] != 0;
+  fill_density(out, linear);
   return PHX_OK;
 }
 

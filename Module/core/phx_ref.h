@@ -40,7 +40,9 @@ typedef struct phx_gen_grid {
 
 /*
  * Builds a grid from a spec "gen:NAME[?KEY=VALUE&KEY=VALUE...]". Every generator takes
- * bands=1..4 (default 1). NAME and its keys (defaults in brackets):
+ * bands=1..4 (default 1) and linear=0|1 (default 0): with 1, density is the linear field
+ * 0.2 + 0.6 u + 0.3 v - 0.2 w of the point's position (u, v, w) scaled to the bounds'
+ * unit cube, which trilinear cells reproduce exactly. NAME and its keys (defaults in brackets):
  *  - shell: half a cylindrical shell, angle 0..pi, radii rin..rout, height, twisted about
  *    its axis (z) by twist degrees from bottom to top, so its faces are not planar (the
  *    paper's figures 14 and 15). ni cells along the angle, nj radial, nk along z.
@@ -102,6 +104,23 @@ double phx_tf_eval(double rgb[3], const phx_tf *tf, double s);
 /* Samples a checked transfer function at n >= 2 scalars lo + k (hi - lo) / (n - 1) into
  * out[4 k ..]: r, g, b, kappa (the GPU's table). */
 void phx_tf_table(float *out, int n, const phx_tf *tf, double lo, double hi);
+
+/*
+ * Partial pre-integration (Moreland and Angel 2004): a segment whose extinction runs
+ * linearly from kappa_f to kappa_b and whose colour runs linearly from C_f to C_b over
+ * length l has transmittance zeta = exp(-(tau_f + tau_b) / 2) and radiance
+ *   I = C_b (psi - zeta) + C_f (1 - psi),  tau = kappa l,
+ *   psi(tau_f, tau_b) = int_0^1 exp(-(tau_f u + (tau_b - tau_f) u^2 / 2)) du,
+ * whatever the transfer function (integrate C kappa exp(-K) by parts). phx_tf_psi fills
+ * out[j * n + i] with psi at gamma_f = i / (n - 1), gamma_b = j / (n - 1), where
+ * gamma = tau / (1 + tau) maps [0, inf) onto [0, 1) (gamma = 1 stands for tau = 1e6);
+ * n >= 2. Each value is a composite Simpson rule of 512 intervals over the part of [0, 1]
+ * where the integrand exceeds e^-40.
+ */
+void phx_tf_psi_table(float *out, int n);
+
+/* psi(tau_f, tau_b) itself, as the table computes it. */
+double phx_tf_psi(double tau_f, double tau_b);
 
 /* ------------------------------------------------------- reference ray caster */
 

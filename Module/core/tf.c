@@ -88,3 +88,37 @@ void phx_tf_table(float *out, int n, const phx_tf *tf, double lo, double hi) {
     out[4 * k + 3] = (float)kappa;
   }
 }
+
+double phx_tf_psi(double tf_, double tb) {
+  /* K(u) = tf u + (tb - tf) u^2 / 2 grows on [0, 1] (K' runs from tf to tb >= 0): the
+   * integrand is below e^-40 beyond the u where K reaches 40. */
+  const double a = tf_, b = 0.5 * (tb - tf_);
+  double hi = 1.0;
+  if (a + b > 40) {
+    double lo = 0;
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      if (a * mid + b * mid * mid > 40) hi = mid;
+      else lo = mid;
+    }
+  }
+  const int m = 512;
+  const double h = hi / m;
+  double sum = 0;
+  for (int k = 0; k <= m; ++k) {
+    const double u = k * h;
+    const double w = k == 0 || k == m ? 1.0 : (k & 1) ? 4.0 : 2.0;
+    sum += w * exp(-(a * u + b * u * u));
+  }
+  return sum * h / 3;
+}
+
+void phx_tf_psi_table(float *out, int n) {
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double gf = (double)i / (n - 1), gb = (double)j / (n - 1);
+      const double tf_ = gf < 1 ? gf / (1 - gf) : 1e6, tb = gb < 1 ? gb / (1 - gb) : 1e6;
+      out[(size_t)j * (size_t)n + (size_t)i] = (float)phx_tf_psi(tf_ < 1e6 ? tf_ : 1e6,
+                                                                tb < 1e6 ? tb : 1e6);
+    }
+}

@@ -18,6 +18,8 @@ typedef struct gl_api {
 #undef PHX_GL_FUNC
 } gl_api;
 
+#define PHX_GL_PSI_SIZE 256
+
 struct phx_gl {
   gl_api f;
   char renderer[128], version[128];
@@ -27,6 +29,8 @@ struct phx_gl {
   GLint u_eye, u_right, u_up, u_forward, u_scene_depth, u_clip;
   GLuint depth_tex, scalars_buf, scalars_tex, tf_tex;
   GLint u_scalars, u_tf, u_tf_range, u_tf_scale, u_tf_offset, u_tf_samples;
+  GLint u_tf_integration, u_psi, u_psi_scale, u_psi_offset;
+  GLuint psi_tex;
   int tf_n;
   float tf_lo, tf_hi;
   size_t nscalar_cells;
@@ -122,6 +126,10 @@ static int build_program(phx_gl *gl, char *err, size_t errlen) {
   gl->u_tf_scale = gl->f.GetUniformLocation(gl->program, "u_tf_scale");
   gl->u_tf_offset = gl->f.GetUniformLocation(gl->program, "u_tf_offset");
   gl->u_tf_samples = gl->f.GetUniformLocation(gl->program, "u_tf_samples");
+  gl->u_tf_integration = gl->f.GetUniformLocation(gl->program, "u_tf_integration");
+  gl->u_psi = gl->f.GetUniformLocation(gl->program, "u_psi");
+  gl->u_psi_scale = gl->f.GetUniformLocation(gl->program, "u_psi_scale");
+  gl->u_psi_offset = gl->f.GetUniformLocation(gl->program, "u_psi_offset");
   return PHX_OK;
 }
 
@@ -185,6 +193,7 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
     gl->f.GenBuffers(1, &gl->scalars_buf);
     gl->f.GenTextures(1, &gl->scalars_tex);
     gl->f.GenTextures(1, &gl->tf_tex);
+    gl->f.GenTextures(1, &gl->psi_tex);
     gl->f.GenFramebuffers(1, &gl->fbo);
     gl->f.GenTextures(1, &gl->target);
     gl->f.GenQueries(2, gl->queries);
@@ -197,6 +206,26 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
                                (void *)offsetof(phx_gpu_vertex, cell));
     gl->f.BindVertexArray(0);
     s = check(gl, err, errlen, "setup");
+  }
+  if (s == PHX_OK) {
+    /* The partial pre-integration table: independent of the transfer function. */
+    float *psi = (float *)malloc(PHX_GL_PSI_SIZE * PHX_GL_PSI_SIZE * sizeof *psi);
+    if (!psi) {
+      set_err(err, errlen, "phx_gl_create: out of memory");
+      s = PHX_E_NOMEM;
+    } else {
+      phx_tf_psi_table(psi, PHX_GL_PSI_SIZE);
+      gl->f.BindTexture(GL_TEXTURE_2D, gl->psi_tex);
+      gl->f.TexImage2D(GL_TEXTURE_2D, 0, GL_R32F, PHX_GL_PSI_SIZE, PHX_GL_PSI_SIZE, 0, GL_RED,
+                       GL_FLOAT, psi);
+      gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+      gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+      gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+      gl->f.BindTexture(GL_TEXTURE_2D, 0);
+      free(psi);
+      s = check(gl, err, errlen, "uploading the pre-integration table");
+    }
   }
   if (s != PHX_OK) {
     phx_gl_destroy(gl);
@@ -219,6 +248,7 @@ void phx_gl_destroy(phx_gl *gl) {
   if (gl->scalars_buf) gl->f.DeleteBuffers(1, &gl->scalars_buf);
   if (gl->scalars_tex) gl->f.DeleteTextures(1, &gl->scalars_tex);
   if (gl->tf_tex) gl->f.DeleteTextures(1, &gl->tf_tex);
+  if (gl->psi_tex) gl->f.DeleteTextures(1, &gl->psi_tex);
   free(gl->depth_rows);
   if (gl->target) gl->f.DeleteTextures(1, &gl->target);
   if (gl->fbo) gl->f.DeleteFramebuffers(1, &gl->fbo);
@@ -339,6 +369,7 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
       (frame->model != PHX_GL_ABSORPTION && frame->model != PHX_GL_EMISSION &&
        frame->model != PHX_GL_TF) ||
       frame->tf_samples < 0 || frame->tf_samples > 64 ||
+      (unsigned)frame->tf_integration > PHX_GL_TF_PIECES ||
       (frame->thickness != PHX_GL_FANS && frame->thickness != PHX_GL_EXACT)) {
     set_err(err, errlen, "phx_gl_render: bad arguments");
     return PHX_E_INVALID;
@@ -396,7 +427,13 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
   /* Texel k's centre is at (k + 0.5) / n: map [lo, hi] onto the first and last centres. */
   gl->f.Uniform1f(gl->u_tf_scale, gl->tf_n > 1 ? (float)(gl->tf_n - 1) / (float)gl->tf_n : 1.0f);
   gl->f.Uniform1f(gl->u_tf_offset, gl->tf_n > 1 ? 0.5f / (float)gl->tf_n : 0.5f);
-  gl->f.Uniform1i(gl->u_tf_samples, frame->tf_samples > 0 ? frame->tf_samples : 1);
+  gl->f.Uniform1i(gl->u_tf_samples, frame->tf_samples > 0 ? frame->tf_samples : 8);
+  gl->f.Uniform1i(gl->u_tf_integration, (int)frame->tf_integration);
+  gl->f.Uniform1i(gl->u_psi, 5);
+  gl->f.Uniform1f(gl->u_psi_scale, (float)(PHX_GL_PSI_SIZE - 1) / PHX_GL_PSI_SIZE);
+  gl->f.Uniform1f(gl->u_psi_offset, 0.5f / PHX_GL_PSI_SIZE);
+  gl->f.ActiveTexture(GL_TEXTURE5);
+  gl->f.BindTexture(GL_TEXTURE_2D, gl->psi_tex);
   gl->f.ActiveTexture(GL_TEXTURE4);
   gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->scalars_tex);
   gl->f.ActiveTexture(GL_TEXTURE3);

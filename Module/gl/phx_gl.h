@@ -103,8 +103,12 @@ typedef struct phx_gl_frame {
    * 0 at the top, +inf (or anything beyond the volume) where there is none. Each
    * fragment's segment is clipped there, in every thickness mode. */
   const float *scene_depth;
-  /* PHX_GL_TF: midpoint pieces per fragment segment, the scalar linear from its front to
-   * its back end (0 or 1: the average scalar; at most 64). */
+  /* PHX_GL_TF: how a fragment's segment is integrated, its scalar linear from the front
+   * to the back end. PREINTEGRATED (0, the default): partial pre-integration (phx_ref.h,
+   * phx_tf_psi_table; a 256 x 256 table built at phx_gl_create), kappa and C linear
+   * between the ends' values; AVERAGE: the transfer function at the mean scalar; PIECES:
+   * tf_samples midpoint pieces composited front to back (0: 8; at most 64). */
+  enum { PHX_GL_TF_PREINTEGRATED = 0, PHX_GL_TF_AVERAGE = 1, PHX_GL_TF_PIECES = 2 } tf_integration;
   int tf_samples;
 } phx_gl_frame;
 

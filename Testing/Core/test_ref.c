@@ -589,6 +589,18 @@ static void test_tf(void) {
     phx_gen_free(&sl);
   }
 
+  /* Partial pre-integration's psi against its closed forms: equal ends give
+   * (1 - e^-tau) / tau, a zero front end sqrt(pi / (2 tau)) erf(sqrt(tau / 2)). */
+  double psi_worst = 0;
+  for (int k = 0; k <= 40; ++k) {
+    const double tau = pow(10, -3 + 0.15 * k); /* 1e-3 .. 1e3 */
+    const double eq = -expm1(-tau) / tau, zf = sqrt(3.14159265358979323846 / (2 * tau)) * erf(sqrt(tau / 2));
+    psi_worst = fmax(psi_worst, fabs(phx_tf_psi(tau, tau) - eq) / eq);
+    psi_worst = fmax(psi_worst, fabs(phx_tf_psi(0, tau) - zf) / zf);
+  }
+  printf("  partial pre-integration psi vs closed forms, tau 1e-3..1e3: worst relative %.3g\n",
+         psi_worst);
+  CHECK(psi_worst <= 1e-6, "psi: relative error %g (the table is fp32)", psi_worst);
   /* Bad input: a NaN scalar names its point; bad functions name their node; a tf render
    * needs scalars and 3 bands. */
   field[3 + g.block.dims[0] * 2] = NAN;

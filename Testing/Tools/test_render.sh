@@ -152,6 +152,27 @@ import numpy as np; a=np.load('$tmp/tfg.npy'); T=0.5**4
 want=np.array([0.2,0.4,0.8])*(1-T)+np.array([0.1,0.2,0.3])*T
 assert np.allclose(a[4,4], want, atol=1e-5), (a[4,4], want)
 \""
+# A linear field (gen:...&linear=1) is exact in both scalar models, which isolates the
+# integration along the segment: 16 pieces are near exact, partial pre-integration (kappa
+# linear between the ends; here kappa = -log(1 - a s) / u is not quite) is close, the
+# average scalar is the crudest.
+cat > "$tmp/ramp.json" <<'JSON'
+{"Name": "ramp", "RGBPoints": [0, 1, 0.25, 0, 1.1, 0, 0.5, 1],
+ "Points": [0, 0, 0.5, 0, 1.1, 0.9, 0.5, 0], "ScalarOpacityUnitDistance": 0.25}
+JSON
+lin='gen:warpedbox?n=6&amp=0.1&linear=1'
+pcam='--position 3.2,2.1,2.6 --focal-point 0.5,0.5,0.5 --view-up 0,1,0 --view-angle 30'
+"$phx" render "$lin" --model tf --tf "$tmp/ramp.json" $pcam --size 48x48 --face-model triangles \
+  --tf-tolerance 1e-7 --quiet -o "$tmp/lr.npy" > /dev/null
+for m in preintegrated average pieces; do
+  "$phx" render "$lin" --model tf --tf "$tmp/ramp.json" $pcam --size 48x48 --method exact \
+    --tf-integration $m --tf-samples 16 -o "$tmp/lg.npy" > /dev/null
+  "$phx" compare "$tmp/lr.npy" "$tmp/lg.npy" > "$tmp/lc_$m.json"
+done
+check "tf integration on the GPU: pieces < preintegrated < average against the reference" "$py -c \"
+import json; r={m: json.load(open('$tmp/lc_%s.json' % m))['rmse'] for m in ('pieces','preintegrated','average')}
+assert r['pieces']<5e-5 and r['preintegrated']<1e-3 and r['preintegrated']<0.3*r['average'] and r['average']<5e-3, r
+\""
 for res in 'ni=24&nj=8&nk=4' 'ni=96&nj=32&nk=16'; do
   "$phx" render "gen:shell?twist=30&$res" --model tf $shcam --size 48x48 --face-model triangles --tf-tolerance 1e-5 -o "$tmp/tr.npy" > /dev/null 2>&1
   "$phx" render "gen:shell?twist=30&$res" --model tf $shcam --size 48x48 --method exact -o "$tmp/tg.npy" > /dev/null
