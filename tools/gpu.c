@@ -197,10 +197,18 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
             double xyz[8][3];
             int64_t ids[8];
             phx_block_cell(xyz, ids, &blocks[b], i, j, k);
-            for (int v = 0; v < 8; ++v)
-              sc[8 * c + v] = (float)(rb[b].scalars_on_cells
-                                          ? rb[b].scalars[i + (n[0] - 1) * (j + (n[1] - 1) * k)]
-                                          : rb[b].scalars[ids[v] - blocks[b].id_offset]);
+            double lo = INFINITY, hi = -INFINITY;
+            for (int v = 0; v < 8; ++v) {
+              const double sv = rb[b].scalars_on_cells
+                                    ? rb[b].scalars[i + (n[0] - 1) * (j + (n[1] - 1) * k)]
+                                    : rb[b].scalars[ids[v] - blocks[b].id_offset];
+              sc[8 * c + v] = (float)sv;
+              lo = fmin(lo, sv);
+              hi = fmax(hi, sv);
+            }
+            /* Trilinear scalars stay within the corners' range: a cell whose range maps
+             * to zero opacity is culled. */
+            skip[c] = phx_tf_max_opacity(d->tf, lo, hi) == 0;
           }
     }
     const phx_tf *tf = d->tf;

@@ -101,6 +101,10 @@ int phx_tf_check(phx_tf const *tf, char *err, size_t errlen);
 /* The extinction kappa(s), and C(s) in rgb, of a checked transfer function. */
 double phx_tf_eval(double rgb[3], const phx_tf *tf, double s);
 
+/* The largest opacity alpha(s) over s in [lo, hi] (lo <= hi): 0 means a cell whose
+ * scalars stay in that range is invisible (and can be culled). */
+double phx_tf_max_opacity(const phx_tf *tf, double lo, double hi);
+
 /* Samples a checked transfer function at n >= 2 scalars lo + k (hi - lo) / (n - 1) into
  * out[4 k ..]: r, g, b, kappa (the GPU's table). */
 void phx_tf_table(float *out, int n, const phx_tf *tf, double lo, double hi);

@@ -122,3 +122,12 @@ void phx_tf_psi_table(float *out, int n) {
                                                                 tb < 1e6 ? tb : 1e6);
     }
 }
+
+double phx_tf_max_opacity(const phx_tf *tf, double lo, double hi) {
+  /* Piecewise linear: the maximum is at an end of the range or at a node inside it. */
+  double m = fmax(lerp_nodes(tf->opacity, tf->nopacity, 2, 1, lo),
+                  lerp_nodes(tf->opacity, tf->nopacity, 2, 1, hi));
+  for (int k = 0; k < tf->nopacity; ++k)
+    if (tf->opacity[2 * k] > lo && tf->opacity[2 * k] < hi) m = fmax(m, tf->opacity[2 * k + 1]);
+  return m;
+}

@@ -173,6 +173,20 @@ check "tf integration on the GPU: pieces < preintegrated < average against the r
 import json; r={m: json.load(open('$tmp/lc_%s.json' % m))['rmse'] for m in ('pieces','preintegrated','average')}
 assert r['pieces']<5e-5 and r['preintegrated']<1e-3 and r['preintegrated']<0.3*r['average'] and r['average']<5e-3, r
 \""
+# Cells whose scalar range maps to zero opacity are culled, and the image stays right.
+cat > "$tmp/half.json" <<'JSON'
+{"Name": "upper half", "RGBPoints": [0, 1, 0.25, 0, 1.1, 0, 0.5, 1],
+ "Points": [0, 0, 0.5, 0, 0.55, 0, 0.5, 0, 1.1, 0.9, 0.5, 0], "ScalarOpacityUnitDistance": 0.25}
+JSON
+"$phx" render "$lin" --model tf --tf "$tmp/half.json" $pcam --size 48x48 --face-model triangles \
+  --tf-tolerance 1e-7 --quiet -o "$tmp/hr.npy" > /dev/null
+"$phx" render "$lin" --model tf --tf "$tmp/half.json" $pcam --size 48x48 --method exact \
+  --tf-integration pieces --tf-samples 16 -o "$tmp/hg.npy" > "$tmp/hg.json"
+"$phx" compare "$tmp/hr.npy" "$tmp/hg.npy" > "$tmp/hc.json"
+check "tf: cells of zero opacity are culled, the image stays right" "$py -c \"
+import json; g=json.load(open('$tmp/hg.json')); c=json.load(open('$tmp/hc.json'))
+assert g['culled_empty']>20 and c['rmse']<2e-4, (g['culled_empty'], c)  # the opacity kink at 0.55 costs the 16 pieces some accuracy
+\""
 for res in 'ni=24&nj=8&nk=4' 'ni=96&nj=32&nk=16'; do
   "$phx" render "gen:shell?twist=30&$res" --model tf $shcam --size 48x48 --face-model triangles --tf-tolerance 1e-5 -o "$tmp/tr.npy" > /dev/null 2>&1
   "$phx" render "gen:shell?twist=30&$res" --model tf $shcam --size 48x48 --method exact -o "$tmp/tg.npy" > /dev/null
