@@ -9,7 +9,8 @@
 //    T = exp(-kappa l), blended back to front with (GL_ONE, GL_SRC1_COLOR):
 //    out = in T + (E / kappa)(1 - T);
 //  - u_model 2, transfer function (RGB): as 1, with kappa and E = C kappa from the
-//    scalar through the transfer function (exact thickness only, below).
+//    scalar through the transfer function; the scalars at the segment's ends come from
+//    the exact intersection below in both thickness modes.
 // Cell data: texel 2 cell of u_cells is kappa, texel 2 cell + 1 is E.
 //
 // Thickness, u_thickness:
@@ -166,10 +167,12 @@ void main() {
   int c = int(v_cell & 0x7fffffffu);
   bool tet = (v_cell & 0x80000000u) != 0u;
   float stop = u_clip != 0 ? texelFetch(u_scene_depth, ivec2(gl_FragCoord.xy), 0).r : 3.0e38;
+  // The exact segment gives the thickness in exact mode, and the scalars at the ends for
+  // transfer functions in both modes (fans mode keeps the fans' thickness).
   segment g = segment(-1.0, 0.0, 0.0, false);
-  if (u_thickness == 1 && !tet) g = exact_segment(c, stop);
+  if (!tet && (u_thickness == 1 || u_model == 2)) g = exact_segment(c, stop);
   float l = g.l;
-  if (!g.ok) {
+  if (!g.ok || u_thickness == 0) {
     float front = v_depth.x, back = v_depth.y;
     float scale = 1.0;
     if (u_perspective != 0) {

@@ -153,7 +153,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     status = cli_error("GL: %s", err);
     goto done;
   }
-  if (d->exact) {
+  if (d->exact || tfm) {
     float *pts = (float *)malloc((ncells ? ncells : 1) * 32 * sizeof(float));
     if (!pts) {
       status = cli_error("out of memory for the points of %zu cells", ncells);

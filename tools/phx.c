@@ -53,7 +53,7 @@ static const char usage[] =
     "                               Warm with an opacity ramp over the data range)\n"
     "    --tf-range data|LO,HI      tf: rescale the preset's nodes onto this range\n"
     "    --tf-tolerance X           tf: error per ray of the adaptive integration (1e-5)\n"
-    "    --tf-integration preintegrated|average|pieces   tf, --method exact: partial\n"
+    "    --tf-integration preintegrated|average|pieces   tf on the GPU: partial\n"
     "                               pre-integration (default), the average scalar, or\n"
     "                               --tf-samples N midpoint pieces per segment (8)\n"
     "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
@@ -732,9 +732,9 @@ static int cmd_render(int argc, char **argv) {
   if (strcmp(o.method, "reference") && strcmp(o.method, "hex") && strcmp(o.method, "tets") &&
       strcmp(o.method, "exact"))
     return cli_error("--method wants reference, hex, exact or tets, got '%s'", o.method);
-  if ((!strcmp(o.method, "hex") || !strcmp(o.method, "tets")) && !strcmp(o.model, "tf"))
-    return cli_error("--model tf on the GPU needs --method exact (the fans carry no scalars "
-                     "yet)");
+  if (!strcmp(o.method, "tets") && !strcmp(o.model, "tf"))
+    return cli_error("--model tf with --method tets is not available (the tets carry no "
+                     "scalars yet); use --method exact or hex");
   if (o.tf_integration && strcmp(o.tf_integration, "preintegrated") &&
       strcmp(o.tf_integration, "average") && strcmp(o.tf_integration, "pieces"))
     return cli_error("--tf-integration wants preintegrated, average or pieces, got '%s'",

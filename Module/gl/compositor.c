@@ -403,9 +403,10 @@ int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
     gl->f.BlendFunc(GL_ONE, GL_ONE);
   if ((s = check(gl, err, errlen, "clear")) != PHX_OK) return s;
   const int exact = frame->thickness == PHX_GL_EXACT;
-  if (frame->model == PHX_GL_TF && (!exact || gl->nscalar_cells < gl->ncells || gl->tf_n < 2)) {
-    set_err(err, errlen, "the transfer-function model needs exact thickness, the point scalars "
-            "of every cell and a table (phx_gl_set_scalars, phx_gl_set_tf)");
+  if (frame->model == PHX_GL_TF && (gl->npoints_cells < gl->ncells ||
+                                    gl->nscalar_cells < gl->ncells || gl->tf_n < 2)) {
+    set_err(err, errlen, "the transfer-function model needs the points and the point scalars "
+            "of every cell and a table (phx_gl_set_points, phx_gl_set_scalars, phx_gl_set_tf)");
     return PHX_E_INVALID;
   }
   if (exact && gl->npoints_cells < gl->ncells) {

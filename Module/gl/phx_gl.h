@@ -51,8 +51,11 @@ const char *phx_gl_renderer(const phx_gl *gl);
 const char *phx_gl_version(const phx_gl *gl);
 
 /* PHX_GL_TF: RGB radiance from point scalars through a transfer function (phx_ref.h's
- * phx_tf model: kappa(s), E(s) = C(s) kappa(s)), back to front like EMISSION; it needs
- * exact thickness, phx_gl_set_scalars and phx_gl_set_tf. */
+ * phx_tf model: kappa(s), E(s) = C(s) kappa(s)), back to front like EMISSION. The scalars
+ * at a fragment's entry and exit come from the exact intersection with the cell's
+ * triangles (linear on the hit triangle) in both thickness modes, so it needs
+ * phx_gl_set_points, phx_gl_set_scalars and phx_gl_set_tf. Fragments of tets (the
+ * fallback) use their cell's mean scalar. */
 typedef enum phx_gl_model {
   PHX_GL_ABSORPTION = 0,
   PHX_GL_EMISSION = 1,

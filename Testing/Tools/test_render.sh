@@ -140,7 +140,7 @@ check "empty cells are culled and counted" "$py -c \"import json; d=json.load(op
 check "cells outside the view are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/fr.json')); assert d['culled_frustum']>0, d\""
 "$phx" render "$box" --method hex --repeat 3 --size 16x16 -o "$tmp/rep.npy" > "$tmp/rep.json"
 check "--repeat renders several frames" "grep -q '\"frames\": 3' $tmp/rep.json"
-bad "tf with hex (the fans carry no scalars)" render "$box" --model tf --method hex -o "$tmp/x.npy"
+bad "tf with tets (no scalars on tets)" render "$box" --model tf --method tets -o "$tmp/x.npy"
 # tf on the GPU (--method exact): the flat preset on the slabs' cell scalars has the
 # closed form above; point scalars differ from the reference only by the interpolation
 # model (linear on the faces' triangles and along the ray, against trilinear), which
@@ -169,6 +169,10 @@ for m in preintegrated average pieces; do
     --tf-integration $m --tf-samples 16 -o "$tmp/lg.npy" > /dev/null
   "$phx" compare "$tmp/lr.npy" "$tmp/lg.npy" > "$tmp/lc_$m.json"
 done
+"$phx" render "$lin" --model tf --tf "$tmp/ramp.json" $pcam --size 48x48 --method hex \
+  --tf-integration pieces --tf-samples 16 -o "$tmp/lh.npy" > /dev/null
+"$phx" compare "$tmp/lr.npy" "$tmp/lh.npy" > "$tmp/lc_hex.json"
+check "tf with hex: the fans' thickness, exact scalars" "$py -c \"import json; d=json.load(open('$tmp/lc_hex.json')); assert d['rmse']<1e-3, d\""
 check "tf integration on the GPU: pieces < preintegrated < average against the reference" "$py -c \"
 import json; r={m: json.load(open('$tmp/lc_%s.json' % m))['rmse'] for m in ('pieces','preintegrated','average')}
 assert r['pieces']<5e-5 and r['preintegrated']<1e-3 and r['preintegrated']<0.3*r['average'] and r['average']<5e-3, r
