@@ -94,6 +94,7 @@ void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, vec3 sabc, bool skip_u, bool sk
 struct segment {
   float l, sf, sb;
   bool ok;
+  float enter, exit, s_enter, s_exit; // unclipped ends (eye depths) and their scalars
 };
 
 // The exact segment of the fragment's ray inside cell c before depth `stop`; not ok when
@@ -129,7 +130,7 @@ segment exact_segment(int c, float stop) {
     hit(o, d, P[ia], P[ib], P[ic], vec3(S[ia], S[ib], S[ic]), true, false, stop, h);
     hit(o, d, P[ia], P[ic], P[id], vec3(S[ia], S[ic], S[id]), false, false, stop, h);
   }
-  segment g = segment(0.0, 0.0, 0.0, h.n.x == h.n.y && h.n.x > 0);
+  segment g = segment(0.0, 0.0, 0.0, h.n.x == h.n.y && h.n.x > 0, 0.0, 0.0, 0.0, 0.0);
   if (!g.ok) return g;
   // t is the eye depth along d = (x, y, 1): the length is t |d|.
   g.l = abs(h.t.x - h.t.y) * length(d);
@@ -140,6 +141,10 @@ segment exact_segment(int c, float stop) {
   g.sf = (swap ? h.s.y : h.s.x) / n;
   g.sb = (swap ? h.s.x : h.s.y) / n;
   float enter = (swap ? h.raw.y : h.raw.x) / n, exit = (swap ? h.raw.x : h.raw.y) / n;
+  g.enter = enter;
+  g.exit = exit;
+  g.s_enter = g.sf;
+  g.s_exit = g.sb;
   if (exit > stop && exit > enter) g.sb = mix(g.sf, g.sb, clamp((stop - enter) / (exit - enter), 0.0, 1.0));
   return g;
 }
@@ -169,10 +174,10 @@ void main() {
   float stop = u_clip != 0 ? texelFetch(u_scene_depth, ivec2(gl_FragCoord.xy), 0).r : 3.0e38;
   // The exact segment gives the thickness in exact mode, and the scalars at the ends for
   // transfer functions in both modes (fans mode keeps the fans' thickness).
-  segment g = segment(-1.0, 0.0, 0.0, false);
-  if (!tet && (u_thickness == 1 || u_model == 2)) g = exact_segment(c, stop);
+  segment g = segment(-1.0, 0.0, 0.0, false, 0.0, 0.0, 0.0, 0.0);
+  if ((!tet && u_thickness == 1) || u_model == 2) g = exact_segment(c, stop);
   float l = g.l;
-  if (!g.ok || u_thickness == 0) {
+  if (!g.ok || u_thickness == 0 || tet) {
     float front = v_depth.x, back = v_depth.y;
     float scale = 1.0;
     if (u_perspective != 0) {
@@ -181,12 +186,19 @@ void main() {
       scale = sqrt(1.0 + dot(v_xy, v_xy));
     }
     l = max(min(back, stop) - front, 0.0) * scale;
+    // A tet's piece of the cell's segment: its scalars, linear in depth along the cell's
+    // exact segment (the same linear-along-the-ray model).
+    if (tet && g.ok && g.exit > g.enter) {
+      float span = g.exit - g.enter;
+      g.sf = mix(g.s_enter, g.s_exit, clamp((front - g.enter) / span, 0.0, 1.0));
+      g.sb = mix(g.s_enter, g.s_exit, clamp((min(back, stop) - g.enter) / span, 0.0, 1.0));
+    }
   }
   if (u_model == 2) {
     // Transfer function: kappa(s) and C(s) from the table, s linear from the front to the
     // back scalar: pre-integrated, the average scalar, or u_tf_samples midpoint pieces
-    // composited front to back. Cells without an exact segment (tets, grazing rays) use
-    // their mean scalar.
+    // composited front to back. Cells without an exact segment (grazing rays, tangled
+    // cells) use their mean scalar.
     if (!g.ok) {
       vec4 s03 = texelFetch(u_scalars, 2 * c), s47 = texelFetch(u_scalars, 2 * c + 1);
       g.sf = g.sb = dot(s03 + s47, vec4(0.125));

@@ -54,8 +54,11 @@ const char *phx_gl_version(const phx_gl *gl);
  * phx_tf model: kappa(s), E(s) = C(s) kappa(s)), back to front like EMISSION. The scalars
  * at a fragment's entry and exit come from the exact intersection with the cell's
  * triangles (linear on the hit triangle) in both thickness modes, so it needs
- * phx_gl_set_points, phx_gl_set_scalars and phx_gl_set_tf. Fragments of tets (the
- * fallback) use their cell's mean scalar. */
+ * phx_gl_set_points, phx_gl_set_scalars and phx_gl_set_tf. Fragments of tets (tets
+ * mode, the fallback) take their scalars linearly in depth along the cell's exact
+ * segment; rays without one (grazing) use the cell's mean scalar. A cell's tets come in
+ * split order, not back to front, which is exact for cell-constant data only: with a
+ * transfer function, tets are right for fallback cells' coverage but approximate. */
 typedef enum phx_gl_model {
   PHX_GL_ABSORPTION = 0,
   PHX_GL_EMISSION = 1,
