@@ -1,6 +1,7 @@
 /*
- * phx_sort.h - the visibility order of a structured block's cells (DESIGN.md "Visibility
- * order"): Williams' MPVO on the implicit face-adjacency graph, for compositing back to
+ * phx_sort.h - the visibility order of a structured block's cells, or of a multiblock
+ * grid's (DESIGN.md "Visibility order"): Williams' MPVO on the implicit face-adjacency
+ * graph (plus the block-boundary faces matched between blocks), for compositing back to
  * front. Same conventions as phx.h, which includes this header:
  *  - caller-owned output first, then inputs, then counts;
  *  - functions return a count written (>= 0) or a negative phx_status;
@@ -30,7 +31,7 @@
 extern "C" {
 #endif
 
-/* Which order phx_sort_block writes. */
+/* Which order phx_sort_block (and phx_sort_blocks) writes. */
 typedef enum phx_sort_mode {
   PHX_SORT_AUTO = 0, /* the default: PHX_SORT_MPVO */
   PHX_SORT_NONE,     /* cell index order (absorption only needs no order) */
@@ -84,6 +85,11 @@ typedef struct phx_sort_stats {
   int64_t layers;        /* MPVO: groups of cells no two of which share a face with an edge */
   int64_t cycles_broken; /* MPVO: cells emitted with cells behind them still pending */
   double seconds;        /* wall clock of the whole call */
+  /* Appended for phx_sort_blocks (MPVO; 0 in the other modes): */
+  int64_t matched_block_faces; /* pairs of boundary faces of two blocks with the same 4
+                                * corner points: each one a potential edge (in faces) */
+  int64_t exterior_faces;      /* boundary faces left unmatched, over all blocks (all of a
+                                * single block's boundary faces) */
 } phx_sort_stats;
 
 /*
@@ -105,6 +111,12 @@ int phx_sort_face_side(const double q[4][3], const phx_view *view);
  * about 24 a point and 63 a cell for MPVO, 24 a point and 24 a cell for CENTROID, 0 for
  * NONE. */
 size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc);
+
+/* Bytes of scratch phx_sort_blocks needs for these blocks and mode (0 for bad arguments):
+ * as phx_sort_scratch_bytes over all their points and cells, plus (MPVO, more than one
+ * block) 64 to 96 a boundary face and about 300 a block. */
+size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
+                                     const phx_sort_desc *desc);
 
 /*
  * Orders the cells of a block back to front for view. order receives every cell index
@@ -136,6 +148,42 @@ size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc)
 int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
                    phx_sort_stats *stats, const phx_block *block, const phx_view *view,
                    const phx_sort_desc *desc);
+
+/*
+ * The same for a multiblock grid: phx_sort_block is this with one block, and gives the same
+ * order. Cells have global indices, block b's cell c being first[b] + c with first[b] the
+ * cell count of blocks 0 .. b-1 (the numbering of phx_frame_build), and order and
+ * layer_end hold global indices. MPVO adds, to every block's own faces, the block-boundary
+ * faces matched between blocks:
+ *  - a boundary face (a face of a cell with no neighbour inside its block) of block a
+ *    matches one of block b != a when their 4 corner points are the same points, compared
+ *    exactly (a hash of the sorted corners, then the two corner cycles equal up to rotation
+ *    and reflection; -0 equals +0, a face with a non-finite corner matches nothing). Real
+ *    multiblock files share bitwise-identical points on their interfaces; points that only
+ *    nearly coincide do not match (their faces stay exterior). Faces are taken block
+ *    by block (then side by side, cell by cell), and a face equal to several earlier ones
+ *    pairs with the first still unmatched; a block's faces never match its own (no
+ *    periodic seams);
+ *  - each matched pair is one potential edge between its two cells, decided like an
+ *    interior face (phx_sort_face_side), on the points and diagonal of the face as the
+ *    LOWER-numbered block of the two sees it (its diagonal through its lowest global id).
+ *    When the two blocks split the face along different diagonals (differently oriented
+ *    index spaces) and the face is not planar, the two blocks' own faces differ; the edge
+ *    then follows the lower block's, and rays between the two surfaces may disagree;
+ *  - stats: matched pairs in matched_block_faces (and in faces, and in edges, edge_on_faces
+ *    or skipped_faces), the boundary faces left unmatched in exterior_faces.
+ * Cycles, layers, CENTROID (global, ties to the lowest global index), NONE (0, 1, 2, ...),
+ * threads and scratch (phx_sort_blocks_scratch_bytes) as phx_sort_block; the order does not
+ * depend on the thread count. Block-boundary matching runs on the calling thread: a hash
+ * table over the F boundary faces, O(F) expected, then O(E log E) for the E matched edges.
+ * Returns the total cell count; PHX_E_INVALID for a NULL blocks or nblocks 0, any block
+ * phx_sort_block would refuse, more than INT_MAX cells in all, or the other arguments
+ * phx_sort_block refuses; PHX_E_RANGE and PHX_E_NOMEM as there. order must hold
+ * order_count entries, layer_end max_layers; blocks holds nblocks blocks.
+ */
+int phx_sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
+                    phx_sort_stats *stats, const phx_block *blocks, size_t nblocks,
+                    const phx_view *view, const phx_sort_desc *desc);
 
 #ifdef __cplusplus
 }

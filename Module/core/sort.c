@@ -279,12 +279,12 @@ typedef struct block_ctx {
   int64_t ps[3]; /* point strides */
   int64_t cs[3]; /* cell strides */
   int64_t ncells, npoints;
-  double *eye;     /* 3 per point */
-  uint8_t *face;   /* per cell: bits 2a..2a+1, the code of its +a face */
-  uint16_t *mask;  /* per cell: bit 2a: the +a neighbour is in front, 2a+1: the -a one;
-                    * bits 6 + 2a, 7 + 2a: the same neighbours are behind */
-  uint32_t *indeg; /* per cell: neighbours behind it */
-  face_counts counts[MAX_THREADS];
+  double *eye;         /* 3 per point */
+  uint8_t *face;       /* per cell: bits 2a..2a+1, the code of its +a face */
+  uint16_t *mask;      /* per cell: bit 2a: the +a neighbour is in front, 2a+1: the -a one;
+                        * bits 6 + 2a, 7 + 2a: the same neighbours are behind */
+  uint32_t *indeg;     /* per cell: neighbours behind it */
+  face_counts *counts; /* MAX_THREADS, one per share of a pass (shared by the blocks) */
 } block_ctx;
 
 static void project_range(void *vctx, int thread, int64_t begin, int64_t end) {
@@ -347,11 +347,9 @@ static unsigned face_code(const block_ctx *x, int64_t q, int64_t sa, int64_t sb,
  * the difference of its triangles' areas. Only used to choose which edge of a cycle to
  * give up; plain floating point.
  */
-static double face_weight_raw(const block_ctx *x, int64_t q, int64_t sb, int64_t sc) {
-  const double *P[4];
-  face_points(P, x, q, sb, sc);
+static double quad_weight_raw(const double *const P[4], int parallel) {
   const double *A = P[0], *B = P[1], *C = P[2], *D = P[3];
-  if (x->view->parallel) return fabs((C[0] - A[0]) * (D[1] - B[1]) - (C[1] - A[1]) * (D[0] - B[0]));
+  if (parallel) return fabs((C[0] - A[0]) * (D[1] - B[1]) - (C[1] - A[1]) * (D[0] - B[0]));
   const double t1 = A[0] * (B[1] * C[2] - B[2] * C[1]) + A[1] * (B[2] * C[0] - B[0] * C[2]) +
                     A[2] * (B[0] * C[1] - B[1] * C[0]);
   const double t2 = A[0] * (C[1] * D[2] - C[2] * D[1]) + A[1] * (C[2] * D[0] - C[0] * D[2]) +
@@ -366,10 +364,16 @@ static double face_weight_raw(const block_ctx *x, int64_t q, int64_t sb, int64_t
 }
 
 /* Finite and at most 1e300, so that sums of a cell's few weights stay finite (a NaN would
- * make every heap entry look stale). */
-static double face_weight(const block_ctx *x, int64_t q, int64_t sb, int64_t sc) {
-  const double w = face_weight_raw(x, q, sb, sc);
+ * make every heap entry look stale). P: the face's eye points, P[0]-P[2] its diagonal. */
+static double quad_weight(const double *const P[4], int parallel) {
+  const double w = quad_weight_raw(P, parallel);
   return w >= 0 && w <= 1e300 ? w : w > 1e300 ? 1e300 : 0;
+}
+
+static double face_weight(const block_ctx *x, int64_t q, int64_t sb, int64_t sc) {
+  const double *P[4];
+  face_points(P, x, q, sb, sc);
+  return quad_weight(P, x->view->parallel);
 }
 
 static void face_range(void *vctx, int thread, int64_t begin, int64_t end) {
@@ -630,8 +634,8 @@ static int block_neighbours(int64_t out[GRAPH_MAX_DEGREE], double *w, const bloc
   return n;
 }
 
-static int block_fronts(int64_t out[GRAPH_MAX_DEGREE], double *w, const graph *g, int64_t c) {
-  const block_ctx *x = (const block_ctx *)g->user;
+static int block_fronts_of(int64_t out[GRAPH_MAX_DEGREE], double *w, const block_ctx *x,
+                           int64_t c) {
   const unsigned m = x->mask[c] & 63u;
   if (!w) { /* the hot path: no division, no geometry */
     int n = 0;
@@ -644,6 +648,10 @@ static int block_fronts(int64_t out[GRAPH_MAX_DEGREE], double *w, const graph *g
   return block_neighbours(out, w, x, c, 0);
 }
 
+static int block_fronts(int64_t out[GRAPH_MAX_DEGREE], double *w, const graph *g, int64_t c) {
+  return block_fronts_of(out, w, (const block_ctx *)g->user, c);
+}
+
 static int block_behinds(int64_t out[GRAPH_MAX_DEGREE], double *w, const graph *g, int64_t c) {
   return block_neighbours(out, w, (const block_ctx *)g->user, c, 6);
 }
@@ -652,10 +660,332 @@ static double block_depth(const graph *g, int64_t c) {
   return cell_key((const block_ctx *)g->user, c);
 }
 
-/* CENTROID mode: every cell's measure, farthest first once sorted. */
+/* ------------------------------------------------------------ multiblock */
+
+/*
+ * Block-boundary faces. A boundary face is named by id = 6 * (global cell) + side, side
+ * 2a for the cell's -a face and 2a + 1 for its +a face; its corners are taken in the
+ * block's own order q, q + sb, q + sb + sc, q + sc (q its lowest local index, so q-q+sb+sc
+ * is the diagonal through its lowest global id, as everywhere in the core). Faces are
+ * matched by their corners' world coordinates: a hash of the 4 corners' bits that does not
+ * depend on their order (so any cyclic order and either orientation hash alike), then an
+ * exact comparison of the two corner cycles up to rotation and reflection.
+ */
+#define MASK_LINKED (1u << 12) /* mask bit: the cell has edges across matched faces */
+
+typedef struct bface {
+  uint64_t hash;
+  int64_t id; /* negative (~id) once matched, SLOT_EMPTY for a free slot */
+} bface;
+
+/* One end of an edge across a matched face: other is in front of cell (front = 1) or
+ * behind it; face is the id of the matched face in the lower-numbered block, which gives
+ * the edge's points. Sorted by (cell, other). */
+typedef struct link {
+  int64_t cell, other, face;
+  int64_t front;
+} link;
+
+typedef struct multi_ctx {
+  const phx_view *view;
+  size_t nblocks;
+  const block_ctx *bx;
+  const int64_t *first; /* nblocks + 1: each block's first global cell */
+  const link *links;
+  int64_t nlinks;
+} multi_ctx;
+
+/* The block holding global cell c: the last b with first[b] <= c. */
+static size_t block_of(const int64_t *first, size_t nblocks, int64_t c) {
+  size_t lo = 0, len = nblocks; /* first[lo] <= c < first[lo + len] */
+  /* Without branches on the data: the FIFO order hops between blocks. */
+  while (len > 1) {
+    const size_t half = len / 2;
+    lo = first[lo + half] <= c ? lo + half : lo;
+    len -= half;
+  }
+  return lo;
+}
+
+/* The local point indices of a boundary face of local cell c (side as above), in the
+ * block's order, [0]-[2] being the diagonal. */
+static void face_corners(int64_t pt[4], const block_ctx *x, int64_t c, int side) {
+  const int a = side >> 1;
+  const int64_t i = c % x->n[0], j = (c / x->n[0]) % x->n[1], k = c / (x->n[0] * x->n[1]);
+  const int64_t q = i * x->ps[0] + j * x->ps[1] + k * x->ps[2] + ((side & 1) ? x->ps[a] : 0);
+  const int64_t sb = x->ps[(a + 1) % 3], sc = x->ps[(a + 2) % 3];
+  pt[0] = q;
+  pt[1] = q + sb;
+  pt[2] = q + sb + sc;
+  pt[3] = q + sc;
+}
+
+/* A hash of one finite point's coordinates (-0 as +0: they compare equal). */
+static uint64_t point_hash(const double *p) {
+  uint64_t h = 0x243f6a8885a308d3ull;
+  for (int a = 0; a < 3; ++a) {
+    const double d = p[a] + 0.0;
+    uint64_t bits;
+    memcpy(&bits, &d, sizeof bits);
+    h = (h ^ bits) * 0x9e3779b97f4a7c15ull;
+    h ^= h >> 32;
+  }
+  return h;
+}
+
+/* The hash of a face's corner set: the sum of its corners' hashes, so that any cyclic
+ * order and either orientation hash alike; 0 (and *ok = 0) when a corner is not finite. */
+static uint64_t face_hash(int *ok, const double *const W[4]) {
+  uint64_t h = 0;
+  for (int v = 0; v < 4; ++v) {
+    if (!isfinite(W[v][0]) || !isfinite(W[v][1]) || !isfinite(W[v][2])) {
+      *ok = 0;
+      return 0;
+    }
+    h += point_hash(W[v]);
+  }
+  h ^= h >> 33; /* a final mix, so that the low bits index the table well */
+  h *= 0xff51afd7ed558ccdull;
+  h ^= h >> 33;
+  *ok = 1;
+  return h;
+}
+
+static int same_point(const double *a, const double *b) {
+  return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
+}
+
+/* Whether two faces' corner cycles are equal up to rotation and reflection. */
+static int same_quad(const double *const A[4], const double *const B[4]) {
+  for (int r = 0; r < 4; ++r)
+    for (int d = -1; d <= 1; d += 2) {
+      int v = 0;
+      while (v < 4 && same_point(A[v], B[(r + d * v + 8) % 4])) ++v;
+      if (v == 4) return 1;
+    }
+  return 0;
+}
+
+static int cmp_link(const void *pa, const void *pb) {
+  const link *a = (const link *)pa, *b = (const link *)pb;
+  if (a->cell != b->cell) return a->cell < b->cell ? -1 : 1;
+  return (a->other > b->other) - (a->other < b->other);
+}
+
+/* World and eye points of boundary face id. */
+static void face_of_id(const double *W[4], const double *E[4], const block_ctx *bx,
+                       const int64_t *first, size_t nblocks, int64_t id, size_t *block,
+                       int64_t *local) {
+  const int64_t g = id / 6;
+  const size_t b = block_of(first, nblocks, g);
+  const block_ctx *x = &bx[b];
+  int64_t pt[4];
+  face_corners(pt, x, g - first[b], (int)(id % 6));
+  for (int v = 0; v < 4; ++v) {
+    if (W) W[v] = x->block->xyz + 3 * pt[v];
+    if (E) E[v] = x->eye + 3 * pt[v];
+  }
+  if (block) *block = b;
+  if (local) *local = g - first[b];
+}
+
+/* The sum of the eye points of a cell's face opposite its boundary face pt (side as
+ * above): 4 times the centroid of that face, which, less the same of the cell across,
+ * points from one cell to the other like their centroids do. */
+static void far_sum(double s[3], const block_ctx *x, const int64_t pt[4], int side) {
+  const int a = side >> 1;
+  const int64_t off = (side & 1) ? -x->ps[a] : x->ps[a];
+  s[0] = s[1] = s[2] = 0;
+  for (int v = 0; v < 4; ++v) {
+    const double *e = x->eye + 3 * (pt[v] + off);
+    for (int t = 0; t < 3; ++t) s[t] += e[t];
+  }
+}
+
+/*
+ * The edge across a matched pair (face fa of the lower-numbered block, fb): decided on fa's
+ * eye points with fa's diagonal, exactly like an interior face (face_code), the hand by
+ * ca and cb, sums of points of the two cells (far_sum). Returns 1 when fa's cell is in
+ * front, 2 when fb's is, 0 for no edge (counted in k).
+ */
+static unsigned matched_code(const double *const P[4], const double ca[3], const double cb[3],
+                             int parallel, face_counts *k) {
+  const double *A = P[0], *B = P[1], *C = P[2], *D = P[3];
+  const double g0 = C[0] - A[0], g1 = C[1] - A[1], g2 = C[2] - A[2];
+  const double h0 = D[0] - B[0], h1 = D[1] - B[1], h2 = D[2] - B[2];
+  const double N[3] = {g1 * h2 - g2 * h1, g2 * h0 - g0 * h2, g0 * h1 - g1 * h0};
+  const double hand = N[0] * (cb[0] - ca[0]) + N[1] * (cb[1] - ca[1]) + N[2] * (cb[2] - ca[2]);
+  if (!(hand > 0) && !(hand < 0)) {
+    ++k->skipped;
+    return 0;
+  }
+  int folded;
+  const int s = parallel ? side_parallel(A, B, C, D, &folded, &k->exact)
+                         : side_perspective(A, B, C, D, &folded, &k->exact);
+  if (s == 0) {
+    ++k->edge_on;
+    return 0;
+  }
+  ++k->edges;
+  k->folded += folded;
+  return (s > 0) == (hand > 0) ? CODE_LOWER : CODE_HIGHER;
+}
+
+/* Slots of the matching hash table for nbound boundary faces: a power of two, at least
+ * twice as many (0 when that overflows). */
+static size_t table_slots(int64_t nbound) {
+  size_t n = 16;
+  while (n < 2 * (size_t)nbound) {
+    if (n > SIZE_MAX / 4 / sizeof(bface)) return 0;
+    n *= 2;
+  }
+  return n;
+}
+
+#define SLOT_EMPTY INT64_MIN
+
+/*
+ * Matches the boundary faces of every block and adds an edge for each matched pair: indeg
+ * and MASK_LINKED of its cells, two links (room for 2 a pair). The faces are taken block
+ * by block, side by side, cell by cell; each one either pairs with the first unmatched face
+ * of another block already in the table (open addressing on the corner hash, linear
+ * probing over nslots, a power of two) that has the same corners, or goes into the table.
+ * Returns the number of links; *matched and the counts k are set.
+ */
+static int64_t match_faces(int64_t *matched, face_counts *k, link *links, bface *table,
+                           size_t nslots, block_ctx *bx, const int64_t *first, size_t nblocks,
+                           int parallel) {
+  for (size_t t = 0; t < nslots; ++t) table[t].id = SLOT_EMPTY;
+  int64_t nl = 0, m = 0;
+  for (size_t b = 0; b < nblocks; ++b) {
+    block_ctx *x = &bx[b];
+    for (int side = 0; side < 6; ++side) {
+      const int a = side >> 1, u = (a + 1) % 3, w = (a + 2) % 3;
+      const int64_t at = (side & 1) ? x->n[a] - 1 : 0;
+      for (int64_t iw = 0; iw < x->n[w]; ++iw)
+        for (int64_t iu = 0; iu < x->n[u]; ++iu) {
+          int64_t idx[3];
+          idx[a] = at;
+          idx[u] = iu;
+          idx[w] = iw;
+          const int64_t c = idx[0] + x->n[0] * (idx[1] + x->n[1] * idx[2]);
+          /* face_corners without its divisions */
+          const int64_t q = idx[0] * x->ps[0] + idx[1] * x->ps[1] + idx[2] * x->ps[2] +
+                            ((side & 1) ? x->ps[a] : 0);
+          const int64_t sb = x->ps[u], sc = x->ps[w];
+          const double *const xyz = x->block->xyz;
+          const double *W[4] = {xyz + 3 * q, xyz + 3 * (q + sb), xyz + 3 * (q + sb + sc),
+                                xyz + 3 * (q + sc)};
+          int ok;
+          const uint64_t h = face_hash(&ok, W);
+          if (!ok) continue; /* a corner not finite: exterior */
+          size_t slot = (size_t)h & (nslots - 1);
+          int paired = 0;
+          for (; table[slot].id != SLOT_EMPTY; slot = (slot + 1) & (nslots - 1)) {
+            const int64_t id = table[slot].id;
+            if (table[slot].hash != h || id < 0) continue;
+            const size_t ba = block_of(first, nblocks, id / 6);
+            if (ba == b) continue;
+            const int64_t la = id / 6 - first[ba];
+            int64_t pa[4];
+            face_corners(pa, &bx[ba], la, (int)(id % 6));
+            const double *WA[4], *EA[4];
+            for (int v = 0; v < 4; ++v) {
+              WA[v] = bx[ba].block->xyz + 3 * pa[v];
+              EA[v] = bx[ba].eye + 3 * pa[v];
+            }
+            if (!same_quad(WA, W)) continue;
+            /* A pair; ba < b, the table holding earlier blocks' faces. */
+            ++m;
+            const int64_t pb[4] = {q, q + sb, q + sb + sc, q + sc};
+            double ca[3], cb[3];
+            far_sum(ca, &bx[ba], pa, (int)(id % 6));
+            far_sum(cb, x, pb, side);
+            const unsigned code = matched_code(EA, ca, cb, parallel, k);
+            if (code) {
+              const int64_t ga = first[ba] + la, gb = first[b] + c;
+              const int lower_front = code == CODE_LOWER;
+              block_ctx *xf = lower_front ? &bx[ba] : x, *xk = lower_front ? x : &bx[ba];
+              const int64_t lf = lower_front ? la : c, lk = lower_front ? c : la;
+              const int64_t front = lower_front ? ga : gb, back = lower_front ? gb : ga;
+              ++xf->indeg[lf];
+              xf->mask[lf] = (uint16_t)(xf->mask[lf] | MASK_LINKED);
+              xk->mask[lk] = (uint16_t)(xk->mask[lk] | MASK_LINKED);
+              const link l1 = {back, front, id, 1}, l2 = {front, back, id, 0};
+              links[nl++] = l1;
+              links[nl++] = l2;
+            }
+            table[slot].id = ~id;
+            paired = 1;
+            break;
+          }
+          if (!paired) {
+            table[slot].hash = h;
+            table[slot].id = 6 * (first[b] + c) + side;
+          }
+        }
+    }
+  }
+  qsort(links, (size_t)nl, sizeof *links, cmp_link);
+  *matched = m;
+  return nl;
+}
+
+/* Appends the cells across c's matched faces that are in front of it (want 1) or behind
+ * it (want 0), with the faces' weights when w is not NULL. */
+static int linked(int64_t *out, double *w, const multi_ctx *mc, int64_t c, int want) {
+  int64_t lo = 0, len = mc->nlinks; /* the first link of cell c, branch-free */
+  while (len > 1) {
+    const int64_t half = len / 2;
+    lo = mc->links[lo + half - 1].cell < c ? lo + half : lo;
+    len -= half;
+  }
+  if (len == 1 && mc->links[lo].cell < c) ++lo;
+  int n = 0;
+  for (int64_t l = lo; l < mc->nlinks && mc->links[l].cell == c; ++l) {
+    if (mc->links[l].front != want) continue;
+    if (w) {
+      const double *E[4];
+      face_of_id(NULL, E, mc->bx, mc->first, mc->nblocks, mc->links[l].face, NULL, NULL);
+      w[n] = quad_weight(E, mc->view->parallel);
+    }
+    out[n++] = mc->links[l].other;
+  }
+  return n;
+}
+
+static int multi_neighbours(int64_t out[GRAPH_MAX_DEGREE], double *w, const graph *g, int64_t c,
+                            int fronts) {
+  const multi_ctx *mc = (const multi_ctx *)g->user;
+  const size_t b = block_of(mc->first, mc->nblocks, c);
+  const block_ctx *x = &mc->bx[b];
+  const int64_t local = c - mc->first[b];
+  int n = fronts ? block_fronts_of(out, w, x, local) : block_neighbours(out, w, x, local, 6);
+  for (int f = 0; f < n; ++f) out[f] += mc->first[b];
+  if (x->mask[local] & MASK_LINKED) n += linked(out + n, w ? w + n : NULL, mc, c, fronts);
+  return n;
+}
+
+static int multi_fronts(int64_t out[GRAPH_MAX_DEGREE], double *w, const graph *g, int64_t c) {
+  return multi_neighbours(out, w, g, c, 1);
+}
+
+static int multi_behinds(int64_t out[GRAPH_MAX_DEGREE], double *w, const graph *g, int64_t c) {
+  return multi_neighbours(out, w, g, c, 0);
+}
+
+static double multi_depth(const graph *g, int64_t c) {
+  const multi_ctx *mc = (const multi_ctx *)g->user;
+  const size_t b = block_of(mc->first, mc->nblocks, c);
+  return cell_key(&mc->bx[b], c - mc->first[b]);
+}
+
+/* CENTROID mode: every cell's measure, farthest first once sorted. keys and cell numbers
+ * start at the block's first global cell. */
 typedef struct key_ctx {
   const block_ctx *x;
   cell_prio *keys;
+  int64_t base;
 } key_ctx;
 
 static void key_range(void *vctx, int thread, int64_t begin, int64_t end) {
@@ -664,7 +994,7 @@ static void key_range(void *vctx, int thread, int64_t begin, int64_t end) {
   for (int64_t c = begin; c < end; ++c) {
     kc->keys[c].pend = 0;
     kc->keys[c].depth = cell_key(kc->x, c);
-    kc->keys[c].cell = c;
+    kc->keys[c].cell = kc->base + c;
   }
 }
 
@@ -683,21 +1013,60 @@ static int64_t block_size(int64_t *npoints, const phx_block *b) {
   return c01 * (b->dims[2] - 1);
 }
 
+/* Boundary faces of a block with usable dims. */
+static int64_t boundary_faces(const phx_block *b) {
+  const int64_t n0 = b->dims[0] - 1, n1 = b->dims[1] - 1, n2 = b->dims[2] - 1;
+  return 2 * (n1 * n2 + n2 * n0 + n0 * n1);
+}
+
+/* Totals of a block list: cells (0 when a block is unusable or there are more than INT_MAX
+ * cells in all), points and boundary faces. */
+static int64_t blocks_size(int64_t *npoints, int64_t *nbound, const phx_block *blocks,
+                           size_t nblocks) {
+  int64_t nc = 0, np = 0, nb = 0;
+  if (!blocks || nblocks == 0) return 0;
+  for (size_t b = 0; b < nblocks; ++b) {
+    int64_t p = 0;
+    const int64_t c = block_size(&p, &blocks[b]);
+    if (c <= 0 || c > INT_MAX - nc) return 0;
+    nc += c;
+    np += p;
+    nb += boundary_faces(&blocks[b]);
+  }
+  *npoints = np;
+  *nbound = nb;
+  return nc;
+}
+
 static phx_sort_mode mode_of(const phx_sort_desc *desc) {
   const phx_sort_mode m = desc ? desc->mode : PHX_SORT_AUTO;
   return m == PHX_SORT_AUTO ? PHX_SORT_MPVO : m;
 }
 
-size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc) {
-  int64_t np = 0;
-  const int64_t nc = block_size(&np, block);
+size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
+                                     const phx_sort_desc *desc) {
+  int64_t np = 0, nb = 0;
+  const int64_t nc = blocks_size(&np, &nb, blocks, nblocks);
   const phx_sort_mode mode = mode_of(desc);
   if (nc <= 0 || mode == PHX_SORT_NONE || (int)mode < 0 || mode > PHX_SORT_MPVO) return 0;
+  if (nblocks > SIZE_MAX / 2 / sizeof(block_ctx)) return 0;
   const size_t cells = (size_t)nc;
-  size_t bytes = align64((size_t)np * 3 * sizeof(double));
+  size_t bytes = align64(nblocks * sizeof(block_ctx)) + align64((nblocks + 1) * sizeof(int64_t)) +
+                 align64(MAX_THREADS * sizeof(face_counts)) +
+                 align64((size_t)np * 3 * sizeof(double));
   if (mode == PHX_SORT_CENTROID) return bytes + align64(cells * sizeof(cell_prio));
-  return bytes + align64(2 * cells * sizeof(cell_prio)) + align64(cells * sizeof(double)) +
-         align64(cells * sizeof(uint32_t)) + align64(cells * sizeof(uint16_t)) + align64(cells);
+  bytes += align64(2 * cells * sizeof(cell_prio)) + align64(cells * sizeof(double)) +
+           align64(cells * sizeof(uint32_t)) + align64(cells * sizeof(uint16_t)) + align64(cells);
+  if (nblocks > 1) { /* matching: a hash table, and 2 links a matched pair at most */
+    const size_t slots = table_slots(nb);
+    if (slots == 0) return 0;
+    bytes += align64(slots * sizeof(bface)) + align64((size_t)nb * sizeof(link));
+  }
+  return bytes;
+}
+
+size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc) {
+  return block ? phx_sort_blocks_scratch_bytes(block, 1, desc) : 0;
 }
 
 static int view_ok(const phx_view *v) {
@@ -715,17 +1084,26 @@ static void *carve(char **at, size_t n) {
   return p;
 }
 
-int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
-                   phx_sort_stats *stats, const phx_block *block, const phx_view *view,
-                   const phx_sort_desc *desc) {
+static void add_counts(phx_sort_stats *st, const face_counts *k) {
+  st->edge_on_faces += k->edge_on;
+  st->skipped_faces += k->skipped;
+  st->exact_faces += k->exact;
+  st->folded_faces += k->folded;
+}
+
+int phx_sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
+                    phx_sort_stats *stats, const phx_block *blocks, size_t nblocks,
+                    const phx_view *view, const phx_sort_desc *desc) {
   const double t0 = now_seconds();
-  if (!order || !block || !block->xyz || !view || !view_ok(view)) return PHX_E_INVALID;
+  if (!order || !blocks || nblocks == 0 || !view || !view_ok(view)) return PHX_E_INVALID;
+  for (size_t b = 0; b < nblocks; ++b)
+    if (!blocks[b].xyz) return PHX_E_INVALID;
   const phx_sort_mode mode = mode_of(desc);
   if ((int)mode < 0 || mode > PHX_SORT_MPVO || (desc && desc->threads < 0)) return PHX_E_INVALID;
   const phx_sort_cycles breaking = desc ? desc->cycles : PHX_SORT_CYCLES_AREA;
   if ((int)breaking < 0 || breaking > PHX_SORT_CYCLES_FARTHEST) return PHX_E_INVALID;
-  int64_t np = 0;
-  const int64_t nc = block_size(&np, block);
+  int64_t np = 0, nbound = 0;
+  const int64_t nc = blocks_size(&np, &nbound, blocks, nblocks);
   if (nc <= 0) return PHX_E_INVALID;
   if (order_count < (size_t)nc) return PHX_E_RANGE;
   int threads = desc && desc->threads > 0 ? desc->threads : 1;
@@ -738,67 +1116,128 @@ int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_
   if (mode == PHX_SORT_NONE) {
     for (int64_t c = 0; c < nc; ++c) order[c] = c;
   } else {
-    const size_t need = phx_sort_scratch_bytes(block, desc);
+    const size_t need = phx_sort_blocks_scratch_bytes(blocks, nblocks, desc);
+    if (need == 0) return PHX_E_INVALID; /* only for absurd nblocks */
     const int own = !(desc && desc->scratch && desc->scratch_bytes >= need);
     char *mem = own ? (char *)malloc(need) : (char *)desc->scratch;
-    block_ctx *x = (block_ctx *)calloc(1, sizeof *x);
-    if (!mem || !x) {
-      if (own) free(mem);
-      free(x);
-      return PHX_E_NOMEM;
-    }
-    x->block = block;
-    x->view = view;
-    x->ncells = nc;
-    x->npoints = np;
-    for (int a = 0; a < 3; ++a) x->n[a] = block->dims[a] - 1;
-    x->ps[0] = 1;
-    x->ps[1] = block->dims[0];
-    x->ps[2] = block->dims[0] * block->dims[1];
-    x->cs[0] = 1;
-    x->cs[1] = x->n[0];
-    x->cs[2] = x->n[0] * x->n[1];
+    if (!mem) return PHX_E_NOMEM;
     char *at = mem;
     const size_t cells = (size_t)nc;
-    x->eye = (double *)carve(&at, (size_t)np * 3 * sizeof(double));
-    parallel_for(project_range, x, threads, np, 1);
-    const int64_t rows = x->n[1] * x->n[2];
+    block_ctx *bx = (block_ctx *)carve(&at, nblocks * sizeof(block_ctx));
+    int64_t *first = (int64_t *)carve(&at, (nblocks + 1) * sizeof(int64_t));
+    face_counts *counts = (face_counts *)carve(&at, MAX_THREADS * sizeof(face_counts));
+    double *eye = (double *)carve(&at, (size_t)np * 3 * sizeof(double));
+    cell_prio *keys = NULL, *heap = NULL;
+    double *pend = NULL;
+    uint32_t *indeg = NULL;
+    uint16_t *mask = NULL;
+    uint8_t *face = NULL;
     if (mode == PHX_SORT_CENTROID) {
-      key_ctx kc = {x, (cell_prio *)carve(&at, cells * sizeof(cell_prio))};
-      parallel_for(key_range, &kc, threads, nc, 1);
-      qsort(kc.keys, cells, sizeof *kc.keys, cmp_prio);
-      for (int64_t c = 0; c < nc; ++c) order[c] = kc.keys[c].cell;
+      keys = (cell_prio *)carve(&at, cells * sizeof(cell_prio));
+    } else {
+      heap = (cell_prio *)carve(&at, 2 * cells * sizeof(cell_prio));
+      pend = (double *)carve(&at, cells * sizeof(double));
+      indeg = (uint32_t *)carve(&at, cells * sizeof(uint32_t));
+      mask = (uint16_t *)carve(&at, cells * sizeof(uint16_t));
+      face = (uint8_t *)carve(&at, cells);
+    }
+    /* The blocks, each one's arrays a slice of the global ones, in global cell order. */
+    int64_t cbase = 0, pbase = 0;
+    for (size_t b = 0; b < nblocks; ++b) {
+      block_ctx *x = &bx[b];
+      const phx_block *block = &blocks[b];
+      memset(x, 0, sizeof *x);
+      int64_t bnp = 0;
+      const int64_t bnc = block_size(&bnp, block);
+      x->block = block;
+      x->view = view;
+      x->ncells = bnc;
+      x->npoints = bnp;
+      for (int a = 0; a < 3; ++a) x->n[a] = block->dims[a] - 1;
+      x->ps[0] = 1;
+      x->ps[1] = block->dims[0];
+      x->ps[2] = block->dims[0] * block->dims[1];
+      x->cs[0] = 1;
+      x->cs[1] = x->n[0];
+      x->cs[2] = x->n[0] * x->n[1];
+      x->counts = counts;
+      x->eye = eye + 3 * pbase;
+      if (mode != PHX_SORT_CENTROID) {
+        x->indeg = indeg + cbase;
+        x->mask = mask + cbase;
+        x->face = face + cbase;
+      }
+      first[b] = cbase;
+      cbase += bnc;
+      pbase += bnp;
+    }
+    first[nblocks] = cbase;
+    for (size_t b = 0; b < nblocks; ++b) {
+      block_ctx *x = &bx[b];
+      parallel_for(project_range, x, threads, x->npoints, 1);
+      const int64_t rows = x->n[1] * x->n[2];
+      if (mode == PHX_SORT_CENTROID) {
+        key_ctx kc = {x, keys + first[b], first[b]};
+        parallel_for(key_range, &kc, threads, x->ncells, 1);
+        continue;
+      }
+      const int used = parallel_for(face_range, x, threads, rows, x->n[0]);
+      for (int t = 0; t < used; ++t) add_counts(&st, &counts[t]);
+      const int used2 = parallel_for(degree_range, x, threads, rows, x->n[0]);
+      for (int t = 0; t < used2; ++t) st.edges += counts[t].edges;
+      st.faces += x->n[1] * x->n[2] * (x->n[0] - 1) + x->n[2] * x->n[0] * (x->n[1] - 1) +
+                  x->n[0] * x->n[1] * (x->n[2] - 1);
+    }
+    if (mode == PHX_SORT_CENTROID) {
+      qsort(keys, cells, sizeof *keys, cmp_prio);
+      for (int64_t c = 0; c < nc; ++c) order[c] = keys[c].cell;
     } else {
       graph g;
-      g.heap = (cell_prio *)carve(&at, 2 * cells * sizeof(cell_prio));
-      g.pend = (double *)carve(&at, cells * sizeof(double));
-      x->indeg = (uint32_t *)carve(&at, cells * sizeof(uint32_t));
-      x->mask = (uint16_t *)carve(&at, cells * sizeof(uint16_t));
-      x->face = (uint8_t *)carve(&at, cells);
-      const int used = parallel_for(face_range, x, threads, rows, x->n[0]);
-      for (int t = 0; t < used; ++t) {
-        st.edge_on_faces += x->counts[t].edge_on;
-        st.skipped_faces += x->counts[t].skipped;
-        st.exact_faces += x->counts[t].exact;
-        st.folded_faces += x->counts[t].folded;
-      }
-      const int used2 = parallel_for(degree_range, x, threads, rows, x->n[0]);
-      for (int t = 0; t < used2; ++t) st.edges += x->counts[t].edges;
-      st.faces = x->n[1] * x->n[2] * (x->n[0] - 1) + x->n[2] * x->n[0] * (x->n[1] - 1) +
-                 x->n[0] * x->n[1] * (x->n[2] - 1);
+      multi_ctx mc;
+      g.heap = heap;
+      g.pend = pend;
       g.ncells = nc;
-      g.indeg = x->indeg;
-      g.fronts = block_fronts;
-      g.behinds = block_behinds;
-      g.depth = block_depth;
-      g.user = x;
+      g.indeg = indeg;
       g.farthest = breaking == PHX_SORT_CYCLES_FARTHEST;
+      if (nblocks == 1) { /* the block's own graph, nothing to match */
+        g.fronts = block_fronts;
+        g.behinds = block_behinds;
+        g.depth = block_depth;
+        g.user = &bx[0];
+        st.exterior_faces = nbound;
+      } else {
+        const size_t nslots = table_slots(nbound);
+        bface *table = (bface *)carve(&at, nslots * sizeof(bface));
+        link *links = (link *)carve(&at, (size_t)nbound * sizeof(link));
+        face_counts k = {0, 0, 0, 0, 0};
+        mc.view = view;
+        mc.nblocks = nblocks;
+        mc.bx = bx;
+        mc.first = first;
+        mc.links = links;
+        mc.nlinks = match_faces(&st.matched_block_faces, &k, links, table, nslots, bx, first,
+                                nblocks, view->parallel);
+        add_counts(&st, &k);
+        st.edges += k.edges;
+        st.faces += st.matched_block_faces;
+        st.exterior_faces = nbound - 2 * st.matched_block_faces;
+        g.fronts = multi_fronts;
+        g.behinds = multi_behinds;
+        g.depth = multi_depth;
+        g.user = &mc;
+      }
       status = kahn(order, layer_end, max_layers, &st.layers, &st.cycles_broken, &g);
     }
     if (own) free(mem);
-    free(x);
   }
   st.seconds = now_seconds() - t0;
   if (stats) *stats = st;
   return status == PHX_OK ? (int)nc : status;
+}
+
+int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
+                   phx_sort_stats *stats, const phx_block *block, const phx_view *view,
+                   const phx_sort_desc *desc) {
+  if (!block) return PHX_E_INVALID;
+  return phx_sort_blocks(order, order_count, layer_end, max_layers, stats, block, 1, view, desc);
 }

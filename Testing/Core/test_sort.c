@@ -5,7 +5,7 @@
  * One plain executable; checks stay on in every build type. Usage:
  *   test_sort [section] [--quick]
  * with section one of convex, curved, centroid, tangled, layers, exact, threads, badinput,
- * speed (default: all). --quick uses fewer rays and a smaller speed grid (sanitizers).
+ * multiblock, speed (default: all). --quick uses fewer rays and a smaller speed grid (sanitizers).
  * Prints the numbers a README quotes: cells, edges, layers, cycles, violations, cells/s.
  */
 #include "check.h"
@@ -945,6 +945,480 @@ static void test_badinput(void) {
   phx_gen_free(&g);
 }
 
+/* --------------------------------------------------------------- multiblock */
+
+#define MAX_SPLIT 8
+
+/* A generated grid cut into blocks (phx_sort_blocks' input) with copies of its points, so
+ * that the points of an interface are bitwise the same in both blocks. */
+typedef struct split_grid {
+  int nblocks;
+  phx_block blocks[MAX_SPLIT];
+  phx_raycast_block rb[MAX_SPLIT];
+  double *xyz[MAX_SPLIT], *kappa[MAX_SPLIT], *emission[MAX_SPLIT];
+  int64_t first[MAX_SPLIT + 1];
+  int64_t *to_whole;       /* global cell of the blocks -> cell of the whole grid */
+  int64_t interface_faces; /* faces of the whole grid on a cut */
+  int64_t ncells;
+} split_grid;
+
+/*
+ * Cuts g into parts[0] x parts[1] x parts[2] blocks (i fastest), part q of an axis of n
+ * cells holding cells n q / p .. n (q + 1) / p - 1. With flip, block 1 has its j axis
+ * reversed (an index space oriented differently from its neighbours'). Blocks get distinct
+ * id_offsets (their points numbered one after the other).
+ */
+static void split_make(split_grid *s, const phx_gen_grid *g, const int parts[3], int flip) {
+  memset(s, 0, sizeof *s);
+  const int64_t d[3] = {g->block.dims[0], g->block.dims[1], g->block.dims[2]};
+  const int64_t n[3] = {d[0] - 1, d[1] - 1, d[2] - 1};
+  s->nblocks = parts[0] * parts[1] * parts[2];
+  CHECK(s->nblocks >= 1 && s->nblocks <= MAX_SPLIT, "%d blocks", s->nblocks);
+  s->interface_faces =
+      (parts[0] - 1) * n[1] * n[2] + (parts[1] - 1) * n[2] * n[0] + (parts[2] - 1) * n[0] * n[1];
+  s->ncells = g->ncells;
+  s->to_whole = malloc((size_t)g->ncells * sizeof *s->to_whole);
+  int64_t cbase = 0, pbase = 0;
+  for (int b = 0; b < s->nblocks; ++b) {
+    const int q[3] = {b % parts[0], (b / parts[0]) % parts[1], b / (parts[0] * parts[1])};
+    int64_t lo[3], m[3]; /* first cell and cells per axis */
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = n[a] * q[a] / parts[a];
+      m[a] = n[a] * (q[a] + 1) / parts[a] - lo[a];
+    }
+    const int fl = flip && b == 1;
+    const int64_t np = (m[0] + 1) * (m[1] + 1) * (m[2] + 1), nc = m[0] * m[1] * m[2];
+    s->xyz[b] = malloc((size_t)np * 3 * sizeof(double));
+    s->kappa[b] = malloc((size_t)(nc * g->nbands) * sizeof(double));
+    s->emission[b] = malloc((size_t)(nc * g->nbands) * sizeof(double));
+    for (int64_t k = 0; k <= m[2]; ++k)
+      for (int64_t j = 0; j <= m[1]; ++j)
+        for (int64_t i = 0; i <= m[0]; ++i) {
+          const int64_t jw = fl ? lo[1] + m[1] - j : lo[1] + j;
+          const int64_t pw = (lo[0] + i) + d[0] * (jw + d[1] * (lo[2] + k));
+          const int64_t pl = i + (m[0] + 1) * (j + (m[1] + 1) * k);
+          memcpy(s->xyz[b] + 3 * pl, g->xyz + 3 * pw, 3 * sizeof(double));
+        }
+    for (int64_t k = 0; k < m[2]; ++k)
+      for (int64_t j = 0; j < m[1]; ++j)
+        for (int64_t i = 0; i < m[0]; ++i) {
+          const int64_t jw = fl ? lo[1] + m[1] - 1 - j : lo[1] + j;
+          const int64_t cw = (lo[0] + i) + n[0] * (jw + n[1] * (lo[2] + k));
+          const int64_t cl = i + m[0] * (j + m[1] * k);
+          s->to_whole[cbase + cl] = cw;
+          for (int t = 0; t < g->nbands; ++t) {
+            s->kappa[b][cl * g->nbands + t] = g->kappa[cw * g->nbands + t];
+            s->emission[b][cl * g->nbands + t] = g->emission[cw * g->nbands + t];
+          }
+        }
+    phx_block *bl = &s->blocks[b];
+    bl->xyz = s->xyz[b];
+    for (int a = 0; a < 3; ++a) bl->dims[a] = m[a] + 1;
+    bl->id_offset = pbase;
+    memset(&s->rb[b], 0, sizeof s->rb[b]);
+    s->rb[b].block = *bl;
+    s->rb[b].kappa = s->kappa[b];
+    s->rb[b].emission = s->emission[b];
+    s->first[b] = cbase;
+    cbase += nc;
+    pbase += np;
+  }
+  s->first[s->nblocks] = cbase;
+  CHECK(cbase == g->ncells, "split: %lld cells of %lld", (long long)cbase, (long long)g->ncells);
+}
+
+static void split_free(split_grid *s) {
+  for (int b = 0; b < s->nblocks; ++b) {
+    free(s->xyz[b]);
+    free(s->kappa[b]);
+    free(s->emission[b]);
+  }
+  free(s->to_whole);
+  memset(s, 0, sizeof *s);
+}
+
+/* phx_sort_blocks over a split grid, checked to be a permutation of the global cells. */
+static int64_t *sort_split(phx_sort_stats *st, int64_t **layer_end, const split_grid *s,
+                           const phx_view *v, phx_sort_mode mode, int threads) {
+  const int64_t n = s->ncells;
+  int64_t *order = malloc((size_t)n * sizeof *order);
+  int64_t *ends = layer_end ? malloc((size_t)n * sizeof *ends) : NULL;
+  phx_sort_desc d;
+  memset(&d, 0, sizeof d);
+  d.mode = mode;
+  d.threads = threads;
+  const int r = phx_sort_blocks(order, (size_t)n, ends, ends ? (size_t)n : 0, st, s->blocks,
+                                (size_t)s->nblocks, v, &d);
+  CHECK(r == n, "sort_blocks returned %d (%s), want %lld", r, phx_status_string(r), (long long)n);
+  CHECK(st->cells == n, "stats cells %lld", (long long)st->cells);
+  char *seen = calloc((size_t)n, 1);
+  int64_t bad = 0;
+  for (int64_t k = 0; k < n && r == n; ++k) {
+    if (order[k] < 0 || order[k] >= n || seen[order[k]])
+      ++bad;
+    else
+      seen[order[k]] = 1;
+  }
+  CHECK(bad == 0, "%lld entries of the multiblock order are out of range or repeated",
+        (long long)bad);
+  free(seen);
+  if (mode == PHX_SORT_MPVO || mode == PHX_SORT_AUTO)
+    CHECK(st->edges + st->edge_on_faces + st->skipped_faces == st->faces,
+          "multiblock: edges %lld + edge-on %lld + skipped %lld != faces %lld",
+          (long long)st->edges, (long long)st->edge_on_faces, (long long)st->skipped_faces,
+          (long long)st->faces);
+  if (layer_end) *layer_end = ends;
+  return order;
+}
+
+/* The positions, in a global order of the split grid, of the whole grid's cells. */
+static int64_t *whole_positions(const int64_t *order, const split_grid *s) {
+  int64_t *pos = malloc((size_t)s->ncells * sizeof *pos);
+  for (int64_t k = 0; k < s->ncells; ++k) pos[s->to_whole[order[k]]] = k;
+  return pos;
+}
+
+/* Rays out of order through the split grid's own (multiblock) reference scene: cell
+ * (block b, c) is global first[b] + c. Counts rays, pairs and pairs across gaps only. */
+static void ray_check_blocks(ray_result *out, const phx_raycast_scene *sc, const split_grid *s,
+                             const int64_t *pos, const phx_view *v, int W, int H) {
+  enum { CAP = 4096 };
+  static phx_raycast_segment seg[CAP];
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) {
+      double o[3], d[3];
+      phx_raycast_pixel_ray(o, d, v, W, H, i, j);
+      const int n = phx_raycast_ray(seg, CAP, sc, o, d, PHX_FACE_TRIANGLES);
+      ++out->rays;
+      CHECK(n >= 0, "ray (%d, %d): %s", i, j, phx_status_string(n));
+      int prev = -1, bad = 0;
+      for (int k = 0; k < n; ++k) {
+        if (!(seg[k].t1 > seg[k].t0)) continue;
+        const int64_t c = s->first[seg[k].block] + seg[k].cell;
+        if (prev >= 0) {
+          const int64_t cp = s->first[seg[prev].block] + seg[prev].cell;
+          if (c != cp) {
+            ++out->pairs;
+            if (pos[c] > pos[cp]) {
+              bad = 1;
+              ++out->bad;
+              if (seg[k].t0 != seg[prev].t1) ++out->bad_gap;
+            }
+          }
+        }
+        prev = k;
+      }
+      if (prev >= 0) ++out->rays_hit;
+      out->rays_bad += bad;
+    }
+}
+
+/* The naive multiblock order: each block sorted alone, the blocks concatenated in index
+ * order (global indices). */
+static int64_t *naive_order(const split_grid *s, const phx_view *v) {
+  int64_t *order = malloc((size_t)s->ncells * sizeof *order);
+  for (int b = 0; b < s->nblocks; ++b) {
+    const int64_t nb = s->first[b + 1] - s->first[b];
+    phx_sort_stats st;
+    const int r =
+        phx_sort_block(order + s->first[b], (size_t)nb, NULL, 0, &st, &s->blocks[b], v, NULL);
+    CHECK(r == nb, "block %d: %d", b, r);
+    for (int64_t k = 0; k < nb; ++k) order[s->first[b] + k] += s->first[b];
+  }
+  return order;
+}
+
+/*
+ * One grid cut into blocks, from every direction, parallel and perspective: the matched
+ * faces are exactly the faces on the cuts; the multiblock order, read against the whole
+ * grid's reference rays, is as good as the single-block sort of the whole grid (no pair
+ * unexplained, and rays out of order within a few of the whole grid's); a naive
+ * concatenation of per-block orders is worse. gaps_ok as in convex_grid.
+ */
+static void multiblock_grid(const char *spec, const int parts[3], int flip, int gaps_ok) {
+  phx_gen_grid g = gen(spec);
+  split_grid s;
+  split_make(&s, &g, parts, flip);
+  phx_raycast_scene *whole = scene_of(&g), *msc = NULL;
+  char err[200];
+  CHECK(phx_raycast_scene_create(&msc, err, sizeof err, s.rb, (size_t)s.nblocks, g.nbands) ==
+            PHX_OK,
+        "multiblock scene: %s", err);
+  const int W = quick ? 20 : 48;
+  ray_result single, multi, naive, mscene, nscene;
+  memset(&single, 0, sizeof single);
+  memset(&multi, 0, sizeof multi);
+  memset(&naive, 0, sizeof naive);
+  memset(&mscene, 0, sizeof mscene);
+  memset(&nscene, 0, sizeof nscene);
+  int64_t cyc_single = 0, cyc_multi = 0, same_edges = 1, layers = 0;
+  phx_sort_stats st;
+  memset(&st, 0, sizeof st);
+  for (int p = 0; p < 2; ++p)
+    for (int dd = 0; dd < NDIRS; ++dd) {
+      const int shell = strstr(spec, "shell") != NULL;
+      const double at_shell[3] = {0, 0.5, 0.5};
+      const phx_view v = make_view(shell ? at_shell : centre, dirs[dd], shell ? 6.0 : 3.0, p,
+                                   p ? (shell ? 1.3 : 0.9) : 30.0);
+      phx_sort_stats ws;
+      int64_t *worder = sort_block(&ws, NULL, &g.block, &v, PHX_SORT_MPVO, 1);
+      int64_t *wpos = positions(worder, g.ncells);
+      ray_result r;
+      memset(&r, 0, sizeof r);
+      ray_check(&r, whole, &g.block, wpos, &v, W, W);
+      ray_add(&single, &r);
+      cyc_single += ws.cycles_broken;
+
+      int64_t *ends = NULL;
+      int64_t *order = sort_split(&st, &ends, &s, &v, PHX_SORT_MPVO, 2);
+      CHECK(st.matched_block_faces == s.interface_faces, "%s: %lld matched block faces, want %lld",
+            spec, (long long)st.matched_block_faces, (long long)s.interface_faces);
+      CHECK(st.exterior_faces == ws.exterior_faces && st.faces == ws.faces,
+            "%s: %lld exterior faces, %lld faces; the whole grid %lld, %lld", spec,
+            (long long)st.exterior_faces, (long long)st.faces, (long long)ws.exterior_faces,
+            (long long)ws.faces);
+      CHECK(st.layers >= 1 && ends[st.layers - 1] == g.ncells, "%s: last layer end", spec);
+      /* Same points, same diagonals, same predicate: the same edges (flip changes the
+       * diagonals of block 1's faces). */
+      if (st.edges != ws.edges || st.edge_on_faces != ws.edge_on_faces) same_edges = 0;
+      int64_t *mpos = whole_positions(order, &s);
+      memset(&r, 0, sizeof r);
+      ray_check(&r, whole, &g.block, mpos, &v, W, W);
+      ray_add(&multi, &r);
+      cyc_multi += st.cycles_broken;
+      layers += st.layers;
+      int64_t *gpos = positions(order, s.ncells);
+      memset(&r, 0, sizeof r);
+      ray_check_blocks(&r, msc, &s, gpos, &v, W, W);
+      ray_add(&mscene, &r);
+
+      int64_t *norder = naive_order(&s, &v);
+      int64_t *npos = whole_positions(norder, &s);
+      memset(&r, 0, sizeof r);
+      ray_check(&r, whole, &g.block, npos, &v, W, W);
+      ray_add(&naive, &r);
+      int64_t *ngpos = positions(norder, s.ncells);
+      memset(&r, 0, sizeof r);
+      ray_check_blocks(&r, msc, &s, ngpos, &v, W, W);
+      ray_add(&nscene, &r);
+      free(ngpos);
+      free(npos);
+      free(norder);
+      free(gpos);
+      free(mpos);
+      free(order);
+      free(ends);
+      free(wpos);
+      free(worder);
+    }
+  const char *name = spec + 4;
+  printf("  %-24s %dx%dx%d blocks%s: %lld cells, %lld matched block faces (want %lld), %lld "
+         "exterior; %.1f layers a view\n"
+         "  %-24s rays out of order of %lld hit (%d views): naive concatenation %lld (%lld "
+         "pairs), matched %lld (%lld pairs: %lld folded, %lld given up, %lld gaps, %lld "
+         "unexplained; %lld cycles), whole grid %lld (%lld pairs; %lld cycles)\n"
+         "  %-24s through the multiblock reference scene: naive %lld, matched %lld rays (%lld "
+         "pairs, %lld across gaps)\n",
+         name, parts[0], parts[1], parts[2], flip ? ", block 1 j-reversed" : "",
+         (long long)g.ncells, (long long)st.matched_block_faces, (long long)s.interface_faces,
+         (long long)st.exterior_faces, (double)layers / (2 * NDIRS), "", (long long)single.rays_hit,
+         2 * NDIRS, (long long)naive.rays_bad, (long long)naive.bad, (long long)multi.rays_bad,
+         (long long)multi.bad, (long long)multi.bad_folded, (long long)multi.bad_given_up,
+         (long long)multi.bad_gap, (long long)multi.bad_other, (long long)cyc_multi,
+         (long long)single.rays_bad, (long long)single.bad, (long long)cyc_single, "",
+         (long long)nscene.rays_bad, (long long)mscene.rays_bad, (long long)mscene.bad,
+         (long long)mscene.bad_gap);
+  CHECK(multi.rays_hit == single.rays_hit, "%s: hit rays differ", spec);
+  CHECK(multi.bad_other == 0 && (gaps_ok || multi.bad_gap == 0),
+        "%s: matched order has %lld unexplained pairs, %lld across gaps", spec,
+        (long long)multi.bad_other, (long long)multi.bad_gap);
+  if (!flip) CHECK(same_edges, "%s: the split grid's edges differ from the whole grid's", spec);
+  /* As good as the whole grid's order: the same rays, up to cycle breaking ties (a
+   * different numbering can break a cycle elsewhere). */
+  CHECK(multi.rays_bad <= single.rays_bad + single.rays_bad / 4 + 4,
+        "%s: matched %lld rays out of order, whole grid %lld", spec, (long long)multi.rays_bad,
+        (long long)single.rays_bad);
+  CHECK(naive.rays_bad > multi.rays_bad + 20, "%s: naive %lld rays out of order, matched %lld",
+        spec, (long long)naive.rays_bad, (long long)multi.rays_bad);
+  phx_raycast_scene_destroy(msc);
+  phx_raycast_scene_destroy(whole);
+  split_free(&s);
+  phx_gen_free(&g);
+}
+
+/* One block through phx_sort_blocks is phx_sort_block; the multiblock order does not
+ * depend on the thread count or on caller scratch; CENTROID and NONE are global. */
+static void multiblock_same(void) {
+  phx_gen_grid g = gen("gen:warpedbox?n=12&amp=0.25");
+  const int parts[3] = {2, 2, 2};
+  split_grid s;
+  split_make(&s, &g, parts, 1);
+  const double oblique[3] = {0.3, -0.8, 0.6};
+  for (int p = 0; p < 2; ++p) {
+    const phx_view v = make_view(centre, oblique, 3.0, p, p ? 0.9 : 30.0);
+    for (int m = 1; m <= 3; ++m) {
+      phx_sort_stats a, b;
+      int64_t *ea = NULL, *eb = NULL;
+      int64_t *oa = sort_block(&a, &ea, &g.block, &v, (phx_sort_mode)m, 1);
+      int64_t *ob = malloc((size_t)g.ncells * sizeof *ob);
+      eb = malloc((size_t)g.ncells * sizeof *eb);
+      phx_sort_desc d;
+      memset(&d, 0, sizeof d);
+      d.mode = (phx_sort_mode)m;
+      CHECK(phx_sort_blocks(ob, (size_t)g.ncells, eb, (size_t)g.ncells, &b, &g.block, 1, &v, &d) ==
+                g.ncells,
+            "one block");
+      CHECK(memcmp(oa, ob, (size_t)g.ncells * sizeof *oa) == 0 && a.layers == b.layers &&
+                memcmp(ea, eb, (size_t)a.layers * sizeof *ea) == 0 && a.edges == b.edges &&
+                b.matched_block_faces == 0,
+            "mode %d: phx_sort_blocks of one block differs from phx_sort_block", m);
+      if (m == PHX_SORT_MPVO)
+        CHECK(b.exterior_faces == 6 * 12 * 12, "one block: %lld exterior faces",
+              (long long)b.exterior_faces);
+      free(oa);
+      free(ob);
+      free(ea);
+      free(eb);
+      /* Threads and scratch, on 8 blocks (one j-reversed). */
+      phx_sort_stats s1;
+      int64_t *e1 = NULL;
+      int64_t *o1 = sort_split(&s1, &e1, &s, &v, (phx_sort_mode)m, 1);
+      if (m == PHX_SORT_NONE)
+        for (int64_t k = 0; k < g.ncells; ++k) CHECK(o1[k] == k, "NONE at %lld", (long long)k);
+      if (m != PHX_SORT_MPVO)
+        CHECK(s1.layers == 0 && s1.matched_block_faces == 0, "mode %d: layers, matches", m);
+      const int tc[2] = {3, 7};
+      for (int t = 0; t < 2; ++t) {
+        phx_sort_stats st;
+        int64_t *e = NULL;
+        int64_t *o = sort_split(&st, &e, &s, &v, (phx_sort_mode)m, tc[t]);
+        CHECK(memcmp(o, o1, (size_t)g.ncells * sizeof *o) == 0 && st.layers == s1.layers &&
+                  memcmp(e, e1, (size_t)st.layers * sizeof *e) == 0 && st.edges == s1.edges &&
+                  st.matched_block_faces == s1.matched_block_faces,
+              "multiblock mode %d: %d threads differ from 1", m, tc[t]);
+        free(o);
+        free(e);
+      }
+      d.scratch_bytes = phx_sort_blocks_scratch_bytes(s.blocks, (size_t)s.nblocks, &d);
+      CHECK(m == PHX_SORT_NONE || d.scratch_bytes > 0, "scratch bytes");
+      d.scratch = malloc(d.scratch_bytes ? d.scratch_bytes : 1);
+      int64_t *o = malloc((size_t)g.ncells * sizeof *o);
+      phx_sort_stats st;
+      CHECK(phx_sort_blocks(o, (size_t)g.ncells, NULL, 0, &st, s.blocks, (size_t)s.nblocks, &v,
+                            &d) == g.ncells &&
+                memcmp(o, o1, (size_t)g.ncells * sizeof *o) == 0,
+            "multiblock mode %d: caller scratch differs", m);
+      free(d.scratch);
+      free(o);
+      free(o1);
+      free(e1);
+    }
+  }
+  printf("  warpedbox n=12 in 2x2x2 blocks: phx_sort_blocks of the whole block equals "
+         "phx_sort_block (3 modes); 1, 3, 7 threads and caller scratch give the same order\n");
+  split_free(&s);
+  phx_gen_free(&g);
+}
+
+/* Faces that nearly coincide do not match; a face equal to one in the same block (a
+ * collapsed, periodic grid) does not match either. */
+static void multiblock_near(void) {
+  phx_gen_grid g = gen("gen:warpedbox?n=6&amp=0.25");
+  const int parts[3] = {2, 1, 1};
+  split_grid s;
+  split_make(&s, &g, parts, 0);
+  const double dir[3] = {0.3, -0.8, 0.6};
+  const phx_view v = make_view(centre, dir, 3.0, 0, 30.0);
+  phx_sort_stats st;
+  free(sort_split(&st, NULL, &s, &v, PHX_SORT_MPVO, 1));
+  CHECK(st.matched_block_faces == 36, "6x6 interface: %lld", (long long)st.matched_block_faces);
+  /* One interface point of block 1 moved by one ulp: the 4 faces around it stay exterior. */
+  const int64_t d0 = s.blocks[1].dims[0], d1 = s.blocks[1].dims[1];
+  const int64_t p = 0 + d0 * (3 + d1 * 3); /* i = 0 (the interface), j = k = 3 */
+  s.xyz[1][3 * p + 1] = nextafter(s.xyz[1][3 * p + 1], 2.0);
+  free(sort_split(&st, NULL, &s, &v, PHX_SORT_MPVO, 1));
+  /* Each block: 3 x 6 x 6 cells, 2 (36 + 18 + 18) = 144 boundary faces. */
+  CHECK(st.matched_block_faces == 32 && st.exterior_faces == 2 * 144 - 2 * 32,
+        "one ulp off: %lld matched, %lld exterior", (long long)st.matched_block_faces,
+        (long long)st.exterior_faces);
+  /* -0 and +0 are the same coordinate. */
+  s.xyz[1][3 * p + 1] = nextafter(s.xyz[1][3 * p + 1], -2.0);
+  int64_t zeroed = 0;
+  for (int b = 0; b < 2; ++b)
+    for (int64_t q = 0; q < s.blocks[b].dims[0] * d1 * s.blocks[b].dims[2]; ++q)
+      for (int a = 0; a < 3; ++a)
+        if (s.xyz[b][3 * q + a] == 0) {
+          s.xyz[b][3 * q + a] = b ? -0.0 : 0.0;
+          zeroed += b;
+        }
+  free(sort_split(&st, NULL, &s, &v, PHX_SORT_MPVO, 1));
+  CHECK(zeroed > 0 && st.matched_block_faces == 36, "-0: %lld matched",
+        (long long)st.matched_block_faces);
+  /* A NaN on the interface: its faces match nothing, the sort still completes. */
+  s.xyz[0][3 * (3 + 4 * (2 + 7 * 2))] = NAN; /* block 0's i = 3 (the interface), j = k = 2 */
+  free(sort_split(&st, NULL, &s, &v, PHX_SORT_MPVO, 1));
+  CHECK(st.matched_block_faces == 32, "NaN: %lld matched", (long long)st.matched_block_faces);
+  printf("  warpedbox n=6 in 2 blocks: 36 faces matched; one point one ulp off: 32; -0 for "
+         "+0: 36; a NaN point: 32\n");
+  split_free(&s);
+  phx_gen_free(&g);
+}
+
+static void multiblock_badinput(void) {
+  phx_gen_grid g = gen("gen:warpedbox?n=3");
+  const int parts[3] = {1, 1, 3};
+  split_grid s;
+  split_make(&s, &g, parts, 0);
+  const double dir[3] = {0.2, 0.3, -1};
+  const phx_view v = make_view(centre, dir, 3.0, 0, 30.0);
+  int64_t order[27], ends[27];
+  phx_sort_stats st;
+  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, s.blocks, 3, &v, NULL) == 27 &&
+            st.matched_block_faces == 18,
+        "3 blocks: %lld matched", (long long)st.matched_block_faces);
+  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, NULL, 3, &v, NULL) == PHX_E_INVALID, "NULL");
+  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, s.blocks, 0, &v, NULL) == PHX_E_INVALID, "0");
+  CHECK(phx_sort_blocks(NULL, 27, ends, 27, &st, s.blocks, 3, &v, NULL) == PHX_E_INVALID, "order");
+  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, s.blocks, 3, NULL, NULL) == PHX_E_INVALID,
+        "view");
+  CHECK(phx_sort_blocks(order, 26, ends, 27, &st, s.blocks, 3, &v, NULL) == PHX_E_RANGE, "26");
+  CHECK(phx_sort_blocks(order, 27, ends, 2, &st, s.blocks, 3, &v, NULL) == PHX_E_RANGE, "2 layers");
+  phx_block bb[3] = {s.blocks[0], s.blocks[1], s.blocks[2]};
+  bb[2].xyz = NULL;
+  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, bb, 3, &v, NULL) == PHX_E_INVALID, "NULL xyz");
+  bb[2] = s.blocks[2];
+  bb[1].dims[1] = 1;
+  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, bb, 3, &v, NULL) == PHX_E_INVALID, "dims 1");
+  CHECK(phx_sort_blocks_scratch_bytes(bb, 3, NULL) == 0, "scratch bytes, dims 1");
+  /* Each block fine alone, too many cells together (never read). */
+  phx_block big[2] = {{s.xyz[0], {1100, 1100, 1000}, 0}, {s.xyz[0], {1100, 1100, 1000}, 0}};
+  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, big, 2, &v, NULL) == PHX_E_INVALID,
+        "over INT_MAX cells");
+  CHECK(phx_sort_blocks_scratch_bytes(big, 2, NULL) == 0, "scratch bytes, too many cells");
+  phx_sort_desc d;
+  memset(&d, 0, sizeof d);
+  d.mode = (phx_sort_mode)7;
+  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, s.blocks, 3, &v, &d) == PHX_E_INVALID, "mode");
+  split_free(&s);
+  phx_gen_free(&g);
+}
+
+static void test_multiblock(void) {
+  const int i2[3] = {2, 1, 1}, j2k2[3] = {1, 2, 2}, k3[3] = {1, 1, 3}, i3[3] = {3, 1, 1},
+            ij[3] = {2, 2, 1}, ijk[3] = {2, 2, 2};
+  multiblock_grid("gen:warpedbox?n=8&amp=0.25", i2, 0, 0);
+  multiblock_grid("gen:warpedbox?n=8&amp=0.25", j2k2, 0, 0);
+  multiblock_grid("gen:warpedbox?n=8&amp=0.25", k3, 0, 0);
+  multiblock_grid("gen:warpedbox?n=8&amp=0.25", i2, 1, 0);
+  multiblock_grid("gen:warpedbox?n=8&amp=0.25", ijk, 1, 0);
+  multiblock_grid("gen:shell?twist=60", i3, 0, 1);
+  multiblock_grid("gen:shell?twist=60", ij, 0, 1);
+  multiblock_grid("gen:random?sigma=0.05", ij, 0, 1);
+  multiblock_same();
+  multiblock_near();
+  multiblock_badinput();
+}
+
 /* -------------------------------------------------------------------- speed */
 
 static void test_speed(void) {
@@ -976,6 +1450,24 @@ static void test_speed(void) {
              1e-6 * (double)g.ncells / best, (long long)st.edges, (long long)st.layers,
              (long long)st.exact_faces, (long long)st.cycles_broken);
     }
+  /* The same grid in 8 blocks (MPVO, 1 thread): the cost of matching the boundary faces. */
+  const int parts[3] = {2, 2, 2};
+  split_grid s;
+  split_make(&s, &g, parts, 0);
+  for (int p = 0; p < 2; ++p) {
+    const phx_view v = make_view(centre, oblique, 3.0, p, p ? 0.9 : 30.0);
+    phx_sort_stats st;
+    double best = HUGE_VAL;
+    for (int rep = 0; rep < 3; ++rep) {
+      free(sort_split(&st, NULL, &s, &v, PHX_SORT_MPVO, 1));
+      if (st.seconds < best) best = st.seconds;
+    }
+    printf("  %s in 2x2x2 blocks, oblique, MPVO, 1 thread %-11s %8.3f ms, %6.1f M cells/s; "
+           "%lld matched block faces, %lld edges, %lld layers\n",
+           spec, p ? "parallel" : "perspective", 1e3 * best, 1e-6 * (double)g.ncells / best,
+           (long long)st.matched_block_faces, (long long)st.edges, (long long)st.layers);
+  }
+  split_free(&s);
   phx_gen_free(&g);
 }
 
@@ -987,9 +1479,10 @@ int main(int argc, char **argv) {
     else
       only = argv[i];
   }
-  const check_section sections[] = {
-      {"convex", test_convex},   {"curved", test_curved},     {"centroid", test_centroid},
-      {"tangled", test_tangled}, {"layers", test_layers},     {"exact", test_exact},
-      {"threads", test_threads}, {"badinput", test_badinput}, {"speed", test_speed}};
+  const check_section sections[] = {{"convex", test_convex},         {"curved", test_curved},
+                                    {"centroid", test_centroid},     {"tangled", test_tangled},
+                                    {"layers", test_layers},         {"exact", test_exact},
+                                    {"threads", test_threads},       {"badinput", test_badinput},
+                                    {"multiblock", test_multiblock}, {"speed", test_speed}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
