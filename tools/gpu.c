@@ -16,21 +16,11 @@ static double now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-typedef struct block_depth {
-  double depth;
-  size_t block;
-} block_depth;
-
-static int cmp_block_depth(const void *a, const void *b) {
-  const block_depth *x = (const block_depth *)a, *y = (const block_depth *)b;
-  return x->depth > y->depth ? -1 : x->depth < y->depth ? 1 : (x->block > y->block) - (x->block < y->block);
-}
-
-/* The draw order of emission + absorption, back to front, as global cell indices: each
- * block by phx_sort_block, blocks by the depth of their centre, farthest first (ordering
- * across blocks exactly, with matched faces and an A-buffer, is not built yet). */
-static int visibility_order(int64_t *order, cli_gpu_report *rep, const phx_block *blocks,
-                            size_t nblocks, const phx_view *view, const char *sort, int threads) {
+/* The draw order of emission + absorption, back to front, as global cell indices: all
+ * blocks in one graph (phx_sort_blocks: faces shared by blocks matched by their points). */
+static int visibility_order(int64_t *order, size_t ncells, cli_gpu_report *rep,
+                            const phx_block *blocks, size_t nblocks, const phx_view *view,
+                            const char *sort, int threads) {
   phx_sort_desc sd;
   memset(&sd, 0, sizeof sd);
   sd.threads = threads;
@@ -44,48 +34,14 @@ static int visibility_order(int64_t *order, cli_gpu_report *rep, const phx_block
     sd.mode = PHX_SORT_NONE;
     rep->sort = "none";
   } else {
-    return cli_error("--sort %s: the image-space exact order (multiblock matching and the "
-                     "exterior-face A-buffer) is not built yet; use auto, mpvo or centroid",
+    return cli_error("--sort %s: the image-space exact order (the exterior-face A-buffer) is "
+                     "not built yet; use auto, mpvo or centroid",
                      sort);
   }
-  block_depth bd[64];
-  int64_t first[65];
-  first[0] = 0;
-  for (size_t b = 0; b < nblocks; ++b) {
-    const int64_t *n = blocks[b].dims;
-    first[b + 1] = first[b] + (n[0] - 1) * (n[1] - 1) * (n[2] - 1);
-    /* The block's centre: the mean of its 8 corner points. */
-    double c[3] = {0, 0, 0};
-    for (int v = 0; v < 8; ++v) {
-      const int64_t i = (v & 1) ? n[0] - 1 : 0, j = (v & 2) ? n[1] - 1 : 0,
-                    k = (v & 4) ? n[2] - 1 : 0;
-      const double *p = blocks[b].xyz + 3 * (i + n[0] * (j + n[1] * k));
-      for (int a = 0; a < 3; ++a) c[a] += p[a] / 8;
-    }
-    double d = 0;
-    for (int a = 0; a < 3; ++a) d += (c[a] - view->eye[a]) * view->forward[a];
-    bd[b].depth = d;
-    bd[b].block = b;
-  }
-  qsort(bd, nblocks, sizeof bd[0], cmp_block_depth);
-  const double t0 = now();
-  int64_t at = 0;
-  for (size_t q = 0; q < nblocks; ++q) {
-    const size_t b = bd[q].block;
-    const int64_t nc = first[b + 1] - first[b];
-    phx_sort_stats ss;
-    const int s = phx_sort_block(order + at, (size_t)nc, NULL, 0, &ss, &blocks[b], view, &sd);
-    if (s < 0) return cli_error("sort of block %zu failed: %s", b, phx_status_string(s));
-    for (int64_t k = 0; k < nc; ++k) order[at + k] += first[b];
-    at += nc;
-    rep->sort_stats.cells += ss.cells;
-    rep->sort_stats.edges += ss.edges;
-    rep->sort_stats.edge_on_faces += ss.edge_on_faces;
-    rep->sort_stats.folded_faces += ss.folded_faces;
-    rep->sort_stats.layers += ss.layers;
-    rep->sort_stats.cycles_broken += ss.cycles_broken;
-  }
-  rep->sort_seconds = now() - t0;
+  const int s = phx_sort_blocks(order, ncells, NULL, 0, &rep->sort_stats, blocks, nblocks, view,
+                                &sd);
+  if (s < 0) return cli_error("the visibility sort failed: %s", phx_status_string(s));
+  rep->sort_seconds = rep->sort_stats.seconds;
   return 0;
 }
 
@@ -253,8 +209,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   /* Each frame: order (emission), classify and emit, draw, read back. */
   for (int r = 0; r < repeat; ++r) {
     if (order) {
-      memset(&rep->sort_stats, 0, sizeof rep->sort_stats);
-      if (visibility_order(order, rep, blocks, nblocks, view, d->sort, d->threads)) {
+      if (visibility_order(order, ncells, rep, blocks, nblocks, view, d->sort, d->threads)) {
         status = PHX_EXIT_USAGE;
         goto done;
       }
@@ -345,11 +300,13 @@ void cli_gpu_report_json(FILE *out, const cli_gpu_report *r) {
   if (r->sort)
     fprintf(out,
             "}, \"sort\": {\"mode\": \"%s\", \"seconds\": %.6f, \"edges\": %lld, "
-            "\"edge_on_faces\": %lld, \"folded_faces\": %lld, \"layers\": %lld, "
-            "\"cycles_broken\": %lld",
+            "\"edge_on_faces\": %lld, \"folded_faces\": %lld, \"matched_block_faces\": %lld, "
+            "\"exterior_faces\": %lld, \"layers\": %lld, \"cycles_broken\": %lld",
             r->sort, r->sort_seconds, (long long)r->sort_stats.edges,
             (long long)r->sort_stats.edge_on_faces, (long long)r->sort_stats.folded_faces,
-            (long long)r->sort_stats.layers, (long long)r->sort_stats.cycles_broken);
+            (long long)r->sort_stats.matched_block_faces,
+            (long long)r->sort_stats.exterior_faces, (long long)r->sort_stats.layers,
+            (long long)r->sort_stats.cycles_broken);
   fprintf(out,
           "}, \"culled_empty\": %llu, \"culled_frustum\": %llu, \"fan_fallbacks\": %llu, "
           "\"tets_emitted\": %llu, \"seconds\": %.6f",

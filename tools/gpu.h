@@ -35,7 +35,7 @@ typedef struct cli_gpu_report {
   /* The visibility order (emission): mode used, its time and graph. */
   const char *sort;
   double sort_seconds;
-  phx_sort_stats sort_stats; /* summed over blocks */
+  phx_sort_stats sort_stats;
   char renderer[128], version[128];
 } cli_gpu_report;
 

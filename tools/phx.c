@@ -799,8 +799,8 @@ static int cmd_sort(int argc, char **argv) {
   else if (!strcmp(mode, "centroid")) sd.mode = PHX_SORT_CENTROID;
   else if (!strcmp(mode, "none")) sd.mode = PHX_SORT_NONE;
   else if (!strcmp(mode, "exact"))
-    return cli_error("sort: --mode exact (multiblock matching and the exterior-face A-buffer) "
-                     "is not built yet; use auto, mpvo, centroid or none");
+    return cli_error("sort: --mode exact (the exterior-face A-buffer) is not built yet; use "
+                     "auto, mpvo, centroid or none");
   else return cli_error("sort: --mode wants auto, none, centroid, mpvo or exact, got '%s'", mode);
   cli_input in;
   const int open_status = cli_input_open(&in, input, q);
@@ -811,50 +811,36 @@ static int cmd_sort(int argc, char **argv) {
     cli_input_close(&in);
     return PHX_EXIT_USAGE;
   }
-  phx_sort_stats total;
-  memset(&total, 0, sizeof total);
-  long long exterior = 0;
-  double seconds = 0;
-  int status = PHX_EXIT_OK;
-  for (size_t b = 0; b < in.nblocks && status == PHX_EXIT_OK; ++b) {
+  int64_t nc = 0;
+  for (size_t b = 0; b < in.nblocks; ++b) {
     const int64_t *n = in.blocks[b].dims;
-    const int64_t ni = n[0] - 1, nj = n[1] - 1, nk = n[2] - 1, nc = ni * nj * nk;
-    exterior += 2 * (ni * nj + nj * nk + ni * nk);
-    int64_t *order = (int64_t *)malloc((size_t)(nc > 0 ? nc : 1) * sizeof *order);
-    int64_t *layers = (int64_t *)malloc((size_t)(nc > 0 ? nc : 1) * sizeof *layers);
-    phx_sort_stats st;
-    const int r = order && layers ? phx_sort_block(order, (size_t)nc, layers, (size_t)nc, &st,
-                                                   &in.blocks[b], &view, &sd)
-                                  : PHX_E_NOMEM;
-    free(order);
-    free(layers);
-    if (r < 0) {
-      status = cli_error("%s: block %zu: %s", input, b, phx_status_string(r));
-      break;
-    }
-    total.cells += st.cells;
-    total.edges += st.edges;
-    total.edge_on_faces += st.edge_on_faces;
-    total.folded_faces += st.folded_faces;
-    total.layers += st.layers;
-    total.cycles_broken += st.cycles_broken;
-    seconds += st.seconds;
+    nc += (n[0] - 1) * (n[1] - 1) * (n[2] - 1);
   }
-  if (status == PHX_EXIT_OK) {
+  int64_t *order = (int64_t *)malloc((size_t)(nc > 0 ? nc : 1) * sizeof *order);
+  int64_t *layers = (int64_t *)malloc((size_t)(nc > 0 ? nc : 1) * sizeof *layers);
+  phx_sort_stats st;
+  const int r = order && layers ? phx_sort_blocks(order, (size_t)nc, layers, (size_t)nc, &st,
+                                                  in.blocks, in.nblocks, &view, &sd)
+                                : PHX_E_NOMEM;
+  free(order);
+  free(layers);
+  int status = PHX_EXIT_OK;
+  if (r < 0) {
+    status = cli_error("%s: %s", input, phx_status_string(r));
+  } else {
     printf("{\"input\": ");
     cli_json_string(stdout, input);
     printf(", \"mode\": \"%s\", \"blocks\": %zu, \"camera\": ",
            sd.mode == PHX_SORT_MPVO ? "mpvo" : sd.mode == PHX_SORT_CENTROID ? "centroid" : "none",
            in.nblocks);
     cli_json_camera(stdout, &cd);
-    /* Blocks are sorted one by one: no block faces are matched yet, so every block
-     * boundary face counts as exterior. */
     printf(", \"cells\": %lld, \"edges\": %lld, \"edge_on_faces\": %lld, "
-           "\"folded_faces\": %lld, \"exterior_faces\": %lld, \"matched_block_faces\": 0, "
+           "\"folded_faces\": %lld, \"exterior_faces\": %lld, \"matched_block_faces\": %lld, "
            "\"layers\": %lld, \"cycles_broken\": %lld, \"seconds\": %.6f}\n",
-           (long long)total.cells, (long long)total.edges, (long long)total.edge_on_faces,
-           (long long)total.folded_faces, exterior, (long long)total.layers,
-           (long long)total.cycles_broken, seconds);
+           (long long)st.cells, (long long)st.edges, (long long)st.edge_on_faces,
+           (long long)st.folded_faces, (long long)st.exterior_faces,
+           (long long)st.matched_block_faces, (long long)st.layers, (long long)st.cycles_broken,
+           st.seconds);
   }
   cli_input_close(&in);
   return status;

@@ -131,6 +131,15 @@ interior = 23*8*4 + 24*7*4 + 24*8*3
 assert d['cells']==768 and d['exterior_faces']==640 and d['edges']+d['edge_on_faces']<=interior and d['edges']>0.9*interior and d['layers']>1, d
 \""
 bad "phx sort --mode exact (not built yet)" sort 'gen:shell' --mode exact
+# Multiblock: the two 8x12x12 blocks cut from the blunt fin share one 11x11 face; the
+# 2 * 2 (7*11 + 11*11 + 7*11) = 1100 boundary faces less the matched pairs are exterior.
+if [ -n "$data" ] && [ -f "$data/plot3d-multiblock-bluntfin/multi-bin.xyz" ]; then
+  "$phx" sort "$data/plot3d-multiblock-bluntfin/multi-bin.xyz" > "$tmp/msort.json"
+  check "phx sort matches the blocks' shared faces" "$py -c \"
+import json; d=json.load(open('$tmp/msort.json'))
+assert d['blocks']==2 and d['matched_block_faces']==121 and d['exterior_faces']==1100-2*121, d
+\""
+fi
 bad "phx sort without input" sort
 bad "--sort exact (not built yet)" render 'gen:shell' --model emission --method hex --sort exact -o "$tmp/x.npy"
 "$phx" render 'gen:slabs?kappa0=0&emission0=0' --method exact --size 32x32 -o "$tmp/cull.npy" > "$tmp/cull.json"
