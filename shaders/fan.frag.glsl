@@ -53,7 +53,8 @@ uniform int u_clip;
 const ivec4 FACES[6] = ivec4[6](ivec4(0, 4, 7, 3), ivec4(1, 2, 6, 5), ivec4(0, 1, 5, 4),
                                 ivec4(3, 7, 6, 2), ivec4(0, 3, 2, 1), ivec4(4, 5, 6, 7));
 
-// The ray o + t d against triangle (a, b, c): adds t (clipped at stop) to enter or exit (by the side the
+// The ray o + t d against triangle (a, b, c): adds t (clamped to [0, stop]: the eye plane
+// and the opaque geometry) to enter or exit (by the side the
 // ray crosses from, for consistently oriented triangles) and counts the hit. skip_u /
 // skip_v make the u = 0 / v = 0 edge exclusive, so that a ray through the diagonal of a
 // face counts in one of its two triangles only. A triangle within 1e-4 rad of edge-on is
@@ -83,7 +84,7 @@ void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, vec3 sabc, bool skip_u, bool sk
   float raw = dot(e2, qv) * inv;
   float sv = (1.0 - u - v) * sabc.x + u * sabc.y + v * sabc.z;
   int side = det > 0.0 ? 0 : 1;
-  h.t[side] += min(raw, stop);
+  h.t[side] += clamp(raw, 0.0, stop); // the ray starts at the eye plane
   h.raw[side] += raw;
   h.s[side] += sv;
   h.n[side] += 1;

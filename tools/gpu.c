@@ -222,6 +222,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     fd.order = order;
     fd.norder = order ? ncells : 0;
     fd.skip = skip;
+    fd.eye_plane = d->exact; /* exact thickness measures cells around the eye itself */
     /* The visible rectangle in projected coordinates (vtkCamera's framing). */
     const double half = view->parallel ? view->parallel_scale : view->tan_half_angle;
     const double aspect = (double)d->width / d->height;
@@ -308,9 +309,12 @@ void cli_gpu_report_json(FILE *out, const cli_gpu_report *r) {
             (long long)r->sort_stats.exterior_faces, (long long)r->sort_stats.layers,
             (long long)r->sort_stats.cycles_broken);
   fprintf(out,
-          "}, \"culled_empty\": %llu, \"culled_frustum\": %llu, \"fan_fallbacks\": %llu, "
-          "\"tets_emitted\": %llu, \"seconds\": %.6f",
+          "}, \"culled_empty\": %llu, \"culled_frustum\": %llu, \"behind_eye\": %llu, "
+          "\"eye_plane_covers\": %llu, \"fan_fallbacks\": %llu, \"tets_emitted\": %llu, "
+          "\"seconds\": %.6f",
           (unsigned long long)r->cases.culled_empty, (unsigned long long)r->cases.culled_frustum,
+          (unsigned long long)r->cases.behind_eye_cells,
+          (unsigned long long)r->cases.eye_plane_covers,
           (unsigned long long)r->cases.fan_fallbacks, (unsigned long long)r->cases.tets_emitted,
           r->total_seconds);
 }

@@ -20,6 +20,7 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->behind_eye_cells += add->behind_eye_cells;
   sum->culled_empty += add->culled_empty;
   sum->culled_frustum += add->culled_frustum;
+  sum->eye_plane_covers += add->eye_plane_covers;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {
@@ -53,6 +54,8 @@ typedef void (*gather_fn)(double xyz[8][3], const void *ctx);
 typedef struct emit_to {
   int on;             /* build the fans */
   int tets;           /* every cell as tets */
+  int eye_plane;      /* hand cells across a perspective eye's plane over as window covers */
+  double window[4];   /* the view window (projected), for those covers */
   phx_fans_sink sink; /* and hand them over, when set */
   void *user;
   int thread;
@@ -66,6 +69,31 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
     st->count[PHX_CASE_DEGENERATE]++;
     if (bad & 1) st->nonfinite_cells++;
     if (bad & 2) st->behind_eye_cells++;
+    /* A finite cell with points on both sides of a perspective eye's plane (bit 4: some
+     * point in front) cannot be projected; with eye_plane set it is handed over as two
+     * triangles covering the window, of zero thickness, for a renderer that measures
+     * each fragment's ray itself (exact thickness). */
+    if ((bad & 7) == 6 && emit->on && emit->eye_plane && emit->sink) {
+      const double *w = emit->window, mx = 0.01 * (w[1] - w[0]), my = 0.01 * (w[3] - w[2]);
+      phx_fans f;
+      memset(&f, 0, sizeof f);
+      const double xs[4] = {w[0] - mx, w[1] + mx, w[1] + mx, w[0] - mx};
+      const double ys[4] = {w[2] - my, w[2] - my, w[3] + my, w[3] + my};
+      for (int k = 0; k < 4; ++k) {
+        f.vert[k].x = xs[k];
+        f.vert[k].y = ys[k];
+        f.vert[k].front = f.vert[k].back = 1.0;
+        f.index[k] = (uint8_t)k;
+      }
+      f.nvert = 4;
+      f.nlist = 1;
+      f.start[0] = 0;
+      f.start[1] = 4;
+      f.window = 1;
+      st->eye_plane_covers++;
+      st->triangles += 2;
+      emit->sink(emit->user, emit->thread, cell, PHX_CASE_DEGENERATE, &f);
+    }
     return;
   }
   /* One orientation table serves both classification and emission. */
@@ -220,9 +248,11 @@ static void run_block(job *J) {
           const int64_t o = at + dij[v];
           memcpy(p[v], P[kz[v]] + 3 * o, sizeof p[v]);
           bad |= B[kz[v]][o];
+          if (!(B[kz[v]][o] & 2)) bad |= 4; /* remembered only with bit 2 below */
           index[v] = base + dij[v] + plane_pts * kz[v];
           ids[v] = b->id_offset + index[v];
         }
+        if (!(bad & 2)) bad &= (uint8_t)~4u;
         if (!bad && J->window[1] > J->window[0] && outside_window((const double(*)[3])p, J->window)) {
           J->stats.culled_frustum++;
           continue;
@@ -254,6 +284,8 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
     jobs[t].emit.user = desc ? desc->sink_user : NULL;
     jobs[t].emit.thread = t;
     jobs[t].emit.tets = desc ? desc->tets : 0;
+    jobs[t].emit.eye_plane = desc ? desc->eye_plane : 0;
+    if (desc) memcpy(jobs[t].emit.window, desc->window, sizeof jobs[t].emit.window);
     jobs[t].skip = desc ? desc->skip : NULL;
     if (desc) memcpy(jobs[t].window, desc->window, sizeof jobs[t].window);
   }

@@ -117,7 +117,7 @@ static int face_w_at(double *w, const uint8_t f[4], const phx_edge_table *t,
 
 int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
                   const int64_t ids[8], const phx_view *view) {
-  out->nvert = out->nlist = out->strip_mask = out->tet = 0;
+  out->nvert = out->nlist = out->strip_mask = out->tet = out->window = 0;
   if (!phx_case_is_fans(c->kase) || !view || !phx_coords_in_range(&p[0][0], 24))
     return PHX_E_INVALID;
   phx_edge_table t;
@@ -127,7 +127,7 @@ int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
 
 int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *t,
                    const double p[8][3], const int64_t ids[8], const phx_view *view) {
-  out->nvert = out->nlist = out->strip_mask = out->tet = 0;
+  out->nvert = out->nlist = out->strip_mask = out->tet = out->window = 0;
   const case_table *T = &tables[c->kase - PHX_CASE_STANDARD];
   const uint8_t *R = c->perm;
 

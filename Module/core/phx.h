@@ -203,7 +203,8 @@ typedef struct phx_fans {
   uint8_t index[PHX_MAX_FAN_INDICES];
   uint8_t start[PHX_MAX_FAN_LISTS + 1];
   uint8_t nvert, nlist, strip_mask;
-  uint8_t tet; /* 1 when these are the fans of one projected tet (phx_project_tet) */
+  uint8_t tet;    /* 1 when these are the fans of one projected tet (phx_project_tet) */
+  uint8_t window; /* 1 for a window cover of a cell across the eye plane (phx_batch_desc) */
 } phx_fans;
 
 /*
@@ -273,6 +274,8 @@ typedef struct phx_stats {
   /* Cells removed before classification (not in count[]): marked in the batch's skip
    * mask (e.g. no extinction and no emission), and wholly outside the view window. */
   uint64_t culled_empty, culled_frustum;
+  /* Cells across a perspective eye's plane handed over as window covers (eye_plane). */
+  uint64_t eye_plane_covers;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
@@ -318,6 +321,12 @@ typedef struct phx_batch_desc {
    * removed. Both are counted in phx_stats (culled_empty, culled_frustum). */
   const uint8_t *skip;
   double window[4];
+  /* Nonzero (with emit and a window): a finite cell with points on both sides of a
+   * perspective eye's plane, which cannot be projected (it stays counted as DEGENERATE and
+   * behind_eye), is handed to the sink as a one-fan quad covering the window with zero
+   * thickness (front = back = 1, fans->window = 1), for renderers that compute each
+   * fragment's segment themselves (exact thickness): a camera inside the grid. */
+  int eye_plane;
   phx_fans_sink sink;
   void *sink_user;
   /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a
@@ -389,6 +398,7 @@ typedef struct phx_frame_desc {
    * are not drawn. NULL: every cell, in no particular order (order-independent models). */
   const int64_t *order;
   size_t norder;
+  int eye_plane; /* phx_batch_desc.eye_plane: window covers for cells across the eye */
 } phx_frame_desc;
 
 /*

@@ -147,6 +147,18 @@ check "empty cells are culled and counted" "$py -c \"import json; d=json.load(op
 "$phx" render 'gen:warpedbox?n=10' --method hex --size 32x32 --position 0.5,0.5,1.6 --focal-point 0.3,0.3,0.5 \
   --view-angle 20 -o "$tmp/fr.npy" > "$tmp/fr.json"
 check "cells outside the view are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/fr.json')); assert d['culled_frustum']>0, d\""
+# A camera inside the grid: cells across the eye's plane cannot be projected; exact
+# thickness draws them as window covers and measures each ray from the eye itself.
+icam='--position 0.45,0.52,0.6 --focal-point 0.5,0.5,-1 --view-up 0,1,0 --view-angle 60'
+for q in xray emission; do
+  "$phx" render "$box" $icam --model $q --size 48x48 --face-model triangles --quantity optical-depth -o "$tmp/ir.npy" > /dev/null
+  "$phx" render "$box" $icam --model $q --size 48x48 --method exact --quantity optical-depth -o "$tmp/ig.npy" > "$tmp/ig.json"
+  "$phx" compare "$tmp/ir.npy" "$tmp/ig.npy" > "$tmp/ic.json"
+  check "camera inside the grid, $q, exact matches the reference" "$py -c \"
+import json; c=json.load(open('$tmp/ic.json')); g=json.load(open('$tmp/ig.json'))
+assert c['rmse']<1e-5 and g['eye_plane_covers']>0 and g['behind_eye']>=g['eye_plane_covers'], (c, g['eye_plane_covers'])
+\""
+done
 "$phx" render "$box" --method hex --repeat 3 --size 16x16 -o "$tmp/rep.npy" > "$tmp/rep.json"
 check "--repeat renders several frames" "grep -q '\"frames\": 3' $tmp/rep.json"
 bad "tf with tets (no scalars on tets)" render "$box" --model tf --method tets -o "$tmp/x.npy"
