@@ -732,10 +732,6 @@ static int cmd_render(int argc, char **argv) {
   if (strcmp(o.method, "reference") && strcmp(o.method, "hex") && strcmp(o.method, "tets") &&
       strcmp(o.method, "exact"))
     return cli_error("--method wants reference, hex, exact or tets, got '%s'", o.method);
-  if (!strcmp(o.method, "tets") && !strcmp(o.model, "tf"))
-    return cli_error("--model tf with --method tets is not available: a cell's tets are drawn "
-                     "in split order, which is right for cell-constant data only; use --method "
-                     "exact or hex");
   if (o.tf_integration && strcmp(o.tf_integration, "preintegrated") &&
       strcmp(o.tf_integration, "average") && strcmp(o.tf_integration, "pieces"))
     return cli_error("--tf-integration wants preintegrated, average or pieces, got '%s'",

@@ -118,6 +118,8 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
   const int nt = phx_split_tets(tets, (const double(*)[3])xyz, ids);
   st->tets_emitted += (uint64_t)nt;
   if (!emit->on) return;
+  /* Back to front inside the cell, for data that vary inside it. */
+  phx_order_tets(tets, nt, p, view->parallel);
   for (int t = 0; t < nt; ++t) {
     double q[4][3];
     for (int k = 0; k < 4; ++k) memcpy(q[k], p[tets[t][k]], sizeof q[k]);

@@ -261,6 +261,17 @@ int phx_split_tets(uint8_t tets[][4], const double xyz[8][3], const int64_t ids[
  */
 int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view);
 
+/*
+ * Orders the tets of one cell (phx_split_tets' output, cell-local vertex numbers) back to
+ * front, in place: two tets that share a face are ordered by the side of the face's plane
+ * the other's fourth vertex lies on, in projected coordinates p (x, y, w; w is depth for a
+ * parallel view, 1 / depth for a perspective one). Faces seen edge-on give no constraint;
+ * a cycle (possible only in non-convex cells) keeps the remaining tets in split order.
+ * Needed when data vary inside a cell (transfer functions); cell-constant data composite
+ * the same in any order.
+ */
+void phx_order_tets(uint8_t tets[][4], int nt, const double p[8][3], int parallel);
+
 /* ------------------------------------------------------------------ batch */
 
 /* Per-case counts, in phx_case order, plus what the tet fallback produced. */

@@ -172,3 +172,59 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
   phx_set_single_fan(out, 5, fan2, 6);
   return 4;
 }
+
+void phx_order_tets(uint8_t tets[][4], int nt, const double p[8][3], int parallel) {
+  if (nt < 2 || nt > PHX_MAX_TETS) return;
+  /* before[a] bit b: tet a must be drawn before tet b. */
+  uint8_t before[PHX_MAX_TETS] = {0};
+  for (int a = 0; a < nt; ++a)
+    for (int b = a + 1; b < nt; ++b) {
+      int shared[4], ns = 0, ea = -1, eb = -1;
+      for (int i = 0; i < 4; ++i) {
+        int in_b = 0;
+        for (int j = 0; j < 4; ++j) in_b |= tets[a][i] == tets[b][j];
+        if (in_b) shared[ns++] = tets[a][i];
+        else ea = tets[a][i];
+      }
+      if (ns != 3) continue;
+      for (int j = 0; j < 4; ++j)
+        if (tets[b][j] != shared[0] && tets[b][j] != shared[1] && tets[b][j] != shared[2])
+          eb = tets[b][j];
+      const double *P0 = p[shared[0]], *P1 = p[shared[1]], *P2 = p[shared[2]];
+      double u[3], v[3], n[3], e[3];
+      for (int k = 0; k < 3; ++k) {
+        u[k] = P1[k] - P0[k];
+        v[k] = P2[k] - P0[k];
+        e[k] = p[ea][k] - P0[k];
+      }
+      n[0] = u[1] * v[2] - u[2] * v[1];
+      n[1] = u[2] * v[0] - u[0] * v[2];
+      n[2] = u[0] * v[1] - u[1] * v[0];
+      if (n[2] == 0 || eb < 0) continue; /* edge-on in the image */
+      /* w of a's fourth vertex above the face's plane: parallel views have w = depth, so
+       * above means farther; perspective ones have w = 1 / depth, so above means nearer. */
+      const double above = (n[0] * e[0] + n[1] * e[1] + n[2] * e[2]) / n[2];
+      if (above == 0) continue;
+      const int a_behind = parallel ? above > 0 : above < 0;
+      if (a_behind) before[a] |= (uint8_t)(1u << b);
+      else before[b] |= (uint8_t)(1u << a);
+    }
+  uint8_t out[PHX_MAX_TETS][4];
+  int done = 0, n_out = 0;
+  while (n_out < nt) {
+    int pick = -1;
+    for (int t = 0; t < nt && pick < 0; ++t) {
+      if (done & (1 << t)) continue;
+      int waiting = 0;
+      for (int o = 0; o < nt; ++o)
+        if (!(done & (1 << o)) && (before[o] >> t & 1)) waiting = 1;
+      if (!waiting) pick = t;
+    }
+    if (pick < 0) /* a cycle: the rest in split order */
+      for (int t = 0; t < nt && pick < 0; ++t)
+        if (!(done & (1 << t))) pick = t;
+    memcpy(out[n_out++], tets[pick], 4);
+    done |= 1 << pick;
+  }
+  memcpy(tets, out, (size_t)nt * 4);
+}

@@ -56,9 +56,8 @@ const char *phx_gl_version(const phx_gl *gl);
  * triangles (linear on the hit triangle) in both thickness modes, so it needs
  * phx_gl_set_points, phx_gl_set_scalars and phx_gl_set_tf. Fragments of tets (tets
  * mode, the fallback) take their scalars linearly in depth along the cell's exact
- * segment; rays without one (grazing) use the cell's mean scalar. A cell's tets come in
- * split order, not back to front, which is exact for cell-constant data only: with a
- * transfer function, tets are right for fallback cells' coverage but approximate. */
+ * segment (a cell's tets come back to front, phx_order_tets); rays without one (grazing)
+ * use the cell's mean scalar. */
 typedef enum phx_gl_model {
   PHX_GL_ABSORPTION = 0,
   PHX_GL_EMISSION = 1,

@@ -161,7 +161,6 @@ assert c['rmse']<1e-5 and g['eye_plane_covers']>0 and g['behind_eye']>=g['eye_pl
 done
 "$phx" render "$box" --method hex --repeat 3 --size 16x16 -o "$tmp/rep.npy" > "$tmp/rep.json"
 check "--repeat renders several frames" "grep -q '\"frames\": 3' $tmp/rep.json"
-bad "tf with tets (no scalars on tets)" render "$box" --model tf --method tets -o "$tmp/x.npy"
 # tf on the GPU (--method exact): the flat preset on the slabs' cell scalars has the
 # closed form above; point scalars differ from the reference only by the interpolation
 # model (linear on the faces' triangles and along the ray, against trilinear), which
@@ -193,6 +192,11 @@ done
 "$phx" render "$lin" --model tf --tf "$tmp/ramp.json" $pcam --size 48x48 --method hex \
   --tf-integration pieces --tf-samples 16 -o "$tmp/lh.npy" > /dev/null
 "$phx" compare "$tmp/lr.npy" "$tmp/lh.npy" > "$tmp/lc_hex.json"
+"$phx" render "$lin" --model tf --tf "$tmp/ramp.json" $pcam --size 48x48 --method tets \
+  --tf-integration pieces --tf-samples 16 -o "$tmp/lt.npy" > /dev/null
+"$phx" compare "$tmp/lr.npy" "$tmp/lt.npy" > "$tmp/lc_tets.json"
+# (sliver tets meet the rasteriser's vertex snapping at single pixels: rmse, not max)
+check "tf with tets: each cell's tets back to front (phx_order_tets)" "$py -c \"import json; d=json.load(open('$tmp/lc_tets.json')); assert d['rmse']<2e-4, d\""
 check "tf with hex: the fans' thickness, exact scalars" "$py -c \"import json; d=json.load(open('$tmp/lc_hex.json')); assert d['rmse']<1e-3, d\""
 check "tf integration on the GPU: pieces < preintegrated < average against the reference" "$py -c \"
 import json; r={m: json.load(open('$tmp/lc_%s.json' % m))['rmse'] for m in ('pieces','preintegrated','average')}
