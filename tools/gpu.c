@@ -20,11 +20,24 @@ static double now(void) {
  * blocks in one graph (phx_sort_blocks: faces shared by blocks matched by their points). */
 static int visibility_order(int64_t *order, size_t ncells, cli_gpu_report *rep,
                             const phx_block *blocks, size_t nblocks, const phx_view *view,
-                            const char *sort, int threads) {
+                            const char *sort, int threads, int width, int height) {
   phx_sort_desc sd;
   memset(&sd, 0, sizeof sd);
   sd.threads = threads;
-  if (!sort || !strcmp(sort, "auto") || !strcmp(sort, "mpvo")) {
+  /* The A-buffer at the image's own pixel centres, shrunk (keeping the aspect) to the
+   * sort's limit of 2^24 pixels. */
+  double shrink = 1;
+  while ((double)width / shrink * ((double)height / shrink) > (double)(1 << 24) ||
+         width / shrink > 8192 || height / shrink > 8192)
+    shrink *= 2;
+  sd.abuffer_width = (int)(width / shrink) > 0 ? (int)(width / shrink) : 1;
+  sd.abuffer_height = (int)(height / shrink) > 0 ? (int)(height / shrink) : 1;
+  if (!sort || !strcmp(sort, "auto") || !strcmp(sort, "exact")) {
+    /* auto: the exact order, right for non-convex grids, gaps and seams (there is no
+     * convexity test yet that would allow the cheaper MPVO alone). */
+    sd.mode = PHX_SORT_EXACT;
+    rep->sort = "exact";
+  } else if (!strcmp(sort, "mpvo")) {
     sd.mode = PHX_SORT_MPVO;
     rep->sort = "mpvo";
   } else if (!strcmp(sort, "centroid")) {
@@ -34,9 +47,7 @@ static int visibility_order(int64_t *order, size_t ncells, cli_gpu_report *rep,
     sd.mode = PHX_SORT_NONE;
     rep->sort = "none";
   } else {
-    return cli_error("--sort %s: the image-space exact order (the exterior-face A-buffer) is "
-                     "not built yet; use auto, mpvo or centroid",
-                     sort);
+    return cli_error("--sort wants auto, none, centroid, mpvo or exact, got '%s'", sort);
   }
   const int s = phx_sort_blocks(order, ncells, NULL, 0, &rep->sort_stats, blocks, nblocks, view,
                                 &sd);
@@ -209,7 +220,8 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   /* Each frame: order (emission), classify and emit, draw, read back. */
   for (int r = 0; r < repeat; ++r) {
     if (order) {
-      if (visibility_order(order, ncells, rep, blocks, nblocks, view, d->sort, d->threads)) {
+      if (visibility_order(order, ncells, rep, blocks, nblocks, view, d->sort, d->threads,
+                           d->width, d->height)) {
         status = PHX_EXIT_USAGE;
         goto done;
       }
@@ -302,11 +314,13 @@ void cli_gpu_report_json(FILE *out, const cli_gpu_report *r) {
     fprintf(out,
             "}, \"sort\": {\"mode\": \"%s\", \"seconds\": %.6f, \"edges\": %lld, "
             "\"edge_on_faces\": %lld, \"folded_faces\": %lld, \"matched_block_faces\": %lld, "
-            "\"exterior_faces\": %lld, \"layers\": %lld, \"cycles_broken\": %lld",
+            "\"exterior_faces\": %lld, \"abuffer_edges\": %lld, \"layers\": %lld, "
+            "\"cycles_broken\": %lld",
             r->sort, r->sort_seconds, (long long)r->sort_stats.edges,
             (long long)r->sort_stats.edge_on_faces, (long long)r->sort_stats.folded_faces,
             (long long)r->sort_stats.matched_block_faces,
-            (long long)r->sort_stats.exterior_faces, (long long)r->sort_stats.layers,
+            (long long)r->sort_stats.exterior_faces, (long long)r->sort_stats.abuffer_edges,
+            (long long)r->sort_stats.layers,
             (long long)r->sort_stats.cycles_broken);
   fprintf(out,
           "}, \"culled_empty\": %llu, \"culled_frustum\": %llu, \"behind_eye\": %llu, "

@@ -59,8 +59,9 @@ static const char usage[] =
     "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
     "    --repeat N                 GPU methods: render N frames, report the medians of the\n"
     "                               warm ones (all but the first)\n"
-    "    --sort auto|none|centroid|mpvo|exact   cell order of the GPU methods (the\n"
-    "                               reference orders each ray's segments exactly)\n"
+    "    --sort auto|none|centroid|mpvo|exact   cell order of the GPU methods: exact\n"
+    "                               (auto) is MPVO with an A-buffer of the exterior faces\n"
+    "                               (the reference orders each ray's segments exactly)\n"
     "    --face-model bilinear|triangles   reference faces (default bilinear)\n"
     "    --size WxH                 image size (default 512x512)\n"
     "    --quantity intensity|optical-depth   xray output (default intensity)\n"
@@ -69,8 +70,9 @@ static const char usage[] =
     "    --extinction-array NAME --emission-array NAME   cell arrays of 1-4 components\n"
     "                               (defaults: built-in grids kappa, emission; grid files\n"
     "                               kappa = 1 and no emission)\n"
-    "  sort INPUT [camera options] [--mode auto|none|centroid|mpvo] [--threads N]\n"
-    "                               the visibility order of the cells (JSON counts)\n"
+    "  sort INPUT [camera options] [--mode auto|none|centroid|mpvo|exact] [--threads N]\n"
+    "       [--abuffer WxH]         the visibility order of the cells (JSON counts); exact\n"
+    "                               (auto) adds an A-buffer of the exterior faces (256x256)\n"
     "  compare A B [--mask-nonzero] RMSE and max error of two float images (JSON); exit 1\n"
     "                               when their sizes or bands differ\n"
     "INPUT: .vts, legacy .vtk, .cgns (also .gz), PLOT3D xyz (with --q), .p3d, or a built-in\n"
@@ -760,7 +762,7 @@ static int cmd_render(int argc, char **argv) {
 
 static int cmd_sort(int argc, char **argv) {
   const char *input = NULL, *q = NULL, *mode = "auto";
-  int threads = cli_cpu_count();
+  int threads = cli_cpu_count(), abw = 0, abh = 0;
   cli_camera cam;
   memset(&cam, 0, sizeof cam);
   for (int i = 0; i < argc; ++i) {
@@ -779,6 +781,12 @@ static int cmd_sort(int argc, char **argv) {
       if (t < 0) return PHX_EXIT_USAGE;
       threads = t > 256 ? 256 : (int)t;
       ++i;
+    } else if (!strcmp(a, "--abuffer")) {
+      if (!val || !parse_size(&abw, &abh, val) || abw > 8192 || abh > 8192 ||
+          (double)abw * abh > (double)(1 << 24))
+        return cli_error("--abuffer wants WxH (1..8192 each, at most 2^24 pixels), got '%s'",
+                         val ? val : "");
+      ++i;
     } else if (a[0] == '-') {
       return cli_error("sort: unknown option %s (see phx --help)", a);
     } else if (!input) {
@@ -791,13 +799,13 @@ static int cmd_sort(int argc, char **argv) {
   phx_sort_desc sd;
   memset(&sd, 0, sizeof sd);
   sd.threads = threads;
-  if (!strcmp(mode, "auto") || !strcmp(mode, "mpvo")) sd.mode = PHX_SORT_MPVO;
+  if (!strcmp(mode, "auto") || !strcmp(mode, "exact")) sd.mode = PHX_SORT_EXACT;
+  else if (!strcmp(mode, "mpvo")) sd.mode = PHX_SORT_MPVO;
   else if (!strcmp(mode, "centroid")) sd.mode = PHX_SORT_CENTROID;
   else if (!strcmp(mode, "none")) sd.mode = PHX_SORT_NONE;
-  else if (!strcmp(mode, "exact"))
-    return cli_error("sort: --mode exact (the exterior-face A-buffer) is not built yet; use "
-                     "auto, mpvo, centroid or none");
   else return cli_error("sort: --mode wants auto, none, centroid, mpvo or exact, got '%s'", mode);
+  sd.abuffer_width = abw;
+  sd.abuffer_height = abh;
   cli_input in;
   const int open_status = cli_input_open(&in, input, q);
   if (open_status) return open_status;
@@ -827,15 +835,18 @@ static int cmd_sort(int argc, char **argv) {
     printf("{\"input\": ");
     cli_json_string(stdout, input);
     printf(", \"mode\": \"%s\", \"blocks\": %zu, \"camera\": ",
-           sd.mode == PHX_SORT_MPVO ? "mpvo" : sd.mode == PHX_SORT_CENTROID ? "centroid" : "none",
+           sd.mode == PHX_SORT_EXACT ? "exact" : sd.mode == PHX_SORT_MPVO ? "mpvo"
+           : sd.mode == PHX_SORT_CENTROID ? "centroid" : "none",
            in.nblocks);
     cli_json_camera(stdout, &cd);
     printf(", \"cells\": %lld, \"edges\": %lld, \"edge_on_faces\": %lld, "
            "\"folded_faces\": %lld, \"exterior_faces\": %lld, \"matched_block_faces\": %lld, "
-           "\"layers\": %lld, \"cycles_broken\": %lld, \"seconds\": %.6f}\n",
+           "\"abuffer_edges\": %lld, \"abuffer_entries\": %lld, \"layers\": %lld, "
+           "\"cycles_broken\": %lld, \"seconds\": %.6f}\n",
            (long long)st.cells, (long long)st.edges, (long long)st.edge_on_faces,
            (long long)st.folded_faces, (long long)st.exterior_faces,
-           (long long)st.matched_block_faces, (long long)st.layers, (long long)st.cycles_broken,
+           (long long)st.matched_block_faces, (long long)st.abuffer_edges,
+           (long long)st.abuffer_entries, (long long)st.layers, (long long)st.cycles_broken,
            st.seconds);
   }
   cli_input_close(&in);

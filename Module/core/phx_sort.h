@@ -37,7 +37,11 @@ typedef enum phx_sort_mode {
   PHX_SORT_NONE,     /* cell index order (absorption only needs no order) */
   PHX_SORT_CENTROID, /* farthest cell centroid first, as vtkProjectedTetrahedraMapper sorts:
                       * approximate, for comparison */
-  PHX_SORT_MPVO      /* Williams' MPVO, back to front, in layers */
+  PHX_SORT_MPVO,     /* Williams' MPVO, back to front, in layers */
+  PHX_SORT_EXACT     /* MPVO plus the edges of an exterior-face A-buffer (Cook, Max, Silva,
+                      * Williams 2004): also orders cells across gaps and concavities of
+                      * the boundary, where rays leave the mesh and re-enter it; see
+                      * phx_sort_block. Never chosen by AUTO. */
 } phx_sort_mode;
 
 /* How MPVO breaks a cycle: which waiting cell it emits when none is ready. */
@@ -66,6 +70,12 @@ typedef struct phx_sort_desc {
   int threads;            /* 0: 1; at most 256 are used */
   void *scratch;
   size_t scratch_bytes;
+  /* Appended for PHX_SORT_EXACT (checked in every mode, used only there): the A-buffer's
+   * size in pixels, framed like phx_raycast_pixel_ray's width x height image (the view
+   * window of phx_view's parallel_scale or tan_half_angle, aspect width / height, samples
+   * at pixel centres). 0 means 256; each 0..8192, and width * height <= 2^24. Give the
+   * rendered image's size (or one in its aspect) so that the A-buffer sees its rays. */
+  int abuffer_width, abuffer_height;
 } phx_sort_desc;
 
 /* What a sort found. Overwritten by each call. */
@@ -90,6 +100,10 @@ typedef struct phx_sort_stats {
                                 * corner points: each one a potential edge (in faces) */
   int64_t exterior_faces;      /* boundary faces left unmatched, over all blocks (all of a
                                 * single block's boundary faces) */
+  /* Appended for PHX_SORT_EXACT (0 in the other modes): */
+  int64_t abuffer_entries; /* (pixel, depth, cell, entering/exiting) entries scan-converted */
+  int64_t abuffer_edges;   /* distinct edges (cell pairs) the A-buffer added to the graph;
+                            * not in edges, which stays faces' */
 } phx_sort_stats;
 
 /*
@@ -108,13 +122,13 @@ typedef struct phx_sort_stats {
 int phx_sort_face_side(const double q[4][3], const phx_view *view);
 
 /* Bytes of scratch phx_sort_block needs for this block and mode (0 for bad arguments):
- * about 24 a point and 63 a cell for MPVO, 24 a point and 24 a cell for CENTROID, 0 for
- * NONE. */
+ * about 24 a point and 63 a cell for MPVO (and EXACT, whose A-buffer is allocated apart,
+ * see phx_sort_block), 24 a point and 24 a cell for CENTROID, 0 for NONE. */
 size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc);
 
 /* Bytes of scratch phx_sort_blocks needs for these blocks and mode (0 for bad arguments):
- * as phx_sort_scratch_bytes over all their points and cells, plus (MPVO, more than one
- * block) 64 to 96 a boundary face and about 300 a block. */
+ * as phx_sort_scratch_bytes over all their points and cells, plus (MPVO and EXACT, more
+ * than one block) 64 to 96 a boundary face and about 300 a block. */
 size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
                                      const phx_sort_desc *desc);
 
@@ -131,10 +145,35 @@ size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
  *    desc->cycles is emitted alone as a layer and counted in cycles_broken; this never
  *    loops, and costs nothing until the first cycle (then O(E log n)). Cells behind a
  *    perspective eye are ordered like any other.
+ *  - EXACT: MPVO on the graph plus the edges of an A-buffer of the exterior faces (Cook,
+ *    Max, Silva, Williams 2004, "Image-space visibility ordering for cell projection with
+ *    OpenGL hardware"). Each exterior face (phx_sort_blocks: each boundary face left
+ *    unmatched) is scan-converted as its two min-id triangles at the pixel centres of a
+ *    desc->abuffer_width x abuffer_height image framed as phx_raycast_pixel_ray frames
+ *    it; a pixel centre on a triangle's edge belongs to exactly one of two triangles
+ *    sharing that edge from opposite sides (exact orientation signs on the projected
+ *    points, a top-left rule for ties). A covered pixel gets an entry: the eye depth
+ *    along forward of the triangle there (interpolated in floating point: linearly in a
+ *    parallel view, 1 / depth linearly in a perspective one), the cell, and whether the
+ *    ray enters or exits the mesh (the triangle's projected orientation against the
+ *    side its cell is on). Each pixel's entries are sorted by depth (ties: exits first,
+ *    then by cell), and every exit followed by an entry of another cell, the ray crossing
+ *    empty space, adds an edge: the entry's cell (farther) is drawn before the exit's.
+ *    Edges are deduplicated (a hash set); each weighs twice the area of the pixels that
+ *    saw it, so that cycle breaking (desc->cycles) compares them with face edges. Cycles
+ *    the extra edges close are broken like any other. Exact for the A-buffer's rays on
+ *    a mesh whose face edges MPVO orders right; approximate in three ways: pairs seen
+ *    only between pixel centres are missed, depths are rounded (near-equal depths may
+ *    swap), and in a perspective view a triangle reaching within 2^-30 of its own size
+ *    of the eye plane is clipped there (its seam with its neighbours is then not exact).
+ *    The A-buffer's entries (24 bytes each, 2 or more a covered pixel), a per-pixel index
+ *    (8 bytes a pixel) and the edge set are allocated per call (amortised growth), on
+ *    the calling thread, whatever the scratch; the rest is MPVO's. The edges are counted
+ *    in stats->abuffer_edges, the entries in abuffer_entries.
  *  - CENTROID: by centroid, farthest first (eye depth along forward for a parallel view,
  *    distance to the eye for a perspective one), ties to the lowest index.
  *  - NONE: 0, 1, 2, ...
- * Layers exist for MPVO only: the other modes report 0 and write nothing to layer_end.
+ * Layers exist for MPVO and EXACT only: the other modes report 0 and write nothing to layer_end.
  * layer_end may be NULL (max_layers is then ignored); max_layers = number of cells always
  * suffices. stats may be NULL.
  * Returns the number of cells written (the block's cell count); PHX_E_INVALID for a NULL
@@ -143,6 +182,9 @@ size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
  * order_count is below the cell count (nothing written), or when there are more layers than
  * max_layers (order and stats are then complete and layer_end holds the first max_layers ends);
  * PHX_E_NOMEM. A worker thread that cannot start has its share done by the calling thread.
+ * Also PHX_E_INVALID (every mode) for abuffer_width or abuffer_height outside 0..8192 or
+ * their product above 2^24, and (EXACT) for a parallel view whose parallel_scale, or a
+ * perspective one whose tan_half_angle, is not finite and positive.
  * order must hold order_count entries, layer_end max_layers.
  */
 int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
@@ -172,6 +214,9 @@ int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_
  *    then follows the lower block's, and rays between the two surfaces may disagree;
  *  - stats: matched pairs in matched_block_faces (and in faces, and in edges, edge_on_faces
  *    or skipped_faces), the boundary faces left unmatched in exterior_faces.
+ * EXACT scan-converts every block's exterior faces into one A-buffer, so it also orders
+ * cells of blocks that do not touch (a gap between them) or touch only through faces that
+ * do not match.
  * Cycles, layers, CENTROID (global, ties to the lowest global index), NONE (0, 1, 2, ...),
  * threads and scratch (phx_sort_blocks_scratch_bytes) as phx_sort_block; the order does not
  * depend on the thread count. Block-boundary matching runs on the calling thread: a hash

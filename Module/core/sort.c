@@ -512,6 +512,10 @@ typedef struct graph {
   double *pend;
   cell_prio *heap;
   int farthest; /* break cycles at the farthest cell, ignoring the weights */
+  /* Room for the neighbours (and weights) of one cell when a graph can report more than
+   * GRAPH_MAX_DEGREE (the A-buffer's edges); NULL: kahn's own GRAPH_MAX_DEGREE. */
+  int64_t *buf;
+  double *wbuf;
 } graph;
 
 #define QUEUED 0x80000000u
@@ -551,8 +555,10 @@ static int kahn(int64_t *order, int64_t *layer_end, size_t max_layers, int64_t *
       deg[c] = QUEUED;
       order[tail++] = c;
     }
-  int64_t buf[GRAPH_MAX_DEGREE];
-  double w[GRAPH_MAX_DEGREE];
+  int64_t own_buf[GRAPH_MAX_DEGREE];
+  double own_w[GRAPH_MAX_DEGREE];
+  int64_t *const buf = g->buf ? g->buf : own_buf;
+  double *const w = g->wbuf ? g->wbuf : own_w;
   while (head < n) {
     if (head == tail) {
       if (!weighing) {
@@ -680,7 +686,8 @@ typedef struct bface {
 
 /* One end of an edge across a matched face: other is in front of cell (front = 1) or
  * behind it; face is the id of the matched face in the lower-numbered block, which gives
- * the edge's points. Sorted by (cell, other). */
+ * the edge's points, or (EXACT) minus the number of A-buffer pixels that saw an edge of
+ * the A-buffer. Sorted by (cell, other). */
 typedef struct link {
   int64_t cell, other, face;
   int64_t front;
@@ -693,6 +700,7 @@ typedef struct multi_ctx {
   const int64_t *first; /* nblocks + 1: each block's first global cell */
   const link *links;
   int64_t nlinks;
+  double pixel_weight; /* EXACT: the weight of one A-buffer pixel's sighting of an edge */
 } multi_ctx;
 
 /* The block holding global cell c: the last b with first[b] <= c. */
@@ -944,7 +952,9 @@ static int linked(int64_t *out, double *w, const multi_ctx *mc, int64_t c, int w
   int n = 0;
   for (int64_t l = lo; l < mc->nlinks && mc->links[l].cell == c; ++l) {
     if (mc->links[l].front != want) continue;
-    if (w) {
+    if (w && mc->links[l].face < 0) {
+      w[n] = fmin((double)-mc->links[l].face * mc->pixel_weight, 1e300);
+    } else if (w) {
       const double *E[4];
       face_of_id(NULL, E, mc->bx, mc->first, mc->nblocks, mc->links[l].face, NULL, NULL);
       w[n] = quad_weight(E, mc->view->parallel);
@@ -998,6 +1008,389 @@ static void key_range(void *vctx, int thread, int64_t begin, int64_t end) {
   }
 }
 
+/* ------------------------------------------------------------ A-buffer (EXACT) */
+
+/*
+ * Cook, Max, Silva, Williams 2004: the exterior faces scan-converted into per-pixel lists
+ * of (depth, cell, entering / exiting); a ray that exits the mesh and enters it again
+ * crosses empty space, and the cell it enters (farther) must be drawn before the one it
+ * left. Pixels are phx_raycast_pixel_ray's: pixel (i, j) of a W x H image samples the eye
+ * coordinates x = s (2 i + 1 - W) / H, y = s (H - 2 j - 1) / H, s the parallel scale, or
+ * the directions x / z, y / z of those values, s the tangent of the half view angle. So
+ * the screen of a parallel view is eye (x, y) and that of a perspective one (x / z, y / z).
+ */
+#define ABUF_DEFAULT 256
+#define ABUF_MAX_SIDE 8192
+#define ABUF_MAX_PIXELS ((int64_t)1 << 24)
+
+/* The A-buffer size of a desc (0 means the default); 0 when it is out of range. */
+static int abuffer_size(int *w, int *h, const phx_sort_desc *desc) {
+  int W = desc ? desc->abuffer_width : 0, H = desc ? desc->abuffer_height : 0;
+  if (W < 0 || H < 0 || W > ABUF_MAX_SIDE || H > ABUF_MAX_SIDE) return 0;
+  if (W == 0) W = ABUF_DEFAULT;
+  if (H == 0) H = ABUF_DEFAULT;
+  if ((int64_t)W * H > ABUF_MAX_PIXELS) return 0;
+  if (w) *w = W;
+  if (h) *h = H;
+  return 1;
+}
+
+typedef struct abuf_entry {
+  double depth;  /* eye depth along forward */
+  int64_t cell;  /* global */
+  int32_t pixel; /* j * width + i */
+  int32_t exit;  /* 1: the ray leaves the mesh here, 0: it enters */
+} abuf_entry;
+
+typedef struct abuf_edge {
+  int64_t behind, front; /* behind < 0: a free slot */
+  int64_t pixels;        /* pixels that saw it */
+} abuf_edge;
+
+typedef struct abuf {
+  int width, height, parallel;
+  double scale; /* parallel_scale or tan_half_angle */
+  abuf_entry *e;
+  size_t n, cap;
+  abuf_edge *set; /* open addressing, linear probing, at most half full */
+  size_t nset, slots;
+  int nomem;
+} abuf;
+
+static void abuf_push(abuf *ab, double depth, int64_t cell, int32_t pixel, int exit) {
+  if (ab->n == ab->cap) {
+    if (ab->nomem) return;
+    const size_t cap = ab->cap ? 2 * ab->cap : 4096;
+    abuf_entry *e =
+        cap < SIZE_MAX / sizeof *e ? (abuf_entry *)realloc(ab->e, cap * sizeof *e) : NULL;
+    if (!e) {
+      ab->nomem = 1;
+      return;
+    }
+    ab->e = e;
+    ab->cap = cap;
+  }
+  abuf_entry *x = &ab->e[ab->n++];
+  x->depth = depth;
+  x->cell = cell;
+  x->pixel = pixel;
+  x->exit = exit;
+}
+
+/* Whether a pixel centre exactly on the edge p -> q of a counter-clockwise triangle is the
+ * triangle's: a rule on the edge's direction, so that of two triangles on the two sides of
+ * an edge (which run it in opposite directions) exactly one gets it. */
+static int owns_edge(const double *p, const double *q) {
+  return q[1] < p[1] || (q[1] == p[1] && q[0] < p[0]);
+}
+
+/* Twice the signed area of a, b, c in plain floating point (interpolation only). */
+static double area2(const double *a, const double *b, const double *c) {
+  return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+}
+
+/*
+ * Scan-converts one screen triangle S (depths Z) of a face of cell: hand > 0 when the
+ * triangle's own orientation (its normal by the right-hand rule, in eye coordinates) points
+ * into the cell. Counter-clockwise on the screen means the normal points along the ray,
+ * so the ray enters the mesh exactly when both agree. Coverage by exact signs.
+ */
+static void abuf_triangle(abuf *ab, const double S[3][2], const double Z[3], int hand,
+                          int64_t cell) {
+  const int o = phx_orient2d(S[0], S[1], S[2]);
+  if (o == 0) return; /* edge-on: no ray crosses it */
+  const int exit = (hand > 0) != (o > 0);
+  const double *P[3] = {S[0], o > 0 ? S[1] : S[2], o > 0 ? S[2] : S[1]};
+  const double z[3] = {Z[0], o > 0 ? Z[1] : Z[2], o > 0 ? Z[2] : Z[1]};
+  double lo[2], hi[2];
+  for (int a = 0; a < 2; ++a) {
+    lo[a] = fmin(P[0][a], fmin(P[1][a], P[2][a]));
+    hi[a] = fmax(P[0][a], fmax(P[1][a], P[2][a]));
+  }
+  const double W = ab->width, H = ab->height, s = ab->scale;
+  /* Pixel i's centre is at s (2 i + 1 - W) / H; a margin of one pixel for the rounding. */
+  const double fi0 = (lo[0] / s * H + W - 1) / 2 - 1, fi1 = (hi[0] / s * H + W - 1) / 2 + 1;
+  const double fj0 = (H - 1 - hi[1] / s * H) / 2 - 1, fj1 = (H - 1 - lo[1] / s * H) / 2 + 1;
+  if (!(fi1 >= 0) || !(fi0 <= W - 1) || !(fj1 >= 0) || !(fj0 <= H - 1)) return;
+  const int i0 = fi0 > 0 ? (int)fi0 : 0, i1 = fi1 < W - 1 ? (int)fi1 : ab->width - 1;
+  const int j0 = fj0 > 0 ? (int)fj0 : 0, j1 = fj1 < H - 1 ? (int)fj1 : ab->height - 1;
+  const int own[3] = {owns_edge(P[0], P[1]), owns_edge(P[1], P[2]), owns_edge(P[2], P[0])};
+  for (int j = j0; j <= j1; ++j) {
+    const double cy = s * ((H - 2.0 * j - 1.0) / H);
+    for (int i = i0; i <= i1; ++i) {
+      const double c[2] = {s * ((2.0 * i + 1.0 - W) / H), cy};
+      int in = 1;
+      for (int k = 0; k < 3 && in; ++k) {
+        const int sg = phx_orient2d(P[k], P[(k + 1) % 3], c);
+        in = sg > 0 || (sg == 0 && own[k]);
+      }
+      if (!in) continue;
+      double w[3], sum = 0;
+      for (int k = 0; k < 3; ++k) {
+        w[k] = fmax(area2(P[(k + 1) % 3], P[(k + 2) % 3], c), 0.0);
+        sum += w[k];
+      }
+      if (!(sum > 0)) w[0] = w[1] = w[2] = sum = 1;
+      double depth;
+      if (ab->parallel) {
+        depth = (w[0] * z[0] + w[1] * z[1] + w[2] * z[2]) / sum;
+      } else { /* 1 / depth is linear on the screen */
+        depth = sum / (w[0] / z[0] + w[1] / z[1] + w[2] / z[2]);
+      }
+      abuf_push(ab, depth, cell, (int32_t)(j * ab->width + i), exit);
+    }
+  }
+}
+
+/* One triangle of an exterior face, in eye coordinates: projected, and in a perspective
+ * view first clipped to depths of at least 2^-30 of its largest coordinate. */
+static void abuf_eye_triangle(abuf *ab, const double *A, const double *B, const double *C, int hand,
+                              int64_t cell) {
+  const double *T[3] = {A, B, C};
+  double S[3][2], Z[3];
+  if (ab->parallel) {
+    for (int k = 0; k < 3; ++k) {
+      S[k][0] = T[k][0];
+      S[k][1] = T[k][1];
+      Z[k] = T[k][2];
+    }
+    abuf_triangle(ab, (const double(*)[2])S, Z, hand, cell);
+    return;
+  }
+  double m = 0;
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a) m = fmax(m, fabs(T[k][a]));
+  if (!(m > 0)) return;
+  const double near = 0x1p-30 * m;
+  double Q[4][3];
+  int nq = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double *p = T[k], *q = T[(k + 1) % 3];
+    const int pin = p[2] >= near, qin = q[2] >= near;
+    if (pin) memcpy(Q[nq++], p, 3 * sizeof(double));
+    if (pin != qin) { /* the edge crosses the near plane */
+      const double t = (near - p[2]) / (q[2] - p[2]);
+      for (int a = 0; a < 2; ++a) Q[nq][a] = p[a] + t * (q[a] - p[a]);
+      Q[nq++][2] = near;
+    }
+  }
+  for (int f = 1; f + 1 < nq; ++f) {
+    const int v[3] = {0, f, f + 1};
+    for (int k = 0; k < 3; ++k) {
+      S[k][0] = Q[v[k]][0] / Q[v[k]][2];
+      S[k][1] = Q[v[k]][1] / Q[v[k]][2];
+      Z[k] = Q[v[k]][2];
+    }
+    abuf_triangle(ab, (const double(*)[2])S, Z, hand, cell);
+  }
+}
+
+/* Boundary face id (as in the multiblock section) into the A-buffer: its two min-id
+ * triangles, oriented by the side its cell is on (as face_code tells it). */
+static void abuf_face(abuf *ab, const block_ctx *bx, const int64_t *first, size_t nblocks,
+                      int64_t id) {
+  const double *E[4];
+  size_t b;
+  int64_t local;
+  face_of_id(NULL, E, bx, first, nblocks, id, &b, &local);
+  const int side = (int)(id % 6);
+  int64_t pt[4];
+  face_corners(pt, &bx[b], local, side);
+  double far[3];
+  far_sum(far, &bx[b], pt, side);
+  const double g0 = E[2][0] - E[0][0], g1 = E[2][1] - E[0][1], g2 = E[2][2] - E[0][2];
+  const double h0 = E[3][0] - E[1][0], h1 = E[3][1] - E[1][1], h2 = E[3][2] - E[1][2];
+  const double N[3] = {g1 * h2 - g2 * h1, g2 * h0 - g0 * h2, g0 * h1 - g1 * h0};
+  double hand = 0;
+  for (int a = 0; a < 3; ++a) hand += N[a] * (far[a] - (E[0][a] + E[1][a] + E[2][a] + E[3][a]));
+  if (!(hand > 0) && !(hand < 0)) return; /* zero area, flat cell or a point not finite */
+  for (int v = 0; v < 4; ++v)
+    if (!isfinite(E[v][0]) || !isfinite(E[v][1]) || !isfinite(E[v][2])) return;
+  const int h = hand > 0 ? 1 : -1;
+  abuf_eye_triangle(ab, E[0], E[1], E[2], h, id / 6);
+  abuf_eye_triangle(ab, E[0], E[2], E[3], h, id / 6);
+}
+
+static uint64_t pair_hash(int64_t a, int64_t b) {
+  uint64_t h = (uint64_t)a * 0x9e3779b97f4a7c15ull;
+  h ^= ((uint64_t)b + 0x632be59bd9b4e019ull) * 0xff51afd7ed558ccdull;
+  h ^= h >> 29;
+  h *= 0xbf58476d1ce4e5b9ull;
+  h ^= h >> 32;
+  return h;
+}
+
+static void abuf_edge_add(abuf *ab, int64_t behind, int64_t front) {
+  if (ab->nomem) return;
+  if (2 * (ab->nset + 1) > ab->slots) { /* grow to twice the slots, reinserting */
+    const size_t slots = ab->slots ? 2 * ab->slots : 1024;
+    abuf_edge *set =
+        slots < SIZE_MAX / sizeof *set ? (abuf_edge *)malloc(slots * sizeof *set) : NULL;
+    if (!set) {
+      ab->nomem = 1;
+      return;
+    }
+    for (size_t t = 0; t < slots; ++t) set[t].behind = -1;
+    for (size_t t = 0; t < ab->slots; ++t) {
+      if (ab->set[t].behind < 0) continue;
+      size_t u = (size_t)pair_hash(ab->set[t].behind, ab->set[t].front) & (slots - 1);
+      while (set[u].behind >= 0) u = (u + 1) & (slots - 1);
+      set[u] = ab->set[t];
+    }
+    free(ab->set);
+    ab->set = set;
+    ab->slots = slots;
+  }
+  size_t u = (size_t)pair_hash(behind, front) & (ab->slots - 1);
+  for (; ab->set[u].behind >= 0; u = (u + 1) & (ab->slots - 1))
+    if (ab->set[u].behind == behind && ab->set[u].front == front) {
+      ++ab->set[u].pixels;
+      return;
+    }
+  ab->set[u].behind = behind;
+  ab->set[u].front = front;
+  ab->set[u].pixels = 1;
+  ++ab->nset;
+}
+
+/* Nearest first; at equal depths exits first (two meshes touching there: the one left is
+ * in front), then by cell: a total order up to identical entries. */
+static int entry_before(const abuf_entry *a, const abuf_entry *b) {
+  if (a->depth != b->depth) return a->depth < b->depth;
+  if (a->exit != b->exit) return a->exit > b->exit;
+  return a->cell < b->cell;
+}
+
+static int cmp_entry(const void *pa, const void *pb) {
+  const abuf_entry *a = (const abuf_entry *)pa, *b = (const abuf_entry *)pb;
+  return entry_before(a, b) ? -1 : entry_before(b, a) ? 1 : 0;
+}
+
+/* Sorts every pixel's entries (a counting sort by pixel, then by depth) and adds an edge
+ * for each exit followed by an entry of another cell. */
+static int abuf_collect(abuf *ab) {
+  const size_t npix = (size_t)ab->width * (size_t)ab->height;
+  size_t *end = (size_t *)calloc(npix + 1, sizeof *end);
+  abuf_entry *sorted = (abuf_entry *)malloc((ab->n ? ab->n : 1) * sizeof *sorted);
+  if (!end || !sorted) {
+    free(end);
+    free(sorted);
+    return PHX_E_NOMEM;
+  }
+  for (size_t k = 0; k < ab->n; ++k) ++end[ab->e[k].pixel + 1];
+  for (size_t p = 0; p < npix; ++p) end[p + 1] += end[p];
+  for (size_t k = 0; k < ab->n; ++k) sorted[end[ab->e[k].pixel]++] = ab->e[k];
+  /* end[p] is now the end of pixel p's run, which starts at end[p - 1] (0 for p = 0). */
+  for (size_t p = 0; p < npix; ++p) {
+    const size_t b = p ? end[p - 1] : 0, e = end[p];
+    abuf_entry *run = sorted + b;
+    const size_t m = e - b;
+    if (m < 2) continue;
+    if (m <= 32) { /* insertion sort: most lists are short */
+      for (size_t k = 1; k < m; ++k) {
+        const abuf_entry x = run[k];
+        size_t t = k;
+        for (; t > 0 && entry_before(&x, &run[t - 1]); --t) run[t] = run[t - 1];
+        run[t] = x;
+      }
+    } else {
+      qsort(run, m, sizeof *run, cmp_entry);
+    }
+    for (size_t k = 0; k + 1 < m; ++k)
+      if (run[k].exit && !run[k + 1].exit && run[k].cell != run[k + 1].cell)
+        abuf_edge_add(ab, run[k + 1].cell, run[k].cell);
+  }
+  free(end);
+  free(sorted);
+  return ab->nomem ? PHX_E_NOMEM : PHX_OK;
+}
+
+/*
+ * EXACT: the A-buffer of the exterior faces (every boundary face of a single block; the
+ * faces left unmatched in the matching table, table[t].id >= 0, of several), and its edges
+ * added to the multiblock graph mc / g: indeg and MASK_LINKED of their cells, and the
+ * links, merged with mc's matched ones into *links_out (allocated), with room for the
+ * largest neighbour count in *buf_out (allocated; g->buf and g->wbuf point into it).
+ */
+static int exact_edges(phx_sort_stats *st, link **links_out, void **buf_out, multi_ctx *mc,
+                       graph *g, uint16_t *mask, const bface *table, size_t nslots, int W, int H) {
+  const phx_view *view = mc->view;
+  abuf ab;
+  memset(&ab, 0, sizeof ab);
+  ab.width = W;
+  ab.height = H;
+  ab.parallel = view->parallel;
+  ab.scale = view->parallel ? view->parallel_scale : view->tan_half_angle;
+  if (mc->nblocks == 1) {
+    const block_ctx *x = &mc->bx[0];
+    for (int side = 0; side < 6; ++side) {
+      const int a = side >> 1, u = (a + 1) % 3, w = (a + 2) % 3;
+      const int64_t at = (side & 1) ? x->n[a] - 1 : 0;
+      for (int64_t iw = 0; iw < x->n[w]; ++iw)
+        for (int64_t iu = 0; iu < x->n[u]; ++iu) {
+          int64_t idx[3];
+          idx[a] = at;
+          idx[u] = iu;
+          idx[w] = iw;
+          const int64_t c = idx[0] + x->n[0] * (idx[1] + x->n[1] * idx[2]);
+          abuf_face(&ab, mc->bx, mc->first, 1, 6 * c + side);
+        }
+    }
+  } else {
+    for (size_t t = 0; t < nslots; ++t)
+      if (table[t].id >= 0) abuf_face(&ab, mc->bx, mc->first, mc->nblocks, table[t].id);
+  }
+  int status = ab.nomem ? PHX_E_NOMEM : abuf_collect(&ab);
+  st->abuffer_entries = (int64_t)ab.n;
+  st->abuffer_edges = (int64_t)ab.nset;
+  free(ab.e);
+  link *all = NULL;
+  const size_t nl = (size_t)mc->nlinks, total = nl + 2 * ab.nset;
+  if (status == PHX_OK) {
+    all = (link *)malloc((total ? total : 1) * sizeof *all);
+    if (!all) status = PHX_E_NOMEM;
+  }
+  if (status != PHX_OK) {
+    free(ab.set);
+    return status;
+  }
+  if (nl) memcpy(all, mc->links, nl * sizeof *all);
+  size_t n = nl;
+  for (size_t t = 0; t < ab.slots; ++t) {
+    const abuf_edge *e = &ab.set[t];
+    if (e->behind < 0) continue;
+    const link l1 = {e->behind, e->front, -e->pixels, 1}, l2 = {e->front, e->behind, -e->pixels, 0};
+    all[n++] = l1;
+    all[n++] = l2;
+    ++g->indeg[e->front];
+    mask[e->front] = (uint16_t)(mask[e->front] | MASK_LINKED);
+    mask[e->behind] = (uint16_t)(mask[e->behind] | MASK_LINKED);
+  }
+  free(ab.set);
+  qsort(all, n, sizeof *all, cmp_link);
+  /* The most neighbours one cell reports: 6 in its block, plus its links. */
+  size_t run = 0, most = 0;
+  for (size_t k = 0; k < n; ++k) {
+    run = (k > 0 && all[k].cell == all[k - 1].cell) ? run + 1 : 1;
+    if (run > most) most = run;
+  }
+  const size_t deg = 6 + most;
+  void *buf = malloc(deg * (sizeof(int64_t) + sizeof(double)));
+  if (!buf) {
+    free(all);
+    return PHX_E_NOMEM;
+  }
+  g->buf = (int64_t *)buf;
+  g->wbuf = (double *)((int64_t *)buf + deg);
+  const double side = 2 * ab.scale / H; /* a pixel's side in eye or tangent units */
+  mc->pixel_weight = 2 * side * side;
+  mc->links = all;
+  mc->nlinks = (int64_t)n;
+  *links_out = all;
+  *buf_out = buf;
+  return PHX_OK;
+}
+
 /* --------------------------------------------------------------- the entry */
 
 static size_t align64(size_t n) { return (n + 63) & ~(size_t)63; }
@@ -1048,7 +1441,8 @@ size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
   int64_t np = 0, nb = 0;
   const int64_t nc = blocks_size(&np, &nb, blocks, nblocks);
   const phx_sort_mode mode = mode_of(desc);
-  if (nc <= 0 || mode == PHX_SORT_NONE || (int)mode < 0 || mode > PHX_SORT_MPVO) return 0;
+  if (nc <= 0 || mode == PHX_SORT_NONE || (int)mode < 0 || mode > PHX_SORT_EXACT) return 0;
+  if (!abuffer_size(NULL, NULL, desc)) return 0;
   if (nblocks > SIZE_MAX / 2 / sizeof(block_ctx)) return 0;
   const size_t cells = (size_t)nc;
   size_t bytes = align64(nblocks * sizeof(block_ctx)) + align64((nblocks + 1) * sizeof(int64_t)) +
@@ -1099,7 +1493,13 @@ int phx_sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size
   for (size_t b = 0; b < nblocks; ++b)
     if (!blocks[b].xyz) return PHX_E_INVALID;
   const phx_sort_mode mode = mode_of(desc);
-  if ((int)mode < 0 || mode > PHX_SORT_MPVO || (desc && desc->threads < 0)) return PHX_E_INVALID;
+  if ((int)mode < 0 || mode > PHX_SORT_EXACT || (desc && desc->threads < 0)) return PHX_E_INVALID;
+  int abw = 0, abh = 0;
+  if (!abuffer_size(&abw, &abh, desc)) return PHX_E_INVALID;
+  if (mode == PHX_SORT_EXACT) {
+    const double s = view->parallel ? view->parallel_scale : view->tan_half_angle;
+    if (!(s > 0) || !isfinite(s)) return PHX_E_INVALID;
+  }
   const phx_sort_cycles breaking = desc ? desc->cycles : PHX_SORT_CYCLES_AREA;
   if ((int)breaking < 0 || breaking > PHX_SORT_CYCLES_FARTHEST) return PHX_E_INVALID;
   int64_t np = 0, nbound = 0;
@@ -1199,34 +1599,53 @@ int phx_sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size
       g.ncells = nc;
       g.indeg = indeg;
       g.farthest = breaking == PHX_SORT_CYCLES_FARTHEST;
-      if (nblocks == 1) { /* the block's own graph, nothing to match */
+      g.buf = NULL;
+      g.wbuf = NULL;
+      link *exact_links = NULL;
+      void *exact_buf = NULL;
+      if (nblocks == 1 && mode != PHX_SORT_EXACT) { /* the block's own graph, nothing to match */
         g.fronts = block_fronts;
         g.behinds = block_behinds;
         g.depth = block_depth;
         g.user = &bx[0];
         st.exterior_faces = nbound;
       } else {
-        const size_t nslots = table_slots(nbound);
-        bface *table = (bface *)carve(&at, nslots * sizeof(bface));
-        link *links = (link *)carve(&at, (size_t)nbound * sizeof(link));
-        face_counts k = {0, 0, 0, 0, 0};
         mc.view = view;
         mc.nblocks = nblocks;
         mc.bx = bx;
         mc.first = first;
-        mc.links = links;
-        mc.nlinks = match_faces(&st.matched_block_faces, &k, links, table, nslots, bx, first,
-                                nblocks, view->parallel);
-        add_counts(&st, &k);
-        st.edges += k.edges;
-        st.faces += st.matched_block_faces;
-        st.exterior_faces = nbound - 2 * st.matched_block_faces;
+        mc.links = NULL;
+        mc.nlinks = 0;
+        mc.pixel_weight = 0;
+        bface *table = NULL;
+        size_t nslots = 0;
+        if (nblocks > 1) {
+          nslots = table_slots(nbound);
+          table = (bface *)carve(&at, nslots * sizeof(bface));
+          link *links = (link *)carve(&at, (size_t)nbound * sizeof(link));
+          face_counts k = {0, 0, 0, 0, 0};
+          mc.links = links;
+          mc.nlinks = match_faces(&st.matched_block_faces, &k, links, table, nslots, bx, first,
+                                  nblocks, view->parallel);
+          add_counts(&st, &k);
+          st.edges += k.edges;
+          st.faces += st.matched_block_faces;
+          st.exterior_faces = nbound - 2 * st.matched_block_faces;
+        } else {
+          st.exterior_faces = nbound;
+        }
         g.fronts = multi_fronts;
         g.behinds = multi_behinds;
         g.depth = multi_depth;
         g.user = &mc;
+        if (mode == PHX_SORT_EXACT)
+          status =
+              exact_edges(&st, &exact_links, &exact_buf, &mc, &g, mask, table, nslots, abw, abh);
       }
-      status = kahn(order, layer_end, max_layers, &st.layers, &st.cycles_broken, &g);
+      if (status == PHX_OK)
+        status = kahn(order, layer_end, max_layers, &st.layers, &st.cycles_broken, &g);
+      free(exact_links);
+      free(exact_buf);
     }
     if (own) free(mem);
   }

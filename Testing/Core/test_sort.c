@@ -5,8 +5,9 @@
  * One plain executable; checks stay on in every build type. Usage:
  *   test_sort [section] [--quick]
  * with section one of convex, curved, centroid, tangled, layers, exact, threads, badinput,
- * multiblock, speed (default: all). --quick uses fewer rays and a smaller speed grid (sanitizers).
- * Prints the numbers a README quotes: cells, edges, layers, cycles, violations, cells/s.
+ * multiblock, abuffer, speed (default: all). --quick uses fewer rays and a smaller speed grid
+ * (sanitizers). Prints the numbers a README quotes: cells, edges, layers, cycles, violations,
+ * cells/s.
  */
 #include "check.h"
 #include "phx_ref.h"
@@ -1419,6 +1420,415 @@ static void test_multiblock(void) {
   multiblock_badinput();
 }
 
+/* ------------------------------------------------------------------ abuffer */
+
+/* phx_sort_blocks in a mode with an A-buffer of W x H pixels (EXACT), checked to be a
+ * permutation of the global cells. */
+static int64_t *sort_ab(phx_sort_stats *st, const phx_block *blocks, int nblocks, const phx_view *v,
+                        phx_sort_mode mode, int W, int H, int threads) {
+  int64_t n = 0;
+  for (int b = 0; b < nblocks; ++b) n += cells_of(&blocks[b]);
+  int64_t *order = malloc((size_t)n * sizeof *order);
+  int64_t *ends = malloc((size_t)n * sizeof *ends);
+  phx_sort_desc d;
+  memset(&d, 0, sizeof d);
+  d.mode = mode;
+  d.threads = threads;
+  d.abuffer_width = W;
+  d.abuffer_height = H;
+  const int r =
+      phx_sort_blocks(order, (size_t)n, ends, (size_t)n, st, blocks, (size_t)nblocks, v, &d);
+  CHECK(r == n, "sort returned %d (%s), want %lld", r, phx_status_string(r), (long long)n);
+  char *seen = calloc((size_t)n, 1);
+  int64_t bad = 0;
+  for (int64_t k = 0; k < n && r == n; ++k) {
+    if (order[k] < 0 || order[k] >= n || seen[order[k]])
+      ++bad;
+    else
+      seen[order[k]] = 1;
+  }
+  CHECK(bad == 0, "%lld entries of the order are out of range or repeated", (long long)bad);
+  CHECK(st->edges + st->edge_on_faces + st->skipped_faces == st->faces,
+        "edges %lld + edge-on %lld + skipped %lld != faces %lld", (long long)st->edges,
+        (long long)st->edge_on_faces, (long long)st->skipped_faces, (long long)st->faces);
+  CHECK(st->layers >= 1 && ends[st->layers - 1] == n, "last layer end");
+  CHECK(mode == PHX_SORT_EXACT || (st->abuffer_edges == 0 && st->abuffer_entries == 0),
+        "mode %d: A-buffer stats %lld, %lld", (int)mode, (long long)st->abuffer_edges,
+        (long long)st->abuffer_entries);
+  free(seen);
+  free(ends);
+  return order;
+}
+
+/*
+ * ray_check over a scene of several blocks (cell (b, c) is global first[b] + c): pairs of
+ * cells of different blocks count across gaps when the ray leaves one and enters the
+ * other, else as unexplained; pairs within a block are classified as ray_check does.
+ */
+static void ray_check_multi(ray_result *out, const phx_raycast_scene *sc, const phx_block *blocks,
+                            const int64_t *first, const int64_t *pos, const phx_view *v, int W,
+                            int H) {
+  enum { CAP = 4096 };
+  static phx_raycast_segment seg[CAP];
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) {
+      double o[3], d[3];
+      phx_raycast_pixel_ray(o, d, v, W, H, i, j);
+      const int n = phx_raycast_ray(seg, CAP, sc, o, d, PHX_FACE_TRIANGLES);
+      ++out->rays;
+      CHECK(n >= 0, "ray (%d, %d): %s", i, j, phx_status_string(n));
+      int prev = -1, bad = 0;
+      for (int s = 0; s < n; ++s) {
+        if (!(seg[s].t1 > seg[s].t0)) continue;
+        const int64_t c = first[seg[s].block] + seg[s].cell;
+        if (prev >= 0) {
+          const int64_t cp = first[seg[prev].block] + seg[prev].cell;
+          if (c != cp) {
+            ++out->pairs;
+            if (pos[c] > pos[cp]) {
+              bad = 1;
+              ++out->bad;
+              int64_t lower;
+              int axis;
+              const phx_block *b = &blocks[seg[s].block];
+              if (seg[s].t0 != seg[prev].t1) {
+                ++out->bad_gap;
+              } else if (seg[s].block == seg[prev].block &&
+                         shared_face(&lower, &axis, b, seg[s].cell, seg[prev].cell)) {
+                face_ref r;
+                face_reference(&r, b, v, lower, axis);
+                const int64_t higher = seg[s].cell == lower ? seg[prev].cell : seg[s].cell;
+                const int64_t f = first[seg[s].block];
+                /* ref_against reads positions of block-local cells */
+                const int64_t *bpos = pos + f;
+                if (ref_folded(&r))
+                  ++out->bad_folded;
+                else if (ref_against(&r, bpos, lower, higher))
+                  ++out->bad_given_up;
+                else
+                  ++out->bad_other;
+              } else {
+                ++out->bad_other;
+              }
+            }
+          }
+        }
+        prev = s;
+      }
+      if (prev >= 0) ++out->rays_hit;
+      out->rays_bad += bad;
+    }
+}
+
+/* MPVO against EXACT on some blocks over a list of views: rays out of order (A-buffer at
+ * the rays' own resolution), A-buffer edges and entries, time. Returns per-mode sums. */
+typedef struct ab_result {
+  ray_result r[2]; /* MPVO, EXACT */
+  int64_t edges, entries, cycles[2], views, gap_views;
+  double seconds[2];
+} ab_result;
+
+static void ab_compare(ab_result *out, const phx_block *blocks, int nblocks,
+                       const phx_raycast_scene *sc, const phx_view *v, int W) {
+  int64_t first[MAX_SPLIT + 1];
+  first[0] = 0;
+  for (int b = 0; b < nblocks; ++b) first[b + 1] = first[b] + cells_of(&blocks[b]);
+  ray_result r[2];
+  for (int m = 0; m < 2; ++m) {
+    phx_sort_stats st;
+    int64_t *order = sort_ab(&st, blocks, nblocks, v, m ? PHX_SORT_EXACT : PHX_SORT_MPVO, W, W, 1);
+    int64_t *pos = positions(order, first[nblocks]);
+    memset(&r[m], 0, sizeof r[m]);
+    ray_check_multi(&r[m], sc, blocks, first, pos, v, W, W);
+    ray_add(&out->r[m], &r[m]);
+    out->cycles[m] += st.cycles_broken;
+    out->seconds[m] += st.seconds;
+    if (m) {
+      out->edges += st.abuffer_edges;
+      out->entries += st.abuffer_entries;
+    }
+    free(pos);
+    free(order);
+  }
+  ++out->views;
+  out->gap_views += r[0].bad_gap > 0;
+  /* Per view: EXACT leaves no pair across a gap and none unexplained (only pairs across
+   * folded faces and across edges given up to break their cycles), and where MPVO had gap
+   * pairs, fewer pairs out of order (a ray can stay out of order for a folded face). */
+  CHECK(r[1].bad_gap == 0 && r[1].bad_other == 0,
+        "EXACT: %lld rays out of order, %lld pairs across gaps, %lld unexplained (MPVO %lld "
+        "rays, %lld gaps)",
+        (long long)r[1].rays_bad, (long long)r[1].bad_gap, (long long)r[1].bad_other,
+        (long long)r[0].rays_bad, (long long)r[0].bad_gap);
+  CHECK(r[0].bad_gap == 0 || r[1].bad < r[0].bad,
+        "EXACT %lld pairs out of order, MPVO %lld (%lld across gaps)", (long long)r[1].bad,
+        (long long)r[0].bad, (long long)r[0].bad_gap);
+}
+
+static void ab_print(const char *name, const ab_result *a, int W) {
+  printf("  %-34s %lld views x %d^2 rays: rays out of order MPVO %lld, EXACT %lld of %lld hit "
+         "(pairs %lld vs %lld; MPVO across gaps %lld in %lld views; EXACT across folded faces "
+         "%lld, given-up edges %lld); A-buffer %.1f edges, %.0f entries a view; cycles %lld vs "
+         "%lld; %.2f vs %.2f ms a view\n",
+         name, (long long)a->views, W, (long long)a->r[0].rays_bad, (long long)a->r[1].rays_bad,
+         (long long)a->r[0].rays_hit, (long long)a->r[0].bad, (long long)a->r[1].bad,
+         (long long)a->r[0].bad_gap, (long long)a->gap_views, (long long)a->r[1].bad_folded,
+         (long long)a->r[1].bad_given_up, (double)a->edges / (double)a->views,
+         (double)a->entries / (double)a->views, (long long)a->cycles[0], (long long)a->cycles[1],
+         1e3 * a->seconds[0] / (double)a->views, 1e3 * a->seconds[1] / (double)a->views);
+}
+
+/* The twisted half shell: its inner (concave) surface makes rays leave and re-enter it. */
+static void abuffer_shell(const char *spec) {
+  phx_gen_grid g = gen(spec);
+  phx_raycast_scene *sc = scene_of(&g);
+  const int W = quick ? 20 : 48;
+  const double at[3] = {0, 0.5, 0.5};
+  ab_result a;
+  memset(&a, 0, sizeof a);
+  ray_result fine;
+  memset(&fine, 0, sizeof fine);
+  int64_t fine_edges = 0;
+  double fine_seconds = 0;
+  for (int p = 0; p < 2; ++p)
+    for (int dd = 0; dd < NDIRS; ++dd) {
+      const phx_view v = make_view(at, dirs[dd], 6.0, p, p ? 1.3 : 30.0);
+      ab_compare(&a, &g.block, 1, sc, &v, W);
+      /* The default 256 x 256 A-buffer, whose pixel centres are not the rays': reported. */
+      phx_sort_stats st;
+      int64_t *order = sort_ab(&st, &g.block, 1, &v, PHX_SORT_EXACT, 0, 0, 1);
+      int64_t *pos = positions(order, g.ncells);
+      ray_result r;
+      memset(&r, 0, sizeof r);
+      ray_check(&r, sc, &g.block, pos, &v, W, W);
+      ray_add(&fine, &r);
+      fine_edges += st.abuffer_edges;
+      fine_seconds += st.seconds;
+      free(pos);
+      free(order);
+    }
+  ab_print(spec, &a, W);
+  printf("  %-34s EXACT with the default 256^2 A-buffer: %lld rays out of order (%lld pairs, "
+         "%lld across gaps, %lld unexplained); %.1f edges, %.2f ms a view\n",
+         "", (long long)fine.rays_bad, (long long)fine.bad, (long long)fine.bad_gap,
+         (long long)fine.bad_other, (double)fine_edges / (double)a.views,
+         1e3 * fine_seconds / (double)a.views);
+  CHECK(fine.bad_other == 0 && fine.bad_gap <= a.r[0].bad_gap,
+        "%s, 256^2 A-buffer: %lld unexplained pairs, %lld across gaps (MPVO %lld)", spec,
+        (long long)fine.bad_other, (long long)fine.bad_gap, (long long)a.r[0].bad_gap);
+  CHECK(a.gap_views > 0 && a.r[1].rays_bad < a.r[0].rays_bad,
+        "%s: MPVO gaps in %lld views, rays out of order MPVO %lld, EXACT %lld", spec,
+        (long long)a.gap_views, (long long)a.r[0].rays_bad, (long long)a.r[1].rays_bad);
+  phx_raycast_scene_destroy(sc);
+  phx_gen_free(&g);
+}
+
+/* Two warped boxes that do not touch (the second moved by shift), seen so that one is
+ * behind the other: MPVO leaves the blocks unordered relative to each other. */
+static void abuffer_two_boxes(const double shift[3]) {
+  phx_gen_grid g[2] = {gen("gen:warpedbox?n=6&amp=0.25"), gen("gen:warpedbox?n=5&amp=-0.2")};
+  for (int64_t p = 0; p < g[1].npoints; ++p)
+    for (int a = 0; a < 3; ++a) g[1].xyz[3 * p + a] += shift[a];
+  phx_block blocks[2] = {g[0].block, g[1].block};
+  blocks[1].id_offset = g[0].npoints;
+  phx_raycast_block rb[2];
+  memset(rb, 0, sizeof rb);
+  for (int b = 0; b < 2; ++b) {
+    rb[b].block = blocks[b];
+    rb[b].kappa = g[b].kappa;
+    rb[b].emission = g[b].emission;
+  }
+  phx_raycast_scene *sc = NULL;
+  char err[200];
+  CHECK(phx_raycast_scene_create(&sc, err, sizeof err, rb, 2, 1) == PHX_OK, "scene: %s", err);
+  const double mid[3] = {0.5 + shift[0] / 2, 0.5 + shift[1] / 2, 0.5 + shift[2] / 2};
+  const double along[][3] = {{shift[0], shift[1], shift[2]},
+                             {-shift[0], -shift[1], -shift[2]},
+                             {shift[0] + 0.3, shift[1] - 0.4, shift[2] + 0.2},
+                             {-shift[0] + 0.2, -shift[1] + 0.1, -shift[2] - 0.5}};
+  const int W = quick ? 20 : 48;
+  ab_result a;
+  memset(&a, 0, sizeof a);
+  for (int p = 0; p < 2; ++p)
+    for (int l = 0; l < 4; ++l) {
+      const phx_view v = make_view(mid, along[l], 8.0, p, p ? 2.0 : 30.0);
+      ab_compare(&a, blocks, 2, sc, &v, W);
+    }
+  char name[64];
+  snprintf(name, sizeof name, "2 warped boxes, gap (%g,%g,%g)", shift[0], shift[1], shift[2]);
+  ab_print(name, &a, W);
+  CHECK(a.gap_views > 0 && a.r[1].rays_bad < a.r[0].rays_bad && a.edges > 0,
+        "two boxes: MPVO gaps in %lld views, rays out of order MPVO %lld, EXACT %lld",
+        (long long)a.gap_views, (long long)a.r[0].rays_bad, (long long)a.r[1].rays_bad);
+  phx_raycast_scene_destroy(sc);
+  phx_gen_free(&g[0]);
+  phx_gen_free(&g[1]);
+}
+
+/* A convex grid: no ray leaves and re-enters, so no A-buffer edge and MPVO's very order,
+ * from outside and from an eye inside the grid (perspective triangles clipped at the eye). */
+static void abuffer_convex(void) {
+  phx_gen_grid g = gen("gen:warpedbox?n=8&amp=0.25");
+  const double at_in[3] = {0.47, 0.52, 0.44};
+  const double look[3] = {0.3, -0.2, 1};
+  int64_t views = 0, entries = 0;
+  for (int p = 0; p < 3; ++p)
+    for (int dd = 0; dd < NDIRS; dd += (p == 2 ? 5 : 1)) {
+      const phx_view v = p == 2 ? make_view(at_in, dd ? look : dirs[dd], 1e-3, 0, 60.0)
+                                : make_view(centre, dirs[dd], 3.0, p, p ? 0.9 : 30.0);
+      phx_sort_stats sm, se;
+      int64_t *om = sort_ab(&sm, &g.block, 1, &v, PHX_SORT_MPVO, 0, 0, 1);
+      int64_t *oe = sort_ab(&se, &g.block, 1, &v, PHX_SORT_EXACT, 64, 48, 1);
+      CHECK(se.abuffer_edges == 0 && se.abuffer_entries > 0,
+            "convex, view %d/%d: %lld edges, %lld entries", p, dd, (long long)se.abuffer_edges,
+            (long long)se.abuffer_entries);
+      CHECK(memcmp(om, oe, (size_t)g.ncells * sizeof *om) == 0 && sm.layers == se.layers &&
+                sm.cycles_broken == se.cycles_broken,
+            "convex, view %d/%d: EXACT without A-buffer edges differs from MPVO", p, dd);
+      ++views;
+      entries += se.abuffer_entries;
+      free(om);
+      free(oe);
+    }
+  printf("  warpedbox n=8 (convex), %lld views (2 with the eye inside): no A-buffer edge, "
+         "MPVO's order; %.0f entries a view at 64x48\n",
+         (long long)views, (double)entries / (double)views);
+  phx_gen_free(&g);
+}
+
+/* EXACT's order does not depend on the thread count or on caller scratch; the default
+ * resolution; bad A-buffer sizes and framing. */
+static void abuffer_misc(void) {
+  phx_gen_grid g = gen("gen:shell?twist=180&ni=16&nj=4&nk=4");
+  const double at[3] = {0, 0.5, 0.5}, dir[3] = {-0.9, -0.2, 0.35};
+  const phx_view v = make_view(at, dir, 6.0, 1, 1.3);
+  phx_sort_stats s1, s3;
+  int64_t *o1 = sort_ab(&s1, &g.block, 1, &v, PHX_SORT_EXACT, 0, 0, 1);
+  int64_t *o3 = sort_ab(&s3, &g.block, 1, &v, PHX_SORT_EXACT, 0, 0, 3);
+  CHECK(memcmp(o1, o3, (size_t)g.ncells * sizeof *o1) == 0 && s1.abuffer_edges == s3.abuffer_edges,
+        "EXACT: 3 threads differ from 1");
+  CHECK(s1.abuffer_edges > 0, "shell twist 180 at 256x256: no A-buffer edge");
+  phx_sort_desc d;
+  memset(&d, 0, sizeof d);
+  d.mode = PHX_SORT_EXACT;
+  d.scratch_bytes = phx_sort_scratch_bytes(&g.block, &d);
+  CHECK(d.scratch_bytes > 0, "EXACT scratch bytes");
+  d.scratch = malloc(d.scratch_bytes);
+  int64_t *o = malloc((size_t)g.ncells * sizeof *o);
+  phx_sort_stats st;
+  CHECK(phx_sort_block(o, (size_t)g.ncells, NULL, 0, &st, &g.block, &v, &d) == g.ncells &&
+            memcmp(o, o1, (size_t)g.ncells * sizeof *o) == 0 &&
+            st.abuffer_edges == s1.abuffer_edges,
+        "EXACT: caller scratch differs");
+  free(d.scratch);
+  d.scratch = NULL;
+  d.scratch_bytes = 0;
+  /* 256 x 256 is the default. */
+  d.abuffer_width = d.abuffer_height = 256;
+  CHECK(phx_sort_block(o, (size_t)g.ncells, NULL, 0, &st, &g.block, &v, &d) == g.ncells &&
+            memcmp(o, o1, (size_t)g.ncells * sizeof *o) == 0 &&
+            st.abuffer_entries == s1.abuffer_entries,
+        "EXACT: 256 x 256 is not the default");
+  /* Bad sizes, in every mode. */
+  const int bad[][2] = {{-1, 10}, {10, -1}, {8193, 10}, {10, 8193}, {8192, 4096}, {INT32_MIN, 0}};
+  for (int k = 0; k < 6; ++k)
+    for (int m = 0; m <= (int)PHX_SORT_EXACT; ++m) {
+      d.mode = (phx_sort_mode)m;
+      d.abuffer_width = bad[k][0];
+      d.abuffer_height = bad[k][1];
+      CHECK(phx_sort_block(o, (size_t)g.ncells, NULL, 0, &st, &g.block, &v, &d) == PHX_E_INVALID,
+            "mode %d, A-buffer %d x %d accepted", m, bad[k][0], bad[k][1]);
+      CHECK(m == PHX_SORT_NONE || phx_sort_scratch_bytes(&g.block, &d) == 0,
+            "mode %d, A-buffer %d x %d: scratch bytes", m, bad[k][0], bad[k][1]);
+    }
+  /* The largest sizes accepted: 8192 x 2048 (2^24 pixels) and 1 x 1. */
+  d.mode = PHX_SORT_EXACT;
+  d.abuffer_width = 8192;
+  d.abuffer_height = 2048;
+  CHECK(phx_sort_block(o, (size_t)g.ncells, NULL, 0, &st, &g.block, &v, &d) == g.ncells,
+        "8192 x 2048 refused");
+  d.abuffer_width = d.abuffer_height = 1;
+  CHECK(phx_sort_block(o, (size_t)g.ncells, NULL, 0, &st, &g.block, &v, &d) == g.ncells,
+        "1 x 1 refused");
+  d.abuffer_width = d.abuffer_height = 0;
+  /* EXACT needs the view's framing. */
+  phx_view bv = v;
+  const double frames[3] = {0, -1, NAN};
+  for (int k = 0; k < 3; ++k)
+    for (int p = 0; p < 2; ++p) {
+      bv = v;
+      bv.parallel = p;
+      if (p)
+        bv.parallel_scale = frames[k];
+      else
+        bv.tan_half_angle = frames[k];
+      d.mode = PHX_SORT_EXACT;
+      CHECK(phx_sort_block(o, (size_t)g.ncells, NULL, 0, &st, &g.block, &bv, &d) == PHX_E_INVALID,
+            "EXACT, %s view with scale %g accepted", p ? "parallel" : "perspective", frames[k]);
+      d.mode = PHX_SORT_MPVO; /* MPVO does not frame */
+      CHECK(phx_sort_block(o, (size_t)g.ncells, NULL, 0, &st, &g.block, &bv, &d) == g.ncells,
+            "MPVO, %s view with scale %g refused", p ? "parallel" : "perspective", frames[k]);
+    }
+  d.mode = (phx_sort_mode)(PHX_SORT_EXACT + 1);
+  CHECK(phx_sort_block(o, (size_t)g.ncells, NULL, 0, &st, &g.block, &v, &d) == PHX_E_INVALID,
+        "mode EXACT + 1 accepted");
+  /* Poisoned points: terminates, every cell once. */
+  g.xyz[3 * 30] = NAN;
+  g.xyz[3 * 31 + 1] = INFINITY;
+  free(sort_ab(&st, &g.block, 1, &v, PHX_SORT_EXACT, 32, 32, 1));
+  printf("  EXACT: 1 and 3 threads, caller scratch and 256x256 give the default's order (%lld "
+         "A-buffer edges on the twisted shell); bad sizes and framing refused\n",
+         (long long)s1.abuffer_edges);
+  free(o);
+  free(o1);
+  free(o3);
+  phx_gen_free(&g);
+}
+
+/* A grid cut into blocks: the faces on the cuts match, the exterior faces are the whole
+ * grid's, so the A-buffer is the same (same entries, same edges in global numbering). */
+static void abuffer_split(void) {
+  phx_gen_grid g = gen("gen:shell?twist=270&ni=24&nj=4&nk=6");
+  const int parts[3] = {3, 2, 1};
+  split_grid s;
+  split_make(&s, &g, parts, 0);
+  const double at[3] = {0, 0.5, 0.5};
+  int64_t edges = 0, entries = 0;
+  for (int p = 0; p < 2; ++p)
+    for (int dd = 0; dd < NDIRS; dd += 2) {
+      const phx_view v = make_view(at, dirs[dd], 6.0, p, p ? 1.3 : 30.0);
+      phx_sort_stats sw, sb;
+      free(sort_ab(&sw, &g.block, 1, &v, PHX_SORT_EXACT, 40, 30, 1));
+      free(sort_ab(&sb, s.blocks, s.nblocks, &v, PHX_SORT_EXACT, 40, 30, 2));
+      CHECK(sb.matched_block_faces == s.interface_faces && sb.exterior_faces == sw.exterior_faces &&
+                sb.abuffer_entries == sw.abuffer_entries && sb.abuffer_edges == sw.abuffer_edges,
+            "split shell, view %d/%d: %lld matched, %lld exterior, A-buffer %lld entries, %lld "
+            "edges; whole grid %lld exterior, %lld entries, %lld edges",
+            p, dd, (long long)sb.matched_block_faces, (long long)sb.exterior_faces,
+            (long long)sb.abuffer_entries, (long long)sb.abuffer_edges,
+            (long long)sw.exterior_faces, (long long)sw.abuffer_entries,
+            (long long)sw.abuffer_edges);
+      edges += sb.abuffer_edges;
+      entries += sb.abuffer_entries;
+    }
+  printf("  shell twist=270 in 3x2x1 blocks: the A-buffer of the unmatched faces is the whole "
+         "grid's in 10 views (%lld edges, %lld entries in all)\n",
+         (long long)edges, (long long)entries);
+  split_free(&s);
+  phx_gen_free(&g);
+}
+
+static void test_abuffer(void) {
+  abuffer_shell("gen:shell?twist=180");
+  abuffer_shell("gen:shell?twist=360&ni=32&nj=4&nk=8");
+  const double gap_x[3] = {1.4, 0, 0}, gap_diag[3] = {0.3, 1.25, 0.9};
+  abuffer_two_boxes(gap_x);
+  abuffer_two_boxes(gap_diag);
+  abuffer_convex();
+  abuffer_split();
+  abuffer_misc();
+}
+
 /* -------------------------------------------------------------------- speed */
 
 static void test_speed(void) {
@@ -1479,10 +1889,10 @@ int main(int argc, char **argv) {
     else
       only = argv[i];
   }
-  const check_section sections[] = {{"convex", test_convex},         {"curved", test_curved},
-                                    {"centroid", test_centroid},     {"tangled", test_tangled},
-                                    {"layers", test_layers},         {"exact", test_exact},
-                                    {"threads", test_threads},       {"badinput", test_badinput},
-                                    {"multiblock", test_multiblock}, {"speed", test_speed}};
+  const check_section sections[] = {
+      {"convex", test_convex},   {"curved", test_curved},     {"centroid", test_centroid},
+      {"tangled", test_tangled}, {"layers", test_layers},     {"exact", test_exact},
+      {"threads", test_threads}, {"badinput", test_badinput}, {"multiblock", test_multiblock},
+      {"abuffer", test_abuffer}, {"speed", test_speed}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }

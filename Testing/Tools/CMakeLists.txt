@@ -41,3 +41,11 @@ add_test(NAME phx.render COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_render.sh $<TA
 add_test(NAME phx.tf_renders COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_tf_renders.py
                                      $<TARGET_FILE:phx_cli> ${PHX_DATA_DIR})
 set_tests_properties(phx.tf_renders PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The visibility order on real grids against the reference's rays (centroid vs MPVO).
+add_executable(test_sort_realdata test_sort_realdata.c)
+target_compile_options(test_sort_realdata PRIVATE ${PHX_WARNINGS})
+target_link_libraries(test_sort_realdata PRIVATE phx_vtkio phx_check)
+set_target_properties(test_sort_realdata PROPERTIES LINKER_LANGUAGE CXX)
+add_test(NAME sort.realdata COMMAND test_sort_realdata ${PHX_DATA_DIR})
+set_tests_properties(sort.realdata PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)

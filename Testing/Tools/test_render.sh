@@ -119,8 +119,8 @@ for m in exact tets; do
   "$phx" render 'gen:shell?twist=30' --model emission $shcam --size 64x64 --method $m -o "$tmp/hg.npy" > "$tmp/hg.json"
   "$phx" compare "$tmp/hr.npy" "$tmp/hg.npy" > "$tmp/hc.json"
   f=1; [ $m = tets ] && f=3
-  check "emission on the twisted shell, $m in MPVO order, matches the reference" "$py -c \"import json; d=json.load(open('$tmp/hc.json')); assert d['rmse']<2e-5*$f and d['max_abs']<1e-3*$f, d\""
-  check "the JSON reports the MPVO sort" "$py -c \"import json; d=json.load(open('$tmp/hg.json')); s=d['sort']; assert s['mode']=='mpvo' and s['layers']>1, s\""
+  check "emission on the twisted shell, $m in the exact order, matches the reference" "$py -c \"import json; d=json.load(open('$tmp/hc.json')); assert d['rmse']<2e-5*$f and d['max_abs']<1e-3*$f, d\""
+  check "the JSON reports the sort (auto: exact)" "$py -c \"import json; d=json.load(open('$tmp/hg.json')); s=d['sort']; assert s['mode']=='exact' and s['layers']>1, s\""
 done
 # phx sort: the order's counts as JSON; every interior face of the shell is an edge or
 # edge-on, and 24x8x4 cells have 2 (24*8 + 8*4 + 24*4) = 640 exterior faces.
@@ -130,7 +130,11 @@ import json; d=json.load(open('$tmp/sort.json'))
 interior = 23*8*4 + 24*7*4 + 24*8*3
 assert d['cells']==768 and d['exterior_faces']==640 and d['edges']+d['edge_on_faces']<=interior and d['edges']>0.9*interior and d['layers']>1, d
 \""
-bad "phx sort --mode exact (not built yet)" sort 'gen:shell' --mode exact
+"$phx" sort 'gen:shell?twist=180' $shcam --abuffer 128x128 > "$tmp/asort.json"
+check "phx sort (auto = exact) adds A-buffer edges on a non-convex shell" "$py -c \"
+import json; d=json.load(open('$tmp/asort.json')); assert d['mode']=='exact' and d['abuffer_edges']>0, d
+\""
+bad "phx sort with a bad --abuffer" sort 'gen:shell' --abuffer 0x10
 # Multiblock: the two 8x12x12 blocks cut from the blunt fin share one 11x11 face; the
 # 2 * 2 (7*11 + 11*11 + 7*11) = 1100 boundary faces less the matched pairs are exterior.
 if [ -n "$data" ] && [ -f "$data/plot3d-multiblock-bluntfin/multi-bin.xyz" ]; then
@@ -141,7 +145,7 @@ assert d['blocks']==2 and d['matched_block_faces']==121 and d['exterior_faces']=
 \""
 fi
 bad "phx sort without input" sort
-bad "--sort exact (not built yet)" render 'gen:shell' --model emission --method hex --sort exact -o "$tmp/x.npy"
+bad "--sort with a bad mode" render 'gen:shell' --model emission --method hex --sort depth -o "$tmp/x.npy"
 "$phx" render 'gen:slabs?kappa0=0&emission0=0' --method exact --size 32x32 -o "$tmp/cull.npy" > "$tmp/cull.json"
 check "empty cells are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/cull.json')); assert d['culled_empty']==32, d\""
 "$phx" render 'gen:warpedbox?n=10' --method hex --size 32x32 --position 0.5,0.5,1.6 --focal-point 0.3,0.3,0.5 \
