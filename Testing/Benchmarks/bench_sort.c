@@ -2,8 +2,10 @@
  * bench_sort.c - visibility-order throughput, every mode side by side in one run:
  *   bench_sort [REPEAT]    (default 5: the best of 5 runs per line)
  * On gen:random grids (sigma 0.05) of 10^5 (n = 46: 97,336 cells) and 10^6 (n = 100)
- * cells, in an oblique perspective view, for 1 and 2 threads: NONE, CENTROID and MPVO
- * (phx_sort_block), with caller scratch (as a renderer sorting every frame would).
+ * cells, in an oblique perspective view, for 1 and 2 threads: NONE, CENTROID, MPVO and
+ * EXACT (MPVO plus the exterior-face A-buffer at 512 x 512; the difference is the
+ * A-buffer's cost) (phx_sort_block), with caller scratch (as a renderer sorting every frame
+ * would).
  * Prints cells per second. Timing only: nothing is asserted.
  */
 #include "phx.h"
@@ -19,8 +21,9 @@ int main(int argc, char **argv) {
     return 2;
   }
   const char *specs[2] = {"gen:random?n=46&sigma=0.05", "gen:random?n=100&sigma=0.05"};
-  const phx_sort_mode modes[3] = {PHX_SORT_NONE, PHX_SORT_CENTROID, PHX_SORT_MPVO};
-  const char *names[3] = {"none", "centroid", "mpvo"};
+  const phx_sort_mode modes[4] = {PHX_SORT_NONE, PHX_SORT_CENTROID, PHX_SORT_MPVO,
+                                  PHX_SORT_EXACT};
+  const char *names[4] = {"none", "centroid", "mpvo", "exact"};
   for (int s = 0; s < 2; ++s) {
     phx_gen_grid g;
     char err[200];
@@ -39,11 +42,12 @@ int main(int argc, char **argv) {
     phx_view_init(&v, &cd);
     int64_t *order = malloc((size_t)g.ncells * sizeof *order);
     for (int t = 1; t <= 2; ++t)
-      for (int m = 0; m < 3; ++m) {
+      for (int m = 0; m < 4; ++m) {
         phx_sort_desc sd;
         memset(&sd, 0, sizeof sd);
         sd.mode = modes[m];
         sd.threads = t;
+        sd.abuffer_width = sd.abuffer_height = 512;
         sd.scratch_bytes = phx_sort_scratch_bytes(&g.block, &sd);
         sd.scratch = malloc(sd.scratch_bytes ? sd.scratch_bytes : 1);
         double best = 1e300;
