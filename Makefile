@@ -57,7 +57,7 @@ demo: build
 	@mkdir -p $(OUT)
 	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission --method hex $(DEMO_VIEW) -o $(OUT)/demo.exr
 	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission --method hex $(DEMO_VIEW) -o $(OUT)/demo.png
-	@echo "demo: wrote $(OUT)/demo.exr (32-bit float radiance, R G B) and $(OUT)/demo.png (projected hexahedra on OSMesa, MPVO order)"
+	@echo "demo: wrote $(OUT)/demo.exr (32-bit float radiance, R G B) and $(OUT)/demo.png (projected hexahedra on OSMesa, exact visibility order)"
 	$(BUILD)/bin/phx stats --random 1000000 --seed 1 --mode cube
 
 test-plain: build
