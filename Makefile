@@ -69,8 +69,8 @@ test-asan: deps $(ASAN)/CMakeCache.txt
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j 1
 
 test-fuzz: deps $(FUZZ)/CMakeCache.txt
-	cmake --build $(FUZZ) -j $(JOBS) --target fuzz_classify
-	cd $(FUZZ) && ctest --output-on-failure -R '^core\.fuzz$$'
+	cmake --build $(FUZZ) -j $(JOBS) --target fuzz_classify fuzz_sort
+	cd $(FUZZ) && ctest --output-on-failure -R '^core\.fuzz(_sort)?$$'
 
 test: test-plain test-asan test-fuzz
 
