@@ -20,7 +20,8 @@ static double now(void) {
  * blocks in one graph (phx_sort_blocks: faces shared by blocks matched by their points). */
 static int visibility_order(int64_t *order, size_t ncells, cli_gpu_report *rep,
                             const phx_block *blocks, size_t nblocks, const phx_view *view,
-                            const char *sort, int threads, int width, int height) {
+                            const char *sort, int threads, int width, int height,
+                            int convex) {
   phx_sort_desc sd;
   memset(&sd, 0, sizeof sd);
   sd.threads = threads;
@@ -32,9 +33,14 @@ static int visibility_order(int64_t *order, size_t ncells, cli_gpu_report *rep,
     shrink *= 2;
   sd.abuffer_width = (int)(width / shrink) > 0 ? (int)(width / shrink) : 1;
   sd.abuffer_height = (int)(height / shrink) > 0 ? (int)(height / shrink) : 1;
-  if (!sort || !strcmp(sort, "auto") || !strcmp(sort, "exact")) {
-    /* auto: the exact order, right for non-convex grids, gaps and seams (there is no
-     * convexity test yet that would allow the cheaper MPVO alone). */
+  const int autom = !sort || !strcmp(sort, "auto");
+  if (autom && convex) {
+    /* auto, one block with a convex boundary: MPVO alone is exact. */
+    sd.mode = PHX_SORT_MPVO;
+    rep->sort = "mpvo";
+  } else if (autom || !strcmp(sort, "exact")) {
+    /* The exact order: MPVO and the exterior faces' A-buffer (non-convex grids, gaps,
+     * seams, several blocks). */
     sd.mode = PHX_SORT_EXACT;
     rep->sort = "exact";
   } else if (!strcmp(sort, "mpvo")) {
@@ -217,11 +223,13 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     status = cli_error("out of memory for a %dx%d image", d->width, d->height);
     goto done;
   }
+  /* Data, not view, decide whether MPVO alone is exact (--sort auto). */
+  const int convex = order && nblocks == 1 && phx_boundary_convex(&blocks[0]);
   /* Each frame: order (emission), classify and emit, draw, read back. */
   for (int r = 0; r < repeat; ++r) {
     if (order) {
       if (visibility_order(order, ncells, rep, blocks, nblocks, view, d->sort, d->threads,
-                           d->width, d->height)) {
+                           d->width, d->height, convex)) {
         status = PHX_EXIT_USAGE;
         goto done;
       }

@@ -59,9 +59,10 @@ static const char usage[] =
     "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
     "    --repeat N                 GPU methods: render N frames, report the medians of the\n"
     "                               warm ones (all but the first)\n"
-    "    --sort auto|none|centroid|mpvo|exact   cell order of the GPU methods: exact\n"
-    "                               (auto) is MPVO with an A-buffer of the exterior faces\n"
-    "                               (the reference orders each ray's segments exactly)\n"
+    "    --sort auto|none|centroid|mpvo|exact   cell order of the GPU methods: exact is\n"
+    "                               MPVO with an A-buffer of the exterior faces; auto is\n"
+    "                               MPVO for one convex block, else exact (the reference\n"
+    "                               orders each ray's segments exactly)\n"
     "    --face-model bilinear|triangles   reference faces (default bilinear)\n"
     "    --size WxH                 image size (default 512x512)\n"
     "    --quantity intensity|optical-depth   xray output (default intensity)\n"
@@ -72,7 +73,8 @@ static const char usage[] =
     "                               kappa = 1 and no emission)\n"
     "  sort INPUT [camera options] [--mode auto|none|centroid|mpvo|exact] [--threads N]\n"
     "       [--abuffer WxH]         the visibility order of the cells (JSON counts); exact\n"
-    "                               (auto) adds an A-buffer of the exterior faces (256x256)\n"
+    "                               adds an A-buffer of the exterior faces (256x256); auto\n"
+    "                               is MPVO for one convex block, else exact\n"
     "  compare A B [--mask-nonzero] RMSE and max error of two float images (JSON); exit 1\n"
     "                               when their sizes or bands differ\n"
     "INPUT: .vts, legacy .vtk, .cgns (also .gz), PLOT3D xyz (with --q), .p3d, or a built-in\n"
@@ -799,7 +801,9 @@ static int cmd_sort(int argc, char **argv) {
   phx_sort_desc sd;
   memset(&sd, 0, sizeof sd);
   sd.threads = threads;
-  if (!strcmp(mode, "auto") || !strcmp(mode, "exact")) sd.mode = PHX_SORT_EXACT;
+  int automode = 0;
+  if (!strcmp(mode, "auto")) automode = 1, sd.mode = PHX_SORT_EXACT;
+  else if (!strcmp(mode, "exact")) sd.mode = PHX_SORT_EXACT;
   else if (!strcmp(mode, "mpvo")) sd.mode = PHX_SORT_MPVO;
   else if (!strcmp(mode, "centroid")) sd.mode = PHX_SORT_CENTROID;
   else if (!strcmp(mode, "none")) sd.mode = PHX_SORT_NONE;
@@ -820,6 +824,9 @@ static int cmd_sort(int argc, char **argv) {
     const int64_t *n = in.blocks[b].dims;
     nc += (n[0] - 1) * (n[1] - 1) * (n[2] - 1);
   }
+  /* auto: MPVO alone for one block with a convex boundary, else the exact order. */
+  const int convex = in.nblocks == 1 && phx_boundary_convex(&in.blocks[0]);
+  if (automode && convex) sd.mode = PHX_SORT_MPVO;
   int64_t *order = (int64_t *)malloc((size_t)(nc > 0 ? nc : 1) * sizeof *order);
   int64_t *layers = (int64_t *)malloc((size_t)(nc > 0 ? nc : 1) * sizeof *layers);
   phx_sort_stats st;
@@ -834,10 +841,10 @@ static int cmd_sort(int argc, char **argv) {
   } else {
     printf("{\"input\": ");
     cli_json_string(stdout, input);
-    printf(", \"mode\": \"%s\", \"blocks\": %zu, \"camera\": ",
+    printf(", \"mode\": \"%s\", \"boundary_convex\": %s, \"blocks\": %zu, \"camera\": ",
            sd.mode == PHX_SORT_EXACT ? "exact" : sd.mode == PHX_SORT_MPVO ? "mpvo"
            : sd.mode == PHX_SORT_CENTROID ? "centroid" : "none",
-           in.nblocks);
+           convex ? "true" : "false", in.nblocks);
     cli_json_camera(stdout, &cd);
     printf(", \"cells\": %lld, \"edges\": %lld, \"edge_on_faces\": %lld, "
            "\"folded_faces\": %lld, \"exterior_faces\": %lld, \"matched_block_faces\": %lld, "

@@ -11,6 +11,7 @@ add_library(phx STATIC
   raycast.c
   tf.c
   frame.c
+  convex.c
   sort.c
   status.c)
 target_include_directories(phx PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

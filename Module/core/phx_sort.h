@@ -230,6 +230,17 @@ int phx_sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size
                     phx_sort_stats *stats, const phx_block *blocks, size_t nblocks,
                     const phx_view *view, const phx_sort_desc *desc);
 
+/*
+ * 1 when the block's boundary is convex, so that MPVO alone orders it exactly for every
+ * camera outside it; 0 when it is not, or cannot be told (a degenerate or collapsed face, a
+ * periodic seam, a boundary edge not shared by exactly two boundary triangles, NULL or dims
+ * below 2). The boundary quads are split into their min-id triangles, oriented away from
+ * their cells, and every edge must be convex or flat (within a relative 1e-10). A
+ * boundary that crosses itself (tangled cells) is not detected. phx render's --sort auto
+ * uses MPVO for one block with a convex boundary and the exact order otherwise.
+ */
+int phx_boundary_convex(const phx_block *block);
+
 #ifdef __cplusplus
 }
 #endif

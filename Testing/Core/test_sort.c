@@ -1831,6 +1831,66 @@ static void test_abuffer(void) {
 
 /* -------------------------------------------------------------------- speed */
 
+/* phx_boundary_convex against the A-buffer: a grid it calls convex gets no A-buffer edge
+ * from any camera outside it (the A-buffer is computed independently, from the exterior
+ * faces' rasterisation), and known non-convex grids are called so. */
+static void test_boundary(void) {
+  const struct {
+    const char *spec;
+    int want; /* 1 convex, 0 not, -1 either (reported) */
+  } cases[] = {
+      {"gen:warpedbox?n=8&amp=0.25", 1}, {"gen:slabs?n=4&nz=3", 1},
+      {"gen:random?n=6&sigma=0", 1},      {"gen:shell?twist=0", 0},
+      {"gen:shell?twist=60", 0},          {"gen:random?n=6&sigma=0.1", -1},
+  };
+  for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+    phx_gen_grid g;
+    char err[200];
+    if (phx_gen_parse(&g, err, sizeof err, cases[c].spec) != PHX_OK) {
+      CHECK(0, "%s: %s", cases[c].spec, err);
+      continue;
+    }
+    const int convex = phx_boundary_convex(&g.block);
+    if (cases[c].want >= 0)
+      CHECK(convex == cases[c].want, "%s: phx_boundary_convex %d, want %d", cases[c].spec,
+            convex, cases[c].want);
+    int64_t *order = malloc((size_t)g.ncells * sizeof *order);
+    long edges = 0;
+    for (int view = 0; view < 12; ++view) {
+      const double az = 0.9 * view, el = 0.35 * ((view % 5) - 2);
+      phx_camera_desc cd;
+      memset(&cd, 0, sizeof cd);
+      const double ctr[3] = {0.5, 0.5, 0.5};
+      for (int a = 0; a < 3; ++a) cd.focal_point[a] = ctr[a];
+      cd.position[0] = 0.5 + 4 * cos(el) * cos(az);
+      cd.position[1] = 0.5 + 4 * sin(el);
+      cd.position[2] = 0.5 + 4 * cos(el) * sin(az);
+      cd.view_up[1] = 1;
+      cd.parallel = view & 1;
+      if (cd.parallel) cd.parallel_scale = 1.5;
+      else cd.view_angle = 40;
+      phx_view v;
+      CHECK(phx_view_init(&v, &cd) == PHX_OK, "view");
+      phx_sort_desc sd;
+      memset(&sd, 0, sizeof sd);
+      sd.mode = PHX_SORT_EXACT;
+      sd.abuffer_width = sd.abuffer_height = 128;
+      phx_sort_stats st;
+      CHECK(phx_sort_block(order, (size_t)g.ncells, NULL, 0, &st, &g.block, &v, &sd) ==
+                (int)g.ncells,
+            "%s: exact sort", cases[c].spec);
+      edges += (long)st.abuffer_edges;
+    }
+    printf("  %-28s boundary convex %d, A-buffer edges over 12 outside views %ld\n",
+           cases[c].spec, convex, edges);
+    if (convex) CHECK(edges == 0, "%s: called convex, but the A-buffer found %ld edges",
+                      cases[c].spec, edges);
+    free(order);
+    phx_gen_free(&g);
+  }
+  CHECK(phx_boundary_convex(NULL) == 0, "NULL block");
+}
+
 static void test_speed(void) {
   const char *spec = quick ? "gen:warpedbox?n=32&amp=0.25" : "gen:warpedbox?n=64&amp=0.25";
   phx_gen_grid g = gen(spec);
@@ -1893,6 +1953,6 @@ int main(int argc, char **argv) {
       {"convex", test_convex},   {"curved", test_curved},     {"centroid", test_centroid},
       {"tangled", test_tangled}, {"layers", test_layers},     {"exact", test_exact},
       {"threads", test_threads}, {"badinput", test_badinput}, {"multiblock", test_multiblock},
-      {"abuffer", test_abuffer}, {"speed", test_speed}};
+      {"abuffer", test_abuffer}, {"boundary", test_boundary}, {"speed", test_speed}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }

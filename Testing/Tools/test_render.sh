@@ -131,8 +131,12 @@ interior = 23*8*4 + 24*7*4 + 24*8*3
 assert d['cells']==768 and d['exterior_faces']==640 and d['edges']+d['edge_on_faces']<=interior and d['edges']>0.9*interior and d['layers']>1, d
 \""
 "$phx" sort 'gen:shell?twist=180' $shcam --abuffer 128x128 > "$tmp/asort.json"
-check "phx sort (auto = exact) adds A-buffer edges on a non-convex shell" "$py -c \"
+check "phx sort (auto: exact on a non-convex block) adds A-buffer edges" "$py -c \"
 import json; d=json.load(open('$tmp/asort.json')); assert d['mode']=='exact' and d['abuffer_edges']>0, d
+\""
+"$phx" sort 'gen:warpedbox' > "$tmp/csort.json"
+check "phx sort (auto) is MPVO alone on a convex block" "$py -c \"
+import json; d=json.load(open('$tmp/csort.json')); assert d['mode']=='mpvo' and d['boundary_convex'] is True, d
 \""
 bad "phx sort with a bad --abuffer" sort 'gen:shell' --abuffer 0x10
 # Multiblock: the two 8x12x12 blocks cut from the blunt fin share one 11x11 face; the
