@@ -176,8 +176,9 @@ size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
  * Layers exist for MPVO and EXACT only: the other modes report 0 and write nothing to layer_end.
  * layer_end may be NULL (max_layers is then ignored); max_layers = number of cells always
  * suffices. stats may be NULL.
- * Returns the number of cells written (the block's cell count); PHX_E_INVALID for a NULL
- * order, block, block->xyz or view, dims below 2, more than INT_MAX cells, a view with a
+ * A block with 1 point along an axis (1-thick) has no cells: 0 is returned and nothing
+ * written. Returns the number of cells written (the block's cell count); PHX_E_INVALID for a NULL
+ * order, block, block->xyz or view, dims below 1, more than INT_MAX cells, a view with a
  * non-finite value, a mode or cycles value out of range or negative threads; PHX_E_RANGE when
  * order_count is below the cell count (nothing written), or when there are more layers than
  * max_layers (order and stats are then complete and layer_end holds the first max_layers ends);
@@ -221,8 +222,9 @@ int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_
  * threads and scratch (phx_sort_blocks_scratch_bytes) as phx_sort_block; the order does not
  * depend on the thread count. Block-boundary matching runs on the calling thread: a hash
  * table over the F boundary faces, O(F) expected, then O(E log E) for the E matched edges.
- * Returns the total cell count; PHX_E_INVALID for a NULL blocks or nblocks 0, any block
- * phx_sort_block would refuse, more than INT_MAX cells in all, or the other arguments
+ * Empty (1-thick) blocks have no cells and are left out; the other blocks keep their global
+ * cell numbers. Returns the total cell count; PHX_E_INVALID for a NULL blocks or nblocks 0,
+ * any block phx_sort_block would refuse, more than INT_MAX cells in all, or the other arguments
  * phx_sort_block refuses; PHX_E_RANGE and PHX_E_NOMEM as there. order must hold
  * order_count entries, layer_end max_layers; blocks holds nblocks blocks.
  */

@@ -1436,8 +1436,47 @@ static phx_sort_mode mode_of(const phx_sort_desc *desc) {
   return m == PHX_SORT_AUTO ? PHX_SORT_MPVO : m;
 }
 
+/* Blocks with 1 point along an axis have no cells: phx_sort_blocks leaves them out, which
+ * changes no global cell index. Returns the number kept in kept[] (allocated when some are
+ * left out, else NULL with *all = 1), or -1 for a block with dims below 1 or no memory. */
+static long nonempty_blocks(phx_block **kept, int *all, const phx_block *blocks, size_t nblocks) {
+  *kept = NULL;
+  *all = 1;
+  size_t n = 0;
+  for (size_t b = 0; b < nblocks; ++b) {
+    const int64_t *d = blocks[b].dims;
+    if (d[0] < 1 || d[1] < 1 || d[2] < 1) return -1;
+    if (d[0] >= 2 && d[1] >= 2 && d[2] >= 2) ++n;
+    else *all = 0;
+  }
+  if (*all) return (long)n;
+  if (n && !(*kept = (phx_block *)malloc(n * sizeof **kept))) return -1;
+  n = 0;
+  for (size_t b = 0; b < nblocks; ++b) {
+    const int64_t *d = blocks[b].dims;
+    if (d[0] >= 2 && d[1] >= 2 && d[2] >= 2) (*kept)[n++] = blocks[b];
+  }
+  return (long)n;
+}
+
+static size_t sort_scratch_bytes(const phx_block *blocks, size_t nblocks,
+                                 const phx_sort_desc *desc);
+
 size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
                                      const phx_sort_desc *desc) {
+  if (!blocks || nblocks == 0) return 0;
+  phx_block *kept;
+  int all;
+  const long n = nonempty_blocks(&kept, &all, blocks, nblocks);
+  if (n < 0) return 0;
+  const size_t bytes = all ? sort_scratch_bytes(blocks, nblocks, desc)
+                           : n ? sort_scratch_bytes(kept, (size_t)n, desc) : 0;
+  free(kept);
+  return bytes;
+}
+
+static size_t sort_scratch_bytes(const phx_block *blocks, size_t nblocks,
+                                 const phx_sort_desc *desc) {
   int64_t np = 0, nb = 0;
   const int64_t nc = blocks_size(&np, &nb, blocks, nblocks);
   const phx_sort_mode mode = mode_of(desc);
@@ -1485,9 +1524,9 @@ static void add_counts(phx_sort_stats *st, const face_counts *k) {
   st->folded_faces += k->folded;
 }
 
-int phx_sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
-                    phx_sort_stats *stats, const phx_block *blocks, size_t nblocks,
-                    const phx_view *view, const phx_sort_desc *desc) {
+static int sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
+                       phx_sort_stats *stats, const phx_block *blocks, size_t nblocks,
+                       const phx_view *view, const phx_sort_desc *desc) {
   const double t0 = now_seconds();
   if (!order || !blocks || nblocks == 0 || !view || !view_ok(view)) return PHX_E_INVALID;
   for (size_t b = 0; b < nblocks; ++b)
@@ -1652,6 +1691,28 @@ int phx_sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size
   st.seconds = now_seconds() - t0;
   if (stats) *stats = st;
   return status == PHX_OK ? (int)nc : status;
+}
+
+int phx_sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
+                    phx_sort_stats *stats, const phx_block *blocks, size_t nblocks,
+                    const phx_view *view, const phx_sort_desc *desc) {
+  if (!order || !blocks || nblocks == 0 || !view) return PHX_E_INVALID;
+  phx_block *kept;
+  int all;
+  const long n = nonempty_blocks(&kept, &all, blocks, nblocks);
+  if (n < 0) return kept ? PHX_E_NOMEM : PHX_E_INVALID;
+  if (all)
+    return sort_blocks(order, order_count, layer_end, max_layers, stats, blocks, nblocks, view,
+                       desc);
+  int s = 0;
+  if (n > 0) {
+    s = sort_blocks(order, order_count, layer_end, max_layers, stats, kept, (size_t)n, view,
+                    desc);
+  } else if (stats) {
+    memset(stats, 0, sizeof *stats); /* only empty blocks: nothing to order */
+  }
+  free(kept);
+  return s;
 }
 
 int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,

@@ -873,8 +873,13 @@ static void test_badinput(void) {
   phx_block b = g.block;
   b.xyz = NULL;
   CHECK(phx_sort_block(order, 27, ends, 27, &st, &b, &v, &d) == PHX_E_INVALID, "NULL xyz");
+  /* A 1-thick block has no cells: nothing to order, and no error. */
+  b = g.block;
+  b.dims[0] = 1;
+  CHECK(phx_sort_block(order, 27, ends, 27, &st, &b, &v, &d) == 0 && st.cells == 0,
+        "a 1-thick block orders 0 cells");
   const int64_t bad_dims[][3] = {
-      {1, 4, 4}, {4, 0, 4}, {4, 4, -3}, {4, 4, (int64_t)1 << 40}, {1 << 20, 1 << 20, 1 << 20}};
+      {0, 4, 4}, {4, 0, 4}, {4, 4, -3}, {4, 4, (int64_t)1 << 40}, {1 << 20, 1 << 20, 1 << 20}};
   for (int k = 0; k < 5; ++k) {
     b = g.block;
     memcpy(b.dims, bad_dims[k], sizeof b.dims);
@@ -1388,9 +1393,19 @@ static void multiblock_badinput(void) {
   bb[2].xyz = NULL;
   CHECK(phx_sort_blocks(order, 27, ends, 27, &st, bb, 3, &v, NULL) == PHX_E_INVALID, "NULL xyz");
   bb[2] = s.blocks[2];
+  /* An empty (1-thick) block among others: left out, the others keep their numbers. */
   bb[1].dims[1] = 1;
-  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, bb, 3, &v, NULL) == PHX_E_INVALID, "dims 1");
-  CHECK(phx_sort_blocks_scratch_bytes(bb, 3, NULL) == 0, "scratch bytes, dims 1");
+  {
+    const int n1 = phx_sort_blocks(order, 27, ends, 27, &st, bb, 3, &v, NULL);
+    const int64_t c0 = (s.blocks[0].dims[0] - 1) * (s.blocks[0].dims[1] - 1) * (s.blocks[0].dims[2] - 1);
+    const int64_t c2 = (s.blocks[2].dims[0] - 1) * (s.blocks[2].dims[1] - 1) * (s.blocks[2].dims[2] - 1);
+    int ok = n1 == (int)(c0 + c2);
+    for (int k = 0; ok && k < n1; ++k) ok = order[k] >= 0 && order[k] < c0 + c2;
+    CHECK(ok, "an empty block among others: %d cells", n1);
+    CHECK(phx_sort_blocks_scratch_bytes(bb, 3, NULL) > 0, "scratch bytes, an empty block");
+  }
+  bb[1].dims[1] = 0;
+  CHECK(phx_sort_blocks(order, 27, ends, 27, &st, bb, 3, &v, NULL) == PHX_E_INVALID, "dims 0");
   /* Each block fine alone, too many cells together (never read). */
   phx_block big[2] = {{s.xyz[0], {1100, 1100, 1000}, 0}, {s.xyz[0], {1100, 1100, 1000}, 0}};
   CHECK(phx_sort_blocks(order, 27, ends, 27, &st, big, 2, &v, NULL) == PHX_E_INVALID,
