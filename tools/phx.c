@@ -848,11 +848,13 @@ static int cmd_sort(int argc, char **argv) {
     cli_json_camera(stdout, &cd);
     printf(", \"cells\": %lld, \"edges\": %lld, \"edge_on_faces\": %lld, "
            "\"folded_faces\": %lld, \"exterior_faces\": %lld, \"matched_block_faces\": %lld, "
+           "\"near_block_faces\": %lld, \"propagated_faces\": %lld, "
            "\"abuffer_edges\": %lld, \"abuffer_entries\": %lld, \"layers\": %lld, "
            "\"cycles_broken\": %lld, \"seconds\": %.6f}\n",
            (long long)st.cells, (long long)st.edges, (long long)st.edge_on_faces,
            (long long)st.folded_faces, (long long)st.exterior_faces,
-           (long long)st.matched_block_faces, (long long)st.abuffer_edges,
+           (long long)st.matched_block_faces, (long long)st.near_block_faces,
+           (long long)st.propagated_faces, (long long)st.abuffer_edges,
            (long long)st.abuffer_entries, (long long)st.layers, (long long)st.cycles_broken,
            st.seconds);
   }

@@ -15,7 +15,17 @@
  *   perspective: det(a - eye, b - eye, c - eye) summed over the two triangles,
  *   parallel:    the triangles' area-weighted normals summed, dotted with forward,
  * tells which cell the eye looks through first (phx_sort_face_side). The cell in front
- * is drawn after the one behind. An exactly edge-on face gives no edge. Nothing is stored
+ * is drawn after the one behind. An exactly edge-on face gives no edge. Which cell the
+ * summed normal points into is read from the two cells (the sum of the points of the
+ * higher cell's far face less the lower's, dotted with it); when that is 0 for a face of
+ * nonzero area (a degenerate, zero-thickness cell on one or both sides: a repeated plane of
+ * points), the direction is propagated from a non-degenerate neighbour (Williams 1992):
+ * on each side, the nearest plane of points along the face's axis (at most 16 planes away,
+ * within the block) off the face's plane as seen along the normal gives it; the two sides
+ * must agree (else, tangled, no edge). So a stack of flat cells between cells A and B is
+ * chained A -> Z1 -> Z2 -> B, each face's edge following the side of the (shared) face
+ * plane the eye is on. Counted in propagated_faces. A flat cell's faces across its zero
+ * extent have zero area and give no edge (no ray crosses them). Nothing is stored
  * per edge: the grid's (i, j, k) neighbours are the adjacency.
  *
  * The order is exact for a convex grid of convex cells, whatever the camera (Williams
@@ -85,8 +95,8 @@ typedef struct phx_sort_stats {
   int64_t edges;         /* faces that order their two cells */
   int64_t edge_on_faces; /* faces seen exactly edge-on: no edge */
   int64_t skipped_faces; /* no edge either: a point not finite or beyond 2^250 in eye space,
-                          * a face of zero area, or the two cells' centroids on the face's
-                          * plane (degenerate or tangled cells) */
+                          * a face of zero area, or no side of the face's normal from its
+                          * cells, even propagated (tangled, or degenerate throughout) */
   int64_t exact_faces;   /* faces whose sign the floating-point filter left to exact
                           * arithmetic (near edge-on; exactly edge-on ones included) */
   int64_t folded_faces;  /* edges across a face whose two triangles face opposite ways
@@ -104,6 +114,17 @@ typedef struct phx_sort_stats {
   int64_t abuffer_entries; /* (pixel, depth, cell, entering/exiting) entries scan-converted */
   int64_t abuffer_edges;   /* distinct edges (cell pairs) the A-buffer added to the graph;
                             * not in edges, which stays faces' */
+  /* Appended (phx_sort_blocks, MPVO and EXACT, more than one block; 0 otherwise): */
+  int64_t near_block_faces; /* pairs of boundary faces of two blocks, both left unmatched,
+                             * whose 4 corners coincide up to rotation and reflection within
+                             * 1e-9 of the scene's bounding-box diagonal (per coordinate) but
+                             * not bitwise: counted only, they stay exterior (in
+                             * exterior_faces), so MPVO gives them no edge and EXACT orders
+                             * their cells through the A-buffer like any gap */
+  /* Appended (MPVO and EXACT): interior faces whose edge was decided by propagating the
+   * direction from a non-degenerate neighbour (Williams 1992) because a cell on one or both
+   * sides is degenerate (see phx_sort_block); counted in edges or edge_on_faces too. */
+  int64_t propagated_faces;
 } phx_sort_stats;
 
 /*
@@ -128,7 +149,7 @@ size_t phx_sort_scratch_bytes(const phx_block *block, const phx_sort_desc *desc)
 
 /* Bytes of scratch phx_sort_blocks needs for these blocks and mode (0 for bad arguments):
  * as phx_sort_scratch_bytes over all their points and cells, plus (MPVO and EXACT, more
- * than one block) 64 to 96 a boundary face and about 300 a block. */
+ * than one block) 96 to 128 a boundary face and about 300 a block. */
 size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
                                      const phx_sort_desc *desc);
 
@@ -159,6 +180,9 @@ size_t phx_sort_blocks_scratch_bytes(const phx_block *blocks, size_t nblocks,
  *    side its cell is on). Each pixel's entries are sorted by depth (ties: exits first,
  *    then by cell), and every exit followed by an entry of another cell, the ray crossing
  *    empty space, adds an edge: the entry's cell (farther) is drawn before the exit's.
+ *    So does an entry followed by an exit of another cell within 1e-9 of the depth (two
+ *    faces that nearly coincide, overlapping by rounding: near_block_faces), the exit's
+ *    cell being in front.
  *    Edges are deduplicated (a hash set); each weighs twice the area of the pixels that
  *    saw it, so that cycle breaking (desc->cycles) compares them with face edges. Cycles
  *    the extra edges close are broken like any other. Exact for the A-buffer's rays on
@@ -203,8 +227,10 @@ int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_
  *    exactly (a hash of the sorted corners, then the two corner cycles equal up to rotation
  *    and reflection; -0 equals +0, a face with a non-finite corner matches nothing). Real
  *    multiblock files share bitwise-identical points on their interfaces; points that only
- *    nearly coincide do not match (their faces stay exterior). Faces are taken block
- *    by block (then side by side, cell by cell), and a face equal to several earlier ones
+ *    nearly coincide do not match (their faces stay exterior; pairs within 1e-9 of the
+ *    scene's bounding-box diagonal are counted in near_block_faces, and EXACT orders their
+ *    cells through the A-buffer like cells across a gap; MPVO leaves them unordered).
+ *    Faces are taken block by block (then side by side, cell by cell), and a face equal to several earlier ones
  *    pairs with the first still unmatched; a block's faces never match its own (no
  *    periodic seams);
  *  - each matched pair is one potential edge between its two cells, decided like an
@@ -221,7 +247,8 @@ int phx_sort_block(int64_t *order, size_t order_count, int64_t *layer_end, size_
  * Cycles, layers, CENTROID (global, ties to the lowest global index), NONE (0, 1, 2, ...),
  * threads and scratch (phx_sort_blocks_scratch_bytes) as phx_sort_block; the order does not
  * depend on the thread count. Block-boundary matching runs on the calling thread: a hash
- * table over the F boundary faces, O(F) expected, then O(E log E) for the E matched edges.
+ * table over the F boundary faces, O(F) expected, then O(E log E) for the E matched edges,
+ * and O(U log U) for the U faces left unmatched (near_block_faces).
  * Empty (1-thick) blocks have no cells and are left out; the other blocks keep their global
  * cell numbers. Returns the total cell count; PHX_E_INVALID for a NULL blocks or nblocks 0,
  * any block phx_sort_block would refuse, more than INT_MAX cells in all, or the other arguments

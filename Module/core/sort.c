@@ -265,7 +265,7 @@ static int parallel_for(range_fn fn, void *ctx, int threads, int64_t n, int64_t 
 /* ---------------------------------------------------------- the block passes */
 
 typedef struct face_counts {
-  int64_t edge_on, skipped, exact, folded, edges;
+  int64_t edge_on, skipped, exact, folded, edges, propagated;
 } face_counts;
 
 /* Face codes: 2 bits a face. */
@@ -303,12 +303,48 @@ static void face_points(const double *P[4], const block_ctx *x, int64_t q, int64
   P[3] = E + 3 * (q + sc);
 }
 
+/* At most this many planes are walked, on each side of a face, looking for a
+ * non-degenerate neighbour (propagated_hand). */
+#define PROPAGATE_MAX 16
+
+/*
+ * Williams 1992's propagation, for a face of nonzero area N whose two cells gave no hand
+ * (the plain sum was 0): which way N points, from the cells alone. Side by side, the
+ * nearest plane of points (along the face's axis, sa its point stride; up to PROPAGATE_MAX
+ * away, within the block: below planes 0 .. ka - 1, above ka + 1 .. na) that is off the
+ * face's plane, as seen along N, tells which way the grid goes there: a degenerate cell
+ * (zero thickness, its centroid on the plane) takes the direction of its non-degenerate
+ * neighbour. Returns +1 when N points into the higher side, -1 into the lower one, 0 when
+ * neither side tells or the two disagree (tangled cells). Plain floating point.
+ */
+static int propagated_hand(const double *const P[4], const double N[3], int64_t sa, int64_t ka,
+                           int64_t na) {
+  int sg[2] = {0, 0};
+  for (int up = 0; up < 2; ++up) {
+    const int64_t room = up ? na - ka : ka;
+    for (int64_t m = 1; m <= room && m <= PROPAGATE_MAX; ++m) {
+      const int64_t off = (up ? m : -m) * 3 * sa; /* eye doubles to the plane m away */
+      double d = 0;
+      for (int v = 0; v < 4; ++v)
+        for (int a = 0; a < 3; ++a) d += N[a] * (P[v][off + a] - P[v][a]);
+      if (d != d) break; /* a point not finite */
+      if (d != 0) {
+        sg[up] = (d > 0) == (up == 1) ? 1 : -1;
+        break;
+      }
+    }
+  }
+  if (sg[0] && sg[1]) return sg[0] == sg[1] ? sg[0] : 0;
+  return sg[0] + sg[1];
+}
+
 /*
  * The code of the face whose lowest point is q (the +a face of the cell below it; b and
- * c are the next axes cyclically, sa, sb, sc their point strides).
+ * c are the next axes cyclically, sa, sb, sc their point strides; ka the face's plane
+ * index along a, na the cells along a).
  */
 static unsigned face_code(const block_ctx *x, int64_t q, int64_t sa, int64_t sb, int64_t sc,
-                          face_counts *k) {
+                          int64_t ka, int64_t na, face_counts *k) {
   const double *P[4];
   face_points(P, x, q, sb, sc);
   const double *A = P[0], *B = P[1], *C = P[2], *D = P[3];
@@ -321,10 +357,18 @@ static unsigned face_code(const block_ctx *x, int64_t q, int64_t sa, int64_t sb,
     const double *hi = P[v] + 3 * sa, *lo = P[v] - 3 * sa;
     for (int a = 0; a < 3; ++a) dir[a] += hi[a] - lo[a];
   }
-  const double hand = N[0] * dir[0] + N[1] * dir[1] + N[2] * dir[2];
+  double hand = N[0] * dir[0] + N[1] * dir[1] + N[2] * dir[2];
   if (!(hand > 0) && !(hand < 0)) { /* zero area, a degenerate pair, or a NaN point */
-    ++k->skipped;
-    return 0;
+    const int finite = isfinite(N[0]) && isfinite(N[1]) && isfinite(N[2]) && all_finite(P);
+    const int h = finite && (N[0] != 0 || N[1] != 0 || N[2] != 0)
+                      ? propagated_hand(P, N, sa, ka, na)
+                      : 0;
+    if (h == 0) {
+      ++k->skipped;
+      return 0;
+    }
+    hand = h;
+    ++k->propagated;
   }
   int folded;
   const int s = x->view->parallel ? side_parallel(A, B, C, D, &folded, &k->exact)
@@ -378,7 +422,7 @@ static double face_weight(const block_ctx *x, int64_t q, int64_t sb, int64_t sc)
 
 static void face_range(void *vctx, int thread, int64_t begin, int64_t end) {
   block_ctx *x = (block_ctx *)vctx;
-  face_counts k = {0, 0, 0, 0, 0};
+  face_counts k = {0, 0, 0, 0, 0, 0};
   const int64_t ni = x->n[0], nj = x->n[1], nk = x->n[2];
   const int64_t *ps = x->ps;
   for (int64_t r = begin; r < end; ++r) {
@@ -388,9 +432,10 @@ static void face_range(void *vctx, int thread, int64_t begin, int64_t end) {
     for (int64_t i = 0; i < ni; ++i) {
       const int64_t p = p0 + i;
       unsigned code = 0;
-      if (i + 1 < ni) code |= face_code(x, p + ps[0], ps[0], ps[1], ps[2], &k);
-      if (j + 1 < nj) code |= face_code(x, p + ps[1], ps[1], ps[2], ps[0], &k) << 2;
-      if (kk + 1 < nk) code |= face_code(x, p + ps[2], ps[2], ps[0], ps[1], &k) << 4;
+      if (i + 1 < ni) code |= face_code(x, p + ps[0], ps[0], ps[1], ps[2], i + 1, ni, &k);
+      if (j + 1 < nj) code |= face_code(x, p + ps[1], ps[1], ps[2], ps[0], j + 1, nj, &k) << 2;
+      if (kk + 1 < nk)
+        code |= face_code(x, p + ps[2], ps[2], ps[0], ps[1], kk + 1, nk, &k) << 4;
       face[i] = (uint8_t)code;
     }
   }
@@ -939,6 +984,122 @@ static int64_t match_faces(int64_t *matched, face_counts *k, link *links, bface 
   return nl;
 }
 
+/*
+ * Nearly matching block faces (counted only; they stay exterior). The faces left unmatched
+ * in the table, each keyed by its centroid quantised to cells of side 2 tol (tol = 1e-9 of
+ * the scene's bounding-box diagonal), sorted by (key, id); each one, in that order, pairs
+ * with the lowest-id face still unpaired, of another block, in the 27 cells around its
+ * key, whose corner cycle equals its own up to rotation and reflection with every
+ * coordinate within tol. O(F log F) for the F unmatched faces.
+ */
+#define NEAR_REL 1e-9
+
+typedef struct near_face {
+  int64_t key[3];
+  int64_t id; /* ~id once paired */
+} near_face;
+
+static int cmp_near(const void *pa, const void *pb) {
+  const near_face *a = (const near_face *)pa, *b = (const near_face *)pb;
+  for (int t = 0; t < 3; ++t)
+    if (a->key[t] != b->key[t]) return a->key[t] < b->key[t] ? -1 : 1;
+  const int64_t ia = a->id < 0 ? ~a->id : a->id, ib = b->id < 0 ? ~b->id : b->id;
+  return (ia > ib) - (ia < ib);
+}
+
+static int near_quad(const double *const A[4], const double *const B[4], double tol) {
+  for (int r = 0; r < 4; ++r)
+    for (int d = -1; d <= 1; d += 2) {
+      int v = 0;
+      for (; v < 4; ++v) {
+        const double *p = A[v], *q = B[(r + d * v + 8) % 4];
+        if (!(fabs(p[0] - q[0]) <= tol && fabs(p[1] - q[1]) <= tol && fabs(p[2] - q[2]) <= tol))
+          break;
+      }
+      if (v == 4) return 1;
+    }
+  return 0;
+}
+
+/* The first entry of nf[0..n) whose key is not below key (with any id). */
+static size_t near_lower(const near_face *nf, size_t n, const int64_t key[3]) {
+  size_t lo = 0, hi = n;
+  while (lo < hi) {
+    const size_t mid = lo + (hi - lo) / 2;
+    int less = 0;
+    for (int t = 0; t < 3; ++t)
+      if (nf[mid].key[t] != key[t]) {
+        less = nf[mid].key[t] < key[t];
+        break;
+      }
+    if (less)
+      lo = mid + 1;
+    else
+      hi = mid;
+  }
+  return lo;
+}
+
+static int64_t near_faces(near_face *nf, const bface *table, size_t nslots, const block_ctx *bx,
+                          const int64_t *first, size_t nblocks) {
+  double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  for (size_t b = 0; b < nblocks; ++b)
+    for (int64_t p = 0; p < bx[b].npoints; ++p) {
+      const double *w = bx[b].block->xyz + 3 * p;
+      if (!isfinite(w[0]) || !isfinite(w[1]) || !isfinite(w[2])) continue;
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = fmin(lo[a], w[a]);
+        hi[a] = fmax(hi[a], w[a]);
+      }
+    }
+  const double e0 = hi[0] - lo[0], e1 = hi[1] - lo[1], e2 = hi[2] - lo[2];
+  const double tol = NEAR_REL * sqrt(e0 * e0 + e1 * e1 + e2 * e2);
+  if (!(tol > 0) || !isfinite(tol)) return 0;
+  const double cell = 2 * tol;
+  size_t n = 0;
+  for (size_t t = 0; t < nslots; ++t) {
+    if (table[t].id < 0) continue; /* free or matched */
+    const double *W[4];
+    face_of_id(W, NULL, bx, first, nblocks, table[t].id, NULL, NULL);
+    near_face f;
+    for (int a = 0; a < 3; ++a) {
+      const double c = ((W[0][a] - lo[a]) + (W[1][a] - lo[a]) + (W[2][a] - lo[a]) +
+                        (W[3][a] - lo[a])) / 4;
+      f.key[a] = (int64_t)floor(c / cell);
+    }
+    f.id = table[t].id;
+    nf[n++] = f;
+  }
+  qsort(nf, n, sizeof *nf, cmp_near);
+  int64_t pairs = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (nf[i].id < 0) continue;
+    const double *WA[4];
+    size_t ba;
+    face_of_id(WA, NULL, bx, first, nblocks, nf[i].id, &ba, NULL);
+    size_t best = n;
+    for (int o = 0; o < 27; ++o) {
+      const int64_t key[3] = {nf[i].key[0] + o % 3 - 1, nf[i].key[1] + (o / 3) % 3 - 1,
+                              nf[i].key[2] + o / 9 - 1};
+      for (size_t j = near_lower(nf, n, key);
+           j < n && nf[j].key[0] == key[0] && nf[j].key[1] == key[1] && nf[j].key[2] == key[2];
+           ++j) {
+        if (j == i || nf[j].id < 0 || (best < n && nf[j].id >= nf[best].id)) continue;
+        const double *WB[4];
+        size_t bb;
+        face_of_id(WB, NULL, bx, first, nblocks, nf[j].id, &bb, NULL);
+        if (bb != ba && near_quad(WA, WB, tol)) best = j;
+      }
+    }
+    if (best < n) {
+      nf[i].id = ~nf[i].id;
+      nf[best].id = ~nf[best].id;
+      ++pairs;
+    }
+  }
+  return pairs;
+}
+
 /* Appends the cells across c's matched faces that are in front of it (want 1) or behind
  * it (want 0), with the faces' weights when w is not NULL. */
 static int linked(int64_t *out, double *w, const multi_ctx *mc, int64_t c, int want) {
@@ -1022,6 +1183,7 @@ static void key_range(void *vctx, int thread, int64_t begin, int64_t end) {
 #define ABUF_DEFAULT 256
 #define ABUF_MAX_SIDE 8192
 #define ABUF_MAX_PIXELS ((int64_t)1 << 24)
+#define ABUF_TIE 1e-9 /* relative depth within which an entry and an exit coincide */
 
 /* The A-buffer size of a desc (0 means the default); 0 when it is out of range. */
 static int abuffer_size(int *w, int *h, const phx_sort_desc *desc) {
@@ -1296,9 +1458,16 @@ static int abuf_collect(abuf *ab) {
     } else {
       qsort(run, m, sizeof *run, cmp_entry);
     }
-    for (size_t k = 0; k + 1 < m; ++k)
+    for (size_t k = 0; k + 1 < m; ++k) {
       if (run[k].exit && !run[k + 1].exit && run[k].cell != run[k + 1].cell)
         abuf_edge_add(ab, run[k + 1].cell, run[k].cell);
+      /* An entry just before an exit of another cell, within rounding (1e-9 of the depth):
+       * two exterior faces that nearly coincide (nearly matching block faces, overlapping
+       * by a rounding error). The ray was in the exit's cell first: it is in front. */
+      else if (!run[k].exit && run[k + 1].exit && run[k].cell != run[k + 1].cell &&
+               run[k + 1].depth - run[k].depth <= ABUF_TIE * fabs(run[k + 1].depth))
+        abuf_edge_add(ab, run[k].cell, run[k + 1].cell);
+    }
   }
   free(end);
   free(sorted);
@@ -1493,7 +1662,8 @@ static size_t sort_scratch_bytes(const phx_block *blocks, size_t nblocks,
   if (nblocks > 1) { /* matching: a hash table, and 2 links a matched pair at most */
     const size_t slots = table_slots(nb);
     if (slots == 0) return 0;
-    bytes += align64(slots * sizeof(bface)) + align64((size_t)nb * sizeof(link));
+    bytes += align64(slots * sizeof(bface)) + align64((size_t)nb * sizeof(link)) +
+             align64((size_t)nb * sizeof(near_face));
   }
   return bytes;
 }
@@ -1522,6 +1692,7 @@ static void add_counts(phx_sort_stats *st, const face_counts *k) {
   st->skipped_faces += k->skipped;
   st->exact_faces += k->exact;
   st->folded_faces += k->folded;
+  st->propagated_faces += k->propagated;
 }
 
 static int sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, size_t max_layers,
@@ -1662,7 +1833,7 @@ static int sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, s
           nslots = table_slots(nbound);
           table = (bface *)carve(&at, nslots * sizeof(bface));
           link *links = (link *)carve(&at, (size_t)nbound * sizeof(link));
-          face_counts k = {0, 0, 0, 0, 0};
+          face_counts k = {0, 0, 0, 0, 0, 0};
           mc.links = links;
           mc.nlinks = match_faces(&st.matched_block_faces, &k, links, table, nslots, bx, first,
                                   nblocks, view->parallel);
@@ -1670,6 +1841,8 @@ static int sort_blocks(int64_t *order, size_t order_count, int64_t *layer_end, s
           st.edges += k.edges;
           st.faces += st.matched_block_faces;
           st.exterior_faces = nbound - 2 * st.matched_block_faces;
+          near_face *nf = (near_face *)carve(&at, (size_t)nbound * sizeof(near_face));
+          st.near_block_faces = near_faces(nf, table, nslots, bx, first, nblocks);
         } else {
           st.exterior_faces = nbound;
         }

@@ -50,7 +50,7 @@ if(PHX_SANITIZE)
 else()
   set(PHX_SORT_ARGS)
 endif()
-foreach(section convex curved centroid tangled layers exact threads badinput multiblock abuffer boundary speed)
+foreach(section convex curved centroid tangled layers exact threads badinput multiblock abuffer boundary speed degenerate)
   add_test(NAME sort.${section} COMMAND test_sort ${section} ${PHX_SORT_ARGS})
 endforeach()
 

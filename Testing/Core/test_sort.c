@@ -5,7 +5,7 @@
  * One plain executable; checks stay on in every build type. Usage:
  *   test_sort [section] [--quick]
  * with section one of convex, curved, centroid, tangled, layers, exact, threads, badinput,
- * multiblock, abuffer, speed (default: all). --quick uses fewer rays and a smaller speed grid
+ * multiblock, abuffer, boundary, speed, degenerate (default: all). --quick uses fewer rays and a smaller speed grid
  * (sanitizers). Prints the numbers a README quotes: cells, edges, layers, cycles, violations,
  * cells/s.
  */
@@ -1956,6 +1956,158 @@ static void test_speed(void) {
   phx_gen_free(&g);
 }
 
+/* ------------------------------------------------------------------ degenerate */
+
+/* Rays out of order of the cells of one split grid's scene, for an order of it. */
+static ray_result split_rays(const split_grid *s, const int64_t *order, const phx_view *v, int W) {
+  phx_raycast_scene *sc = NULL;
+  char err[200];
+  CHECK(phx_raycast_scene_create(&sc, err, sizeof err, s->rb, s->nblocks, 1) == PHX_OK,
+        "scene: %s", err);
+  int64_t *pos = positions(order, s->ncells);
+  ray_result r;
+  memset(&r, 0, sizeof r);
+  ray_check_blocks(&r, sc, s, pos, v, W, W);
+  free(pos);
+  phx_raycast_scene_destroy(sc);
+  return r;
+}
+
+/*
+ * Two blocks whose interface nearly matches: block 1's interface points moved by one ulp
+ * (then by 1e-12 of the diagonal). No face matches bitwise, every interface face is a near
+ * pair (counted, still exterior), and EXACT, ordering them through the A-buffer, leaves no
+ * more rays out of order than with the bitwise-matched interface.
+ */
+static void near_faces(void) {
+  phx_gen_grid g = gen("gen:warpedbox?n=6&amp=0.25");
+  const int parts[3] = {2, 1, 1};
+  const int W = quick ? 16 : 32;
+  const double vdirs[][3] = {{1, 0.2, 0.1}, {-1, 0.3, -0.2}, {0.3, -0.8, 0.6}, {-0.9, -0.2, 0.35}};
+  int64_t bad[3][2]; /* bitwise, ulp, 1e-12; MPVO, EXACT */
+  memset(bad, 0, sizeof bad);
+  for (int c = 0; c < 3; ++c) {
+    split_grid s;
+    split_make(&s, &g, parts, 0);
+    const int64_t d0 = s.blocks[1].dims[0], d1 = s.blocks[1].dims[1], d2 = s.blocks[1].dims[2];
+    for (int64_t k = 0; k < d2; ++k)
+      for (int64_t j = 0; j < d1; ++j) {
+        double *x = s.xyz[1] + 3 * (d0 * (j + d1 * k)); /* i = 0: the interface */
+        for (int a = 0; a < 3; ++a) {
+          if (c == 1) x[a] = nextafter(x[a], 2.0);
+          if (c == 2) x[a] += (a == 1 ? -1.7e-12 : 1.7e-12);
+        }
+      }
+    for (int p = 0; p < 2; ++p)
+      for (int l = 0; l < 4; ++l) {
+        const phx_view v = make_view(centre, vdirs[l], 3.0, p, p ? 0.9 : 40.0);
+        for (int m = 0; m < 2; ++m) {
+          phx_sort_stats st;
+          int64_t *order;
+          if (m) {
+            order = sort_ab(&st, s.blocks, s.nblocks, &v, PHX_SORT_EXACT, W, W, 1);
+          } else {
+            order = sort_split(&st, NULL, &s, &v, PHX_SORT_MPVO, 1);
+          }
+          CHECK(st.matched_block_faces == (c ? 0 : 36) && st.near_block_faces == (c ? 36 : 0),
+                "case %d: %lld matched, %lld near", c, (long long)st.matched_block_faces,
+                (long long)st.near_block_faces);
+          CHECK(st.exterior_faces == 2 * 144 - 2 * st.matched_block_faces, "exterior %lld",
+                (long long)st.exterior_faces);
+          const ray_result r = split_rays(&s, order, &v, W);
+          bad[c][m] += r.rays_bad;
+          free(order);
+        }
+      }
+    split_free(&s);
+  }
+  printf("  warpedbox n=6 in 2 blocks, 8 views x %d^2 rays: rays out of order MPVO / EXACT: "
+         "bitwise interface %lld / %lld, one ulp off %lld / %lld, 1e-12 off %lld / %lld "
+         "(36 near faces each)\n",
+         W, (long long)bad[0][0], (long long)bad[0][1], (long long)bad[1][0],
+         (long long)bad[1][1], (long long)bad[2][0], (long long)bad[2][1]);
+  CHECK(bad[1][1] <= bad[0][1] && bad[2][1] <= bad[0][1], "EXACT on near faces: %lld, %lld > %lld",
+        (long long)bad[1][1], (long long)bad[2][1], (long long)bad[0][1]);
+  phx_gen_free(&g);
+}
+
+/*
+ * A warped box with its k-plane kd repeated `extra` times: one (or more) layer of flat
+ * (zero-volume) cells. The order of the other cells, mapped back to the grid without the
+ * flat layer, is checked against that grid's rays: no more rays out of order than the
+ * grid's own order.
+ */
+static void flat_layer(int extra, phx_sort_mode mode, int64_t *bad_flat, int64_t *bad_orig,
+                       int64_t *propagated, int64_t *skipped) {
+  phx_gen_grid g = gen("gen:warpedbox?n=6&amp=0.25");
+  phx_raycast_scene *sc = scene_of(&g);
+  const int64_t d0 = g.block.dims[0], d1 = g.block.dims[1], d2 = g.block.dims[2];
+  const int64_t kd = 3, e2 = d2 + extra;
+  double *xyz = malloc((size_t)(d0 * d1 * e2) * 3 * sizeof *xyz);
+  for (int64_t k = 0; k < e2; ++k) {
+    const int64_t ks = k <= kd ? k : k - extra < kd ? kd : k - extra;
+    memcpy(xyz + 3 * d0 * d1 * k, g.xyz + 3 * d0 * d1 * ks, (size_t)(3 * d0 * d1) * sizeof *xyz);
+  }
+  phx_block fb = g.block;
+  fb.xyz = xyz;
+  fb.dims[2] = e2;
+  const int64_t nf = cells_of(&fb), n0 = d0 - 1, n1 = d1 - 1;
+  const int W = quick ? 16 : 32;
+  for (int p = 0; p < 2; ++p)
+    for (int l = 0; l < NDIRS; ++l) {
+      const phx_view v = make_view(centre, dirs[l], 3.0, p, p ? 0.9 : 40.0);
+      phx_sort_stats st;
+      int64_t *of = mode == PHX_SORT_EXACT ? sort_ab(&st, &fb, 1, &v, mode, W, W, 1)
+                                           : sort_block(&st, NULL, &fb, &v, mode, 1);
+      *propagated += st.propagated_faces;
+      *skipped += st.skipped_faces;
+      int64_t *pos = malloc((size_t)g.ncells * sizeof *pos);
+      for (int64_t t = 0; t < nf; ++t) {
+        const int64_t c = of[t], k = c / (n0 * n1);
+        if (k >= kd && k < kd + extra) continue; /* a flat cell */
+        pos[c - (k > kd ? extra * n0 * n1 : 0)] = t;
+      }
+      ray_result rf, ro;
+      memset(&rf, 0, sizeof rf);
+      memset(&ro, 0, sizeof ro);
+      ray_check(&rf, sc, &g.block, pos, &v, W, W);
+      phx_sort_stats so;
+      int64_t *oo = mode == PHX_SORT_EXACT ? sort_ab(&so, &g.block, 1, &v, mode, W, W, 1)
+                                           : sort_block(&so, NULL, &g.block, &v, mode, 1);
+      int64_t *po = positions(oo, g.ncells);
+      ray_check(&ro, sc, &g.block, po, &v, W, W);
+      *bad_flat += rf.rays_bad;
+      *bad_orig += ro.rays_bad;
+      free(po);
+      free(oo);
+      free(pos);
+      free(of);
+    }
+  free(xyz);
+  phx_raycast_scene_destroy(sc);
+  phx_gen_free(&g);
+}
+
+static void test_degenerate(void) {
+  near_faces();
+  for (int extra = 1; extra <= 2; ++extra)
+    for (int m = 0; m < 2; ++m) {
+      const phx_sort_mode mode = m ? PHX_SORT_EXACT : PHX_SORT_MPVO;
+      int64_t bf = 0, bo = 0, pr = 0, sk = 0;
+      flat_layer(extra, mode, &bf, &bo, &pr, &sk);
+      printf("  warpedbox n=6, %d flat layer(s), %s, 20 views: rays out of order %lld (the "
+             "grid without them: %lld); faces propagated %lld, skipped %lld\n",
+             extra, m ? "EXACT" : "MPVO", (long long)bf, (long long)bo, (long long)pr,
+             (long long)sk);
+      CHECK(bf <= bo, "%d flat layer(s), mode %d: %lld rays out of order > %lld", extra, m,
+            (long long)bf, (long long)bo);
+      /* One flat layer: its faces coincide with their neighbours', each face has a
+       * non-degenerate cell and needs nothing; two: the faces between them do. */
+      CHECK(extra == 1 ? pr == 0 : pr == 20 * 36, "%d flat layer(s): %lld propagated", extra,
+            (long long)pr);
+    }
+}
+
 int main(int argc, char **argv) {
   const char *only = NULL;
   for (int i = 1; i < argc; ++i) {
@@ -1968,6 +2120,7 @@ int main(int argc, char **argv) {
       {"convex", test_convex},   {"curved", test_curved},     {"centroid", test_centroid},
       {"tangled", test_tangled}, {"layers", test_layers},     {"exact", test_exact},
       {"threads", test_threads}, {"badinput", test_badinput}, {"multiblock", test_multiblock},
-      {"abuffer", test_abuffer}, {"boundary", test_boundary}, {"speed", test_speed}};
+      {"abuffer", test_abuffer}, {"boundary", test_boundary}, {"speed", test_speed},
+      {"degenerate", test_degenerate}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
