@@ -15,6 +15,47 @@ extern const uint8_t phx_hex_faces[6][4];
 /* The 24 rotations of the cube, as label permutations: rotated label L is vertex rot[r][L]. */
 extern const uint8_t (*phx_cube_rotations(void))[8];
 
+/* ------------------------------------------------ exact expansion arithmetic */
+/* After Shewchuk 1997 (sections 2 and 4); used by predicates.c and sort.c. The including
+ * file must round every sum once (compile without contraction where products meet sums). */
+
+/* a + b = x + y exactly, |y| <= ulp(x) / 2 (Knuth's TwoSum). */
+static inline void phx_two_sum(double a, double b, double *x, double *y) {
+  const double s = a + b;
+  const double bv = s - a;
+  const double av = s - bv;
+  *x = s;
+  *y = (a - av) + (b - bv);
+}
+
+/* a * b = x + y exactly (fma gives the rounding error of the product). */
+static inline void phx_two_prod(double a, double b, double *x, double *y) {
+  const double p = a * b;
+  *x = p;
+  *y = fma(a, b, -p);
+}
+
+/* Adds b to the nonoverlapping expansion e[0..n-1] (increasing magnitude, no zeros), in
+ * place, dropping zero components; returns the new length (at most n + 1). Shewchuk's
+ * Grow-Expansion with zero elimination. */
+static inline int phx_grow_expansion(double *e, int n, double b) {
+  double q = b;
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    double hi, lo;
+    phx_two_sum(q, e[i], &hi, &lo);
+    if (lo != 0) e[m++] = lo;
+    q = hi;
+  }
+  if (q != 0) e[m++] = q;
+  return m;
+}
+
+/* The sign of a zero-eliminated expansion: its largest component's (none: exactly 0). */
+static inline int phx_expansion_sign(const double *e, int n) {
+  return n == 0 ? 0 : e[n - 1] > 0 ? 1 : -1;
+}
+
 /* Exact sign of the full SoS orientation, given the fast xy determinant already failed to
  * decide (predicates.c). */
 int phx_orient_sos_slow(const double a[3], const double b[3], const double c[3]);

@@ -5,44 +5,12 @@
  * ties (Edelsbrunner and Muecke, "Simulation of Simplicity", 1990, applied here as an
  * infinitesimal oblique view).
  *
- * Compile without floating-point contraction: two_sum relies on every operation being
+ * Compile without floating-point contraction: phx_two_sum relies on every operation being
  * rounded exactly once (CMake sets -ffp-contract=off for this file).
  */
 #include "phx_internal.h"
 
 #include <math.h>
-
-/* a + b = x + y exactly, |y| <= ulp(x) / 2 (Knuth's TwoSum). */
-static void two_sum(double a, double b, double *x, double *y) {
-  const double s = a + b;
-  const double bv = s - a;
-  const double av = s - bv;
-  *x = s;
-  *y = (a - av) + (b - bv);
-}
-
-/* a * b = x + y exactly (fma gives the rounding error of the product). */
-static void two_prod(double a, double b, double *x, double *y) {
-  const double p = a * b;
-  *x = p;
-  *y = fma(a, b, -p);
-}
-
-/*
- * Adds b to the nonoverlapping expansion e[0..n-1] (increasing magnitude), in place;
- * returns the new length (n + 1). Shewchuk's Grow-Expansion.
- */
-static int grow(double *e, int n, double b) {
-  double q = b;
-  for (int i = 0; i < n; ++i) {
-    double hi, lo;
-    two_sum(q, e[i], &hi, &lo);
-    e[i] = lo;
-    q = hi;
-  }
-  e[n] = q;
-  return n + 1;
-}
 
 /*
  * The orientation determinant of a, b, c as an exact expansion of up to 12 components:
@@ -56,19 +24,11 @@ static int orient_expansion(double e[12], const double a[2], const double b[2],
   int n = 0;
   for (int i = 0; i < 6; ++i) {
     double hi, lo;
-    two_prod(f[i][0], f[i][1], &hi, &lo);
-    n = grow(e, n, lo);
-    n = grow(e, n, hi);
+    phx_two_prod(f[i][0], f[i][1], &hi, &lo);
+    n = phx_grow_expansion(e, n, lo);
+    n = phx_grow_expansion(e, n, hi);
   }
   return n;
-}
-
-static int expansion_sign(const double *e, int n) {
-  for (int i = n - 1; i >= 0; --i) {
-    if (e[i] > 0) return 1;
-    if (e[i] < 0) return -1;
-  }
-  return 0;
 }
 
 /* Sum from the smallest component up: within a few ulps of the exact value. */
@@ -81,7 +41,7 @@ static double expansion_value(const double *e, int n) {
 static int orient_exact(const double a[2], const double b[2], const double c[2]) {
   double e[12];
   const int n = orient_expansion(e, a, b, c);
-  return expansion_sign(e, n);
+  return phx_expansion_sign(e, n);
 }
 
 /* Error bound of the filtered determinant relative to |l| + |r|: Shewchuk's ccwerrboundA,

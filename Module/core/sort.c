@@ -29,8 +29,8 @@
  * signs (filter bound 16 ulp of the sum of the terms' magnitudes, else the 16 or 48 exact
  * products summed as a zero-eliminating expansion). Both cells read the one answer.
  *
- * Compile without floating-point contraction where it matters: two_sum needs each sum
- * rounded once (no products, so contraction cannot touch it), two_prod uses fma on
+ * Compile without floating-point contraction where it matters: phx_two_sum needs each sum
+ * rounded once (no products, so contraction cannot touch it), phx_two_prod uses fma on
  * purpose, and the filter's bound also covers fused evaluation.
  */
 #include "phx_internal.h"
@@ -81,45 +81,13 @@ static void to_eye(double o[3], const phx_view *v, const double p[3]) {
 
 /* ------------------------------------------------------------ exact signs */
 
-static void two_sum(double a, double b, double *x, double *y) {
-  const double s = a + b;
-  const double bv = s - a;
-  const double av = s - bv;
-  *x = s;
-  *y = (a - av) + (b - bv);
-}
-
-static void two_prod(double a, double b, double *x, double *y) {
-  const double p = a * b;
-  *x = p;
-  *y = fma(a, b, -p);
-}
-
-/* Adds b to the expansion e[0..n-1] (nonoverlapping, increasing magnitude, no zeros), in
- * place, dropping zero components (Shewchuk's Grow-Expansion with zero elimination). */
-static int grow(double *e, int n, double b) {
-  double q = b;
-  int m = 0;
-  for (int i = 0; i < n; ++i) {
-    double hi, lo;
-    two_sum(q, e[i], &hi, &lo);
-    if (lo != 0) e[m++] = lo;
-    q = hi;
-  }
-  if (q != 0) e[m++] = q;
-  return m;
-}
-
-/* The largest component decides; no component means exactly 0. */
-static int expansion_sign(const double *e, int n) { return n == 0 ? 0 : e[n - 1] > 0 ? 1 : -1; }
-
 /* Adds s * a * b * c exactly (four doubles; exact for factors in the eye range). */
 static int grow_triple(double *e, int n, double a, double b, double c) {
   double p, q, r[4];
-  two_prod(a, b, &p, &q);
-  two_prod(p, c, &r[0], &r[1]);
-  two_prod(q, c, &r[2], &r[3]);
-  for (int k = 0; k < 4; ++k) n = grow(e, n, r[k]);
+  phx_two_prod(a, b, &p, &q);
+  phx_two_prod(p, c, &r[0], &r[1]);
+  phx_two_prod(q, c, &r[2], &r[3]);
+  for (int k = 0; k < 4; ++k) n = phx_grow_expansion(e, n, r[k]);
   return n;
 }
 
@@ -131,11 +99,11 @@ static int parallel_exact(const double *A, const double *B, const double *C, con
   int n = 0;
   for (int i = 0; i < 8; ++i) {
     double hi, lo;
-    two_prod(f[i][0], f[i][1], &hi, &lo);
-    n = grow(e, n, lo);
-    n = grow(e, n, hi);
+    phx_two_prod(f[i][0], f[i][1], &hi, &lo);
+    n = phx_grow_expansion(e, n, lo);
+    n = phx_grow_expansion(e, n, hi);
   }
-  return expansion_sign(e, n);
+  return phx_expansion_sign(e, n);
 }
 
 /* Exact sign of det(A, B, C) - det(A, D, C), as 12 products of three inputs. */
@@ -149,7 +117,7 @@ static int perspective_exact(const double *A, const double *B, const double *C, 
     n = grow_triple(e, n, sgn[t] * A[i], B[j], C[k]);
     n = grow_triple(e, n, -sgn[t] * A[i], D[j], C[k]);
   }
-  return expansion_sign(e, n);
+  return phx_expansion_sign(e, n);
 }
 
 /*
