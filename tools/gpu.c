@@ -127,8 +127,14 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     goto done;
   }
   if (d->exact || tfm) {
+    /* One pass over the cells: their points (exact thickness, and the scalars' ends for
+     * transfer functions) and, for transfer functions, their 8 point scalars (a cell
+     * scalar fills all 8) and the zero-opacity culling. */
     float *pts = (float *)malloc((ncells ? ncells : 1) * 32 * sizeof(float));
-    if (!pts) {
+    float *sc = tfm ? (float *)malloc((ncells ? ncells : 1) * 8 * sizeof(float)) : NULL;
+    if (!pts || (tfm && !sc)) {
+      free(pts);
+      free(sc);
       status = cli_error("out of memory for the points of %zu cells", ncells);
       goto done;
     }
@@ -142,34 +148,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
             int64_t ids[8];
             phx_block_cell(xyz, ids, &blocks[b], i, j, k);
             phx_gl_cell_points(pts + 32 * c, (const double(*)[3])xyz, ids);
-          }
-    }
-    const int ps = phx_gl_set_points(gl, err, sizeof err, pts, ncells);
-    free(pts);
-    if (ps != PHX_OK) {
-      status = cli_error("GL: %s", err);
-      goto done;
-    }
-  }
-  if (tfm) {
-    /* The 8 point scalars of every cell (a cell scalar fills all 8), and the table. */
-    float *sc = (float *)malloc((ncells ? ncells : 1) * 8 * sizeof(float));
-    float *table = (float *)malloc(4096 * 4 * sizeof(float));
-    if (!sc || !table) {
-      free(sc);
-      free(table);
-      status = cli_error("out of memory for the scalars of %zu cells", ncells);
-      goto done;
-    }
-    size_t c = 0;
-    for (size_t b = 0; b < nblocks; ++b) {
-      const int64_t *n = blocks[b].dims;
-      for (int64_t k = 0; k < n[2] - 1; ++k)
-        for (int64_t j = 0; j < n[1] - 1; ++j)
-          for (int64_t i = 0; i < n[0] - 1; ++i, ++c) {
-            double xyz[8][3];
-            int64_t ids[8];
-            phx_block_cell(xyz, ids, &blocks[b], i, j, k);
+            if (!tfm) continue;
             double lo = INFINITY, hi = -INFINITY;
             for (int v = 0; v < 8; ++v) {
               const double sv = rb[b].scalars_on_cells
@@ -184,15 +163,27 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
             skip[c] = phx_tf_max_opacity(d->tf, lo, hi) == 0;
           }
     }
-    const phx_tf *tf = d->tf;
-    const double lo = fmin(tf->color[0], tf->opacity[0]);
-    const double hi = fmax(tf->color[4 * (tf->ncolor - 1)], tf->opacity[2 * (tf->nopacity - 1)]);
-    phx_tf_table(table, 4096, tf, lo, hi > lo ? hi : lo + 1);
-    const int ss = phx_gl_set_scalars(gl, err, sizeof err, sc, ncells);
-    const int ts = ss == PHX_OK ? phx_gl_set_tf(gl, err, sizeof err, table, 4096, lo,
-                                                hi > lo ? hi : lo + 1)
-                                : ss;
+    int ps = phx_gl_set_points(gl, err, sizeof err, pts, ncells);
+    if (ps == PHX_OK && tfm) ps = phx_gl_set_scalars(gl, err, sizeof err, sc, ncells);
+    free(pts);
     free(sc);
+    if (ps != PHX_OK) {
+      status = cli_error("GL: %s", err);
+      goto done;
+    }
+  }
+  if (tfm) {
+    /* The transfer function as a table over its nodes' range. */
+    float *table = (float *)malloc(4096 * 4 * sizeof(float));
+    if (!table) {
+      status = cli_error("out of memory for the transfer-function table");
+      goto done;
+    }
+    double r[2];
+    phx_tf_range(r, d->tf);
+    if (!(r[1] > r[0])) r[1] = r[0] + 1;
+    phx_tf_table(table, 4096, d->tf, r[0], r[1]);
+    const int ts = phx_gl_set_tf(gl, err, sizeof err, table, 4096, r[0], r[1]);
     free(table);
     if (ts != PHX_OK) {
       status = cli_error("GL: %s", err);

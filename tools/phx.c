@@ -622,15 +622,15 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     return PHX_EXIT_OK;
   }
   if (tfm) {
+    double trange[2];
+    phx_tf_range(trange, &tf.tf);
     printf(", \"scalars\": ");
     cli_json_string(stdout, scalars_name);
     printf(", \"scalar_range\": [%.17g, %.17g], \"tf\": ", srange[0], srange[1]);
     cli_json_string(stdout, tf.name);
     printf(", \"tf_range\": [%.17g, %.17g], \"unit_distance\": %.17g, \"tf_tolerance\": %g, "
            "\"tf_samples\": %llu, \"newton_failures\": %llu",
-           tf.tf.ncolor ? fmin(tf.tf.color[0], tf.tf.opacity[0]) : 0,
-           fmax(tf.tf.color[4 * (tf.tf.ncolor - 1)], tf.tf.opacity[2 * (tf.tf.nopacity - 1)]),
-           tf.tf.unit_distance, o->tf_tolerance > 0 ? o->tf_tolerance : 1e-5,
+           trange[0], trange[1], tf.tf.unit_distance, o->tf_tolerance > 0 ? o->tf_tolerance : 1e-5,
            (unsigned long long)st.tf_samples, (unsigned long long)st.tf_newton_failures);
   }
   cli_tf_free(&tf);

@@ -168,9 +168,9 @@ int cli_tf_default(cli_tf *out) {
 }
 
 void cli_tf_rescale(cli_tf *t, double lo, double hi) {
-  const double a0 = t->color[0] < t->opacity[0] ? t->color[0] : t->opacity[0];
-  const double c1 = t->color[4 * (t->tf.ncolor - 1)], o1 = t->opacity[2 * (t->tf.nopacity - 1)];
-  const double a1 = c1 > o1 ? c1 : o1;
+  double r[2];
+  phx_tf_range(r, &t->tf);
+  const double a0 = r[0], a1 = r[1];
   const double scale = a1 > a0 ? (hi - lo) / (a1 - a0) : 0;
   for (int k = 0; k < t->tf.ncolor; ++k) t->color[4 * k] = lo + (t->color[4 * k] - a0) * scale;
   for (int k = 0; k < t->tf.nopacity; ++k)

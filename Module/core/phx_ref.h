@@ -101,6 +101,9 @@ int phx_tf_check(phx_tf const *tf, char *err, size_t errlen);
 /* The extinction kappa(s), and C(s) in rgb, of a checked transfer function. */
 double phx_tf_eval(double rgb[3], const phx_tf *tf, double s);
 
+/* The range of the nodes, from the first colour or opacity node to the last of either. */
+void phx_tf_range(double range[2], const phx_tf *tf);
+
 /* The largest opacity alpha(s) over s in [lo, hi] (lo <= hi): 0 means a cell whose
  * scalars stay in that range is invisible (and can be culled). */
 double phx_tf_max_opacity(const phx_tf *tf, double lo, double hi);

@@ -131,3 +131,8 @@ double phx_tf_max_opacity(const phx_tf *tf, double lo, double hi) {
     if (tf->opacity[2 * k] > lo && tf->opacity[2 * k] < hi) m = fmax(m, tf->opacity[2 * k + 1]);
   return m;
 }
+
+void phx_tf_range(double range[2], const phx_tf *tf) {
+  range[0] = fmin(tf->color[0], tf->opacity[0]);
+  range[1] = fmax(tf->color[4 * (tf->ncolor - 1)], tf->opacity[2 * (tf->nopacity - 1)]);
+}
