@@ -215,8 +215,14 @@ typedef struct ray_result {
   int64_t rays, rays_hit, rays_bad, pairs, bad, bad_gap, bad_folded, bad_given_up, bad_other;
 } ray_result;
 
-static void ray_check(ray_result *out, const phx_raycast_scene *sc, const phx_block *b,
-                      const int64_t *pos, const phx_view *v, int W, int H) {
+/*
+ * Over a scene of several blocks (cell (b, c) is global first[b] + c; one block: first =
+ * {0}): pairs of cells of different blocks count across gaps when the ray leaves one and
+ * enters the other, else as unexplained; pairs within a block are classified as above.
+ */
+static void ray_check_multi(ray_result *out, const phx_raycast_scene *sc, const phx_block *blocks,
+                            const int64_t *first, const int64_t *pos, const phx_view *v, int W,
+                            int H) {
   enum { CAP = 4096 };
   static phx_raycast_segment seg[CAP];
   for (int j = 0; j < H; ++j)
@@ -229,27 +235,36 @@ static void ray_check(ray_result *out, const phx_raycast_scene *sc, const phx_bl
       int prev = -1, bad = 0;
       for (int s = 0; s < n; ++s) {
         if (!(seg[s].t1 > seg[s].t0)) continue;
-        if (prev >= 0 && seg[s].cell != seg[prev].cell) {
-          ++out->pairs;
-          if (pos[seg[s].cell] > pos[seg[prev].cell]) {
-            bad = 1;
-            ++out->bad;
-            int64_t lower;
-            int axis;
-            if (seg[s].t0 != seg[prev].t1) {
-              ++out->bad_gap;
-            } else if (shared_face(&lower, &axis, b, seg[s].cell, seg[prev].cell)) {
-              face_ref r;
-              face_reference(&r, b, v, lower, axis);
-              const int64_t higher = seg[s].cell == lower ? seg[prev].cell : seg[s].cell;
-              if (ref_folded(&r))
-                ++out->bad_folded;
-              else if (ref_against(&r, pos, lower, higher))
-                ++out->bad_given_up;
-              else
+        const int64_t c = first[seg[s].block] + seg[s].cell;
+        if (prev >= 0) {
+          const int64_t cp = first[seg[prev].block] + seg[prev].cell;
+          if (c != cp) {
+            ++out->pairs;
+            if (pos[c] > pos[cp]) {
+              bad = 1;
+              ++out->bad;
+              int64_t lower;
+              int axis;
+              const phx_block *b = &blocks[seg[s].block];
+              if (seg[s].t0 != seg[prev].t1) {
+                ++out->bad_gap;
+              } else if (seg[s].block == seg[prev].block &&
+                         shared_face(&lower, &axis, b, seg[s].cell, seg[prev].cell)) {
+                face_ref r;
+                face_reference(&r, b, v, lower, axis);
+                const int64_t higher = seg[s].cell == lower ? seg[prev].cell : seg[s].cell;
+                const int64_t f = first[seg[s].block];
+                /* ref_against reads positions of block-local cells */
+                const int64_t *bpos = pos + f;
+                if (ref_folded(&r))
+                  ++out->bad_folded;
+                else if (ref_against(&r, bpos, lower, higher))
+                  ++out->bad_given_up;
+                else
+                  ++out->bad_other;
+              } else {
                 ++out->bad_other;
-            } else {
-              ++out->bad_other;
+              }
             }
           }
         }
@@ -258,6 +273,13 @@ static void ray_check(ray_result *out, const phx_raycast_scene *sc, const phx_bl
       if (prev >= 0) ++out->rays_hit;
       out->rays_bad += bad;
     }
+}
+
+/* ray_check_multi over a single block. */
+static void ray_check(ray_result *out, const phx_raycast_scene *sc, const phx_block *b,
+                      const int64_t *pos, const phx_view *v, int W, int H) {
+  const int64_t first[1] = {0};
+  ray_check_multi(out, sc, b, first, pos, v, W, H);
 }
 
 static void ray_add(ray_result *sum, const ray_result *r) {
@@ -1085,38 +1107,10 @@ static int64_t *whole_positions(const int64_t *order, const split_grid *s) {
 }
 
 /* Rays out of order through the split grid's own (multiblock) reference scene: cell
- * (block b, c) is global first[b] + c. Counts rays, pairs and pairs across gaps only. */
+ * (block b, c) is global first[b] + c. */
 static void ray_check_blocks(ray_result *out, const phx_raycast_scene *sc, const split_grid *s,
                              const int64_t *pos, const phx_view *v, int W, int H) {
-  enum { CAP = 4096 };
-  static phx_raycast_segment seg[CAP];
-  for (int j = 0; j < H; ++j)
-    for (int i = 0; i < W; ++i) {
-      double o[3], d[3];
-      phx_raycast_pixel_ray(o, d, v, W, H, i, j);
-      const int n = phx_raycast_ray(seg, CAP, sc, o, d, PHX_FACE_TRIANGLES);
-      ++out->rays;
-      CHECK(n >= 0, "ray (%d, %d): %s", i, j, phx_status_string(n));
-      int prev = -1, bad = 0;
-      for (int k = 0; k < n; ++k) {
-        if (!(seg[k].t1 > seg[k].t0)) continue;
-        const int64_t c = s->first[seg[k].block] + seg[k].cell;
-        if (prev >= 0) {
-          const int64_t cp = s->first[seg[prev].block] + seg[prev].cell;
-          if (c != cp) {
-            ++out->pairs;
-            if (pos[c] > pos[cp]) {
-              bad = 1;
-              ++out->bad;
-              if (seg[k].t0 != seg[prev].t1) ++out->bad_gap;
-            }
-          }
-        }
-        prev = k;
-      }
-      if (prev >= 0) ++out->rays_hit;
-      out->rays_bad += bad;
-    }
+  ray_check_multi(out, sc, s->blocks, s->first, pos, v, W, H);
 }
 
 /* The naive multiblock order: each block sorted alone, the blocks concatenated in index
@@ -1475,65 +1469,6 @@ static int64_t *sort_ab(phx_sort_stats *st, const phx_block *blocks, int nblocks
   return order;
 }
 
-/*
- * ray_check over a scene of several blocks (cell (b, c) is global first[b] + c): pairs of
- * cells of different blocks count across gaps when the ray leaves one and enters the
- * other, else as unexplained; pairs within a block are classified as ray_check does.
- */
-static void ray_check_multi(ray_result *out, const phx_raycast_scene *sc, const phx_block *blocks,
-                            const int64_t *first, const int64_t *pos, const phx_view *v, int W,
-                            int H) {
-  enum { CAP = 4096 };
-  static phx_raycast_segment seg[CAP];
-  for (int j = 0; j < H; ++j)
-    for (int i = 0; i < W; ++i) {
-      double o[3], d[3];
-      phx_raycast_pixel_ray(o, d, v, W, H, i, j);
-      const int n = phx_raycast_ray(seg, CAP, sc, o, d, PHX_FACE_TRIANGLES);
-      ++out->rays;
-      CHECK(n >= 0, "ray (%d, %d): %s", i, j, phx_status_string(n));
-      int prev = -1, bad = 0;
-      for (int s = 0; s < n; ++s) {
-        if (!(seg[s].t1 > seg[s].t0)) continue;
-        const int64_t c = first[seg[s].block] + seg[s].cell;
-        if (prev >= 0) {
-          const int64_t cp = first[seg[prev].block] + seg[prev].cell;
-          if (c != cp) {
-            ++out->pairs;
-            if (pos[c] > pos[cp]) {
-              bad = 1;
-              ++out->bad;
-              int64_t lower;
-              int axis;
-              const phx_block *b = &blocks[seg[s].block];
-              if (seg[s].t0 != seg[prev].t1) {
-                ++out->bad_gap;
-              } else if (seg[s].block == seg[prev].block &&
-                         shared_face(&lower, &axis, b, seg[s].cell, seg[prev].cell)) {
-                face_ref r;
-                face_reference(&r, b, v, lower, axis);
-                const int64_t higher = seg[s].cell == lower ? seg[prev].cell : seg[s].cell;
-                const int64_t f = first[seg[s].block];
-                /* ref_against reads positions of block-local cells */
-                const int64_t *bpos = pos + f;
-                if (ref_folded(&r))
-                  ++out->bad_folded;
-                else if (ref_against(&r, bpos, lower, higher))
-                  ++out->bad_given_up;
-                else
-                  ++out->bad_other;
-              } else {
-                ++out->bad_other;
-              }
-            }
-          }
-        }
-        prev = s;
-      }
-      if (prev >= 0) ++out->rays_hit;
-      out->rays_bad += bad;
-    }
-}
 
 /* MPVO against EXACT on some blocks over a list of views: rays out of order (A-buffer at
  * the rays' own resolution), A-buffer edges and entries, time. Returns per-mode sums. */
