@@ -329,3 +329,14 @@ void check_cell(check_result *r, const double p[8][3], const int64_t ids[8],
     r->volume_rel_err = scale > 0 ? fabs(integral - vol) / scale : fabs(integral);
   }
 }
+
+void check_camera_along(phx_camera_desc *d, const double b[6], const double dir[3],
+                        int parallel) {
+  phx_camera_reset(d, b, parallel);
+  const double n = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+  const double r = 0.5 * sqrt((b[1] - b[0]) * (b[1] - b[0]) + (b[3] - b[2]) * (b[3] - b[2]) +
+                              (b[5] - b[4]) * (b[5] - b[4]));
+  for (int i = 0; i < 3; ++i) d->position[i] = d->focal_point[i] - 3 * r * dir[i] / n;
+  d->view_up[0] = d->view_up[1] = d->view_up[2] = 0;
+  d->view_up[fabs(dir[2] / n) > 0.9 ? 1 : 2] = 1;
+}

@@ -40,6 +40,12 @@ typedef struct check_section {
 
 int check_run(const check_section *sections, int count, const char *only);
 
+/* A camera looking along dir at the centre of bounds b (phx_camera_reset's framing),
+ * from 3 bounding-sphere radii away, view up +z for views along x or y and +y along z
+ * (ParaView's camera buttons). */
+void check_camera_along(phx_camera_desc *d, const double b[6], const double dir[3],
+                        int parallel);
+
 typedef struct check_result {
   phx_case kase;
   int drawn;               /* fans emitted (else: a counted fallback) */

@@ -29,14 +29,7 @@ static int read_grid(phx_grid *g, const char *dir, const char *file, const char 
 /* A camera looking along dir at the grid's centre, from 3 radii away. */
 static phx_view view_for(const double b[6], const double dir[3], int parallel) {
   phx_camera_desc d;
-  phx_camera_reset(&d, b, parallel);
-  const double n = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
-  const double r = 0.5 * sqrt((b[1] - b[0]) * (b[1] - b[0]) + (b[3] - b[2]) * (b[3] - b[2]) +
-                              (b[5] - b[4]) * (b[5] - b[4]));
-  for (int i = 0; i < 3; ++i) d.position[i] = d.focal_point[i] - 3 * r * dir[i] / n;
-  /* ParaView's camera buttons: view up +z for views along x or y, +y along z. */
-  d.view_up[0] = d.view_up[1] = d.view_up[2] = 0;
-  d.view_up[fabs(dir[2] / n) > 0.9 ? 1 : 2] = 1;
+  check_camera_along(&d, b, dir, parallel);
   phx_view v;
   CHECK(phx_view_init(&v, &d) == PHX_OK, "camera");
   return v;

@@ -34,13 +34,9 @@ typedef struct scene {
 
 static phx_view view_for(const double b[6], const double dir[3], int parallel) {
   phx_camera_desc d;
-  phx_camera_reset(&d, b, parallel);
-  const double n = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+  check_camera_along(&d, b, dir, parallel);
   const double r = 0.5 * sqrt((b[1] - b[0]) * (b[1] - b[0]) + (b[3] - b[2]) * (b[3] - b[2]) +
                               (b[5] - b[4]) * (b[5] - b[4]));
-  for (int i = 0; i < 3; ++i) d.position[i] = d.focal_point[i] - 3 * r * dir[i] / n;
-  d.view_up[0] = d.view_up[1] = d.view_up[2] = 0;
-  d.view_up[fabs(dir[2] / n) > 0.9 ? 1 : 2] = 1;
   if (parallel) d.parallel_scale = 1.05 * r;
   else d.view_angle = 2 * atan(1.05 / 3) * 180 / 3.14159265358979323846;
   phx_view v;
