@@ -215,6 +215,15 @@ public:
    */
   vtkFieldData* GetLastRenderStatistics();
 
+  ///@{
+  /**
+   * The cases of the classification, in the order of the paper's results table: their
+   * number and the names of their arrays in GetLastRenderStatistics().
+   */
+  static int GetNumberOfCases();
+  static const char* GetCaseName(int k);
+  ///@}
+
   /**
    * Whether this render window's context has what the mapper needs (GL 3.3 core, dual-
    * source blending, float targets, texture buffers). Makes the context current, and

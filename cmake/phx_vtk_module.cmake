@@ -12,8 +12,10 @@ vtk_module_scan(
 
 # A shared library, as VTK modules are (Python imports it; ParaView loads it).
 set(BUILD_SHARED_LIBS ON)
+# PACKAGE: not the project's name, which the ParaView plugin's own module build takes.
 vtk_module_build(
   MODULES ${phx_vtk_modules}
+  PACKAGE RenderingProjectedHexahedra
   INSTALL_EXPORT ProjectedHexahedra
   ARCHIVE_DESTINATION lib
   LIBRARY_DESTINATION lib

@@ -1,0 +1,595 @@
+#include "vtkProjectedHexahedraRepresentation.h"
+
+#include "vtkAlgorithmOutput.h"
+#include "vtkCellData.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkCompositeDataIterator.h"
+#include "vtkCompositeDataSet.h"
+#include "vtkDataObjectTreeIterator.h"
+#include "vtkDataSetAttributes.h"
+#include "vtkDoubleArray.h"
+#include "vtkFieldData.h"
+#include "vtkInformation.h"
+#include "vtkInformationVector.h"
+#include "vtkMath.h"
+#include "vtkMultiProcessController.h"
+#include "vtkObjectFactory.h"
+#include "vtkOutlineSource.h"
+#include "vtkPVLODVolume.h"
+#include "vtkPVRenderView.h"
+#include "vtkPointData.h"
+#include "vtkPolyDataMapper.h"
+#include "vtkProjectedHexahedraMapper.h"
+#include "vtkRenderer.h"
+#include "vtkStringArray.h"
+#include "vtkStructuredData.h"
+#include "vtkStructuredGrid.h"
+#include "vtkUnsignedCharArray.h"
+#include "vtkVolumeProperty.h"
+
+#include <algorithm>
+#include <sstream>
+#include <vector>
+
+vtkStandardNewMacro(vtkProjectedHexahedraRepresentation);
+
+namespace
+{
+// A 3D block: at least one cell in each direction.
+bool IsVolume(vtkStructuredGrid* g)
+{
+  int d[3];
+  g->GetDimensions(d);
+  return d[0] > 1 && d[1] > 1 && d[2] > 1;
+}
+
+// A shallow copy of the grid without its duplicate (ghost) cells. A structured piece's
+// ghost cells are layers at the ends of its extent, so the non-ghost cells span a
+// sub-extent; the copy is cropped to it (hidden, blanked cells are kept). A grid with
+// no ghost cells is copied as is.
+vtkSmartPointer<vtkStructuredGrid> WithoutGhostCells(vtkStructuredGrid* in)
+{
+  auto out = vtkSmartPointer<vtkStructuredGrid>::New();
+  out->ShallowCopy(in);
+  vtkUnsignedCharArray* ghosts = vtkUnsignedCharArray::SafeDownCast(
+    in->GetCellData()->GetArray(vtkDataSetAttributes::GhostArrayName()));
+  if (!ghosts || !IsVolume(in))
+  {
+    return out;
+  }
+  int ext[6], lo[3] = { VTK_INT_MAX, VTK_INT_MAX, VTK_INT_MAX }, hi[3] = { -1, -1, -1 };
+  in->GetExtent(ext);
+  const vtkIdType n = ghosts->GetNumberOfTuples();
+  for (vtkIdType c = 0; c < n; ++c)
+  {
+    if (ghosts->GetValue(c) & vtkDataSetAttributes::DUPLICATECELL)
+    {
+      continue;
+    }
+    int ijk[3];
+    vtkStructuredData::ComputeCellStructuredCoordsForExtent(c, ext, ijk);
+    for (int a = 0; a < 3; ++a)
+    {
+      lo[a] = std::min(lo[a], ijk[a]);
+      hi[a] = std::max(hi[a], ijk[a]);
+    }
+  }
+  if (hi[0] < 0)
+  {
+    out->Initialize(); // every cell is a ghost: nothing of this piece is ours
+    return out;
+  }
+  int crop[6];
+  for (int a = 0; a < 3; ++a)
+  {
+    crop[2 * a] = ext[2 * a] + lo[a];
+    crop[2 * a + 1] = ext[2 * a] + hi[a] + 1;
+  }
+  if (!std::equal(crop, crop + 6, ext))
+  {
+    out->Crop(crop);
+  }
+  return out;
+}
+
+void Grow(double b[6], const double c[6])
+{
+  if (!vtkMath::AreBoundsInitialized(c))
+  {
+    return;
+  }
+  if (!vtkMath::AreBoundsInitialized(b))
+  {
+    std::copy(c, c + 6, b);
+    return;
+  }
+  for (int a = 0; a < 3; ++a)
+  {
+    b[2 * a] = std::min(b[2 * a], c[2 * a]);
+    b[2 * a + 1] = std::max(b[2 * a + 1], c[2 * a + 1]);
+  }
+}
+
+// Calls f(grid) for every structured leaf of the (possibly composite) data object.
+template <typename F>
+void ForEachGrid(vtkDataObject* d, F f)
+{
+  if (auto g = vtkStructuredGrid::SafeDownCast(d))
+  {
+    f(g);
+  }
+  else if (auto cd = vtkCompositeDataSet::SafeDownCast(d))
+  {
+    vtkSmartPointer<vtkCompositeDataIterator> it;
+    it.TakeReference(cd->NewIterator());
+    for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem())
+    {
+      if (auto leaf = vtkStructuredGrid::SafeDownCast(it->GetCurrentDataObject()))
+      {
+        f(leaf);
+      }
+    }
+  }
+}
+
+const char* ModelName(int model)
+{
+  switch (model)
+  {
+    case vtkProjectedHexahedraMapper::ABSORPTION_ONLY:
+      return "Absorption only";
+    case vtkProjectedHexahedraMapper::EMISSION_ABSORPTION:
+      return "Emission + absorption";
+    default:
+      return "Transfer function";
+  }
+}
+} // namespace
+
+vtkProjectedHexahedraRepresentation::vtkProjectedHexahedraRepresentation()
+  : Mapper(vtkSmartPointer<vtkProjectedHexahedraMapper>::Take(vtkProjectedHexahedraMapper::New()))
+  , OutlineMapper(vtkSmartPointer<vtkPolyDataMapper>::New())
+  , Statistics(vtkSmartPointer<vtkStringArray>::New())
+  , CaseCounts(vtkSmartPointer<vtkDoubleArray>::New())
+  , PhaseSeconds(vtkSmartPointer<vtkDoubleArray>::New())
+  , OpticalModel(vtkProjectedHexahedraMapper::TRANSFER_FUNCTION)
+  , OrderCheckTime(0)
+{
+  this->Mapper->SetOpticalModel(this->OpticalModel);
+  // Where this rank has no data (the client of a remote session), the outline stands in.
+  this->Actor->SetLODMapper(this->OutlineMapper);
+}
+
+vtkProjectedHexahedraRepresentation::~vtkProjectedHexahedraRepresentation() = default;
+
+int vtkProjectedHexahedraRepresentation::FillInputPortInformation(int, vtkInformation* info)
+{
+  // Any dataset or composite: what cannot be drawn is reported, not refused by the
+  // pipeline (the representation list offers this representation for every block type
+  // of a composite).
+  info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkDataSet");
+  info->Append(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkCompositeDataSet");
+  info->Set(vtkAlgorithm::INPUT_IS_OPTIONAL(), 1);
+  return 1;
+}
+
+int vtkProjectedHexahedraRepresentation::RequestData(
+  vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  vtkMath::UninitializeBounds(this->DataBounds);
+  this->DataSize = 0;
+  this->StructuredBlocks = 0;
+  this->SkippedBlocks = 0;
+  this->Cache = nullptr;
+  if (inputVector[0]->GetNumberOfInformationObjects() == 1)
+  {
+    vtkDataObject* input = vtkDataObject::GetData(inputVector[0], 0);
+    auto keep = [this](vtkStructuredGrid* g) -> vtkSmartPointer<vtkStructuredGrid> {
+      vtkSmartPointer<vtkStructuredGrid> copy = WithoutGhostCells(g);
+      if (IsVolume(copy))
+      {
+        ++this->StructuredBlocks;
+        Grow(this->DataBounds, copy->GetBounds());
+      }
+      this->DataSize += copy->GetActualMemorySize();
+      return copy;
+    };
+    if (auto grid = vtkStructuredGrid::SafeDownCast(input))
+    {
+      this->Cache = keep(grid);
+    }
+    else if (auto cd = vtkCompositeDataSet::SafeDownCast(input))
+    {
+      // The same tree, its structured leaves copied without ghosts, the others dropped.
+      vtkSmartPointer<vtkCompositeDataSet> cache;
+      cache.TakeReference(cd->NewInstance());
+      cache->CopyStructure(cd);
+      vtkSmartPointer<vtkCompositeDataIterator> it;
+      it.TakeReference(cd->NewIterator());
+      for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem())
+      {
+        vtkDataObject* leaf = it->GetCurrentDataObject();
+        if (auto g = vtkStructuredGrid::SafeDownCast(leaf))
+        {
+          cache->SetDataSet(it, keep(g));
+        }
+        else
+        {
+          this->SkippedBlocks += leaf ? 1 : 0;
+        }
+      }
+      this->Cache = cache;
+    }
+    else if (input)
+    {
+      this->SkippedBlocks = 1;
+    }
+    this->Actor->SetEnableLOD(0);
+  }
+  else
+  {
+    // No input here: a process without the data (the client or a render server).
+    this->Mapper->RemoveAllInputs();
+    this->Actor->SetEnableLOD(1);
+  }
+  if (vtkMath::AreBoundsInitialized(this->DataBounds))
+  {
+    this->OutlineSource->SetBounds(this->DataBounds);
+  }
+  this->OutlineSource->Update();
+  return this->Superclass::RequestData(request, inputVector, outputVector);
+}
+
+int vtkProjectedHexahedraRepresentation::ProcessViewRequest(
+  vtkInformationRequestKey* request_type, vtkInformation* inInfo, vtkInformation* outInfo)
+{
+  if (!this->Superclass::ProcessViewRequest(request_type, inInfo, outInfo))
+  {
+    return 0;
+  }
+  if (request_type == vtkPVView::REQUEST_UPDATE())
+  {
+    vtkPVView::SetPiece(inInfo, this, this->Cache, this->DataSize, 0);
+    vtkPVView::SetPiece(inInfo, this, this->OutlineSource->GetOutputDataObject(0), 0, 1);
+    // Translucent: the ranks' images are blended in the order of their pieces' bounds,
+    // which the view takes from each rank as it is (structured pieces are not moved).
+    outInfo->Set(vtkPVRenderView::NEED_ORDERED_COMPOSITING(), 1);
+    vtkPVRenderView::SetGeometryBounds(inInfo, this, this->DataBounds);
+    vtkPVRenderView::SetRequiresDistributedRendering(inInfo, this, true);
+    vtkPVRenderView::SetOrderedCompositingConfiguration(
+      inInfo, this, vtkPVRenderView::USE_BOUNDS_FOR_REDISTRIBUTION, this->DataBounds);
+    this->CheckPieceOrder();
+  }
+  else if (request_type == vtkPVView::REQUEST_UPDATE_LOD())
+  {
+    vtkPVRenderView::SetRequiresDistributedRenderingLOD(inInfo, this, true);
+  }
+  else if (request_type == vtkPVView::REQUEST_RENDER())
+  {
+    this->Mapper->SetInputConnection(vtkPVRenderView::GetPieceProducer(inInfo, this, 0));
+    this->OutlineMapper->SetInputConnection(vtkPVRenderView::GetPieceProducer(inInfo, this, 1));
+    this->UpdateMapperParameters();
+  }
+  return 1;
+}
+
+bool vtkProjectedHexahedraRepresentation::AddToView(vtkView* view)
+{
+  vtkPVRenderView* rview = vtkPVRenderView::SafeDownCast(view);
+  if (!rview)
+  {
+    return false;
+  }
+  rview->GetRenderer()->AddActor(this->Actor);
+  return this->Superclass::AddToView(view);
+}
+
+bool vtkProjectedHexahedraRepresentation::RemoveFromView(vtkView* view)
+{
+  vtkPVRenderView* rview = vtkPVRenderView::SafeDownCast(view);
+  if (!rview)
+  {
+    return false;
+  }
+  rview->GetRenderer()->RemoveActor(this->Actor);
+  return this->Superclass::RemoveFromView(view);
+}
+
+std::string vtkProjectedHexahedraRepresentation::CheckDrawable()
+{
+  vtkDataObject* data = this->Cache;
+  if (this->StructuredBlocks == 0 && this->SkippedBlocks > 0)
+  {
+    return "the input has no structured grid blocks: Projected Hexahedra draws "
+           "vtkStructuredGrid and composite datasets of them. Use another representation "
+           "(Volume, for unstructured grids).";
+  }
+  if (this->StructuredBlocks == 0)
+  {
+    return std::string(); // an empty piece on this rank: nothing to draw, nothing wrong
+  }
+  // Whether an array of that name is on every 3D block, in the given attributes.
+  auto onBlocks = [data](const std::string& name, int association) {
+    bool all = true;
+    ForEachGrid(data, [&](vtkStructuredGrid* g) {
+      if (IsVolume(g))
+      {
+        vtkDataSetAttributes* a = association == vtkDataObject::FIELD_ASSOCIATION_CELLS
+          ? static_cast<vtkDataSetAttributes*>(g->GetCellData())
+          : static_cast<vtkDataSetAttributes*>(g->GetPointData());
+        all = all && a->GetAbstractArray(name.c_str()) != nullptr;
+      }
+    });
+    return all;
+  };
+  if (this->OpticalModel == vtkProjectedHexahedraMapper::TRANSFER_FUNCTION)
+  {
+    vtkInformation* info = this->GetInputArrayInformation(0);
+    const char* name = info && info->Has(vtkDataObject::FIELD_NAME())
+      ? info->Get(vtkDataObject::FIELD_NAME())
+      : nullptr;
+    if (!name || !*name)
+    {
+      return "no array to colour by: choose a point or cell array in Coloring (the transfer "
+             "function model maps its scalars), or set Optical Model to an absorption model.";
+    }
+    const int association = info->Has(vtkDataObject::FIELD_ASSOCIATION())
+      ? info->Get(vtkDataObject::FIELD_ASSOCIATION())
+      : vtkDataObject::FIELD_ASSOCIATION_POINTS;
+    if (!onBlocks(name, association))
+    {
+      return std::string("the colouring array '") + name + "' is not on every structured block.";
+    }
+    return std::string();
+  }
+  if (this->ExtinctionArray.empty())
+  {
+    return std::string("the ") + ModelName(this->OpticalModel) +
+      " model needs an extinction array: choose a cell array in Extinction Array.";
+  }
+  if (!onBlocks(this->ExtinctionArray, vtkDataObject::FIELD_ASSOCIATION_CELLS))
+  {
+    return "the extinction array '" + this->ExtinctionArray +
+      "' is not a cell array of every structured block.";
+  }
+  if (this->OpticalModel == vtkProjectedHexahedraMapper::EMISSION_ABSORPTION)
+  {
+    if (this->EmissionArray.empty())
+    {
+      return "the Emission + absorption model needs an emission array: choose a cell array "
+             "in Emission Array.";
+    }
+    if (!onBlocks(this->EmissionArray, vtkDataObject::FIELD_ASSOCIATION_CELLS))
+    {
+      return "the emission array '" + this->EmissionArray +
+        "' is not a cell array of every structured block.";
+    }
+  }
+  return std::string();
+}
+
+void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
+{
+  vtkInformation* info = this->GetInputArrayInformation(0);
+  const char* name = info && info->Has(vtkDataObject::FIELD_NAME())
+    ? info->Get(vtkDataObject::FIELD_NAME())
+    : nullptr;
+  const int association = info && info->Has(vtkDataObject::FIELD_ASSOCIATION())
+    ? info->Get(vtkDataObject::FIELD_ASSOCIATION())
+    : vtkDataObject::FIELD_ASSOCIATION_POINTS;
+  this->Mapper->SelectScalarArray(name);
+  this->Mapper->SetScalarMode(association == vtkDataObject::FIELD_ASSOCIATION_CELLS
+      ? VTK_SCALAR_MODE_USE_CELL_FIELD_DATA
+      : VTK_SCALAR_MODE_USE_POINT_FIELD_DATA);
+  // A vector array is reduced as the colour map says (Magnitude or one component).
+  if (vtkColorTransferFunction* ctf = this->Property->GetRGBTransferFunction(0))
+  {
+    const bool component = ctf->GetVectorMode() == vtkScalarsToColors::COMPONENT;
+    this->Mapper->SetVectorMode(component ? vtkProjectedHexahedraMapper::COMPONENT
+                                          : vtkProjectedHexahedraMapper::MAGNITUDE);
+    this->Mapper->SetVectorComponent(component ? ctf->GetVectorComponent() : 0);
+  }
+  this->Mapper->SetExtinctionArrayName(
+    this->ExtinctionArray.empty() ? nullptr : this->ExtinctionArray.c_str());
+  this->Mapper->SetEmissionArrayName(
+    this->EmissionArray.empty() ? nullptr : this->EmissionArray.c_str());
+  this->Actor->SetMapper(this->Mapper);
+
+  this->Unusable = this->CheckDrawable();
+  if (!this->Unusable.empty() && this->Unusable != this->LastWarning)
+  {
+    vtkWarningMacro(<< "Projected Hexahedra: nothing is drawn: " << this->Unusable);
+  }
+  this->LastWarning = this->Unusable;
+  this->Actor->SetVisibility(this->GetVisibility() && this->Unusable.empty());
+}
+
+void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
+{
+  vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
+  const int n = c ? c->GetNumberOfProcesses() : 1;
+  if (n < 2)
+  {
+    return;
+  }
+  // Every rank takes part, whatever the model, so that the collective call matches.
+  std::vector<double> all(static_cast<size_t>(6) * n);
+  c->AllGather(this->DataBounds, all.data(), 6);
+  const vtkMTimeType stamp = std::max(this->GetPipelineDataTime(), this->GetMTime());
+  if (stamp == this->OrderCheckTime)
+  {
+    return;
+  }
+  this->OrderCheckTime = stamp;
+  if (this->OpticalModel == vtkProjectedHexahedraMapper::ABSORPTION_ONLY ||
+    c->GetLocalProcessId() != 0)
+  {
+    return; // order-independent; and one warning for all ranks
+  }
+  // Overlap with a positive volume (boxes that only touch along a face are ordered
+  // exactly by the view).
+  for (int i = 0; i < n; ++i)
+  {
+    const double* a = &all[6 * i];
+    for (int j = i + 1; j < n && vtkMath::AreBoundsInitialized(a); ++j)
+    {
+      const double* b = &all[6 * j];
+      bool overlap = vtkMath::AreBoundsInitialized(b);
+      for (int k = 0; k < 3 && overlap; ++k)
+      {
+        const double lo = std::max(a[2 * k], b[2 * k]), hi = std::min(a[2 * k + 1], b[2 * k + 1]);
+        const double span = std::max(a[2 * k + 1] - a[2 * k], b[2 * k + 1] - b[2 * k]);
+        overlap = hi - lo > 1e-9 * span;
+      }
+      if (overlap)
+      {
+        vtkWarningMacro(<< "Projected Hexahedra: the pieces of ranks " << i << " and " << j
+                        << " have overlapping bounding boxes. ParaView composites the ranks' "
+                           "images in the order of those boxes, which is not a visibility "
+                           "order where the pieces overlap on screen: the "
+                        << ModelName(this->OpticalModel)
+                        << " image may be wrong there. Absorption only is exact in "
+                           "parallel; otherwise render on one rank.");
+        return;
+      }
+    }
+  }
+}
+
+void vtkProjectedHexahedraRepresentation::SetOpticalModel(int model)
+{
+  if (model != this->OpticalModel)
+  {
+    this->OpticalModel = model;
+    this->Mapper->SetOpticalModel(model);
+    this->Modified();
+  }
+}
+
+void vtkProjectedHexahedraRepresentation::SetThicknessMode(int mode)
+{
+  this->Mapper->SetThicknessMode(mode);
+}
+
+void vtkProjectedHexahedraRepresentation::SetCellMode(int mode)
+{
+  this->Mapper->SetCellMode(mode);
+}
+
+void vtkProjectedHexahedraRepresentation::SetSortMode(int mode)
+{
+  this->Mapper->SetSortMode(mode);
+}
+
+void vtkProjectedHexahedraRepresentation::SetTransferFunctionIntegration(int mode)
+{
+  this->Mapper->SetTransferFunctionIntegration(mode);
+}
+
+void vtkProjectedHexahedraRepresentation::SetTransferFunctionSamples(int samples)
+{
+  this->Mapper->SetTransferFunctionSamples(samples);
+}
+
+void vtkProjectedHexahedraRepresentation::SetNumberOfThreads(int threads)
+{
+  this->Mapper->SetNumberOfThreads(threads);
+}
+
+void vtkProjectedHexahedraRepresentation::SelectExtinctionArray(
+  int, int, int, int, const char* name)
+{
+  const std::string s = name ? name : "";
+  if (s != this->ExtinctionArray)
+  {
+    this->ExtinctionArray = s;
+    this->Modified();
+  }
+}
+
+void vtkProjectedHexahedraRepresentation::SelectEmissionArray(int, int, int, int, const char* name)
+{
+  const std::string s = name ? name : "";
+  if (s != this->EmissionArray)
+  {
+    this->EmissionArray = s;
+    this->Modified();
+  }
+}
+
+vtkProjectedHexahedraMapper* vtkProjectedHexahedraRepresentation::GetMapper()
+{
+  return this->Mapper;
+}
+
+vtkStringArray* vtkProjectedHexahedraRepresentation::GetLastRenderStatistics()
+{
+  vtkFieldData* fd = this->Mapper->GetLastRenderStatistics();
+  this->Statistics->Initialize();
+  for (int i = 0; fd && i < fd->GetNumberOfArrays(); ++i)
+  {
+    vtkAbstractArray* a = fd->GetAbstractArray(i);
+    this->Statistics->InsertNextValue(a->GetName());
+    std::ostringstream v;
+    v.precision(9);
+    if (auto d = vtkDataArray::SafeDownCast(a))
+    {
+      v << d->GetTuple1(0);
+    }
+    else
+    {
+      v << a->GetVariantValue(0).ToString();
+    }
+    this->Statistics->InsertNextValue(v.str());
+  }
+  return this->Statistics;
+}
+
+vtkDoubleArray* vtkProjectedHexahedraRepresentation::GetLastRenderCaseCounts()
+{
+  vtkFieldData* fd = this->Mapper->GetLastRenderStatistics();
+  this->CaseCounts->Initialize();
+  for (int k = 0; k < vtkProjectedHexahedraMapper::GetNumberOfCases(); ++k)
+  {
+    vtkDataArray* a = fd ? fd->GetArray(vtkProjectedHexahedraMapper::GetCaseName(k)) : nullptr;
+    if (!a)
+    {
+      this->CaseCounts->Initialize(); // before the first render
+      break;
+    }
+    this->CaseCounts->InsertNextValue(a->GetTuple1(0));
+  }
+  return this->CaseCounts;
+}
+
+vtkDoubleArray* vtkProjectedHexahedraRepresentation::GetLastRenderPhaseSeconds()
+{
+  static const char* const phases[] = { "gather_seconds", "upload_seconds", "sort_seconds",
+    "classify_seconds", "draw_seconds", "read_seconds", "composite_seconds", "total_seconds" };
+  vtkFieldData* fd = this->Mapper->GetLastRenderStatistics();
+  this->PhaseSeconds->Initialize();
+  for (const char* p : phases)
+  {
+    vtkDataArray* a = fd ? fd->GetArray(p) : nullptr;
+    if (!a)
+    {
+      this->PhaseSeconds->Initialize(); // before the first render
+      break;
+    }
+    this->PhaseSeconds->InsertNextValue(a->GetTuple1(0));
+  }
+  return this->PhaseSeconds;
+}
+
+void vtkProjectedHexahedraRepresentation::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "OpticalModel: " << ModelName(this->OpticalModel) << "\n";
+  os << indent << "ExtinctionArray: " << this->ExtinctionArray << "\n";
+  os << indent << "EmissionArray: " << this->EmissionArray << "\n";
+  os << indent << "StructuredBlocks: " << this->StructuredBlocks << "\n";
+  os << indent << "SkippedBlocks: " << this->SkippedBlocks << "\n";
+  os << indent << "Unusable: " << (this->Unusable.empty() ? "(no)" : this->Unusable) << "\n";
+  os << indent << "Mapper:\n";
+  this->Mapper->PrintSelf(os, indent.GetNextIndent());
+}

@@ -1,0 +1,137 @@
+/**
+ * @class   vtkProjectedHexahedraRepresentation
+ * @brief   ParaView's "Projected Hexahedra" representation of structured grids
+ *
+ * The representation behind "Projected Hexahedra" in the Representation list of
+ * structured grids and of composite datasets of them (multiblock PLOT3D, CGNS). It feeds
+ * vtkProjectedHexahedraMapper, which projects every hexahedron of the grid whole and
+ * composites in 32-bit float, in an exact visibility order: nothing is tetrahedralized
+ * or resampled (ParaView's own structured-grid volume representation tetrahedralizes).
+ *
+ * In the style of vtkImageVolumeRepresentation, it caches the input piece (structured
+ * blocks only, their ghost cells cropped), hands it to the view with SetPiece, declares
+ * NEED_ORDERED_COMPOSITING and its bounds, and asks the view to order ranks by those
+ * bounds (USE_BOUNDS_FOR_REDISTRIBUTION): structured pieces are not moved.
+ *
+ * In parallel, ParaView composites the ranks' images in the order of their pieces'
+ * bounding boxes. Absorption-only images are products of transmittances and do not
+ * depend on that order. Emission and transfer-function images do; when the bounding
+ * boxes of two ranks' pieces overlap (usual for curvilinear pieces), no box order is
+ * right for every pixel, and the representation says so once in a warning.
+ *
+ * Input it cannot draw (no structured 3D blocks, no array to colour by, or a missing
+ * extinction or emission array) gives one warning per new reason, and nothing is drawn.
+ *
+ * The colour map and opacity map are the view's LookupTable and ScalarOpacityFunction,
+ * shared with the built-in Volume representation, so the colour map editor drives them.
+ */
+#ifndef vtkProjectedHexahedraRepresentation_h
+#define vtkProjectedHexahedraRepresentation_h
+
+#include "vtkRemotingProjectedHexahedraModule.h" // For export macro
+#include "vtkSmartPointer.h"                     // For ivars
+#include "vtkVolumeRepresentation.h"
+
+#include <string> // For ivars
+
+class vtkDoubleArray;
+class vtkPolyDataMapper;
+class vtkProjectedHexahedraMapper;
+class vtkStringArray;
+
+class VTKREMOTINGPROJECTEDHEXAHEDRA_EXPORT vtkProjectedHexahedraRepresentation
+  : public vtkVolumeRepresentation
+{
+public:
+  static vtkProjectedHexahedraRepresentation* New();
+  vtkTypeMacro(vtkProjectedHexahedraRepresentation, vtkVolumeRepresentation);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  int ProcessViewRequest(vtkInformationRequestKey* request_type, vtkInformation* inInfo,
+    vtkInformation* outInfo) override;
+
+  ///@{
+  /**
+   * Forwarded to vtkProjectedHexahedraMapper (see its documentation for the values).
+   */
+  void SetOpticalModel(int model);
+  void SetThicknessMode(int mode);
+  void SetCellMode(int mode);
+  void SetSortMode(int mode);
+  void SetTransferFunctionIntegration(int mode);
+  void SetTransferFunctionSamples(int samples);
+  void SetNumberOfThreads(int threads);
+  ///@}
+
+  ///@{
+  /**
+   * The cell arrays of the emission-absorption and absorption-only models, in the
+   * signature of ParaView's array-selection properties (only the name is used).
+   */
+  void SelectExtinctionArray(int, int, int, int, const char* name);
+  void SelectEmissionArray(int, int, int, int, const char* name);
+  ///@}
+
+  ///@{
+  /**
+   * The last render on this rank, for the information properties: every statistic of
+   * vtkProjectedHexahedraMapper::GetLastRenderStatistics() as (name, value) string
+   * pairs; the paper's case counts (degenerate, nonconvex, standard, alt_a ... alt_d,
+   * count2, count4, count0, unclassified); the seconds of each phase (gather, upload,
+   * sort, classify, draw, read, composite, total). Empty before the first render.
+   */
+  vtkStringArray* GetLastRenderStatistics();
+  vtkDoubleArray* GetLastRenderCaseCounts();
+  vtkDoubleArray* GetLastRenderPhaseSeconds();
+  ///@}
+
+  /**
+   * Why nothing is drawn, or empty when the input is drawable.
+   */
+  const char* GetUnusableReason() { return this->Unusable.c_str(); }
+
+#ifndef __VTK_WRAP__
+  /**
+   * The mapper (C++ only: the server manager does not know its class).
+   */
+  vtkProjectedHexahedraMapper* GetMapper();
+#endif
+
+protected:
+  vtkProjectedHexahedraRepresentation();
+  ~vtkProjectedHexahedraRepresentation() override;
+
+  int FillInputPortInformation(int port, vtkInformation* info) override;
+  int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  bool AddToView(vtkView* view) override;
+  bool RemoveFromView(vtkView* view) override;
+
+  // The mapper's array selection from the representation's, and whether there is
+  // anything to draw (warns once per new reason when not).
+  void UpdateMapperParameters();
+  std::string CheckDrawable();
+  // Warns, once per data change, when the model depends on the order of the ranks and
+  // their pieces' bounding boxes overlap. Collective over the global controller.
+  void CheckPieceOrder();
+
+  vtkSmartPointer<vtkDataObject> Cache;
+  vtkSmartPointer<vtkProjectedHexahedraMapper> Mapper;
+  vtkSmartPointer<vtkPolyDataMapper> OutlineMapper;
+  vtkSmartPointer<vtkStringArray> Statistics;
+  vtkSmartPointer<vtkDoubleArray> CaseCounts;
+  vtkSmartPointer<vtkDoubleArray> PhaseSeconds;
+  std::string ExtinctionArray;
+  std::string EmissionArray;
+  int OpticalModel;
+  std::string Unusable;        // why nothing is drawn ("" when drawable)
+  std::string LastWarning;     // the last reason warned about
+  vtkMTimeType OrderCheckTime; // the data time CheckPieceOrder last saw
+  int StructuredBlocks = 0;    // this rank's 3D structured blocks
+  int SkippedBlocks = 0;       // this rank's leaves that are not structured grids
+
+private:
+  vtkProjectedHexahedraRepresentation(const vtkProjectedHexahedraRepresentation&) = delete;
+  void operator=(const vtkProjectedHexahedraRepresentation&) = delete;
+};
+
+#endif

@@ -1,0 +1,33 @@
+# The ParaView plugin's tests: pvpython and pvbatch scripts that load ProjectedHexahedra.so
+# and render through the representation (TestRepresentation.py), and pvbatch on two MPI
+# ranks (TestParallel.py). The whole CTest run is under xvfb-run (see the Makefile):
+# pvbatch aborts without a display. Return code 125 skips.
+find_program(PHX_PVPYTHON pvpython)
+find_program(PHX_PVBATCH pvbatch)
+find_program(PHX_MPIEXEC mpiexec)
+set(phx_plugin_env
+  "PYTHONPATH=${PHX_TEST_PYTHONPATH}:${PROJECT_SOURCE_DIR}/Testing/Python"
+  "PHX_PLUGIN=${PHX_PLUGIN_FILE}"
+  "PHX_TOOL=$<TARGET_FILE:phx_cli>"
+  "PHX_DATA_DIR=${PHX_DATA_DIR}"
+  "PHX_BASELINE_DIR=${PROJECT_SOURCE_DIR}/Testing/Data/Baseline")
+
+function(phx_plugin_test name)
+  set(dir "${CMAKE_CURRENT_BINARY_DIR}/${name}")
+  file(MAKE_DIRECTORY "${dir}")
+  add_test(NAME ${name} COMMAND ${ARGN} WORKING_DIRECTORY "${dir}")
+  set_tests_properties(${name} PROPERTIES
+    SKIP_RETURN_CODE 125 TIMEOUT 300
+    FAIL_REGULAR_EXPRESSION "ERR\\|;ERROR:;Segmentation fault"
+    ENVIRONMENT "${phx_plugin_env};PHX_TEMP=${dir}")
+endfunction()
+
+foreach(case IN ITEMS combustor cgns shell badinput)
+  foreach(exe IN ITEMS pvpython pvbatch)
+    string(TOUPPER "${exe}" EXE)
+    if(PHX_${EXE})
+      phx_plugin_test(plugin.${exe}.${case}
+        ${PHX_${EXE}} ${CMAKE_CURRENT_SOURCE_DIR}/TestRepresentation.py ${case})
+    endif()
+  endforeach()
+endforeach()

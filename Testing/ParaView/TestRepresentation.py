@@ -1,0 +1,339 @@
+"""TestRepresentation.py CASE - the plugin's "Projected Hexahedra" in pvpython or pvbatch.
+
+Loads the plugin (PHX_PLUGIN), opens a grid with ParaView's own reader, sets the
+representation to "Projected Hexahedra" and renders in a render view, then checks:
+  - the screenshot against its baseline (Testing/Data/Baseline/ParaView<Case>.png);
+  - numerically, the mapper's float image (taken from the view's volume) against
+    `phx render --method reference` (the CPU ray caster in double precision) with the
+    view's camera, read from the view proxy, and the same transfer function;
+  - the information properties: the case counts add up to the cells not culled, and
+    every phase time is there.
+CASE:
+  combustor  PLOT3D (../shared/data/combustor), coloured by Density through a transfer
+             function, thickness Fans then Exact per fragment
+  cgns       multiblock CGNS (5 structured zones), absorption only, kappa = 0.01 (Calculator)
+  shell      the built-in gen:shell saved as .vts by `phx export`: the transfer function on
+             density, then emission + absorption with its kappa and emission cell arrays
+  badinput   an unstructured grid, a grid with no colouring array and a missing
+             extinction array: a warning each, and nothing drawn
+Environment: PHX_PLUGIN, PHX_TOOL, PHX_DATA_DIR, PHX_TEMP, PHX_BASELINE_DIR.
+Exit code 0 pass, 1 fail, 125 skip (no data).
+"""
+import os
+import sys
+
+import numpy as np
+
+from paraview import simple as pv
+from vtkmodules.vtkCommonCore import vtkOutputWindow
+from vtkmodules.util.numpy_support import vtk_to_numpy
+
+import phxtest
+from phxtest import check
+
+WIDTH, HEIGHT = 240, 180
+PLUGIN = os.environ.get("PHX_PLUGIN", "")
+PHX = os.environ.get("PHX_TOOL", "")
+DATA = os.environ.get("PHX_DATA_DIR", "")
+TEMP = os.environ.get("PHX_TEMP", ".")
+BASELINES = os.environ.get("PHX_BASELINE_DIR", "")
+
+# The combustor's transfer function (that of TestMapper.py and the C++ test).
+COMBUSTOR_COLOR = [(0.198, 0.231, 0.298, 0.753), (0.40, 0.865, 0.865, 0.865),
+                   (0.55, 0.95, 0.75, 0.25), (0.71, 0.706, 0.016, 0.150)]
+COMBUSTOR_OPACITY = [(0.198, 0.0), (0.30, 0.05), (0.50, 0.35), (0.71, 0.9)]
+CGNS_KAPPA = 0.01
+
+# Warnings and errors of this process, to check what the representation says (the
+# output window announces each as an event; it still prints them).
+LOG = []
+
+
+def _on_text(obj, event, text):
+    LOG.append("%s: %s" % (event, text))
+
+
+_on_text.CallDataType = "string0"
+for _event in ("WarningEvent", "ErrorEvent"):
+    vtkOutputWindow.GetInstance().AddObserver(_event, _on_text)
+
+
+def log_since(mark):
+    return "".join(LOG[mark:])
+
+
+def new_view():
+    view = pv.CreateRenderView()
+    view.ViewSize = [WIDTH, HEIGHT]
+    view.OrientationAxesVisibility = 0
+    view.UseColorPaletteForBackground = 0
+    view.Background = [0.0, 0.0, 0.0]
+    return view
+
+
+def show(source, view):
+    display = pv.Show(source, view)
+    offered = list(display.GetProperty("Representation").Available)
+    check("Projected Hexahedra" in offered,
+          "%s offers Projected Hexahedra" % display.GetXMLName())
+    display.SetRepresentationType("Projected Hexahedra")
+    return display
+
+
+def turn(view, azimuth, elevation):
+    view.ResetCamera()
+    cam = pv.GetActiveCamera()
+    cam.Azimuth(azimuth)
+    cam.Elevation(elevation)
+    cam.OrthogonalizeViewUp()
+    view.ResetCamera()  # fit again after the turn (the clipping range as well)
+
+
+def view_camera_args(view):
+    """phx's camera options, read from the view proxy's own properties."""
+    parallel = view.CameraParallelProjection
+    return phxtest.camera_args(view.CameraPosition, view.CameraFocalPoint, view.CameraViewUp,
+                               view.CameraViewAngle,
+                               view.CameraParallelScale if parallel else None,
+                               (WIDTH, HEIGHT))
+
+
+def mapper_of(display):
+    """The vtkProjectedHexahedraMapper behind a display (this process's)."""
+    import projected_hexahedra  # noqa: F401 (the mapper's Python class)
+    active = display.GetClientSideObject().GetActiveRepresentation()
+    return active.GetActor().GetMapper()
+
+
+def float_image(mapper, name):
+    """GetFloatImage()'s array as (H, W[, bands]), row 0 at the top, as phx writes."""
+    img = mapper.GetFloatImage()
+    w, h, _ = img.GetDimensions()
+    arr = img.GetPointData().GetArray(name)
+    if arr is None or (w, h) != (WIDTH, HEIGHT):
+        print("float image: %dx%d, arrays %s" % (w, h, [
+            img.GetPointData().GetArrayName(i)
+            for i in range(img.GetPointData().GetNumberOfArrays())]))
+        return None
+    a = vtk_to_numpy(arr).astype(np.float64)
+    a = a.reshape(h, w, -1)[::-1]
+    return a[..., 0] if a.shape[2] == 1 else a
+
+
+def statistics(display):
+    display.UpdatePropertyInformation()
+    pairs = display.GetProperty("LastRenderStatistics")
+    pairs = [str(v) for v in pairs] if pairs is not None else []
+    stats = dict(zip(pairs[0::2], pairs[1::2]))
+    cases = [float(v) for v in display.GetProperty("LastRenderCaseCounts")]
+    phases = [float(v) for v in display.GetProperty("LastRenderPhaseSeconds")]
+    return stats, cases, phases
+
+
+def check_statistics(display, what):
+    stats, cases, phases = statistics(display)
+    if not check(len(cases) == 11 and "cells" in stats,
+                 "%s: LastRenderCaseCounts has the 11 cases (%d)" % (what, len(cases))):
+        return
+    culled = float(stats["culled_empty"]) + float(stats["culled_frustum"])
+    check(sum(cases) + culled == float(stats["cells"]) and sum(cases) > 0,
+          "%s: cases %d + culled %d = cells %s" % (what, sum(cases), culled, stats["cells"]))
+    check(len(phases) == 8 and all(p >= 0 for p in phases) and phases[-1] > 0,
+          "%s: LastRenderPhaseSeconds has the 8 phases, total %.3f s" % (
+              what, phases[-1] if phases else -1))
+    print("%s: sort %s, %s triangles, %s fragments" % (
+        what, stats.get("sort_mode"), stats.get("triangles"), stats.get("fragments")))
+
+
+def screenshot(view, name):
+    path = os.path.join(TEMP, name + ".png")
+    pv.SaveScreenshot(path, view, ImageResolution=[WIDTH, HEIGHT])
+    return path
+
+
+def check_baseline(shot, name):
+    phxtest.compare_png(shot, os.path.join(BASELINES, name + ".png"))
+
+
+def check_reference(got, ref, limits, what):
+    m = phxtest.compare(got, ref)
+    if not check(m is not None, "%s: float image of %dx%d" % (what, WIDTH, HEIGHT)):
+        return
+    rmse, emax = m
+    check(rmse <= limits[0] and emax <= limits[1],
+          "%s: vs reference RMSE %.5f (<= %g), max %.4f (<= %g)" % (
+              what, rmse, limits[0], emax, limits[1]))
+
+
+def lut_from_nodes(display, array, color_nodes, opacity_nodes, unit):
+    pv.ColorBy(display, ("POINTS", array))
+    lut = pv.GetColorTransferFunction(array)
+    lut.ColorSpace = "RGB"
+    lut.RGBPoints = [v for node in color_nodes for v in node]
+    lut.AutomaticRescaleRangeMode = "Never"
+    pwf = pv.GetOpacityTransferFunction(array)
+    pwf.Points = [v for x, a in opacity_nodes for v in (x, a, 0.5, 0.0)]
+    display.ScalarOpacityUnitDistance = unit
+    preset = os.path.join(TEMP, array + ".tf.json")
+    phxtest.write_preset(preset, color_nodes, opacity_nodes, unit)
+    return preset
+
+
+def case_combustor():
+    xyz = os.path.join(DATA, "combustor", "combxyz.bin")
+    q = os.path.join(DATA, "combustor", "combq.bin")
+    reader = pv.PLOT3DReader(FileName=xyz, QFileName=[q])
+    view = new_view()
+    display = show(reader, view)
+    preset = lut_from_nodes(display, "Density", COMBUSTOR_COLOR, COMBUSTOR_OPACITY, 0.5)
+    check(display.GetProperty("ScalarOpacityFunction").GetData() is not None,
+          "combustor: the opacity map is linked to the colour map's")
+    turn(view, 40, 25)
+    pv.Render(view)
+    ref = phxtest.reference(PHX, xyz, ["--q", q, "--model", "tf", "--scalars", "Density",
+                                       "--tf", preset, "--tf-tolerance", "1e-4"] +
+                            view_camera_args(view))
+    mapper = mapper_of(display)
+    # Limits from measurement (see the README's accuracy table): RMSE about 0.003.
+    for label in ["Fans", "Exact per fragment"]:
+        display.ThicknessMode = label
+        shot = screenshot(view, "ParaViewCombustor")
+        check_reference(float_image(mapper, "Radiance"), ref, (0.008, 0.15),
+                        "combustor, " + label)
+        check_statistics(display, "combustor, " + label)
+    display.ThicknessMode = "Fans"
+    shot = screenshot(view, "ParaViewCombustor")
+    check_baseline(shot, "ParaViewCombustor")
+
+
+def case_cgns():
+    path = os.path.join(DATA, "cgns-5blocks", "5blocks.cgns")
+    reader = pv.CGNSSeriesReader(FileNames=[path])
+    # The zones are about 600 units across: kappa 0.01 gives optical depths of a few.
+    kappa = pv.Calculator(Input=reader, AttributeType="Cell Data", ResultArrayName="kappa",
+                          Function="%r" % CGNS_KAPPA)
+    view = new_view()
+    display = show(kappa, view)
+    display.OpticalModel = "Absorption only"
+    display.ExtinctionArray = ["CELLS", "kappa"]
+    display.ThicknessMode = "Exact per fragment"
+    turn(view, 30, 30)
+    shot = screenshot(view, "ParaViewCGNS")
+    # The tool's extinction for grid files without one is kappa = 1, and the optical depth
+    # is linear in kappa. The limits are the C++ test's (TestMultiBlockCGNS.cxx, kappa 1),
+    # scaled the same way.
+    ref = phxtest.reference(PHX, path, ["--model", "xray", "--quantity", "optical-depth"] +
+                            view_camera_args(view))
+    check_reference(float_image(mapper_of(display), "OpticalDepth"), CGNS_KAPPA * ref,
+                    (CGNS_KAPPA * 0.4, CGNS_KAPPA * 10), "cgns, absorption")
+    check_statistics(display, "cgns")
+    stats, _, _ = statistics(display)
+    check(stats.get("sort_mode") == "none",
+          "cgns: absorption only is not sorted (sort_mode %s)" % stats.get("sort_mode"))
+    check_baseline(shot, "ParaViewCGNS")
+
+
+def export_shell():
+    vts = os.path.join(TEMP, "shell.vts")
+    phxtest.run_phx(PHX, ["export", "gen:shell", "-o", vts])
+    return vts
+
+
+def case_shell():
+    vts = export_shell()
+    reader = pv.XMLStructuredGridReader(FileName=[vts])
+    reader.UpdatePipeline()
+    lo, hi = reader.PointData["density"].GetRange()
+    color = [(lo, 0.23, 0.30, 0.75), (0.5 * (lo + hi), 0.87, 0.87, 0.87), (hi, 0.71, 0.02, 0.15)]
+    opacity = [(lo, 0.0), (hi, 0.8)]
+    view = new_view()
+    display = show(reader, view)
+    preset = lut_from_nodes(display, "density", color, opacity, 0.2)
+    view.CameraPosition = [2.2, -2.6, 2.4]
+    view.CameraFocalPoint = [0.0, 0.3, 0.5]
+    view.CameraViewUp = [0.0, 0.0, 1.0]
+    view.ResetCameraClippingRange() if hasattr(view, "ResetCameraClippingRange") else None
+    shot = screenshot(view, "ParaViewShell")
+    ref = phxtest.reference(PHX, vts, ["--model", "tf", "--scalars", "density", "--tf", preset,
+                                       "--tf-tolerance", "1e-4"] + view_camera_args(view))
+    mapper = mapper_of(display)
+    check_reference(float_image(mapper, "Radiance"), ref, (0.008, 0.15), "shell, tf")
+    check_statistics(display, "shell, tf")
+    check_baseline(shot, "ParaViewShell")
+
+    display.OpticalModel = "Emission + absorption"
+    display.ExtinctionArray = ["CELLS", "kappa"]
+    display.EmissionArray = ["CELLS", "emission"]
+    pv.Render(view)
+    ref = phxtest.reference(PHX, vts, ["--model", "emission", "--extinction-array", "kappa",
+                                       "--emission-array", "emission"] + view_camera_args(view))
+    # The C++ test's limits (TestShellAbsorption.cxx).
+    check_reference(float_image(mapper, "Radiance"), ref, (0.01, 0.45), "shell, emission")
+    check_statistics(display, "shell, emission")
+
+
+def nothing_drawn(view, name):
+    a = phxtest.read_png(screenshot(view, name))[..., :3]
+    return int(a.max())
+
+
+def expect_warning(view, display, fragment, what):
+    mark = len(LOG)
+    level = nothing_drawn(view, "ParaViewBadInput")
+    said = log_since(mark)
+    reason = str(display.GetProperty("UnusableReason") or "")
+    display.UpdatePropertyInformation()
+    reason = str(display.GetPropertyValue("UnusableReason"))
+    check(fragment in said, "%s: a warning saying %r (log: %r)" % (what, fragment, said.strip()[:300]))
+    check(fragment in reason, "%s: UnusableReason says it (%r)" % (what, reason[:120]))
+    check(level == 0, "%s: nothing drawn (brightest level %d)" % (what, level))
+    check("ERR" not in said and "Error" not in said, "%s: no error, a warning" % what)
+
+
+def case_badinput():
+    view = new_view()
+    tets = pv.Tetrahedralize(Input=pv.Wavelet())
+    display = show(tets, view)
+    pv.ColorBy(display, ("POINTS", "RTData"))
+    expect_warning(view, display, "no structured grid blocks", "unstructured grid")
+    pv.Hide(tets, view)
+
+    vts = export_shell()
+    reader = pv.XMLStructuredGridReader(FileName=[vts])
+    display = show(reader, view)
+    pv.ColorBy(display, None)
+    view.ResetCamera()
+    expect_warning(view, display, "no array to colour by", "no colouring array")
+    display.OpticalModel = "Absorption only"
+    expect_warning(view, display, "needs an extinction array", "no extinction array")
+    display.ExtinctionArray = ["CELLS", "kappa"]
+    mark = len(LOG)
+    level = nothing_drawn(view, "ParaViewBadInput")
+    check(level > 0 and not log_since(mark).strip(),
+          "the same grid, given its extinction array: drawn (level %d), no warning" % level)
+
+
+def main():
+    case = sys.argv[1] if len(sys.argv) > 1 else ""
+    cases = {"combustor": case_combustor, "cgns": case_cgns, "shell": case_shell,
+             "badinput": case_badinput}
+    if case not in cases:
+        print("usage: TestRepresentation.py %s" % "|".join(cases))
+        return 1
+    if not os.path.isfile(PLUGIN) or not os.access(PHX, os.X_OK):
+        print("FAIL: PHX_PLUGIN %r and PHX_TOOL %r must be set" % (PLUGIN, PHX))
+        return 1
+    if case in ("combustor", "cgns") and not os.path.isdir(DATA):
+        print("skip: no data directory %r (PHX_DATA_DIR)" % DATA)
+        return phxtest.SKIP
+    pv.LoadPlugin(PLUGIN, remote=False, ns=globals())
+    cases[case]()
+    return phxtest.exit_code()
+
+
+if __name__ == "__main__":
+    code = main()
+    # ParaView 5.11 crashes in its teardown when a script exits with a live session
+    # (an X error while the render views are destroyed); close the session first.
+    pv.Disconnect()
+    sys.exit(code)
