@@ -18,7 +18,7 @@ OUT     ?= out
 # whose CMake config needs the MPI and HDF5 development files), clang's libFuzzer runtime,
 # and what the rendering issues use (OSMesa, OpenEXR, Xvfb).
 PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev libcjson-dev python3-numpy \
-            paraview-dev python3-paraview mpi-default-dev libhdf5-mpi-dev \
+            paraview-dev python3-paraview mpi-default-dev mpi-default-bin libhdf5-mpi-dev \
             libosmesa6-dev libgl-dev libopenexr-dev xvfb xauth \
             jupyter-nbconvert python3-ipykernel python3-matplotlib
 

@@ -31,3 +31,18 @@ foreach(case IN ITEMS combustor cgns shell badinput)
     endif()
   endforeach()
 endforeach()
+
+# Two MPI ranks, pvbatch --symmetric (every rank runs the script). OpenMPI refuses root
+# without its two variables; they change nothing for other users.
+if(PHX_PVBATCH AND PHX_MPIEXEC)
+  foreach(model IN ITEMS absorption emission)
+    phx_plugin_test(plugin.mpi.${model}
+      ${PHX_MPIEXEC} -n 2 ${PHX_PVBATCH} --symmetric
+      ${CMAKE_CURRENT_SOURCE_DIR}/TestParallel.py ${model})
+    set_property(TEST plugin.mpi.${model} APPEND PROPERTY ENVIRONMENT
+      "OMPI_ALLOW_RUN_AS_ROOT=1" "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    set_tests_properties(plugin.mpi.${model} PROPERTIES
+      PASS_REGULAR_EXPRESSION "TestParallel: passed"
+      FAIL_REGULAR_EXPRESSION "FAIL:;ERR\\|;Segmentation fault")
+  endforeach()
+endif()
