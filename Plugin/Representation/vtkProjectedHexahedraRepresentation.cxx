@@ -20,7 +20,9 @@
 #include "vtkPointData.h"
 #include "vtkPolyDataMapper.h"
 #include "vtkProjectedHexahedraMapper.h"
+#include "vtkPVVersion.h"
 #include "vtkRenderer.h"
+#include "vtkSMProxyManager.h"
 #include "vtkStringArray.h"
 #include "vtkStructuredData.h"
 #include "vtkStructuredGrid.h"
@@ -28,10 +30,48 @@
 #include "vtkVolumeProperty.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <sstream>
 #include <vector>
 
 vtkStandardNewMacro(vtkProjectedHexahedraRepresentation);
+
+std::string vtkProjectedHexahedraRepresentation::GetVersionMismatch()
+{
+  std::ostringstream running;
+  running << vtkSMProxyManager::GetVersionMajor() << "." << vtkSMProxyManager::GetVersionMinor()
+          << "." << vtkSMProxyManager::GetVersionPatch();
+  const char* stand_in = std::getenv("PHX_PARAVIEW_VERSION");
+  const std::string now = stand_in && *stand_in ? stand_in : running.str();
+  if (now == PARAVIEW_VERSION_FULL)
+  {
+    return std::string();
+  }
+  return "the ProjectedHexahedra plugin was built against ParaView " PARAVIEW_VERSION_FULL
+         " but is loaded into ParaView " +
+    now +
+    ". Plugins must be built against the ParaView that loads them: rebuild it with that "
+    "ParaView's SDK (cmake -DParaView_DIR=<its lib/cmake/paraview-X.Y>), or use the "
+    "ParaView " PARAVIEW_VERSION_FULL " it was built for.";
+}
+
+namespace
+{
+// Checked when the plugin's library is loaded. Another minor version has other library
+// names (libvtkRemotingViews-pv5.11.so), so there the loader fails first, with its own
+// message; this catches the rest, another patch release.
+const struct VersionCheck
+{
+  VersionCheck()
+  {
+    const std::string m = vtkProjectedHexahedraRepresentation::GetVersionMismatch();
+    if (!m.empty())
+    {
+      vtkGenericWarningMacro(<< "Projected Hexahedra: " << m);
+    }
+  }
+} versionCheck;
+}
 
 namespace
 {

@@ -92,6 +92,13 @@ public:
 
 #ifndef __VTK_WRAP__
   /**
+   * Empty when the running ParaView is the one the plugin was built against, else what
+   * to do about it (warned once when the plugin is loaded). The environment variable
+   * PHX_PARAVIEW_VERSION stands in for the running version, to test the message.
+   */
+  static std::string GetVersionMismatch();
+
+  /**
    * The mapper (C++ only: the server manager does not know its class).
    */
   vtkProjectedHexahedraMapper* GetMapper();

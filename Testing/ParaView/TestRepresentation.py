@@ -16,6 +16,8 @@ CASE:
              density, then emission + absorption with its kappa and emission cell arrays
   badinput   an unstructured grid, a grid with no colouring array and a missing
              extinction array: a warning each, and nothing drawn
+  version    the plugin loaded as if into another ParaView (PHX_PARAVIEW_VERSION): a
+             warning that says which versions and what to do
 Environment: PHX_PLUGIN, PHX_TOOL, PHX_DATA_DIR, PHX_TEMP, PHX_BASELINE_DIR.
 Exit code 0 pass, 1 fail, 125 skip (no data).
 """
@@ -313,10 +315,14 @@ def case_badinput():
           "the same grid, given its extinction array: drawn (level %d), no warning" % level)
 
 
+def case_version():
+    pass  # the check is at load time, in main()
+
+
 def main():
     case = sys.argv[1] if len(sys.argv) > 1 else ""
     cases = {"combustor": case_combustor, "cgns": case_cgns, "shell": case_shell,
-             "badinput": case_badinput}
+             "badinput": case_badinput, "version": case_version}
     if case not in cases:
         print("usage: TestRepresentation.py %s" % "|".join(cases))
         return 1
@@ -326,7 +332,16 @@ def main():
     if case in ("combustor", "cgns") and not os.path.isdir(DATA):
         print("skip: no data directory %r (PHX_DATA_DIR)" % DATA)
         return phxtest.SKIP
+    if case == "version":
+        os.environ["PHX_PARAVIEW_VERSION"] = "5.11.9"
+    mark = len(LOG)
     pv.LoadPlugin(PLUGIN, remote=False, ns=globals())
+    said = log_since(mark)
+    if case == "version":
+        check("built against ParaView 5.11.0 but is loaded into ParaView 5.11.9" in said and
+              "rebuild" in said, "a version mismatch is explained: %r" % said[-300:])
+    else:
+        check("Projected Hexahedra" not in said, "the plugin loads without a warning")
     cases[case]()
     return phxtest.exit_code()
 
