@@ -46,3 +46,9 @@ if(PHX_PVBATCH AND PHX_MPIEXEC)
       FAIL_REGULAR_EXPRESSION "FAIL:;ERR\\|;Segmentation fault")
   endforeach()
 endif()
+
+# The README's ParaView example, run as it stands (but for the paths) in pvbatch.
+if(PHX_PVBATCH)
+  phx_plugin_test(readme.paraview
+    ${PHX_PVBATCH} ${CMAKE_CURRENT_SOURCE_DIR}/readme_paraview.py ${PROJECT_SOURCE_DIR}/README.md)
+endif()
