@@ -119,11 +119,12 @@ vtkSmartPointer<vtkStructuredGrid> WithoutGhostCells(vtkStructuredGrid* in)
     out->Initialize(); // every cell is a ghost: nothing of this piece is ours
     return out;
   }
+  // The cells' structured coordinates are in the extent's own numbering.
   int crop[6];
   for (int a = 0; a < 3; ++a)
   {
-    crop[2 * a] = ext[2 * a] + lo[a];
-    crop[2 * a + 1] = ext[2 * a] + hi[a] + 1;
+    crop[2 * a] = lo[a];
+    crop[2 * a + 1] = hi[a] + 1;
   }
   if (!std::equal(crop, crop + 6, ext))
   {

@@ -4,7 +4,9 @@ The built-in gen:shell, saved as .vts by `phx export`, is read by ParaView's XML
 which splits its extent across the ranks; every rank renders its piece and ParaView
 (IceT) composites the ranks' images in the order of the pieces' bounding boxes.
 MODEL:
-  absorption  Absorption only (kappa). The optical depth is a sum over the cells, so the
+  absorption  Absorption only (kappa), the pieces given a layer of ghost cells (ParaView's
+              GhostCellsGenerator), which the representation must crop. The optical
+              depth is a sum over the cells, so the
               ranks' float images (GetFloatImage() of each rank's mapper) must add up to
               the serial one (`phx render --method hex`, the same GPU compositor on the
               whole grid) within fp32 rounding, and the composited screenshot must match
@@ -23,7 +25,8 @@ import sys
 import numpy as np
 
 from paraview import simple as pv
-from vtkmodules.vtkCommonCore import vtkFloatArray, vtkOutputWindow
+from vtkmodules.vtkCommonCore import vtkDoubleArray, vtkFloatArray, vtkOutputWindow
+from vtkmodules.vtkIOXML import vtkXMLStructuredGridReader
 from vtkmodules.vtkParallelCore import vtkCommunicator, vtkMultiProcessController
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 
@@ -81,6 +84,10 @@ def main():
     controller.Barrier()
 
     reader = pv.XMLStructuredGridReader(FileName=[vts])
+    if model == "absorption":
+        # A layer of ghost cells on each piece: the representation must leave them out,
+        # or the shared layers would count twice.
+        reader = pv.GhostCellsGenerator(Input=reader)
     view = pv.CreateRenderView()
     view.ViewSize = [WIDTH, HEIGHT]
     view.OrientationAxesVisibility = 0
@@ -106,6 +113,11 @@ def main():
     stats = mapper.GetLastRenderStatistics()
     cells = stats.GetArray("cells").GetTuple1(0) if stats.GetArray("cells") else 0
     print("rank %d of %d: %d cells in its piece" % (rank, ranks, cells), flush=True)
+    drawn = vtkDoubleArray()
+    drawn.InsertNextValue(cells)
+    total = vtkDoubleArray()
+    total.SetNumberOfTuples(1)
+    controller.Reduce(drawn, total, vtkCommunicator.SUM_OP, 0)
     if model == "absorption":  # collective: every rank adds its image
         tau, sized = summed_float_image(controller, mapper, "OpticalDepth")
     said = "".join(LOG[mark:])
@@ -116,6 +128,12 @@ def main():
     args += phxtest.camera_args(view.CameraPosition, view.CameraFocalPoint, view.CameraViewUp)
     args += ["--extinction-array", "kappa"]
     got = phxtest.read_png(shot)[..., 0].astype(np.float64)
+    whole = vtkXMLStructuredGridReader()
+    whole.SetFileName(vts)
+    whole.Update()
+    check(total.GetValue(0) == whole.GetOutput().GetNumberOfCells(),
+          "the ranks drew %d cells together, the grid's %d (no ghost cell twice)" % (
+              total.GetValue(0), whole.GetOutput().GetNumberOfCells()))
     warned = "overlapping bounding boxes" in said
     if model == "absorption":
         serial = phxtest.reference(PHX, vts, ["--model", "xray", "--quantity", "optical-depth"] +
