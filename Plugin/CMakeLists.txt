@@ -7,13 +7,24 @@
 # (Representation/vtk.module), holds the representation class; paraview_add_plugin wraps
 # it for the server manager. The mapper module is linked, not rebuilt. No Qt code.
 # The server-manager XML: the representation proxy, and one Extension that adds it to each
-# representation of the list below (the same text each time, from one template).
-# StructuredGridRepresentation is ParaView's for structured grids and composites of them
-# (PLOT3D, CGNS); UnstructuredGridRepresentation is its choice for composites with other
-# block types, whose structured blocks are drawn (and pure unstructured data, where the
-# representation warns that it has nothing to draw).
+# of ParaView's composite representations below (one template,
+# ProjectedHexahedraExtension.xml.in). StructuredGridRepresentation is ParaView's choice for
+# structured grids and composites of them (PLOT3D, CGNS), UnstructuredGridRepresentation
+# for unstructured grids (where the representation warns that it has nothing to draw) and
+# GeometryRepresentation for composites of mixed block types (their structured blocks are
+# drawn). The properties are shared with the built-in Volume representation where there is
+# one, so that the colour map editor drives both; GeometryRepresentation has none, so they
+# are shared with its Surface and the opacity map is exposed from ours.
 set(PHX_EXTENSIONS "")
-foreach(PHX_EXTENDED IN ITEMS StructuredGridRepresentation UnstructuredGridRepresentation)
+foreach(PHX_EXTENDED IN ITEMS StructuredGridRepresentation UnstructuredGridRepresentation
+                              GeometryRepresentation)
+  if(PHX_EXTENDED STREQUAL "GeometryRepresentation")
+    set(PHX_SHARED SurfaceRepresentation)
+    set(PHX_EXPOSED "            <Property name=\"ScalarOpacityFunction\" />\n            <Property name=\"ScalarOpacityUnitDistance\" />\n")
+  else()
+    set(PHX_SHARED VolumeRepresentation)
+    set(PHX_EXPOSED "")
+  endif()
   file(READ "${CMAKE_CURRENT_SOURCE_DIR}/ProjectedHexahedraExtension.xml.in" phx_extension)
   string(CONFIGURE "${phx_extension}" phx_extension @ONLY)
   string(APPEND PHX_EXTENSIONS "${phx_extension}")

@@ -437,11 +437,23 @@ void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
   this->Actor->SetMapper(this->Mapper);
 
   this->Unusable = this->CheckDrawable();
-  if (!this->Unusable.empty() && this->Unusable != this->LastWarning)
+  // What is warned about: why nothing is drawn, or the blocks left out of a drawing.
+  std::string warning;
+  if (!this->Unusable.empty())
   {
-    vtkWarningMacro(<< "Projected Hexahedra: nothing is drawn: " << this->Unusable);
+    warning = "nothing is drawn: " + this->Unusable;
   }
-  this->LastWarning = this->Unusable;
+  else if (this->SkippedBlocks > 0)
+  {
+    warning = std::to_string(this->SkippedBlocks) + " of " +
+      std::to_string(this->SkippedBlocks + this->StructuredBlocks) +
+      " blocks are not structured grids and are not drawn.";
+  }
+  if (!warning.empty() && warning != this->LastWarning)
+  {
+    vtkWarningMacro(<< "Projected Hexahedra: " << warning);
+  }
+  this->LastWarning = warning;
   this->Actor->SetVisibility(this->GetVisibility() && this->Unusable.empty());
 }
 

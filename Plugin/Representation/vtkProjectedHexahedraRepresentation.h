@@ -21,6 +21,8 @@
  *
  * Input it cannot draw (no structured 3D blocks, no array to colour by, or a missing
  * extinction or emission array) gives one warning per new reason, and nothing is drawn.
+ * The blocks of a composite that are not structured grids are left out, with a warning
+ * that counts them.
  *
  * The colour map and opacity map are the view's LookupTable and ScalarOpacityFunction,
  * shared with the built-in Volume representation, so the colour map editor drives them.
@@ -131,7 +133,7 @@ protected:
   std::string EmissionArray;
   int OpticalModel;
   std::string Unusable;        // why nothing is drawn ("" when drawable)
-  std::string LastWarning;     // the last reason warned about
+  std::string LastWarning;     // the last warning given (not repeated)
   vtkMTimeType OrderCheckTime; // the data time CheckPieceOrder last saw
   int StructuredBlocks = 0;    // this rank's 3D structured blocks
   int SkippedBlocks = 0;       // this rank's leaves that are not structured grids

@@ -15,7 +15,8 @@ CASE:
   shell      the built-in gen:shell saved as .vts by `phx export`: the transfer function on
              density, then emission + absorption with its kappa and emission cell arrays
   badinput   an unstructured grid, a grid with no colouring array and a missing
-             extinction array: a warning each, and nothing drawn
+             extinction array: a warning each, and nothing drawn; a multiblock with an
+             unstructured block: the grid drawn, the block counted in a warning
   version    the plugin loaded as if into another ParaView (PHX_PARAVIEW_VERSION): a
              warning that says which versions and what to do
 Environment: PHX_PLUGIN, PHX_TOOL, PHX_DATA_DIR, PHX_TEMP, PHX_BASELINE_DIR.
@@ -313,6 +314,25 @@ def case_badinput():
     level = nothing_drawn(view, "ParaViewBadInput")
     check(level > 0 and not log_since(mark).strip(),
           "the same grid, given its extinction array: drawn (level %d), no warning" % level)
+    pv.Hide(reader, view)
+
+    # A multiblock of the grid and an unstructured block: the grid is drawn, the other
+    # block is left out with a warning that counts it.
+    group = pv.GroupDatasets(Input=[reader, tets])
+    display = show(group, view)
+    display.OpticalModel = "Absorption only"
+    display.ExtinctionArray = ["CELLS", "kappa"]
+    mark = len(LOG)
+    level = nothing_drawn(view, "ParaViewBadInput")
+    said = log_since(mark)
+    check(level > 0 and "1 of 2 blocks are not structured grids" in said,
+          "a multiblock with an unstructured block: the grid drawn (level %d), the other "
+          "block counted in a warning (%r)" % (level, said.strip()[-120:]))
+    display.OpticalModel = "Transfer function"
+    pv.ColorBy(display, ("POINTS", "density"))
+    check(display.GetProperty("ScalarOpacityFunction").GetData() is not None,
+          "%s: colouring links the opacity map" % display.GetXMLName())
+    check(nothing_drawn(view, "ParaViewBadInput") > 0, "the multiblock, coloured: drawn")
 
 
 def case_version():

@@ -1,0 +1,106 @@
+#!/usr/bin/python3
+"""bench_parallel.py [--ranks N] [--markdown OUT.md] - what ParaView's parallel compositing
+does to translucent images: the same scene saved by pvbatch on 1 rank and by
+`mpiexec -n N pvbatch --symmetric`, screenshot against screenshot.
+
+Scenes (240x180, black background, fixed camera):
+  phx-absorption  gen:shell (`phx export`), "Projected Hexahedra", Absorption only (kappa)
+  phx-emission    the same, Emission + absorption (kappa, emission)
+  pv-volume       ParaView's Wavelet as ParaView's own "Volume" representation (RTData)
+  pv-surface      the Wavelet as "Surface" (opaque: depth compositing, the control)
+Every scene reads its data with ParaView's readers/sources, which split it across the
+ranks. Reported: the largest difference in 8-bit levels and the share of pixels off by
+more than 2 levels. Needs an X display (xvfb-run -a), the build's plugin and phx:
+    xvfb-run -a /usr/bin/python3 Testing/Benchmarks/bench_parallel.py --build build
+"""
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+
+SCENES = ["phx-absorption", "phx-emission", "pv-volume", "pv-surface"]
+WIDTH, HEIGHT = 240, 180
+
+
+def worker(scene, shot, vts, plugin):
+    from paraview import simple as pv
+    view = pv.CreateRenderView()
+    view.ViewSize = [WIDTH, HEIGHT]
+    view.OrientationAxesVisibility = 0
+    view.UseColorPaletteForBackground = 0
+    view.Background = [0.0, 0.0, 0.0]
+    if scene.startswith("phx-"):
+        pv.LoadPlugin(plugin, remote=False, ns=globals())
+        display = pv.Show(pv.XMLStructuredGridReader(FileName=[vts]), view)
+        display.SetRepresentationType("Projected Hexahedra")
+        display.ExtinctionArray = ["CELLS", "kappa"]
+        if scene == "phx-absorption":
+            display.OpticalModel = "Absorption only"
+        else:
+            display.OpticalModel = "Emission + absorption"
+            display.EmissionArray = ["CELLS", "emission"]
+        view.CameraPosition = [2.2, -2.6, 2.4]
+        view.CameraFocalPoint = [0.0, 0.3, 0.5]
+    else:
+        display = pv.Show(pv.Wavelet(), view)
+        display.SetRepresentationType("Volume" if scene == "pv-volume" else "Surface")
+        pv.ColorBy(display, ("POINTS", "RTData"))
+        view.CameraPosition = [40.0, -50.0, 45.0]
+        view.CameraFocalPoint = [0.0, 0.0, 0.0]
+    view.CameraViewUp = [0.0, 0.0, 1.0]
+    pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
+    pv.Disconnect()
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--markdown")
+    ap.add_argument("--worker", nargs=4, metavar=("SCENE", "PNG", "VTS", "PLUGIN"))
+    args = ap.parse_args()
+    if args.worker:
+        worker(*args.worker)
+        return 0
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "Python"))
+    import numpy as np
+    import phxtest
+    plugin = os.path.abspath(os.path.join(
+        args.build, "lib/paraview-5.11/plugins/ProjectedHexahedra/ProjectedHexahedra.so"))
+    phx = os.path.abspath(os.path.join(args.build, "bin/phx"))
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               PYTHONPATH=os.path.abspath(os.path.join(args.build, "lib/python3/dist-packages")))
+    rows = ["| scene | ranks | max difference (levels) | pixels off by > 2 levels |",
+            "|---|---|---|---|"]
+    with tempfile.TemporaryDirectory(prefix="bench_parallel-") as tmp:
+        vts = os.path.join(tmp, "shell.vts")
+        phxtest.run_phx(phx, ["export", "gen:shell", "-o", vts])
+        me = os.path.abspath(__file__)
+        for scene in SCENES:
+            shots = []
+            for ranks in (1, args.ranks):
+                shot = os.path.join(tmp, "%s-%d.png" % (scene, ranks))
+                cmd = ["pvbatch", "--symmetric", me, "--worker", scene, shot, vts, plugin]
+                if ranks > 1:
+                    cmd = ["mpiexec", "-n", str(ranks)] + cmd
+                subprocess.run(cmd, env=env, capture_output=True, timeout=600)
+                shots.append(shot)
+            if not all(os.path.isfile(s) for s in shots):
+                rows.append("| %s | %d | (failed) | |" % (scene, args.ranks))
+                continue
+            a, b = (phxtest.read_png(s)[..., :3].astype(np.float64) for s in shots)
+            d = np.abs(a - b).max(axis=2)
+            rows.append("| %s | %d | %d | %.2f%% |" % (scene, args.ranks, d.max(),
+                                                      100 * (d > 2).mean()))
+            print(rows[-1], flush=True)
+    text = "\n".join(rows) + "\n"
+    print(text)
+    if args.markdown:
+        with open(args.markdown, "w") as f:
+            f.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
