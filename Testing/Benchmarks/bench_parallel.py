@@ -25,30 +25,19 @@ WIDTH, HEIGHT = 240, 180
 
 def worker(scene, shot, vts, plugin):
     from paraview import simple as pv
-    view = pv.CreateRenderView()
-    view.ViewSize = [WIDTH, HEIGHT]
-    view.OrientationAxesVisibility = 0
-    view.UseColorPaletteForBackground = 0
-    view.Background = [0.0, 0.0, 0.0]
+    import phxparaview
+    view = phxparaview.new_view(WIDTH, HEIGHT)
     if scene.startswith("phx-"):
         pv.LoadPlugin(plugin, remote=False, ns=globals())
         display = pv.Show(pv.XMLStructuredGridReader(FileName=[vts]), view)
         display.SetRepresentationType("Projected Hexahedra")
-        display.ExtinctionArray = ["CELLS", "kappa"]
-        if scene == "phx-absorption":
-            display.OpticalModel = "Absorption only"
-        else:
-            display.OpticalModel = "Emission + absorption"
-            display.EmissionArray = ["CELLS", "emission"]
-        view.CameraPosition = [2.2, -2.6, 2.4]
-        view.CameraFocalPoint = [0.0, 0.3, 0.5]
+        phxparaview.use_model(display, scene[len("phx-"):])
+        phxparaview.set_camera(view, *phxparaview.SHELL_CAMERA)
     else:
         display = pv.Show(pv.Wavelet(), view)
         display.SetRepresentationType("Volume" if scene == "pv-volume" else "Surface")
         pv.ColorBy(display, ("POINTS", "RTData"))
-        view.CameraPosition = [40.0, -50.0, 45.0]
-        view.CameraFocalPoint = [0.0, 0.0, 0.0]
-    view.CameraViewUp = [0.0, 0.0, 1.0]
+        phxparaview.set_camera(view, (40.0, -50.0, 45.0), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
     pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
     pv.Disconnect()
 
@@ -69,8 +58,12 @@ def main():
     plugin = os.path.abspath(os.path.join(
         args.build, "lib/paraview-5.11/plugins/ProjectedHexahedra/ProjectedHexahedra.so"))
     phx = os.path.abspath(os.path.join(args.build, "bin/phx"))
+    here = os.path.dirname(os.path.abspath(__file__))
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               PYTHONPATH=os.path.abspath(os.path.join(args.build, "lib/python3/dist-packages")))
+               PYTHONPATH=":".join([os.path.abspath(os.path.join(args.build,
+                                                                 "lib/python3/dist-packages")),
+                                    os.path.join(here, "..", "ParaView"),
+                                    os.path.join(here, "..", "Python")]))
     rows = ["| scene | ranks | max difference (levels) | pixels off by > 2 levels |",
             "|---|---|---|---|"]
     with tempfile.TemporaryDirectory(prefix="bench_parallel-") as tmp:

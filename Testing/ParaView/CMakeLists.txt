@@ -6,7 +6,7 @@ find_program(PHX_PVPYTHON pvpython)
 find_program(PHX_PVBATCH pvbatch)
 find_program(PHX_MPIEXEC mpiexec)
 set(phx_plugin_env
-  "PYTHONPATH=${PHX_TEST_PYTHONPATH}:${PROJECT_SOURCE_DIR}/Testing/Python"
+  "PYTHONPATH=${PHX_TEST_PYTHONPATH}:${PROJECT_SOURCE_DIR}/Testing/Python:${CMAKE_CURRENT_SOURCE_DIR}"
   "PHX_PLUGIN=${PHX_PLUGIN_FILE}"
   "PHX_TOOL=$<TARGET_FILE:phx_cli>"
   "PHX_DATA_DIR=${PHX_DATA_DIR}"

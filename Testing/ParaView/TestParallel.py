@@ -25,11 +25,12 @@ import sys
 import numpy as np
 
 from paraview import simple as pv
-from vtkmodules.vtkCommonCore import vtkDoubleArray, vtkFloatArray, vtkOutputWindow
+from vtkmodules.vtkCommonCore import vtkDoubleArray, vtkFloatArray
 from vtkmodules.vtkIOXML import vtkXMLStructuredGridReader
 from vtkmodules.vtkParallelCore import vtkCommunicator, vtkMultiProcessController
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 
+import phxparaview
 import phxtest
 from phxtest import check
 
@@ -37,19 +38,9 @@ WIDTH, HEIGHT = 240, 180
 PLUGIN = os.environ.get("PHX_PLUGIN", "")
 PHX = os.environ.get("PHX_TOOL", "")
 TEMP = os.environ.get("PHX_TEMP", ".")
-CAMERA = dict(position=(2.2, -2.6, 2.4), focal_point=(0.0, 0.3, 0.5), view_up=(0.0, 0.0, 1.0))
 QUANTIZATION = 2  # 8-bit levels: each rank's image is 8-bit before IceT blends them
 
-LOG = []
-
-
-def _on_text(obj, event, text):
-    LOG.append(text)
-
-
-_on_text.CallDataType = "string0"
-vtkOutputWindow.GetInstance().AddObserver("WarningEvent", _on_text)
-vtkOutputWindow.GetInstance().AddObserver("ErrorEvent", _on_text)
+LOG = phxparaview.WarningLog()
 
 
 def summed_float_image(controller, mapper, name):
@@ -88,23 +79,12 @@ def main():
         # A layer of ghost cells on each piece: the representation must leave them out,
         # or the shared layers would count twice.
         reader = pv.GhostCellsGenerator(Input=reader)
-    view = pv.CreateRenderView()
-    view.ViewSize = [WIDTH, HEIGHT]
-    view.OrientationAxesVisibility = 0
-    view.UseColorPaletteForBackground = 0
-    view.Background = [0.0, 0.0, 0.0]
+    view = phxparaview.new_view(WIDTH, HEIGHT)
     display = pv.Show(reader, view)
     display.SetRepresentationType("Projected Hexahedra")
-    display.ExtinctionArray = ["CELLS", "kappa"]
-    if model == "absorption":
-        display.OpticalModel = "Absorption only"
-    else:
-        display.OpticalModel = "Emission + absorption"
-        display.EmissionArray = ["CELLS", "emission"]
-    view.CameraPosition = list(CAMERA["position"])
-    view.CameraFocalPoint = list(CAMERA["focal_point"])
-    view.CameraViewUp = list(CAMERA["view_up"])
-    mark = len(LOG)
+    phxparaview.use_model(display, model)
+    phxparaview.set_camera(view, *phxparaview.SHELL_CAMERA)
+    mark = LOG.mark()
     shot = os.path.join(TEMP, "parallel-%s.png" % model)
     pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
 
@@ -120,7 +100,7 @@ def main():
     controller.Reduce(drawn, total, vtkCommunicator.SUM_OP, 0)
     if model == "absorption":  # collective: every rank adds its image
         tau, sized = summed_float_image(controller, mapper, "OpticalDepth")
-    said = "".join(LOG[mark:])
+    said = LOG.since(mark)
     if rank != 0:
         return 0
 

@@ -28,9 +28,9 @@ import sys
 import numpy as np
 
 from paraview import simple as pv
-from vtkmodules.vtkCommonCore import vtkOutputWindow
 from vtkmodules.util.numpy_support import vtk_to_numpy
 
+import phxparaview
 import phxtest
 from phxtest import check
 
@@ -47,31 +47,11 @@ COMBUSTOR_COLOR = [(0.198, 0.231, 0.298, 0.753), (0.40, 0.865, 0.865, 0.865),
 COMBUSTOR_OPACITY = [(0.198, 0.0), (0.30, 0.05), (0.50, 0.35), (0.71, 0.9)]
 CGNS_KAPPA = 0.01
 
-# Warnings and errors of this process, to check what the representation says (the
-# output window announces each as an event; it still prints them).
-LOG = []
-
-
-def _on_text(obj, event, text):
-    LOG.append("%s: %s" % (event, text))
-
-
-_on_text.CallDataType = "string0"
-for _event in ("WarningEvent", "ErrorEvent"):
-    vtkOutputWindow.GetInstance().AddObserver(_event, _on_text)
-
-
-def log_since(mark):
-    return "".join(LOG[mark:])
+LOG = phxparaview.WarningLog()
 
 
 def new_view():
-    view = pv.CreateRenderView()
-    view.ViewSize = [WIDTH, HEIGHT]
-    view.OrientationAxesVisibility = 0
-    view.UseColorPaletteForBackground = 0
-    view.Background = [0.0, 0.0, 0.0]
-    return view
+    return phxparaview.new_view(WIDTH, HEIGHT)
 
 
 def show(source, view):
@@ -252,10 +232,7 @@ def case_shell():
     view = new_view()
     display = show(reader, view)
     preset = lut_from_nodes(display, "density", color, opacity, 0.2)
-    view.CameraPosition = [2.2, -2.6, 2.4]
-    view.CameraFocalPoint = [0.0, 0.3, 0.5]
-    view.CameraViewUp = [0.0, 0.0, 1.0]
-    view.ResetCameraClippingRange() if hasattr(view, "ResetCameraClippingRange") else None
+    phxparaview.set_camera(view, *phxparaview.SHELL_CAMERA)
     shot = screenshot(view, "ParaViewShell")
     ref = phxtest.reference(PHX, vts, ["--model", "tf", "--scalars", "density", "--tf", preset,
                                        "--tf-tolerance", "1e-4"] + view_camera_args(view))
@@ -264,9 +241,7 @@ def case_shell():
     check_statistics(display, "shell, tf")
     check_baseline(shot, "ParaViewShell")
 
-    display.OpticalModel = "Emission + absorption"
-    display.ExtinctionArray = ["CELLS", "kappa"]
-    display.EmissionArray = ["CELLS", "emission"]
+    phxparaview.use_model(display, "emission")
     pv.Render(view)
     ref = phxtest.reference(PHX, vts, ["--model", "emission", "--extinction-array", "kappa",
                                        "--emission-array", "emission"] + view_camera_args(view))
@@ -281,10 +256,9 @@ def nothing_drawn(view, name):
 
 
 def expect_warning(view, display, fragment, what):
-    mark = len(LOG)
+    mark = LOG.mark()
     level = nothing_drawn(view, "ParaViewBadInput")
-    said = log_since(mark)
-    reason = str(display.GetProperty("UnusableReason") or "")
+    said = LOG.since(mark)
     display.UpdatePropertyInformation()
     reason = str(display.GetPropertyValue("UnusableReason"))
     check(fragment in said, "%s: a warning saying %r (log: %r)" % (what, fragment, said.strip()[:300]))
@@ -310,9 +284,9 @@ def case_badinput():
     display.OpticalModel = "Absorption only"
     expect_warning(view, display, "needs an extinction array", "no extinction array")
     display.ExtinctionArray = ["CELLS", "kappa"]
-    mark = len(LOG)
+    mark = LOG.mark()
     level = nothing_drawn(view, "ParaViewBadInput")
-    check(level > 0 and not log_since(mark).strip(),
+    check(level > 0 and not LOG.since(mark).strip(),
           "the same grid, given its extinction array: drawn (level %d), no warning" % level)
     pv.Hide(reader, view)
 
@@ -320,11 +294,10 @@ def case_badinput():
     # block is left out with a warning that counts it.
     group = pv.GroupDatasets(Input=[reader, tets])
     display = show(group, view)
-    display.OpticalModel = "Absorption only"
-    display.ExtinctionArray = ["CELLS", "kappa"]
-    mark = len(LOG)
+    phxparaview.use_model(display, "absorption")
+    mark = LOG.mark()
     level = nothing_drawn(view, "ParaViewBadInput")
-    said = log_since(mark)
+    said = LOG.since(mark)
     check(level > 0 and "1 of 2 blocks are not structured grids" in said,
           "a multiblock with an unstructured block: the grid drawn (level %d), the other "
           "block counted in a warning (%r)" % (level, said.strip()[-120:]))
@@ -354,9 +327,9 @@ def main():
         return phxtest.SKIP
     if case == "version":
         os.environ["PHX_PARAVIEW_VERSION"] = "5.11.9"
-    mark = len(LOG)
+    mark = LOG.mark()
     pv.LoadPlugin(PLUGIN, remote=False, ns=globals())
-    said = log_since(mark)
+    said = LOG.since(mark)
     if case == "version":
         check("built against ParaView 5.11.0 but is loaded into ParaView 5.11.9" in said and
               "rebuild" in said, "a version mismatch is explained: %r" % said[-300:])

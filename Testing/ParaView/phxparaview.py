@@ -1,0 +1,56 @@
+"""phxparaview: what the ParaView scripts share (TestRepresentation.py, TestParallel.py,
+Testing/Benchmarks/bench_parallel.py): a plain render view, the gen:shell camera, a
+display set to "Projected Hexahedra" with an absorption model, and a warning log."""
+from paraview import simple as pv
+from vtkmodules.vtkCommonCore import vtkOutputWindow
+
+# The camera of the paper's shell figures (and of `make demo`).
+SHELL_CAMERA = ((2.2, -2.6, 2.4), (0.0, 0.3, 0.5), (0.0, 0.0, 1.0))
+
+
+def new_view(width, height):
+    """A render view of that size, black, without the orientation axes."""
+    view = pv.CreateRenderView()
+    view.ViewSize = [width, height]
+    view.OrientationAxesVisibility = 0
+    view.UseColorPaletteForBackground = 0
+    view.Background = [0.0, 0.0, 0.0]
+    return view
+
+
+def set_camera(view, position, focal_point, view_up):
+    view.CameraPosition = list(position)
+    view.CameraFocalPoint = list(focal_point)
+    view.CameraViewUp = list(view_up)
+
+
+def use_model(display, model, extinction="kappa", emission="emission"):
+    """model "absorption" (Absorption only) or "emission" (Emission + absorption) on the
+    cell arrays given."""
+    display.ExtinctionArray = ["CELLS", extinction]
+    if model == "absorption":
+        display.OpticalModel = "Absorption only"
+    else:
+        display.OpticalModel = "Emission + absorption"
+        display.EmissionArray = ["CELLS", emission]
+
+
+class WarningLog:
+    """The warnings and errors of this process, as the output window announces them (it
+    still prints them): mark() now, since(mark) the text given after it."""
+
+    def __init__(self):
+        self.texts = []
+
+        def on_text(obj, event, text):
+            self.texts.append("%s: %s" % (event, text))
+        on_text.CallDataType = "string0"
+        self._callback = on_text  # kept alive with the log
+        for event in ("WarningEvent", "ErrorEvent"):
+            vtkOutputWindow.GetInstance().AddObserver(event, on_text)
+
+    def mark(self):
+        return len(self.texts)
+
+    def since(self, mark):
+        return "".join(self.texts[mark:])
