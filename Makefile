@@ -24,7 +24,7 @@ PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev
 
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
 
-.PHONY: all deps build demo test test-plain test-vtk91 test-asan test-fuzz bench bench-vtk format clean
+.PHONY: all deps build demo test test-plain test-vtk91 test-asan test-fuzz bench bench-vtk bench-paraview format clean
 
 all: build
 
@@ -102,6 +102,13 @@ bench-vtk: build
 	@mkdir -p $(OUT)
 	PYTHONPATH=$(CURDIR)/$(BUILD)/lib/python3/dist-packages $(XVFB) /usr/bin/python3 \
 	  Testing/Benchmarks/bench_vtk_mappers.py --json $(OUT)/bench_vtk.json --markdown $(OUT)/bench_vtk.md
+
+# ParaView's parallel compositing of translucent images, ours and its own Volume, 2 MPI
+# ranks against 1 (Testing/Benchmarks/bench_parallel.py): the README's parallel table.
+bench-paraview: build
+	@mkdir -p $(OUT)
+	$(XVFB) /usr/bin/python3 Testing/Benchmarks/bench_parallel.py --build $(BUILD) \
+	  --markdown $(OUT)/bench_parallel.md
 
 format:
 	clang-format -i Module/core/*.[ch] tools/*.[ch] tools/*.cxx Testing/Core/*.[ch] \

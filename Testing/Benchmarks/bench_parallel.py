@@ -51,7 +51,7 @@ def main():
     args = ap.parse_args()
     if args.worker:
         worker(*args.worker)
-        return 0
+        return None  # no sys.exit under pvbatch --symmetric (see TestParallel.py)
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "Python"))
     import numpy as np
     import phxtest
@@ -77,7 +77,10 @@ def main():
                 cmd = ["pvbatch", "--symmetric", me, "--worker", scene, shot, vts, plugin]
                 if ranks > 1:
                     cmd = ["mpiexec", "-n", str(ranks)] + cmd
-                subprocess.run(cmd, env=env, capture_output=True, timeout=600)
+                r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+                if not os.path.isfile(shot):
+                    print("%s on %d rank(s) failed (exit %d):\n%s" % (
+                        scene, ranks, r.returncode, r.stderr[-2000:]), file=sys.stderr)
                 shots.append(shot)
             if not all(os.path.isfile(s) for s in shots):
                 rows.append("| %s | %d | (failed) | |" % (scene, args.ranks))
@@ -96,4 +99,6 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    if code is not None:
+        sys.exit(code)
