@@ -29,6 +29,9 @@ foreach(PHX_EXTENDED IN ITEMS StructuredGridRepresentation UnstructuredGridRepre
   string(CONFIGURE "${phx_extension}" phx_extension @ONLY)
   string(APPEND PHX_EXTENSIONS "${phx_extension}")
 endforeach()
+# The information properties of the statistics, on the representation and on the proxy
+# ProjectedHexahedraStatistics (which reads them on the server), from one text.
+file(READ "${CMAKE_CURRENT_SOURCE_DIR}/ProjectedHexahedraStatistics.xml.in" PHX_STATISTICS)
 configure_file(ProjectedHexahedra.xml.in "${CMAKE_CURRENT_BINARY_DIR}/ProjectedHexahedra.xml" @ONLY)
 
 paraview_add_plugin(ProjectedHexahedra

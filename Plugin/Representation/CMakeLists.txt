@@ -1,6 +1,6 @@
 # ProjectedHexahedra::RemotingProjectedHexahedra: the representation class, built by
 # paraview_add_plugin (Plugin/CMakeLists.txt) and wrapped for the server manager.
 vtk_module_add_module(ProjectedHexahedra::RemotingProjectedHexahedra
-  CLASSES vtkProjectedHexahedraRepresentation)
+  CLASSES vtkProjectedHexahedraRepresentation vtkProjectedHexahedraStatistics)
 vtk_module_compile_options(ProjectedHexahedra::RemotingProjectedHexahedra
   PRIVATE -Wall -Wextra)

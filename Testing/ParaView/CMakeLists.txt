@@ -47,6 +47,11 @@ if(PHX_PVBATCH AND PHX_MPIEXEC)
   endforeach()
 endif()
 
+# A client-server session: pvpython connected to a pvserver it starts.
+if(PHX_PVPYTHON)
+  phx_plugin_test(plugin.clientserver ${PHX_PVPYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/TestClientServer.py)
+endif()
+
 # The README's ParaView example, run as it stands (but for the paths) in pvbatch.
 if(PHX_PVBATCH)
   phx_plugin_test(readme.paraview

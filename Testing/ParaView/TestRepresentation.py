@@ -115,6 +115,12 @@ def statistics(display):
 
 def check_statistics(display, what):
     stats, cases, phases = statistics(display)
+    # The same numbers through the proxy that reads them where the display renders.
+    proxy = pv.servermanager.misc.ProjectedHexahedraStatistics(Representation=display)
+    proxy.UpdatePropertyInformation()
+    check([float(v) for v in proxy.GetPropertyValue("LastRenderCaseCounts")] == cases,
+          "%s: ProjectedHexahedraStatistics gives the display's case counts" % what)
+    pv.Delete(proxy)
     if not check(len(cases) == 11 and "cells" in stats,
                  "%s: LastRenderCaseCounts has the 11 cases (%d)" % (what, len(cases))):
         return
