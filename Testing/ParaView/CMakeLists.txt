@@ -52,6 +52,9 @@ if(PHX_PVPYTHON)
   phx_plugin_test(plugin.clientserver ${PHX_PVPYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/TestClientServer.py)
 endif()
 
+# The GUI: paraview --script, a screenshot of it (needs /usr/bin/python3 with PIL).
+phx_plugin_test(plugin.gui /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/TestGUI.py)
+
 # The README's ParaView example, run as it stands (but for the paths) in pvbatch.
 if(PHX_PVBATCH)
   phx_plugin_test(readme.paraview
