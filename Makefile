@@ -103,10 +103,14 @@ bench-vtk: build
 	PYTHONPATH=$(CURDIR)/$(BUILD)/lib/python3/dist-packages $(XVFB) /usr/bin/python3 \
 	  Testing/Benchmarks/bench_vtk_mappers.py --json $(OUT)/bench_vtk.json --markdown $(OUT)/bench_vtk.md
 
-# ParaView's parallel compositing of translucent images, ours and its own Volume, 2 MPI
-# ranks against 1 (Testing/Benchmarks/bench_parallel.py): the README's parallel table.
+# The plugin against ParaView's own Volume representation, same grids, cameras and
+# transfer functions (Testing/Benchmarks/bench_paraview.py), and ParaView's parallel
+# compositing of translucent images, 2 MPI ranks against 1 (bench_parallel.py): the
+# README's ParaView tables.
 bench-paraview: build
 	@mkdir -p $(OUT)
+	$(XVFB) /usr/bin/python3 Testing/Benchmarks/bench_paraview.py --build $(BUILD) \
+	  --json $(OUT)/bench_paraview.json --markdown $(OUT)/bench_paraview.md
 	$(XVFB) /usr/bin/python3 Testing/Benchmarks/bench_parallel.py --build $(BUILD) \
 	  --markdown $(OUT)/bench_parallel.md
 
