@@ -10,10 +10,12 @@ representation to "Projected Hexahedra" and renders in a render view, then check
     every phase time is there.
 CASE:
   combustor  PLOT3D (../shared/data/combustor), coloured by Density through a transfer
-             function, thickness Fans then Exact per fragment
+             function, thickness Fans then Exact per fragment; then by the vector
+             Momentum, its magnitude and its X component
   cgns       multiblock CGNS (5 structured zones), absorption only, kappa = 0.01 (Calculator)
   shell      the built-in gen:shell saved as .vts by `phx export`: the transfer function on
-             density, then emission + absorption with its kappa and emission cell arrays
+             density (points) and on kappa (cells), then emission + absorption with its
+             kappa and emission cell arrays
   badinput   an unstructured grid, a grid with no colouring array and a missing
              extinction array: a warning each, and nothing drawn; a multiblock with an
              unstructured block: the grid drawn, the block counted in a warning
@@ -154,8 +156,20 @@ def check_reference(got, ref, limits, what):
               what, rmse, limits[0], emax, limits[1]))
 
 
-def lut_from_nodes(display, array, color_nodes, opacity_nodes, unit):
-    pv.ColorBy(display, ("POINTS", array))
+def check_same_as_tool(got, input_path, args, what, method="hex"):
+    """The display's float image against `phx render --method hex` (or exact: the same
+    compositor through the phx tool, on OSMesa): equal to fp32 rounding."""
+    m = phxtest.compare(got, phxtest.reference(PHX, input_path, args, method=method))
+    check(m is not None and m[1] <= 1e-5,
+          "%s: the same image as phx render --method %s (max difference %s)" % (
+              what, method, "%.3g" % m[1] if m else "n/a"))
+
+
+def lut_from_nodes(display, array, color_nodes, opacity_nodes, unit, association="POINTS",
+                   component=None):
+    """Colours the display by the array (a vector one by its "Magnitude" or a component,
+    "X", ...) through these nodes, and writes them as a preset for phx."""
+    pv.ColorBy(display, (association, array) + ((component,) if component else ()))
     lut = pv.GetColorTransferFunction(array)
     lut.ColorSpace = "RGB"
     lut.RGBPoints = [v for node in color_nodes for v in node]
@@ -163,9 +177,16 @@ def lut_from_nodes(display, array, color_nodes, opacity_nodes, unit):
     pwf = pv.GetOpacityTransferFunction(array)
     pwf.Points = [v for x, a in opacity_nodes for v in (x, a, 0.5, 0.0)]
     display.ScalarOpacityUnitDistance = unit
-    preset = os.path.join(TEMP, array + ".tf.json")
+    preset = os.path.join(TEMP, "%s%s.tf.json" % (array, component or ""))
     phxtest.write_preset(preset, color_nodes, opacity_nodes, unit)
     return preset
+
+
+def rescaled(nodes, lo, hi):
+    """The nodes' positions mapped linearly from the first node's and the last's onto
+    [lo, hi] (the rest of each node as it is)."""
+    a, b = nodes[0][0], nodes[-1][0]
+    return [(lo + (n[0] - a) * (hi - lo) / (b - a),) + tuple(n[1:]) for n in nodes]
 
 
 def case_combustor():
@@ -184,15 +205,31 @@ def case_combustor():
                             view_camera_args(view))
     mapper = mapper_of(display)
     # Limits from measurement (see the README's accuracy table): RMSE about 0.003.
-    for label in ["Fans", "Exact per fragment"]:
+    for label, method in [("Fans", "hex"), ("Exact per fragment", "exact")]:
         display.ThicknessMode = label
         shot = screenshot(view, "ParaViewCombustor")
-        check_reference(float_image(mapper, "Radiance"), ref, (0.008, 0.15),
-                        "combustor, " + label)
+        got = float_image(mapper, "Radiance")
+        check_reference(got, ref, (0.008, 0.15), "combustor, " + label)
         check_statistics(display, "combustor, " + label)
+        check_same_as_tool(got, xyz, ["--q", q, "--model", "tf", "--scalars", "Density", "--tf",
+                                      preset] + view_camera_args(view), "combustor, " + label,
+                           method)
     display.ThicknessMode = "Fans"
     shot = screenshot(view, "ParaViewCombustor")
     check_baseline(shot, "ParaViewCombustor")
+
+    # A vector array, reduced as the colour map says: its magnitude, then one component
+    # (phx's --scalars NAME and NAME:K), the transfer function moved onto each range.
+    for component, k, scalars in [("Magnitude", -1, "Momentum"), ("X", 0, "Momentum:0")]:
+        lo, hi = reader.PointData["Momentum"].GetRange(k)
+        preset = lut_from_nodes(display, "Momentum", rescaled(COMBUSTOR_COLOR, lo, hi),
+                                rescaled(COMBUSTOR_OPACITY, lo, hi), 0.5, component=component)
+        pv.Render(view)
+        ref = phxtest.reference(PHX, xyz, ["--q", q, "--model", "tf", "--scalars", scalars,
+                                           "--tf", preset, "--tf-tolerance", "1e-4"] +
+                                view_camera_args(view))
+        check_reference(float_image(mapper, "Radiance"), ref, (0.008, 0.15),
+                        "combustor, Momentum " + component)
 
 
 def case_cgns():
@@ -246,6 +283,20 @@ def case_shell():
     check_reference(float_image(mapper, "Radiance"), ref, (0.008, 0.15), "shell, tf")
     check_statistics(display, "shell, tf")
     check_baseline(shot, "ParaViewShell")
+
+    # Cell scalars through the transfer function: kappa, constant in each cell.
+    lo, hi = reader.CellData["kappa"].GetRange()
+    preset = lut_from_nodes(display, "kappa", rescaled(color, lo, hi), rescaled(opacity, lo, hi),
+                            0.2, association="CELLS")
+    pv.Render(view)
+    ref = phxtest.reference(PHX, vts, ["--model", "tf", "--scalars", "kappa", "--tf", preset,
+                                       "--tf-tolerance", "1e-4"] + view_camera_args(view))
+    # One silhouette pixel is off by 0.37 (measured), the method's own: `phx render
+    # --method hex` gives the same image bit for bit (checked next).
+    got = float_image(mapper, "Radiance")
+    check_reference(got, ref, (0.008, 0.45), "shell, tf on cells")
+    check_same_as_tool(got, vts, ["--model", "tf", "--scalars", "kappa", "--tf", preset] +
+                       view_camera_args(view), "shell, tf on cells")
 
     phxparaview.use_model(display, "emission")
     pv.Render(view)
