@@ -10,7 +10,10 @@ FUZZ    ?= build-fuzz
 VTK91   ?= build-vtk91
 VTK91_PREFIX ?= $(CURDIR)/.vtk91
 # VTK rendering tests need an X server (Debian's VTK has GLX only): one Xvfb per run.
-XVFB    := xvfb-run -a -s "-screen 0 1280x1024x24"
+# -noreset: an X server resets when its last client leaves, and a client that connects
+# during the reset fails ("bad X server connection"); tests that start several X clients
+# at once (MPI ranks, pvserver + pvpython) hit that window now and then.
+XVFB    := xvfb-run -a -s "-screen 0 1280x1024x24 -noreset"
 FUZZ_SECONDS ?= 60
 OUT     ?= out
 

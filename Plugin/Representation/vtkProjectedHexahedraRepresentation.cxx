@@ -9,9 +9,11 @@
 #include "vtkDataSetAttributes.h"
 #include "vtkDoubleArray.h"
 #include "vtkFieldData.h"
+#include "vtkImageData.h"
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
 #include "vtkMath.h"
+#include "vtkMultiBlockDataSet.h"
 #include "vtkMultiProcessController.h"
 #include "vtkObjectFactory.h"
 #include "vtkOutlineSource.h"
@@ -265,6 +267,7 @@ int vtkProjectedHexahedraRepresentation::RequestData(
     {
       this->SkippedBlocks = 1;
     }
+    this->GatherOnFirstRank();
     this->Actor->SetEnableLOD(0);
   }
   else
@@ -279,6 +282,45 @@ int vtkProjectedHexahedraRepresentation::RequestData(
   }
   this->OutlineSource->Update();
   return this->Superclass::RequestData(request, inputVector, outputVector);
+}
+
+void vtkProjectedHexahedraRepresentation::GatherOnFirstRank()
+{
+  vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
+  if (this->ParallelRendering != ONE_RANK || !c || c->GetNumberOfProcesses() < 2)
+  {
+    return;
+  }
+  // Every rank sends its piece (an empty multiblock when it has none); the first rank
+  // keeps them all as the blocks of one multiblock, which the mapper sorts as one scene.
+  vtkSmartPointer<vtkDataObject> mine = this->Cache;
+  if (!mine)
+  {
+    mine = vtkSmartPointer<vtkMultiBlockDataSet>::New();
+  }
+  std::vector<vtkSmartPointer<vtkDataObject>> all;
+  c->Gather(mine, all, 0);
+  auto gathered = vtkSmartPointer<vtkMultiBlockDataSet>::New();
+  vtkMath::UninitializeBounds(this->DataBounds);
+  this->DataSize = 0;
+  this->StructuredBlocks = 0;
+  if (c->GetLocalProcessId() == 0)
+  {
+    gathered->SetNumberOfBlocks(static_cast<unsigned int>(all.size()));
+    for (size_t i = 0; i < all.size(); ++i)
+    {
+      gathered->SetBlock(static_cast<unsigned int>(i), all[i]);
+      ForEachGrid(all[i], [this](vtkStructuredGrid* g) {
+        if (IsVolume(g))
+        {
+          ++this->StructuredBlocks;
+          Grow(this->DataBounds, g->GetBounds());
+        }
+        this->DataSize += g->GetActualMemorySize();
+      });
+    }
+  }
+  this->Cache = gathered;
 }
 
 int vtkProjectedHexahedraRepresentation::ProcessViewRequest(
@@ -455,6 +497,14 @@ void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
   }
   this->LastWarning = warning;
   this->Actor->SetVisibility(this->GetVisibility() && this->Unusable.empty());
+  if (this->StructuredBlocks == 0)
+  {
+    // Nothing to draw on this rank: VTK culls a volume of empty bounds without calling
+    // its mapper, which would keep showing the statistics and float image of an earlier
+    // frame.
+    this->Mapper->GetLastRenderStatistics()->Initialize();
+    this->Mapper->GetFloatImage()->Initialize();
+  }
 }
 
 void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
@@ -516,6 +566,15 @@ void vtkProjectedHexahedraRepresentation::SetOpticalModel(int model)
     this->OpticalModel = model;
     this->Mapper->SetOpticalModel(model);
     this->Modified();
+  }
+}
+
+void vtkProjectedHexahedraRepresentation::SetParallelRendering(int mode)
+{
+  if (mode != this->ParallelRendering)
+  {
+    this->ParallelRendering = mode;
+    this->MarkModified();
   }
 }
 

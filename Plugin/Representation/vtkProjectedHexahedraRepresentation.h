@@ -65,6 +65,20 @@ public:
   void SetNumberOfThreads(int threads);
   ///@}
 
+  enum ParallelRenderingModes
+  {
+    DISTRIBUTED = 0, // every rank draws its piece; ParaView orders the ranks by their bounds
+    ONE_RANK = 1     // the pieces sent to the first rank, drawn there in an exact order
+  };
+
+  /**
+   * How the pieces of several ranks are drawn (default DISTRIBUTED). ONE_RANK gives the
+   * exact order of a serial render for the order-dependent models, at the cost of
+   * sending every piece to the first rank, which draws them all.
+   */
+  void SetParallelRendering(int mode);
+  int GetParallelRendering() { return this->ParallelRendering; }
+
   ///@{
   /**
    * The cell arrays of the emission-absorption and absorption-only models, in the
@@ -122,6 +136,9 @@ protected:
   // Warns, once per data change, when the model depends on the order of the ranks and
   // their pieces' bounding boxes overlap. Collective over the global controller.
   void CheckPieceOrder();
+  // ONE_RANK with several ranks: the pieces sent to the first rank, which keeps them all
+  // (the others keep nothing). Collective over the global controller.
+  void GatherOnFirstRank();
 
   vtkSmartPointer<vtkDataObject> Cache;
   vtkSmartPointer<vtkProjectedHexahedraMapper> Mapper;
@@ -135,6 +152,7 @@ protected:
   std::string Unusable;        // why nothing is drawn ("" when drawable)
   std::string LastWarning;     // the last warning given (not repeated)
   vtkMTimeType OrderCheckTime; // the data time CheckPieceOrder last saw
+  int ParallelRendering = DISTRIBUTED;
   int StructuredBlocks = 0;    // this rank's 3D structured blocks
   int SkippedBlocks = 0;       // this rank's leaves that are not structured grids
 

@@ -11,11 +11,13 @@ MODEL:
               the serial one (`phx render --method hex`, the same GPU compositor on the
               whole grid) within fp32 rounding, and the composited screenshot must match
               the serial display 1 - exp(-tau) within 8-bit quantization. No warning.
-  emission    Emission + absorption (kappa, emission). Order-dependent: the pieces of a
-              curvilinear grid have overlapping bounding boxes, which the representation
-              must detect and warn about on the first rank. The screenshot's difference
-              from the serial display is measured and printed; where it exceeds 8-bit
-              quantization, the warning is required.
+  emission    Emission + absorption (kappa, emission), which depends on the order. From
+              EMISSION_CAMERA, ParaView's order of the ranks (by their pieces' bounding
+              boxes, which overlap) is wrong: the image must be wrong there (by more than
+              128 levels somewhere) and the representation must have warned. Then with
+              ParallelRendering "On one rank (exact order)" (the pieces sent to rank 0):
+              no warning, and the image is the serial one within the bounds of
+              ParaView's 8-bit image path (check_ice_t).
 Environment: PHX_PLUGIN, PHX_TOOL, PHX_TEMP. Prints "TestParallel: passed" on success and
 "FAIL: ..." for each failed check.
 """
@@ -38,9 +40,21 @@ WIDTH, HEIGHT = 240, 180
 PLUGIN = os.environ.get("PHX_PLUGIN", "")
 PHX = os.environ.get("PHX_TOOL", "")
 TEMP = os.environ.get("PHX_TEMP", ".")
-QUANTIZATION = 2  # 8-bit levels: each rank's image is 8-bit before IceT blends them
+QUANTIZATION = 2  # 8-bit levels
+# A view of gen:shell from which ParaView's box order of the 2 ranks' pieces is wrong.
+EMISSION_CAMERA = ((3.9847102192104997, 3.5935688752878687, 0.5), (0.0, 0.25, 0.5),
+                   (-0.6427876096865394, 0.7660444431189781, 0.0))
 
 LOG = phxparaview.WarningLog()
+
+
+def check_ice_t(level, wrong, what):
+    """Bounds of the difference that ParaView's 8-bit image path (IceT) leaves in any
+    translucent image, ParaView's own Volume's too (README, "In parallel"; measured up to
+    0.84% of the pixels off by more than 2 levels, at most 39 levels, over 12 views)."""
+    check(wrong <= 0.01 and level <= 64,
+          "%s: %.2f%% of the pixels off by more than %d levels (<= 1%%), max %d levels "
+          "(<= 64)" % (what, 100 * wrong, QUANTIZATION, level))
 
 
 def summed_float_image(controller, mapper, name):
@@ -83,70 +97,91 @@ def main():
     display = pv.Show(reader, view)
     display.SetRepresentationType("Projected Hexahedra")
     phxparaview.use_model(display, model)
-    phxparaview.set_camera(view, *phxparaview.SHELL_CAMERA)
-    mark = LOG.mark()
-    shot = os.path.join(TEMP, "parallel-%s.png" % model)
-    pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
-
     import projected_hexahedra  # noqa: F401 (the mapper's Python class)
-    mapper = display.GetClientSideObject().GetActiveRepresentation().GetActor().GetMapper()
-    stats = mapper.GetLastRenderStatistics()
-    cells = stats.GetArray("cells").GetTuple1(0) if stats.GetArray("cells") else 0
-    print("rank %d of %d: %d cells in its piece" % (rank, ranks, cells), flush=True)
-    drawn = vtkDoubleArray()
-    drawn.InsertNextValue(cells)
-    total = vtkDoubleArray()
-    total.SetNumberOfTuples(1)
-    controller.Reduce(drawn, total, vtkCommunicator.SUM_OP, 0)
-    if model == "absorption":  # collective: every rank adds its image
-        tau, sized = summed_float_image(controller, mapper, "OpticalDepth")
-    said = LOG.since(mark)
-    if rank != 0:
-        return 0
 
-    args = ["--size", "%dx%d" % (WIDTH, HEIGHT), "--view-angle", repr(view.CameraViewAngle)]
-    args += phxtest.camera_args(view.CameraPosition, view.CameraFocalPoint, view.CameraViewUp)
-    args += ["--extinction-array", "kappa"]
-    got = phxtest.read_png(shot)[..., 0].astype(np.float64)
+    def mapper():
+        """This rank's mapper (the actor has it from the first render on)."""
+        return display.GetClientSideObject().GetActiveRepresentation().GetActor().GetMapper()
+
+    def render(name):
+        """Renders on every rank; on rank 0: (screenshot's first channel, the serial
+        display of phx --method hex for the view's camera, the log since, the cells the
+        ranks drew together)."""
+        mark = LOG.mark()
+        shot = os.path.join(TEMP, "parallel-%s.png" % name)
+        pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
+        stats = mapper().GetLastRenderStatistics()
+        cells = stats.GetArray("cells").GetTuple1(0) if stats.GetArray("cells") else 0
+        print("%s: rank %d of %d drew %d cells" % (name, rank, ranks, cells), flush=True)
+        drawn, total = vtkDoubleArray(), vtkDoubleArray()
+        drawn.InsertNextValue(cells)
+        total.SetNumberOfTuples(1)
+        controller.Reduce(drawn, total, vtkCommunicator.SUM_OP, 0)
+        if rank != 0:
+            return None
+        args = ["--size", "%dx%d" % (WIDTH, HEIGHT), "--extinction-array", "kappa"]
+        args += phxtest.camera_args(view.CameraPosition, view.CameraFocalPoint,
+                                    view.CameraViewUp, view.CameraViewAngle)
+        if model == "absorption":
+            args += ["--model", "xray", "--quantity", "optical-depth"]
+        else:
+            args += ["--model", "emission", "--emission-array", "emission"]
+        serial = phxtest.reference(PHX, vts, args, method="hex")[..., 0]
+        check(total.GetValue(0) == CELLS,
+              "%s: the ranks drew %d cells together, the grid's %d (no ghost cell twice)" % (
+                  name, total.GetValue(0), CELLS))
+        return (phxtest.read_png(shot)[..., 0].astype(np.float64), serial,
+                LOG.since(mark))
+
+    def off(got, want):
+        """(max difference in levels, share of the pixels off by more than QUANTIZATION)."""
+        diff = np.abs(got - np.clip(np.round(255.0 * want), 0, 255))
+        return float(diff.max()), float((diff > QUANTIZATION).mean())
+
     whole = vtkXMLStructuredGridReader()
     whole.SetFileName(vts)
     whole.Update()
-    check(total.GetValue(0) == whole.GetOutput().GetNumberOfCells(),
-          "the ranks drew %d cells together, the grid's %d (no ghost cell twice)" % (
-              total.GetValue(0), whole.GetOutput().GetNumberOfCells()))
-    warned = "overlapping bounding boxes" in said
+    CELLS = whole.GetOutput().GetNumberOfCells()
+
     if model == "absorption":
-        serial = phxtest.reference(PHX, vts, ["--model", "xray", "--quantity", "optical-depth"] +
-                                   args, method="hex")[..., 0]
+        phxparaview.set_camera(view, *phxparaview.SHELL_CAMERA)
+        result = render("absorption")
+        tau, sized = summed_float_image(controller, mapper(), "OpticalDepth")  # collective
+        if rank != 0:
+            return 0
+        got, serial, said = result
         scale = float(serial.max())
         err = float(np.abs(tau - serial).max())
         check(sized, "rank 0's float image is %dx%d" % (WIDTH, HEIGHT))
         check(scale > 0.5 and err <= 1e-5 * scale,
               "the ranks' optical depths add up to the serial one: max error %.3g "
               "(<= 1e-5 of the largest, %.3g)" % (err, scale))
-        want = np.clip(np.round(255.0 * (1.0 - np.exp(-serial))), 0, 255)
-        diff = np.abs(got - want)
-        level, wrong = float(diff.max()), float((diff > QUANTIZATION).mean())
-        # Measured: 0.35% of the pixels, at thin silhouette pixels of one piece, are off by
-        # up to 14 levels after IceT's 8-bit compositing, although the ranks' float images
-        # add up exactly (above); see the README's "ParaView in parallel".
-        check(wrong <= 0.01 and level <= 24,
-              "2-rank screenshot vs the serial display 1 - exp(-tau): %.2f%% of the pixels "
-              "off by more than %d levels (<= 1%%), max %d levels (<= 24)" % (
-                  100 * wrong, QUANTIZATION, level))
-        check(not warned, "absorption only: no warning about the pieces' order")
+        level, wrong = off(got, 1.0 - np.exp(-serial))
+        check_ice_t(level, wrong, "absorption, 2-rank screenshot vs the serial display")
+        check("overlapping bounding boxes" not in said,
+              "absorption only: no warning about the pieces' order")
     else:
-        serial = phxtest.reference(PHX, vts, ["--model", "emission", "--emission-array",
-                                              "emission"] + args, method="hex")[..., 0]
-        want = np.clip(np.round(255.0 * serial), 0, 255)
-        diff = np.abs(got - want)
-        level, wrong = float(diff.max()), float((diff > QUANTIZATION).mean())
-        print("emission on %d ranks vs serial: max %d levels, %.2f%% of the pixels off by "
-              "more than %d; overlap warning: %s" % (ranks, level, 100 * wrong,
-                                                     QUANTIZATION, warned))
-        check(warned, "emission: the overlapping pieces are reported (%r)" % said[:200])
-        check(level <= QUANTIZATION or warned,
-              "emission: an image off the serial one is never silent")
+        # A view in which ParaView's order of the ranks' boxes is wrong (found by turning
+        # the camera: this one and its opposite).
+        phxparaview.set_camera(view, *EMISSION_CAMERA)
+        result = render("emission-distributed")
+        display.ParallelRendering = "On one rank (exact order)"
+        exact = render("emission-one-rank")
+        if rank != 0:
+            return 0
+        got, serial, said = result
+        level, wrong = off(got, serial)
+        print("emission, distributed, vs serial: max %d levels, %.2f%% of the pixels off by "
+              "more than %d" % (level, 100 * wrong, QUANTIZATION))
+        check("overlapping bounding boxes" in said,
+              "emission, distributed: the overlapping pieces are reported (%r)" % said[:160])
+        check(level > 128, "emission, distributed: the image is wrong in this view (max %d "
+              "levels), as the warning says" % level)
+        got, serial, said = exact
+        level, wrong = off(got, serial)
+        check_ice_t(level, wrong, "emission, on one rank, vs the serial display")
+        check("overlapping bounding boxes" not in said,
+              "emission, on one rank: no warning (one piece, one rank)")
     return phxtest.exit_code()
 
 
