@@ -552,7 +552,8 @@ void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
                            "order where the pieces overlap on screen: the "
                         << ModelName(this->OpticalModel)
                         << " image may be wrong there. Absorption only is exact in "
-                           "parallel; otherwise render on one rank.");
+                           "parallel; for an exact image set Parallel Rendering to \"On one "
+                           "rank (exact order)\".");
         return;
       }
     }

@@ -18,6 +18,8 @@
  * depend on that order. Emission and transfer-function images do; when the bounding
  * boxes of two ranks' pieces overlap (usual for curvilinear pieces), no box order is
  * right for every pixel, and the representation says so once in a warning.
+ * SetParallelRendering(ONE_RANK) sends every piece to the first rank instead, which
+ * draws them all in an exact order.
  *
  * Input it cannot draw (no structured 3D blocks, no array to colour by, or a missing
  * extinction or emission array) gives one warning per new reason, and nothing is drawn.
