@@ -53,6 +53,12 @@ vtkDoubleArray* vtkProjectedHexahedraStatistics::GetLastRenderPhaseSeconds()
   return r ? r->GetLastRenderPhaseSeconds() : this->NoValues.GetPointer();
 }
 
+const char* vtkProjectedHexahedraStatistics::GetUnusableReason()
+{
+  vtkProjectedHexahedraRepresentation* r = this->Active();
+  return r ? r->GetUnusableReason() : "";
+}
+
 void vtkProjectedHexahedraStatistics::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);

@@ -41,6 +41,7 @@ public:
   vtkStringArray* GetLastRenderStatistics();
   vtkDoubleArray* GetLastRenderCaseCounts();
   vtkDoubleArray* GetLastRenderPhaseSeconds();
+  const char* GetUnusableReason();
   ///@}
 
 protected:

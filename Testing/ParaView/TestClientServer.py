@@ -98,6 +98,13 @@ def main():
     check(len(cases) == 11 and sum(cases) == 768 and len(phases) == 8 and phases[-1] > 0,
           "ProjectedHexahedraStatistics: the server classified %d cells (768), %.3f s" % (
               sum(cases), phases[-1] if phases else -1))
+    # And why nothing is drawn, as the server sees it: no extinction array.
+    display.ExtinctionArray = ["CELLS", ""]
+    pv.Render(view)
+    stats.UpdatePropertyInformation()
+    reason = str(stats.GetPropertyValue("UnusableReason"))
+    check("needs an extinction array" in reason,
+          "ProjectedHexahedraStatistics: UnusableReason from the server (%r)" % reason[:80])
     # The server ends by itself when this client disconnects (pvserver serves one client;
     # stopping it first would leave this client's teardown writing to a closed socket).
     # --timeout bounds it otherwise.
