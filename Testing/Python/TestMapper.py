@@ -19,9 +19,7 @@ PHX and DATA_DIR default to the environment variables PHX_TOOL and PHX_DATA_DIR.
 Exit code 0: pass, 1: fail, 125: skip (the render window's context cannot run the mapper,
 or there is no data directory).
 """
-import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -39,7 +37,9 @@ from vtkmodules.util.numpy_support import vtk_to_numpy
 
 from projected_hexahedra import vtkProjectedHexahedraMapper
 
-SKIP = 125
+import phxtest
+from phxtest import SKIP, check, run_phx
+
 WIDTH, HEIGHT = 160, 120
 
 # The transfer function, the single source of both the VTK functions and the phx preset
@@ -75,28 +75,6 @@ CASES = ["degenerate", "nonconvex", "standard", "alt_a", "alt_b", "alt_c", "alt_
          "count2", "count4", "count0", "unclassified"]
 # Cases drawn as tetrahedra in the hexahedra mode (with fan_fallbacks).
 TET_CASES = ["degenerate", "nonconvex", "unclassified"]
-
-failures = []
-
-
-def check(ok, what):
-    print("%s: %s" % ("ok" if ok else "FAIL", what))
-    if not ok:
-        failures.append(what)
-    return ok
-
-
-def write_preset(path):
-    preset = [{
-        "Name": "TestMapper combustor density",
-        "ColorSpace": "RGB",
-        "RGBPoints": [v for node in COLOR_NODES for v in node],
-        "Points": [v for x, a in OPACITY_NODES for v in (x, a, 0.5, 0.0)],
-        "ScalarOpacityUnitDistance": UNIT_DISTANCE,
-    }]
-    with open(path, "w") as f:
-        json.dump(preset, f, indent=1)
-
 
 def volume_property():
     color = vtkColorTransferFunction()
@@ -139,20 +117,6 @@ def window_max(window):
     grab.ReadFrontBufferOff()
     grab.Update()
     return int(vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).max())
-
-
-def camera_args(cam):
-    f = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731 (full precision)
-    return ["--position", f(cam.GetPosition()), "--focal-point", f(cam.GetFocalPoint()),
-            "--view-up", f(cam.GetViewUp()), "--view-angle", repr(cam.GetViewAngle())]
-
-
-def run_phx(phx, args):
-    r = subprocess.run([phx] + args, capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError("%s %s: exit %d: %s" % (phx, " ".join(args), r.returncode,
-                                                   r.stderr.strip()))
-    return json.loads(r.stdout)
 
 
 def main():
@@ -212,11 +176,12 @@ def main():
     cam.Elevation(30)
     cam.OrthogonalizeViewUp()
     renderer.ResetCameraClippingRange()
-    view = camera_args(cam)
+    view = phxtest.vtk_camera_args(cam)
 
     with tempfile.TemporaryDirectory(prefix="TestMapper-") as tmp:
         preset = os.path.join(tmp, "density.tf.json")
-        write_preset(preset)
+        phxtest.write_preset(preset, COLOR_NODES, OPACITY_NODES, UNIT_DISTANCE,
+                             name="TestMapper combustor density")
         ref_path = os.path.join(tmp, "reference.npy")
         t0 = time.perf_counter()
         info = run_phx(phx, ["render", xyz, "--q", q, "--model", "tf", "--scalars", "Density",
@@ -315,11 +280,10 @@ def main():
           "missing scalar array: GetFloatImage() is empty (%d points)" % img.GetNumberOfPoints())
     check(window_max(window) == 0, "missing scalar array: nothing drawn in the window")
 
-    if failures:
-        print("%d check(s) failed" % len(failures))
-        return 1
-    print("all checks passed")
-    return 0
+    code = phxtest.exit_code()
+    if code == 0:
+        print("all checks passed")
+    return code
 
 
 if __name__ == "__main__":
