@@ -145,12 +145,8 @@ int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *
   const case_table *T = &tables[c->kase - PHX_CASE_STANDARD];
   const uint8_t *R = c->perm;
 
+  for (int L = 0; L < 8; ++L) phx_set_rim_vertex(&out->vert[L], view, p, R[L]);
   const double one[1] = {1.0};
-  for (int L = 0; L < 8; ++L) {
-    const int v = R[L];
-    phx_set_rim_vertex(&out->vert[L], view, p[v]);
-    phx_set_ends(&out->vert[L], view, p, 0, &v, one, 1, 0, &v, one, 1);
-  }
   for (int i = 0; i < T->ninterior; ++i) {
     const int v = R[T->interior[i]];
     uint8_t f[4];

@@ -192,14 +192,6 @@ static inline void phx_set_vertex(phx_fan_vertex *out, const phx_view *view, dou
   out->back = d0 < d1 ? d1 : d0;
 }
 
-/* A silhouette vertex: the ray touches the cell at one depth. */
-static inline void phx_set_rim_vertex(phx_fan_vertex *out, const phx_view *view,
-                                      const double q[3]) {
-  out->x = q[0];
-  out->y = q[1];
-  out->has_at = 0;
-  out->front = out->back = phx_depth_of(view, q[2]);
-}
 
 /* One end of a fan vertex (0 entry, 1 exit) as n cell vertices with image-space weights
  * lam: in 3D the weights are lam (parallel) or lam w / sum of lam w (perspective, where
@@ -227,6 +219,17 @@ static inline void phx_set_ends(phx_fan_vertex *out, const phx_view *view,
   phx_set_at(out, first ? 0 : 1, view, p, v0, l0, n0);
   phx_set_at(out, first ? 1 : 0, view, p, v1, l1, n1);
   out->has_at = 1;
+}
+
+/* A silhouette vertex at the cell vertex v of p: the ray touches the cell at one depth,
+ * and both its ends are v itself. */
+static inline void phx_set_rim_vertex(phx_fan_vertex *out, const phx_view *view,
+                                      const double (*p)[3], int v) {
+  static const double one[1] = {1.0};
+  out->x = p[v][0];
+  out->y = p[v][1];
+  out->front = out->back = phx_depth_of(view, p[v][2]);
+  phx_set_ends(out, view, p, 0, &v, one, 1, 0, &v, one, 1);
 }
 
 /* Makes out a single fan over its first nvert vertices with the given index list. */

@@ -153,8 +153,7 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
     int n = 1;
     for (int k = 0; k < 4; ++k)
       if (k != i) {
-        phx_set_rim_vertex(&out->vert[n], view, p[k]);
-        phx_set_ends(&out->vert[n], view, p, 0, &k, one, 1, 0, &k, one, 1);
+        phx_set_rim_vertex(&out->vert[n], view, p, k);
         ++n;
       }
     static const uint8_t fan1[5] = {0, 1, 2, 3, 1};
@@ -183,11 +182,7 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
   const int e0[2] = {a, b}, e1[2] = {c, d};
   phx_set_ends(&out->vert[0], view, p, q0[2], e0, l0, 2, q1[2], e1, l1, 2);
   const int rim[4] = {a, c, b, d};
-  const double one[1] = {1.0};
-  for (int j = 0; j < 4; ++j) {
-    phx_set_rim_vertex(&out->vert[1 + j], view, p[rim[j]]);
-    phx_set_ends(&out->vert[1 + j], view, p, 0, &rim[j], one, 1, 0, &rim[j], one, 1);
-  }
+  for (int j = 0; j < 4; ++j) phx_set_rim_vertex(&out->vert[1 + j], view, p, rim[j]);
   static const uint8_t fan2[6] = {0, 1, 2, 3, 4, 1};
   phx_set_single_fan(out, 5, fan2, 6);
   return 4;
