@@ -1,11 +1,11 @@
 #include "vtkProjectedHexahedraRepresentation.h"
 
 #include "vtkAlgorithmOutput.h"
+#include "vtkBoundingBox.h"
 #include "vtkCellData.h"
 #include "vtkColorTransferFunction.h"
 #include "vtkCompositeDataIterator.h"
 #include "vtkCompositeDataSet.h"
-#include "vtkDataObjectTreeIterator.h"
 #include "vtkDataSetAttributes.h"
 #include "vtkDoubleArray.h"
 #include "vtkFieldData.h"
@@ -135,25 +135,8 @@ vtkSmartPointer<vtkStructuredGrid> WithoutGhostCells(vtkStructuredGrid* in)
   return out;
 }
 
-void Grow(double b[6], const double c[6])
-{
-  if (!vtkMath::AreBoundsInitialized(c))
-  {
-    return;
-  }
-  if (!vtkMath::AreBoundsInitialized(b))
-  {
-    std::copy(c, c + 6, b);
-    return;
-  }
-  for (int a = 0; a < 3; ++a)
-  {
-    b[2 * a] = std::min(b[2 * a], c[2 * a]);
-    b[2 * a + 1] = std::max(b[2 * a + 1], c[2 * a + 1]);
-  }
-}
-
-// Calls f(grid) for every structured leaf of the (possibly composite) data object.
+// Calls f(grid) for every structured leaf of the (possibly composite, possibly null) data
+// object.
 template <typename F>
 void ForEachGrid(vtkDataObject* d, F f)
 {
@@ -219,27 +202,14 @@ int vtkProjectedHexahedraRepresentation::FillInputPortInformation(int, vtkInform
 int vtkProjectedHexahedraRepresentation::RequestData(
   vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
-  vtkMath::UninitializeBounds(this->DataBounds);
-  this->DataSize = 0;
-  this->StructuredBlocks = 0;
   this->SkippedBlocks = 0;
   this->Cache = nullptr;
   if (inputVector[0]->GetNumberOfInformationObjects() == 1)
   {
     vtkDataObject* input = vtkDataObject::GetData(inputVector[0], 0);
-    auto keep = [this](vtkStructuredGrid* g) -> vtkSmartPointer<vtkStructuredGrid> {
-      vtkSmartPointer<vtkStructuredGrid> copy = WithoutGhostCells(g);
-      if (IsVolume(copy))
-      {
-        ++this->StructuredBlocks;
-        Grow(this->DataBounds, copy->GetBounds());
-      }
-      this->DataSize += copy->GetActualMemorySize();
-      return copy;
-    };
     if (auto grid = vtkStructuredGrid::SafeDownCast(input))
     {
-      this->Cache = keep(grid);
+      this->Cache = WithoutGhostCells(grid);
     }
     else if (auto cd = vtkCompositeDataSet::SafeDownCast(input))
     {
@@ -254,7 +224,7 @@ int vtkProjectedHexahedraRepresentation::RequestData(
         vtkDataObject* leaf = it->GetCurrentDataObject();
         if (auto g = vtkStructuredGrid::SafeDownCast(leaf))
         {
-          cache->SetDataSet(it, keep(g));
+          cache->SetDataSet(it, WithoutGhostCells(g));
         }
         else
         {
@@ -276,12 +246,36 @@ int vtkProjectedHexahedraRepresentation::RequestData(
     this->Mapper->RemoveAllInputs();
     this->Actor->SetEnableLOD(1);
   }
+  this->Tally();
   if (vtkMath::AreBoundsInitialized(this->DataBounds))
   {
     this->OutlineSource->SetBounds(this->DataBounds);
   }
   this->OutlineSource->Update();
   return this->Superclass::RequestData(request, inputVector, outputVector);
+}
+
+void vtkProjectedHexahedraRepresentation::Tally()
+{
+  vtkBoundingBox box;
+  this->DataSize = 0;
+  this->StructuredBlocks = 0;
+  ForEachGrid(this->Cache, [&](vtkStructuredGrid* g) {
+    if (IsVolume(g))
+    {
+      ++this->StructuredBlocks;
+      box.AddBounds(g->GetBounds());
+    }
+    this->DataSize += g->GetActualMemorySize();
+  });
+  if (box.IsValid())
+  {
+    box.GetBounds(this->DataBounds);
+  }
+  else
+  {
+    vtkMath::UninitializeBounds(this->DataBounds);
+  }
 }
 
 void vtkProjectedHexahedraRepresentation::GatherOnFirstRank()
@@ -301,23 +295,12 @@ void vtkProjectedHexahedraRepresentation::GatherOnFirstRank()
   std::vector<vtkSmartPointer<vtkDataObject>> all;
   c->Gather(mine, all, 0);
   auto gathered = vtkSmartPointer<vtkMultiBlockDataSet>::New();
-  vtkMath::UninitializeBounds(this->DataBounds);
-  this->DataSize = 0;
-  this->StructuredBlocks = 0;
   if (c->GetLocalProcessId() == 0)
   {
     gathered->SetNumberOfBlocks(static_cast<unsigned int>(all.size()));
     for (size_t i = 0; i < all.size(); ++i)
     {
       gathered->SetBlock(static_cast<unsigned int>(i), all[i]);
-      ForEachGrid(all[i], [this](vtkStructuredGrid* g) {
-        if (IsVolume(g))
-        {
-          ++this->StructuredBlocks;
-          Grow(this->DataBounds, g->GetBounds());
-        }
-        this->DataSize += g->GetActualMemorySize();
-      });
     }
   }
   this->Cache = gathered;
@@ -378,7 +361,8 @@ bool vtkProjectedHexahedraRepresentation::RemoveFromView(vtkView* view)
   return this->Superclass::RemoveFromView(view);
 }
 
-std::string vtkProjectedHexahedraRepresentation::CheckDrawable()
+std::string vtkProjectedHexahedraRepresentation::CheckDrawable(
+  const char* name, int association)
 {
   vtkDataObject* data = this->Cache;
   if (this->StructuredBlocks == 0 && this->SkippedBlocks > 0)
@@ -407,18 +391,11 @@ std::string vtkProjectedHexahedraRepresentation::CheckDrawable()
   };
   if (this->OpticalModel == vtkProjectedHexahedraMapper::TRANSFER_FUNCTION)
   {
-    vtkInformation* info = this->GetInputArrayInformation(0);
-    const char* name = info && info->Has(vtkDataObject::FIELD_NAME())
-      ? info->Get(vtkDataObject::FIELD_NAME())
-      : nullptr;
     if (!name || !*name)
     {
       return "no array to colour by: choose a point or cell array in Coloring (the transfer "
              "function model maps its scalars), or set Optical Model to an absorption model.";
     }
-    const int association = info->Has(vtkDataObject::FIELD_ASSOCIATION())
-      ? info->Get(vtkDataObject::FIELD_ASSOCIATION())
-      : vtkDataObject::FIELD_ASSOCIATION_POINTS;
     if (!onBlocks(name, association))
     {
       return std::string("the colouring array '") + name + "' is not on every structured block.";
@@ -478,7 +455,7 @@ void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
     this->EmissionArray.empty() ? nullptr : this->EmissionArray.c_str());
   this->Actor->SetMapper(this->Mapper);
 
-  this->Unusable = this->CheckDrawable();
+  this->Unusable = this->CheckDrawable(name, association);
   // What is warned about: why nothing is drawn, or the blocks left out of a drawing.
   std::string warning;
   if (!this->Unusable.empty())
@@ -609,25 +586,25 @@ void vtkProjectedHexahedraRepresentation::SetNumberOfThreads(int threads)
   this->Mapper->SetNumberOfThreads(threads);
 }
 
-void vtkProjectedHexahedraRepresentation::SelectExtinctionArray(
-  int, int, int, int, const char* name)
+void vtkProjectedHexahedraRepresentation::SetArrayName(std::string& field, const char* name)
 {
   const std::string s = name ? name : "";
-  if (s != this->ExtinctionArray)
+  if (s != field)
   {
-    this->ExtinctionArray = s;
+    field = s;
     this->Modified();
   }
 }
 
+void vtkProjectedHexahedraRepresentation::SelectExtinctionArray(
+  int, int, int, int, const char* name)
+{
+  this->SetArrayName(this->ExtinctionArray, name);
+}
+
 void vtkProjectedHexahedraRepresentation::SelectEmissionArray(int, int, int, int, const char* name)
 {
-  const std::string s = name ? name : "";
-  if (s != this->EmissionArray)
-  {
-    this->EmissionArray = s;
-    this->Modified();
-  }
+  this->SetArrayName(this->EmissionArray, name);
 }
 
 vtkProjectedHexahedraMapper* vtkProjectedHexahedraRepresentation::GetMapper()
@@ -639,7 +616,7 @@ vtkStringArray* vtkProjectedHexahedraRepresentation::GetLastRenderStatistics()
 {
   vtkFieldData* fd = this->Mapper->GetLastRenderStatistics();
   this->Statistics->Initialize();
-  for (int i = 0; fd && i < fd->GetNumberOfArrays(); ++i)
+  for (int i = 0; i < fd->GetNumberOfArrays(); ++i)
   {
     vtkAbstractArray* a = fd->GetAbstractArray(i);
     this->Statistics->InsertNextValue(a->GetName());
@@ -660,14 +637,15 @@ vtkStringArray* vtkProjectedHexahedraRepresentation::GetLastRenderStatistics()
 
 vtkDoubleArray* vtkProjectedHexahedraRepresentation::GetLastRenderCaseCounts()
 {
+  // The mapper's case arrays, in the order of its cases; empty before the first render.
   vtkFieldData* fd = this->Mapper->GetLastRenderStatistics();
   this->CaseCounts->Initialize();
   for (int k = 0; k < vtkProjectedHexahedraMapper::GetNumberOfCases(); ++k)
   {
-    vtkDataArray* a = fd ? fd->GetArray(vtkProjectedHexahedraMapper::GetCaseName(k)) : nullptr;
+    vtkDataArray* a = fd->GetArray(vtkProjectedHexahedraMapper::GetCaseName(k));
     if (!a)
     {
-      this->CaseCounts->Initialize(); // before the first render
+      this->CaseCounts->Initialize();
       break;
     }
     this->CaseCounts->InsertNextValue(a->GetTuple1(0));
@@ -677,19 +655,19 @@ vtkDoubleArray* vtkProjectedHexahedraRepresentation::GetLastRenderCaseCounts()
 
 vtkDoubleArray* vtkProjectedHexahedraRepresentation::GetLastRenderPhaseSeconds()
 {
-  static const char* const phases[] = { "gather_seconds", "upload_seconds", "sort_seconds",
-    "classify_seconds", "draw_seconds", "read_seconds", "composite_seconds", "total_seconds" };
+  // The mapper's "<phase>_seconds" arrays, in its order (gather ... total).
   vtkFieldData* fd = this->Mapper->GetLastRenderStatistics();
   this->PhaseSeconds->Initialize();
-  for (const char* p : phases)
+  const std::string suffix = "_seconds";
+  for (int i = 0; i < fd->GetNumberOfArrays(); ++i)
   {
-    vtkDataArray* a = fd ? fd->GetArray(p) : nullptr;
-    if (!a)
+    vtkDataArray* a = fd->GetArray(i);
+    const std::string name = a && a->GetName() ? a->GetName() : "";
+    if (name.size() > suffix.size() &&
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
     {
-      this->PhaseSeconds->Initialize(); // before the first render
-      break;
+      this->PhaseSeconds->InsertNextValue(a->GetTuple1(0));
     }
-    this->PhaseSeconds->InsertNextValue(a->GetTuple1(0));
   }
   return this->PhaseSeconds;
 }

@@ -134,7 +134,10 @@ protected:
   // The mapper's array selection from the representation's, and whether there is
   // anything to draw (warns once per new reason when not).
   void UpdateMapperParameters();
-  std::string CheckDrawable();
+  std::string CheckDrawable(const char* colorArray, int association);
+  // The cache's 3D structured blocks, bounds and size (DataSize, DataBounds).
+  void Tally();
+  void SetArrayName(std::string& field, const char* name);
   // Warns, once per data change, when the model depends on the order of the ranks and
   // their pieces' bounding boxes overlap. Collective over the global controller.
   void CheckPieceOrder();
