@@ -102,7 +102,8 @@ def main():
     build = os.path.abspath(args.build)
     plugin = os.path.join(build, "lib/paraview-5.11/plugins/ProjectedHexahedra/ProjectedHexahedra.so")
     phx = os.path.join(build, "bin", "phx")
-    env = dict(os.environ, PYTHONPATH=os.path.join(HERE, "..", "ParaView"))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [os.path.join(HERE, "..", "ParaView"), os.path.join(HERE, "..", "Python")]))
     report = []
     with tempfile.TemporaryDirectory(prefix="bench_paraview-") as tmp:
         for gname, (folder, xyz, q, scalars, tf) in GRIDS.items():

@@ -74,9 +74,7 @@ def main():
     shot = os.path.join(TEMP, "client-server.png")
     pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
 
-    args = ["--size", "%dx%d" % (WIDTH, HEIGHT)]
-    args += phxtest.camera_args(view.CameraPosition, view.CameraFocalPoint, view.CameraViewUp,
-                                view.CameraViewAngle)
+    args = phxparaview.view_camera_args(view, (WIDTH, HEIGHT))
     tau = phxtest.reference(PHX, vts, ["--model", "xray", "--quantity", "optical-depth",
                                        "--extinction-array", "kappa"] + args,
                             method="hex")[..., 0]

@@ -59,17 +59,13 @@ def check_ice_t(level, wrong, what):
 
 def summed_float_image(controller, mapper, name):
     """The ranks' float images of array NAME, added on rank 0 (row 0 at the top)."""
-    img = mapper.GetFloatImage()
-    w, h, _ = img.GetDimensions()
-    arr = img.GetPointData().GetArray(name)
-    mine = np.zeros((HEIGHT, WIDTH), np.float32)
-    if arr is not None and (w, h) == (WIDTH, HEIGHT):
-        mine = vtk_to_numpy(arr).reshape(h, w, -1)[::-1, :, 0].astype(np.float32)
+    got = phxtest.float_image(mapper, name, (WIDTH, HEIGHT))
+    mine = np.zeros((HEIGHT, WIDTH), np.float32) if got is None else got.astype(np.float32)
     src = numpy_to_vtk(np.ascontiguousarray(mine).ravel(), deep=1)
     dst = vtkFloatArray()
     dst.SetNumberOfTuples(src.GetNumberOfTuples())
     controller.Reduce(src, dst, vtkCommunicator.SUM_OP, 0)
-    return vtk_to_numpy(dst).reshape(HEIGHT, WIDTH).astype(np.float64), (w, h) == (WIDTH, HEIGHT)
+    return vtk_to_numpy(dst).reshape(HEIGHT, WIDTH).astype(np.float64), got is not None
 
 
 def main():
@@ -97,11 +93,8 @@ def main():
     display = pv.Show(reader, view)
     display.SetRepresentationType("Projected Hexahedra")
     phxparaview.use_model(display, model)
-    import projected_hexahedra  # noqa: F401 (the mapper's Python class)
-
     def mapper():
-        """This rank's mapper (the actor has it from the first render on)."""
-        return display.GetClientSideObject().GetActiveRepresentation().GetActor().GetMapper()
+        return phxparaview.mapper_of(display)
 
     def render(name):
         """Renders on every rank; on rank 0: (screenshot's first channel, the serial
@@ -119,9 +112,7 @@ def main():
         controller.Reduce(drawn, total, vtkCommunicator.SUM_OP, 0)
         if rank != 0:
             return None
-        args = ["--size", "%dx%d" % (WIDTH, HEIGHT), "--extinction-array", "kappa"]
-        args += phxtest.camera_args(view.CameraPosition, view.CameraFocalPoint,
-                                    view.CameraViewUp, view.CameraViewAngle)
+        args = ["--extinction-array", "kappa"] + phxparaview.view_camera_args(view, (WIDTH, HEIGHT))
         if model == "absorption":
             args += ["--model", "xray", "--quantity", "optical-depth"]
         else:

@@ -27,10 +27,8 @@ Exit code 0 pass, 1 fail, 125 skip (no data).
 import os
 import sys
 
-import numpy as np
 
 from paraview import simple as pv
-from vtkmodules.util.numpy_support import vtk_to_numpy
 
 import phxparaview
 import phxtest
@@ -75,34 +73,11 @@ def turn(view, azimuth, elevation):
 
 
 def view_camera_args(view):
-    """phx's camera options, read from the view proxy's own properties."""
-    parallel = view.CameraParallelProjection
-    return phxtest.camera_args(view.CameraPosition, view.CameraFocalPoint, view.CameraViewUp,
-                               view.CameraViewAngle,
-                               view.CameraParallelScale if parallel else None,
-                               (WIDTH, HEIGHT))
-
-
-def mapper_of(display):
-    """The vtkProjectedHexahedraMapper behind a display (this process's)."""
-    import projected_hexahedra  # noqa: F401 (the mapper's Python class)
-    active = display.GetClientSideObject().GetActiveRepresentation()
-    return active.GetActor().GetMapper()
+    return phxparaview.view_camera_args(view, (WIDTH, HEIGHT))
 
 
 def float_image(mapper, name):
-    """GetFloatImage()'s array as (H, W[, bands]), row 0 at the top, as phx writes."""
-    img = mapper.GetFloatImage()
-    w, h, _ = img.GetDimensions()
-    arr = img.GetPointData().GetArray(name)
-    if arr is None or (w, h) != (WIDTH, HEIGHT):
-        print("float image: %dx%d, arrays %s" % (w, h, [
-            img.GetPointData().GetArrayName(i)
-            for i in range(img.GetPointData().GetNumberOfArrays())]))
-        return None
-    a = vtk_to_numpy(arr).astype(np.float64)
-    a = a.reshape(h, w, -1)[::-1]
-    return a[..., 0] if a.shape[2] == 1 else a
+    return phxtest.float_image(mapper, name, (WIDTH, HEIGHT))
 
 
 def statistics(display):
@@ -203,7 +178,7 @@ def case_combustor():
     ref = phxtest.reference(PHX, xyz, ["--q", q, "--model", "tf", "--scalars", "Density",
                                        "--tf", preset, "--tf-tolerance", "1e-4"] +
                             view_camera_args(view))
-    mapper = mapper_of(display)
+    mapper = phxparaview.mapper_of(display)
     # Limits from measurement (see the README's accuracy table): RMSE about 0.003.
     for label, method in [("Fans", "hex"), ("Exact per fragment", "exact")]:
         display.ThicknessMode = label
@@ -250,7 +225,7 @@ def case_cgns():
     # scaled the same way.
     ref = phxtest.reference(PHX, path, ["--model", "xray", "--quantity", "optical-depth"] +
                             view_camera_args(view))
-    check_reference(float_image(mapper_of(display), "OpticalDepth"), CGNS_KAPPA * ref,
+    check_reference(float_image(phxparaview.mapper_of(display), "OpticalDepth"), CGNS_KAPPA * ref,
                     (CGNS_KAPPA * 0.4, CGNS_KAPPA * 10), "cgns, absorption")
     check_statistics(display, "cgns")
     stats, _, _ = statistics(display)
@@ -279,7 +254,7 @@ def case_shell():
     shot = screenshot(view, "ParaViewShell")
     ref = phxtest.reference(PHX, vts, ["--model", "tf", "--scalars", "density", "--tf", preset,
                                        "--tf-tolerance", "1e-4"] + view_camera_args(view))
-    mapper = mapper_of(display)
+    mapper = phxparaview.mapper_of(display)
     check_reference(float_image(mapper, "Radiance"), ref, (0.008, 0.15), "shell, tf")
     check_statistics(display, "shell, tf")
     check_baseline(shot, "ParaViewShell")

@@ -1,8 +1,11 @@
 """phxparaview: what the ParaView scripts share (TestRepresentation.py, TestParallel.py,
-Testing/Benchmarks/bench_parallel.py): a plain render view, the gen:shell camera, a
-display set to "Projected Hexahedra" with an absorption model, and a warning log."""
+TestClientServer.py, Testing/Benchmarks/bench_parallel.py): a plain render view, the
+gen:shell camera, phx's camera options from a view, a display's mapper, a display set to
+"Projected Hexahedra" with an absorption model, and a warning log."""
 from paraview import simple as pv
 from vtkmodules.vtkCommonCore import vtkOutputWindow
+
+import phxtest
 
 # The camera of the paper's shell figures (and of `make demo`).
 SHELL_CAMERA = ((2.2, -2.6, 2.4), (0.0, 0.3, 0.5), (0.0, 0.0, 1.0))
@@ -22,6 +25,22 @@ def set_camera(view, position, focal_point, view_up):
     view.CameraPosition = list(position)
     view.CameraFocalPoint = list(focal_point)
     view.CameraViewUp = list(view_up)
+
+
+def view_camera_args(view, size):
+    """phx render's camera options (and --size), read from the view proxy's properties."""
+    parallel = view.CameraParallelProjection
+    return phxtest.camera_args(view.CameraPosition, view.CameraFocalPoint, view.CameraViewUp,
+                               view.CameraViewAngle,
+                               view.CameraParallelScale if parallel else None, size)
+
+
+def mapper_of(display):
+    """This process's vtkProjectedHexahedraMapper behind a display (the actor has it from
+    the display's first render on)."""
+    import projected_hexahedra  # noqa: F401 (the mapper's Python class)
+    active = display.GetClientSideObject().GetActiveRepresentation()
+    return active.GetActor().GetMapper()
 
 
 def use_model(display, model, extinction="kappa", emission="emission"):

@@ -102,13 +102,9 @@ def statistics(mapper):
 
 def radiance(mapper):
     """The float image's Radiance as (H, W, 3), row 0 at the top (as phx writes)."""
-    img = mapper.GetFloatImage()
-    w, h, _ = img.GetDimensions()
-    if (w, h) != (WIDTH, HEIGHT):
-        return None
-    a = vtk_to_numpy(img.GetPointData().GetArray("Radiance")).reshape(h, w, 3)
-    t = vtk_to_numpy(img.GetPointData().GetArray("Transmittance")).reshape(h, w)
-    return a[::-1].astype(np.float64), t[::-1].astype(np.float64)
+    rad = phxtest.float_image(mapper, "Radiance", (WIDTH, HEIGHT))
+    trans = phxtest.float_image(mapper, "Transmittance", (WIDTH, HEIGHT))
+    return None if rad is None or trans is None else (rad, trans)
 
 
 def window_max(window):

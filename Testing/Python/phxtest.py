@@ -1,7 +1,7 @@
 """phxtest: what the Python tests share (the mapper's, the plugin's).
 
 check() records a failure and prints it; camera_args() turns a camera into phx options;
-write_preset() writes the colour and opacity nodes as a ParaView preset for `phx render
+float_image() reads a mapper's float image as phx writes images; write_preset() writes the colour and opacity nodes as a ParaView preset for `phx render
 --tf`; run_phx() runs the tool and parses its JSON; reference() renders with phx to a
 .npy and loads it; compare() measures two float images; compare_png() measures a
 screenshot against its baseline. Exit codes: 0 pass, 1 fail, 125 skip.
@@ -101,6 +101,23 @@ def compare(got, ref):
         return None
     d = np.asarray(got, np.float64) - np.asarray(ref, np.float64)
     return float(np.sqrt((d ** 2).mean())), float(np.abs(d).max())
+
+
+def float_image(mapper, name, size):
+    """The mapper's GetFloatImage() array NAME as float64 (H, W) for one component or
+    (H, W, C), row 0 at the top as phx writes; None (and what there is, printed) when the
+    array is missing or the image is not SIZE (width, height)."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    img = mapper.GetFloatImage()
+    w, h, _ = img.GetDimensions()
+    arr = img.GetPointData().GetArray(name)
+    if arr is None or (w, h) != tuple(size):
+        pd = img.GetPointData()
+        print("float image: %dx%d, arrays %s" % (
+            w, h, [pd.GetArrayName(i) for i in range(pd.GetNumberOfArrays())]))
+        return None
+    a = vtk_to_numpy(arr).astype(np.float64).reshape(h, w, -1)[::-1]
+    return a[..., 0] if a.shape[2] == 1 else a
 
 
 def read_png(path):

@@ -1,7 +1,6 @@
 #!/usr/bin/python3
 """Runs the README's Python example (the ```python block after <!-- python-example -->)
 as it stands, and checks that it printed a non-blank float image."""
-import os
 import subprocess
 import sys
 
