@@ -1,6 +1,7 @@
 # The ParaView plugin's tests: pvpython and pvbatch scripts that load ProjectedHexahedra.so
-# and render through the representation (TestRepresentation.py), and pvbatch on two MPI
-# ranks (TestParallel.py). The whole CTest run is under xvfb-run (see the Makefile):
+# and render through the representation (TestRepresentation.py), pvbatch on two MPI ranks
+# (TestParallel.py), a client-server session (TestClientServer.py), the GUI (TestGUI.py)
+# and the README's example (readme_paraview.py). The whole CTest run is under xvfb-run (see the Makefile):
 # pvbatch aborts without a display. Return code 125 skips.
 find_program(PHX_PVPYTHON pvpython)
 find_program(PHX_PVBATCH pvbatch)

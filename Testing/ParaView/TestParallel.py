@@ -93,9 +93,6 @@ def main():
     display = pv.Show(reader, view)
     display.SetRepresentationType("Projected Hexahedra")
     phxparaview.use_model(display, model)
-    def mapper():
-        return phxparaview.mapper_of(display)
-
     def render(name):
         """Renders on every rank; on rank 0: (screenshot's first channel, the serial
         display of phx --method hex for the view's camera, the log since, the cells the
@@ -103,7 +100,7 @@ def main():
         mark = LOG.mark()
         shot = os.path.join(TEMP, "parallel-%s.png" % name)
         pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
-        stats = mapper().GetLastRenderStatistics()
+        stats = phxparaview.mapper_of(display).GetLastRenderStatistics()
         cells = stats.GetArray("cells").GetTuple1(0) if stats.GetArray("cells") else 0
         print("%s: rank %d of %d drew %d cells" % (name, rank, ranks, cells), flush=True)
         drawn, total = vtkDoubleArray(), vtkDoubleArray()
@@ -137,7 +134,9 @@ def main():
     if model == "absorption":
         phxparaview.set_camera(view, *phxparaview.SHELL_CAMERA)
         result = render("absorption")
-        tau, sized = summed_float_image(controller, mapper(), "OpticalDepth")  # collective
+        # Collective: every rank adds its image.
+        tau, sized = summed_float_image(controller, phxparaview.mapper_of(display),
+                                        "OpticalDepth")
         if rank != 0:
             return 0
         got, serial, said = result
