@@ -71,10 +71,12 @@ MODES = [("Fans", vtkProjectedHexahedraMapper.FANS, vtkProjectedHexahedraMapper.
          ("Tetrahedra", vtkProjectedHexahedraMapper.FANS,
           vtkProjectedHexahedraMapper.TETRAHEDRA)]
 
-CASES = ["degenerate", "nonconvex", "standard", "alt_a", "alt_b", "alt_c", "alt_d",
-         "count2", "count4", "count0", "unclassified"]
+# The statistics' case names, as the mapper (and phx stats) names them.
+CASES = [vtkProjectedHexahedraMapper.GetCaseName(k)
+         for k in range(vtkProjectedHexahedraMapper.GetNumberOfCases())]
 # Cases drawn as tetrahedra in the hexahedra mode (with fan_fallbacks).
 TET_CASES = ["degenerate", "nonconvex", "unclassified"]
+
 
 def volume_property():
     color = vtkColorTransferFunction()
