@@ -22,7 +22,7 @@ OUT     ?= out
 # and what the rendering issues use (OSMesa, OpenEXR, Xvfb).
 PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev libcjson-dev python3-numpy \
             paraview-dev python3-paraview mpi-default-dev mpi-default-bin libhdf5-mpi-dev \
-            libosmesa6-dev libgl-dev libopenexr-dev xvfb xauth \
+            libosmesa6-dev libgl-dev libglew-dev libopenexr-dev xvfb xauth \
             jupyter-nbconvert python3-ipykernel python3-matplotlib paraview python3-pil
 
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
