@@ -1,6 +1,7 @@
 # Projected Hexahedra: the two front-door commands (see README.md).
 #   make demo   install what is missing, build, and run the main job
 #   make test   the same set-up, then every test through CTest (plain, ASan+UBSan, fuzz)
+#   make test-fresh   both of them in a throwaway fresh Debian root (tools/fresh-root.sh)
 # Both are idempotent and quick when nothing changed.
 
 JOBS    ?= $(shell nproc)
@@ -27,21 +28,30 @@ PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev
 
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
 
-.PHONY: all deps build demo test test-plain test-vtk91 test-asan test-fuzz bench bench-vtk bench-paraview format clean
+.PHONY: all deps deps-fresh build demo test test-plain test-vtk91 test-asan test-fuzz test-fresh bench bench-vtk bench-paraview format clean
 
 all: build
 
-# Installs only the packages that are missing (one dpkg query when all are present).
-deps:
-	@missing=$$(dpkg-query -W -f='$${db:Status-Abbrev} $${Package}\n' $(PACKAGES) 2>/dev/null \
+# Installs only the packages of a list that are missing (one dpkg query when all are present).
+define apt_install
+	@missing=$$(dpkg-query -W -f='$${db:Status-Abbrev} $${Package}\n' $(1) 2>/dev/null \
 	  | awk '$$1 == "ii" { print $$2 }' | sort > .deps-present; \
-	  for p in $(PACKAGES); do grep -qx "$$p" .deps-present || echo $$p; done); \
+	  for p in $(1); do grep -qx "$$p" .deps-present || echo $$p; done); \
 	rm -f .deps-present; \
 	if [ -n "$$missing" ]; then \
-	  echo "make deps: installing" $$missing; \
+	  echo "make: installing" $$missing; \
 	  $(SUDO) apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
+endef
+
+deps:
+	$(call apt_install,$(PACKAGES))
+
+# What make test-fresh needs on the host: it builds its root with mmdebstrap.
+FRESH_PACKAGES := mmdebstrap
+deps-fresh:
+	$(call apt_install,$(FRESH_PACKAGES))
 
 $(BUILD)/CMakeCache.txt:
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
@@ -93,6 +103,13 @@ test-fuzz: deps $(FUZZ)/CMakeCache.txt
 	cd $(FUZZ) && ctest --output-on-failure -R '^core\.fuzz(_sort)?$$'
 
 test: test-plain test-vtk91 test-asan test-fuzz
+
+# The README's two commands in a throwaway Debian bookworm root that holds only what a new
+# machine of this kind has (tools/fresh-root.sh): a package missing from PACKAGES fails
+# here even where this machine has it. Tests the committed HEAD. About 35 minutes with a
+# warm cache of .debs and base root, 45 without.
+test-fresh: deps-fresh
+	sh tools/fresh-root.sh
 
 bench: build
 	@mkdir -p $(OUT)
