@@ -49,3 +49,9 @@ target_link_libraries(test_sort_realdata PRIVATE phx_vtkio phx_check)
 set_target_properties(test_sort_realdata PROPERTIES LINKER_LANGUAGE CXX)
 add_test(NAME sort.realdata COMMAND test_sort_realdata ${PHX_DATA_DIR})
 set_tests_properties(sort.realdata PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The README's command-line example, run as it stands; the rules of README.md and docs/.
+add_test(NAME readme.cli COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme_cli.py
+                                 ${PROJECT_SOURCE_DIR}/README.md $<TARGET_FILE:phx_cli> ${PHX_DATA_DIR})
+set_tests_properties(readme.cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+add_test(NAME docs.links COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_docs.py ${PROJECT_SOURCE_DIR})
