@@ -1,7 +1,11 @@
-/* cli.c - option parsing shared by the phx verbs (see cli.h). */
+/* cli.c - option parsing, help, inputs and JSON shared by the phx verbs (see cli.h). */
+/* getopt_long and its "-" (in-order) mode are GNU extensions of <getopt.h>. */
+#define _GNU_SOURCE
 #include "cli.h"
 
+#include <cjson/cJSON.h>
 #include <errno.h>
+#include <getopt.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -54,44 +58,238 @@ static int parse_positive(double *out, const char *s) {
   return end != s && *end == '\0' && errno != ERANGE && isfinite(*out) && *out > 0;
 }
 
-int cli_camera_option(cli_camera *cam, int *i, int argc, char **argv) {
-  const char *opt = argv[*i];
-  double *vec = NULL;
-  int *flag = NULL;
-  if (!strcmp(opt, "--position")) vec = cam->position, flag = &cam->has_position;
-  else if (!strcmp(opt, "--focal-point")) vec = cam->focal, flag = &cam->has_focal;
-  else if (!strcmp(opt, "--view-up")) vec = cam->up, flag = &cam->has_up;
-  else if (strcmp(opt, "--parallel-scale") && strcmp(opt, "--view-angle")) return 0;
-  if (*i + 1 >= argc) {
-    cli_error("%s needs a value", opt);
-    return -1;
-  }
-  const char *val = argv[++*i];
+/* ------------------------------------------------------------------ options */
+
+enum { CAM_POSITION = CLI_LONG + 900, CAM_FOCAL, CAM_UP, CAM_SCALE, CAM_ANGLE, KEY_HELP = 'h' };
+
+const cli_opt cli_camera_opts[] = {
+    {"position", CAM_POSITION, "x,y,z", "ResetCamera's", "the eye (vtkCamera's Position)"},
+    {"focal-point", CAM_FOCAL, "x,y,z", "the bounds' centre",
+     "the point looked at; without --position the eye keeps ResetCamera's offset from it"},
+    {"view-up", CAM_UP, "x,y,z", "0,1,0", "the image's up direction"},
+    {"parallel-scale", CAM_SCALE, "S", NULL,
+     "a parallel projection, S world units from the image's centre to its top edge "
+     "(default: a perspective view)"},
+    {"view-angle", CAM_ANGLE, "DEG", "30", "a perspective projection with this vertical angle"},
+    {NULL, 0, NULL, NULL, NULL}};
+
+static const cli_opt help_opt = {"help", KEY_HELP, NULL, NULL, "print this help and exit"};
+
+static int camera_apply(cli_camera *cam, int key, const char *opt, const char *val) {
+  double *vec = key == CAM_POSITION ? cam->position
+                : key == CAM_FOCAL  ? cam->focal
+                : key == CAM_UP     ? cam->up
+                                    : NULL;
   if (vec) {
-    if (!parse_vec3(vec, val)) {
-      cli_error("%s wants x,y,z (three finite numbers), got '%s'", opt, val);
-      return -1;
-    }
-    *flag = 1;
-    return 1;
-  }
-  if (!strcmp(opt, "--parallel-scale")) {
-    if (!parse_positive(&cam->parallel_scale, val)) {
-      cli_error("--parallel-scale wants a positive number, got '%s'", val);
-      return -1;
-    }
+    if (!parse_vec3(vec, val))
+      return cli_error("--%s wants x,y,z (three finite numbers), got '%s'", opt, val);
+    if (key == CAM_POSITION) cam->has_position = 1;
+    else if (key == CAM_FOCAL) cam->has_focal = 1;
+    else cam->has_up = 1;
+  } else if (key == CAM_SCALE) {
+    if (!parse_positive(&cam->parallel_scale, val))
+      return cli_error("--parallel-scale wants a positive number, got '%s'", val);
     cam->has_scale = 1;
     cam->has_angle = 0;
   } else {
-    if (!parse_positive(&cam->view_angle, val) || cam->view_angle >= 180) {
-      cli_error("--view-angle wants degrees in (0, 180), got '%s'", val);
-      return -1;
-    }
+    if (!parse_positive(&cam->view_angle, val) || cam->view_angle >= 180)
+      return cli_error("--view-angle wants degrees in (0, 180), got '%s'", val);
     cam->has_angle = 1;
     cam->has_scale = 0;
   }
-  return 1;
+  return 0;
 }
+
+static size_t table_len(const cli_opt *t) {
+  size_t n = 0;
+  while (t && t[n].name) ++n;
+  return n;
+}
+
+/* The option of a key: in the verb's table, the camera table, or help. */
+static const cli_opt *find_key(const cli_parser *p, int key) {
+  for (const cli_opt *o = p->verb->opts; o && o->name; ++o)
+    if (o->key == key) return o;
+  if (p->cam)
+    for (const cli_opt *o = cli_camera_opts; o->name; ++o)
+      if (o->key == key) return o;
+  return key == KEY_HELP ? &help_opt : NULL;
+}
+
+static void add_long(struct option *lo, size_t *k, char *shortopts, size_t *s, size_t cap,
+                     const cli_opt *o) {
+  lo[*k].name = o->name;
+  lo[*k].has_arg = o->arg ? required_argument : no_argument;
+  lo[*k].flag = NULL;
+  lo[*k].val = o->key;
+  ++*k;
+  if (o->key < CLI_LONG && *s + 3 < cap) {
+    shortopts[(*s)++] = (char)o->key;
+    if (o->arg) shortopts[(*s)++] = ':';
+  }
+}
+
+int cli_parser_init(cli_parser *p, const cli_verb *verb, cli_camera *cam, int argc, char **argv) {
+  memset(p, 0, sizeof *p);
+  p->verb = verb;
+  p->cam = cam;
+  p->argc = argc;
+  p->argv = argv;
+  const size_t n = table_len(verb->opts) + (cam ? table_len(cli_camera_opts) : 0) + 2;
+  struct option *lo = (struct option *)calloc(n, sizeof *lo);
+  if (!lo) {
+    cli_error("out of memory");
+    return PHX_EXIT_FAIL;
+  }
+  /* "-": positional arguments come back in order (key 1) wherever they stand, whatever
+   * POSIXLY_CORRECT says; ":": a missing value is ':', not '?', so that error can say so. */
+  size_t k = 0, s = 0;
+  const size_t cap = sizeof p->shortopts;
+  p->shortopts[s++] = '-';
+  p->shortopts[s++] = ':';
+  for (const cli_opt *o = verb->opts; o && o->name; ++o) add_long(lo, &k, p->shortopts, &s, cap, o);
+  for (const cli_opt *o = cli_camera_opts; cam && o->name; ++o)
+    add_long(lo, &k, p->shortopts, &s, cap, o);
+  add_long(lo, &k, p->shortopts, &s, cap, &help_opt);
+  p->shortopts[s] = '\0';
+  p->longopts = lo;
+  optind = 1; /* a fresh scan; argv[0] is the verb */
+  opterr = 0; /* our own one-line messages */
+  return 0;
+}
+
+/* How the user spelled the option getopt_long refused (argv[optind - 1]): "--name"
+ * without its "=value", or "-c". */
+static void spelled(char *out, size_t len, const cli_parser *p) {
+  const char *a = optind >= 1 && optind - 1 < p->argc ? p->argv[optind - 1] : "?";
+  if (optopt && optopt < CLI_LONG && !(a[0] == '-' && a[1] == '-')) {
+    snprintf(out, len, "-%c", optopt);
+    return;
+  }
+  const char *eq = strchr(a, '=');
+  snprintf(out, len, "%.*s", eq ? (int)(eq - a) : (int)strlen(a), a);
+}
+
+int cli_next(cli_parser *p, const char **value) {
+  for (;;) {
+    *value = NULL;
+    optopt = 0;
+    const int c = getopt_long(p->argc, p->argv, p->shortopts,
+                              (const struct option *)p->longopts, NULL);
+    if (c == -1) return CLI_END;
+    const char *verb = p->verb->name;
+    if (c == 1) {
+      *value = optarg;
+      return CLI_POSITIONAL;
+    }
+    if (c == '?' || c == ':') {
+      char opt[128];
+      spelled(opt, sizeof opt, p);
+      const cli_opt *known = optopt ? find_key(p, optopt) : NULL;
+      if (c == ':' && known)
+        cli_error("%s: --%s needs a value %s (see phx %s --help)", verb, known->name,
+                  known->arg, verb);
+      else if (known && !known->arg)
+        cli_error("%s: --%s takes no value (see phx %s --help)", verb, known->name, verb);
+      else
+        cli_error("%s: unknown option %s (see phx %s --help)", verb, opt, verb);
+      return CLI_FAIL;
+    }
+    if (c == KEY_HELP) {
+      cli_verb_help(stdout, p->verb);
+      return CLI_HELP;
+    }
+    if (c >= CAM_POSITION && c <= CAM_ANGLE && p->cam) {
+      if (camera_apply(p->cam, c, find_key(p, c)->name, optarg)) return CLI_FAIL;
+      continue;
+    }
+    *value = optarg;
+    return c;
+  }
+}
+
+void cli_parser_free(cli_parser *p) {
+  free(p->longopts);
+  p->longopts = NULL;
+}
+
+/* Writes text from column col on, wrapped before column 89, going on at column indent.
+ * Returns the column it ends at. */
+static int wrap(FILE *out, const char *text, int col, int indent) {
+  const char *w = text;
+  for (;;) {
+    while (*w == ' ') ++w;
+    const char *e = w;
+    while (*e && *e != ' ') ++e;
+    const int len = (int)(e - w);
+    if (!len) return col;
+    if (col > indent && col + 1 + len > 88) {
+      fprintf(out, "\n%*s", indent, "");
+      col = indent;
+    } else if (col > indent) {
+      fputc(' ', out);
+      ++col;
+    }
+    fprintf(out, "%.*s", len, w);
+    col += len;
+    w = e;
+  }
+}
+
+static void print_opt(FILE *out, const cli_opt *o) {
+  enum { COL = 30 };
+  char head[96];
+  if (o->key < CLI_LONG)
+    snprintf(head, sizeof head, "  -%c, --%s%s%s", o->key, o->name, o->arg ? " " : "",
+             o->arg ? o->arg : "");
+  else
+    snprintf(head, sizeof head, "      --%s%s%s", o->name, o->arg ? " " : "",
+             o->arg ? o->arg : "");
+  const int col = fprintf(out, "%s", head);
+  if (col >= COL - 1) fprintf(out, "\n%*s", COL, "");
+  else fprintf(out, "%*s", COL - col, "");
+  int end = wrap(out, o->help, COL, COL);
+  if (o->def) {
+    char d[256];
+    snprintf(d, sizeof d, "(default: %s)", o->def);
+    end = wrap(out, d, end, COL);
+  }
+  fputc('\n', out);
+}
+
+void cli_verb_help(FILE *out, const cli_verb *v) {
+  fprintf(out, "usage: phx %s %s\n", v->name, v->synopsis);
+  wrap(out, v->about, 0, 0);
+  fputs("\n\noptions:\n", out);
+  for (const cli_opt *o = v->opts; o && o->name; ++o) print_opt(out, o);
+  print_opt(out, &help_opt);
+  if (v->camera) {
+    fputs("camera options (vtkCamera's; unset ones come from ResetCamera on the grid's bounds,\n"
+          "looking down -z):\n",
+          out);
+    for (const cli_opt *o = cli_camera_opts; o->name; ++o) print_opt(out, o);
+  }
+  if (v->notes) fprintf(out, "\n%s", v->notes);
+}
+
+int cli_choice(const char *option, const char *value, const char *const *choices) {
+  int n = 0;
+  for (; choices[n]; ++n)
+    if (!strcmp(value, choices[n])) return n;
+  char list[256] = "";
+  size_t len = 0;
+  for (int k = 0; k < n && len < sizeof list; ++k)
+    len += (size_t)snprintf(list + len, sizeof list - len, "%s%s",
+                            k == 0 ? "" : k == n - 1 ? " or " : ", ", choices[k]);
+  cli_error("--%s wants %s, got '%s'", option, list, value);
+  return -1;
+}
+
+int cli_parse_threads(const char *value) {
+  return (int)cli_parse_count("--threads", value, 1, CLI_MAX_THREADS);
+}
+
+/* ------------------------------------------------------------------- camera */
 
 void cli_camera_resolve(phx_camera_desc *out, const cli_camera *cam, const double bounds[6]) {
   phx_camera_reset(out, bounds, cam->has_scale);
@@ -124,12 +322,13 @@ int cli_view(phx_view *view, phx_camera_desc *out, const cli_camera *cam,
                    "direction)");
 }
 
-long long cli_parse_count(const char *option, const char *value, long long min) {
+long long cli_parse_count(const char *option, const char *value, long long min, long long max) {
   char *end;
   errno = 0;
   const long long v = strtoll(value ? value : "", &end, 10);
-  if (!value || end == value || *end != '\0' || errno == ERANGE || v < min) {
-    cli_error("%s wants an integer >= %lld, got '%s'", option, min, value ? value : "");
+  if (!value || end == value || *end != '\0' || errno == ERANGE || v < min || v > max) {
+    cli_error("%s wants an integer in %lld..%lld, got '%s'", option, min, max,
+              value ? value : "");
     return -1;
   }
   return v;
@@ -179,23 +378,61 @@ void cli_input_close(cli_input *in) {
   memset(in, 0, sizeof *in);
 }
 
-void cli_json_string(FILE *out, const char *s) {
-  fputc('"', out);
-  for (const unsigned char *p = (const unsigned char *)s; *p; ++p) {
-    if (*p == '"' || *p == '\\') fprintf(out, "\\%c", *p);
-    else if (*p < 0x20) fprintf(out, "\\u%04x", *p);
-    else fputc(*p, out);
+/* --------------------------------------------------------------------- JSON */
+
+cJSON *cli_json_object(void) {
+  cJSON *o = cJSON_CreateObject();
+  if (!o) {
+    fputs("phx: out of memory\n", stderr);
+    abort();
   }
-  fputc('"', out);
+  return o;
 }
 
-void cli_json_camera(FILE *out, const phx_camera_desc *c) {
-  fprintf(out,
-          "{\"position\": [%.17g, %.17g, %.17g], \"focal_point\": [%.17g, %.17g, %.17g], "
-          "\"view_up\": [%.17g, %.17g, %.17g], \"parallel\": %s, ",
-          c->position[0], c->position[1], c->position[2], c->focal_point[0], c->focal_point[1],
-          c->focal_point[2], c->view_up[0], c->view_up[1], c->view_up[2],
-          c->parallel ? "true" : "false");
-  if (c->parallel) fprintf(out, "\"parallel_scale\": %.17g}", c->parallel_scale);
-  else fprintf(out, "\"view_angle\": %.17g}", c->view_angle);
+void cli_json_put(cJSON *obj, const char *key, cJSON *item) {
+  if (!item || cJSON_GetObjectItemCaseSensitive(obj, key)) {
+    fprintf(stderr, "phx: internal error: JSON key '%s' %s\n", key,
+            item ? "given twice" : "out of memory");
+    abort();
+  }
+  cJSON_AddItemToObject(obj, key, item);
+}
+
+void cli_json_num(cJSON *obj, const char *key, double v) {
+  cli_json_put(obj, key, cJSON_CreateNumber(v));
+}
+
+void cli_json_str(cJSON *obj, const char *key, const char *s) {
+  cli_json_put(obj, key, cJSON_CreateString(s ? s : ""));
+}
+
+void cli_json_bool(cJSON *obj, const char *key, int v) {
+  cli_json_put(obj, key, cJSON_CreateBool(v));
+}
+
+cJSON *cli_json_camera(const phx_camera_desc *c) {
+  cJSON *o = cli_json_object();
+  cli_json_put(o, "position", cJSON_CreateDoubleArray(c->position, 3));
+  cli_json_put(o, "focal_point", cJSON_CreateDoubleArray(c->focal_point, 3));
+  cli_json_put(o, "view_up", cJSON_CreateDoubleArray(c->view_up, 3));
+  cli_json_bool(o, "parallel", c->parallel);
+  if (c->parallel) cli_json_num(o, "parallel_scale", c->parallel_scale);
+  else cli_json_num(o, "view_angle", c->view_angle);
+  return o;
+}
+
+int cli_json_print(cJSON *root) {
+  char *text = cJSON_Print(root);
+  cJSON_Delete(root);
+  if (!text) {
+    fputs("phx: out of memory for the JSON output\n", stderr);
+    return PHX_EXIT_FAIL;
+  }
+  const int ok = fputs(text, stdout) >= 0 && fputc('\n', stdout) != EOF && fflush(stdout) == 0;
+  cJSON_free(text);
+  if (!ok) {
+    fprintf(stderr, "phx: cannot write the JSON to stdout: %s\n", strerror(errno));
+    return PHX_EXIT_FAIL;
+  }
+  return 0;
 }

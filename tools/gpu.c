@@ -1,6 +1,7 @@
 /* gpu.c - phx render's GPU methods on OSMesa (gpu.h). */
 #include "gpu.h"
 
+#include <cjson/cJSON.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -55,13 +56,14 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   const size_t npx = (size_t)d->width * (size_t)d->height;
   rgba = (float *)malloc(npx * 4 * sizeof(float));
   const int repeat = d->repeat > 0 ? d->repeat : 1;
-  times = (double *)malloc((size_t)repeat * 5 * sizeof(double));
+  times = (double *)malloc((size_t)repeat * 6 * sizeof(double));
   if (!rgba || !times) {
     status = cli_error("out of memory for a %dx%d image", d->width, d->height);
     goto done;
   }
   for (int r = 0; r < repeat; ++r) {
     phx_gl_scene_report sr;
+    const double t_frame = phx_seconds();
     if (phx_gl_scene_render(scene, &sr, err, sizeof err, view, &sd) != PHX_OK) {
       status = cli_error("%s", err);
       goto done;
@@ -70,11 +72,12 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
       status = cli_error("GL: cannot read the image back");
       goto done;
     }
-    times[5 * r] = sr.classify_seconds;
-    times[5 * r + 1] = sr.gl.upload_seconds;
-    times[5 * r + 2] = sr.gl.draw_seconds;
-    times[5 * r + 3] = sr.gl.read_seconds;
-    times[5 * r + 4] = sr.sort_seconds;
+    times[6 * r] = sr.classify_seconds;
+    times[6 * r + 1] = sr.gl.upload_seconds;
+    times[6 * r + 2] = sr.gl.draw_seconds;
+    times[6 * r + 3] = sr.gl.read_seconds;
+    times[6 * r + 4] = sr.sort_seconds;
+    times[6 * r + 5] = phx_seconds() - t_frame;
     rep->cases = sr.cases;
     rep->sort = sr.sorted ? phx_sort_mode_name(sr.sort) : NULL;
     rep->sort_stats = sr.sort_stats;
@@ -87,13 +90,13 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     for (int k = 0; k < nbands; ++k) image[p * (size_t)nbands + (size_t)k] = rgba[4 * p + (size_t)k];
   /* The medians of the warm frames (all but the first, when there are several). */
   {
-    double *phase[5] = {&rep->classify_seconds, &rep->upload_seconds, &rep->draw_seconds,
-                        &rep->read_seconds, &rep->sort_seconds};
+    double *phase[6] = {&rep->classify_seconds, &rep->upload_seconds, &rep->draw_seconds,
+                        &rep->read_seconds, &rep->sort_seconds, &rep->frame_seconds};
     const int first = repeat > 1 ? 1 : 0;
-    for (int q = 0; q < 5; ++q) {
+    for (int q = 0; q < 6; ++q) {
       double col[256];
       int n = 0;
-      for (int r = first; r < repeat && n < 256; ++r) col[n++] = times[5 * r + q];
+      for (int r = first; r < repeat && n < 256; ++r) col[n++] = times[6 * r + q];
       *phase[q] = cli_median(col, n);
     }
   }
@@ -107,40 +110,44 @@ done:
   return status;
 }
 
-void cli_gpu_report_json(FILE *out, const cli_gpu_report *r) {
-  fprintf(out, ", \"renderer\": ");
-  cli_json_string(out, r->renderer);
-  fprintf(out, ", \"gl_version\": ");
-  cli_json_string(out, r->version);
-  fprintf(out,
-          ", \"frames\": %d, \"classify_seconds\": %.6f, \"upload_seconds\": %.6f, \"draw_seconds\": %.6f, "
-          "\"read_seconds\": %.6f, \"triangles\": %llu, \"fragments\": %llu, \"draws\": %llu, "
-          "\"cases\": {",
-          r->frames, r->classify_seconds, r->upload_seconds, r->draw_seconds, r->read_seconds,
-          (unsigned long long)r->triangles, (unsigned long long)r->fragments,
-          (unsigned long long)r->draws);
+void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
+  cli_json_str(o, "renderer", r->renderer);
+  cli_json_str(o, "gl_version", r->version);
+  cli_json_num(o, "frames", r->frames);
+  cli_json_num(o, "frame_seconds", r->frame_seconds);
+  cli_json_num(o, "classify_seconds", r->classify_seconds);
+  cli_json_num(o, "upload_seconds", r->upload_seconds);
+  cli_json_num(o, "draw_seconds", r->draw_seconds);
+  cli_json_num(o, "read_seconds", r->read_seconds);
+  cli_json_num(o, "triangles", (double)r->triangles);
+  cli_json_num(o, "fragments", (double)r->fragments);
+  cli_json_num(o, "draws", (double)r->draws);
+  cJSON *cases = cli_json_object();
   for (int k = 0; k < PHX_CASE_COUNT_; ++k)
-    fprintf(out, "%s\"%s\": %llu", k ? ", " : "", phx_case_name((phx_case)k),
-            (unsigned long long)r->cases.count[k]);
-  if (r->sort)
-    fprintf(out,
-            "}, \"sort\": {\"mode\": \"%s\", \"seconds\": %.6f, \"edges\": %lld, "
-            "\"edge_on_faces\": %lld, \"folded_faces\": %lld, \"matched_block_faces\": %lld, "
-            "\"exterior_faces\": %lld, \"abuffer_edges\": %lld, \"layers\": %lld, "
-            "\"cycles_broken\": %lld",
-            r->sort, r->sort_seconds, (long long)r->sort_stats.edges,
-            (long long)r->sort_stats.edge_on_faces, (long long)r->sort_stats.folded_faces,
-            (long long)r->sort_stats.matched_block_faces,
-            (long long)r->sort_stats.exterior_faces, (long long)r->sort_stats.abuffer_edges,
-            (long long)r->sort_stats.layers,
-            (long long)r->sort_stats.cycles_broken);
-  fprintf(out,
-          "}, \"culled_empty\": %llu, \"culled_frustum\": %llu, \"behind_eye\": %llu, "
-          "\"eye_plane_covers\": %llu, \"fan_fallbacks\": %llu, \"tets_emitted\": %llu, "
-          "\"seconds\": %.6f",
-          (unsigned long long)r->cases.culled_empty, (unsigned long long)r->cases.culled_frustum,
-          (unsigned long long)r->cases.behind_eye_cells,
-          (unsigned long long)r->cases.eye_plane_covers,
-          (unsigned long long)r->cases.fan_fallbacks, (unsigned long long)r->cases.tets_emitted,
-          r->total_seconds);
+    cli_json_num(cases, phx_case_name((phx_case)k), (double)r->cases.count[k]);
+  cli_json_put(o, "cases", cases);
+  cJSON *sort = cli_json_object();
+  if (r->sort) {
+    const phx_sort_stats *s = &r->sort_stats;
+    cli_json_str(sort, "mode", r->sort);
+    cli_json_num(sort, "seconds", r->sort_seconds);
+    cli_json_num(sort, "edges", (double)s->edges);
+    cli_json_num(sort, "edge_on_faces", (double)s->edge_on_faces);
+    cli_json_num(sort, "folded_faces", (double)s->folded_faces);
+    cli_json_num(sort, "matched_block_faces", (double)s->matched_block_faces);
+    cli_json_num(sort, "exterior_faces", (double)s->exterior_faces);
+    cli_json_num(sort, "abuffer_edges", (double)s->abuffer_edges);
+    cli_json_num(sort, "layers", (double)s->layers);
+    cli_json_num(sort, "cycles_broken", (double)s->cycles_broken);
+  } else {
+    cli_json_str(sort, "mode", "none (order-independent)");
+  }
+  cli_json_put(o, "sort", sort);
+  cli_json_num(o, "culled_empty", (double)r->cases.culled_empty);
+  cli_json_num(o, "culled_frustum", (double)r->cases.culled_frustum);
+  cli_json_num(o, "behind_eye", (double)r->cases.behind_eye_cells);
+  cli_json_num(o, "eye_plane_covers", (double)r->cases.eye_plane_covers);
+  cli_json_num(o, "fan_fallbacks", (double)r->cases.fan_fallbacks);
+  cli_json_num(o, "tets_emitted", (double)r->cases.tets_emitted);
+  cli_json_num(o, "seconds", r->total_seconds);
 }

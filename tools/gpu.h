@@ -30,6 +30,7 @@ typedef struct cli_gpu_desc {
 typedef struct cli_gpu_report {
   phx_stats cases;
   double classify_seconds, upload_seconds, draw_seconds, read_seconds, total_seconds;
+  double frame_seconds; /* one frame, sort to read-back: the median of the warm frames */
   uint64_t triangles, fragments, draws, cells_data;
   int frames;
   /* The visibility order (emission): mode used, its time and graph. */
@@ -48,8 +49,10 @@ typedef struct cli_gpu_report {
 int cli_render_gpu(double *image, cli_gpu_report *report, const phx_raycast_block *blocks,
                    size_t nblocks, int nbands, const phx_view *view, const cli_gpu_desc *desc);
 
-/* Writes the report's fields as JSON members (", \"renderer\": ..."), no braces. */
-void cli_gpu_report_json(FILE *out, const cli_gpu_report *r);
+/* Adds the report's fields to the JSON object obj (a cJSON object): renderer, phases,
+ * counts, cases, and "sort" (the order used, or none). */
+struct cJSON;
+void cli_gpu_report_json(struct cJSON *obj, const cli_gpu_report *r);
 
 #ifdef __cplusplus
 }

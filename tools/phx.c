@@ -1,15 +1,12 @@
 /*
- * phx.c - the Projected Hexahedra command-line tool.
+ * phx.c - the Projected Hexahedra command-line tool: `phx VERB [options]`, one table of
+ * options per verb (cli_opt) that drives both its parser and its --help.
  *
- *   phx stats INPUT [--q QFILE] [camera options] [--threads N] [--no-emit]
- *   phx stats --random N [--seed S] [--mode cube|planar|perturbed] [...]
- *   phx render INPUT -o OUT [--model xray|emission] [--method reference] [...]
- *   phx compare A B [--mask-nonzero]
- *
- * Camera options, shared by every verb, are vtkCamera's:
- *   --position x,y,z --focal-point x,y,z --view-up x,y,z
- *   --parallel-scale S (parallel projection) | --view-angle DEG (perspective)
- * Unset ones come from vtkRenderer::ResetCamera on the grid's bounds (looking down -z).
+ *   phx render INPUT -o OUT     a grid to a float or display image
+ *   phx stats INPUT | --random N   the paper's case counts (JSON)
+ *   phx sort INPUT              the cells' visibility order (JSON)
+ *   phx export gen:NAME -o OUT.vts   a built-in grid as a VTK file
+ *   phx compare A B             RMSE and max error of two float images (JSON)
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,6 +17,8 @@
 
 #include <math.h>
 
+#include <cjson/cJSON.h>
+
 #include "cli.h"
 #include "phx.h"
 #include "phx_image.h"
@@ -28,87 +27,67 @@
 #include "phx_io.h"
 #include "tf_json.h"
 
-static const char usage[] =
-    "usage: phx <verb> [options]\n"
-    "verbs:\n"
-    "  stats INPUT [--q QFILE]      classify every cell of a grid file and print JSON counts\n"
-    "  stats --random N [--seed S] [--mode cube|planar|perturbed]\n"
-    "                               classify N random hexahedra (parallel view along -z)\n"
-    "options:\n"
-    "  --position x,y,z --focal-point x,y,z --view-up x,y,z\n"
-    "  --parallel-scale S | --view-angle DEG   (default: ResetCamera, perspective 30 deg)\n"
-    "  --threads N                  worker threads (default: all CPUs)\n"
-    "  --no-emit                    classify only, do not build the fans\n"
-    "  render INPUT -o OUT          render to OUT (.exr, .pfm, .npy or .png)\n"
-    "    --model xray|emission|tf   absorption only (default), emission + absorption, or a\n"
-    "                               scalar through a transfer function (RGB)\n"
-    "    --method reference|hex|exact|tets   the CPU reference ray caster (default), or\n"
-    "                               the GPU compositor on OSMesa: projected hexahedra with\n"
-    "                               fan thickness (hex) or exact thickness per fragment\n"
-    "                               (exact), or every cell as tets\n"
-    "    --scalars NAME[:K]         tf: point or cell array (component K; default magnitude)\n"
-    "                               (default: density for built-in grids, else the first\n"
-    "                               point array)\n"
-    "    --tf FILE                  tf: ParaView colour-map preset JSON (default Cool to\n"
-    "                               Warm with an opacity ramp over the data range)\n"
-    "    --tf-range data|LO,HI      tf: rescale the preset's nodes onto this range\n"
-    "    --tf-tolerance X           tf: error per ray of the adaptive integration (1e-5)\n"
-    "    --tf-integration preintegrated|average|pieces   tf on the GPU: partial\n"
-    "                               pre-integration (default), the average scalar, or\n"
-    "                               --tf-samples N midpoint pieces per segment (8)\n"
-    "    --background V|R,G,B       emission and tf: radiance behind the volume (default 0)\n"
-    "    --repeat N                 GPU methods: render N frames, report the medians of the\n"
-    "                               warm ones (all but the first)\n"
-    "    --sort auto|none|centroid|mpvo|exact   cell order of the GPU methods: exact is\n"
-    "                               MPVO with an A-buffer of the exterior faces; auto is\n"
-    "                               MPVO for one convex block, else exact (the reference\n"
-    "                               orders each ray's segments exactly)\n"
-    "    --face-model bilinear|triangles   reference faces (default bilinear)\n"
-    "    --size WxH                 image size (default 512x512)\n"
-    "    --quantity intensity|optical-depth   xray output (default intensity)\n"
-    "    --source-intensity I0      xray source (default 1)\n"
-    "    --quiet                    no progress on stderr (shown after a second)\n"
-    "    --extinction-array NAME --emission-array NAME   cell arrays of 1-4 components\n"
-    "                               (defaults: built-in grids kappa, emission; grid files\n"
-    "                               kappa = 1 and no emission)\n"
-    "  sort INPUT [camera options] [--mode auto|none|centroid|mpvo|exact] [--threads N]\n"
-    "       [--abuffer WxH]         the visibility order of the cells (JSON counts); exact\n"
-    "                               adds an A-buffer of the exterior faces (256x256); auto\n"
-    "                               is MPVO for one convex block, else exact\n"
-    "  export gen:NAME[?...] -o OUT.vts   write a built-in grid as a VTK XML structured grid\n"
-    "                               (point array density, cell arrays kappa, emission)\n"
-    "  compare A B [--mask-nonzero] RMSE and max error of two float images (JSON); exit 1\n"
-    "                               when their sizes or bands differ\n"
+static const char input_note[] =
     "INPUT: .vts, legacy .vtk, .cgns (also .gz), PLOT3D xyz (with --q), .p3d, or a built-in\n"
-    "grid gen:shell, gen:warpedbox, gen:slabs, gen:random (options: gen:NAME?KEY=VALUE&...)\n";
+    "grid gen:shell, gen:warpedbox, gen:slabs, gen:random (options: gen:NAME?KEY=VALUE&...).\n";
 
-static void print_stats(const phx_stats *st, double seconds) {
+/* A verb's parse loop ends with status >= 0 when it must stop: CLI_HELP (help printed,
+ * exit 0), CLI_FAIL or a bad value (error printed, exit 2). */
+static int stop_status(int key) { return key == CLI_HELP ? PHX_EXIT_OK : PHX_EXIT_USAGE; }
+
+/* ------------------------------------------------------------------ stats */
+
+enum { ST_RANDOM = CLI_LONG, ST_SEED, ST_MODE, ST_Q, ST_THREADS, ST_NO_EMIT };
+
+/* The most random cells one run classifies: 10^9 take minutes on a few cores. */
+#define STATS_MAX_RANDOM 1000000000LL
+
+static const cli_opt stats_opts_table[] = {
+    {"random", ST_RANDOM, "N", NULL,
+     "classify N random hexahedra (1..10^9) instead of a grid, in a parallel view along -z "
+     "onto the unit cube (the paper's experiment)"},
+    {"seed", ST_SEED, "S", "1", "--random: the generator's seed"},
+    {"mode", ST_MODE, "cube|planar|perturbed", "cube",
+     "--random: vertices uniform in the unit cube (the paper's), cells with planar faces, "
+     "or perturbed unit cubes"},
+    {"q", ST_Q, "QFILE", NULL, "a PLOT3D solution file for a PLOT3D INPUT"},
+    {"threads", ST_THREADS, "N", "all CPUs", "worker threads, 1..1024"},
+    {"no-emit", ST_NO_EMIT, NULL, NULL, "classify only, do not build the fans"},
+    {NULL, 0, NULL, NULL, NULL}};
+
+static const cli_verb stats_verb = {
+    "stats", "INPUT | --random N [options]", "the paper's case counts of a grid's cells (JSON)",
+    "Classify every cell of a grid (or N random cells) into the paper's cases and print the "
+    "counts, the fallbacks and the time as JSON.",
+    stats_opts_table, 1, input_note};
+
+static void put_stats(cJSON *o, const phx_stats *st, double seconds) {
   const uint64_t total = phx_stats_total(st);
-  printf("  \"total\": %llu,\n", (unsigned long long)total);
+  cli_json_num(o, "total", (double)total);
   for (int k = 0; k < PHX_CASE_COUNT_; ++k)
-    printf("  \"%s\": %llu,\n", phx_case_name((phx_case)k), (unsigned long long)st->count[k]);
-  printf("  \"tets_emitted\": %llu,\n", (unsigned long long)st->tets_emitted);
-  printf("  \"fan_fallbacks\": %llu,\n", (unsigned long long)st->fan_fallbacks);
-  printf("  \"nonfinite\": %llu,\n", (unsigned long long)st->nonfinite_cells);
-  printf("  \"behind_eye\": %llu,\n", (unsigned long long)st->behind_eye_cells);
-  printf("  \"triangles\": %llu,\n", (unsigned long long)st->triangles);
-  printf("  \"seconds\": %.6f,\n", seconds);
-  printf("  \"cells_per_second\": %.0f\n", seconds > 0 ? (double)total / seconds : 0.0);
+    cli_json_num(o, phx_case_name((phx_case)k), (double)st->count[k]);
+  cli_json_num(o, "tets_emitted", (double)st->tets_emitted);
+  cli_json_num(o, "fan_fallbacks", (double)st->fan_fallbacks);
+  cli_json_num(o, "nonfinite", (double)st->nonfinite_cells);
+  cli_json_num(o, "behind_eye", (double)st->behind_eye_cells);
+  cli_json_num(o, "triangles", (double)st->triangles);
+  cli_json_num(o, "seconds", seconds);
+  cli_json_num(o, "cells_per_second", seconds > 0 ? (double)total / seconds : 0.0);
 }
 
 typedef struct stats_opts {
-  const char *input, *q, *mode_name;
+  const char *input, *q;
+  int mode;
   long long random, seed;
   int threads, emit;
   cli_camera cam;
 } stats_opts;
 
+static const char *const random_modes[] = {"cube", "planar", "perturbed", NULL};
+
 static int stats_random(const stats_opts *o) {
-  phx_random_mode mode = PHX_RANDOM_CUBE;
-  if (!strcmp(o->mode_name, "planar")) mode = PHX_RANDOM_PLANAR;
-  else if (!strcmp(o->mode_name, "perturbed")) mode = PHX_RANDOM_PERTURBED;
-  else if (strcmp(o->mode_name, "cube"))
-    return cli_error("--mode wants cube, planar or perturbed, got '%s'", o->mode_name);
+  const phx_random_mode modes[] = {PHX_RANDOM_CUBE, PHX_RANDOM_PLANAR, PHX_RANDOM_PERTURBED};
+  const phx_random_mode mode = modes[o->mode];
   /* The paper's experiment: parallel projection along -z onto the unit cube's region. */
   cli_camera cam = o->cam;
   if (!cam.has_scale && !cam.has_angle) {
@@ -146,14 +125,15 @@ static int stats_random(const stats_opts *o) {
     done += n;
   }
   free(cells);
-  printf("{\n  \"input\": \"random\",\n  \"mode\": \"%s\",\n  \"seed\": %lld,\n", o->mode_name,
-         o->seed);
-  printf("  \"camera\": ");
-  cli_json_camera(stdout, &desc);
-  printf(",\n  \"threads\": %d,\n  \"emit\": %s,\n", o->threads, o->emit ? "true" : "false");
-  print_stats(&st, seconds);
-  printf("}\n");
-  return PHX_EXIT_OK;
+  cJSON *root = cli_json_object();
+  cli_json_str(root, "input", "random");
+  cli_json_str(root, "mode", random_modes[o->mode]);
+  cli_json_num(root, "seed", (double)o->seed);
+  cli_json_put(root, "camera", cli_json_camera(&desc));
+  cli_json_num(root, "threads", o->threads);
+  cli_json_bool(root, "emit", o->emit);
+  put_stats(root, &st, seconds);
+  return cli_json_print(root);
 }
 
 static int stats_file(const stats_opts *o) {
@@ -178,68 +158,138 @@ static int stats_file(const stats_opts *o) {
     }
   }
   const double seconds = phx_seconds() - t0;
-  printf("{\n  \"input\": ");
-  cli_json_string(stdout, o->input);
-  printf(",\n  \"blocks\": %zu,\n  \"camera\": ", in.nblocks);
-  cli_json_camera(stdout, &desc);
-  printf(",\n  \"threads\": %d,\n  \"emit\": %s,\n", o->threads, o->emit ? "true" : "false");
-  print_stats(&st, seconds);
-  printf("}\n");
+  cJSON *root = cli_json_object();
+  cli_json_str(root, "input", o->input);
+  cli_json_num(root, "blocks", (double)in.nblocks);
+  cli_json_put(root, "camera", cli_json_camera(&desc));
+  cli_json_num(root, "threads", o->threads);
+  cli_json_bool(root, "emit", o->emit);
+  put_stats(root, &st, seconds);
   cli_input_close(&in);
-  return PHX_EXIT_OK;
+  return cli_json_print(root);
 }
 
 static int cmd_stats(int argc, char **argv) {
   stats_opts o;
   memset(&o, 0, sizeof o);
-  o.mode_name = "cube";
   o.seed = 1;
   o.random = -1;
   o.threads = cli_cpu_count();
   o.emit = 1;
-  for (int i = 0; i < argc; ++i) {
-    const char *a = argv[i];
-    const int c = cli_camera_option(&o.cam, &i, argc, argv);
-    if (c < 0) return PHX_EXIT_USAGE;
-    if (c > 0) continue;
-    const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-    if (!strcmp(a, "--random")) {
-      if ((o.random = cli_parse_count(a, val, 0)) < 0) return PHX_EXIT_USAGE;
-      ++i;
-    } else if (!strcmp(a, "--seed")) {
-      if ((o.seed = cli_parse_count(a, val, 0)) < 0) return PHX_EXIT_USAGE;
-      ++i;
-    } else if (!strcmp(a, "--threads")) {
-      const long long t = cli_parse_count(a, val, 1);
-      if (t < 0) return PHX_EXIT_USAGE;
-      if (t > 256) return cli_error("--threads: at most 256");
-      o.threads = (int)t;
-      ++i;
-    } else if (!strcmp(a, "--mode")) {
-      if (!val) return cli_error("--mode needs a value");
-      o.mode_name = val;
-      ++i;
-    } else if (!strcmp(a, "--q")) {
-      if (!val) return cli_error("--q needs a file");
-      o.q = val;
-      ++i;
-    } else if (!strcmp(a, "--no-emit")) {
-      o.emit = 0;
-    } else if (a[0] == '-' && a[1] == '-') {
-      return cli_error("stats: unknown option %s (see phx --help)", a);
-    } else if (!o.input) {
-      o.input = a;
-    } else {
-      return cli_error("stats: more than one INPUT ('%s' and '%s')", o.input, a);
+  cli_parser p;
+  if (cli_parser_init(&p, &stats_verb, &o.cam, argc, argv)) return PHX_EXIT_FAIL;
+  const char *val;
+  int status = -1;
+  for (int key; status < 0 && (key = cli_next(&p, &val)) != CLI_END;) {
+    switch (key) {
+    case CLI_FAIL:
+    case CLI_HELP: status = stop_status(key); break;
+    case ST_RANDOM:
+      if ((o.random = cli_parse_count("--random", val, 1, STATS_MAX_RANDOM)) < 0)
+        status = PHX_EXIT_USAGE;
+      break;
+    case ST_SEED:
+      if ((o.seed = cli_parse_count("--seed", val, 0, 1LL << 62)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case ST_MODE:
+      if ((o.mode = cli_choice("mode", val, random_modes)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case ST_Q: o.q = val; break;
+    case ST_THREADS:
+      if ((o.threads = cli_parse_threads(val)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case ST_NO_EMIT: o.emit = 0; break;
+    case CLI_POSITIONAL:
+      if (o.input) status = cli_error("stats: more than one INPUT ('%s' and '%s')", o.input, val);
+      o.input = val;
+      break;
     }
   }
+  cli_parser_free(&p);
+  if (status >= 0) return status;
   if (o.random >= 0 && o.input) return cli_error("stats: give INPUT or --random, not both");
   if (o.random >= 0) return stats_random(&o);
-  if (!o.input) return cli_error("stats: give INPUT or --random N (see phx --help)");
+  if (!o.input) return cli_error("stats: give INPUT or --random N (see phx stats --help)");
   return stats_file(&o);
 }
 
 /* ----------------------------------------------------------------- render */
+
+enum {
+  R_MODEL = CLI_LONG, R_METHOD, R_FACE, R_QUANTITY, R_EXT, R_EMI, R_Q, R_SCALARS, R_TF,
+  R_TF_RANGE, R_SORT, R_TF_INTEGRATION, R_SIZE, R_THREADS, R_SOURCE, R_TF_SAMPLES, R_REPEAT,
+  R_TF_TOLERANCE, R_BACKGROUND, R_QUIET
+};
+
+static const char *const models[] = {"tf", "xray", "emission", NULL};
+static const char *const methods[] = {"hex", "exact", "tets", "reference", NULL};
+static const char *const face_models[] = {"bilinear", "triangles", NULL};
+static const char *const quantities[] = {"intensity", "optical-depth", NULL};
+static const char *const sort_modes[] = {"auto", "none", "centroid", "mpvo", "exact", NULL};
+static const char *const integrations[] = {"preintegrated", "average", "pieces", NULL};
+
+static const cli_opt render_opts_table[] = {
+    {"output", 'o', "OUT", NULL,
+     "the image to write: .exr, .pfm or .npy (32-bit floats) or .png (8-bit display "
+     "colours); required"},
+    {"model", R_MODEL, "tf|xray|emission", "tf",
+     "the optical model: tf colours a scalar through a transfer function (RGB); xray is "
+     "absorption only (radiography); emission is emission + absorption of cell arrays, "
+     "per band. Without --model and --scalars: tf over the first point array, else the "
+     "first cell array, else xray with kappa = 1; a note on stderr says which"},
+    {"method", R_METHOD, "hex|exact|tets|reference", "hex",
+     "hex: projected hexahedra, the fans' thickness, on the GPU compositor (OSMesa, no X "
+     "server); exact: the fans for coverage and the exact thickness per fragment; tets: "
+     "every cell as tetrahedra; reference: the CPU ray caster in double precision, the "
+     "accuracy reference (slow)"},
+    {"size", R_SIZE, "WxH", "512x512", "the image size, 1..16384 each"},
+    {"scalars", R_SCALARS, "NAME[:K]", "the first point array, else the first cell array",
+     "tf: the point or cell array to colour (component K; several components give their "
+     "magnitude); built-in grids have density (points), kappa and emission (cells)"},
+    {"tf", R_TF, "FILE", "Cool to Warm, opacity 0 to 1 over the data range",
+     "tf: a ParaView colour-map preset (JSON: RGBPoints, Points, ScalarOpacityUnitDistance)"},
+    {"tf-range", R_TF_RANGE, "data|LO,HI", "data for the built-in preset, the file's own nodes with --tf",
+     "tf: rescale the preset's nodes onto the scalars' range or onto [LO, HI]"},
+    {"tf-tolerance", R_TF_TOLERANCE, "X", "1e-5",
+     "tf, --method reference: the error per ray of the adaptive integration, 1e-12..1"},
+    {"tf-integration", R_TF_INTEGRATION, "preintegrated|average|pieces", "preintegrated",
+     "tf on the GPU: partial pre-integration, the average scalar of each segment, or "
+     "--tf-samples midpoint pieces per segment"},
+    {"tf-samples", R_TF_SAMPLES, "N", "8", "tf on the GPU: pieces per segment, 1..64"},
+    {"extinction-array", R_EXT, "NAME", "kappa if the grid has it, else kappa = 1",
+     "xray and emission: the cell array of extinction kappa (1 to 4 components, one per "
+     "band)"},
+    {"emission-array", R_EMI, "NAME", "emission",
+     "emission: the cell array of emission (as many components as the extinction); a grid "
+     "without one is an error that lists its cell arrays"},
+    {"quantity", R_QUANTITY, "intensity|optical-depth", "intensity",
+     "xray: I0 exp(-tau), or the optical depth tau itself (a .png always shows intensity)"},
+    {"source-intensity", R_SOURCE, "I0", "1", "xray: the source's intensity"},
+    {"background", R_BACKGROUND, "V|R,G,B[,A]", "0",
+     "emission and tf: the radiance behind the volume (one value, or one per band)"},
+    {"sort", R_SORT, "auto|none|centroid|mpvo|exact", "auto",
+     "emission and tf on the GPU: the cells' order; exact is MPVO with an A-buffer of the "
+     "exterior faces, auto is MPVO for one convex block, else exact (xray needs none; the "
+     "reference orders each ray exactly)"},
+    {"face-model", R_FACE, "bilinear|triangles", "bilinear",
+     "--method reference: cell faces as bilinear patches (exact for trilinear cells) or as "
+     "two triangles along the lowest-id diagonal (the GPU methods' model)"},
+    {"repeat", R_REPEAT, "N", "1",
+     "GPU methods: render N frames (1..256) and report the medians of the warm ones (all "
+     "but the first)"},
+    {"q", R_Q, "QFILE", NULL, "a PLOT3D solution file for a PLOT3D INPUT"},
+    {"threads", R_THREADS, "N", "all CPUs", "worker threads, 1..1024"},
+    {"quiet", R_QUIET, NULL, NULL,
+     "no notes or progress on stderr (progress shows once a render takes a second)"},
+    {NULL, 0, NULL, NULL, NULL}};
+
+static const cli_verb render_verb = {
+    "render", "INPUT -o OUT [options]", "render a grid to an image (.exr .pfm .npy .png)",
+    "Render a structured grid (or a multiblock of them) to an image and print what was "
+    "done as JSON (method, phases, case counts, sort). Without options: a transfer "
+    "function over the grid's first point array, drawn as projected hexahedra on the GPU "
+    "compositor.",
+    render_opts_table, 1, input_note};
 
 /* Progress on stderr once work has taken a second: a bar on a terminal, a line per 10%
  * otherwise; nothing with --quiet. */
@@ -267,14 +317,17 @@ static void show_progress(void *user, int done, int total) {
 }
 
 typedef struct render_opts {
-  const char *input, *q, *out, *model, *method, *face, *quantity, *ext_array, *emi_array;
-  const char *scalars, *tf_file, *tf_range, *sort, *tf_integration;
-  int width, height, threads, quiet, repeat, tf_samples;
+  const char *input, *q, *out, *ext_array, *emi_array, *scalars, *tf_file, *tf_range;
+  int model, method, face, quantity, sort, tf_integration; /* indices, -1: not given */
+  int width, height, threads, quiet, repeat, tf_samples, has_source;
   double source, tf_tolerance;
   double background[PHX_MAX_BANDS];
   int nbackground;
   cli_camera cam;
 } render_opts;
+
+enum { MODEL_TF, MODEL_XRAY, MODEL_EMISSION };
+enum { METHOD_HEX, METHOD_EXACT, METHOD_TETS, METHOD_REFERENCE };
 
 static int parse_size(int *w, int *h, const char *s) {
   char *end;
@@ -296,7 +349,10 @@ static int pick_array(const double **out, int *bands, const cli_input *in, size_
     *bands = in->gen.nbands;
     if (!strcmp(name, "kappa")) *out = in->gen.kappa;
     else if (!strcmp(name, "emission")) *out = in->gen.emission;
-    else return cli_error("%s: no cell array '%s' (the grid has: kappa, emission)", option, name);
+    else
+      return cli_error("%s: no cell array '%s' (the grid's cell arrays: kappa, emission; name "
+                       "one with %s NAME)",
+                       option, name, option);
     return 0;
   }
   const phx_grid_array *arr = phx_grid_find_array(&in->grid, b, name, PHX_CELL_DATA);
@@ -304,8 +360,10 @@ static int pick_array(const double **out, int *bands, const cli_input *in, size_
     char names[512] = "";
     phx_grid_array_names(&in->grid, names, sizeof names, PHX_CELL_DATA);
     const int point = phx_grid_find_array(&in->grid, b, name, PHX_POINT_DATA) != NULL;
-    return cli_error("%s: no cell array '%s'%s (the grid's cell arrays: %s)", option, name,
-                     point ? " (it is a point array)" : "", names[0] ? names : "none");
+    return cli_error("%s: no cell array '%s'%s (the grid's cell arrays: %s; name one with %s "
+                     "NAME)",
+                     option, name, point ? " (it is a point array: --model tf colours it)" : "",
+                     names[0] ? names : "none", option);
   }
   if (arr->components < 1 || arr->components > PHX_MAX_BANDS)
     return cli_error("%s: '%s' has %d components (1 to %d give 1 to %d bands)", option, name,
@@ -437,21 +495,49 @@ static int make_tf(cli_tf *tf, const render_opts *o, const cli_input *in, double
   return 0;
 }
 
+
+/* The grid file's cell array `name` in block 0, if any (built-in grids have kappa and
+ * emission). */
+static int has_cell_array(const cli_input *in, const char *name) {
+  if (in->is_gen) return !strcmp(name, "kappa") || !strcmp(name, "emission");
+  return phx_grid_find_array(&in->grid, 0, name, PHX_CELL_DATA) != NULL;
+}
+
+/* "--model emission" without an emission array: say what the grid has and how to pick. */
+static int no_emission_error(const cli_input *in, const char *input) {
+  char cells[512] = "", points[512] = "";
+  phx_grid_array_names(&in->grid, cells, sizeof cells, PHX_CELL_DATA);
+  phx_grid_array_names(&in->grid, points, sizeof points, PHX_POINT_DATA);
+  return cli_error("%s: --model emission needs an emission cell array and the grid has none "
+                   "named 'emission' (its cell arrays: %s; point arrays: %s): name one with "
+                   "--emission-array NAME, or colour a point array with --model tf",
+                   input, cells[0] ? cells : "none", points[0] ? points : "none");
+}
+
 static int render_with(const render_opts *o, cli_input *in, double **unit, double **scal) {
-  const int absorb = !strcmp(o->model, "xray"), tfm = !strcmp(o->model, "tf");
-  /* Cell data per block. */
+  /* The model: as given, else tf over the default scalars, else xray (kappa = 1). */
+  const int tf_options = o->scalars || o->tf_file || o->tf_range || o->tf_tolerance > 0 ||
+                         o->tf_integration >= 0 || o->tf_samples > 0;
+  const char *scalars_name = o->scalars ? o->scalars : default_scalars(in);
+  int model = o->model;
+  if (model < 0) model = scalars_name || tf_options ? MODEL_TF : MODEL_XRAY;
+  const int absorb = model == MODEL_XRAY, tfm = model == MODEL_TF;
+  const int reference = o->method == METHOD_REFERENCE;
   phx_raycast_block rb[64];
   memset(rb, 0, sizeof rb);
   if (in->nblocks > sizeof rb / sizeof rb[0])
     return cli_error("%s: %zu blocks (at most 64 for now)", o->input, in->nblocks);
   int nbands = 1;
-  const char *scalars_name = NULL;
   double srange[2] = {INFINITY, -INFINITY};
+  int scalars_on_cells = 0;
   for (size_t b = 0; b < in->nblocks && tfm; ++b) {
     rb[b].block = in->blocks[b];
-    scalars_name = o->scalars ? o->scalars : default_scalars(in);
-    if (!scalars_name) return cli_error("%s: --model tf needs a point or cell array, and the grid has none", o->input);
-    if (pick_scalars(&scal[b], &rb[b].scalars_on_cells, in, b, scalars_name)) return PHX_EXIT_USAGE;
+    if (!scalars_name)
+      return cli_error("%s: --model tf needs a point or cell array, and the grid has none",
+                       o->input);
+    if (pick_scalars(&scal[b], &rb[b].scalars_on_cells, in, b, scalars_name))
+      return PHX_EXIT_USAGE;
+    scalars_on_cells = rb[b].scalars_on_cells;
     rb[b].scalars = scal[b];
     const phx_block *B = &in->blocks[b];
     const int64_t n = rb[b].scalars_on_cells
@@ -464,16 +550,21 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     }
     nbands = 3;
   }
+  /* Cell data per block: kappa (or a unit absorber) and, for emission, the emission. */
+  const char *ext = o->ext_array ? o->ext_array : has_cell_array(in, "kappa") ? "kappa" : NULL;
+  const char *emi = NULL;
+  if (model == MODEL_EMISSION) {
+    emi = o->emi_array ? o->emi_array : "emission";
+    if (!o->emi_array && !has_cell_array(in, "emission")) return no_emission_error(in, o->input);
+  }
   for (size_t b = 0; b < in->nblocks && !tfm; ++b) {
     rb[b].block = in->blocks[b];
     rb[b].emission = NULL;
-    const char *ext = o->ext_array ? o->ext_array : in->is_gen ? "kappa" : NULL;
-    const char *emi = o->emi_array ? o->emi_array : in->is_gen ? "emission" : NULL;
     int kb = 1, eb = 1;
     if (ext) {
       if (pick_array(&rb[b].kappa, &kb, in, b, ext, "--extinction-array")) return PHX_EXIT_USAGE;
     } else {
-      /* A grid file without --extinction-array: a unit absorber (kappa = 1). */
+      /* No extinction array: a unit absorber (kappa = 1). */
       const phx_block *B = &in->blocks[b];
       const int64_t n = (B->dims[0] - 1) * (B->dims[1] - 1) * (B->dims[2] - 1);
       unit[b] = (double *)malloc((size_t)(n > 0 ? n : 1) * sizeof(double));
@@ -504,6 +595,20 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     cli_tf_free(&tf);
     return PHX_EXIT_USAGE;
   }
+  if (o->model < 0 && !o->quiet) {
+    /* What the defaults chose, so that a surprising picture explains itself. */
+    if (tfm)
+      fprintf(stderr,
+              "phx: note: --model tf of the %s array '%s' (range %g to %g) through '%s', "
+              "--method %s (defaults; see phx render --help)\n",
+              scalars_on_cells ? "cell" : "point", scalars_name, srange[0], srange[1], tf.name,
+              methods[o->method]);
+    else
+      fprintf(stderr,
+              "phx: note: the grid has no point or cell arrays: --model xray with %s, "
+              "--method %s (defaults; see phx render --help)\n",
+              ext ? ext : "kappa = 1", methods[o->method]);
+  }
   const size_t count = (size_t)o->width * (size_t)o->height * (size_t)nbands;
   double *pixels = (double *)malloc(count * sizeof(double));
   phx_image im;
@@ -513,7 +618,6 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     cli_tf_free(&tf);
     return cli_error("out of memory for a %dx%d image", o->width, o->height);
   }
-  const int reference = !strcmp(o->method, "reference");
   phx_raycast_stats st;
   memset(&st, 0, sizeof st);
   cli_gpu_report gr;
@@ -531,7 +635,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     phx_raycast_desc rd = {
         .width = o->width,
         .height = o->height,
-        .face_model = !strcmp(o->face, "triangles") ? PHX_FACE_TRIANGLES : PHX_FACE_BILINEAR,
+        .face_model = o->face == 1 ? PHX_FACE_TRIANGLES : PHX_FACE_BILINEAR,
         .quantity = absorb ? PHX_QUANTITY_OPTICAL_DEPTH : PHX_QUANTITY_RADIANCE,
         .threads = o->threads,
         .progress = o->quiet ? NULL : show_progress,
@@ -554,16 +658,15 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     gd.width = o->width;
     gd.height = o->height;
     gd.threads = o->threads;
-    gd.tets = !strcmp(o->method, "tets");
-    gd.exact = !strcmp(o->method, "exact");
+    gd.tets = o->method == METHOD_TETS;
+    gd.exact = o->method == METHOD_EXACT;
     gd.repeat = o->repeat;
-    gd.sort = o->sort;
+    gd.sort = o->sort >= 0 ? sort_modes[o->sort] : NULL;
     gd.tf = tfm ? &tf.tf : NULL;
     gd.tf_samples = o->tf_samples;
-    gd.tf_integration = !o->tf_integration || !strcmp(o->tf_integration, "preintegrated")
-                            ? PHX_GL_TF_PREINTEGRATED
-                        : !strcmp(o->tf_integration, "average") ? PHX_GL_TF_AVERAGE
-                                                                : PHX_GL_TF_PIECES;
+    gd.tf_integration = o->tf_integration == 1   ? PHX_GL_TF_AVERAGE
+                        : o->tf_integration == 2 ? PHX_GL_TF_PIECES
+                                                 : PHX_GL_TF_PREINTEGRATED;
     gd.emission = !absorb;
     for (int b = 0; b < nbands && o->nbackground; ++b)
       gd.background[b] = o->background[o->nbackground > 1 ? b : 0];
@@ -572,13 +675,15 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
       free(pixels);
       phx_image_free(&im);
       cli_tf_free(&tf);
+      if (rs == PHX_EXIT_FAIL)
+        fprintf(stderr, "phx: (--method reference renders on the CPU without GL)\n");
       return rs;
     }
   }
   /* PNG is a display image: intensity for xray, tone-mapped radiance otherwise. */
   const size_t len = strlen(o->out);
   const int png = len >= 4 && !strcasecmp(o->out + len - 4, ".png");
-  const int intensity = absorb && (png || !strcmp(o->quantity, "intensity"));
+  const int intensity = absorb && (png || o->quantity != 1);
   for (size_t k = 0; k < count; ++k)
     im.data[k] = (float)(intensity ? o->source * exp(-pixels[k]) : pixels[k]);
   free(pixels);
@@ -600,154 +705,184 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     fprintf(stderr, "phx: %s\n", err);
     return PHX_EXIT_USAGE;
   }
-  printf("{\"output\": ");
-  cli_json_string(stdout, o->out);
-  printf(", \"width\": %d, \"height\": %d, \"bands\": %d, \"model\": \"%s\", "
-         "\"quantity\": \"%s\", \"method\": \"%s\", \"sort\": \"%s\", ",
-         o->width, o->height, nbands, o->model,
-         absorb ? (intensity ? "intensity" : "optical-depth") : "radiance", o->method,
-         reference ? "exact per ray" : absorb ? "none (order-independent)"
-                                             : o->sort ? o->sort : "auto");
-  if (reference) printf("\"face_model\": \"%s\", ", o->face);
-  printf("\"camera\": ");
-  cli_json_camera(stdout, &cam);
-  if (!reference) {
-    cli_gpu_report_json(stdout, &gr);
-    printf("}\n");
-    cli_tf_free(&tf);
-    return PHX_EXIT_OK;
-  }
+  cJSON *root = cli_json_object();
+  cli_json_str(root, "output", o->out);
+  cli_json_num(root, "width", o->width);
+  cli_json_num(root, "height", o->height);
+  cli_json_num(root, "bands", nbands);
+  cli_json_str(root, "model", models[model]);
+  cli_json_str(root, "quantity", absorb ? (intensity ? "intensity" : "optical-depth") : "radiance");
+  cli_json_str(root, "method", methods[o->method]);
+  cli_json_put(root, "camera", cli_json_camera(&cam));
   if (tfm) {
     double trange[2];
     phx_tf_range(trange, &tf.tf);
-    printf(", \"scalars\": ");
-    cli_json_string(stdout, scalars_name);
-    printf(", \"scalar_range\": [%.17g, %.17g], \"tf\": ", srange[0], srange[1]);
-    cli_json_string(stdout, tf.name);
-    printf(", \"tf_range\": [%.17g, %.17g], \"unit_distance\": %.17g, \"tf_tolerance\": %g, "
-           "\"tf_samples\": %llu, \"newton_failures\": %llu",
-           trange[0], trange[1], tf.tf.unit_distance, o->tf_tolerance > 0 ? o->tf_tolerance : 1e-5,
-           (unsigned long long)st.tf_samples, (unsigned long long)st.tf_newton_failures);
+    cli_json_str(root, "scalars", scalars_name);
+    cli_json_str(root, "scalars_association", scalars_on_cells ? "cells" : "points");
+    cli_json_put(root, "scalar_range", cJSON_CreateDoubleArray(srange, 2));
+    cli_json_str(root, "tf", tf.name);
+    cli_json_put(root, "tf_range", cJSON_CreateDoubleArray(trange, 2));
+    cli_json_num(root, "unit_distance", tf.tf.unit_distance);
+  } else {
+    cli_json_str(root, "extinction_array", ext ? ext : "(kappa = 1)");
+    if (emi) cli_json_str(root, "emission_array", emi);
   }
   cli_tf_free(&tf);
-  printf(", \"segments\": %llu, \"broken_walks\": %llu, \"seconds\": %.6f}\n",
-         (unsigned long long)st.segments, (unsigned long long)st.broken_walks, st.seconds);
-  return PHX_EXIT_OK;
+  if (!reference) {
+    cli_gpu_report_json(root, &gr);
+    return cli_json_print(root);
+  }
+  cli_json_str(root, "face_model", face_models[o->face]);
+  cJSON *sort = cli_json_object();
+  cli_json_str(sort, "mode", "exact per ray");
+  cli_json_put(root, "sort", sort);
+  if (tfm) {
+    cli_json_num(root, "tf_tolerance", o->tf_tolerance > 0 ? o->tf_tolerance : 1e-5);
+    cli_json_num(root, "tf_samples", (double)st.tf_samples);
+    cli_json_num(root, "newton_failures", (double)st.tf_newton_failures);
+  }
+  cli_json_num(root, "segments", (double)st.segments);
+  cli_json_num(root, "broken_walks", (double)st.broken_walks);
+  cli_json_num(root, "frame_seconds", st.seconds);
+  cli_json_num(root, "seconds", st.seconds);
+  return cli_json_print(root);
+}
+
+/* An option given that the chosen model or method would ignore: say so rather than ignore
+ * it. dflt: what the default chose, when the user did not choose. */
+static int misplaced(const char *option, const char *needs, const char *dflt) {
+  if (dflt)
+    return cli_error("%s is for %s; the default is %s, so add %s (see phx render --help)",
+                     option, needs, dflt, needs);
+  return cli_error("%s is for %s (see phx render --help)", option, needs);
 }
 
 static int cmd_render(int argc, char **argv) {
   render_opts o;
   memset(&o, 0, sizeof o);
-  o.model = "xray";
-  o.method = "reference";
-  o.face = "bilinear";
-  o.quantity = "intensity";
+  o.model = o.sort = o.tf_integration = o.quantity = o.face = -1;
+  o.method = METHOD_HEX;
   o.width = o.height = 512;
   o.threads = cli_cpu_count();
   o.source = 1;
-  for (int i = 0; i < argc; ++i) {
-    const char *a = argv[i];
-    const int c = cli_camera_option(&o.cam, &i, argc, argv);
-    if (c < 0) return PHX_EXIT_USAGE;
-    if (c > 0) continue;
-    const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-    const char **str = NULL;
-    if (!strcmp(a, "-o")) str = &o.out;
-    else if (!strcmp(a, "--model")) str = &o.model;
-    else if (!strcmp(a, "--method")) str = &o.method;
-    else if (!strcmp(a, "--face-model")) str = &o.face;
-    else if (!strcmp(a, "--quantity")) str = &o.quantity;
-    else if (!strcmp(a, "--extinction-array")) str = &o.ext_array;
-    else if (!strcmp(a, "--emission-array")) str = &o.emi_array;
-    else if (!strcmp(a, "--q")) str = &o.q;
-    else if (!strcmp(a, "--scalars")) str = &o.scalars;
-    else if (!strcmp(a, "--tf")) str = &o.tf_file;
-    else if (!strcmp(a, "--tf-range")) str = &o.tf_range;
-    else if (!strcmp(a, "--sort")) str = &o.sort;
-    else if (!strcmp(a, "--tf-integration")) str = &o.tf_integration;
-    if (str) {
-      if (!val) return cli_error("%s needs a value", a);
-      *str = val;
-      ++i;
-    } else if (!strcmp(a, "--size")) {
-      if (!val || !parse_size(&o.width, &o.height, val))
-        return cli_error("--size wants WxH (1..16384 each), got '%s'", val ? val : "");
-      ++i;
-    } else if (!strcmp(a, "--threads")) {
-      const long long t = cli_parse_count(a, val, 1);
-      if (t < 0) return PHX_EXIT_USAGE;
-      o.threads = t > 256 ? 256 : (int)t;
-      ++i;
-    } else if (!strcmp(a, "--source-intensity")) {
-      char *end;
-      o.source = val ? strtod(val, &end) : -1;
-      if (!val || *end || !(o.source > 0) || !isfinite(o.source))
-        return cli_error("--source-intensity wants a positive number, got '%s'", val ? val : "");
-      ++i;
-    } else if (!strcmp(a, "--tf-samples")) {
-      const long long r = cli_parse_count(a, val, 1);
-      if (r < 0) return PHX_EXIT_USAGE;
-      if (r > 64) return cli_error("--tf-samples: at most 64");
+  int method_given = 0;
+  cli_parser p;
+  if (cli_parser_init(&p, &render_verb, &o.cam, argc, argv)) return PHX_EXIT_FAIL;
+  const char *val;
+  int status = -1;
+  char *end;
+  long long r;
+  for (int key; status < 0 && (key = cli_next(&p, &val)) != CLI_END;) {
+    switch (key) {
+    case CLI_FAIL:
+    case CLI_HELP: status = stop_status(key); break;
+    case 'o': o.out = val; break;
+    case R_Q: o.q = val; break;
+    case R_EXT: o.ext_array = val; break;
+    case R_EMI: o.emi_array = val; break;
+    case R_SCALARS: o.scalars = val; break;
+    case R_TF: o.tf_file = val; break;
+    case R_TF_RANGE: o.tf_range = val; break;
+    case R_MODEL:
+      if ((o.model = cli_choice("model", val, models)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case R_METHOD:
+      if ((o.method = cli_choice("method", val, methods)) < 0) status = PHX_EXIT_USAGE;
+      method_given = 1;
+      break;
+    case R_FACE:
+      if ((o.face = cli_choice("face-model", val, face_models)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case R_QUANTITY:
+      if ((o.quantity = cli_choice("quantity", val, quantities)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case R_SORT:
+      if ((o.sort = cli_choice("sort", val, sort_modes)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case R_TF_INTEGRATION:
+      if ((o.tf_integration = cli_choice("tf-integration", val, integrations)) < 0)
+        status = PHX_EXIT_USAGE;
+      break;
+    case R_SIZE:
+      if (!parse_size(&o.width, &o.height, val))
+        status = cli_error("--size wants WxH (1..16384 each), got '%s'", val);
+      break;
+    case R_THREADS:
+      if ((o.threads = cli_parse_threads(val)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case R_SOURCE:
+      o.source = strtod(val, &end);
+      o.has_source = 1;
+      if (end == val || *end || !(o.source > 0) || !isfinite(o.source))
+        status = cli_error("--source-intensity wants a positive number, got '%s'", val);
+      break;
+    case R_TF_SAMPLES:
+      if ((r = cli_parse_count("--tf-samples", val, 1, 64)) < 0) status = PHX_EXIT_USAGE;
       o.tf_samples = (int)r;
-      ++i;
-    } else if (!strcmp(a, "--repeat")) {
-      const long long r = cli_parse_count(a, val, 1);
-      if (r < 0) return PHX_EXIT_USAGE;
-      if (r > 256) return cli_error("--repeat: at most 256");
+      break;
+    case R_REPEAT:
+      if ((r = cli_parse_count("--repeat", val, 1, 256)) < 0) status = PHX_EXIT_USAGE;
       o.repeat = (int)r;
-      ++i;
-    } else if (!strcmp(a, "--tf-tolerance")) {
-      char *end;
-      o.tf_tolerance = val ? strtod(val, &end) : -1;
-      if (!val || *end || !(o.tf_tolerance >= 1e-12 && o.tf_tolerance <= 1))
-        return cli_error("--tf-tolerance wants a number in [1e-12, 1], got '%s'", val ? val : "");
-      ++i;
-    } else if (!strcmp(a, "--background")) {
-      if (!val) return cli_error("--background needs V or R,G,B[,A]");
+      break;
+    case R_TF_TOLERANCE:
+      o.tf_tolerance = strtod(val, &end);
+      if (end == val || *end || !(o.tf_tolerance >= 1e-12 && o.tf_tolerance <= 1))
+        status = cli_error("--tf-tolerance wants a number in [1e-12, 1], got '%s'", val);
+      break;
+    case R_BACKGROUND: {
       int n = 1;
       for (const char *c = val; *c; ++c) n += *c == ',';
       if (n > PHX_MAX_BANDS || !cli_parse_numbers(o.background, n, val))
-        return cli_error("--background wants 1 to %d numbers, got '%s'", PHX_MAX_BANDS, val);
+        status = cli_error("--background wants 1 to %d numbers, got '%s'", PHX_MAX_BANDS, val);
       o.nbackground = n;
-      ++i;
-    } else if (!strcmp(a, "--quiet")) {
-      o.quiet = 1;
-    } else if (a[0] == '-') {
-      return cli_error("render: unknown option %s (see phx --help)", a);
-    } else if (!o.input) {
-      o.input = a;
-    } else {
-      return cli_error("render: more than one INPUT ('%s' and '%s')", o.input, a);
+      break;
+    }
+    case R_QUIET: o.quiet = 1; break;
+    case CLI_POSITIONAL:
+      if (o.input) status = cli_error("render: more than one INPUT ('%s' and '%s')", o.input, val);
+      o.input = val;
+      break;
     }
   }
-  if (!o.input) return cli_error("render: give INPUT (see phx --help)");
+  cli_parser_free(&p);
+  if (status >= 0) return status;
+  if (!o.input) return cli_error("render: give INPUT (see phx render --help)");
   if (!o.out) return cli_error("render: give -o OUT (.exr, .pfm, .npy or .png)");
-  if (strcmp(o.model, "xray") && strcmp(o.model, "emission") && strcmp(o.model, "tf"))
-    return cli_error("--model wants xray, emission or tf, got '%s'", o.model);
-  if (strcmp(o.model, "tf") && (o.scalars || o.tf_file || o.tf_range || o.tf_tolerance > 0))
-    return cli_error("--scalars, --tf, --tf-range and --tf-tolerance need --model tf");
-  if (!strcmp(o.model, "xray") && o.nbackground)
+  /* Options the model or method would ignore are errors; where the model is defaulted
+   * (tf), the message says to name the model. */
+  const int dm = o.model < 0, model = dm ? MODEL_TF : o.model;
+  const int reference = o.method == METHOD_REFERENCE;
+  if (model != MODEL_TF && (o.scalars || o.tf_file || o.tf_range || o.tf_tolerance > 0 ||
+                            o.tf_integration >= 0 || o.tf_samples))
+    return misplaced("--scalars, --tf, --tf-range, --tf-tolerance, --tf-integration and "
+                     "--tf-samples",
+                     "--model tf", NULL);
+  if (model != MODEL_XRAY && (o.quantity >= 0 || o.has_source))
+    return misplaced(o.quantity >= 0 ? "--quantity" : "--source-intensity", "--model xray",
+                     dm ? "--model tf" : NULL);
+  if (model == MODEL_TF && o.ext_array)
+    return misplaced("--extinction-array", "--model xray or --model emission",
+                     dm ? "--model tf" : NULL);
+  if (model != MODEL_EMISSION && o.emi_array)
+    return misplaced("--emission-array", "--model emission", dm ? "--model tf" : NULL);
+  if (model == MODEL_XRAY && o.nbackground)
     return cli_error("--background is for --model emission and tf (xray's background is "
                      "--source-intensity)");
-  if (strcmp(o.method, "reference") && strcmp(o.method, "hex") && strcmp(o.method, "tets") &&
-      strcmp(o.method, "exact"))
-    return cli_error("--method wants reference, hex, exact or tets, got '%s'", o.method);
-  if (o.tf_integration && strcmp(o.tf_integration, "preintegrated") &&
-      strcmp(o.tf_integration, "average") && strcmp(o.tf_integration, "pieces"))
-    return cli_error("--tf-integration wants preintegrated, average or pieces, got '%s'",
-                     o.tf_integration);
-  if (o.sort && strcmp(o.sort, "auto") && strcmp(o.sort, "none") && strcmp(o.sort, "centroid") &&
-      strcmp(o.sort, "mpvo") && strcmp(o.sort, "exact"))
-    return cli_error("--sort wants auto, none, centroid, mpvo or exact, got '%s'", o.sort);
-  if (strcmp(o.face, "bilinear") && strcmp(o.face, "triangles"))
-    return cli_error("--face-model wants bilinear or triangles, got '%s'", o.face);
-  if (strcmp(o.quantity, "intensity") && strcmp(o.quantity, "optical-depth"))
-    return cli_error("--quantity wants intensity or optical-depth, got '%s'", o.quantity);
+  if (!reference && (o.face >= 0 || o.tf_tolerance > 0))
+    return misplaced(o.face >= 0 ? "--face-model" : "--tf-tolerance", "--method reference",
+                     method_given ? NULL : "--method hex");
+  if (reference && (o.repeat || o.sort >= 0 || o.tf_integration >= 0 || o.tf_samples))
+    return misplaced(o.repeat       ? "--repeat"
+                     : o.sort >= 0  ? "--sort"
+                                    : "--tf-integration and --tf-samples",
+                     "the GPU methods (--method hex, exact or tets)", NULL);
+  if (o.face < 0) o.face = 0;
+  if (o.quantity < 0) o.quantity = 0;
   cli_input in;
   const int open_status = cli_input_open(&in, o.input, o.q);
   if (open_status) return open_status;
   double *unit[64] = {NULL}, *scal[64] = {NULL};
-  const int status = render_with(&o, &in, unit, scal);
+  status = render_with(&o, &in, unit, scal);
   for (int b = 0; b < 64; ++b) {
     free(unit[b]);
     free(scal[b]);
@@ -758,52 +893,67 @@ static int cmd_render(int argc, char **argv) {
 
 /* ------------------------------------------------------------------- sort */
 
+enum { SO_MODE = CLI_LONG, SO_Q, SO_THREADS, SO_ABUFFER };
+
+static const cli_opt sort_opts_table[] = {
+    {"mode", SO_MODE, "auto|none|centroid|mpvo|exact", "auto",
+     "the order: none, cell centroids by depth, MPVO on the cell adjacency graph, or exact "
+     "(MPVO with an A-buffer of the exterior faces); auto is MPVO for one block with a "
+     "convex boundary, else exact"},
+    {"abuffer", SO_ABUFFER, "WxH", "256x256",
+     "exact: the A-buffer's size, 1..8192 each, at most 2^24 pixels"},
+    {"q", SO_Q, "QFILE", NULL, "a PLOT3D solution file for a PLOT3D INPUT"},
+    {"threads", SO_THREADS, "N", "all CPUs", "worker threads, 1..1024"},
+    {NULL, 0, NULL, NULL, NULL}};
+
+static const cli_verb sort_verb = {
+    "sort", "INPUT [options]", "the cells' visibility order for a view (JSON counts)",
+    "Compute the visibility order of the cells for the view and print the graph's counts "
+    "(edges, exterior faces, layers, cycles broken) as JSON.",
+    sort_opts_table, 1, input_note};
+
 static int cmd_sort(int argc, char **argv) {
-  const char *input = NULL, *q = NULL, *mode = "auto";
-  int threads = cli_cpu_count(), abw = 0, abh = 0;
+  const char *input = NULL, *q = NULL;
+  int mode = 0, threads = cli_cpu_count(), abw = 0, abh = 0;
   cli_camera cam;
   memset(&cam, 0, sizeof cam);
-  for (int i = 0; i < argc; ++i) {
-    const char *a = argv[i];
-    const int c = cli_camera_option(&cam, &i, argc, argv);
-    if (c < 0) return PHX_EXIT_USAGE;
-    if (c > 0) continue;
-    const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-    if (!strcmp(a, "--mode") || !strcmp(a, "--q")) {
-      if (!val) return cli_error("%s needs a value", a);
-      if (a[2] == 'm') mode = val;
-      else q = val;
-      ++i;
-    } else if (!strcmp(a, "--threads")) {
-      const long long t = cli_parse_count(a, val, 1);
-      if (t < 0) return PHX_EXIT_USAGE;
-      threads = t > 256 ? 256 : (int)t;
-      ++i;
-    } else if (!strcmp(a, "--abuffer")) {
-      if (!val || !parse_size(&abw, &abh, val) || abw > 8192 || abh > 8192 ||
+  cli_parser p;
+  if (cli_parser_init(&p, &sort_verb, &cam, argc, argv)) return PHX_EXIT_FAIL;
+  const char *val;
+  int status = -1;
+  for (int key; status < 0 && (key = cli_next(&p, &val)) != CLI_END;) {
+    switch (key) {
+    case CLI_FAIL:
+    case CLI_HELP: status = stop_status(key); break;
+    case SO_MODE:
+      if ((mode = cli_choice("mode", val, sort_modes)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case SO_Q: q = val; break;
+    case SO_THREADS:
+      if ((threads = cli_parse_threads(val)) < 0) status = PHX_EXIT_USAGE;
+      break;
+    case SO_ABUFFER:
+      if (!parse_size(&abw, &abh, val) || abw > 8192 || abh > 8192 ||
           (double)abw * abh > (double)(1 << 24))
-        return cli_error("--abuffer wants WxH (1..8192 each, at most 2^24 pixels), got '%s'",
-                         val ? val : "");
-      ++i;
-    } else if (a[0] == '-') {
-      return cli_error("sort: unknown option %s (see phx --help)", a);
-    } else if (!input) {
-      input = a;
-    } else {
-      return cli_error("sort: more than one INPUT ('%s' and '%s')", input, a);
+        status = cli_error("--abuffer wants WxH (1..8192 each, at most 2^24 pixels), got '%s'",
+                           val);
+      break;
+    case CLI_POSITIONAL:
+      if (input) status = cli_error("sort: more than one INPUT ('%s' and '%s')", input, val);
+      input = val;
+      break;
     }
   }
-  if (!input) return cli_error("sort: give INPUT (see phx --help)");
+  cli_parser_free(&p);
+  if (status >= 0) return status;
+  if (!input) return cli_error("sort: give INPUT (see phx sort --help)");
   phx_sort_desc sd;
   memset(&sd, 0, sizeof sd);
   sd.threads = threads;
-  int automode = 0;
-  if (!strcmp(mode, "auto")) automode = 1, sd.mode = PHX_SORT_EXACT;
-  else if (!strcmp(mode, "exact")) sd.mode = PHX_SORT_EXACT;
-  else if (!strcmp(mode, "mpvo")) sd.mode = PHX_SORT_MPVO;
-  else if (!strcmp(mode, "centroid")) sd.mode = PHX_SORT_CENTROID;
-  else if (!strcmp(mode, "none")) sd.mode = PHX_SORT_NONE;
-  else return cli_error("sort: --mode wants auto, none, centroid, mpvo or exact, got '%s'", mode);
+  const int automode = mode == 0;
+  const phx_sort_mode by_index[] = {PHX_SORT_EXACT, PHX_SORT_NONE, PHX_SORT_CENTROID,
+                                    PHX_SORT_MPVO, PHX_SORT_EXACT};
+  sd.mode = by_index[mode];
   sd.abuffer_width = abw;
   sd.abuffer_height = abh;
   cli_input in;
@@ -831,28 +981,29 @@ static int cmd_sort(int argc, char **argv) {
                                 : PHX_E_NOMEM;
   free(order);
   free(layers);
-  int status = PHX_EXIT_OK;
   if (r < 0) {
     status = cli_error("%s: %s", input, phx_status_string(r));
   } else {
-    printf("{\"input\": ");
-    cli_json_string(stdout, input);
-    printf(", \"mode\": \"%s\", \"boundary_convex\": %s, \"blocks\": %zu, \"camera\": ",
-           sd.mode == PHX_SORT_EXACT ? "exact" : sd.mode == PHX_SORT_MPVO ? "mpvo"
-           : sd.mode == PHX_SORT_CENTROID ? "centroid" : "none",
-           convex ? "true" : "false", in.nblocks);
-    cli_json_camera(stdout, &cd);
-    printf(", \"cells\": %lld, \"edges\": %lld, \"edge_on_faces\": %lld, "
-           "\"folded_faces\": %lld, \"exterior_faces\": %lld, \"matched_block_faces\": %lld, "
-           "\"near_block_faces\": %lld, \"propagated_faces\": %lld, "
-           "\"abuffer_edges\": %lld, \"abuffer_entries\": %lld, \"layers\": %lld, "
-           "\"cycles_broken\": %lld, \"seconds\": %.6f}\n",
-           (long long)st.cells, (long long)st.edges, (long long)st.edge_on_faces,
-           (long long)st.folded_faces, (long long)st.exterior_faces,
-           (long long)st.matched_block_faces, (long long)st.near_block_faces,
-           (long long)st.propagated_faces, (long long)st.abuffer_edges,
-           (long long)st.abuffer_entries, (long long)st.layers, (long long)st.cycles_broken,
-           st.seconds);
+    cJSON *root = cli_json_object();
+    cli_json_str(root, "input", input);
+    cli_json_str(root, "mode", phx_sort_mode_name(sd.mode));
+    cli_json_bool(root, "boundary_convex", convex);
+    cli_json_num(root, "blocks", (double)in.nblocks);
+    cli_json_put(root, "camera", cli_json_camera(&cd));
+    cli_json_num(root, "cells", (double)st.cells);
+    cli_json_num(root, "edges", (double)st.edges);
+    cli_json_num(root, "edge_on_faces", (double)st.edge_on_faces);
+    cli_json_num(root, "folded_faces", (double)st.folded_faces);
+    cli_json_num(root, "exterior_faces", (double)st.exterior_faces);
+    cli_json_num(root, "matched_block_faces", (double)st.matched_block_faces);
+    cli_json_num(root, "near_block_faces", (double)st.near_block_faces);
+    cli_json_num(root, "propagated_faces", (double)st.propagated_faces);
+    cli_json_num(root, "abuffer_edges", (double)st.abuffer_edges);
+    cli_json_num(root, "abuffer_entries", (double)st.abuffer_entries);
+    cli_json_num(root, "layers", (double)st.layers);
+    cli_json_num(root, "cycles_broken", (double)st.cycles_broken);
+    cli_json_num(root, "seconds", st.seconds);
+    status = cli_json_print(root);
   }
   cli_input_close(&in);
   return status;
@@ -860,18 +1011,42 @@ static int cmd_sort(int argc, char **argv) {
 
 /* ----------------------------------------------------------------- export */
 
+static const cli_opt export_opts_table[] = {
+    {"output", 'o', "OUT.vts", NULL, "the VTK XML structured grid file to write; required"},
+    {NULL, 0, NULL, NULL, NULL}};
+
+static const cli_verb export_verb = {
+    "export", "gen:NAME[?KEY=VALUE&...] -o OUT.vts", "write a built-in grid as a .vts file",
+    "Write a built-in grid as a VTK XML structured grid, with the point array density and "
+    "the cell arrays kappa and emission (what phx render uses for built-in grids).",
+    export_opts_table, 0,
+    "grids: gen:shell, gen:warpedbox, gen:slabs, gen:random (their keys: see the docs).\n"};
+
 static int cmd_export(int argc, char **argv) {
   const char *spec = NULL, *out = NULL;
-  for (int i = 0; i < argc; ++i) {
-    if (!strcmp(argv[i], "-o") && i + 1 < argc) out = argv[++i];
-    else if (argv[i][0] == '-') return cli_error("export: unknown option %s", argv[i]);
-    else if (!spec) spec = argv[i];
-    else return cli_error("export: give one built-in grid");
+  cli_parser p;
+  if (cli_parser_init(&p, &export_verb, NULL, argc, argv)) return PHX_EXIT_FAIL;
+  const char *val;
+  int status = -1;
+  for (int key; status < 0 && (key = cli_next(&p, &val)) != CLI_END;) {
+    switch (key) {
+    case CLI_FAIL:
+    case CLI_HELP: status = stop_status(key); break;
+    case 'o': out = val; break;
+    case CLI_POSITIONAL:
+      if (spec) status = cli_error("export: give one built-in grid ('%s' and '%s')", spec, val);
+      spec = val;
+      break;
+    }
   }
-  if (!spec || strncmp(spec, "gen:", 4)) return cli_error("export: give a built-in grid gen:NAME[?...]");
+  cli_parser_free(&p);
+  if (status >= 0) return status;
+  if (!spec || strncmp(spec, "gen:", 4))
+    return cli_error("export: give a built-in grid gen:NAME[?...] (see phx export --help)");
   if (!out) return cli_error("export: give the output file with -o OUT.vts");
   const size_t n = strlen(out);
-  if (n < 4 || strcmp(out + n - 4, ".vts")) return cli_error("export: the output must be a .vts file");
+  if (n < 4 || strcmp(out + n - 4, ".vts"))
+    return cli_error("export: %s: the output must be a .vts file", out);
   phx_gen_grid g;
   char err[512];
   if (phx_gen_parse(&g, err, sizeof err, spec) != PHX_OK) {
@@ -886,17 +1061,43 @@ static int cmd_export(int argc, char **argv) {
 
 /* ---------------------------------------------------------------- compare */
 
+enum { CO_MASK = CLI_LONG };
+
+static const cli_opt compare_opts_table[] = {
+    {"mask-nonzero", CO_MASK, NULL, NULL,
+     "count only the pixels where some band of A or B is nonzero (the default counts every "
+     "pixel)"},
+    {NULL, 0, NULL, NULL, NULL}};
+
+static const cli_verb compare_verb = {
+    "compare", "A B [options]", "RMSE and max error of two float images (JSON)",
+    "Compare two float images (.exr, .pfm, .npy or .png) and print the RMSE, the max "
+    "absolute and relative errors, the means and the worst pixel as JSON; exit 1 when their "
+    "sizes or bands differ.",
+    compare_opts_table, 0, NULL};
+
 static int cmd_compare(int argc, char **argv) {
   const char *a = NULL, *b = NULL;
   int mask = 0;
-  for (int i = 0; i < argc; ++i) {
-    if (!strcmp(argv[i], "--mask-nonzero")) mask = 1;
-    else if (argv[i][0] == '-') return cli_error("compare: unknown option %s", argv[i]);
-    else if (!a) a = argv[i];
-    else if (!b) b = argv[i];
-    else return cli_error("compare: give exactly two images");
+  cli_parser p;
+  if (cli_parser_init(&p, &compare_verb, NULL, argc, argv)) return PHX_EXIT_FAIL;
+  const char *val;
+  int status = -1;
+  for (int key; status < 0 && (key = cli_next(&p, &val)) != CLI_END;) {
+    switch (key) {
+    case CLI_FAIL:
+    case CLI_HELP: status = stop_status(key); break;
+    case CO_MASK: mask = 1; break;
+    case CLI_POSITIONAL:
+      if (!a) a = val;
+      else if (!b) b = val;
+      else status = cli_error("compare: give exactly two images (a third: '%s')", val);
+      break;
+    }
   }
-  if (!a || !b) return cli_error("compare: give two images A B");
+  cli_parser_free(&p);
+  if (status >= 0) return status;
+  if (!a || !b) return cli_error("compare: give two images A B (see phx compare --help)");
   phx_image ia, ib;
   memset(&ia, 0, sizeof ia);
   memset(&ib, 0, sizeof ib);
@@ -917,29 +1118,67 @@ static int cmd_compare(int argc, char **argv) {
     phx_image_free(&ib);
     return PHX_EXIT_FAIL;
   }
-  printf("{\"rmse\": %.9g, \"max_abs\": %.9g, \"max_rel\": %.9g, \"mean_a\": %.9g, "
-         "\"mean_b\": %.9g, \"max_pixel\": [%d, %d, %d], \"pixels\": %lld}\n",
-         d.rmse, d.max_abs, d.max_rel, d.mean_a, d.mean_b, d.max_i, d.max_j, d.max_band,
-         d.count);
   phx_image_free(&ia);
   phx_image_free(&ib);
-  return PHX_EXIT_OK;
+  cJSON *root = cli_json_object();
+  cli_json_num(root, "rmse", d.rmse);
+  cli_json_num(root, "max_abs", d.max_abs);
+  cli_json_num(root, "max_rel", d.max_rel);
+  cli_json_num(root, "mean_a", d.mean_a);
+  cli_json_num(root, "mean_b", d.mean_b);
+  const int px[3] = {d.max_i, d.max_j, d.max_band};
+  cli_json_put(root, "max_pixel", cJSON_CreateIntArray(px, 3));
+  cli_json_num(root, "pixels", (double)d.count);
+  return cli_json_print(root);
+}
+
+/* ------------------------------------------------------------------- main */
+
+typedef struct verb_entry {
+  const cli_verb *verb;
+  int (*run)(int argc, char **argv);
+} verb_entry;
+
+static const verb_entry verbs[] = {
+    {&render_verb, cmd_render}, {&stats_verb, cmd_stats},     {&sort_verb, cmd_sort},
+    {&export_verb, cmd_export}, {&compare_verb, cmd_compare},
+};
+enum { NVERBS = sizeof verbs / sizeof verbs[0] };
+
+static void usage(FILE *out) {
+  fputs("usage: phx VERB [options]   (phx VERB --help: the verb's options and defaults)\n"
+        "verbs:\n",
+        out);
+  for (int k = 0; k < NVERBS; ++k) {
+    const cli_verb *v = verbs[k].verb;
+    fprintf(out, "  %-8s %s\n", v->name, v->summary);
+  }
+  fputs("other: phx --help, phx --version, phx help VERB\n", out);
 }
 
 int main(int argc, char **argv) {
-  if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") ||
-      !strcmp(argv[1], "help")) {
-    fputs(usage, argc < 2 ? stderr : stdout);
-    return argc < 2 ? PHX_EXIT_USAGE : PHX_EXIT_OK;
+  if (argc < 2) {
+    usage(stderr);
+    return PHX_EXIT_USAGE;
   }
-  if (!strcmp(argv[1], "--version")) {
+  const char *name = argv[1];
+  if (!strcmp(name, "--help") || !strcmp(name, "-h") || (!strcmp(name, "help") && argc == 2)) {
+    usage(stdout);
+    return PHX_EXIT_OK;
+  }
+  if (!strcmp(name, "--version")) {
     printf("phx %d.%d\n", PHX_VERSION_MAJOR, PHX_VERSION_MINOR);
     return PHX_EXIT_OK;
   }
-  if (!strcmp(argv[1], "stats")) return cmd_stats(argc - 2, argv + 2);
-  if (!strcmp(argv[1], "render")) return cmd_render(argc - 2, argv + 2);
-  if (!strcmp(argv[1], "compare")) return cmd_compare(argc - 2, argv + 2);
-  if (!strcmp(argv[1], "sort")) return cmd_sort(argc - 2, argv + 2);
-  if (!strcmp(argv[1], "export")) return cmd_export(argc - 2, argv + 2);
-  return cli_error("unknown verb '%s' (see phx --help)", argv[1]);
+  const int help = !strcmp(name, "help");
+  if (help) name = argv[2];
+  for (int k = 0; k < NVERBS; ++k)
+    if (!strcmp(name, verbs[k].verb->name)) {
+      if (help) {
+        cli_verb_help(stdout, verbs[k].verb);
+        return PHX_EXIT_OK;
+      }
+      return verbs[k].run(argc - 1, argv + 1);
+    }
+  return cli_error("unknown verb '%s' (see phx --help)", name);
 }

@@ -16,6 +16,7 @@
 #include <vtkDataSetAttributes.h>
 #include <vtkDataSetReader.h>
 #include <vtkDoubleArray.h>
+#include <vtkErrorCode.h>
 #include <vtkFloatArray.h>
 #include <vtkLogger.h>
 #include <vtkMultiBlockPLOT3DReader.h>
@@ -1166,9 +1167,29 @@ extern "C" int phx_gen_write_vts(const phx_gen_grid *g, const char *path, char *
   w->SetInputData(sg);
   w->SetDataModeToAppended();
   w->SetCompressorTypeToZLib();
-  if (!w->Write()) {
-    WriteError(err, errlen, path, "cannot be written");
-    return PHX_E_INVALID;
+  // Opening the file first gives the system's reason (VTK's own message has none); VTK
+  // prints a failed write as several log lines, so its messages are kept quiet and the
+  // writer's error code decides.
+  if (FILE *probe = std::fopen(path, "wb")) {
+    std::fclose(probe);
+  } else {
+    WriteError(err, errlen, path, std::string("cannot write: ") + std::strerror(errno));
+    return PHX_E_IO;
+  }
+  Messages m;
+  int ok, code;
+  {
+    QuietVTK quiet(&m);
+    ok = w->Write();
+    code = static_cast<int>(w->GetErrorCode());
+  }
+  if (!ok || code != vtkErrorCode::NoError || m.AnyError()) {
+    const std::string why = code == vtkErrorCode::OutOfDiskSpaceError ? "out of disk space"
+                            : !m.First().empty()                        ? m.First()
+                                : "cannot be written";
+    WriteError(err, errlen, path, "write failed: " + why);
+    std::remove(path); // no partial file
+    return PHX_E_IO;
   }
   return PHX_OK;
 }

@@ -30,7 +30,7 @@ if [ -f "$data/combustor/combxyz.bin" ]; then
   check "stats on the combustor exits 0" "[ $rc -eq 0 ]"
   check "combustor counts add up" "$sums_up $tmp/c.json 43008"
   "$phx" stats "$data/combustor/combxyz.bin" --parallel-scale 10 > "$tmp/cp.json"
-  check "parallel camera recorded" "grep -q '\"parallel\": true' $tmp/cp.json"
+  check "parallel camera recorded" "/usr/bin/python3 -c \"import json; assert json.load(open('$tmp/cp.json'))['camera']['parallel'] is True\""
 fi
 # Bad usage and bad input: exit status 2 and exactly one line on stderr.
 bad() { # description, args...

@@ -10,8 +10,11 @@ check() { checks=$((checks + 1)); if ! eval "$2"; then echo "FAIL: $1"; fails=$(
 py=/usr/bin/python3
 box='gen:warpedbox?n=6&amp=0.25&kappa=2'
 cam='--position 0.5,0.5,5 --focal-point 0.5,0.5,0.5 --view-up 0,1,0 --parallel-scale 0.8'
+# The defaults are --model tf --method hex; the analytic checks below want the reference
+# ray caster's absorption, so they name it.
+xref='--model xray --method reference'
 # Looking down -z through the unit cube: every ray inside crosses a chord of length 1.
-"$phx" render "$box" $cam --size 33x33 --quantity optical-depth -o "$tmp/b.npy" > "$tmp/b.json"
+"$phx" render "$box" $xref $cam --size 33x33 --quantity optical-depth -o "$tmp/b.npy" > "$tmp/b.json"
 check "render exits 0" "[ $? -eq 0 ]"
 check "centre optical depth is kappa x chord = 2" "$py -c \"
 import numpy as np; a=np.load('$tmp/b.npy'); assert a.shape==(33,33,1), a.shape
@@ -19,28 +22,28 @@ assert abs(a[16,16,0]-2.0)<1e-6, a[16,16,0]
 assert abs(a[0,0,0])<1e-6  # corner pixel misses the cube
 \""
 # The warp keeps the boundary planar: triangles and bilinear faces give the same image.
-"$phx" render "$box" $cam --size 33x33 --quantity optical-depth --face-model triangles \
+"$phx" render "$box" $xref $cam --size 33x33 --quantity optical-depth --face-model triangles \
   -o "$tmp/t.npy" > /dev/null
 "$phx" compare "$tmp/b.npy" "$tmp/t.npy" > "$tmp/c.json"
 check "face models agree on a planar boundary" "$py -c \"import json; d=json.load(open('$tmp/c.json')); assert d['max_abs']<1e-5, d\""
 # Threads change nothing.
-"$phx" render "$box" $cam --size 33x33 --quantity optical-depth --threads 1 -o "$tmp/one.npy" > /dev/null
+"$phx" render "$box" $xref $cam --size 33x33 --quantity optical-depth --threads 1 -o "$tmp/one.npy" > /dev/null
 "$phx" compare "$tmp/b.npy" "$tmp/one.npy" > "$tmp/c1.json"
 check "1 and N threads give the same image" "$py -c \"import json; d=json.load(open('$tmp/c1.json')); assert d['max_abs']==0, d\""
 # Intensity is exp(-tau) with the default source 1.
-"$phx" render "$box" $cam --size 33x33 -o "$tmp/i.npy" > /dev/null
+"$phx" render "$box" $xref $cam --size 33x33 -o "$tmp/i.npy" > /dev/null
 check "intensity = exp(-optical depth)" "$py -c \"
 import numpy as np; t=np.load('$tmp/b.npy'); i=np.load('$tmp/i.npy')
 assert np.allclose(i, np.exp(-t), rtol=1e-6, atol=1e-7)
 \""
 # Every format, and emission on the shell.
 for ext in exr pfm npy png; do
-  "$phx" render 'gen:shell?twist=30' --model emission --size 40x30 -o "$tmp/s.$ext" > /dev/null
+  "$phx" render 'gen:shell?twist=30' --model emission --method reference --size 40x30 -o "$tmp/s.$ext" > /dev/null
   check "writes .$ext" "[ -s $tmp/s.$ext ]"
 done
 "$phx" compare "$tmp/s.exr" "$tmp/s.npy" > "$tmp/c2.json"
 check "exr and npy hold the same floats" "$py -c \"import json; d=json.load(open('$tmp/c2.json')); assert d['max_abs']==0, d\""
-"$phx" render "$box" --size 8x9 -o "$tmp/small.npy" > /dev/null
+"$phx" render "$box" $xref --size 8x9 -o "$tmp/small.npy" > /dev/null
 "$phx" compare "$tmp/b.npy" "$tmp/small.npy" > /dev/null 2>&1
 check "compare exits 1 on a size mismatch" "[ $? -eq 1 ]"
 bad() { local what=$1; shift; "$phx" "$@" > "$tmp/out" 2> "$tmp/err"; local rc=$?
@@ -51,7 +54,7 @@ bad "bad size" render "$box" --size 0x10 -o "$tmp/x.npy"
 bad "bad extension" render "$box" -o "$tmp/x.tiff"
 bad "camera at the focal point" render "$box" --position 1,1,1 --focal-point 1,1,1 -o "$tmp/x.npy"
 bad "unknown option" render "$box" --frobnicate -o "$tmp/x.npy"
-bad "missing array" render "$box" --extinction-array density -o "$tmp/x.npy"
+bad "missing array" render "$box" --model xray --extinction-array density -o "$tmp/x.npy"
 check "the missing-array error lists the arrays" "grep -q 'kappa, emission' $tmp/err"
 # --model tf: a constant scalar field (the cell array kappa of gen:slabs, one value per
 # slab) through a one-node preset: each slab is C (1 - (1 - alpha)^(l/u)), so a ray down
@@ -61,7 +64,7 @@ cat > "$tmp/one.json" <<'JSON'
 [{"Name": "flat", "RGBPoints": [0, 0.2, 0.4, 0.8], "Points": [0, 0.5, 0.5, 0.0],
   "ScalarOpacityUnitDistance": 0.25}]
 JSON
-"$phx" render 'gen:slabs' --model tf --scalars kappa --tf "$tmp/one.json" --background 0.1,0.2,0.3 \
+"$phx" render 'gen:slabs' --model tf --method reference --scalars kappa --tf "$tmp/one.json" --background 0.1,0.2,0.3 \
   $cam --size 9x9 -o "$tmp/tf.npy" > "$tmp/tf.json"
 check "tf of a flat preset matches the closed form" "$py -c \"
 import numpy as np; a=np.load('$tmp/tf.npy'); T=0.5**4
@@ -69,7 +72,7 @@ want=np.array([0.2,0.4,0.8])*(1-T)+np.array([0.1,0.2,0.3])*T
 assert np.allclose(a[4,4], want, atol=1e-6), (a[4,4], want)
 assert np.allclose(a[0,0], [0.1,0.2,0.3], atol=1e-7), a[0,0]  # misses: the background
 \""
-check "tf JSON names the scalars and the preset" "grep -q '\"scalars\": \"kappa\"' $tmp/tf.json && grep -q '\"tf\": \"flat\"' $tmp/tf.json"
+check "tf JSON names the scalars and the preset" "$py -c \"import json; d=json.load(open('$tmp/tf.json')); assert d['scalars']=='kappa' and d['tf']=='flat', d\""
 "$phx" render 'gen:shell' --model tf --size 24x24 -o "$tmp/tfd.png" > /dev/null
 check "tf with the default preset on density writes a PNG" "[ -s $tmp/tfd.png ]"
 echo '[{"RGBPoints": [0, 0.2, 0.4]}]' > "$tmp/bad3.json"
@@ -82,16 +85,16 @@ bad "tf preset that is not JSON" render 'gen:shell' --model tf --tf "$tmp/trunc.
 bad "tf preset missing" render 'gen:shell' --model tf --tf "$tmp/none.json" -o "$tmp/x.npy"
 bad "tf scalars missing" render 'gen:shell' --model tf --scalars pressure -o "$tmp/x.npy"
 check "the missing-scalars error lists the arrays" "grep -q 'density' $tmp/err"
-bad "--scalars without --model tf" render 'gen:shell' --scalars density -o "$tmp/x.npy"
-bad "--background for xray" render 'gen:shell' --background 1 -o "$tmp/x.npy"
+bad "--scalars without --model tf" render 'gen:shell' --model xray --scalars density -o "$tmp/x.npy"
+bad "--background for xray" render 'gen:shell' --model xray --background 1 -o "$tmp/x.npy"
 bad "--background with 2 values for 3 bands" render 'gen:shell' --model tf --background 1,2 -o "$tmp/x.npy"
 # GPU methods (OSMesa, no X server): the same options and outputs as the reference,
 # against the reference's triangle faces, from a slightly oblique camera (an axis-aligned
 # one puts pixel centres on the lattice planes, where coverage ties are broken differently).
 ocam='--position 0.62,0.41,5 --focal-point 0.5,0.5,0.5 --view-up 0,1,0 --parallel-scale 0.8'
-"$phx" render "$box" $ocam --size 33x33 --quantity optical-depth --face-model triangles -o "$tmp/t.npy" > /dev/null
+"$phx" render "$box" $xref $ocam --size 33x33 --quantity optical-depth --face-model triangles -o "$tmp/t.npy" > /dev/null
 for m in hex exact tets; do
-  "$phx" render "$box" $ocam --size 33x33 --quantity optical-depth --method $m -o "$tmp/g$m.npy" > "$tmp/g$m.json"
+  "$phx" render "$box" --model xray $ocam --size 33x33 --quantity optical-depth --method $m -o "$tmp/g$m.npy" > "$tmp/g$m.json"
   check "--method $m exits 0" "[ $? -eq 0 ]"
   "$phx" compare "$tmp/t.npy" "$tmp/g$m.npy" > "$tmp/gc$m.json"
   # hex interpolates over the warped interior (a few % here); exact and tets do not.
@@ -104,7 +107,7 @@ done
 # faces. Against the reference's triangle faces.
 for side in 1 -1; do
   scam="--position 0.6,0.45,$((side * 4)) --focal-point 0.5,0.5,0.5 --view-up 0,1,0 --view-angle 30"
-  "$phx" render 'gen:slabs?bands=3' --model emission $scam --size 40x40 --face-model triangles -o "$tmp/sr.npy" > /dev/null
+  "$phx" render 'gen:slabs?bands=3' --model emission --method reference $scam --size 40x40 --face-model triangles -o "$tmp/sr.npy" > /dev/null
   for m in hex exact tets; do
     "$phx" render 'gen:slabs?bands=3' --model emission $scam --size 40x40 --method $m -o "$tmp/sg.npy" > "$tmp/sg.json"
     "$phx" compare "$tmp/sr.npy" "$tmp/sg.npy" > "$tmp/sc.json"
@@ -114,7 +117,7 @@ for side in 1 -1; do
   done
 done
 shcam='--position 2,-3,2.5 --focal-point 0,0.25,0.5 --view-up 0,0,1'
-"$phx" render 'gen:shell?twist=30' --model emission $shcam --size 64x64 --face-model triangles -o "$tmp/hr.npy" > /dev/null
+"$phx" render 'gen:shell?twist=30' --model emission --method reference $shcam --size 64x64 --face-model triangles -o "$tmp/hr.npy" > /dev/null
 for m in exact tets; do
   "$phx" render 'gen:shell?twist=30' --model emission $shcam --size 64x64 --method $m -o "$tmp/hg.npy" > "$tmp/hg.json"
   "$phx" compare "$tmp/hr.npy" "$tmp/hg.npy" > "$tmp/hc.json"
@@ -150,17 +153,17 @@ assert d['blocks']==2 and d['matched_block_faces']==121 and d['exterior_faces']=
 fi
 bad "phx sort without input" sort
 bad "--sort with a bad mode" render 'gen:shell' --model emission --method hex --sort depth -o "$tmp/x.npy"
-"$phx" render 'gen:slabs?kappa0=0&emission0=0' --method exact --size 32x32 -o "$tmp/cull.npy" > "$tmp/cull.json"
+"$phx" render 'gen:slabs?kappa0=0&emission0=0' --model xray --method exact --size 32x32 -o "$tmp/cull.npy" > "$tmp/cull.json"
 check "empty cells are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/cull.json')); assert d['culled_empty']==32, d\""
-"$phx" render 'gen:warpedbox?n=10' --method hex --size 32x32 --position 0.5,0.5,1.6 --focal-point 0.3,0.3,0.5 \
+"$phx" render 'gen:warpedbox?n=10' --model xray --method hex --size 32x32 --position 0.5,0.5,1.6 --focal-point 0.3,0.3,0.5 \
   --view-angle 20 -o "$tmp/fr.npy" > "$tmp/fr.json"
 check "cells outside the view are culled and counted" "$py -c \"import json; d=json.load(open('$tmp/fr.json')); assert d['culled_frustum']>0, d\""
 # A camera inside the grid: cells across the eye's plane cannot be projected; exact
 # thickness draws them as window covers and measures each ray from the eye itself.
 icam='--position 0.45,0.52,0.6 --focal-point 0.5,0.5,-1 --view-up 0,1,0 --view-angle 60'
-for q in xray emission; do
-  "$phx" render "$box" $icam --model $q --size 48x48 --face-model triangles --quantity optical-depth -o "$tmp/ir.npy" > /dev/null
-  "$phx" render "$box" $icam --model $q --size 48x48 --method exact --quantity optical-depth -o "$tmp/ig.npy" > "$tmp/ig.json"
+for q in 'xray --quantity optical-depth' emission; do
+  "$phx" render "$box" $icam --model $q --size 48x48 --method reference --face-model triangles -o "$tmp/ir.npy" > /dev/null
+  "$phx" render "$box" $icam --model $q --size 48x48 --method exact -o "$tmp/ig.npy" > "$tmp/ig.json"
   "$phx" compare "$tmp/ir.npy" "$tmp/ig.npy" > "$tmp/ic.json"
   check "camera inside the grid, $q, exact matches the reference" "$py -c \"
 import json; c=json.load(open('$tmp/ic.json')); g=json.load(open('$tmp/ig.json'))
@@ -168,7 +171,7 @@ assert c['rmse']<1e-5 and g['eye_plane_covers']>0 and g['behind_eye']>=g['eye_pl
 \""
 done
 "$phx" render "$box" --method hex --repeat 3 --size 16x16 -o "$tmp/rep.npy" > "$tmp/rep.json"
-check "--repeat renders several frames" "grep -q '\"frames\": 3' $tmp/rep.json"
+check "--repeat renders several frames" "$py -c \"import json; d=json.load(open('$tmp/rep.json')); assert d['frames']==3 and 0<d['frame_seconds']<d['seconds'], d\""
 # tf on the GPU (--method exact): the flat preset on the slabs' cell scalars has the
 # closed form above; point scalars differ from the reference only by the interpolation
 # model (linear on the faces' triangles and along the ray, against trilinear), which
@@ -190,7 +193,7 @@ cat > "$tmp/ramp.json" <<'JSON'
 JSON
 lin='gen:warpedbox?n=6&amp=0.1&linear=1'
 pcam='--position 3.2,2.1,2.6 --focal-point 0.5,0.5,0.5 --view-up 0,1,0 --view-angle 30'
-"$phx" render "$lin" --model tf --tf "$tmp/ramp.json" $pcam --size 48x48 --face-model triangles \
+"$phx" render "$lin" --model tf --method reference --tf "$tmp/ramp.json" $pcam --size 48x48 --face-model triangles \
   --tf-tolerance 1e-7 --quiet -o "$tmp/lr.npy" > /dev/null
 for m in preintegrated average pieces; do
   "$phx" render "$lin" --model tf --tf "$tmp/ramp.json" $pcam --size 48x48 --method exact \
@@ -215,7 +218,7 @@ cat > "$tmp/half.json" <<'JSON'
 {"Name": "upper half", "RGBPoints": [0, 1, 0.25, 0, 1.1, 0, 0.5, 1],
  "Points": [0, 0, 0.5, 0, 0.55, 0, 0.5, 0, 1.1, 0.9, 0.5, 0], "ScalarOpacityUnitDistance": 0.25}
 JSON
-"$phx" render "$lin" --model tf --tf "$tmp/half.json" $pcam --size 48x48 --face-model triangles \
+"$phx" render "$lin" --model tf --method reference --tf "$tmp/half.json" $pcam --size 48x48 --face-model triangles \
   --tf-tolerance 1e-7 --quiet -o "$tmp/hr.npy" > /dev/null
 "$phx" render "$lin" --model tf --tf "$tmp/half.json" $pcam --size 48x48 --method exact \
   --tf-integration pieces --tf-samples 16 -o "$tmp/hg.npy" > "$tmp/hg.json"
@@ -225,7 +228,7 @@ import json; g=json.load(open('$tmp/hg.json')); c=json.load(open('$tmp/hc.json')
 assert g['culled_empty']>20 and c['rmse']<2e-4, (g['culled_empty'], c)  # the opacity kink at 0.55 costs the 16 pieces some accuracy
 \""
 for res in 'ni=24&nj=8&nk=4' 'ni=96&nj=32&nk=16'; do
-  "$phx" render "gen:shell?twist=30&$res" --model tf $shcam --size 48x48 --face-model triangles --tf-tolerance 1e-5 -o "$tmp/tr.npy" > /dev/null 2>&1
+  "$phx" render "gen:shell?twist=30&$res" --model tf --method reference $shcam --size 48x48 --face-model triangles --tf-tolerance 1e-5 -o "$tmp/tr.npy" > /dev/null 2>&1
   "$phx" render "gen:shell?twist=30&$res" --model tf $shcam --size 48x48 --method exact -o "$tmp/tg.npy" > /dev/null
   "$phx" compare "$tmp/tr.npy" "$tmp/tg.npy" > "$tmp/tc_$res.json"
 done
@@ -236,21 +239,21 @@ assert a['rmse']<0.02 and b['rmse']<0.3*a['rmse'], (a, b)
 bad "bad --method" render "$box" --method splat -o "$tmp/x.npy"
 # Progress: plain lines on stderr (not a terminal) once a render takes a second, none with
 # --quiet. This render takes a few seconds.
-"$phx" render 'gen:random?n=40' --size 1400x1400 --face-model bilinear -o "$tmp/p.npy" \
+"$phx" render 'gen:random?n=40' $xref --size 1400x1400 --face-model bilinear -o "$tmp/p.npy" \
   > /dev/null 2> "$tmp/progress"
 check "progress reaches 100% on stderr" "grep -q 'render 100%' $tmp/progress"
-"$phx" render 'gen:random?n=40' --size 300x300 --quiet -o "$tmp/p.npy" > /dev/null 2> "$tmp/progress"
+"$phx" render 'gen:random?n=40' $xref --size 300x300 --quiet -o "$tmp/p.npy" > /dev/null 2> "$tmp/progress"
 check "--quiet prints nothing" "[ ! -s $tmp/progress ]"
 # Grid files: cell arrays by name; a bad kappa names its cell; a point array is not taken.
 if [ -n "$data" ] && [ -f "$data/cgns-multi-airfoil/multi.cgns" ]; then
-  "$phx" render "$data/cgns-multi-airfoil/multi.cgns" --extinction-array Density --size 48x32 \
+  "$phx" render "$data/cgns-multi-airfoil/multi.cgns" $xref --extinction-array Density --size 48x32 \
     --quantity optical-depth -o "$tmp/m.npy" > /dev/null
   check "CGNS cell array as extinction" "[ $? -eq 0 ] && $py -c \"import numpy as np; a=np.load('$tmp/m.npy'); assert a.max()>0 and np.isfinite(a).all()\""
   bad "negative kappa" render "$data/sample-struct-grid-vtk/SampleStructGrid.vtk" \
-    --extinction-array scalars --size 8x8 -o "$tmp/x.npy"
+    $xref --extinction-array scalars --size 8x8 -o "$tmp/x.npy"
   check "the bad-kappa error names the cell" "grep -q 'cell (' $tmp/err"
   bad "point array as extinction" render "$data/combustor/combxyz.bin" --q "$data/combustor/combq.bin" \
-    --extinction-array Density --size 8x8 -o "$tmp/x.npy"
+    --model xray --extinction-array Density --size 8x8 -o "$tmp/x.npy"
   check "the error says it is a point array" "grep -q 'point array' $tmp/err"
   bad "tf scalars missing in a file" render "$data/combustor/combxyz.bin" --q "$data/combustor/combq.bin" \
     --model tf --scalars Pressure --size 8x8 -o "$tmp/x.npy"

@@ -20,7 +20,7 @@ CASES = os.path.join(HERE, "..", "Data", "tf_renders.json")
 
 
 def render(phx, data, case, out, *extra):
-    args = [phx, "render", os.path.join(data, case["input"]), "--quiet", "--model", "tf",
+    args = [phx, "render", os.path.join(data, case["input"]), "--quiet", "--model", "tf", "--method", "reference",
             "-o", out] + case["args"] + list(extra)
     if "q" in case:
         args[3:3] = ["--q", os.path.join(data, case["q"])]
