@@ -49,3 +49,10 @@ target_link_libraries(test_sort_realdata PRIVATE phx_vtkio phx_check)
 set_target_properties(test_sort_realdata PROPERTIES LINKER_LANGUAGE CXX)
 add_test(NAME sort.realdata COMMAND test_sort_realdata ${PHX_DATA_DIR})
 set_tests_properties(sort.realdata PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The tool's conventions: --help per verb from the same option tables as the parser
+# (read from tools/), --opt=value, one-line errors, JSON without repeated keys, unwritable
+# outputs, missing arrays, the render defaults.
+add_test(NAME phx.conventions COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_conventions.py
+                                      $<TARGET_FILE:phx_cli> ${CMAKE_SOURCE_DIR}/tools ${PHX_DATA_DIR})
+set_tests_properties(phx.conventions PROPERTIES TIMEOUT 600)
