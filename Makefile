@@ -56,17 +56,27 @@ $(FUZZ)/CMakeCache.txt:
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
-# The main job: the twisted shell of the paper's figures, rendered with the reference ray
-# caster (emission + absorption, 3 bands) to EXR (float) and PNG (display), then the case
-# counts of the paper's experiment on a million random cells.
-DEMO_GRID := gen:shell?twist=30&bands=3
-DEMO_VIEW := --position 2.2,-2.6,2.4 --focal-point 0,0.3,0.5 --view-up 0,0,1 --size 640x480
+# The main job: the twisted shell of the paper's figures, its four emission layers (the
+# cell array emission) coloured through a transfer function, translucent. Drawn as
+# projected hexahedra on the GPU compositor (OSMesa) to EXR (float RGB) and PNG, then by
+# the CPU reference ray caster, and compared: the summary line gives the frame time and
+# the error against the reference.
+DEMO_GRID := gen:shell?twist=30
+DEMO_VIEW := --position 2.6,-3.1,2.6 --focal-point 0,0.25,0.5 --view-up 0,0,1 --size 640x480
+DEMO_TF   := {"Name": "demo layers", "RGBPoints": [0, 0.15, 0.35, 0.95, 0.333, 0.1, 0.8, 0.55, 0.667, 1.0, 0.78, 0.15, 1, 0.95, 0.2, 0.3], "Points": [0, 0.45, 0.5, 0, 1, 0.6, 0.5, 0], "ScalarOpacityUnitDistance": 0.5}
+DEMO_ARGS := --model tf --scalars emission --tf $(OUT)/demo.tf.json --tf-range data --quiet $(DEMO_VIEW)
 demo: build
 	@mkdir -p $(OUT)
-	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission --method hex $(DEMO_VIEW) -o $(OUT)/demo.exr
-	$(BUILD)/bin/phx render '$(DEMO_GRID)' --model emission --method hex $(DEMO_VIEW) -o $(OUT)/demo.png
-	@echo "demo: wrote $(OUT)/demo.exr (32-bit float radiance, R G B) and $(OUT)/demo.png (projected hexahedra on OSMesa, exact visibility order)"
-	$(BUILD)/bin/phx stats --random 1000000 --seed 1 --mode cube
+	@echo '$(DEMO_TF)' > $(OUT)/demo.tf.json
+	$(BUILD)/bin/phx render '$(DEMO_GRID)' $(DEMO_ARGS) --method hex --repeat 5 -o $(OUT)/demo.exr > $(OUT)/demo.json
+	$(BUILD)/bin/phx render '$(DEMO_GRID)' $(DEMO_ARGS) --method hex -o $(OUT)/demo.png > /dev/null
+	$(BUILD)/bin/phx render '$(DEMO_GRID)' $(DEMO_ARGS) --method reference -o $(OUT)/demo-reference.exr > $(OUT)/demo-reference.json
+	$(BUILD)/bin/phx compare $(OUT)/demo-reference.exr $(OUT)/demo.exr > $(OUT)/demo-compare.json
+	@/usr/bin/python3 -c 'import json, sys; g, r, c = (json.load(open(f)) for f in sys.argv[1:4]); \
+	  print("demo: hex fans %dx%d in %.3f s a frame (median of %d warm frames, %s); RMSE %.1e (max %.1e) against the reference ray caster (%.2f s)" % \
+	  (g["width"], g["height"], g["frame_seconds"], g["frames"] - 1, g["renderer"].split(" (")[0], c["rmse"], c["max_abs"], r["seconds"])); \
+	  print("demo: wrote %s/demo.png, %s/demo.exr (32-bit float RGB) and %s/demo-reference.exr" % ((sys.argv[4],) * 3))' \
+	  $(OUT)/demo.json $(OUT)/demo-reference.json $(OUT)/demo-compare.json $(OUT)
 
 test-plain: build
 	cd $(BUILD) && $(XVFB) ctest --output-on-failure -j 1
