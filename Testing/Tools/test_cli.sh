@@ -43,6 +43,7 @@ bad() { # description, args...
 bad "unknown verb" frobnicate
 bad "unknown option" stats --random 10 --bogus
 bad "bad count" stats --random -5
+bad "--random over its bound (10^9)" stats --random 1000000001
 bad "bad mode" stats --random 10 --mode sphere
 bad "bad vector" stats --random 10 --position 1,2
 bad "bad angle" stats --random 10 --view-angle 200
