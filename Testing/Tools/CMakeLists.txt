@@ -55,3 +55,9 @@ add_test(NAME readme.cli COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/re
                                  ${PROJECT_SOURCE_DIR}/README.md $<TARGET_FILE:phx_cli> ${PHX_DATA_DIR})
 set_tests_properties(readme.cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 add_test(NAME docs.links COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_docs.py ${PROJECT_SOURCE_DIR})
+# The tool's conventions: --help per verb from the same option tables as the parser
+# (read from tools/), --opt=value, one-line errors, JSON without repeated keys, unwritable
+# outputs, missing arrays, the render defaults.
+add_test(NAME phx.conventions COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_conventions.py
+                                      $<TARGET_FILE:phx_cli> ${CMAKE_SOURCE_DIR}/tools ${PHX_DATA_DIR})
+set_tests_properties(phx.conventions PROPERTIES TIMEOUT 600)

@@ -30,7 +30,7 @@ if [ -f "$data/combustor/combxyz.bin" ]; then
   check "stats on the combustor exits 0" "[ $rc -eq 0 ]"
   check "combustor counts add up" "$sums_up $tmp/c.json 43008"
   "$phx" stats "$data/combustor/combxyz.bin" --parallel-scale 10 > "$tmp/cp.json"
-  check "parallel camera recorded" "grep -q '\"parallel\": true' $tmp/cp.json"
+  check "parallel camera recorded" "/usr/bin/python3 -c \"import json; assert json.load(open('$tmp/cp.json'))['camera']['parallel'] is True\""
 fi
 # Bad usage and bad input: exit status 2 and exactly one line on stderr.
 bad() { # description, args...
@@ -43,6 +43,7 @@ bad() { # description, args...
 bad "unknown verb" frobnicate
 bad "unknown option" stats --random 10 --bogus
 bad "bad count" stats --random -5
+bad "--random over its bound (10^9)" stats --random 1000000001
 bad "bad mode" stats --random 10 --mode sphere
 bad "bad vector" stats --random 10 --position 1,2
 bad "bad angle" stats --random 10 --view-angle 200
