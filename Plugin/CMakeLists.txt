@@ -6,29 +6,17 @@
 # Its one module, ProjectedHexahedra::RemotingProjectedHexahedra
 # (Representation/vtk.module), holds the representation class; paraview_add_plugin wraps
 # it for the server manager. The mapper module is linked, not rebuilt. No Qt code.
-# The server-manager XML: the representation proxy, and one Extension that adds it to each
-# of ParaView's composite representations below (one template,
-# ProjectedHexahedraExtension.xml.in). StructuredGridRepresentation is ParaView's choice for
-# structured grids and composites of them (PLOT3D, CGNS), UnstructuredGridRepresentation
-# for unstructured grids (where the representation warns that it has nothing to draw) and
-# GeometryRepresentation for composites of mixed block types (their structured blocks are
-# drawn). The properties are shared with the built-in Volume representation where there is
-# one, so that the colour map editor drives both; GeometryRepresentation has none, so they
-# are shared with its Surface and the opacity map is exposed from ours.
-set(PHX_EXTENSIONS "")
-foreach(PHX_EXTENDED IN ITEMS StructuredGridRepresentation UnstructuredGridRepresentation
-                              GeometryRepresentation)
-  if(PHX_EXTENDED STREQUAL "GeometryRepresentation")
-    set(PHX_SHARED SurfaceRepresentation)
-    set(PHX_EXPOSED "            <Property name=\"ScalarOpacityFunction\" />\n            <Property name=\"ScalarOpacityUnitDistance\" />\n")
-  else()
-    set(PHX_SHARED VolumeRepresentation)
-    set(PHX_EXPOSED "")
-  endif()
-  file(READ "${CMAKE_CURRENT_SOURCE_DIR}/ProjectedHexahedraExtension.xml.in" phx_extension)
-  string(CONFIGURE "${phx_extension}" phx_extension @ONLY)
-  string(APPEND PHX_EXTENSIONS "${phx_extension}")
-endforeach()
+#
+# The server-manager XML: the representation proxy, the Extension that lists it among
+# the representations of structured grids (StructuredGridRepresentation), and the proxy
+# ProjectedHexahedraStatistics. Its properties are shared with the built-in Volume
+# representation's, so that the colour map editor drives both.
+#
+# The Python module projected_hexahedra_paraview (statistics() as a dict) is embedded in
+# the plugin: ParaView registers it with its importer in every process that loads the
+# plugin (vtkPVPluginTracker), so it imports after LoadPlugin in pvpython, pvbatch and the
+# GUI's Python shell, with nothing to install on a Python path.
+#
 # The information properties of the statistics, on the representation and on the proxy
 # ProjectedHexahedraStatistics (which reads them on the server), from one text.
 file(READ "${CMAKE_CURRENT_SOURCE_DIR}/ProjectedHexahedraStatistics.xml.in" PHX_STATISTICS)
@@ -42,4 +30,5 @@ paraview_add_plugin(ProjectedHexahedra
   MODULE_FILES "${CMAKE_CURRENT_SOURCE_DIR}/Representation/vtk.module"
   MODULE_ARGS TEST_DIRECTORY_NAME NONE
   SERVER_MANAGER_XML "${CMAKE_CURRENT_BINARY_DIR}/ProjectedHexahedra.xml"
+  PYTHON_MODULES projected_hexahedra_paraview.py
   XML_DOCUMENTATION OFF)

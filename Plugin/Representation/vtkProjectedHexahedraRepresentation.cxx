@@ -33,6 +33,8 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <initializer_list>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -180,7 +182,13 @@ vtkProjectedHexahedraRepresentation::vtkProjectedHexahedraRepresentation()
   , PhaseSeconds(vtkSmartPointer<vtkDoubleArray>::New())
   , OpticalModel(vtkProjectedHexahedraMapper::TRANSFER_FUNCTION)
   , OrderCheckTime(0)
+  , Warnings(vtkSmartPointer<vtkStringArray>::New())
+  , CaseNames(vtkSmartPointer<vtkStringArray>::New())
 {
+  for (int k = 0; k < vtkProjectedHexahedraMapper::GetNumberOfCases(); ++k)
+  {
+    this->CaseNames->InsertNextValue(vtkProjectedHexahedraMapper::GetCaseName(k));
+  }
   this->Mapper->SetOpticalModel(this->OpticalModel);
   // Where this rank has no data (the client of a remote session), the outline stands in.
   this->Actor->SetLODMapper(this->OutlineMapper);
@@ -190,9 +198,10 @@ vtkProjectedHexahedraRepresentation::~vtkProjectedHexahedraRepresentation() = de
 
 int vtkProjectedHexahedraRepresentation::FillInputPortInformation(int, vtkInformation* info)
 {
-  // Any dataset or composite: what cannot be drawn is reported, not refused by the
-  // pipeline (the representation list offers this representation for every block type
-  // of a composite).
+  // Any dataset or composite: the Representation list offers this representation for
+  // structured grids only, but a pipeline can change what it produces under a display
+  // (a composite that gains an unstructured block); what cannot be drawn is reported,
+  // not refused by the pipeline.
   info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkDataSet");
   info->Append(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkCompositeDataSet");
   info->Set(vtkAlgorithm::INPUT_IS_OPTIONAL(), 1);
@@ -474,11 +483,11 @@ void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
   }
   this->LastWarning = warning;
   this->Actor->SetVisibility(this->GetVisibility() && this->Unusable.empty());
-  if (this->StructuredBlocks == 0)
+  if (this->StructuredBlocks == 0 || !this->Unusable.empty())
   {
-    // Nothing to draw on this rank: VTK culls a volume of empty bounds without calling
-    // its mapper, which would keep showing the statistics and float image of an earlier
-    // frame.
+    // Nothing to draw on this rank: VTK does not call the mapper of an invisible volume,
+    // nor of one of empty bounds, which would keep showing the statistics and float
+    // image of an earlier frame.
     this->Mapper->GetLastRenderStatistics()->Initialize();
     this->Mapper->GetFloatImage()->Initialize();
   }
@@ -501,6 +510,7 @@ void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
     return;
   }
   this->OrderCheckTime = stamp;
+  this->OrderWarning.clear();
   if (this->OpticalModel == vtkProjectedHexahedraMapper::ABSORPTION_ONLY ||
     c->GetLocalProcessId() != 0)
   {
@@ -523,14 +533,16 @@ void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
       }
       if (overlap)
       {
-        vtkWarningMacro(<< "Projected Hexahedra: the pieces of ranks " << i << " and " << j
-                        << " have overlapping bounding boxes. ParaView composites the ranks' "
-                           "images in the order of those boxes, which is not a visibility "
-                           "order where the pieces overlap on screen: the "
-                        << ModelName(this->OpticalModel)
-                        << " image may be wrong there. Absorption only is exact in "
-                           "parallel; for an exact image set Parallel Rendering to \"On one "
-                           "rank (exact order)\".");
+        std::ostringstream m;
+        m << "the pieces of ranks " << i << " and " << j
+          << " have overlapping bounding boxes. ParaView composites the ranks' images in the "
+             "order of those boxes, which is not a visibility order where the pieces overlap "
+             "on screen: the "
+          << ModelName(this->OpticalModel)
+          << " image may be wrong there. Absorption only is exact in parallel; for an exact "
+             "image set Parallel Rendering to \"On one rank (exact order)\".";
+        this->OrderWarning = m.str();
+        vtkWarningMacro(<< "Projected Hexahedra: " << this->OrderWarning);
         return;
       }
     }
@@ -621,7 +633,8 @@ vtkStringArray* vtkProjectedHexahedraRepresentation::GetLastRenderStatistics()
     vtkAbstractArray* a = fd->GetAbstractArray(i);
     this->Statistics->InsertNextValue(a->GetName());
     std::ostringstream v;
-    v.precision(9);
+    // Enough digits that every double reads back as itself, and a count as an integer.
+    v.precision(std::numeric_limits<double>::max_digits10);
     if (auto d = vtkDataArray::SafeDownCast(a))
     {
       v << d->GetTuple1(0);
@@ -633,6 +646,24 @@ vtkStringArray* vtkProjectedHexahedraRepresentation::GetLastRenderStatistics()
     this->Statistics->InsertNextValue(v.str());
   }
   return this->Statistics;
+}
+
+vtkStringArray* vtkProjectedHexahedraRepresentation::GetCaseNames()
+{
+  return this->CaseNames;
+}
+
+vtkStringArray* vtkProjectedHexahedraRepresentation::GetWarnings()
+{
+  this->Warnings->Initialize();
+  for (const std::string* w : { &this->LastWarning, &this->OrderWarning })
+  {
+    if (!w->empty())
+    {
+      this->Warnings->InsertNextValue(*w);
+    }
+  }
+  return this->Warnings;
 }
 
 vtkDoubleArray* vtkProjectedHexahedraRepresentation::GetLastRenderCaseCounts()

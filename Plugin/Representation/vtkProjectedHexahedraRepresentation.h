@@ -104,9 +104,22 @@ public:
   ///@}
 
   /**
+   * The names of the cases of GetLastRenderCaseCounts(), in its order (those of their
+   * statistics in GetLastRenderStatistics()).
+   */
+  vtkStringArray* GetCaseNames();
+
+  /**
    * Why nothing is drawn, or empty when the input is drawable.
    */
   const char* GetUnusableReason() { return this->Unusable.c_str(); }
+
+  /**
+   * What the representation warns about now: why nothing is drawn or the blocks left
+   * out (as the last warning said), and on the first rank whether the ranks' pieces
+   * overlap for an order-dependent model. Empty when there is nothing to say.
+   */
+  vtkStringArray* GetWarnings();
 
 #ifndef __VTK_WRAP__
   /**
@@ -156,10 +169,13 @@ protected:
   int OpticalModel;
   std::string Unusable;        // why nothing is drawn ("" when drawable)
   std::string LastWarning;     // the last warning given (not repeated)
+  std::string OrderWarning;    // CheckPieceOrder's, until the next check ("" none)
   vtkMTimeType OrderCheckTime; // the data time CheckPieceOrder last saw
   int ParallelRendering = DISTRIBUTED;
   int StructuredBlocks = 0;    // this rank's 3D structured blocks
   int SkippedBlocks = 0;       // this rank's leaves that are not structured grids
+  vtkSmartPointer<vtkStringArray> Warnings;
+  vtkSmartPointer<vtkStringArray> CaseNames;
 
 private:
   vtkProjectedHexahedraRepresentation(const vtkProjectedHexahedraRepresentation&) = delete;

@@ -53,6 +53,18 @@ vtkDoubleArray* vtkProjectedHexahedraStatistics::GetLastRenderPhaseSeconds()
   return r ? r->GetLastRenderPhaseSeconds() : this->NoValues.GetPointer();
 }
 
+vtkStringArray* vtkProjectedHexahedraStatistics::GetCaseNames()
+{
+  vtkProjectedHexahedraRepresentation* r = this->Active();
+  return r ? r->GetCaseNames() : this->NoStatistics.GetPointer();
+}
+
+vtkStringArray* vtkProjectedHexahedraStatistics::GetWarnings()
+{
+  vtkProjectedHexahedraRepresentation* r = this->Active();
+  return r ? r->GetWarnings() : this->NoStatistics.GetPointer();
+}
+
 const char* vtkProjectedHexahedraStatistics::GetUnusableReason()
 {
   vtkProjectedHexahedraRepresentation* r = this->Active();

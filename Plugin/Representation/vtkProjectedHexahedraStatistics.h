@@ -7,7 +7,8 @@
  * the (render) server only: given the display (the composite representation whose active
  * representation is "Projected Hexahedra", or vtkProjectedHexahedraRepresentation itself),
  * its information properties are those of the server's first rank.
- * From Python: servermanager.misc.ProjectedHexahedraStatistics(Representation=display).
+ * From Python: projected_hexahedra_paraview.statistics(display), a dict (the plugin's
+ * Python module reads this proxy).
  */
 #ifndef vtkProjectedHexahedraStatistics_h
 #define vtkProjectedHexahedraStatistics_h
@@ -41,7 +42,9 @@ public:
   vtkStringArray* GetLastRenderStatistics();
   vtkDoubleArray* GetLastRenderCaseCounts();
   vtkDoubleArray* GetLastRenderPhaseSeconds();
+  vtkStringArray* GetCaseNames();
   const char* GetUnusableReason();
+  vtkStringArray* GetWarnings();
   ///@}
 
 protected:

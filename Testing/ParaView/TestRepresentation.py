@@ -6,8 +6,10 @@ representation to "Projected Hexahedra" and renders in a render view, then check
   - numerically, the mapper's float image (taken from the view's volume) against
     `phx render --method reference` (the CPU ray caster in double precision) with the
     view's camera, read from the view proxy, and the same transfer function;
-  - the information properties: the case counts add up to the cells not culled, and
-    every phase time is there.
+  - the statistics, through the plugin's projected_hexahedra_paraview.statistics(): the
+    case counts and the culled cells add up to the grid's cells as ParaView counts them,
+    every key is there with its type, and the cases are those of the display's own
+    information property.
 CASE:
   combustor  PLOT3D (../shared/data/combustor), coloured by Density through a transfer
              function, thickness Fans then Exact per fragment; then by the vector
@@ -16,9 +18,14 @@ CASE:
   shell      the built-in gen:shell saved as .vts by `phx export`: the transfer function on
              density (points) and on kappa (cells), then emission + absorption with its
              kappa and emission cell arrays
-  badinput   an unstructured grid, a grid with no colouring array and a missing
-             extinction array: a warning each, and nothing drawn; a multiblock with an
-             unstructured block: the grid drawn, the block counted in a warning
+  badinput   a multiblock of the grid that gains an unstructured block (the grid drawn,
+             the block counted in a warning), then holds only that block; a grid with no
+             colouring array and a missing extinction array: a warning each, and nothing
+             drawn
+  offered    "Projected Hexahedra" is in the Representation list of a structured grid and
+             a multiblock of them, and not in that of a polydata, an image, an
+             unstructured grid or a multiblock of mixed blocks; its properties have
+             documentation (the GUI's tooltips)
   version    the plugin loaded as if into another ParaView (PHX_PARAVIEW_VERSION): a
              warning that says which versions and what to do
 Environment: PHX_PLUGIN, PHX_TOOL, PHX_DATA_DIR, PHX_TEMP, PHX_BASELINE_DIR.
@@ -80,35 +87,45 @@ def float_image(mapper, name):
     return phxtest.float_image(mapper, name, (WIDTH, HEIGHT))
 
 
-def statistics(display):
+# The phases of the mapper's statistics (its documentation's list).
+PHASES = ["gather", "upload", "sort", "classify", "draw", "read", "composite", "total"]
+COUNTS = ["cells", "culled_empty", "culled_frustum", "behind_eye", "fan_fallbacks",
+          "tets_emitted", "triangles", "fragments", "layers", "cycles_broken", "edges",
+          "abuffer_edges"]
+
+
+def check_statistics(display, source, what):
+    """statistics(display) against what is known without it: the source's cells as
+    ParaView's data information counts them, the mapper's case names, the display's own
+    information property of the case counts (this process renders)."""
+    stats = phxparaview.statistics(display)
+    cells = source.GetDataInformation().GetNumberOfCells()
+    check(all(type(stats.get(k)) is int for k in COUNTS) and
+          type(stats.get("sort_mode")) is str and stats["warnings"] == [] and
+          stats["unusable_reason"] == "",
+          "%s: statistics() has every count as an int, sort_mode as a str, no warning "
+          "(%r)" % (what, {k: v for k, v in stats.items() if k not in ("cases", "seconds")}))
+    cases = stats["cases"]
+    check(list(cases) == phxparaview.case_names() and
+          all(type(v) is int and v >= 0 for v in cases.values()),
+          "%s: statistics()['cases'] are the mapper's cases, in order, as ints (%r)" % (
+              what, cases))
     display.UpdatePropertyInformation()
-    pairs = display.GetProperty("LastRenderStatistics")
-    pairs = [str(v) for v in pairs] if pairs is not None else []
-    stats = dict(zip(pairs[0::2], pairs[1::2]))
-    cases = [float(v) for v in display.GetProperty("LastRenderCaseCounts")]
-    phases = [float(v) for v in display.GetProperty("LastRenderPhaseSeconds")]
-    return stats, cases, phases
-
-
-def check_statistics(display, what):
-    stats, cases, phases = statistics(display)
-    # The same numbers through the proxy that reads them where the display renders.
-    proxy = pv.servermanager.misc.ProjectedHexahedraStatistics(Representation=display)
-    proxy.UpdatePropertyInformation()
-    check([float(v) for v in proxy.GetPropertyValue("LastRenderCaseCounts")] == cases,
-          "%s: ProjectedHexahedraStatistics gives the display's case counts" % what)
-    pv.Delete(proxy)
-    if not check(len(cases) == 11 and "cells" in stats,
-                 "%s: LastRenderCaseCounts has the 11 cases (%d)" % (what, len(cases))):
-        return
-    culled = float(stats["culled_empty"]) + float(stats["culled_frustum"])
-    check(sum(cases) + culled == float(stats["cells"]) and sum(cases) > 0,
-          "%s: cases %d + culled %d = cells %s" % (what, sum(cases), culled, stats["cells"]))
-    check(len(phases) == 8 and all(p >= 0 for p in phases) and phases[-1] > 0,
-          "%s: LastRenderPhaseSeconds has the 8 phases, total %.3f s" % (
-              what, phases[-1] if phases else -1))
+    own = [float(v) for v in display.GetProperty("LastRenderCaseCounts")]
+    check(own == [float(v) for v in cases.values()],
+          "%s: the cases are the display's LastRenderCaseCounts %r" % (what, own))
+    culled = stats.get("culled_empty", 0) + stats.get("culled_frustum", 0)
+    check(sum(cases.values()) + culled == stats.get("cells") == cells and sum(cases.values()) > 0,
+          "%s: cases %d + culled %d = cells %s = the grid's %d" % (
+              what, sum(cases.values()), culled, stats.get("cells"), cells))
+    seconds = stats["seconds"]
+    check(list(seconds) == PHASES and all(type(t) is float and t >= 0 for t in seconds.values())
+          and seconds["total"] > 0,
+          "%s: statistics()['seconds'] has the 8 phases as floats, total %.3f s" % (
+              what, seconds.get("total", -1)))
     print("%s: sort %s, %s triangles, %s fragments" % (
         what, stats.get("sort_mode"), stats.get("triangles"), stats.get("fragments")))
+    return stats
 
 
 def screenshot(view, name):
@@ -185,7 +202,7 @@ def case_combustor():
         shot = screenshot(view, "ParaViewCombustor")
         got = float_image(mapper, "Radiance")
         check_reference(got, ref, (0.008, 0.15), "combustor, " + label)
-        check_statistics(display, "combustor, " + label)
+        check_statistics(display, reader, "combustor, " + label)
         check_same_as_tool(got, xyz, ["--q", q, "--model", "tf", "--scalars", "Density", "--tf",
                                       preset] + view_camera_args(view), "combustor, " + label,
                            method)
@@ -227,8 +244,7 @@ def case_cgns():
                             view_camera_args(view))
     check_reference(float_image(phxparaview.mapper_of(display), "OpticalDepth"), CGNS_KAPPA * ref,
                     (CGNS_KAPPA * 0.4, CGNS_KAPPA * 10), "cgns, absorption")
-    check_statistics(display, "cgns")
-    stats, _, _ = statistics(display)
+    stats = check_statistics(display, kappa, "cgns")
     check(stats.get("sort_mode") == "none",
           "cgns: absorption only is not sorted (sort_mode %s)" % stats.get("sort_mode"))
     check_baseline(shot, "ParaViewCGNS")
@@ -256,7 +272,7 @@ def case_shell():
                                        "--tf-tolerance", "1e-4"] + view_camera_args(view))
     mapper = phxparaview.mapper_of(display)
     check_reference(float_image(mapper, "Radiance"), ref, (0.008, 0.15), "shell, tf")
-    check_statistics(display, "shell, tf")
+    check_statistics(display, reader, "shell, tf")
     check_baseline(shot, "ParaViewShell")
 
     # Cell scalars through the transfer function: kappa, constant in each cell.
@@ -279,7 +295,7 @@ def case_shell():
                                        "--emission-array", "emission"] + view_camera_args(view))
     # The C++ test's limits (TestShellAbsorption.cxx).
     check_reference(float_image(mapper, "Radiance"), ref, (0.01, 0.45), "shell, emission")
-    check_statistics(display, "shell, emission")
+    check_statistics(display, reader, "shell, emission")
 
 
 def nothing_drawn(view, name):
@@ -291,53 +307,120 @@ def expect_warning(view, display, fragment, what):
     mark = LOG.mark()
     level = nothing_drawn(view, "ParaViewBadInput")
     said = LOG.since(mark)
-    display.UpdatePropertyInformation()
-    reason = str(display.GetPropertyValue("UnusableReason"))
+    stats = phxparaview.statistics(display)
     check(fragment in said, "%s: a warning saying %r (log: %r)" % (what, fragment, said.strip()[:300]))
-    check(fragment in reason, "%s: UnusableReason says it (%r)" % (what, reason[:120]))
+    check(fragment in stats["unusable_reason"] and any(fragment in w for w in stats["warnings"]),
+          "%s: statistics() says it in unusable_reason (%r) and warnings (%r)" % (
+              what, stats["unusable_reason"][:120], stats["warnings"]))
+    check(stats["cases"] == {} and stats["seconds"] == {} and "cells" not in stats,
+          "%s: no statistics of an earlier render (%r)" % (what, stats["cases"]))
     check(level == 0, "%s: nothing drawn (brightest level %d)" % (what, level))
     check("ERR" not in said and "Error" not in said, "%s: no error, a warning" % what)
 
 
 def case_badinput():
     view = new_view()
-    tets = pv.Tetrahedralize(Input=pv.Wavelet())
-    display = show(tets, view)
-    pv.ColorBy(display, ("POINTS", "RTData"))
-    expect_warning(view, display, "no structured grid blocks", "unstructured grid")
-    pv.Hide(tets, view)
-
     vts = export_shell()
     reader = pv.XMLStructuredGridReader(FileName=[vts])
-    display = show(reader, view)
-    pv.ColorBy(display, None)
-    view.ResetCamera()
-    expect_warning(view, display, "no array to colour by", "no colouring array")
-    display.OpticalModel = "Absorption only"
-    expect_warning(view, display, "needs an extinction array", "no extinction array")
-    display.ExtinctionArray = ["CELLS", "kappa"]
-    mark = LOG.mark()
-    level = nothing_drawn(view, "ParaViewBadInput")
-    check(level > 0 and not LOG.since(mark).strip(),
-          "the same grid, given its extinction array: drawn (level %d), no warning" % level)
-    pv.Hide(reader, view)
+    tets = pv.Tetrahedralize(Input=pv.Wavelet())
 
-    # A multiblock of the grid and an unstructured block: the grid is drawn, the other
-    # block is left out with a warning that counts it.
-    group = pv.GroupDatasets(Input=[reader, tets])
+    # A multiblock of the grid, shown as Projected Hexahedra, whose blocks then change
+    # under the display (the Representation list offers it for structured blocks only):
+    # an unstructured block is left out with a warning that counts it; with no structured
+    # block left, nothing is drawn.
+    group = pv.GroupDatasets(Input=[reader])
     display = show(group, view)
     phxparaview.use_model(display, "absorption")
+    view.ResetCamera()
+    check(nothing_drawn(view, "ParaViewBadInput") > 0, "a multiblock of the grid: drawn")
+    group.Input = [reader, tets]
     mark = LOG.mark()
     level = nothing_drawn(view, "ParaViewBadInput")
     said = LOG.since(mark)
-    check(level > 0 and "1 of 2 blocks are not structured grids" in said,
-          "a multiblock with an unstructured block: the grid drawn (level %d), the other "
-          "block counted in a warning (%r)" % (level, said.strip()[-120:]))
+    counted = "1 of 2 blocks are not structured grids"
+    stats = phxparaview.statistics(display)
+    check(level > 0 and counted in said and
+          [w for w in stats["warnings"] if counted in w] == stats["warnings"] != [] and
+          stats["unusable_reason"] == "",
+          "a multiblock that gains an unstructured block: the grid drawn (level %d), the "
+          "other block counted in a warning (%r) and in statistics()['warnings'] (%r)" % (
+              level, said.strip()[-120:], stats["warnings"]))
+    check(stats.get("cells") == reader.GetDataInformation().GetNumberOfCells(),
+          "the multiblock: the statistics count the grid's cells only (%s)" % stats.get("cells"))
     display.OpticalModel = "Transfer function"
     pv.ColorBy(display, ("POINTS", "density"))
     check(display.GetProperty("ScalarOpacityFunction").GetData() is not None,
           "%s: colouring links the opacity map" % display.GetXMLName())
     check(nothing_drawn(view, "ParaViewBadInput") > 0, "the multiblock, coloured: drawn")
+    group.Input = [tets]
+    expect_warning(view, display, "no structured grid blocks", "a multiblock of an unstructured grid")
+    pv.Hide(group, view)
+
+    # The grid drawn, then made undrawable: no statistics of the earlier render remain.
+    display = show(reader, view)
+    view.ResetCamera()
+    phxparaview.use_model(display, "absorption")
+    mark = LOG.mark()
+    level = nothing_drawn(view, "ParaViewBadInput")
+    stats = phxparaview.statistics(display)
+    check(level > 0 and not LOG.since(mark).strip() and stats["warnings"] == [] and
+          stats["unusable_reason"] == "" and sum(stats["cases"].values()) > 0,
+          "the grid with its extinction array: drawn (level %d), no warning (%r)" % (
+              level, stats["warnings"]))
+    display.ExtinctionArray = ["CELLS", ""]
+    expect_warning(view, display, "needs an extinction array", "no extinction array")
+    display.OpticalModel = "Transfer function"
+    pv.ColorBy(display, None)
+    expect_warning(view, display, "no array to colour by", "no colouring array")
+
+
+def case_offered():
+    view = new_view()
+    vts = export_shell()
+    grid = pv.XMLStructuredGridReader(FileName=[vts])
+    tets = pv.Tetrahedralize(Input=pv.Wavelet())
+    inputs = [
+        ("a structured grid", grid, True),
+        ("a multiblock of structured grids",
+         pv.GroupDatasets(Input=[grid, pv.XMLStructuredGridReader(FileName=[vts])]), True),
+        ("a polydata (Sphere)", pv.Sphere(), False),
+        ("an image (Wavelet)", pv.Wavelet(), False),
+        ("an unstructured grid", tets, False),
+        # ParaView gives mixed composites GeometryRepresentation, the polydata's, whose
+        # list cannot depend on the input: it is not offered there.
+        ("a multiblock of a structured and an unstructured grid",
+         pv.GroupDatasets(Input=[grid, tets]), False)]
+    for what, source, wanted in inputs:
+        display = pv.Show(source, view)
+        offered = list(display.GetProperty("Representation").Available)
+        check(("Projected Hexahedra" in offered) == wanted,
+              "%s (%s): Projected Hexahedra %s (%s)" % (
+                  what, display.GetXMLName(), "offered" if wanted else "not offered",
+                  ", ".join(offered)))
+        pv.Hide(source, view)
+
+    # Every property the panel shows has a tooltip: the representation's own (the
+    # prototype's; the display shares some with the Volume representation, whose are
+    # documented), and those the display exposes in its "Projected Hexahedra" group.
+    props = []
+    proto = pv.servermanager.ProxyManager().SMProxyManager.GetPrototypeProxy(
+        "representations", "ProjectedHexahedraRepresentation")
+    it = proto.NewPropertyIterator()
+    while not it.IsAtEnd():
+        if not it.GetProperty().GetIsInternal():
+            props.append((it.GetKey(), it.GetProperty()))
+        it.Next()
+    display = show(grid, view).SMProxy
+    groups = [display.GetPropertyGroup(i) for i in range(display.GetNumberOfPropertyGroups())]
+    group = [g for g in groups if g.GetXMLLabel() == "Projected Hexahedra"]
+    if check(len(group) == 1, "the display has one property group Projected Hexahedra"):
+        props += [(group[0].GetPropertyName(i), group[0].GetProperty(i))
+                  for i in range(group[0].GetNumberOfProperties())]
+    undocumented = sorted({name for name, prop in props if not (
+        prop.GetDocumentation() and (prop.GetDocumentation().GetDescription() or "").strip())})
+    check(len(props) > 20 and not undocumented,
+          "the %d properties of the representation and its group are documented (not: %s)"
+          % (len(props), ", ".join(undocumented)))
 
 
 def case_version():
@@ -347,7 +430,7 @@ def case_version():
 def main():
     case = sys.argv[1] if len(sys.argv) > 1 else ""
     cases = {"combustor": case_combustor, "cgns": case_cgns, "shell": case_shell,
-             "badinput": case_badinput, "version": case_version}
+             "badinput": case_badinput, "version": case_version, "offered": case_offered}
     if case not in cases:
         print("usage: TestRepresentation.py %s" % "|".join(cases))
         return 1

@@ -1,7 +1,8 @@
 """phxparaview: what the ParaView scripts share (TestRepresentation.py, TestParallel.py,
 TestClientServer.py, Testing/Benchmarks/bench_parallel.py): a plain render view, the
-gen:shell camera, phx's camera options from a view, a display's mapper, a display set to
-"Projected Hexahedra" with an absorption model, and a warning log."""
+gen:shell camera, phx's camera options from a view, a display's mapper and its case names,
+the plugin's statistics of a display, a display set to "Projected Hexahedra" with an
+absorption model, and a warning log."""
 from paraview import simple as pv
 from vtkmodules.vtkCommonCore import vtkOutputWindow
 
@@ -41,6 +42,21 @@ def mapper_of(display):
     import projected_hexahedra  # noqa: F401 (the mapper's Python class)
     active = display.GetClientSideObject().GetActiveRepresentation()
     return active.GetActor().GetMapper()
+
+
+def case_names():
+    """The mapper's case names, in the order of its statistics (the mapper's own list,
+    through its Python class, not the plugin)."""
+    from projected_hexahedra import vtkProjectedHexahedraMapper
+    return [vtkProjectedHexahedraMapper.GetCaseName(k)
+            for k in range(vtkProjectedHexahedraMapper.GetNumberOfCases())]
+
+
+def statistics(display):
+    """projected_hexahedra_paraview.statistics(display): the plugin's module, importable
+    once the plugin is loaded into this process."""
+    import projected_hexahedra_paraview
+    return projected_hexahedra_paraview.statistics(display)
 
 
 def use_model(display, model, extinction="kappa", emission="emission"):
