@@ -5,8 +5,10 @@ Starts a pvserver on a free port, connects pvpython to it, loads the plugin on b
 the server) in absorption only with remote rendering: the server draws, the client shows
 its image. Checks that the client's screenshot is the serial display 1 - exp(-tau) of
 `phx render --method hex` (the same GPU compositor), within the bounds of ParaView's
-8-bit compositing, and that the statistics (case counts, phase times) come back from
-the server through the proxy ProjectedHexahedraStatistics.
+8-bit compositing, and that projected_hexahedra_paraview.statistics() (the module the
+client's copy of the plugin brings) gives the server's statistics (case counts, phase
+times, why nothing is drawn), where the display's own information properties are the
+client's, which draws nothing.
 Environment: PHX_PLUGIN, PHX_TOOL, PHX_TEMP. Exit code 0 pass, 1 fail.
 """
 import os
@@ -87,22 +89,24 @@ def main():
     check(want.max() > 100 and wrong <= 0.01 and level <= 24,
           "the client shows the server's image: %.2f%% of the pixels off the serial "
           "display by more than 2 levels (<= 1%%), max %d (<= 24)" % (100 * wrong, level))
-    # The display's information properties are the client's, which draws nothing;
-    # ProjectedHexahedraStatistics reads them on the server.
-    stats = pv.servermanager.misc.ProjectedHexahedraStatistics(Representation=display)
-    stats.UpdatePropertyInformation()
-    cases = [float(v) for v in stats.GetPropertyValue("LastRenderCaseCounts")]
-    phases = [float(v) for v in stats.GetPropertyValue("LastRenderPhaseSeconds")]
-    check(len(cases) == 11 and sum(cases) == 768 and len(phases) == 8 and phases[-1] > 0,
-          "ProjectedHexahedraStatistics: the server classified %d cells (768), %.3f s" % (
-              sum(cases), phases[-1] if phases else -1))
+    # The display's own information properties are the client's, which draws nothing;
+    # statistics() reads the server's.
+    display.UpdatePropertyInformation()
+    own = list(display.GetProperty("LastRenderCaseCounts"))
+    stats = phxparaview.statistics(display)
+    cases, seconds = stats["cases"], stats["seconds"]
+    check(own == [] and len(cases) == 11 and sum(cases.values()) == 768 == stats.get("cells")
+          and len(seconds) == 8 and seconds.get("total", 0) > 0,
+          "statistics(): the server classified %d cells (768: gen:shell's), %.3f s; the "
+          "client's own case counts are empty (%r)" % (
+              sum(cases.values()), seconds.get("total", -1), own))
     # And why nothing is drawn, as the server sees it: no extinction array.
     display.ExtinctionArray = ["CELLS", ""]
     pv.Render(view)
-    stats.UpdatePropertyInformation()
-    reason = str(stats.GetPropertyValue("UnusableReason"))
-    check("needs an extinction array" in reason,
-          "ProjectedHexahedraStatistics: UnusableReason from the server (%r)" % reason[:80])
+    stats = phxparaview.statistics(display)
+    check("needs an extinction array" in stats["unusable_reason"] and stats["cases"] == {},
+          "statistics(): the unusable reason from the server (%r), no statistics left" % (
+              stats["unusable_reason"][:80]))
     # The server ends by itself when this client disconnects (pvserver serves one client;
     # stopping it first would leave this client's teardown writing to a closed socket).
     # --timeout bounds it otherwise.

@@ -3,8 +3,8 @@
 Run with /usr/bin/python3 under an X server (xvfb-run). It starts `paraview` with a fresh
 settings folder (no welcome dialog) and this file as its --script; in the GUI the script
 loads the plugin, opens the combustor with the PLOT3D reader, picks "Projected
-Hexahedra", colours by Density and renders, then checks the display's statistics (every
-cell of the combustor classified) and writes its verdict to a file. This harness waits for
+Hexahedra", colours by Density and renders, then checks the display's statistics through
+the plugin's Python module (every cell of the combustor classified) and writes its verdict to a file. This harness waits for
 the verdict, grabs the screen (PHX_TEMP/ParaViewGUI.png: the toolbar's representation
 list, the view) and closes the GUI; the test fails on a missing or bad verdict or on an
 error in the GUI's output.
@@ -34,12 +34,14 @@ def in_gui():
     view = pv.GetActiveView()
     view.ResetCamera()
     pv.Render(view)
-    display.UpdatePropertyInformation()
-    cases = [float(v) for v in display.GetPropertyValue("LastRenderCaseCounts")]
-    ok = display.Representation == "Projected Hexahedra" and sum(cases) == 43008
+    # The plugin's Python module, imported in the GUI's own Python; statistics() of the
+    # active source's display in the active view.
+    import projected_hexahedra_paraview
+    cases = projected_hexahedra_paraview.statistics()["cases"]
+    ok = display.Representation == "Projected Hexahedra" and sum(cases.values()) == 43008
     with open(VERDICT, "w") as f:
         f.write("%s: representation %s, %d cells classified\n" % (
-            "ok" if ok else "FAIL", display.Representation, sum(cases)))
+            "ok" if ok else "FAIL", display.Representation, sum(cases.values())))
 
 
 def harness():

@@ -19,9 +19,10 @@ code = code.replace("build/lib/paraview-5.11/plugins/ProjectedHexahedra/Projecte
 code = code.replace("../shared/data/", os.environ["PHX_DATA_DIR"] + "/")
 scope = {}
 exec(compile(code, "README.md (paraview-example)", "exec"), scope)
-cases = [float(v) for v in scope["display"].GetPropertyValue("LastRenderCaseCounts")]
-ok = len(cases) == 11 and sum(cases) == 43008
+import projected_hexahedra_paraview  # noqa: E402 (the plugin's, once the example loaded it)
+cases = projected_hexahedra_paraview.statistics(scope["display"])["cases"]
+ok = len(cases) == 11 and sum(cases.values()) == 43008
 print("%s: the README's ParaView example classified %d cells" % ("ok" if ok else "FAIL",
-                                                                 sum(cases)))
+                                                                 sum(cases.values())))
 pv.Disconnect()  # see TestRepresentation.py
 sys.exit(0 if ok else 1)
