@@ -29,10 +29,10 @@ def statistics(display=None, view=None):
 
     Keys:
       every statistic of the mapper under its name, int unless said: "cells" (of the
-        input), "culled_empty", "culled_frustum", "behind_eye", "fan_fallbacks",
-        "tets_emitted", "triangles", "fragments", "sort_mode" (str: "none", "centroid",
-        "mpvo", "exact"), "layers", "cycles_broken", "edges",
-        "abuffer_edges";
+        structured blocks drawn), "skipped_blocks" (blocks the mapper left out),
+        "culled_empty", "culled_frustum", "behind_eye", "fan_fallbacks", "tets_emitted",
+        "triangles", "fragments", "sort_mode" (str: "none", "centroid", "mpvo",
+        "exact"), "layers", "cycles_broken", "edges", "abuffer_edges";
       "cases": {case: cells} (int), the paper's cases in the order of its results table:
         degenerate, nonconvex, standard, alt_a, alt_b, alt_c, alt_d, count2, count4,
         count0, unclassified; with the culled cells they add up to "cells";

@@ -4,7 +4,8 @@ Run with /usr/bin/python3 under an X server (xvfb-run). It starts `paraview` wit
 settings folder (no welcome dialog) and this file as its --script; in the GUI the script
 loads the plugin, opens the combustor with the PLOT3D reader, picks "Projected
 Hexahedra", colours by Density and renders, then checks the display's statistics through
-the plugin's Python module (every cell of the combustor classified) and writes its verdict to a file. This harness waits for
+the plugin's Python module (every cell of the combustor classified) and writes its
+verdict to a file. This harness waits for
 the verdict, grabs the screen (PHX_TEMP/ParaViewGUI.png: the toolbar's representation
 list, the view) and closes the GUI; the test fails on a missing or bad verdict or on an
 error in the GUI's output.

@@ -95,13 +95,14 @@ def main():
     phxparaview.use_model(display, model)
     def render(name):
         """Renders on every rank; on rank 0: (screenshot's first channel, the serial
-        display of phx --method hex for the view's camera, the log since, the cells the
-        ranks drew together)."""
+        display of phx --method hex for the view's camera, the log since, the warnings of
+        statistics()), having checked the cells the ranks drew together."""
         mark = LOG.mark()
         shot = os.path.join(TEMP, "parallel-%s.png" % name)
         pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
-        stats = phxparaview.mapper_of(display).GetLastRenderStatistics()
-        cells = stats.GetArray("cells").GetTuple1(0) if stats.GetArray("cells") else 0
+        # Under --symmetric every rank reads its own representation.
+        stats = phxparaview.statistics(display)
+        cells = stats.get("cells", 0)
         print("%s: rank %d of %d drew %d cells" % (name, rank, ranks, cells), flush=True)
         drawn, total = vtkDoubleArray(), vtkDoubleArray()
         drawn.InsertNextValue(cells)
@@ -119,7 +120,7 @@ def main():
               "%s: the ranks drew %d cells together, the grid's %d (no ghost cell twice)" % (
                   name, total.GetValue(0), CELLS))
         return (phxtest.read_png(shot)[..., 0].astype(np.float64), serial,
-                LOG.since(mark))
+                LOG.since(mark), stats["warnings"])
 
     def off(got, want):
         """(max difference in levels, share of the pixels off by more than QUANTIZATION)."""
@@ -139,7 +140,7 @@ def main():
                                         "OpticalDepth")
         if rank != 0:
             return 0
-        got, serial, said = result
+        got, serial, said, warnings = result
         scale = float(serial.max())
         err = float(np.abs(tau - serial).max())
         check(sized, "rank 0's float image is %dx%d" % (WIDTH, HEIGHT))
@@ -148,8 +149,8 @@ def main():
               "(<= 1e-5 of the largest, %.3g)" % (err, scale))
         level, wrong = off(got, 1.0 - np.exp(-serial))
         check_ice_t(level, wrong, "absorption, 2-rank screenshot vs the serial display")
-        check("overlapping bounding boxes" not in said,
-              "absorption only: no warning about the pieces' order")
+        check("overlapping bounding boxes" not in said and warnings == [],
+              "absorption only: no warning about the pieces' order (%r)" % warnings)
     else:
         # A view in which ParaView's order of the ranks' boxes is wrong (found by turning
         # the camera: this one and its opposite).
@@ -159,19 +160,21 @@ def main():
         exact = render("emission-one-rank")
         if rank != 0:
             return 0
-        got, serial, said = result
+        got, serial, said, warnings = result
         level, wrong = off(got, serial)
         print("emission, distributed, vs serial: max %d levels, %.2f%% of the pixels off by "
               "more than %d" % (level, 100 * wrong, QUANTIZATION))
-        check("overlapping bounding boxes" in said,
-              "emission, distributed: the overlapping pieces are reported (%r)" % said[:160])
+        check("overlapping bounding boxes" in said and
+              any("overlapping bounding boxes" in w for w in warnings),
+              "emission, distributed: the overlapping pieces are reported, in the log (%r) "
+              "and in statistics()['warnings'] (%r)" % (said[:160], [w[:60] for w in warnings]))
         check(level > 128, "emission, distributed: the image is wrong in this view (max %d "
               "levels), as the warning says" % level)
-        got, serial, said = exact
+        got, serial, said, warnings = exact
         level, wrong = off(got, serial)
         check_ice_t(level, wrong, "emission, on one rank, vs the serial display")
-        check("overlapping bounding boxes" not in said,
-              "emission, on one rank: no warning (one piece, one rank)")
+        check("overlapping bounding boxes" not in said and warnings == [],
+              "emission, on one rank: no warning (one piece, one rank; %r)" % warnings)
     return phxtest.exit_code()
 
 

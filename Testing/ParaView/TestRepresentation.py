@@ -89,9 +89,10 @@ def float_image(mapper, name):
 
 # The phases of the mapper's statistics (its documentation's list).
 PHASES = ["gather", "upload", "sort", "classify", "draw", "read", "composite", "total"]
-COUNTS = ["cells", "culled_empty", "culled_frustum", "behind_eye", "fan_fallbacks",
-          "tets_emitted", "triangles", "fragments", "layers", "cycles_broken", "edges",
-          "abuffer_edges"]
+# The mapper's counts (the same documentation's).
+COUNTS = ["cells", "skipped_blocks", "culled_empty", "culled_frustum", "behind_eye",
+          "fan_fallbacks", "tets_emitted", "triangles", "fragments", "layers",
+          "cycles_broken", "edges", "abuffer_edges"]
 
 
 def check_statistics(display, source, what):
@@ -353,7 +354,8 @@ def case_badinput():
           "%s: colouring links the opacity map" % display.GetXMLName())
     check(nothing_drawn(view, "ParaViewBadInput") > 0, "the multiblock, coloured: drawn")
     group.Input = [tets]
-    expect_warning(view, display, "no structured grid blocks", "a multiblock of an unstructured grid")
+    expect_warning(view, display, "no structured grid blocks",
+                   "a multiblock of an unstructured grid")
     pv.Hide(group, view)
 
     # The grid drawn, then made undrawable: no statistics of the earlier render remain.
