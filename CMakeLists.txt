@@ -33,7 +33,15 @@ endif()
 enable_testing()
 include(CTest)
 
+# Installed binaries keep the run path of every library linked from outside the system
+# folders (a VTK in its own prefix); libraries of this project add their own $ORIGIN paths.
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
+
 add_subdirectory(Module/core)
+# OSMesa (libosmesa6-dev): the headless context of the phx tool and the GL tests. Required
+# here; Module/gl only builds phx_gl_osmesa when it is found, for outside projects that
+# build the VTK module alone.
+find_library(PHX_OSMESA OSMesa REQUIRED)
 add_subdirectory(Module/gl)
 if(PHX_WITH_VTK)
   # Image formats of the tools (found here so that the tests see the imported targets).
@@ -45,8 +53,14 @@ if(PHX_WITH_VTK)
   if(PHX_WITH_VTK_MODULE)
     include(cmake/phx_vtk_module.cmake)
     include(cmake/phx_paraview_plugin.cmake)
+    if(BUILD_TESTING)
+      # After the plugin: the install test checks that it is installed too.
+      add_subdirectory(Testing/Install)
+    endif()
   endif()
 endif()
 add_subdirectory(Testing/Core)
 add_subdirectory(Testing/GL)
 add_subdirectory(Testing/Benchmarks)
+# Last: the package config needs to know what was built.
+include(cmake/phx_install.cmake)

@@ -1,6 +1,20 @@
 # The VTK module ProjectedHexahedra::RenderingProjectedHexahedra (vtk.module), built by
-# vtk_module_build from the top-level CMakeLists.txt. The abstract mapper's concrete
+# vtk_module_build from the top-level CMakeLists.txt, or from any project that scans this
+# directory's vtk.module alone (Testing/Install/module_scan proves it): so nothing here may
+# rely on a target or variable made only at the top level. The abstract mapper's concrete
 # OpenGL class comes through this module's object factory.
+
+# The C core and the GL compositor, when the project scanning this module did not make them.
+if(NOT TARGET phx)
+  add_subdirectory(core ${CMAKE_CURRENT_BINARY_DIR}/core)
+endif()
+if(NOT TARGET phx_gl)
+  add_subdirectory(gl ${CMAKE_CURRENT_BINARY_DIR}/gl)
+endif()
+# OpenEXR's C API (libopenexr-dev), recorded by the module system so that the installed
+# package finds it again (vtk_module_export_find_packages, cmake/phx_install.cmake).
+vtk_module_find_package(CONFIG_MODE PACKAGE OpenEXR)
+
 set(classes
   vtkProjectedHexahedraMapper
   vtkOpenGLProjectedHexahedraMapper)

@@ -18,3 +18,7 @@ target_compile_definitions(phx_cli PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(phx_cli PRIVATE phx phx_gl_osmesa phx_vtkio phx_image cjson)
 set_target_properties(phx_cli PROPERTIES OUTPUT_NAME phx LINKER_LANGUAGE CXX
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# P/bin/phx. It links VTK's shared libraries only (its own libraries are static): they
+# are found in the system folders, or through the run path that
+# CMAKE_INSTALL_RPATH_USE_LINK_PATH keeps for a VTK elsewhere (top-level CMakeLists.txt).
+install(TARGETS phx_cli RUNTIME DESTINATION bin)
