@@ -3,7 +3,8 @@
 #   2. checks what the prefix holds: the package config, the public headers only, the
 #      licence, phx, the plugin, and that ldd resolves every installed binary;
 #   3. configures and builds consumer/ against PREFIX (CMAKE_PREFIX_PATH only, no VTK_DIR)
-#      and runs its two programs (the mapper's frame against kappa * L; the C core);
+#      and runs its two programs (the mapper's frame against kappa * L; the C core), and
+#      core_only/ (COMPONENTS core: no VTK loaded; other minor versions refused);
 #   4. imports the Python package from PREFIX with /usr/bin/python3;
 #   5. runs PREFIX/bin/phx --version.
 # A failed step stops with its output. "skip (125)" from the consumer skips the test.
@@ -91,6 +92,15 @@ step("configure consumer/" ${CMAKE_COMMAND} -S ${SOURCE_DIR}/consumer -B ${CONSU
 step("build consumer/" ${CMAKE_COMMAND} --build ${CONSUMER_BUILD})
 step("phx_classify (C core and compositor)" ${CONSUMER_BUILD}/phx_classify)
 message("${step_output}")
+
+# A C user without VTK: COMPONENTS core, and the version file's answer.
+set(CORE_BUILD ${WORK}/core-only-build)
+file(REMOVE_RECURSE ${CORE_BUILD})
+step("configure core_only/ (no VTK)" ${CMAKE_COMMAND} -S ${SOURCE_DIR}/core_only -B ${CORE_BUILD}
+  -G ${GENERATOR} ${compilers} -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${PREFIX}
+  -DCMAKE_FIND_PACKAGE_NO_PACKAGE_REGISTRY=ON -DPHX_CONSUMER_DIR=${SOURCE_DIR}/consumer)
+step("build core_only/" ${CMAKE_COMMAND} --build ${CORE_BUILD})
+step("phx_classify of core_only/" ${CORE_BUILD}/phx_classify)
 step("phx_consumer (VTK module)" ${CONSUMER_BUILD}/phx_consumer)
 message("${step_output}")
 

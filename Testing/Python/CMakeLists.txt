@@ -24,6 +24,15 @@ set_tests_properties(python.mapper PROPERTIES
   FAIL_REGULAR_EXPRESSION "ERR\\|;ERROR:"
   ENVIRONMENT "${phx_python_env}")
 
+# projected_hexahedra.render_statistics (Module/Python): field data of every shape against
+# the dict written out by hand, and a real frame's statistics against its field data.
+add_test(NAME python.render_statistics
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/TestRenderStatistics.py)
+set_tests_properties(python.render_statistics PROPERTIES
+  SKIP_RETURN_CODE 125 TIMEOUT 120
+  FAIL_REGULAR_EXPRESSION "ERR\\|;ERROR:"
+  ENVIRONMENT "${phx_python_env}")
+
 # The README's Python example, executed: quickstart.ipynb (stored without outputs). The
 # kernel is "python3", which Debian's python3-ipykernel points at /usr/bin/python3; it runs
 # in the notebook's folder and inherits the environment. The executed copy is written to
