@@ -6,6 +6,16 @@
 #   install.module_scan  an outside project that scans Module/vtk.module alone (as VTK's
 #                        own module builds do) configures, and builds the module
 # Both run after the whole build (ctest follows `cmake --build`).
+# The plugin's file in the prefix and the pvpython that loads it, when it was built
+# (cmake/phx_paraview_plugin.cmake; pvpython found by Testing/ParaView).
+set(phx_plugin "")
+set(phx_pvpython "")
+if(PHX_PLUGIN_SUBDIR)
+  set(phx_plugin lib/${PHX_PLUGIN_SUBDIR}/ProjectedHexahedra/ProjectedHexahedra.so)
+  if(PHX_PVPYTHON)
+    set(phx_pvpython ${PHX_PVPYTHON})
+  endif()
+endif()
 add_test(NAME install.consumer
   COMMAND ${CMAKE_COMMAND}
     -DBUILD_DIR=${CMAKE_BINARY_DIR}
@@ -17,7 +27,8 @@ add_test(NAME install.consumer
     -DPYTHON=/usr/bin/python3
     -DEXTRA_PYTHONPATH=${PHX_EXTRA_PYTHONPATH}
     -DVERSION=${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
-    "-DPLUGIN=$<$<BOOL:${PHX_PLUGIN_SUBDIR}>:lib/${PHX_PLUGIN_SUBDIR}/ProjectedHexahedra/ProjectedHexahedra.so>"
+    -DPLUGIN=${phx_plugin}
+    -DPVPYTHON=${phx_pvpython}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_consumer.cmake)
 set_tests_properties(install.consumer PROPERTIES
   TIMEOUT 300

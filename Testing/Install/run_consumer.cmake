@@ -6,7 +6,8 @@
 #      and runs its two programs (the mapper's frame against kappa * L; the C core), and
 #      core_only/ (COMPONENTS core: no VTK loaded; other minor versions refused);
 #   4. imports the Python package from PREFIX with /usr/bin/python3;
-#   5. runs PREFIX/bin/phx --version.
+#   5. loads the ParaView plugin with pvpython from PV_PLUGIN_PATH=PREFIX/... (if built);
+#   6. runs PREFIX/bin/phx --version.
 # A failed step stops with its output. "skip (125)" from the consumer skips the test.
 foreach(v BUILD_DIR SOURCE_DIR WORK GENERATOR PYTHON VERSION)
   if(NOT DEFINED ${v})
@@ -112,6 +113,14 @@ endif()
 step("python import from the prefix" ${CMAKE_COMMAND} -E env PYTHONPATH=${pythonpath}
   ${PYTHON} ${SOURCE_DIR}/check_python.py ${PREFIX})
 message("${step_output}")
+
+# The plugin from the prefix, through PV_PLUGIN_PATH (when it was built).
+if(PLUGIN AND PVPYTHON)
+  get_filename_component(plugin_dir ${PREFIX}/${PLUGIN} DIRECTORY)
+  step("ParaView plugin from PV_PLUGIN_PATH" ${CMAKE_COMMAND} -E env PV_PLUGIN_PATH=${plugin_dir}
+    ${PVPYTHON} ${SOURCE_DIR}/check_plugin.py ${PREFIX})
+  message("${step_output}")
+endif()
 
 step("phx --version" ${PREFIX}/bin/phx --version)
 string(STRIP "${step_output}" v)
