@@ -31,7 +31,7 @@ def bounds_of(phx, inp):
 
 
 def run(phx, inp, method, cam, size, out):
-    args = [phx, "render", inp, "--quiet", "--quantity", "optical-depth", "--size",
+    args = [phx, "render", inp, "--quiet", "--model", "xray", "--quantity", "optical-depth", "--size",
             "%dx%d" % (size, size), "-o", out,
             "--position", ",".join("%.9g" % v for v in cam["position"]),
             "--focal-point", ",".join("%.9g" % v for v in cam["focal_point"]),
