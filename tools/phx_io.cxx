@@ -1165,7 +1165,10 @@ extern "C" int phx_gen_write_vts(const phx_gen_grid *g, const char *path, char *
   vtkNew<vtkXMLStructuredGridWriter> w;
   w->SetFileName(path);
   w->SetInputData(sg);
-  w->SetDataModeToAppended();
+  // Inline (base64, zlib) rather than appended data: the whole file is then well-formed
+  // XML, which VTK 9.1/9.2's reader parses under an expat with reparse deferral too
+  // (bookworm's libexpat1 since +deb12u2); an appended section makes it fail there.
+  w->SetDataModeToBinary();
   w->SetCompressorTypeToZLib();
   // Opening the file first gives the system's reason (VTK's own message has none); VTK
   // prints a failed write as several log lines, so its messages are kept quiet and the

@@ -259,5 +259,13 @@ if [ -n "$data" ] && [ -f "$data/cgns-multi-airfoil/multi.cgns" ]; then
     --model tf --scalars Pressure --size 8x8 -o "$tmp/x.npy"
   check "the error lists the file's arrays" "grep -q 'Density, Momentum' $tmp/err"
 fi
+# phx export writes its data inline, so the file is well-formed XML throughout: VTK 9.1/9.2's
+# XML reader fails on an appended section under an expat with reparse deferral (as in
+# bookworm's libexpat1 since +deb12u2), and ParaView's reader is VTK's.
+"$phx" export 'gen:shell' -o "$tmp/shell.vts"
+check "export exits 0" "[ $? -eq 0 ]"
+check "export writes no appended section" "! grep -q '<AppendedData' $tmp/shell.vts"
+check "the export is well-formed XML" "$py -c \"import xml.dom.minidom as m; m.parse('$tmp/shell.vts')\""
+check "the export reads back: 24x8x4 cells" "\"$phx\" stats $tmp/shell.vts | $py -c \"import json,sys; d=json.load(sys.stdin); assert d['total']==768, d['total']\""
 echo "$checks checks, $fails failed"
 [ $fails -eq 0 ]
