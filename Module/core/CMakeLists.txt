@@ -13,7 +13,8 @@ add_library(phx STATIC
   frame.c
   convex.c
   sort.c
-  status.c)
+  status.c
+  counts.c)
 target_include_directories(phx PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_compile_options(phx PRIVATE ${PHX_WARNINGS})
 # C99 plus POSIX threads; -D_POSIX_C_SOURCE keeps -std=c99 strict elsewhere.

@@ -321,6 +321,51 @@ typedef struct phx_block {
   int64_t id_offset;
 } phx_block;
 
+/* ----------------------------------------------------------- input counts */
+
+/*
+ * Every entry point that takes a block (phx_classify_block, phx_frame_build, the sort,
+ * phx_raycast_check_blocks and the ray caster, phx_gl_scene_set_blocks) trusts its dims:
+ * xyz must hold 3 * npoints doubles and each cell or point array its full count, as
+ * phx_block_counts gives them. They never see the arrays' real lengths, so the caller that
+ * does (an adapter turning VTK arrays or a file into core arrays) checks them once with
+ * phx_check_block_counts before it reads or copies anything.
+ */
+
+/*
+ * The counting rule: dims[0..2] points along i, j, k give npoints = d0 d1 d2 points and
+ * ncells = (d0 - 1)(d1 - 1)(d2 - 1) cells (0 when some axis has fewer than 2 points).
+ * Products are formed in uint64 with overflow checks. Either output may be NULL.
+ * Returns PHX_OK; PHX_E_INVALID when a dim is outside 0 .. 2^31 (VTK's int extents);
+ * PHX_E_FORMAT when a product does not fit size_t. dims must hold 3 values.
+ */
+int phx_block_counts(size_t *npoints, size_t *ncells, const int64_t dims[3]);
+
+/* What one data array handed to a block holds: tuples of components values, one tuple
+ * per point (on_cells 0) or per cell (on_cells 1). name is for the message (may be NULL). */
+typedef struct phx_array_extent {
+  const char *name;
+  int on_cells;
+  size_t tuples;
+  int components;
+} phx_array_extent;
+
+/*
+ * Checks a block's counts against its dims (phx_block_counts): npoints is how many points
+ * the caller's points array holds, and arrays[0 .. narrays-1] describe the data arrays it
+ * will hand over. Each must hold exactly its association's count, with 1 or more
+ * components, and every count times its components times 8 bytes (a double copy) must fit
+ * size_t. block is only the number the message gives (0-based, as every message of phx).
+ * Returns PHX_OK; PHX_E_INVALID for dims out of range (or NULL dims, or arrays NULL with
+ * narrays > 0); PHX_E_FORMAT for a product that overflows or a count that differs, with one
+ * line in err that names both counts, e.g.
+ *   "block 0: the cell array 'kappa' has 3 tuples; the grid's 4x4x4 cells need 64".
+ * err holds errlen bytes (160 is enough for names up to 40 bytes; longer ones are cut) and
+ * may be NULL when errlen is 0.
+ */
+int phx_check_block_counts(char *err, size_t errlen, size_t block, const int64_t dims[3],
+                           size_t npoints, const phx_array_extent *arrays, size_t narrays);
+
 /*
  * Receives what a batch draws, from the worker threads: the fans of a cell drawn whole,
  * or one fan per projected tet of a cell sent to the fallback. cell is the cell's index

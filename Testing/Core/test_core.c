@@ -821,6 +821,91 @@ static void test_filters(void) {
 
 /* ------------------------------------------------------------- bad input */
 
+/* The counting rule at the adapters' boundary (phx_check_block_counts): every count checked
+ * against the dims, both counts in the message, and products that overflow refused rather
+ * than wrapped. The expected counts are written out by hand. */
+static int err_has(const char *err, const char *a, const char *b) {
+  return strstr(err, a) != NULL && (!b || strstr(err, b) != NULL);
+}
+
+static void test_counts(void) {
+  char err[200];
+  size_t np = 0, nc = 0;
+  const int64_t d555[3] = {5, 5, 5};
+  CHECK(phx_block_counts(&np, &nc, d555) == PHX_OK && np == 125 && nc == 64, "5x5x5: %zu, %zu",
+        np, nc);
+  const int64_t flat[3] = {5, 1, 5};
+  CHECK(phx_block_counts(&np, &nc, flat) == PHX_OK && np == 25 && nc == 0, "a flat block");
+
+  /* Good counts pass. */
+  const phx_array_extent good[] = {{"kappa", 1, 64, 3}, {"density", 0, 125, 1}};
+  CHECK(phx_check_block_counts(err, sizeof err, 0, d555, 125, good, 2) == PHX_OK && !err[0],
+        "good counts: %s", err);
+
+  /* 64 points for dimensions 5x5x5. */
+  CHECK(phx_check_block_counts(err, sizeof err, 0, d555, 64, NULL, 0) == PHX_E_FORMAT &&
+            err_has(err, "64 points", "5x5x5 points need 125"),
+        "points: %s", err);
+  /* A cell array with 3 values for the 64 cells of 5x5x5 points. */
+  const phx_array_extent k3[] = {{"kappa", 1, 3, 1}};
+  CHECK(phx_check_block_counts(err, sizeof err, 2, d555, 125, k3, 1) == PHX_E_FORMAT &&
+            !strcmp(err, "block 2: the cell array 'kappa' has 3 tuples; the grid's 4x4x4 cells "
+                         "need 64"),
+        "cells: %s", err);
+  /* Point scalars with 5 values for 216 points; the good array before it passes. */
+  const int64_t d666[3] = {6, 6, 6};
+  const phx_array_extent s5[] = {{"kappa", 1, 125, 1}, {"s", 0, 5, 1}};
+  CHECK(phx_check_block_counts(err, sizeof err, 0, d666, 216, s5, 2) == PHX_E_FORMAT &&
+            err_has(err, "point array 's' has 5 tuples", "6x6x6 points need 216"),
+        "point scalars: %s", err);
+  /* Too many tuples is as wrong as too few; no components is wrong too. */
+  const phx_array_extent big[] = {{NULL, 1, 65, 1}};
+  CHECK(phx_check_block_counts(err, sizeof err, 0, d555, 125, big, 1) == PHX_E_FORMAT &&
+            err_has(err, "'(unnamed)' has 65 tuples", "need 64"),
+        "too many: %s", err);
+  const phx_array_extent none[] = {{"e", 1, 64, 0}};
+  CHECK(phx_check_block_counts(err, sizeof err, 0, d555, 125, none, 1) == PHX_E_FORMAT &&
+            err_has(err, "0 components", NULL),
+        "no components: %s", err);
+
+  /* 65536 x 65536 x 2 points: 2^33 fits a 64-bit count, and the 4 points a 2 KB file can
+   * hold do not match it. */
+  const int64_t wide[3] = {65536, 65536, 2};
+  if (sizeof(size_t) >= 8) {
+    CHECK(phx_block_counts(&np, &nc, wide) == PHX_OK && np == ((size_t)1 << 33) &&
+              nc == (size_t)65535 * 65535,
+          "65536x65536x2 counts");
+    CHECK(phx_check_block_counts(err, sizeof err, 0, wide, 4, NULL, 0) == PHX_E_FORMAT &&
+              err_has(err, "has 4 points", "need 8589934592"),
+          "65536x65536x2: %s", err);
+  }
+  /* Extents 0..2e9 on each axis: (2e9 + 1)^3 ~ 8e27 overflows 64 bits, refused rather than
+   * wrapped to a small count that a small array could match. */
+  const int64_t huge[3] = {2000000001, 2000000001, 2000000001};
+  CHECK(phx_block_counts(&np, &nc, huge) == PHX_E_FORMAT, "2e9^3 overflows");
+  CHECK(phx_check_block_counts(err, sizeof err, 0, huge, 0, NULL, 0) == PHX_E_FORMAT &&
+            err_has(err, "2000000001x2000000001x2000000001", "overflow"),
+        "2e9^3: %s", err);
+  /* A product that wraps to exactly 0 mod 2^64 (2^31 * 2^31 * 2^2): still refused. */
+  const int64_t wrap[3] = {(int64_t)1 << 31, (int64_t)1 << 31, 4};
+  CHECK(phx_block_counts(&np, &nc, wrap) == PHX_E_FORMAT, "2^64 wraps to 0");
+  /* Points that fit, but whose double copy (24 bytes a point) does not. */
+  const int64_t bytes[3] = {(int64_t)1 << 31, (int64_t)1 << 31, 2};
+  if (sizeof(size_t) == 8)
+    CHECK(phx_check_block_counts(err, sizeof err, 0, bytes, (size_t)1 << 63, NULL, 0) ==
+                  PHX_E_FORMAT &&
+              err_has(err, "memory", NULL),
+          "2^63 points: %s", err);
+  /* Dims beyond VTK's int extents, and negative ones. */
+  const int64_t over[3] = {((int64_t)1 << 31) + 1, 2, 2}, neg[3] = {-1, 2, 2};
+  CHECK(phx_check_block_counts(err, sizeof err, 0, over, 0, NULL, 0) == PHX_E_INVALID &&
+            err_has(err, "out of range", NULL),
+        "2^31 + 1: %s", err);
+  CHECK(phx_block_counts(NULL, NULL, neg) == PHX_E_INVALID, "negative dims");
+  CHECK(phx_check_block_counts(NULL, 0, 0, d555, 125, NULL, 1) == PHX_E_INVALID,
+        "arrays NULL with narrays 1");
+}
+
 static void test_badinput(void) {
   const double down[3] = {0, 0, -1}, at[3] = {0.5, 0.5, 0.5};
   const phx_view view = view_along(down, at, 1, 10);
@@ -997,6 +1082,7 @@ int main(int argc, char **argv) {
   const check_section sections[] = {
       {"predicates", test_predicates}, {"random", test_random},   {"cases", test_cases},
       {"extremes", test_extremes},     {"views", test_views},     {"tets", test_tets},
-      {"badinput", test_badinput},     {"batch", test_batch},     {"filters", test_filters}};
+      {"badinput", test_badinput},     {"batch", test_batch},     {"filters", test_filters},
+      {"counts", test_counts}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
