@@ -241,16 +241,17 @@ bool CollectGrids(vtkDataObject* input, std::vector<vtkStructuredGrid*>& grids, 
   return true;
 }
 
-// Copies a cell array of 1..4 components into doubles.
-bool CellArray(vtkStructuredGrid* g, const char* name, const char* what, size_t b,
-  std::vector<double>& out, int& comps, std::string& error)
+// The cell array `name` of 1..4 components (as many as comps when that is set), found but
+// not read: its counts are checked against the grid before anything is copied.
+vtkDataArray* FindCellArray(vtkStructuredGrid* g, const char* name, const char* what, size_t b,
+  int& comps, std::string& error)
 {
   vtkDataArray* a = g->GetCellData()->GetArray(name);
   if (!a)
   {
     error = std::string("block ") + std::to_string(b) + " has no cell array '" + name +
       "' (the " + what + " array)";
-    return false;
+    return nullptr;
   }
   const int c = a->GetNumberOfComponents();
   if (c < 1 || c > 4 || (comps && c != comps))
@@ -258,9 +259,27 @@ bool CellArray(vtkStructuredGrid* g, const char* name, const char* what, size_t 
     error = std::string("the ") + what + " array '" + name + "' of block " + std::to_string(b) +
       " has " + std::to_string(c) + " components; it needs 1 to 4" +
       (comps ? ", as many as the extinction's (" + std::to_string(comps) + ")" : "");
-    return false;
+    return nullptr;
   }
   comps = c;
+  return a;
+}
+
+// What an array holds, for phx_check_block_counts.
+phx_array_extent Extent(vtkDataArray* a, bool onCells)
+{
+  phx_array_extent e;
+  e.name = a->GetName();
+  e.on_cells = onCells;
+  e.tuples = static_cast<size_t>(a->GetNumberOfTuples());
+  e.components = a->GetNumberOfComponents();
+  return e;
+}
+
+// Copies a checked array's tuples into doubles.
+void CopyArray(vtkDataArray* a, std::vector<double>& out)
+{
+  const int c = a->GetNumberOfComponents();
   const vtkIdType n = a->GetNumberOfTuples();
   out.resize(static_cast<size_t>(n) * c);
   for (vtkIdType t = 0; t < n; ++t)
@@ -270,7 +289,6 @@ bool CellArray(vtkStructuredGrid* g, const char* name, const char* what, size_t 
       out[static_cast<size_t>(t) * c + k] = a->GetComponent(t, k);
     }
   }
-  return true;
 }
 
 // The VTK transfer functions as the core's model: exact nodes when they are plain RGB
@@ -493,26 +511,16 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       vtkStructuredGrid* g = grids[b];
       Block& blk = in->Blocks[b];
       g->GetDimensions(blk.Dims);
-      const vtkIdType np = g->GetNumberOfPoints();
-      blk.XYZ.resize(static_cast<size_t>(np) * 3);
-      for (vtkIdType p = 0; p < np; ++p)
-      {
-        double x[4] = { 0, 0, 0, 1 };
-        g->GetPoint(p, x);
-        if (!identity)
-        {
-          m->MultiplyPoint(x, x);
-          for (int a = 0; a < 3; ++a)
-          {
-            x[a] /= x[3];
-          }
-        }
-        std::copy(x, x + 3, blk.XYZ.begin() + 3 * p);
-      }
+      // The arrays this model uses, found (not read) first: every count is checked
+      // against the dimensions before a value is read, here or in the core.
+      vtkDataArray* s = nullptr;
+      vtkDataArray* kappa = nullptr;
+      vtkDataArray* emission = nullptr;
+      std::vector<phx_array_extent> extents;
       if (tfm)
       {
         int cellFlag = 0;
-        vtkDataArray* s = vtkDataArray::SafeDownCast(vtkAbstractMapper::GetAbstractScalars(g,
+        s = vtkDataArray::SafeDownCast(vtkAbstractMapper::GetAbstractScalars(g,
           this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag));
         if (!s || cellFlag == 2)
         {
@@ -532,6 +540,69 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
             std::to_string(this->VectorComponent));
           return;
         }
+        extents.push_back(Extent(s, blk.CellScalars));
+      }
+      else
+      {
+        if (!this->ExtinctionArrayName || !*this->ExtinctionArrayName)
+        {
+          fail("the absorption and emission models need an extinction cell array "
+               "(SetExtinctionArrayName)");
+          return;
+        }
+        std::string error2;
+        kappa = FindCellArray(g, this->ExtinctionArrayName, "extinction", b, comps, error2);
+        if (!kappa)
+        {
+          fail(error2);
+          return;
+        }
+        extents.push_back(Extent(kappa, true));
+        if (this->EmissionArrayName && *this->EmissionArrayName)
+        {
+          emission = FindCellArray(g, this->EmissionArrayName, "emission", b, comps, error2);
+          if (!emission)
+          {
+            fail(error2);
+            return;
+          }
+          extents.push_back(Extent(emission, true));
+        }
+        else if (this->OpticalModel == EMISSION_ABSORPTION)
+        {
+          fail("the emission + absorption model needs an emission cell array "
+               "(SetEmissionArrayName)");
+          return;
+        }
+      }
+      const int64_t dims[3] = { blk.Dims[0], blk.Dims[1], blk.Dims[2] };
+      const vtkIdType np = g->GetNumberOfPoints();
+      char counts[256] = "";
+      if (phx_check_block_counts(counts, sizeof counts, b, dims, static_cast<size_t>(np),
+            extents.data(), extents.size()) != PHX_OK)
+      {
+        fail(counts);
+        return;
+      }
+
+      blk.XYZ.resize(static_cast<size_t>(np) * 3);
+      for (vtkIdType p = 0; p < np; ++p)
+      {
+        double x[4] = { 0, 0, 0, 1 };
+        g->GetPoint(p, x);
+        if (!identity)
+        {
+          m->MultiplyPoint(x, x);
+          for (int a = 0; a < 3; ++a)
+          {
+            x[a] /= x[3];
+          }
+        }
+        std::copy(x, x + 3, blk.XYZ.begin() + 3 * p);
+      }
+      if (s)
+      {
+        const int c = s->GetNumberOfComponents();
         const vtkIdType n = s->GetNumberOfTuples();
         blk.Scalars.resize(static_cast<size_t>(n));
         for (vtkIdType t = 0; t < n; ++t)
@@ -553,34 +624,13 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
           blk.Scalars[static_cast<size_t>(t)] = v;
         }
       }
-      else
+      if (kappa)
       {
-        if (!this->ExtinctionArrayName || !*this->ExtinctionArrayName)
-        {
-          fail("the absorption and emission models need an extinction cell array "
-               "(SetExtinctionArrayName)");
-          return;
-        }
-        std::string error2;
-        if (!CellArray(g, this->ExtinctionArrayName, "extinction", b, blk.Kappa, comps, error2))
-        {
-          fail(error2);
-          return;
-        }
-        if (this->EmissionArrayName && *this->EmissionArrayName)
-        {
-          if (!CellArray(g, this->EmissionArrayName, "emission", b, blk.Emission, comps, error2))
-          {
-            fail(error2);
-            return;
-          }
-        }
-        else if (this->OpticalModel == EMISSION_ABSORPTION)
-        {
-          fail("the emission + absorption model needs an emission cell array "
-               "(SetEmissionArrayName)");
-          return;
-        }
+        CopyArray(kappa, blk.Kappa);
+      }
+      if (emission)
+      {
+        CopyArray(emission, blk.Emission);
       }
     }
     in->NBands = tfm ? 1 : comps;

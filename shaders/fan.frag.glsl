@@ -252,7 +252,7 @@ void main() {
     o_transmittance = vec4(1.0);
   } else {
     vec4 e = texelFetch(u_cells, 2 * c + 1);
-    o_color = e * l * phi(x);
+    o_color = e * (l * phi(x)); // l phi(x) <= min(l, 1 / kappa): bounded (scene.c)
     o_transmittance = exp(-x);
   }
 }

@@ -1,6 +1,7 @@
 /* scene.c - a renderer's frame on the compositor (phx_gl_scene.h). */
 #include "phx_gl_scene.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,6 +19,7 @@ struct phx_gl_scene {
   float *scalars;               /* per cell: its 8 point scalars (the fans' vertex scalars) */
   int has_tf;
   int64_t *order;
+  char emission_error[256]; /* why the emission model cannot draw these data, or "" */
 };
 
 #define SET_ERR(...) (err && errlen ? (void)snprintf(err, errlen, __VA_ARGS__) : (void)0)
@@ -56,6 +58,7 @@ static void free_data(phx_gl_scene *s) {
   s->order = NULL;
   s->nblocks = s->ncells = 0;
   s->has_kappa = s->has_scalars = s->has_tf = s->convex = 0;
+  s->emission_error[0] = 0;
 }
 
 void phx_gl_scene_destroy(phx_gl_scene *s) {
@@ -80,11 +83,70 @@ static size_t block_cells(const phx_block *b) {
   return (size_t)((b->dims[0] - 1) * (b->dims[1] - 1) * (b->dims[2] - 1));
 }
 
+/*
+ * What the GPU stage's fp32 arithmetic holds (phx_gl_scene.h). Its lengths (coordinates,
+ * eye depths of a few extents, thicknesses down to fp32's 2^-24 of them) and their
+ * reciprocals (1 / depth in perspective, the NDC scale) must stay normal fp32 numbers
+ * (2^-126 .. 2^128): coordinates and the grid's extent within 2^+-100 leave 2^26 for both.
+ */
+#define GPU_LENGTH_MAX 0x1p100
+#define GPU_EXTENT_MIN 0x1p-100
+/* Optical depth and radiance. A ray crosses each cell at most once over at most its
+ * bounds' diagonal, so if every cell's optical depth and radiance stay below
+ * FLT_MAX / (2 ncells), no sum along a ray overflows fp32. kappa above that per diagonal is
+ * stored as that (opaque: over any thickness fp32 resolves, 2^-24 of the diagonal, its
+ * optical depth still exceeds 2^14 for up to 2^31 cells, and exp(-2^14) is 0 in fp32 and
+ * double alike), its emission scaled alike to keep E / kappa, the radiance an opaque cell
+ * shows; such a cell's optical depth, in the absorption image, is then that bound rather
+ * than its exact value (which fp32 may not hold). A radiance |E| min(diagonal, 1 / kappa)
+ * beyond the bound is refused, and so is a kappa beyond 2^127 (half of FLT_MAX) that the bound would keep
+ * (tiny grids). */
+#define GPU_KAPPA_MAX 0x1p127
+
+/* Checks the points against GPU_LENGTH_MAX and gives the bounds' largest side and
+ * diagonal. */
+static int gpu_extent(double *extent, double *diagonal, char *err, size_t errlen,
+                      const phx_raycast_block *rb, size_t nblocks) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t b = 0; b < nblocks; ++b) {
+    const phx_block *k = &rb[b].block;
+    const int64_t np = k->dims[0] * k->dims[1] * k->dims[2];
+    for (int64_t p = 0; p < np; ++p)
+      for (int a = 0; a < 3; ++a) {
+        const double x = k->xyz[3 * p + a];
+        if (fabs(x) > GPU_LENGTH_MAX) {
+          SET_ERR("block %zu point (%lld, %lld, %lld): coordinate %d is %g, beyond the GPU's "
+                  "fp32 range (|x| <= 2^100 = 1.3e30; the CPU reference takes up to 1e100)",
+                  b, (long long)(p % k->dims[0]), (long long)((p / k->dims[0]) % k->dims[1]),
+                  (long long)(p / (k->dims[0] * k->dims[1])), a, x);
+          return PHX_E_INVALID;
+        }
+        lo[a] = fmin(lo[a], x);
+        hi[a] = fmax(hi[a], x);
+      }
+  }
+  const double side[3] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
+  *extent = fmax(side[0], fmax(side[1], side[2]));
+  *diagonal = sqrt(side[0] * side[0] + side[1] * side[1] + side[2] * side[2]);
+  /* A grid of zero extent draws nothing, rightly; one smaller than the limit would draw
+   * thicknesses fp32 cannot represent. */
+  if (*extent > 0 && *extent < GPU_EXTENT_MIN) {
+    SET_ERR("the grid's extent %g is below what the GPU's fp32 arithmetic resolves "
+            "(2^-100 = 7.9e-31; the CPU reference has no such limit)",
+            *extent);
+    return PHX_E_INVALID;
+  }
+  return PHX_OK;
+}
+
 int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
                             const phx_raycast_block *rb, size_t nblocks, int nbands) {
   if (!s || (!rb && nblocks)) return PHX_E_INVALID;
   free_data(s);
   int st = phx_raycast_check_blocks(err, errlen, rb, nblocks, nbands);
+  if (st != PHX_OK) return st;
+  double extent = 0, diagonal = 0;
+  st = gpu_extent(&extent, &diagonal, err, errlen, rb, nblocks);
   if (st != PHX_OK) return st;
   size_t ncells = 0;
   int kappa = nblocks > 0, scalars = nblocks > 0;
@@ -94,6 +156,8 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
     scalars &= rb[b].scalars != NULL;
   }
   const size_t n = ncells ? ncells : 1;
+  const double per_cell = FLT_MAX / (2.0 * (double)n); /* the bound above */
+  const double kappa_opaque = diagonal > 0 ? per_cell / diagonal : GPU_KAPPA_MAX;
   float *cells = (float *)calloc(n * 8, sizeof(float));
   float *pts = (float *)malloc(n * 32 * sizeof(float));
   float *sc = scalars ? (float *)malloc(n * 8 * sizeof(float)) : NULL;
@@ -127,8 +191,36 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
           const int64_t c = i + (d[0] - 1) * (j + (d[1] - 1) * k);
           int empty = 1;
           for (int q = 0; q < nbands && kappa; ++q) {
-            cells[8 * g + q] = (float)r->kappa[c * nbands + q];
-            cells[8 * g + 4 + q] = r->emission ? (float)r->emission[c * nbands + q] : 0.0f;
+            /* To fp32 within the bounds above GPU_KAPPA_MAX (clamped, or refused). */
+            double kap = r->kappa[c * nbands + q];
+            double e = r->emission ? r->emission[c * nbands + q] : 0.0;
+            if (kap > kappa_opaque) {
+              e *= kappa_opaque / kap;
+              kap = kappa_opaque;
+            }
+            const double radiance = fabs(e) * (kap > 0 ? fmin(diagonal, 1 / kap) : diagonal);
+            if (kap > GPU_KAPPA_MAX) {
+              free(cells);
+              free(pts);
+              free(sc);
+              free_data(s);
+              SET_ERR("block %zu cell (%lld, %lld, %lld): kappa[band %d] %g is beyond the GPU's "
+                      "fp32 range on a grid of extent %g (kappa below 2^127; the CPU "
+                      "reference has no such limit)",
+                      b, (long long)i, (long long)j, (long long)k, q, r->kappa[c * nbands + q],
+                      extent);
+              return PHX_E_INVALID;
+            }
+            /* Only the emission model draws E: it refuses the frame (phx_gl_scene_render). */
+            if (!(radiance <= per_cell) && !s->emission_error[0])
+              snprintf(s->emission_error, sizeof s->emission_error,
+                       "block %zu cell (%lld, %lld, %lld): emission[band %d] %g is beyond the "
+                       "GPU's fp32 range (|E| min(diagonal, 1 / kappa) below %.2g; the CPU "
+                       "reference has no such limit)",
+                       b, (long long)i, (long long)j, (long long)k, q,
+                       r->emission[c * nbands + q], per_cell);
+            cells[8 * g + q] = (float)kap;
+            cells[8 * g + 4 + q] = (float)e;
             empty &= cells[8 * g + q] == 0 && cells[8 * g + 4 + q] == 0;
           }
           s->empty[g] = (uint8_t)(kappa && empty);
@@ -224,6 +316,10 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   if (!tfm && !s->has_kappa) {
     SET_ERR("the %s model needs an extinction (kappa) array on every block",
             d->model == PHX_GL_EMISSION ? "emission + absorption" : "absorption");
+    return PHX_E_INVALID;
+  }
+  if (d->model == PHX_GL_EMISSION && s->emission_error[0]) {
+    SET_ERR("%s", s->emission_error);
     return PHX_E_INVALID;
   }
   rep->cells = s->ncells;

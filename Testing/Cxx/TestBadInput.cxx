@@ -1,6 +1,9 @@
 // Bad input gives one VTK error from the mapper and draws nothing, never a crash: the
 // wrong input type, a missing scalar array, an empty grid, a property without transfer
-// functions, a missing extinction array and a NaN coordinate.
+// functions, a missing extinction array, a NaN coordinate, and arrays shorter than the
+// grid's dimensions say (points, a cell array, point scalars), whose error names both
+// counts. cxx.TestBadInput.valgrind runs it under valgrind, which shows that those
+// short arrays are never read past their end.
 #include "phxTestUtilities.h"
 
 #include "vtkColorTransferFunction.h"
@@ -9,7 +12,9 @@
 #include "vtkImageData.h"
 #include "vtkNew.h"
 #include "vtkPiecewiseFunction.h"
+#include "vtkCellData.h"
 #include "vtkPoints.h"
+#include "vtkUnsignedCharArray.h"
 #include "vtkStructuredGrid.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
@@ -34,6 +39,30 @@ vtkSmartPointer<vtkStructuredGrid> Box(int n)
   g->GetPointData()->SetScalars(s);
   return g;
 }
+
+// A float array of n values v.
+vtkSmartPointer<vtkFloatArray> Values(const char* name, vtkIdType n, float v)
+{
+  auto a = vtkSmartPointer<vtkFloatArray>::New();
+  a->SetName(name);
+  a->SetNumberOfTuples(n);
+  a->FillValue(v);
+  return a;
+}
+
+// The window's pixels that differ from the black background (the front buffer, as shown).
+int DrawnPixels(vtkRenderWindow* win)
+{
+  const int* size = win->GetSize();
+  vtkNew<vtkUnsignedCharArray> px;
+  win->GetPixelData(0, 0, size[0] - 1, size[1] - 1, 1, px);
+  int drawn = 0;
+  for (vtkIdType t = 0; t < px->GetNumberOfTuples(); ++t)
+  {
+    drawn += px->GetValue(3 * t) || px->GetValue(3 * t + 1) || px->GetValue(3 * t + 2);
+  }
+  return drawn;
+}
 }
 
 int TestBadInput(int, char*[])
@@ -57,7 +86,9 @@ int TestBadInput(int, char*[])
   vtkNew<vtkRenderer> ren;
   ren->AddVolume(volume);
   vtkNew<vtkRenderWindow> win;
-  win->SetSize(64, 64);
+  // Small: the test also runs under valgrind (llvmpipe is slow there).
+  const int W = 32;
+  win->SetSize(W, W);
   win->AddRenderer(ren);
   mapper->SetInputData(Box(4));
   ren->ResetCamera();
@@ -68,21 +99,25 @@ int TestBadInput(int, char*[])
   win->Render();
   int dims[3];
   mapper->GetFloatImage()->GetDimensions(dims);
-  bool ok = errors.Errors == 0 && dims[0] == 64;
-  std::printf("%s: a good grid renders (%d errors, %dx%d)\n", ok ? "ok" : "FAIL", errors.Errors,
-    dims[0], dims[1]);
+  const int drawnGood = DrawnPixels(win);
+  bool ok = errors.Errors == 0 && dims[0] == W && drawnGood > 0;
+  std::printf("%s: a good grid renders (%d errors, %dx%d, %d pixels drawn)\n", ok ? "ok" : "FAIL",
+    errors.Errors, dims[0], dims[1], drawnGood);
 
-  auto expect = [&](const char* what, const char* needle) {
+  // One error holding needle (and needle2), no float image, nothing on screen.
+  auto expect = [&](const char* what, const char* needle, const char* needle2 = nullptr) {
     errors.Errors = 0;
     errors.Last.clear();
     win->Render();
     mapper->GetFloatImage()->GetDimensions(dims);
+    const int drawn = DrawnPixels(win);
     const bool good = errors.Errors == 1 && errors.Last.find(needle) != std::string::npos &&
-      dims[0] == 0;
+      (!needle2 || errors.Last.find(needle2) != std::string::npos) && dims[0] == 0 && drawn == 0;
     // The message without VTK's "ERROR: In file, line" header (which would fail the test).
     const size_t nl = errors.Last.find('\n');
-    std::printf("%s: %s: %d error(s), image %dx%d: %s", good ? "ok" : "FAIL", what, errors.Errors,
-      dims[0], dims[1], nl == std::string::npos ? "" : errors.Last.c_str() + nl + 1);
+    std::printf("%s: %s: %d error(s), image %dx%d, %d pixels drawn: %s", good ? "ok" : "FAIL",
+      what, errors.Errors, dims[0], dims[1], drawn,
+      nl == std::string::npos ? "" : errors.Last.c_str() + nl + 1);
     ok = ok && good;
   };
   vtkNew<vtkImageData> image;
@@ -120,10 +155,39 @@ int TestBadInput(int, char*[])
   mapper->SetInputData(nan);
   expect("a NaN coordinate", "bad input");
 
+  // Arrays shorter than the dimensions say. 64 points for dimensions 5x5x5 (the points and
+  // the point scalars of a 4x4x4 box).
+  vtkSmartPointer<vtkStructuredGrid> shortPoints = Box(4);
+  shortPoints->SetDimensions(5, 5, 5);
+  mapper->SetInputData(shortPoints);
+  expect("64 points for 5x5x5", "has 64 points", "5x5x5 points need 125");
+
+  // Point scalars with 5 values for 216 points.
+  vtkSmartPointer<vtkStructuredGrid> shortScalars = Box(6);
+  shortScalars->GetPointData()->SetScalars(Values("s", 5, 1));
+  mapper->SetInputData(shortScalars);
+  expect("5 point scalars for 216 points", "'s' has 5 tuples", "6x6x6 points need 216");
+
+  // A cell array with 3 values for 125 cells, as extinction, then as emission.
+  vtkSmartPointer<vtkStructuredGrid> shortCells = Box(6);
+  shortCells->GetCellData()->AddArray(Values("kappa", 3, 1));
+  mapper->SetInputData(shortCells);
+  mapper->SetOpticalModelToAbsorptionOnly();
+  expect("3 extinctions for 125 cells", "'kappa' has 3 tuples", "5x5x5 cells need 125");
+  vtkSmartPointer<vtkStructuredGrid> shortEmission = Box(6);
+  shortEmission->GetCellData()->AddArray(Values("kappa", 125, 1));
+  shortEmission->GetCellData()->AddArray(Values("E", 3, 1));
+  mapper->SetInputData(shortEmission);
+  mapper->SetOpticalModelToEmissionAbsorption();
+  mapper->SetEmissionArrayName("E");
+  expect("3 emissions for 125 cells", "'E' has 3 tuples", "5x5x5 cells need 125");
+  mapper->SetOpticalModelToTransferFunction();
+
   mapper->SetInputData(Box(4));
   errors.Errors = 0;
   win->Render();
   mapper->GetFloatImage()->GetDimensions(dims);
-  std::printf("%s: good input renders again\n", errors.Errors == 0 && dims[0] == 64 ? "ok" : "FAIL");
-  return ok && errors.Errors == 0 && dims[0] == 64 ? EXIT_SUCCESS : EXIT_FAILURE;
+  const bool again = errors.Errors == 0 && dims[0] == W && DrawnPixels(win) > 0;
+  std::printf("%s: good input renders again\n", again ? "ok" : "FAIL");
+  return ok && again ? EXIT_SUCCESS : EXIT_FAILURE;
 }
