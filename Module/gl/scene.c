@@ -86,10 +86,12 @@ static size_t block_cells(const phx_block *b) {
 /*
  * What the GPU stage's fp32 arithmetic holds (phx_gl_scene.h). Its lengths (coordinates,
  * eye depths of a few extents, thicknesses down to fp32's 2^-24 of them) and their
- * reciprocals (1 / depth in perspective, the NDC scale) must stay normal fp32 numbers
- * (2^-126 .. 2^128): coordinates and the grid's extent within 2^+-100 leave 2^26 for both.
+ * reciprocals (1 / depth in perspective, the NDC scale 1 / half-height) must stay normal
+ * fp32 numbers (2^-126 .. 2^128). Coordinates up to 2^110 leave 2^16 for a camera farther
+ * out (and keep 1 / depth normal); an extent of at least 2^-100 keeps its thicknesses at
+ * fp32's resolution (2^-24 of it) normal.
  */
-#define GPU_LENGTH_MAX 0x1p100
+#define GPU_LENGTH_MAX 0x1p110
 #define GPU_EXTENT_MIN 0x1p-100
 /* Optical depth and radiance. A ray crosses each cell at most once over at most its
  * bounds' diagonal, so if every cell's optical depth and radiance stay below
@@ -116,7 +118,7 @@ static int gpu_extent(double *extent, double *diagonal, char *err, size_t errlen
         const double x = k->xyz[3 * p + a];
         if (fabs(x) > GPU_LENGTH_MAX) {
           SET_ERR("block %zu point (%lld, %lld, %lld): coordinate %d is %g, beyond the GPU's "
-                  "fp32 range (|x| <= 2^100 = 1.3e30; the CPU reference takes up to 1e100)",
+                  "fp32 range (|x| <= 2^110 = 1.3e33; the CPU reference takes up to 1e100)",
                   b, (long long)(p % k->dims[0]), (long long)((p / k->dims[0]) % k->dims[1]),
                   (long long)(p / (k->dims[0] * k->dims[1])), a, x);
           return PHX_E_INVALID;

@@ -14,6 +14,7 @@ set(phx_cxx_tests
   TestOpaqueGeometry.cxx
   TestStateAfterVolume.cxx
   TestBadInput.cxx
+  TestHostileValues.cxx
   TestEXRImageWriter.cxx
   TestReadmeExample.cxx)
 set(phx_cxx_present)
@@ -52,3 +53,22 @@ add_test(NAME readme.examples
   COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md
           -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/TestReadmeExample.cxx
           -P ${PROJECT_SOURCE_DIR}/cmake/phx_readme_check.cmake)
+
+# The mapper never reads outside its input: TestBadInput (short points, cell arrays and
+# point scalars among its cases) under valgrind, whose exit code fails the test on any
+# invalid read. valgrind.supp holds what is not ours (ld.so). Skipped, loudly, without
+# valgrind.
+find_program(PHX_VALGRIND valgrind)
+if(PHX_VALGRIND)
+  add_test(NAME cxx.TestBadInput.valgrind
+    COMMAND ${PHX_VALGRIND} --error-exitcode=1 --quiet
+            --suppressions=${CMAKE_CURRENT_SOURCE_DIR}/valgrind.supp
+            $<TARGET_FILE:phxCxxTests> TestBadInput -T ${phx_cxx_temp})
+else()
+  add_test(NAME cxx.TestBadInput.valgrind
+    COMMAND ${CMAKE_COMMAND} -E echo "SKIP: valgrind is not installed (apt-get install valgrind)")
+  set_tests_properties(cxx.TestBadInput.valgrind PROPERTIES SKIP_REGULAR_EXPRESSION "SKIP:")
+endif()
+set_tests_properties(cxx.TestBadInput.valgrind PROPERTIES
+  SKIP_RETURN_CODE 125 TIMEOUT 600
+  FAIL_REGULAR_EXPRESSION "ERR\\|;ERROR:")
