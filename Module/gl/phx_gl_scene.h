@@ -40,6 +40,15 @@ phx_gl *phx_gl_scene_gl(phx_gl_scene *scene);
  * point scalars. The scene keeps the phx_block structs (copied) and their xyz pointers,
  * which must stay valid and unchanged until the next call; the other arrays are not kept.
  * Whether one block's boundary is convex (so that MPVO alone is exact) is decided here.
+ * What fp32 cannot carry is refused here with PHX_E_INVALID and a one-line message (the
+ * CPU reference has none of these limits): a coordinate beyond 2^110 (1.3e33), a grid
+ * extent (largest side of the bounds) below 2^-100 (7.9e-31). A kappa so large that the
+ * sum of optical depths along a ray could overflow (above FLT_MAX / (2 ncells) per bounds
+ * diagonal) is opaque at every thickness fp32 resolves and is stored as that bound, its
+ * emission scaled alike (E / kappa, what an opaque cell shows, is kept); its optical depth
+ * in an absorption image is then that bound, not its exact value. A kappa still beyond
+ * 2^127 is refused; an emission whose radiance |E| min(diagonal, 1 / kappa) passes the
+ * same bound makes phx_gl_scene_render refuse the emission model (not the others).
  */
 int phx_gl_scene_set_blocks(phx_gl_scene *scene, char *err, size_t errlen,
                             const phx_raycast_block *blocks, size_t nblocks, int nbands);
