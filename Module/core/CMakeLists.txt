@@ -13,7 +13,8 @@ add_library(phx STATIC
   frame.c
   convex.c
   sort.c
-  status.c)
+  status.c
+  counts.c)
 target_include_directories(phx PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/ProjectedHexahedra>)
 target_compile_options(phx PRIVATE ${PHX_WARNINGS})
