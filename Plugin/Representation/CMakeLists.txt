@@ -4,3 +4,5 @@ vtk_module_add_module(ProjectedHexahedra::RemotingProjectedHexahedra
   CLASSES vtkProjectedHexahedraRepresentation vtkProjectedHexahedraStatistics)
 vtk_module_compile_options(ProjectedHexahedra::RemotingProjectedHexahedra
   PRIVATE -Wall -Wextra)
+# The core's counting rule (phx_check_block_counts) checks every leaf before it is read.
+vtk_module_link(ProjectedHexahedra::RemotingProjectedHexahedra PRIVATE phx)

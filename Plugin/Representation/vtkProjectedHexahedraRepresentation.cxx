@@ -31,6 +31,9 @@
 #include "vtkUnsignedCharArray.h"
 #include "vtkVolumeProperty.h"
 
+#include "phx.h"
+
+
 #include <algorithm>
 #include <cstdlib>
 #include <initializer_list>
@@ -85,6 +88,37 @@ bool IsVolume(vtkStructuredGrid* g)
   int d[3];
   g->GetDimensions(d);
   return d[0] > 1 && d[1] > 1 && d[2] > 1;
+}
+
+// Why a leaf's points and arrays disagree with its dimensions ("" when they agree), by
+// the core's one counting rule. Every array is checked, the ghost array among them: the
+// crop below and the mapper read them by the grid's extent.
+std::string CountsError(vtkStructuredGrid* g, size_t block)
+{
+  int d[3];
+  g->GetDimensions(d);
+  const int64_t dims[3] = { d[0], d[1], d[2] };
+  std::vector<phx_array_extent> arrays;
+  for (int onCells = 0; onCells < 2; ++onCells)
+  {
+    vtkFieldData* fd = onCells ? static_cast<vtkFieldData*>(g->GetCellData()) : g->GetPointData();
+    for (int a = 0; a < fd->GetNumberOfArrays(); ++a)
+    {
+      vtkAbstractArray* array = fd->GetAbstractArray(a);
+      if (array)
+      {
+        arrays.push_back({ array->GetName(), onCells,
+          static_cast<size_t>(array->GetNumberOfTuples()), array->GetNumberOfComponents() });
+      }
+    }
+  }
+  char err[256];
+  if (phx_check_block_counts(err, sizeof err, block, dims,
+        static_cast<size_t>(g->GetNumberOfPoints()), arrays.data(), arrays.size()) != PHX_OK)
+  {
+    return err;
+  }
+  return std::string();
 }
 
 // A shallow copy of the grid without its duplicate (ghost) cells. A structured piece's
@@ -212,13 +246,27 @@ int vtkProjectedHexahedraRepresentation::RequestData(
   vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
   this->SkippedBlocks = 0;
+  this->BadBlocks = 0;
+  this->BadCounts.clear();
   this->Cache = nullptr;
+  size_t structured = 0; // the structured leaves, numbered as the mapper numbers blocks
+  // A structured leaf whose counts disagree with its dimensions is left out, counted,
+  // and its reason kept for the warning; the first reason is the one shown.
+  auto consistent = [&](vtkStructuredGrid* g) {
+    const std::string why = CountsError(g, structured++);
+    if (!why.empty())
+    {
+      this->BadBlocks += 1;
+      this->BadCounts = this->BadCounts.empty() ? why : this->BadCounts;
+    }
+    return why.empty();
+  };
   if (inputVector[0]->GetNumberOfInformationObjects() == 1)
   {
     vtkDataObject* input = vtkDataObject::GetData(inputVector[0], 0);
     if (auto grid = vtkStructuredGrid::SafeDownCast(input))
     {
-      this->Cache = WithoutGhostCells(grid);
+      this->Cache = consistent(grid) ? WithoutGhostCells(grid) : nullptr;
     }
     else if (auto cd = vtkCompositeDataSet::SafeDownCast(input))
     {
@@ -233,7 +281,10 @@ int vtkProjectedHexahedraRepresentation::RequestData(
         vtkDataObject* leaf = it->GetCurrentDataObject();
         if (auto g = vtkStructuredGrid::SafeDownCast(leaf))
         {
-          cache->SetDataSet(it, WithoutGhostCells(g));
+          if (consistent(g))
+          {
+            cache->SetDataSet(it, WithoutGhostCells(g));
+          }
         }
         else
         {
@@ -374,6 +425,10 @@ std::string vtkProjectedHexahedraRepresentation::CheckDrawable(
   const char* name, int association)
 {
   vtkDataObject* data = this->Cache;
+  if (this->StructuredBlocks == 0 && this->BadBlocks > 0)
+  {
+    return this->BadCounts;
+  }
   if (this->StructuredBlocks == 0 && this->SkippedBlocks > 0)
   {
     return "the input has no structured grid blocks: Projected Hexahedra draws "
@@ -476,6 +531,12 @@ void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
     warning = std::to_string(this->SkippedBlocks) + " of " +
       std::to_string(this->SkippedBlocks + this->StructuredBlocks) +
       " blocks are not structured grids and are not drawn.";
+  }
+  if (this->Unusable.empty() && this->BadBlocks > 0)
+  {
+    warning += std::string(warning.empty() ? "" : " ") + std::to_string(this->BadBlocks) +
+      " structured block(s) are not drawn, their counts disagree with their dimensions: " +
+      this->BadCounts;
   }
   if (!warning.empty() && warning != this->LastWarning)
   {

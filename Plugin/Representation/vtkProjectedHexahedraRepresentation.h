@@ -174,6 +174,8 @@ protected:
   int ParallelRendering = DISTRIBUTED;
   int StructuredBlocks = 0;    // this rank's 3D structured blocks
   int SkippedBlocks = 0;       // this rank's leaves that are not structured grids
+  int BadBlocks = 0;           // its structured leaves whose counts disagree with their dims
+  std::string BadCounts;       // why, for the first of them
   vtkSmartPointer<vtkStringArray> Warnings;
   vtkSmartPointer<vtkStringArray> CaseNames;
 

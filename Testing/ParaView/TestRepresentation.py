@@ -374,6 +374,41 @@ def case_badinput():
     display.OpticalModel = "Transfer function"
     pv.ColorBy(display, None)
     expect_warning(view, display, "no array to colour by", "no colouring array")
+    pv.Hide(reader, view)
+
+    # Structured grids whose counts disagree with their dimensions (5x5x5 points): more
+    # points than that, or a cell array of 3 values for 64 cells. Nothing is read past an
+    # array; one warning names both counts. (Too many points rather than too few, so that
+    # ParaView's own outline of the grid, made before our representation, reads no
+    # further than the array either.)
+    for what, script, fragment in [
+            ("216 points", "npts = 216\nkappa = 64", "has 216 points; the grid's 5x5x5 points need 125"),
+            ("3 kappa values", "npts = 125\nkappa = 3",
+             "the cell array 'kappa' has 3 tuples; the grid's 4x4x4 cells need 64")]:
+        bad = pv.ProgrammableSource(OutputDataSetType="vtkStructuredGrid")
+        bad.ScriptRequestInformation = (
+            "self.GetExecutive().GetOutputInformation(0).Set("
+            "self.GetExecutive().WHOLE_EXTENT(), 0, 4, 0, 4, 0, 4)")
+        bad.Script = script + """
+from vtkmodules.vtkCommonCore import vtkPoints, vtkDoubleArray
+out = self.GetStructuredGridOutput()
+out.SetDimensions(5, 5, 5)
+pts = vtkPoints()
+for p in range(npts):
+    pts.InsertNextPoint(p % 5, (p // 5) % 5, p // 25)
+out.SetPoints(pts)
+k = vtkDoubleArray()
+k.SetName("kappa")
+for c in range(kappa):
+    k.InsertNextValue(1.0)
+out.GetCellData().AddArray(k)
+"""
+        display = show(bad, view)
+        view.ResetCamera()
+        display.OpticalModel = "Absorption only"
+        display.ExtinctionArray = ["CELLS", "kappa"]
+        expect_warning(view, display, fragment, "a grid with %s" % what)
+        pv.Hide(bad, view)
 
 
 def case_offered():
