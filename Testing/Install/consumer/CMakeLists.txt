@@ -8,7 +8,9 @@ project(PhxConsumer LANGUAGES C CXX)
 find_package(ProjectedHexahedra REQUIRED)
 
 # The mapper in a VTK pipeline. VTK::RenderingOpenGL2 and its autoinit give the render
-# window its OpenGL class; the mapper's own factory registers itself on first use.
+# window its OpenGL class (as for any VTK program). The mapper's own factory registers
+# itself on first use, so listing the module in vtk_module_autoinit is VTK's habit, not a
+# need (verified: New() still gives the OpenGL class without it).
 add_executable(phx_consumer phx_consumer.cxx)
 target_link_libraries(phx_consumer PRIVATE ProjectedHexahedra::RenderingProjectedHexahedra
   VTK::RenderingOpenGL2)
