@@ -1,25 +1,39 @@
-# phx_readme_check.cmake - the README's C++ example must be the code the tests run:
-#   cmake -DREADME=README.md -DSOURCE=Testing/Cxx/TestReadmeExample.cxx -P phx_readme_check.cmake
-# compares the ```cpp block after "<!-- cxx-example -->" in the README with the lines
-# between "// README-BEGIN" and "// README-END" of the source.
+# phx_readme_check.cmake - a README example must be the code the tests run:
+#   cmake -DREADME=README.md -DSOURCE=FILE -DMARKER=NAME -DFENCE=LANG -DCOMMENT=PREFIX \
+#         -P phx_readme_check.cmake
+# compares the ```LANG block after "<!-- NAME -->" in the README with the lines between
+# "PREFIX README-BEGIN" and "PREFIX README-END" of SOURCE. Defaults: the C++ example
+# (cxx-example, cpp, //).
+if(NOT MARKER)
+  set(MARKER cxx-example)
+endif()
+if(NOT FENCE)
+  set(FENCE cpp)
+endif()
+if(NOT COMMENT)
+  set(COMMENT "//")
+endif()
 file(READ ${README} readme)
 file(READ ${SOURCE} source)
-string(FIND "${readme}" "<!-- cxx-example -->\n```cpp\n" at)
-string(FIND "${source}" "// README-BEGIN\n" from)
-string(FIND "${source}" "// README-END\n" to)
+set(open "<!-- ${MARKER} -->\n```${FENCE}\n")
+set(begin "${COMMENT} README-BEGIN\n")
+set(end "${COMMENT} README-END\n")
+string(FIND "${readme}" "${open}" at)
+string(FIND "${source}" "${begin}" from)
+string(FIND "${source}" "${end}" to)
 if(at EQUAL -1 OR from EQUAL -1 OR to EQUAL -1)
-  message(FATAL_ERROR "markers missing (README: <!-- cxx-example --> + ```cpp; source: README-BEGIN/END)")
+  message(FATAL_ERROR "markers missing (README: <!-- ${MARKER} --> + ```${FENCE}; ${SOURCE}: ${COMMENT} README-BEGIN/END)")
 endif()
-string(LENGTH "<!-- cxx-example -->\n```cpp\n" skip)
+string(LENGTH "${open}" skip)
 math(EXPR at "${at} + ${skip}")
 string(SUBSTRING "${readme}" ${at} -1 rest)
-string(FIND "${rest}" "```" end)
-string(SUBSTRING "${rest}" 0 ${end} shown)
-string(LENGTH "// README-BEGIN\n" skip)
+string(FIND "${rest}" "```" stop)
+string(SUBSTRING "${rest}" 0 ${stop} shown)
+string(LENGTH "${begin}" skip)
 math(EXPR from "${from} + ${skip}")
 math(EXPR len "${to} - ${from}")
 string(SUBSTRING "${source}" ${from} ${len} tested)
 if(NOT shown STREQUAL tested)
-  message(FATAL_ERROR "README.md's C++ example differs from ${SOURCE} (copy it again)")
+  message(FATAL_ERROR "README.md's ${MARKER} block differs from ${SOURCE} (copy it again)")
 endif()
-message(STATUS "README.md's C++ example is ${SOURCE}")
+message(STATUS "README.md's ${MARKER} block is ${SOURCE}")

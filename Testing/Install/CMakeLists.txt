@@ -53,3 +53,10 @@ set_tests_properties(install.module_scan PROPERTIES
   TIMEOUT 600
   FAIL_REGULAR_EXPRESSION "ERR\\|;ERROR:"
   RUN_SERIAL ON)
+
+# The README's CMake example is consumer/CMakeLists.txt's, verbatim.
+add_test(NAME readme.cmake
+  COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md
+          -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer/CMakeLists.txt
+          -DMARKER=cmake-example -DFENCE=cmake -DCOMMENT=\#
+          -P ${PROJECT_SOURCE_DIR}/cmake/phx_readme_check.cmake)
