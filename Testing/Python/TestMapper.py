@@ -35,7 +35,7 @@ from vtkmodules.vtkRenderingCore import (vtkColorTransferFunction, vtkRenderer,
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401 (the OpenGL render window)
 from vtkmodules.util.numpy_support import vtk_to_numpy
 
-from projected_hexahedra import vtkProjectedHexahedraMapper
+from projected_hexahedra import render_statistics as statistics, vtkProjectedHexahedraMapper
 
 import phxtest
 from phxtest import SKIP, check, run_phx
@@ -91,15 +91,6 @@ def volume_property():
     prop.SetScalarOpacity(opacity)
     prop.SetScalarOpacityUnitDistance(UNIT_DISTANCE)
     return prop
-
-
-def statistics(mapper):
-    fd = mapper.GetLastRenderStatistics()
-    out = {}
-    for i in range(fd.GetNumberOfArrays()):
-        a = fd.GetAbstractArray(i)
-        out[a.GetName()] = a.GetValue(0)
-    return out
 
 
 def radiance(mapper):
