@@ -1,6 +1,7 @@
 // phx_io.cxx - structured-grid files into phx_block arrays through VTK's IO readers.
 // The adapter only copies points and data arrays out of VTK objects; it holds no geometry.
 #include "phx_io.h"
+#include "phx_xml_reader.h"
 
 #include <vtkAlgorithm.h>
 #include <vtkCGNSReader.h>
@@ -29,7 +30,6 @@
 #include <vtkSmartPointer.h>
 #include <vtkStructuredGrid.h>
 #include <vtkType.h>
-#include <vtkXMLStructuredGridReader.h>
 #include <vtkXMLStructuredGridWriter.h>
 
 #include <cctype>
@@ -729,7 +729,7 @@ bool ReadCGNS(const std::string &path, Messages &m, Output &out) {
 }
 
 bool ReadXML(const std::string &path, Messages &m, Output &out) {
-  vtkNew<vtkXMLStructuredGridReader> r;
+  vtkSmartPointer<vtkXMLStructuredGridReader> r = phx_xml_structured_grid_reader();
   m.Clear();
   if (!r->CanReadFile(path.c_str())) {
     out.why = m.First().empty() ? std::string("not a VTK XML StructuredGrid file") : m.First();
@@ -1165,7 +1165,10 @@ extern "C" int phx_gen_write_vts(const phx_gen_grid *g, const char *path, char *
   vtkNew<vtkXMLStructuredGridWriter> w;
   w->SetFileName(path);
   w->SetInputData(sg);
-  w->SetDataModeToAppended();
+  // Inline (base64) rather than appended data: VTK up to 9.2, ParaView 5.11's included,
+  // cannot read appended data under an expat with reparse deferral (phx_xml_reader.h), and
+  // these files are for any VTK.
+  w->SetDataModeToBinary();
   w->SetCompressorTypeToZLib();
   // Opening the file first gives the system's reason (VTK's own message has none); VTK
   // prints a failed write as several log lines, so its messages are kept quiet and the

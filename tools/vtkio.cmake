@@ -20,12 +20,22 @@ endforeach()
 # zlib unpacks .gz files (the CGNS delta wing is stored gzipped).
 find_package(ZLIB)
 
+# phx_vtkxml: the .vts reader with expat's reparse deferral off (phx_xml_reader.h), for
+# phx_vtkio and the VTK C++ tests. Its interface is VTK's, so VTK::IOXML is public.
+add_library(phx_vtkxml STATIC ${CMAKE_CURRENT_LIST_DIR}/phx_xml_reader.cxx
+  ${CMAKE_CURRENT_LIST_DIR}/phx_xml_reader.h)
+target_include_directories(phx_vtkxml PUBLIC ${CMAKE_CURRENT_LIST_DIR})
+target_compile_options(phx_vtkxml PRIVATE -Wall -Wextra -Werror)
+target_compile_features(phx_vtkxml PRIVATE cxx_std_11)
+target_link_libraries(phx_vtkxml PUBLIC VTK::IOXML PRIVATE VTK::IOXMLParser ${CMAKE_DL_LIBS})
+set_target_properties(phx_vtkxml PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 add_library(phx_vtkio STATIC ${CMAKE_CURRENT_LIST_DIR}/phx_io.cxx ${CMAKE_CURRENT_LIST_DIR}/phx_io.h)
 target_include_directories(phx_vtkio PUBLIC ${CMAKE_CURRENT_LIST_DIR})
 target_compile_options(phx_vtkio PRIVATE -Wall -Wextra -Werror)
 target_compile_features(phx_vtkio PRIVATE cxx_std_11)
 # VTK stays private: users see only phx_io.h and phx.h.
-target_link_libraries(phx_vtkio PUBLIC phx PRIVATE ${PHX_VTK_TARGETS})
+target_link_libraries(phx_vtkio PUBLIC phx PRIVATE phx_vtkxml ${PHX_VTK_TARGETS})
 if(ZLIB_FOUND)
   target_compile_definitions(phx_vtkio PRIVATE PHX_HAVE_ZLIB=1)
   target_link_libraries(phx_vtkio PRIVATE ZLIB::ZLIB)

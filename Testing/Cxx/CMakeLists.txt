@@ -30,6 +30,8 @@ target_link_libraries(phxCxxTests PRIVATE ProjectedHexahedra::RenderingProjected
   VTK::RenderingVolume VTK::IOXML VTK::IOParallel VTK::IOCGNSReader VTK::IOImage
   VTK::FiltersSources VTK::FiltersCore VTK::TestingRendering VTK::InteractionStyle
   OpenEXR::OpenEXRCore)
+# The .vts reader with expat's reparse deferral off (tools/phx_xml_reader.h).
+target_link_libraries(phxCxxTests PRIVATE phx_vtkxml)
 vtk_module_autoinit(TARGETS phxCxxTests MODULES VTK::RenderingOpenGL2 VTK::InteractionStyle
   VTK::RenderingVolumeOpenGL2)
 target_include_directories(phxCxxTests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

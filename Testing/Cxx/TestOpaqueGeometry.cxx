@@ -13,9 +13,9 @@
 #include "vtkRegressionTestImage.h"
 #include "vtkSphereSource.h"
 #include "vtkVolume.h"
-#include "vtkXMLStructuredGridReader.h"
 
 #include "phx.h"
+#include "phx_xml_reader.h"
 
 #include <cstring>
 
@@ -27,7 +27,8 @@ int TestOpaqueGeometry(int argc, char* argv[])
   {
     return EXIT_FAILURE;
   }
-  vtkNew<vtkXMLStructuredGridReader> reader;
+  // Expat's reparse deferral off (phx_xml_reader.h).
+  vtkSmartPointer<vtkXMLStructuredGridReader> reader = phx_xml_structured_grid_reader();
   reader->SetFileName(vts.c_str());
   vtkNew<vtkProjectedHexahedraMapper> mapper;
   mapper->SetInputConnection(reader->GetOutputPort());

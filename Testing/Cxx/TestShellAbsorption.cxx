@@ -7,7 +7,8 @@
 #include "vtkRegressionTestImage.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
-#include "vtkXMLStructuredGridReader.h"
+
+#include "phx_xml_reader.h"
 
 int TestShellAbsorption(int argc, char* argv[])
 {
@@ -17,7 +18,8 @@ int TestShellAbsorption(int argc, char* argv[])
   {
     return EXIT_FAILURE;
   }
-  vtkNew<vtkXMLStructuredGridReader> reader;
+  // Expat's reparse deferral off (phx_xml_reader.h).
+  vtkSmartPointer<vtkXMLStructuredGridReader> reader = phx_xml_structured_grid_reader();
   reader->SetFileName(vts.c_str());
   vtkNew<vtkProjectedHexahedraMapper> mapper;
   mapper->SetInputConnection(reader->GetOutputPort());

@@ -15,7 +15,8 @@
 #include "vtkUnsignedCharArray.h"
 #include "vtkVolume.h"
 #include "vtkWindowToImageFilter.h"
-#include "vtkXMLStructuredGridReader.h"
+
+#include "phx_xml_reader.h"
 
 namespace
 {
@@ -37,7 +38,8 @@ int TestStateAfterVolume(int argc, char* argv[])
   {
     return EXIT_FAILURE;
   }
-  vtkNew<vtkXMLStructuredGridReader> reader;
+  // Expat's reparse deferral off (phx_xml_reader.h).
+  vtkSmartPointer<vtkXMLStructuredGridReader> reader = phx_xml_structured_grid_reader();
   reader->SetFileName(vts.c_str());
   vtkNew<vtkProjectedHexahedraMapper> mapper;
   mapper->SetInputConnection(reader->GetOutputPort());

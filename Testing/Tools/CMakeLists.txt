@@ -11,6 +11,27 @@ set_target_properties(test_io PROPERTIES LINKER_LANGUAGE CXX)
 add_test(NAME io_readers COMMAND test_io ${PHX_DATA_DIR})
 set_tests_properties(io_readers PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# io.xml_deferral: .vts files with appended data read under the expat of the process, with
+# or without reparse deferral (tools/phx_xml_reader.h); it prints which case ran. Each
+# directory of PHX_TEST_EXPAT_DIRS (holding another libexpat.so.1 with deferral, e.g. one
+# unpacked from a newer libexpat1 package) adds io.xml_deferral.N, run with it first on
+# LD_LIBRARY_PATH and required to have deferral.
+add_executable(test_xml_deferral test_xml_deferral.cxx)
+target_compile_options(test_xml_deferral PRIVATE -Wall -Wextra -Werror)
+target_link_libraries(test_xml_deferral PRIVATE phx_vtkio phx_vtkxml ${CMAKE_DL_LIBS})
+add_test(NAME io.xml_deferral COMMAND test_xml_deferral ${PHX_DATA_DIR} $<TARGET_FILE:phx_cli>)
+set_tests_properties(io.xml_deferral PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+set(PHX_TEST_EXPAT_DIRS "" CACHE STRING
+  "Directories each holding a libexpat.so.1 with reparse deferral, for io.xml_deferral.N")
+set(_phx_n 0)
+foreach(_phx_dir IN LISTS PHX_TEST_EXPAT_DIRS)
+  math(EXPR _phx_n "${_phx_n} + 1")
+  add_test(NAME io.xml_deferral.${_phx_n}
+    COMMAND test_xml_deferral ${PHX_DATA_DIR} $<TARGET_FILE:phx_cli> --require-deferral)
+  set_tests_properties(io.xml_deferral.${_phx_n} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
+    ENVIRONMENT "LD_LIBRARY_PATH=${_phx_dir}")
+endforeach()
+
 # test_realdata: the core's properties (tiling, exact thickness on the axis-aligned office
 # grid in every camera-button view, counted fallbacks) on every cell of real grids.
 add_executable(test_realdata test_realdata.c)

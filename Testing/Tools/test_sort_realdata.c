@@ -200,7 +200,9 @@ int main(int argc, char **argv) {
       {"cgns-5blocks", {"cgns-5blocks/5blocks.cgns"}, 1},
   };
   for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+    /* Zeroed: a failed load leaves the grids after it unread, and they are freed too. */
     phx_grid grids[3];
+    memset(grids, 0, sizeof grids);
     scene sc;
     if (load(&sc, grids, argv[1], cases[c].name, cases[c].files, cases[c].nfiles)) measure(&sc);
     free_grids(grids, cases[c].nfiles);
