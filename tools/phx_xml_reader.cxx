@@ -1,7 +1,8 @@
 // phx_xml_reader.cxx - see phx_xml_reader.h.
 // Expat's reparse deferral (2.6, backported as a CVE fix) delays the start-tag callback by
 // which vtkXMLDataParser (VTK 9.1, 9.2) stops at AppendedData, so expat goes on into the
-// data and fails; VTK's own fix (after 9.2) turns deferral off for each parser, as here.
+// data and fails (VTK issue 19258); VTK's own fix (after 9.2) turns deferral off for each
+// parser, as NoDeferralParser does from outside.
 #include "phx_xml_reader.h"
 
 #include <vtkObjectFactory.h>
@@ -17,8 +18,8 @@ typedef XML_Bool (*SetReparseDeferralFn)(XML_Parser, XML_Bool);
 // Looked up at run time: older expat builds lack the symbol, and one binary must run on both.
 SetReparseDeferralFn SetReparseDeferral() {
 #if VTK_MODULE_USE_EXTERNAL_vtkexpat
-  static const SetReparseDeferralFn fn = reinterpret_cast<SetReparseDeferralFn>(
-      dlsym(RTLD_DEFAULT, "XML_SetReparseDeferralEnabled"));
+  static const SetReparseDeferralFn fn =
+      reinterpret_cast<SetReparseDeferralFn>(dlsym(RTLD_DEFAULT, "XML_SetReparseDeferralEnabled"));
   return fn;
 #else
   // VTK's bundled expat (with mangled names) predates reparse deferral in 9.1 and 9.2,

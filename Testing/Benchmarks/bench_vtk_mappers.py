@@ -426,6 +426,8 @@ def shell_tf(vts, scalars, out):
     r.SetFileName(vts)
     r.Update()
     g = r.GetOutput()
+    if g is None or g.GetPointData().GetArray(scalars) is None:
+        raise RuntimeError("no point array %s read from %s" % (scalars, vts))
     lo, hi = g.GetPointData().GetArray(scalars).GetRange()
     b = g.GetBounds()
     diag = math.sqrt((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2)

@@ -3,6 +3,7 @@
 // phx_xml_structured_grid_reader (the VTK C++ tests' reader), phx_grid_read (phx_vtkio) and
 // `phx stats` (a child process, same environment). With deferral, VTK's stock reader must
 // fail on the file (the bug the workaround is for); without, both readers must agree.
+// `phx export`'s files must have no appended data and open in VTK's stock reader.
 // Usage: test_xml_deferral DATA_DIR PHX_TOOL [--require-deferral]. --require-deferral
 // fails when the loaded expat has no deferral (LD_LIBRARY_PATH did not take).
 // Exit 0 on success, 1 on failure, 77 (skip) without the data.
@@ -23,12 +24,14 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 
 #include <dlfcn.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace {
 
@@ -130,14 +133,13 @@ int main(int argc, char **argv) {
   std::string last;
   vtkSmartPointer<vtkXMLStructuredGridReader> fixed = phx_xml_structured_grid_reader();
   vtkSmartPointer<vtkStructuredGrid> got = Read(fixed, vts, &errors, &last);
-  CHECK(got && errors == 0, "phx_xml_structured_grid_reader: %d errors (%s)", errors,
-        last.c_str());
+  CHECK(got && errors == 0, "phx_xml_structured_grid_reader: %d errors (%s)", errors, last.c_str());
   if (got) {
     int dims[3];
     got->GetDimensions(dims);
     CHECK(dims[0] == nx && dims[1] == ny && dims[2] == nz,
-          "dimensions %dx%dx%d, the file's WholeExtent says %ldx%ldx%ld", dims[0], dims[1],
-          dims[2], nx, ny, nz);
+          "dimensions %dx%dx%d, the file's WholeExtent says %ldx%ldx%ld", dims[0], dims[1], dims[2],
+          nx, ny, nz);
     vtkDataArray *density = got->GetPointData()->GetArray("Density");
     CHECK(density && density->GetNumberOfTuples() == nx * ny * nz,
           "point array Density with one value per point");
@@ -155,8 +157,9 @@ int main(int argc, char **argv) {
   last = colon == std::string::npos ? last : last.substr(colon + 3);
   last.erase(last.find_last_not_of('\n') + 1);
   if (deferral && VTK_VERSION_NUMBER < VTK_VERSION_CHECK(9, 3, 0)) {
-    CHECK(!plain, "VTK %s's stock reader read the file under reparse deferral: this file no "
-                  "longer shows the bug, so this test proves nothing",
+    CHECK(!plain,
+          "VTK %s's stock reader read the file under reparse deferral: this file no "
+          "longer shows the bug, so this test proves nothing",
           VTK_VERSION);
     std::printf("stock vtkXMLStructuredGridReader: %s\n",
                 plain ? "read the file" : ("fails: " + last).c_str());
@@ -203,6 +206,27 @@ int main(int argc, char **argv) {
   const size_t at = out.find("\"total\":");
   CHECK(at != std::string::npos && std::atol(out.c_str() + at + 8) == cells,
         "phx stats: total is not %ld cells", cells);
+
+  // `phx export` writes inline data, which VTK's stock reader takes under any expat (so do
+  // ParaView 5.11 and the ParaView tests, which read such files with ParaView's reader).
+  char tmpl[] = "/tmp/phx-xml-deferral-XXXXXX";
+  if (mkdtemp(tmpl)) {
+    const std::string shell = std::string(tmpl) + "/shell.vts";
+    const std::string exp = "'" + phx + "' export gen:shell -o '" + shell + "'";
+    CHECK(std::system(exp.c_str()) == 0, "%s failed", exp.c_str());
+    std::ifstream in(shell, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    CHECK(!text.empty() && text.find("<AppendedData") == std::string::npos,
+          "phx export wrote appended data (or nothing) to %s", shell.c_str());
+    vtkNew<vtkXMLStructuredGridReader> stock2;
+    vtkSmartPointer<vtkStructuredGrid> exported = Read(stock2, shell, &errors, &last);
+    CHECK(exported && exported->GetNumberOfCells() > 0,
+          "VTK's stock reader cannot read phx export's file: %s", last.c_str());
+    std::remove(shell.c_str());
+    rmdir(tmpl);
+  } else {
+    CHECK(false, "cannot make a directory under /tmp");
+  }
 
   std::printf("%d checks, %d failed\n", g_checks, g_failures);
   return g_failures ? 1 : 0;
