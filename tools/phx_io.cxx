@@ -854,13 +854,18 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
       ++skipped;
       continue;
     }
-    int64_t expect = static_cast<int64_t>(d[0]) * d[1] * d[2];
-    if (expect != static_cast<int64_t>(n)) {
-      why = "block " + std::to_string(index) + " has " + std::to_string(n) +
-            " points for dimensions " + std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" +
-            std::to_string(d[2]);
+    // The core's one counting rule, before anything is read: the points against the
+    // dimensions (blocks numbered from 0, as everywhere in phx). Arrays of another length
+    // are not read at all (CopyArrays skips them: a legacy FIELD in CELL_DATA may hold
+    // any length).
+    const int64_t dims[3] = {d[0], d[1], d[2]};
+    char counts[256];
+    if (phx_check_block_counts(counts, sizeof counts, index - 1, dims, static_cast<size_t>(n),
+                               nullptr, 0) != PHX_OK) {
+      why = counts;
       return PHX_E_FORMAT;
     }
+    const int64_t expect = static_cast<int64_t>(n);
     s.xyz.emplace_back(static_cast<size_t>(3 * n));
     double *dst = s.xyz.back().data();
     vtkDataArray *arr = pts->GetData();

@@ -259,6 +259,18 @@ if [ -n "$data" ] && [ -f "$data/cgns-multi-airfoil/multi.cgns" ]; then
     --model tf --scalars Pressure --size 8x8 -o "$tmp/x.npy"
   check "the error lists the file's arrays" "grep -q 'Density, Momentum' $tmp/err"
 fi
+# A legacy file whose points disagree with its dimensions (64 points for 5x5x5): refused
+# before anything is read, with one line that names both counts (blocks from 0).
+{ printf '# vtk DataFile Version 3.0\nshort points\nASCII\nDATASET STRUCTURED_GRID\n'
+  printf 'DIMENSIONS 5 5 5\nPOINTS 64 float\n'
+  for p in $(seq 0 63); do printf '%d %d %d\n' $((p % 4)) $((p / 4 % 4)) $((p / 16)); done
+} > "$tmp/short.vtk"
+for verb in render stats sort; do
+  if [ $verb = render ]; then set -- -o "$tmp/x.npy"; else set --; fi
+  bad "$verb: 64 points for 5x5x5" $verb "$tmp/short.vtk" "$@"
+  check "$verb: the error names both counts" \
+    "grep -q \"block 0: the points array has 64 points; the grid's 5x5x5 points need 125\" $tmp/err"
+done
 # phx export writes its data inline, so the file is well-formed XML throughout: VTK 9.1/9.2's
 # XML reader fails on an appended section under an expat with reparse deferral (as in
 # bookworm's libexpat1 since +deb12u2), and ParaView's reader is VTK's.
