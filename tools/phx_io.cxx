@@ -56,6 +56,35 @@ namespace {
 
 // ------------------------------------------------------------------ messages
 
+// What a reader says may quote the file's bytes (vtkDataReader echoes the token it did not
+// understand, e.g. "Unsupported data type: ..."), so a hostile file could put control
+// sequences or a megabyte on the terminal. Every captured message goes through here: bytes
+// outside printable ASCII become \xNN, and the text is cut at kMaxMessage characters
+// (ending in "...").
+constexpr size_t kMaxMessage = 200;
+
+std::string Printable(const std::string &text) {
+  std::string out;
+  size_t cut = 0; // the longest prefix of whole characters that leaves room for "..."
+  for (size_t i = 0; i < text.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    char piece[8];
+    if (c >= 0x20 && c < 0x7f) {
+      piece[0] = static_cast<char>(c);
+      piece[1] = 0;
+    } else {
+      std::snprintf(piece, sizeof(piece), "\\x%02x", c);
+    }
+    out += piece;
+    if (out.size() <= kMaxMessage - 3) {
+      cut = out.size();
+    } else if (out.size() > kMaxMessage) {
+      return out.substr(0, cut) + "...";
+    }
+  }
+  return out;
+}
+
 // VTK messages arrive as "ERROR: In file.cxx, line N\nvtkClass (0x...): text\n\n", with
 // some readers adding more lines. Keep the text on one line, without the source location
 // and the object prefix.
@@ -100,7 +129,7 @@ std::string OneLine(const char *text) {
     }
     out += line;
   }
-  return out;
+  return Printable(out);
 }
 
 // Some readers report a failed read only as a warning, e.g. vtkDataReader's "Error reading

@@ -52,6 +52,18 @@ printf 'not a grid' > "$tmp/junk.vts"
 bad "malformed file" stats "$tmp/junk.vts"
 bad "no input" stats
 bad "camera at the focal point" stats --random 10 --position 1,1,1 --focal-point 1,1,1
+# A legacy header with binary garbage: VTK's reader quotes the bytes; phx prints one line of
+# printable ASCII (others as \xNN), at most 200 characters of the reader's text.
+/usr/bin/python3 -c "
+import sys
+junk = (bytes(range(0x7f, 256)) + b'\\x1b[2J\\x07') * 30
+open(sys.argv[1], 'wb').write(b'# vtk DataFile Version 3.0\\nx\\nBINARY\\nDATASET STRUCTURED_GRID\\n'
+  b'DIMENSIONS 2 2 2\\nPOINTS 8 ' + junk + b'\\n')" "$tmp/garbage.vtk"
+bad "garbage in a legacy header" stats "$tmp/garbage.vtk"
+check "garbage in a legacy header: printable ASCII only" "! LC_ALL=C grep -q '[^ -~]' $tmp/err"
+check "garbage in a legacy header: bytes shown as \\xNN" "grep -qF '\\x7f\\x80' $tmp/err"
+check "garbage in a legacy header: the reader's text cut to 200 characters" \
+  "[ \$(wc -c < $tmp/err) -le \$((200 + \${#tmp} + 20)) ] && grep -q '\\.\\.\\.\$' $tmp/err"
 "$phx" stats "$tmp/nope.vts" 2> "$tmp/err"
 check "the error names the file" "grep -q 'nope.vts' $tmp/err"
 echo "$checks checks, $fails failed"
