@@ -318,6 +318,18 @@ int cli_view(phx_view *view, phx_camera_desc *out, const cli_camera *cam,
              const double bounds[6]) {
   cli_camera_resolve(out, cam, bounds);
   if (phx_view_init(view, out) == PHX_OK) return 0;
+  /* The options are parsed finite and the bounds are of finite points, so a ResetCamera
+   * that is not finite means the grid's extent overflowed its bounding sphere (a diagonal
+   * beyond about 1e154): that, not the camera options, is what to fix. */
+  phx_camera_desc reset;
+  phx_camera_reset(&reset, bounds, 0);
+  int finite = isfinite(reset.parallel_scale);
+  for (int a = 0; a < 3; ++a) finite = finite && isfinite(reset.position[a]);
+  if (!finite)
+    return cli_error("the grid's extent (x %g..%g, y %g..%g, z %g..%g) is too large for the "
+                     "camera: its bounding sphere's radius overflows a double (rescale the "
+                     "grid)",
+                     bounds[0], bounds[1], bounds[2], bounds[3], bounds[4], bounds[5]);
   return cli_error("invalid camera (position equals focal point, or view-up along the view "
                    "direction)");
 }
@@ -339,6 +351,26 @@ int cli_cpu_count(void) {
   return n > 0 ? (int)n : 1;
 }
 
+/* The one check of a loaded grid's points, for every verb: all coordinates finite. The
+ * readers pass NaN and Inf through (phx_io.h) and the core's entry points differ in what
+ * they make of them (the ray caster refuses them, classification counts such cells as
+ * degenerate), so the loader refuses them here, before any verb sees the grid. */
+static int check_points(const char *path, const phx_block *blocks, size_t nblocks) {
+  for (size_t b = 0; b < nblocks; ++b) {
+    const phx_block *B = &blocks[b];
+    const int64_t np = B->dims[0] * B->dims[1] * B->dims[2];
+    for (int64_t p = 0; p < np; ++p)
+      for (int a = 0; a < 3; ++a)
+        if (!isfinite(B->xyz[3 * p + a]))
+          return cli_error("%s: block %zu point (%lld, %lld, %lld): coordinate %d is %g (must "
+                           "be finite)",
+                           path, b, (long long)(p % B->dims[0]),
+                           (long long)((p / B->dims[0]) % B->dims[1]),
+                           (long long)(p / (B->dims[0] * B->dims[1])), a, B->xyz[3 * p + a]);
+  }
+  return 0;
+}
+
 int cli_input_open(cli_input *in, const char *path, const char *q) {
   memset(in, 0, sizeof *in);
   char err[1024];
@@ -349,6 +381,10 @@ int cli_input_open(cli_input *in, const char *path, const char *q) {
     in->is_gen = 1;
     in->blocks = &in->gen.block;
     in->nblocks = 1;
+    if (check_points(path, in->blocks, in->nblocks)) {
+      cli_input_close(in);
+      return PHX_EXIT_USAGE;
+    }
     double *b = in->bounds;
     for (int a = 0; a < 3; ++a) b[2 * a] = INFINITY, b[2 * a + 1] = -INFINITY;
     for (int64_t p = 0; p < in->gen.npoints; ++p)
@@ -365,6 +401,10 @@ int cli_input_open(cli_input *in, const char *path, const char *q) {
   }
   in->blocks = in->grid.blocks;
   in->nblocks = in->grid.nblocks;
+  if (check_points(path, in->blocks, in->nblocks)) {
+    cli_input_close(in);
+    return PHX_EXIT_USAGE;
+  }
   if (phx_grid_bounds(&in->grid, in->bounds) != PHX_OK) {
     cli_input_close(in);
     return cli_error("%s: no finite points", path);

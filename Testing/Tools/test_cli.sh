@@ -52,6 +52,42 @@ printf 'not a grid' > "$tmp/junk.vts"
 bad "malformed file" stats "$tmp/junk.vts"
 bad "no input" stats
 bad "camera at the focal point" stats --random 10 --position 1,1,1 --focal-point 1,1,1
+# One check of the loaded points for every verb: a NaN coordinate (legacy binary .vtk, as
+# VTK's ASCII reader takes no "nan") is refused by render, stats and sort with one message.
+/usr/bin/python3 -c "
+import struct, sys
+s = b'# vtk DataFile Version 3.0\\nnan\\nBINARY\\nDATASET STRUCTURED_GRID\\nDIMENSIONS 2 2 2\\nPOINTS 8 float\\n'
+for k in range(2):
+  for j in range(2):
+    for i in range(2):
+      s += struct.pack('>fff', float('nan') if (i, j, k) == (1, 1, 1) else i, j, k)
+open(sys.argv[1], 'wb').write(s + b'\\n')" "$tmp/nan.vtk"
+bad "NaN coordinate: render" render "$tmp/nan.vtk" -o "$tmp/nan.png"
+cp "$tmp/err" "$tmp/err.render"
+bad "NaN coordinate: stats" stats "$tmp/nan.vtk"
+cp "$tmp/err" "$tmp/err.stats"
+bad "NaN coordinate: sort" sort "$tmp/nan.vtk"
+check "NaN coordinate: render, stats and sort say the same" \
+  "cmp -s $tmp/err.render $tmp/err.stats && cmp -s $tmp/err.render $tmp/err"
+check "NaN coordinate: the message names the point" \
+  "grep -q 'block 0 point (1, 1, 1): coordinate 0 is nan (must be finite)' $tmp/err"
+# Coordinates of 1e300: the default camera's bounding sphere overflows; the error names the
+# grid's extent, not the camera. With a finite camera the reference method refuses them.
+{ printf '# vtk DataFile Version 3.0\nbig\nASCII\nDATASET STRUCTURED_GRID\nDIMENSIONS 2 2 2\n'
+  printf 'POINTS 8 double\n'
+  for k in 0 1e300; do for j in 0 1e300; do for i in 0 1e300; do echo "$i $j $k"; done; done; done
+} > "$tmp/big.vtk"
+for verb in render stats sort; do
+  if [ $verb = render ]; then bad "1e300 extent: $verb" $verb "$tmp/big.vtk" -o "$tmp/big.png"
+  else bad "1e300 extent: $verb" $verb "$tmp/big.vtk"; fi
+  check "1e300 extent: $verb names the extent" \
+    "grep -q \"the grid's extent (x 0..1e+300, y 0..1e+300, z 0..1e+300) is too large\" $tmp/err"
+  check "1e300 extent: $verb does not blame the camera" "! grep -q 'invalid camera' $tmp/err"
+done
+bad "1e300 coordinates, finite camera: reference" render "$tmp/big.vtk" -o "$tmp/big.png" \
+  --model xray --method reference --position 0,0,10 --focal-point 0,0,0 --parallel-scale 1
+check "1e300 coordinates, finite camera: the point is named" \
+  "grep -q 'block 0 point (1, 0, 0): coordinate 0 is 1e+300' $tmp/err"
 # A legacy header with binary garbage: VTK's reader quotes the bytes; phx prints one line of
 # printable ASCII (others as \xNN), at most 200 characters of the reader's text.
 /usr/bin/python3 -c "
