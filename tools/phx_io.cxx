@@ -869,9 +869,8 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
   Leaves leaves;
   CollectLeaves(data, leaves);
   int64_t offset = 0, cells = 0;
-  size_t skipped = 0, index = 0;
+  size_t skipped = 0;
   for (vtkStructuredGrid *sg : leaves.grids) {
-    ++index;
     int d[3];
     sg->GetDimensions(d);
     vtkPoints *pts = sg->GetPoints();
@@ -884,12 +883,13 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
       continue;
     }
     // The core's one counting rule, before anything is read: the points against the
-    // dimensions (blocks numbered from 0, as everywhere in phx). Arrays of another length
+    // dimensions. The block's number is the one it gets in grid.blocks, as in every other
+    // message of phx and the mapper (from 0, counting only the 3D blocks kept). Arrays of another length
     // are not read at all (CopyArrays skips them: a legacy FIELD in CELL_DATA may hold
     // any length).
     const int64_t dims[3] = {d[0], d[1], d[2]};
     char counts[256];
-    if (phx_check_block_counts(counts, sizeof counts, index - 1, dims, static_cast<size_t>(n),
+    if (phx_check_block_counts(counts, sizeof counts, s.blocks.size(), dims, static_cast<size_t>(n),
                                nullptr, 0) != PHX_OK) {
       why = counts;
       return PHX_E_FORMAT;

@@ -71,6 +71,22 @@ check "NaN coordinate: render, stats and sort say the same" \
   "cmp -s $tmp/err.render $tmp/err.stats && cmp -s $tmp/err.render $tmp/err"
 check "NaN coordinate: the message names the point" \
   "grep -q 'block 0 point (1, 1, 1): coordinate 0 is nan (must be finite)' $tmp/err"
+# Block numbers count from 0 over the 3D blocks kept: a PLOT3D multi-grid file of a 2D
+# block (skipped), a good block and one with a NaN names that one block 1 (not 2, as file
+# order or counting from 1 would).
+/usr/bin/python3 -c "
+import struct, sys
+dims = [(2, 2, 1), (2, 2, 2), (2, 2, 2)]
+s = struct.pack('<i', 3) + b''.join(struct.pack('<3i', *d) for d in dims)
+for n, (a, b, c) in enumerate(dims):
+  pts = [(i + 3 * n, j, k) for k in range(c) for j in range(b) for i in range(a)]
+  x = [p[0] for p in pts]
+  if n == 2: x[7] = float('nan')
+  s += struct.pack('<%df' % (3 * len(pts)), *(x + [p[1] for p in pts] + [p[2] for p in pts]))
+open(sys.argv[1], 'wb').write(s)" "$tmp/blocks.xyz"
+bad "NaN in the second 3D block" stats "$tmp/blocks.xyz"
+check "NaN in the second 3D block: named block 1" \
+  "grep -q 'block 1 point (1, 1, 1): coordinate 0 is nan' $tmp/err"
 # Coordinates of 1e300: the default camera's bounding sphere overflows; the error names the
 # grid's extent, not the camera. With a finite camera the reference method refuses them.
 { printf '# vtk DataFile Version 3.0\nbig\nASCII\nDATASET STRUCTURED_GRID\nDIMENSIONS 2 2 2\n'
