@@ -56,6 +56,35 @@ namespace {
 
 // ------------------------------------------------------------------ messages
 
+// What a reader says may quote the file's bytes (vtkDataReader echoes the token it did not
+// understand, e.g. "Unsupported data type: ..."), so a hostile file could put control
+// sequences or a megabyte on the terminal. Every captured message goes through here: bytes
+// outside printable ASCII become \xNN, and the text is cut at kMaxMessage characters
+// (ending in "...").
+constexpr size_t kMaxMessage = 200;
+
+std::string Printable(const std::string &text) {
+  std::string out;
+  size_t cut = 0; // the longest prefix of whole characters that leaves room for "..."
+  for (size_t i = 0; i < text.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    char piece[8];
+    if (c >= 0x20 && c < 0x7f) {
+      piece[0] = static_cast<char>(c);
+      piece[1] = 0;
+    } else {
+      std::snprintf(piece, sizeof(piece), "\\x%02x", c);
+    }
+    out += piece;
+    if (out.size() <= kMaxMessage - 3) {
+      cut = out.size();
+    } else if (out.size() > kMaxMessage) {
+      return out.substr(0, cut) + "...";
+    }
+  }
+  return out;
+}
+
 // VTK messages arrive as "ERROR: In file.cxx, line N\nvtkClass (0x...): text\n\n", with
 // some readers adding more lines. Keep the text on one line, without the source location
 // and the object prefix.
@@ -100,7 +129,7 @@ std::string OneLine(const char *text) {
     }
     out += line;
   }
-  return out;
+  return Printable(out);
 }
 
 // Some readers report a failed read only as a warning, e.g. vtkDataReader's "Error reading
@@ -840,9 +869,8 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
   Leaves leaves;
   CollectLeaves(data, leaves);
   int64_t offset = 0, cells = 0;
-  size_t skipped = 0, index = 0;
+  size_t skipped = 0;
   for (vtkStructuredGrid *sg : leaves.grids) {
-    ++index;
     int d[3];
     sg->GetDimensions(d);
     vtkPoints *pts = sg->GetPoints();
@@ -855,12 +883,13 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
       continue;
     }
     // The core's one counting rule, before anything is read: the points against the
-    // dimensions (blocks numbered from 0, as everywhere in phx). Arrays of another length
+    // dimensions. The block's number is the one it gets in grid.blocks, as in every other
+    // message of phx and the mapper (from 0, counting only the 3D blocks kept). Arrays of another length
     // are not read at all (CopyArrays skips them: a legacy FIELD in CELL_DATA may hold
     // any length).
     const int64_t dims[3] = {d[0], d[1], d[2]};
     char counts[256];
-    if (phx_check_block_counts(counts, sizeof counts, index - 1, dims, static_cast<size_t>(n),
+    if (phx_check_block_counts(counts, sizeof counts, s.blocks.size(), dims, static_cast<size_t>(n),
                                nullptr, 0) != PHX_OK) {
       why = counts;
       return PHX_E_FORMAT;
