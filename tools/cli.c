@@ -60,6 +60,37 @@ static int parse_positive(double *out, const char *s) {
 
 /* ------------------------------------------------------------------ options */
 
+/* --max-memory's value for the process; 0: phx_grid_memory_budget's default. */
+static uint64_t max_memory;
+
+static int parse_memory(const char *value) {
+  char *end;
+  errno = 0;
+  const unsigned long long v = strtoull(value ? value : "", &end, 10);
+  int shift = 0;
+  if (end != value && (*end == 'K' || *end == 'k')) shift = 10, ++end;
+  else if (end != value && (*end == 'M' || *end == 'm')) shift = 20, ++end;
+  else if (end != value && (*end == 'G' || *end == 'g')) shift = 30, ++end;
+  if (!value || end == value || *end != '\0' || errno == ERANGE || v == 0 ||
+      value[0] == '-' || v > (UINT64_MAX >> shift)) {
+    cli_error("--max-memory wants a positive number of bytes, with K, M or G, got '%s'",
+              value ? value : "");
+    return -1;
+  }
+  max_memory = (uint64_t)v << shift;
+  return 0;
+}
+
+int cli_gen_fits_memory(const phx_gen_grid *g) {
+  /* xyz and density per point, kappa and emission per cell and band: what was allocated,
+   * within phx_gen_parse's own cap of 2^26 points. */
+  const double need = (double)g->npoints * 4 * 8 + (double)g->ncells * g->nbands * 2 * 8;
+  const double budget = (double)phx_grid_memory_budget(max_memory);
+  if (need <= budget) return 0;
+  return cli_error("gen:%s: needs %.2g GB for the grid; the memory budget is %.2g GB "
+                   "(--max-memory)", g->name, need / 1e9, budget / 1e9);
+}
+
 enum { CAM_POSITION = CLI_LONG + 900, CAM_FOCAL, CAM_UP, CAM_SCALE, CAM_ANGLE, KEY_HELP = 'h' };
 
 const cli_opt cli_camera_opts[] = {
@@ -198,6 +229,10 @@ int cli_next(cli_parser *p, const char **value) {
     if (c == KEY_HELP) {
       cli_verb_help(stdout, p->verb);
       return CLI_HELP;
+    }
+    if (c == CLI_MAX_MEMORY) {
+      if (parse_memory(optarg)) return CLI_FAIL;
+      continue;
     }
     if (c >= CAM_POSITION && c <= CAM_ANGLE && p->cam) {
       if (camera_apply(p->cam, c, find_key(p, c)->name, optarg)) return CLI_FAIL;
@@ -347,6 +382,10 @@ int cli_input_open(cli_input *in, const char *path, const char *q) {
     if (phx_gen_parse(&in->gen, err, sizeof err, path) != PHX_OK)
       return cli_error("%s", err);
     in->is_gen = 1;
+    if (cli_gen_fits_memory(&in->gen)) {
+      cli_input_close(in);
+      return PHX_EXIT_USAGE;
+    }
     in->blocks = &in->gen.block;
     in->nblocks = 1;
     double *b = in->bounds;
@@ -359,7 +398,7 @@ int cli_input_open(cli_input *in, const char *path, const char *q) {
       }
     return 0;
   }
-  if (phx_grid_read(&in->grid, path, q, err, sizeof err) != PHX_OK) {
+  if (phx_grid_read_limited(&in->grid, path, q, max_memory, err, sizeof err) != PHX_OK) {
     fprintf(stderr, "phx: %s\n", err);
     return PHX_EXIT_USAGE;
   }

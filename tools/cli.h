@@ -98,6 +98,23 @@ void cli_verb_help(FILE *out, const cli_verb *verb);
  * "--OPTION wants a, b or c, got 'x'". */
 int cli_choice(const char *option, const char *value, const char *const *choices);
 
+/*
+ * --max-memory BYTES, the same on every verb that loads a grid (render, stats, sort,
+ * export): each of their tables holds the entry
+ *   {"max-memory", CLI_MAX_MEMORY, "BYTES", "half the RAM", CLI_MAX_MEMORY_HELP}
+ * and cli_next applies it itself (it never returns the key): the budget holds for the
+ * rest of the process, for cli_input_open and cli_gen_fits_memory. BYTES is a positive
+ * integer with an optional suffix K, M or G (powers of 1024).
+ */
+enum { CLI_MAX_MEMORY = CLI_LONG + 950 };
+#define CLI_MAX_MEMORY_HELP                                                                  \
+  "refuse a grid whose loading would need more memory than BYTES (suffix K, M or G), "      \
+  "before allocating it"
+
+/* A built-in grid's arrays against the memory budget: 0, or prints "NAME: needs X for the
+ * grid; the memory budget is Y (--max-memory)" and returns PHX_EXIT_USAGE. */
+int cli_gen_fits_memory(const phx_gen_grid *g);
+
 /* --threads N, the same for every verb: 1..CLI_MAX_THREADS. Returns N, or -1 after
  * printing the error. */
 enum { CLI_MAX_THREADS = 1024 };

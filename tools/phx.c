@@ -53,6 +53,7 @@ static const cli_opt stats_opts_table[] = {
     {"q", ST_Q, "QFILE", NULL, "a PLOT3D solution file for a PLOT3D INPUT"},
     {"threads", ST_THREADS, "N", "all CPUs", "worker threads, 1..1024"},
     {"no-emit", ST_NO_EMIT, NULL, NULL, "classify only, do not build the fans"},
+    {"max-memory", CLI_MAX_MEMORY, "BYTES", "half the RAM", CLI_MAX_MEMORY_HELP},
     {NULL, 0, NULL, NULL, NULL}};
 
 static const cli_verb stats_verb = {
@@ -281,6 +282,7 @@ static const cli_opt render_opts_table[] = {
     {"threads", R_THREADS, "N", "all CPUs", "worker threads, 1..1024"},
     {"quiet", R_QUIET, NULL, NULL,
      "no notes or progress on stderr (progress shows once a render takes a second)"},
+    {"max-memory", CLI_MAX_MEMORY, "BYTES", "half the RAM", CLI_MAX_MEMORY_HELP},
     {NULL, 0, NULL, NULL, NULL}};
 
 static const cli_verb render_verb = {
@@ -904,6 +906,7 @@ static const cli_opt sort_opts_table[] = {
      "exact: the A-buffer's size, 1..8192 each, at most 2^24 pixels"},
     {"q", SO_Q, "QFILE", NULL, "a PLOT3D solution file for a PLOT3D INPUT"},
     {"threads", SO_THREADS, "N", "all CPUs", "worker threads, 1..1024"},
+    {"max-memory", CLI_MAX_MEMORY, "BYTES", "half the RAM", CLI_MAX_MEMORY_HELP},
     {NULL, 0, NULL, NULL, NULL}};
 
 static const cli_verb sort_verb = {
@@ -1013,6 +1016,7 @@ static int cmd_sort(int argc, char **argv) {
 
 static const cli_opt export_opts_table[] = {
     {"output", 'o', "OUT.vts", NULL, "the VTK XML structured grid file to write; required"},
+    {"max-memory", CLI_MAX_MEMORY, "BYTES", "half the RAM", CLI_MAX_MEMORY_HELP},
     {NULL, 0, NULL, NULL, NULL}};
 
 static const cli_verb export_verb = {
@@ -1052,6 +1056,10 @@ static int cmd_export(int argc, char **argv) {
   if (phx_gen_parse(&g, err, sizeof err, spec) != PHX_OK) {
     phx_gen_free(&g);
     return cli_error("%s", err);
+  }
+  if (cli_gen_fits_memory(&g)) {
+    phx_gen_free(&g);
+    return PHX_EXIT_USAGE;
   }
   const int s = phx_gen_write_vts(&g, out, err, sizeof err);
   phx_gen_free(&g);

@@ -32,6 +32,7 @@
 #include <vtkType.h>
 #include <vtkXMLStructuredGridWriter.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -503,6 +504,418 @@ bool Gunzip(const std::string &path, TempFile &tmp, Failure &f) {
 #endif
 }
 
+// ------------------------------------------------------------ header claims
+//
+// VTK's readers allocate what a file's header claims before reading a value, and abort
+// (uncaught bad_alloc or length_error) or crawl through gigabytes of zeros when the claim
+// is absurd. So the header is read here first and compared with what the file can hold:
+// its size for raw data, and at most kZlibRatio times its size for zlib-compressed data
+// (deflate's ceiling: a 258-byte match per 2 bits gives about 1032:1). A file that passes
+// still has its claim checked against the memory budget.
+
+const double kZlibRatio = 1032.0;
+
+// "19 KB", "1.0 GB": decimal units, 2 significant digits are enough to see the gap.
+std::string Bytes(double b) {
+  static const char *const kUnit[] = {"bytes", "KB", "MB", "GB", "TB", "PB", "EB"};
+  int u = 0;
+  while (b >= 1000.0 && u < 6) {
+    b /= 1000.0;
+    ++u;
+  }
+  char s[64];
+  std::snprintf(s, sizeof s, u == 0 ? "%.0f %s" : b < 10 ? "%.1f %s" : "%.0f %s", b, kUnit[u]);
+  return s;
+}
+
+std::string Count(double n) {
+  char s[64];
+  std::snprintf(s, sizeof s, n < 1e6 ? "%.0f" : "%.2g", n);
+  return s;
+}
+
+// What a file's header claims, once parsed: memory is the loader's lower estimate of the
+// bytes the read takes (VTK's copy plus the grid's doubles).
+struct Claim {
+  double memory = 0;
+};
+
+// The bytes of a VTK type name ("Float32", "float", "unsigned_char", ...); 0 if unknown.
+int TypeBytes(std::string t) {
+  t = Lower(t);
+  static const struct {
+    const char *name;
+    int bytes;
+  } kTypes[] = {{"int8", 1},    {"uint8", 1},          {"char", 1},         {"unsigned_char", 1},
+                {"bit", 1},     {"int16", 2},          {"uint16", 2},       {"short", 2},
+                {"unsigned_short", 2}, {"int32", 4},   {"uint32", 4},       {"int", 4},
+                {"unsigned_int", 4},   {"float32", 4}, {"float", 4},        {"int64", 8},
+                {"uint64", 8},  {"long", 8},           {"unsigned_long", 8}, {"vtkidtype", 8},
+                {"vtktypeint64", 8},   {"vtktypeuint64", 8}, {"float64", 8}, {"double", 8}};
+  for (const auto &k : kTypes) {
+    if (t == k.name) {
+      return k.bytes;
+    }
+  }
+  return 0;
+}
+
+// The value of attribute `name` in the text of one XML start tag (between '<' and '>'),
+// or "" when absent. Tolerant: either quote, any spacing, no entity decoding (the
+// attributes read here are numbers and words).
+std::string Attribute(const std::string &tag, const char *name) {
+  const size_t n = std::strlen(name);
+  for (size_t at = tag.find(name); at != std::string::npos; at = tag.find(name, at + 1)) {
+    if (at == 0 || !std::isspace(static_cast<unsigned char>(tag[at - 1]))) {
+      continue;
+    }
+    size_t p = at + n;
+    while (p < tag.size() && std::isspace(static_cast<unsigned char>(tag[p]))) ++p;
+    if (p >= tag.size() || tag[p] != '=') {
+      continue;
+    }
+    ++p;
+    while (p < tag.size() && std::isspace(static_cast<unsigned char>(tag[p]))) ++p;
+    if (p >= tag.size() || (tag[p] != '"' && tag[p] != '\'')) {
+      continue;
+    }
+    const size_t end = tag.find(tag[p], p + 1);
+    return end == std::string::npos ? tag.substr(p + 1) : tag.substr(p + 1, end - p - 1);
+  }
+  return std::string();
+}
+
+// "x0 x1 y0 y1 z0 z1" into points per axis. False when it is not six integers; a range
+// outside VTK's int is reported in why.
+bool ParseExtent(const std::string &text, long long e[6], double n[3], std::string &why) {
+  const char *p = text.c_str();
+  for (int k = 0; k < 6; ++k) {
+    char *end;
+    errno = 0;
+    e[k] = std::strtoll(p, &end, 10);
+    if (end == p) {
+      return false;
+    }
+    if (errno == ERANGE || e[k] > INT32_MAX || e[k] < INT32_MIN) {
+      why = "the extent \"" + text + "\" is outside the range of VTK's int indices";
+      return false;
+    }
+    p = end;
+  }
+  for (int a = 0; a < 3; ++a) {
+    n[a] = e[2 * a + 1] >= e[2 * a] ? double(e[2 * a + 1] - e[2 * a] + 1) : 0.0;
+  }
+  return true;
+}
+
+std::string ExtentText(const long long e[6]) {
+  char s[160];
+  std::snprintf(s, sizeof s, "%lld..%lld x %lld..%lld x %lld..%lld", e[0], e[1], e[2], e[3], e[4],
+                e[5]);
+  return s;
+}
+
+// Checks a .vts file's claims: the WholeExtent and Piece extents against the bytes their
+// points' coordinates take at the least, and the arrays declared in the first kScan bytes
+// (or up to <AppendedData>, where binary starts). Arrays declared later are left out, so
+// the estimate stays a lower bound. A file that is not XML is left to VTK's message.
+bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string &why) {
+  const size_t kScan = 1 << 20;
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
+    return true;
+  }
+  std::string text(kScan, '\0');
+  text.resize(std::fread(&text[0], 1, kScan, fp));
+  std::fclose(fp);
+  const size_t appended = text.find("<AppendedData");
+  if (appended != std::string::npos) {
+    text.resize(appended);
+  }
+  bool compressed = false, haveWhole = false;
+  long long whole[6] = {0, 0, 0, 0, 0, 0};
+  double wholeN[3] = {0, 0, 0};
+  double piecePoints = 0, pieceCells = 0;  // the current piece
+  double fileMin = 0;                      // bytes the declared data takes at the least
+  double coordMin = 0;                     // of which the points' coordinates
+  double memory = 0;                       // the read's estimate over the whole extent
+  int pieces = 0;
+  int section = 0; // 0 none, 1 Points, 2 PointData, 3 CellData
+  for (size_t lt = text.find('<'); lt != std::string::npos; lt = text.find('<', lt + 1)) {
+    const size_t gt = text.find('>', lt);
+    if (gt == std::string::npos) {
+      break;
+    }
+    const std::string tag = text.substr(lt + 1, gt - lt - 1);
+    size_t nameEnd = 0;
+    while (nameEnd < tag.size() && !std::isspace(static_cast<unsigned char>(tag[nameEnd])) &&
+           tag[nameEnd] != '/') {
+      ++nameEnd;
+    }
+    const std::string name = tag.substr(0, nameEnd);
+    if (name == "VTKFile") {
+      compressed = !Attribute(tag, "compressor").empty();
+    } else if (name == "StructuredGrid") {
+      const std::string we = Attribute(tag, "WholeExtent");
+      if (!we.empty() && !(haveWhole = ParseExtent(we, whole, wholeN, why)) && !why.empty()) {
+        return false;
+      }
+    } else if (name == "Piece") {
+      long long e[6];
+      double n[3];
+      const std::string pe = Attribute(tag, "Extent");
+      if (pe.empty() || !ParseExtent(pe, e, n, why)) {
+        if (!why.empty()) {
+          return false;
+        }
+        continue;
+      }
+      piecePoints = n[0] * n[1] * n[2];
+      pieceCells = std::max(n[0] - 1, 1.0) * std::max(n[1] - 1, 1.0) * std::max(n[2] - 1, 1.0);
+      ++pieces;
+      if (!haveWhole) {
+        std::memcpy(whole, e, sizeof whole);
+        std::memcpy(wholeN, n, sizeof wholeN);
+        haveWhole = true;
+      }
+    } else if (name == "Points") {
+      section = 1;
+    } else if (name == "PointData") {
+      section = 2;
+    } else if (name == "CellData") {
+      section = 3;
+    } else if (name == "/Points" || name == "/PointData" || name == "/CellData") {
+      section = 0;
+    } else if (name == "DataArray" && section != 0 && pieces > 0) {
+      const std::string nc = Attribute(tag, "NumberOfComponents");
+      const double comps = nc.empty() ? (section == 1 ? 3.0 : 1.0) : std::strtod(nc.c_str(), nullptr);
+      const int tb = TypeBytes(Attribute(tag, "type"));
+      const std::string format = Lower(Attribute(tag, "format"));
+      const double typeBytes = tb > 0 ? tb : 1;
+      // The fewest bytes one value takes in the file: "0 " in ascii; base64 grows binary
+      // by 4/3; raw appended data is the type's size; zlib divides by at most kZlibRatio.
+      double perValue = format == "ascii" ? 2.0 : format == "binary" ? typeBytes * 4 / 3 : typeBytes;
+      if (compressed && format != "ascii") {
+        perValue /= kZlibRatio;
+      }
+      const double tuples = section == 3 ? pieceCells : piecePoints;
+      const double wholeTuples =
+          section == 3 ? std::max(wholeN[0] - 1, 1.0) * std::max(wholeN[1] - 1, 1.0) *
+                             std::max(wholeN[2] - 1, 1.0)
+                       : wholeN[0] * wholeN[1] * wholeN[2];
+      if (!(comps >= 1)) {
+        continue; // VTK's own message
+      }
+      if (section == 1) {
+        // The output's points span the whole extent, read or not: the file must hold them.
+        const double pts = std::max(wholeTuples, tuples);
+        coordMin += pts * comps * perValue;
+        const double bound = compressed ? size * kZlibRatio : size;
+        if (coordMin > size) {
+          why = "the extent " + ExtentText(whole) + " claims " + Count(pts) + " points of " +
+                Count(comps) + " components (" + Bytes(pts * comps * typeBytes) +
+                " of coordinates); a " + Bytes(size) + " file holds at most " + Bytes(bound);
+          return false;
+        }
+      }
+      fileMin += tuples * comps * perValue;
+      memory += wholeTuples * comps * (typeBytes + 8.0);
+    }
+  }
+  if (fileMin > size) {
+    why = "the arrays declared take at least " + Bytes(compressed ? fileMin * kZlibRatio : fileMin) +
+          (compressed ? " uncompressed" : "") + "; a " + Bytes(size) + " file holds at most " +
+          Bytes(compressed ? size * kZlibRatio : size);
+    return false;
+  }
+  c.memory = memory;
+  return true;
+}
+
+// Checks a legacy .vtk file's DIMENSIONS and POINTS n type against the bytes after the
+// POINTS line: ascii values take at least 2 bytes ("0 "), binary ones exactly their type's
+// size. The header is read from the first 64 KiB; a file without one is left to VTK.
+bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::string &why) {
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
+    return true;
+  }
+  std::string text(1 << 16, '\0');
+  text.resize(std::fread(&text[0], 1, text.size(), fp));
+  std::fclose(fp);
+  bool binary = false;
+  double dims = -1, points = -1, dataStart = 0;
+  std::string type;
+  long long d[3] = {0, 0, 0};
+  size_t at = 0;
+  for (int line = 0; at < text.size() && points < 0; ++line) {
+    size_t end = text.find('\n', at);
+    if (end == std::string::npos) {
+      break;
+    }
+    const std::string l = text.substr(at, end - at);
+    at = end + 1;
+    if (line < 2) {
+      continue; // the version line and the title, which may hold any words
+    }
+    char word[32] = {0}, t[32] = {0};
+    long long a = 0, b = 0, e = 0;
+    if (std::sscanf(l.c_str(), "%31s", word) != 1) {
+      continue;
+    }
+    const std::string w = Lower(word);
+    if (w == "binary") {
+      binary = true;
+    } else if (w == "dimensions" &&
+               std::sscanf(l.c_str(), "%*s %lld %lld %lld", &a, &b, &e) == 3) {
+      d[0] = a, d[1] = b, d[2] = e;
+      dims = a > 0 && b > 0 && e > 0 ? double(a) * double(b) * double(e) : 0;
+    } else if (w == "points" && std::sscanf(l.c_str(), "%*s %lld %31s", &a, t) == 2) {
+      points = a > 0 ? double(a) : 0;
+      type = t;
+      dataStart = double(at);
+    }
+  }
+  if (points < 0) {
+    return true;
+  }
+  const int tb = TypeBytes(type);
+  const double typeBytes = tb > 0 ? tb : 4;
+  const double perValue = binary ? typeBytes : 2.0;
+  const double room = size - dataStart + (binary ? 0 : 1); // n ascii values: 2n - 1 bytes
+  const char *mode = binary ? "binary" : "ascii";
+  if (dims > 0 && dims * 3 * perValue > room) {
+    char s[96];
+    std::snprintf(s, sizeof s, "%lld x %lld x %lld", d[0], d[1], d[2]);
+    why = std::string("DIMENSIONS ") + s + " claims " + Count(dims) + " points, whose " + mode +
+          " coordinates take at least " + Bytes(dims * 3 * perValue) + "; the file holds " +
+          Bytes(size);
+    return false;
+  }
+  if (points * 3 * perValue > room) {
+    why = "POINTS claims " + Count(points) + " points, whose " + mode +
+          " coordinates take at least " + Bytes(points * 3 * perValue) + "; the file holds " +
+          Bytes(size);
+    return false;
+  }
+  c.memory = std::max(points, dims) * 3 * (typeBytes + 8.0);
+  return true;
+}
+
+// One layout of a binary PLOT3D xyz file, as VTK's auto-detection understands them:
+// Fortran record markers or none, either byte order, one grid or a grid count, 2D or 3D.
+struct Plot3DLayout {
+  bool markers, bigEndian, multi, threeD;
+};
+
+// Checks a binary PLOT3D xyz file's claims under every layout; passes when any layout
+// fits (the file's own layout always does), so no valid file is refused. A layout fits
+// when its grid count is at least 1, the dimensions it announces (count * 3 * 4 bytes)
+// fit in the file, and so do float coordinates for every point (points * 3 * 4 bytes,
+// the least any precision takes). Refused files get the message of the most plausible
+// layout: the first whose record markers match, else little-endian multi-grid.
+bool CheckPlot3DClaims(const std::string &path, double size, bool withQ, Claim &c,
+                       std::string &why) {
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
+    return true;
+  }
+  auto readInt = [&](double at, bool big, long long &v) {
+    unsigned char b[4];
+    if (at < 0 || at + 4 > size || std::fseek(fp, static_cast<long>(at), SEEK_SET) != 0 ||
+        std::fread(b, 1, 4, fp) != 4) {
+      return false;
+    }
+    const uint32_t u = big ? (uint32_t(b[0]) << 24 | uint32_t(b[1]) << 16 | uint32_t(b[2]) << 8 | b[3])
+                           : (uint32_t(b[3]) << 24 | uint32_t(b[2]) << 16 | uint32_t(b[1]) << 8 | b[0]);
+    v = static_cast<int32_t>(u);
+    return true;
+  };
+  bool anyFits = false;
+  double fewestPoints = -1;
+  std::string firstWhy, markedWhy;
+  for (int k = 0; k < 16; ++k) {
+    const Plot3DLayout L = {(k & 1) != 0, (k & 2) != 0, (k & 4) == 0, (k & 8) == 0};
+    const int ndim = L.threeD ? 3 : 2;
+    const double m = L.markers ? 4 : 0;
+    long long grids = 1, v = 0;
+    double at = 0;
+    bool marked = true; // the record markers agree with this layout
+    if (L.multi) {
+      if (L.markers) {
+        marked = readInt(0, L.bigEndian, v) && v == 4;
+      }
+      if (!readInt(m, L.bigEndian, grids)) {
+        continue;
+      }
+      at = m + 4 + m;
+    }
+    std::string w;
+    const double dimBytes = double(grids) * ndim * 4;
+    if (L.markers) {
+      marked = marked && readInt(at, L.bigEndian, v) && double(v) == dimBytes;
+    }
+    if (grids < 1) {
+      w = "the grid count " + std::to_string(grids) + " is not positive";
+    } else if (at + m + dimBytes > size) {
+      w = "the header claims " + std::to_string(grids) + " grids, whose dimensions alone take " +
+          Bytes(dimBytes) + "; the file holds " + Bytes(size);
+    } else {
+      at += m;
+      double points = 0;
+      for (long long g = 0; g < grids && w.empty(); ++g) {
+        double n = 1;
+        for (int a = 0; a < ndim; ++a) {
+          if (!readInt(at, L.bigEndian, v) || v < 1) {
+            w = "grid " + std::to_string(g) + " has a dimension of " + std::to_string(v);
+            break;
+          }
+          n *= double(v);
+          at += 4;
+        }
+        points += n;
+      }
+      at += m;
+      const double coordBytes = points * ndim * 4;
+      if (w.empty() && at + coordBytes > size) {
+        w = "the header's " + std::to_string(grids) + " grid(s) claim " + Count(points) +
+            " points, whose coordinates take at least " + Bytes(coordBytes) +
+            " (float); the file holds " + Bytes(size);
+      }
+      if (w.empty()) {
+        anyFits = true;
+        fewestPoints = fewestPoints < 0 ? points : std::min(fewestPoints, points);
+      }
+    }
+    if (!w.empty()) {
+      if (firstWhy.empty()) {
+        firstWhy = w;
+      }
+      if (L.markers && marked && markedWhy.empty()) {
+        markedWhy = w;
+      }
+    }
+  }
+  std::fclose(fp);
+  if (!anyFits) {
+    why = (markedWhy.empty() ? firstWhy : markedWhy) + " (not a PLOT3D file, or damaged)";
+    return false;
+  }
+  // VTK's float points and the grid's doubles; a Q file adds 5 values per point.
+  c.memory = fewestPoints * (3 + (withQ ? 5 : 0)) * (4 + 8.0);
+  return true;
+}
+
+double FileSize(const std::string &path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
+}
+
+std::string BudgetText(double need, double budget, const char *what) {
+  return "needs " + Bytes(need) + " for " + what + "; the memory budget is " + Bytes(budget) +
+         " (--max-memory)";
+}
+
 // ------------------------------------------------------------------- readers
 
 // A read attempt's outcome: the output, or the failure message.
@@ -836,9 +1249,28 @@ void CopyArrays(vtkDataSetAttributes *attrs, int association, vtkIdType tuples,
 
 // Fills storage and grid from the structured-grid leaves. Returns PHX_OK or a status with
 // the problem in why.
-int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
+int Convert(vtkDataObject *data, Storage &s, phx_grid &g, double budget, std::string &why) {
   Leaves leaves;
   CollectLeaves(data, leaves);
+  // The budget, for every format (CGNS and .p3d have no header check before VTK): what
+  // VTK holds now plus the doubles copied next, before they are allocated.
+  double copy = 0;
+  for (vtkStructuredGrid *sg : leaves.grids) {
+    copy += 24.0 * double(sg->GetNumberOfPoints());
+    for (vtkDataSetAttributes *attrs : {static_cast<vtkDataSetAttributes *>(sg->GetPointData()),
+                                        static_cast<vtkDataSetAttributes *>(sg->GetCellData())}) {
+      for (int a = 0; attrs && a < attrs->GetNumberOfArrays(); ++a) {
+        if (vtkDataArray *arr = vtkDataArray::SafeDownCast(attrs->GetAbstractArray(a))) {
+          copy += 8.0 * double(arr->GetNumberOfValues());
+        }
+      }
+    }
+  }
+  const double held = 1024.0 * double(data ? data->GetActualMemorySize() : 0);
+  if (held + copy > budget) {
+    why = BudgetText(held + copy, budget, "the grid (VTK's copy and phx's)");
+    return PHX_E_NOMEM;
+  }
   int64_t offset = 0, cells = 0;
   size_t skipped = 0, index = 0;
   for (vtkStructuredGrid *sg : leaves.grids) {
@@ -935,7 +1367,7 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, std::string &why) {
 
 // -------------------------------------------------------------------- driver
 
-int Read(phx_grid *grid, const char *path_c, const char *q_c, Failure &f) {
+int Read(phx_grid *grid, const char *path_c, const char *q_c, double budget, Failure &f) {
   const std::string path = path_c;
   const bool gz = EndsWith(Lower(path), ".gz");
   const std::string ext = Extension(gz ? path.substr(0, path.size() - 3) : path);
@@ -962,6 +1394,29 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, Failure &f) {
       return f.status;
     }
     readQ = tmpQ.path;
+  }
+
+  // What the header claims, against the file's size and the budget, before VTK allocates.
+  {
+    Claim claim;
+    std::string why;
+    const double size = FileSize(readPath);
+    bool fits = true;
+    if (ext == ".vts") {
+      fits = CheckVtsClaims(readPath, size, claim, why);
+    } else if (ext == ".vtk") {
+      fits = CheckLegacyClaims(readPath, size, claim, why);
+    } else if (plot3d && !LooksLikeText(readPath)) {
+      fits = CheckPlot3DClaims(readPath, size, q_c != nullptr, claim, why);
+    }
+    if (!fits) {
+      f = Fail(PHX_E_FORMAT, path, why);
+      return f.status;
+    }
+    if (claim.memory > budget) {
+      f = Fail(PHX_E_NOMEM, path, BudgetText(claim.memory, budget, "the grid"));
+      return f.status;
+    }
   }
 
   Messages m;
@@ -1003,7 +1458,7 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, Failure &f) {
   phx_grid g;
   std::memset(&g, 0, sizeof(g));
   std::string why;
-  int status = Convert(out.data, *s, g, why);
+  int status = Convert(out.data, *s, g, budget, why);
   if (status != PHX_OK) {
     f = Fail(status, path, why);
     return status;
@@ -1015,8 +1470,22 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, Failure &f) {
 
 } // namespace
 
+extern "C" uint64_t phx_grid_memory_budget(uint64_t max_bytes) {
+  if (max_bytes > 0) {
+    return max_bytes;
+  }
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  // Unknown: 4 GiB, a budget any machine that renders grids has.
+  return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : uint64_t(4) << 30;
+}
+
 extern "C" int phx_grid_read(phx_grid *grid, const char *path, const char *q_path, char *err,
                              size_t errlen) {
+  return phx_grid_read_limited(grid, path, q_path, 0, err, errlen);
+}
+
+extern "C" int phx_grid_read_limited(phx_grid *grid, const char *path, const char *q_path,
+                                     uint64_t max_bytes, char *err, size_t errlen) {
   if (err && errlen > 0) {
     err[0] = '\0';
   }
@@ -1032,7 +1501,7 @@ extern "C" int phx_grid_read(phx_grid *grid, const char *path, const char *q_pat
   Failure f;
   int status;
   try {
-    status = Read(grid, path, q_path, f);
+    status = Read(grid, path, q_path, double(phx_grid_memory_budget(max_bytes)), f);
   } catch (const std::bad_alloc &) {
     f = Fail(PHX_E_NOMEM, path, "out of memory");
     status = PHX_E_NOMEM;

@@ -91,9 +91,32 @@ typedef struct phx_grid {
  * errlen > 0; err may be NULL when errlen is 0. Not thread-safe: for the duration of the
  * call VTK's global output window and stderr log level are swapped, and file descriptor 2
  * goes to a temporary file (the CGNS and HDF5 libraries print there themselves), so other
- * threads' stderr output is lost meanwhile.
+ * threads' stderr output is lost meanwhile. The memory budget is the default of
+ * phx_grid_memory_budget (see phx_grid_read_limited).
  */
 int phx_grid_read(phx_grid *grid, const char *path, const char *q_path, char *err, size_t errlen);
+
+/*
+ * phx_grid_read with a memory budget of max_bytes (0: phx_grid_memory_budget's default).
+ * Before a reader allocates, the header of a .vts, legacy .vtk or binary PLOT3D xyz file
+ * is read and what it claims (extents, dimensions, grid counts, components) is compared
+ * with what the file can hold: its size for raw data, 1032 times its size for
+ * zlib-compressed .vts data (deflate's ceiling); .gz files are checked once unpacked, by
+ * the unpacked size. A file that cannot hold its claim gives PHX_E_FORMAT with both
+ * sizes in err. The read's memory (VTK's copy plus the grid's doubles: points * 3 * 8 and
+ * 8 bytes per array value) is estimated from the header and, for every format, checked
+ * again before the copy into the grid; over max_bytes gives PHX_E_NOMEM with "needs X for
+ * the grid; the memory budget is Y (--max-memory)" (the option phx takes the budget from).
+ * Otherwise as phx_grid_read.
+ */
+int phx_grid_read_limited(phx_grid *grid, const char *path, const char *q_path,
+                          uint64_t max_bytes, char *err, size_t errlen);
+
+/* The budget phx_grid_read_limited applies: max_bytes, or when it is 0 half the physical
+ * memory (sysconf's pages times page size; 4 GiB when unknown). Half, because the grid is
+ * not the only thing in memory (the renderer's buffers and the system's own need the
+ * rest), and a budget of all memory would let a read swap for minutes before failing. */
+uint64_t phx_grid_memory_budget(uint64_t max_bytes);
 
 /* Frees what phx_grid_read allocated, arrays included, and zeroes grid. Safe on a zeroed
  * grid and NULL. Every pointer into the grid (blocks, xyz, arrays, names, values) is
