@@ -87,8 +87,11 @@ int cli_gen_fits_memory(const phx_gen_grid *g) {
   const double need = (double)g->npoints * 4 * 8 + (double)g->ncells * g->nbands * 2 * 8;
   const double budget = (double)phx_grid_memory_budget(max_memory);
   if (need <= budget) return 0;
-  return cli_error("gen:%s: needs %.2g GB for the grid; the memory budget is %.2g GB "
-                   "(--max-memory)", g->name, need / 1e9, budget / 1e9);
+  char a[32], b[32];
+  phx_format_bytes(a, sizeof a, need);
+  phx_format_bytes(b, sizeof b, budget);
+  return cli_error("gen:%s: needs %s for the grid; the memory budget is %s (--max-memory)",
+                   g->name, a, b);
 }
 
 enum { CAM_POSITION = CLI_LONG + 900, CAM_FOCAL, CAM_UP, CAM_SCALE, CAM_ANGLE, KEY_HELP = 'h' };

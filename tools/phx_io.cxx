@@ -813,7 +813,7 @@ struct Plot3DLayout {
 // when its grid count is at least 1, the dimensions it announces (count * 3 * 4 bytes)
 // fit in the file, and so do float coordinates for every point (points * 3 * 4 bytes,
 // the least any precision takes). Refused files get the message of the most plausible
-// layout: the first whose record markers match, else little-endian multi-grid.
+// layout: the first whose leading record marker matches, else little-endian multi-grid.
 bool CheckPlot3DClaims(const std::string &path, double size, bool withQ, Claim &c,
                        std::string &why) {
   FILE *fp = std::fopen(path.c_str(), "rb");
@@ -852,8 +852,10 @@ bool CheckPlot3DClaims(const std::string &path, double size, bool withQ, Claim &
     }
     std::string w;
     const double dimBytes = double(grids) * ndim * 4;
-    if (L.markers) {
-      marked = marked && readInt(at, L.bigEndian, v) && double(v) == dimBytes;
+    if (L.markers && L.multi) {
+      marked = marked && readInt(8, L.bigEndian, v) && v == 4;
+    } else if (L.markers) {
+      marked = readInt(0, L.bigEndian, v) && double(v) == dimBytes;
     }
     if (grids < 1) {
       w = "the grid count " + std::to_string(grids) + " is not positive";
@@ -1477,6 +1479,12 @@ extern "C" uint64_t phx_grid_memory_budget(uint64_t max_bytes) {
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
   // Unknown: 4 GiB, a budget any machine that renders grids has.
   return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : uint64_t(4) << 30;
+}
+
+extern "C" void phx_format_bytes(char *out, size_t outlen, double bytes) {
+  if (out && outlen > 0) {
+    std::snprintf(out, outlen, "%s", Bytes(bytes).c_str());
+  }
 }
 
 extern "C" int phx_grid_read(phx_grid *grid, const char *path, const char *q_path, char *err,

@@ -1,0 +1,133 @@
+#!/usr/bin/python3
+"""test_hostile.py PHX - tiny files whose headers claim huge grids, and the memory budget.
+
+Each hostile file is written here (a few KB) and read by `phx stats` under an address-space
+limit of 2 GB (prlimit), so an allocation explosion fails at once instead of swapping. Every
+case must end within seconds with an exit status in 1..125 (never a signal: VTK's aborts
+give 134), exactly one line on stderr, and the words saying what is wrong. Then the budget:
+--max-memory refuses a valid grid it cannot hold, with both sizes, and accepts one it can.
+"""
+import gzip, os, struct, subprocess, sys, tempfile, time
+
+PHX = sys.argv[1]
+FAILS = []
+LIMIT = ["prlimit", "--as=2000000000", "--"]
+
+
+def check(ok, what):
+    print(("ok:   " if ok else "FAIL: ") + what)
+    if not ok:
+        FAILS.append(what)
+
+
+def run(*args):
+    t = time.time()
+    r = subprocess.run(LIMIT + [PHX] + list(args), capture_output=True, text=True, timeout=50)
+    return r.returncode, r.stdout, r.stderr, time.time() - t
+
+
+def refused(what, words, *args):
+    """phx refuses the input: exit 1..125, one stderr line holding every word, fast."""
+    rc, out, err, secs = run(*args)
+    line = err.strip()
+    ok = 1 <= rc <= 125 and err.count("\n") == 1 and all(w in line for w in words) and secs < 20
+    check(ok, "%s: exit %d in %.1f s, %d stderr line(s): %s" % (what, rc, secs, err.count("\n"), line[:300]))
+
+
+def vts(extent, whole=None, comps=3, compressed=False, pad=0):
+    """A .vts with a 2-point ascii piece, whatever its extents claim."""
+    whole = whole or extent
+    comp = ' compressor="vtkZLibDataCompressor"' if compressed else ""
+    fmt = "binary" if compressed else "ascii"
+    return ('<?xml version="1.0"?>\n<VTKFile type="StructuredGrid" version="0.1" '
+            'byte_order="LittleEndian"%s>\n<StructuredGrid WholeExtent="%s">\n'
+            '<Piece Extent="%s">\n<PointData>\n</PointData>\n<Points>\n'
+            '<DataArray type="Float32" NumberOfComponents="%d" format="%s">\n%s\n'
+            '</DataArray>\n</Points>\n</Piece>\n</StructuredGrid>\n</VTKFile>\n' % (
+                comp, whole, extent, comps, fmt, "0 " * 24 + " " * pad))
+
+
+def main():
+    tmp = tempfile.mkdtemp(prefix="phx-hostile-")
+
+    def write(name, data):
+        p = os.path.join(tmp, name)
+        with open(p, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+        return p
+
+    # .vts: extents far beyond the file (VTK aborted on these, exit 134, nothing printed).
+    p = write("huge-extent.vts", vts("0 2000000000 0 1 0 1"))
+    refused("a .vts whose extent is 0..2e9", ["huge-extent.vts", "0..2000000000", "holds at most"],
+            "stats", p)
+    p = write("square.vts", vts("0 65535 0 65535 0 1"))
+    refused("a .vts of 65536x65536x2 points", ["square.vts", "0..65535 x 0..65535 x 0..1"], "stats", p)
+    p = write("components.vts", vts("0 1 0 1 0 1", comps=300000000))
+    refused("a .vts whose Points have 3e8 components", ["components.vts", "3e+08 components"],
+            "stats", p)
+    p = write("whole.vts", vts("0 1 0 1 0 1", whole="0 800000 0 3 0 3", compressed=True,
+                               pad=19000))
+    refused("a 19 KB compressed .vts with WholeExtent 0..800000",
+            ["whole.vts", "0..800000 x 0..3 x 0..3", "19 KB file holds at most 20 MB"], "stats", p)
+    p = write("out-of-int.vts", vts("0 4000000000 0 1 0 1"))
+    refused("a .vts extent beyond VTK's int", ["out-of-int.vts", "range"], "stats", p)
+    p = os.path.join(tmp, "huge-extent.vts.gz")
+    with gzip.open(p, "wb") as f:
+        f.write(vts("0 2000000000 0 1 0 1").encode())
+    refused("a gzipped .vts whose extent is 0..2e9", ["huge-extent.vts.gz", "holds at most"],
+            "stats", p)
+
+    # PLOT3D: a multi-grid header claiming 2^31-1 grids (VTK reached 8.3 GB on it), with and
+    # without Fortran record markers, in both byte orders; and grids of absurd dimensions.
+    body = b"\0" * 55000
+    p = write("grids.xyz", struct.pack("<iii", 4, 2**31 - 1, 4) + body)
+    refused("PLOT3D with 2^31-1 grids (record markers)", ["grids.xyz", "2147483647 grids"], "stats", p)
+    p = write("grids-raw.xyz", struct.pack("<i", 2**31 - 1) + body)
+    refused("PLOT3D with 2^31-1 grids (no markers)", ["grids-raw.xyz", "grids"], "stats", p)
+    p = write("grids-be.xyz", struct.pack(">iii", 4, 2**31 - 1, 4) + body)
+    refused("big-endian PLOT3D with 2^31-1 grids", ["grids-be.xyz", "2147483647 grids"], "stats", p)
+    p = write("dims.xyz", struct.pack("<iiiii", 12, 100000, 100000, 100, 12) + body)
+    refused("PLOT3D grid of 1e12 points (record markers)", ["dims.xyz", "1e+12 points"], "stats", p)
+    p = write("dims-raw.xyz", struct.pack("<iii", 100000, 100000, 100) + body)
+    refused("PLOT3D grid of 1e12 points (no markers)", ["dims-raw.xyz", "not a PLOT3D file"],
+            "stats", p)
+
+    # Legacy .vtk: POINTS and DIMENSIONS that the file cannot hold.
+    head = "# vtk DataFile Version 3.0\nhostile\n%s\nDATASET STRUCTURED_GRID\n"
+    p = write("points.vtk", head % "ASCII" + "DIMENSIONS 2 2 2\nPOINTS 300000000 float\n" + "0 " * 24)
+    refused("legacy .vtk with POINTS 3e8", ["points.vtk", "POINTS claims 3e+08 points"], "stats", p)
+    p = write("dims.vtk", head % "ASCII" + "DIMENSIONS 1000 1000 1000\nPOINTS 8 float\n" + "0 " * 24)
+    refused("legacy .vtk with DIMENSIONS 1000^3", ["dims.vtk", "DIMENSIONS 1000 x 1000 x 1000"],
+            "stats", p)
+    p = write("binary.vtk", (head % "BINARY" + "DIMENSIONS 100 100 100\nPOINTS 1000000 float\n").encode()
+              + b"\0" * 4000)
+    refused("binary legacy .vtk with 1e6 points in 4 KB", ["binary.vtk", "binary coordinates"],
+            "stats", p)
+
+    # The memory budget, on a valid grid: phx export writes one (8^3 cells, 729 points).
+    good = os.path.join(tmp, "box.vts")
+    rc, _, err, _ = run("export", "gen:warpedbox?n=8", "-o", good)
+    check(rc == 0, "export writes a valid grid (%s)" % err.strip())
+    for verb in ("stats", "sort"):
+        refused("%s --max-memory 10K on a 729-point grid" % verb,
+                ["box.vts", "needs", "the memory budget is 10 KB (--max-memory)"],
+                verb, good, "--max-memory", "10K")
+        rc, _, err, _ = run(verb, good, "--max-memory", "1G")
+        check(rc == 0, "%s --max-memory 1G reads it (%s)" % (verb, err.strip()))
+    refused("stats --max-memory 10K on a built-in grid",
+            ["gen:warpedbox", "the memory budget is"], "stats", "gen:warpedbox?n=8",
+            "--max-memory", "10K")
+    refused("export --max-memory 10K", ["gen:warpedbox", "the memory budget is"], "export",
+            "gen:warpedbox?n=8", "-o", os.path.join(tmp, "x.vts"), "--max-memory", "10K")
+    for bad in ("0", "12X", "-5", "K", "99999999999G"):
+        refused("--max-memory %s is refused" % bad, ["--max-memory", bad], "stats", good,
+                "--max-memory", bad)
+    rc, _, err, _ = run("stats", good, "--max-memory", "2M")
+    check(rc == 0, "--max-memory 2M (suffix M) reads a 729-point grid (%s)" % err.strip())
+
+    print("%d failed" % len(FAILS))
+    return 1 if FAILS else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
