@@ -809,6 +809,9 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
     return true;
   }
   const int tb = TypeBytes(type);
+  if (binary && tb <= 0) {
+    return true; // an unknown type: VTK's reader says so (its message made printable)
+  }
   const double typeBytes = tb > 0 ? tb : 4;
   const double perValue = binary ? typeBytes : 2.0;
   const double room = size - dataStart + (binary ? 0 : 1); // n ascii values: 2n - 1 bytes
@@ -817,14 +820,14 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
     char s[96];
     std::snprintf(s, sizeof s, "%lld x %lld x %lld", d[0], d[1], d[2]);
     why = std::string("DIMENSIONS ") + s + " claims " + Count(dims) + " points, whose " + mode +
-          " coordinates take at least " + Bytes(dims * 3 * perValue) + "; the file holds " +
-          Bytes(size);
+          " coordinates take at least " + Bytes(dims * 3 * perValue) +
+          "; the file holds " + Bytes(std::max(room, 0.0)) + " after its POINTS line";
     return false;
   }
   if (points * 3 * perValue > room) {
     why = "POINTS claims " + Count(points) + " points, whose " + mode +
-          " coordinates take at least " + Bytes(points * 3 * perValue) + "; the file holds " +
-          Bytes(size);
+          " coordinates take at least " + Bytes(points * 3 * perValue) +
+          "; the file holds " + Bytes(std::max(room, 0.0)) + " after its POINTS line";
     return false;
   }
   c.memory = std::max(points, dims) * 3 * (typeBytes + 8.0);

@@ -263,7 +263,9 @@ fi
 # before anything is read, with one line that names both counts (blocks from 0).
 { printf '# vtk DataFile Version 3.0\nshort points\nASCII\nDATASET STRUCTURED_GRID\n'
   printf 'DIMENSIONS 5 5 5\nPOINTS 64 float\n'
-  for p in $(seq 0 63); do printf '%d %d %d\n' $((p % 4)) $((p / 4 % 4)) $((p / 16)); done
+  # (Each line padded, so that the file is long enough for the 125 points its header
+  # claims: the loader's header check passes and the counting rule decides.)
+  for p in $(seq 0 63); do printf '%d %d %d          \n' $((p % 4)) $((p / 4 % 4)) $((p / 16)); done
 } > "$tmp/short.vtk"
 for verb in render stats sort; do
   if [ $verb = render ]; then set -- -o "$tmp/x.npy"; else set --; fi
