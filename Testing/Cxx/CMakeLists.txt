@@ -58,7 +58,7 @@ add_test(NAME readme.examples
 
 # The mapper never reads outside its input: TestBadInput (short points, cell arrays and
 # point scalars among its cases) under valgrind, whose exit code fails the test on any
-# invalid read. valgrind.supp holds what is not ours (ld.so). Skipped, loudly, without
+# invalid read. valgrind.supp holds what is not ours (ld.so, VTK 9.1). Skipped, loudly, without
 # valgrind.
 find_program(PHX_VALGRIND valgrind)
 if(PHX_VALGRIND)
