@@ -64,8 +64,10 @@ if(PHX_FUZZ)
   add_test(NAME core.fuzz
     COMMAND fuzz_classify -max_total_time=${PHX_FUZZ_SECONDS} -seed=1 -print_final_stats=1
             ${CMAKE_CURRENT_BINARY_DIR}/fuzz_work ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus)
-  # The visibility order and the GPU frame on small untrusted grids (no seed corpus: the
-  # encoding makes every input a grid).
+  # The visibility order and the GPU frame on small untrusted grids. Seeds are whole grids
+  # of each kind (fuzz_sort_corpus, only read), and -len_control=0 lets inputs take every
+  # length up to max_len at once: libFuzzer's default grows the length from a few bytes,
+  # which kept every grid's coordinates at their lattice defaults.
   add_executable(fuzz_sort fuzz_sort.c)
   target_link_libraries(fuzz_sort PRIVATE phx_check)
   target_compile_options(fuzz_sort PRIVATE -fsanitize=fuzzer)
@@ -73,5 +75,6 @@ if(PHX_FUZZ)
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz_sort_work)
   add_test(NAME core.fuzz_sort
     COMMAND fuzz_sort -max_total_time=${PHX_FUZZ_SECONDS} -seed=1 -print_final_stats=1
-            -max_len=4096 ${CMAKE_CURRENT_BINARY_DIR}/fuzz_sort_work)
+            -max_len=4096 -len_control=0 ${CMAKE_CURRENT_BINARY_DIR}/fuzz_sort_work
+            ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_sort_corpus)
 endif()

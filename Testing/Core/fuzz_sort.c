@@ -2,7 +2,8 @@
  * fuzz_sort.c - libFuzzer entry for the visibility order (phx_sort_blocks, every mode)
  * and the GPU frame (phx_frame_build, with and without an order), which take untrusted
  * grids. Byte 0: mode bits (1: perspective view; 2: lattice coordinates, else raw doubles;
- * 4: two blocks sharing a face; 8: tets mode for the frame). Bytes 1-3: dims - 2 (0..3,
+ * 4: two blocks sharing a face; 8: tets mode for the frame; 16: two sort threads, else one:
+ * threads cost a start per call, so most inputs run without them). Bytes 1-3: dims - 2 (0..3,
  * so 2..5 points per axis). The rest fills the coordinates: signed bytes / 4 on a lattice
  * (exact ties, coincident points, folded and edge-on faces) or raw doubles (NaN, Inf,
  * 1e300). Properties, any violation aborts: each call returns the cell count or a clean
@@ -82,9 +83,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     phx_sort_desc sd;
     memset(&sd, 0, sizeof sd);
     sd.mode = modes[m];
-    sd.threads = 1 + (m & 1);
-    sd.abuffer_width = 24;
-    sd.abuffer_height = 16;
+    sd.threads = 1 + ((mode >> 4) & 1);
+    /* A small A-buffer: its raster dominates a run, and 12x8 pixels still give
+     * exterior faces that share, miss and straddle pixel centres. */
+    sd.abuffer_width = 12;
+    sd.abuffer_height = 8;
     phx_sort_stats st;
     const int n = phx_sort_blocks(order, (size_t)ncells, layers, (size_t)ncells, &st, blocks, nb,
                                   &view, &sd);
