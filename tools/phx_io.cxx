@@ -46,6 +46,7 @@
 #include <vector>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -238,12 +239,49 @@ private:
   void operator=(const QuietVTK &) = delete;
 };
 
+// A reader that aborts (Debian builds VTK with its assertions on, and a damaged PLOT3D
+// file fails one in vtkMultiBlockPLOT3DReader::ReadMesh) would end the process with
+// SIGABRT and its message lost in the captured stderr. While a read runs, SIGABRT instead
+// prints one line, the file and the captured message, to the real stderr and exits with
+// status 2. Only async-signal-safe calls (pread, write, _exit) run in the handler.
+namespace abort_guard {
+volatile sig_atomic_t captured = -1, saved = -1;
+char prefix[600];
+size_t prefixLength = 0;
+
+void Put(int fd, const char *text, size_t n) {
+  while (n > 0) {
+    const ssize_t w = write(fd, text, n);
+    if (w <= 0) {
+      return;
+    }
+    text += w;
+    n -= static_cast<size_t>(w);
+  }
+}
+
+extern "C" void OnAbort(int) {
+  const int out = saved >= 0 ? saved : 2;
+  Put(out, prefix, prefixLength);
+  char buf[300];
+  const ssize_t n = captured >= 0 ? pread(captured, buf, sizeof buf, 0) : 0;
+  size_t len = 0;
+  while (n > 0 && len < static_cast<size_t>(n) && buf[len] != '\n') {
+    buf[len] = buf[len] >= 32 && buf[len] < 127 ? buf[len] : '?';
+    ++len;
+  }
+  Put(out, buf, len);
+  Put(out, "\n", 1);
+  _exit(2);
+}
+} // namespace abort_guard
+
 // Libraries under the readers (the CGNS library's ADF core, HDF5) print to stderr
 // themselves. For the read, file descriptor 2 goes to a temporary file, whose first line
-// is kept for the message.
+// is kept for the message; an abort meanwhile is reported from it (abort_guard).
 class StderrCapture {
 public:
-  StderrCapture() {
+  explicit StderrCapture(const std::string &path) {
     std::fflush(stderr);
     this->File = std::tmpfile();
     if (!this->File) {
@@ -254,12 +292,27 @@ public:
       close(this->Saved);
       this->Saved = -1;
     }
+    const std::string text = "phx: " + path + ": the file's reader aborted (a damaged file?): ";
+    abort_guard::prefixLength = std::min(text.size(), sizeof abort_guard::prefix);
+    std::memcpy(abort_guard::prefix, text.data(), abort_guard::prefixLength);
+    abort_guard::captured = fileno(this->File);
+    abort_guard::saved = this->Saved;
+    struct sigaction sa;
+    std::memset(&sa, 0, sizeof sa);
+    sa.sa_handler = abort_guard::OnAbort;
+    sigemptyset(&sa.sa_mask);
+    this->Guarded = sigaction(SIGABRT, &sa, &this->Previous) == 0;
   }
   ~StderrCapture() { this->Finish(); }
 
   // Restores stderr and returns the first non-empty line written to it meanwhile.
   std::string Finish() {
     std::string first;
+    if (this->Guarded) {
+      sigaction(SIGABRT, &this->Previous, nullptr);
+      this->Guarded = false;
+      abort_guard::captured = abort_guard::saved = -1;
+    }
     if (this->Saved >= 0) {
       std::fflush(stderr);
       dup2(this->Saved, 2);
@@ -281,6 +334,8 @@ public:
 private:
   FILE *File = nullptr;
   int Saved = -1;
+  bool Guarded = false;
+  struct sigaction Previous;
   StderrCapture(const StderrCapture &) = delete;
   void operator=(const StderrCapture &) = delete;
 };
@@ -1458,7 +1513,7 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, double budget, Fai
   bool ok = false, blameQ = false;
   std::string printed;
   {
-    StderrCapture capture;
+    StderrCapture capture(path);
     QuietVTK quiet(&m);
     if (ext == ".vts") {
       ok = ReadXML(readPath, m, out);

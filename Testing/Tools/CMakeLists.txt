@@ -86,6 +86,7 @@ set_tests_properties(phx.conventions PROPERTIES TIMEOUT 600)
 # phx.hostile: tiny files whose headers claim huge grids (.vts extents and components,
 # PLOT3D grid counts and dimensions, legacy POINTS and DIMENSIONS, .gz), read under a 2 GB
 # address-space limit: each must fail within seconds with one line; and --max-memory.
+# And a real file damaged so that VTK's PLOT3D reader fails an assertion: one line, exit 2.
 add_test(NAME phx.hostile COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.py
-                                  $<TARGET_FILE:phx_cli>)
+                                  $<TARGET_FILE:phx_cli> ${PHX_DATA_DIR})
 set_tests_properties(phx.hostile PROPERTIES TIMEOUT 60)

@@ -10,6 +10,7 @@ give 134), exactly one line on stderr, and the words saying what is wrong. Then 
 import gzip, os, struct, subprocess, sys, tempfile, time
 
 PHX = sys.argv[1]
+DATA = sys.argv[2] if len(sys.argv) > 2 else ""  # ../shared/data, for the damaged real file
 FAILS = []
 LIMIT = ["prlimit", "--as=2000000000", "--"]
 
@@ -124,6 +125,26 @@ def main():
                 "--max-memory", bad)
     rc, _, err, _ = run("stats", good, "--max-memory", "2M")
     check(rc == 0, "--max-memory 2M (suffix M) reads a 729-point grid (%s)" % err.strip())
+
+    # A damaged PLOT3D file that fails an assertion inside VTK's reader (Debian builds VTK
+    # with assertions on): the blunt fin's binary multi-grid file with block 1's coordinate
+    # record marker 8 bytes short (the case a fuzzer of the loader found). The reader's
+    # abort becomes one line and exit 2, not SIGABRT with its message swallowed.
+    src = os.path.join(DATA, "plot3d-multiblock-bluntfin", "multi-bin.xyz") if DATA else ""
+    marker_at = 27700
+    if src and os.path.exists(src):
+        data = bytearray(open(src, "rb").read())
+        marker, = struct.unpack_from("<i", data, marker_at)
+        check(marker == 27648, "multi-bin.xyz holds block 1's record marker 27648 at byte %d (%d)"
+              % (marker_at, marker))
+        if marker == 27648:
+            struct.pack_into("<i", data, marker_at, marker - 8)
+            p = write("damaged-marker.xyz", bytes(data))
+            refused("a PLOT3D record marker that fails VTK's assertion",
+                    ["damaged-marker.xyz", "reader aborted", "Assertion"], "stats", p)
+    else:
+        print("SKIP: no ../shared/data/plot3d-multiblock-bluntfin/multi-bin.xyz: the damaged "
+              "PLOT3D case is not run")
 
     print("%d failed" % len(FAILS))
     return 1 if FAILS else 0
