@@ -116,8 +116,8 @@ test: test-plain test-vtk91 test-asan test-fuzz
 
 # The README's two commands in a throwaway Debian bookworm root that holds only what a new
 # machine of this kind has (tools/fresh-root.sh): a package missing from PACKAGES fails
-# here even where this machine has it. Tests the committed HEAD. About 35 minutes with a
-# warm cache of .debs and base root, 45 without.
+# here even where this machine has it. Tests the committed HEAD. About 19 minutes with a
+# warm cache of .debs and base root (measured on 2 cores), 11 more to build the base root.
 test-fresh: deps-fresh
 	sh tools/fresh-root.sh
 
