@@ -22,6 +22,13 @@ int cli_error(const char *fmt, ...) {
   return PHX_EXIT_USAGE;
 }
 
+int cli_take_input(const cli_parser *p, const char **input, const char *value) {
+  if (*input)
+    return cli_error("%s: more than one INPUT ('%s' and '%s')", p->verb->name, *input, value);
+  *input = value;
+  return -1;
+}
+
 static int cmp_double(const void *a, const void *b) {
   const double x = *(const double *)a, y = *(const double *)b;
   return x < y ? -1 : x > y;
@@ -423,10 +430,19 @@ int cli_input_open(cli_input *in, const char *path, const char *q) {
     }
     in->blocks = &in->gen.block;
     in->nblocks = 1;
-    if (check_points(path, in->blocks, in->nblocks)) {
-      cli_input_close(in);
+  } else {
+    if (phx_grid_read_limited(&in->grid, path, q, max_memory, err, sizeof err) != PHX_OK) {
+      fprintf(stderr, "phx: %s\n", err);
       return PHX_EXIT_USAGE;
     }
+    in->blocks = in->grid.blocks;
+    in->nblocks = in->grid.nblocks;
+  }
+  if (check_points(path, in->blocks, in->nblocks)) {
+    cli_input_close(in);
+    return PHX_EXIT_USAGE;
+  }
+  if (in->is_gen) {
     double *b = in->bounds;
     for (int a = 0; a < 3; ++a) b[2 * a] = INFINITY, b[2 * a + 1] = -INFINITY;
     for (int64_t p = 0; p < in->gen.npoints; ++p)
@@ -436,16 +452,6 @@ int cli_input_open(cli_input *in, const char *path, const char *q) {
         if (x > b[2 * a + 1]) b[2 * a + 1] = x;
       }
     return 0;
-  }
-  if (phx_grid_read_limited(&in->grid, path, q, max_memory, err, sizeof err) != PHX_OK) {
-    fprintf(stderr, "phx: %s\n", err);
-    return PHX_EXIT_USAGE;
-  }
-  in->blocks = in->grid.blocks;
-  in->nblocks = in->grid.nblocks;
-  if (check_points(path, in->blocks, in->nblocks)) {
-    cli_input_close(in);
-    return PHX_EXIT_USAGE;
   }
   if (phx_grid_bounds(&in->grid, in->bounds) != PHX_OK) {
     cli_input_close(in);

@@ -91,6 +91,11 @@ int cli_parser_init(cli_parser *p, const cli_verb *verb, cli_camera *cam, int ar
 int cli_next(cli_parser *p, const char **value);
 void cli_parser_free(cli_parser *p);
 
+/* The verb's one INPUT from a CLI_POSITIONAL value: stores it in *input and returns -1,
+ * or, when *input is already set, prints "VERB: more than one INPUT" and returns
+ * PHX_EXIT_USAGE (the status the verbs' loops stop on). */
+int cli_take_input(const cli_parser *p, const char **input, const char *value);
+
 /* Prints a verb's help (usage, options with their defaults, notes) to out. */
 void cli_verb_help(FILE *out, const cli_verb *verb);
 

@@ -200,10 +200,7 @@ static int cmd_stats(int argc, char **argv) {
       if ((o.threads = cli_parse_threads(val)) < 0) status = PHX_EXIT_USAGE;
       break;
     case ST_NO_EMIT: o.emit = 0; break;
-    case CLI_POSITIONAL:
-      if (o.input) status = cli_error("stats: more than one INPUT ('%s' and '%s')", o.input, val);
-      o.input = val;
-      break;
+    case CLI_POSITIONAL: status = cli_take_input(&p, &o.input, val); break;
     }
   }
   cli_parser_free(&p);
@@ -840,10 +837,7 @@ static int cmd_render(int argc, char **argv) {
       break;
     }
     case R_QUIET: o.quiet = 1; break;
-    case CLI_POSITIONAL:
-      if (o.input) status = cli_error("render: more than one INPUT ('%s' and '%s')", o.input, val);
-      o.input = val;
-      break;
+    case CLI_POSITIONAL: status = cli_take_input(&p, &o.input, val); break;
     }
   }
   cli_parser_free(&p);
@@ -941,10 +935,7 @@ static int cmd_sort(int argc, char **argv) {
         status = cli_error("--abuffer wants WxH (1..8192 each, at most 2^24 pixels), got '%s'",
                            val);
       break;
-    case CLI_POSITIONAL:
-      if (input) status = cli_error("sort: more than one INPUT ('%s' and '%s')", input, val);
-      input = val;
-      break;
+    case CLI_POSITIONAL: status = cli_take_input(&p, &input, val); break;
     }
   }
   cli_parser_free(&p);
