@@ -18,7 +18,7 @@ set_tests_properties(io_readers PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # LD_LIBRARY_PATH and required to have deferral.
 add_executable(test_xml_deferral test_xml_deferral.cxx)
 target_compile_options(test_xml_deferral PRIVATE -Wall -Wextra -Werror)
-target_link_libraries(test_xml_deferral PRIVATE phx_vtkio phx_vtkxml ${CMAKE_DL_LIBS})
+target_link_libraries(test_xml_deferral PRIVATE phx_vtkio phx_vtkxml phx_check ${CMAKE_DL_LIBS})
 add_test(NAME io.xml_deferral COMMAND test_xml_deferral ${PHX_DATA_DIR} $<TARGET_FILE:phx_cli>)
 set_tests_properties(io.xml_deferral PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 set(PHX_TEST_EXPAT_DIRS "" CACHE STRING

@@ -7,6 +7,7 @@
 // Usage: test_xml_deferral DATA_DIR PHX_TOOL [--require-deferral]. --require-deferral
 // fails when the loaded expat has no deferral (LD_LIBRARY_PATH did not take).
 // Exit 0 on success, 1 on failure, 77 (skip) without the data.
+#include "check.h"
 #include "phx_io.h"
 #include "phx_xml_reader.h"
 
@@ -35,19 +36,7 @@
 
 namespace {
 
-int g_checks = 0, g_failures = 0;
-
-#define CHECK(cond, ...)                                                                           \
-  do {                                                                                             \
-    ++g_checks;                                                                                    \
-    if (!(cond)) {                                                                                 \
-      ++g_failures;                                                                                \
-      std::printf("%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond);                         \
-      std::printf(__VA_ARGS__);                                                                    \
-      std::printf("\n");                                                                           \
-      std::fflush(stdout);                                                                         \
-    }                                                                                              \
-  } while (0)
+// CHECK (counted, never aborting) is check.h's, shared with the other tests.
 
 // The file's WholeExtent, read as text: an independent reference for the dimensions.
 bool WholeExtent(const std::string &path, int ext[6]) {
@@ -228,6 +217,6 @@ int main(int argc, char **argv) {
     CHECK(false, "cannot make a directory under /tmp");
   }
 
-  std::printf("%d checks, %d failed\n", g_checks, g_failures);
-  return g_failures ? 1 : 0;
+  std::printf("%d checks, %d failed\n", check_checks, check_failures);
+  return check_failures ? 1 : 0;
 }
