@@ -92,13 +92,9 @@ int cli_gen_fits_memory(const phx_gen_grid *g) {
   /* xyz and density per point, kappa and emission per cell and band: what was allocated,
    * within phx_gen_parse's own cap of 2^26 points. */
   const double need = (double)g->npoints * 4 * 8 + (double)g->ncells * g->nbands * 2 * 8;
-  const double budget = (double)phx_grid_memory_budget(max_memory);
-  if (need <= budget) return 0;
-  char a[32], b[32];
-  phx_format_bytes(a, sizeof a, need);
-  phx_format_bytes(b, sizeof b, budget);
-  return cli_error("gen:%s: needs %s for the grid; the memory budget is %s (--max-memory)",
-                   g->name, a, b);
+  char err[256];
+  if (phx_grid_memory_check(err, sizeof err, need, max_memory, "the grid") == PHX_OK) return 0;
+  return cli_error("gen:%s: %s", g->name, err);
 }
 
 enum { CAM_POSITION = CLI_LONG + 900, CAM_FOCAL, CAM_UP, CAM_SCALE, CAM_ANGLE, KEY_HELP = 'h' };

@@ -1568,10 +1568,16 @@ extern "C" uint64_t phx_grid_memory_budget(uint64_t max_bytes) {
   return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : uint64_t(4) << 30;
 }
 
-extern "C" void phx_format_bytes(char *out, size_t outlen, double bytes) {
-  if (out && outlen > 0) {
-    std::snprintf(out, outlen, "%s", Bytes(bytes).c_str());
+extern "C" int phx_grid_memory_check(char *err, size_t errlen, double need, uint64_t max_bytes,
+                                     const char *what) {
+  const double budget = double(phx_grid_memory_budget(max_bytes));
+  if (need <= budget) {
+    return PHX_OK;
   }
+  if (err && errlen > 0) {
+    std::snprintf(err, errlen, "%s", BudgetText(need, budget, what).c_str());
+  }
+  return PHX_E_NOMEM;
 }
 
 extern "C" int phx_grid_read(phx_grid *grid, const char *path, const char *q_path, char *err,

@@ -118,9 +118,12 @@ int phx_grid_read_limited(phx_grid *grid, const char *path, const char *q_path,
  * rest), and a budget of all memory would let a read swap for minutes before failing. */
 uint64_t phx_grid_memory_budget(uint64_t max_bytes);
 
-/* bytes as the budget messages write it ("19 KB", "1.0 GB": decimal units, 2 digits)
- * into out, which holds outlen bytes (32 are enough) and is always NUL-terminated. */
-void phx_format_bytes(char *out, size_t outlen, double bytes);
+/* Whether need bytes for what (e.g. "the grid") fit the budget phx_grid_memory_budget
+ * gives for max_bytes: PHX_OK, or PHX_E_NOMEM with the budget messages' one sentence in
+ * err ("needs 63 KB for the grid; the memory budget is 10 KB (--max-memory)"); err holds
+ * errlen bytes. Every allocation proportional to a grid checks it first. */
+int phx_grid_memory_check(char *err, size_t errlen, double need, uint64_t max_bytes,
+                          const char *what);
 
 /* Frees what phx_grid_read allocated, arrays included, and zeroes grid. Safe on a zeroed
  * grid and NULL. Every pointer into the grid (blocks, xyz, arrays, names, values) is
