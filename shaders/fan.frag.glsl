@@ -14,14 +14,27 @@
 // Cell data: texel 2 cell of u_cells is kappa, texel 2 cell + 1 is E.
 //
 // Thickness, u_thickness:
-//  - 0, fans (the paper): front and back interpolated over the fan triangles;
+//  - 0, fans (the paper): the front and the thickness (back - front, formed in double on
+//    the CPU) interpolated over the fan triangles, clipped to the eye's plane (parallel
+//    views: the camera plane) and to the opaque geometry;
 //  - 1, exact per fragment: the fans only give coverage; the fragment's own ray, through
 //    the pixel centre, is intersected with the cell's 12 triangles (each face split along
 //    the diagonal through its lowest global id, the reference's triangle faces). With
 //    the triangles oriented consistently, the length inside the cell is |sum of
 //    sign(det) t| over the hits, for convex and non-convex cells alike. Geometry:
-//    texels 8 cell .. 8 cell + 7 of u_points hold the world points (VTK_HEXAHEDRON order);
-//    the w of the first holds the rank of each point's global id, 3 bits a point.
+//    texels 8 cell .. 8 cell + 7 of u_points, in a cell-local frame (phx_gl.h,
+//    phx_gl_set_points).
+// A window cover (bit 30 of the cell: a cell across a perspective eye's plane, which has
+// no projection) takes the exact segment in every mode, from the eye on.
+
+// precise (GLSL 4.0, or ARB_gpu_shader5) keeps a compiler from reassociating the
+// pairwise subtraction of the eye and the cell's origin (exact_segment).
+#extension GL_ARB_gpu_shader5 : enable
+#if __VERSION__ >= 400 || defined(GL_ARB_gpu_shader5)
+#define PHX_PRECISE precise
+#else
+#define PHX_PRECISE
+#endif
 
 noperspective in vec2 v_xy;
 noperspective in vec2 v_depth;
@@ -37,7 +50,8 @@ const int u_model = PHX_MODEL;
 const int u_thickness = PHX_THICKNESS;
 uniform vec2 u_ndc;   // projected x, y to NDC (as in the vertex shader)
 uniform vec2 u_pixel; // 2 / width, 2 / height
-uniform vec3 u_eye, u_right, u_up, u_forward;
+// The eye as a float pair (hi, lo), as each cell's origin in u_points (compositor.c).
+uniform vec3 u_eye, u_eye_lo, u_right, u_up, u_forward;
 // Transfer functions (u_model 2): point scalars per cell, the function as a table of
 // (r, g, b, kappa) over u_tf_range (texel centres at the ends: u_tf_scale, u_tf_offset).
 uniform samplerBuffer u_scalars;
@@ -56,27 +70,40 @@ const int u_clip = PHX_CLIP;
 const ivec4 FACES[6] = ivec4[6](ivec4(0, 4, 7, 3), ivec4(1, 2, 6, 5), ivec4(0, 1, 5, 4),
                                 ivec4(3, 7, 6, 2), ivec4(0, 3, 2, 1), ivec4(4, 5, 6, 7));
 
-// The ray o + t d against triangle (a, b, c): adds t (clamped to [0, stop]: the eye plane
-// and the opaque geometry) to enter or exit (by the side the
-// ray crosses from, for consistently oriented triangles) and counts the hit. skip_u /
+// The ray o + t d against triangle (a, b, c), all in the cell's local frame: adds t
+// (clamped to range: the eye plane and the opaque geometry) to enter or exit (by the side
+// the ray crosses from, for consistently oriented triangles) and counts the hit. skip_u /
 // skip_v make the u = 0 / v = 0 edge exclusive, so that a ray through the diagonal of a
 // face counts in one of its two triangles only. A triangle within 1e-4 rad of edge-on is
 // skipped: its hit is ill-conditioned (and a plane through a perspective eye is edge-on
-// to every ray); if the ray really crosses it the counts disagree and the caller falls
-// back to the fans.
+// to every ray). If the ray's start (the eye) lies on such a triangle, the ray enters or
+// leaves the cell right there, and the caller pairs the hits with one at the start (eye
+// on a vertex, an edge or a face); otherwise, if the ray really crosses it, the counts
+// disagree and the caller falls back to the fans.
 // Hits accumulated over a cell's triangles: entering (x) and exiting (y) sums of the
-// clipped distance, of the unclipped distance and of the point scalar at the hit
-// (linear on the triangle), and their counts.
+// clipped t, of the unclipped t and of the point scalar at the hit (linear on the
+// triangle), their counts, and whether the start lies on an edge-on triangle.
 struct hits {
   vec2 t, raw, s;
   ivec2 n;
+  bool start_on;
 };
 
-void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, vec3 sabc, bool skip_u, bool skip_v,
-         float stop, inout hits h) {
-  vec3 e1 = b - a, e2 = c - a, pv = cross(d, e2);
-  float det = dot(e1, pv);
-  if (abs(det) <= 1e-4 * length(d) * length(cross(e1, e2))) return;
+void hit(vec3 o, vec3 d, vec3 start, vec3 a, vec3 b, vec3 c, vec3 sabc, bool skip_u,
+         bool skip_v, vec2 range, inout hits h) {
+  vec3 e1 = b - a, e2 = c - a, pv = cross(d, e2), n = cross(e1, e2);
+  float det = dot(e1, pv), nn = dot(n, n);
+  if (abs(det) <= 1e-4 * length(d) * sqrt(nn)) {
+    // Tolerances relative to the triangle: its plane within 1e-4 of its size, its
+    // barycentric coordinates within 1e-4.
+    vec3 w = start - a;
+    float size = length(e1) + length(e2);
+    float bu = dot(cross(w, e2), n) / nn, bv = dot(cross(e1, w), n) / nn;
+    if (abs(dot(n, w)) <= 1e-4 * sqrt(nn) * size && bu >= -1e-4 && bv >= -1e-4 &&
+        bu + bv <= 1.0 + 1e-4)
+      h.start_on = true;
+    return;
+  }
   float inv = 1.0 / det;
   vec3 tv = o - a;
   float u = dot(tv, pv) * inv;
@@ -87,7 +114,7 @@ void hit(vec3 o, vec3 d, vec3 a, vec3 b, vec3 c, vec3 sabc, bool skip_u, bool sk
   float raw = dot(e2, qv) * inv;
   float sv = (1.0 - u - v) * sabc.x + u * sabc.y + v * sabc.z;
   int side = det > 0.0 ? 0 : 1;
-  h.t[side] += clamp(raw, 0.0, stop); // the ray starts at the eye plane
+  h.t[side] += clamp(raw, range.x, range.y);
   h.raw[side] += raw;
   h.s[side] += sv;
   h.n[side] += 1;
@@ -101,29 +128,48 @@ struct segment {
   float enter, exit, s_enter, s_exit; // unclipped ends (eye depths) and their scalars
 };
 
-// The exact segment of the fragment's ray inside cell c before depth `stop`; not ok when
-// its hits do not pair up (a grazing face, a tangled cell): then the caller uses the fans'
-// thickness. Each pair [enter, exit] clipped at stop is min(exit, stop) - min(enter,
-// stop), so the clipped sums stay a difference. Scalars (u_model 2) come from
+// The eye-frame direction of a cell-local vector.
+vec3 to_eye(vec3 q) { return vec3(dot(q, u_right), dot(q, u_up), dot(q, u_forward)); }
+
+// The exact segment of the fragment's ray inside cell c, from the eye's plane on and
+// before depth `stop`; not ok when its hits do not pair up (a grazing face, a tangled
+// cell): then the caller uses the fans' thickness. Each pair [enter, exit] clipped is
+// min(exit, stop) - min(enter, stop), so the clipped sums stay a difference.
+//
+// No cancellation: the cell's points are offsets from its origin (u_points), the origin's
+// offset from the eye is formed pairwise from float pairs, and the ray is moved along
+// itself to its point nearest the origin (base depth t0), so every hit's t is of the
+// cell's size, not of its distance, and the thickness (a difference of them) keeps fp32's
+// relative precision for cells however thin or far. Scalars (u_model 2) come from
 // texels 2 cell, 2 cell + 1 of u_scalars (the 8 point scalars in VTK order); with one
 // pair, a clipped back end takes the scalar interpolated at the stop.
 segment exact_segment(int c, float stop) {
   vec3 P[8];
   int rank[8];
   float S[8];
-  uint ranks = uint(texelFetch(u_points, 8 * c).w);
+  vec4 t0 = texelFetch(u_points, 8 * c);
+  vec4 t1 = texelFetch(u_points, 8 * c + 1), t2 = texelFetch(u_points, 8 * c + 2),
+       t3 = texelFetch(u_points, 8 * c + 3);
+  PHX_PRECISE vec3 rel = (t0.xyz - u_eye) + (vec3(t1.w, t2.w, t3.w) - u_eye_lo);
+  vec3 origin = to_eye(rel);
+  uint ranks = uint(t0.w);
   vec4 s03 = u_model == 2 ? texelFetch(u_scalars, 2 * c) : vec4(0.0);
   vec4 s47 = u_model == 2 ? texelFetch(u_scalars, 2 * c + 1) : vec4(0.0);
+  P[0] = vec3(0.0);
+  for (int v = 1; v < 8; ++v) P[v] = to_eye(texelFetch(u_points, 8 * c + v).xyz);
   for (int v = 0; v < 8; ++v) {
-    vec3 q = texelFetch(u_points, 8 * c + v).xyz - u_eye;
-    P[v] = vec3(dot(q, u_right), dot(q, u_up), dot(q, u_forward));
     rank[v] = int((ranks >> uint(3 * v)) & 7u);
     S[v] = v < 4 ? s03[v] : s47[v - 4];
   }
   vec2 xy = (gl_FragCoord.xy * u_pixel - 1.0) / u_ndc;
-  vec3 o = u_perspective != 0 ? vec3(0.0) : vec3(xy, 0.0);
+  // The ray starts at depth 0 (the eye, or the camera plane), here relative to the origin.
+  vec3 start = (u_perspective != 0 ? vec3(0.0) : vec3(xy, 0.0)) - origin;
   vec3 d = u_perspective != 0 ? vec3(xy, 1.0) : vec3(0.0, 0.0, 1.0);
-  hits h = hits(vec2(0.0), vec2(0.0), vec2(0.0), ivec2(0));
+  // Depth = base + t: d's depth component is 1.
+  float base = -dot(start, d) / dot(d, d);
+  vec3 o = start + base * d;
+  vec2 range = vec2(-base, stop - base);
+  hits h = hits(vec2(0.0), vec2(0.0), vec2(0.0), ivec2(0), false);
   for (int f = 0; f < 6; ++f) {
     ivec4 q = FACES[f];
     int lo = 0;
@@ -131,8 +177,19 @@ segment exact_segment(int c, float stop) {
       if (rank[q[k]] < rank[q[lo]]) lo = k;
     // The diagonal from corner lo to lo + 2; triangles (lo, lo+1, lo+2), (lo, lo+2, lo+3).
     int ia = q[lo], ib = q[(lo + 1) & 3], ic = q[(lo + 2) & 3], id = q[(lo + 3) & 3];
-    hit(o, d, P[ia], P[ib], P[ic], vec3(S[ia], S[ib], S[ic]), true, false, stop, h);
-    hit(o, d, P[ia], P[ic], P[id], vec3(S[ia], S[ic], S[id]), false, false, stop, h);
+    hit(o, d, start, P[ia], P[ib], P[ic], vec3(S[ia], S[ib], S[ic]), true, false, range, h);
+    hit(o, d, start, P[ia], P[ic], P[id], vec3(S[ia], S[ic], S[id]), false, false, range, h);
+  }
+  // The eye on the cell's boundary: the missing hit is at the start (t = -base), where
+  // the scalar is the mean of the other side's (exact for one hit, a cell the ray
+  // leaves or enters once).
+  if (h.start_on && abs(h.n.x - h.n.y) == 1) {
+    int side = h.n.x < h.n.y ? 0 : 1;
+    float s_other = h.s[1 - side] / float(h.n[1 - side]);
+    h.t[side] += clamp(-base, range.x, range.y);
+    h.raw[side] += -base;
+    h.s[side] += s_other;
+    h.n[side] += 1;
   }
   segment g = segment(0.0, 0.0, 0.0, h.n.x == h.n.y && h.n.x > 0, 0.0, 0.0, 0.0, 0.0);
   if (!g.ok) return g;
@@ -145,11 +202,17 @@ segment exact_segment(int c, float stop) {
   g.sf = (swap ? h.s.y : h.s.x) / n;
   g.sb = (swap ? h.s.x : h.s.y) / n;
   float enter = (swap ? h.raw.y : h.raw.x) / n, exit = (swap ? h.raw.x : h.raw.y) / n;
-  g.enter = enter;
-  g.exit = exit;
+  g.enter = base + enter;
+  g.exit = base + exit;
   g.s_enter = g.sf;
   g.s_exit = g.sb;
-  if (exit > stop && exit > enter) g.sb = mix(g.sf, g.sb, clamp((stop - enter) / (exit - enter), 0.0, 1.0));
+  // Clipped ends take the scalar interpolated where they are clipped.
+  float span = exit - enter;
+  if (span > 0.0) {
+    float a = clamp(range.x, enter, exit), b = clamp(range.y, enter, exit);
+    g.sf = mix(g.s_enter, g.s_exit, (a - enter) / span);
+    g.sb = mix(g.s_enter, g.s_exit, (b - enter) / span);
+  }
   return g;
 }
 
@@ -172,43 +235,54 @@ vec4 phi(vec4 x) {
 
 void main() {
   // Bit 31 marks the fans of one tet of the cell (tets mode or the fallback): their
-  // thickness is the tet's own, from the fans, in every mode.
-  int c = int(v_cell & 0x7fffffffu);
+  // thickness is the tet's own, from the fans, in every mode. Bit 30 marks a window
+  // cover: the exact segment, in every mode.
+  int c = int(v_cell & 0x3fffffffu);
   bool tet = (v_cell & 0x80000000u) != 0u;
+  bool cover = (v_cell & 0x40000000u) != 0u;
   float stop = u_clip != 0 ? texelFetch(u_scene_depth, ivec2(gl_FragCoord.xy), 0).r : 3.0e38;
   // The exact segment gives the thickness in exact mode, and the scalars at the ends for
   // transfer functions in both modes (fans mode keeps the fans' thickness).
-  segment g = segment(-1.0, 0.0, 0.0, false, 0.0, 0.0, 0.0, 0.0);
+  segment g = segment(0.0, 0.0, 0.0, false, 0.0, 0.0, 0.0, 0.0);
   // Fans with a transfer function: the scalars at the ends come from the fans (the
   // paper's model, with the fans' thickness; a tet's from its own fans), so this variant
-  // never intersects the cell: the fans carry the scalars of their vertices' entry and
+  // intersects only covers: the fans carry the scalars of their vertices' entry and
   // exit points (phx_frame_desc.point_scalars). Exact thickness intersects each fragment's
   // ray with the cell for its length and its scalars.
   const bool fan_scalars = u_model == 2 && u_thickness == 0;
-  if (u_thickness == 1 && (!tet || u_model == 2)) g = exact_segment(c, stop);
+  if (cover || (u_thickness == 1 && (!tet || u_model == 2))) g = exact_segment(c, stop);
   float l = g.l;
-  if (!g.ok || u_thickness == 0 || tet) {
-    float front = v_depth.x, back = v_depth.y;
-    float scale = 1.0;
+  if (!cover && (!g.ok || u_thickness == 0 || tet)) {
+    // The fans' segment [front, back] in eye depth and its thickness, clipped to
+    // [0, stop]: the eye's plane (a perspective cell in front of it is wholly in front;
+    // a parallel one may cross the camera plane) and the opaque geometry. Unclipped, the
+    // thickness is the interpolated one, never back - front of two large depths.
+    float front, back, thick, scale = 1.0;
     if (u_perspective != 0) {
-      front = 1.0 / front;
-      back = 1.0 / back;
+      float wf = v_depth.x, wb = v_depth.x - v_depth.y;
+      front = 1.0 / wf;
+      back = 1.0 / wb;
+      thick = v_depth.y / (wf * wb);
       scale = sqrt(1.0 + dot(v_xy, v_xy));
+    } else {
+      front = v_depth.x;
+      thick = v_depth.y;
+      back = front + thick;
     }
-    l = max(min(back, stop) - front, 0.0) * scale;
+    float a = max(front, 0.0), b = min(back, stop);
+    l = (front >= 0.0 && back <= stop ? thick : max(b - a, 0.0)) * scale;
     if (fan_scalars) {
-      vec2 sc = u_perspective != 0 ? v_scalars / v_depth : v_scalars;
-      g.sf = sc.x;
-      // A back end clipped by opaque geometry takes the scalar at the stop.
-      g.sb = back > stop && back > front ? mix(sc.x, sc.y, clamp((stop - front) / (back - front), 0.0, 1.0))
-                                         : sc.y;
+      vec2 sc = u_perspective != 0 ? v_scalars / vec2(v_depth.x, v_depth.x - v_depth.y) : v_scalars;
+      // Ends clipped by the camera plane or opaque geometry take the scalars there.
+      g.sf = thick > 0.0 ? mix(sc.x, sc.y, clamp((a - front) / thick, 0.0, 1.0)) : sc.x;
+      g.sb = thick > 0.0 ? mix(sc.x, sc.y, clamp((b - front) / thick, 0.0, 1.0)) : sc.y;
     }
     // A tet's piece of the cell's segment: its scalars, linear in depth along the cell's
     // exact segment (the same linear-along-the-ray model).
     if (u_thickness == 1 && tet && g.ok && g.exit > g.enter) {
       float span = g.exit - g.enter;
-      g.sf = mix(g.s_enter, g.s_exit, clamp((front - g.enter) / span, 0.0, 1.0));
-      g.sb = mix(g.s_enter, g.s_exit, clamp((min(back, stop) - g.enter) / span, 0.0, 1.0));
+      g.sf = mix(g.s_enter, g.s_exit, clamp((a - g.enter) / span, 0.0, 1.0));
+      g.sb = mix(g.s_enter, g.s_exit, clamp((b - g.enter) / span, 0.0, 1.0));
     }
   }
   if (u_model == 2) {
@@ -216,7 +290,7 @@ void main() {
     // back scalar: pre-integrated, the average scalar, or u_tf_samples midpoint pieces
     // composited front to back. Cells without their ends' scalars (no exact segment:
     // grazing rays, tangled cells; and no fan scalars) use their mean scalar.
-    if (fan_scalars ? isnan(g.sf + g.sb) : !g.ok) {
+    if (fan_scalars && !cover ? isnan(g.sf + g.sb) : !g.ok) {
       vec4 s03 = texelFetch(u_scalars, 2 * c), s47 = texelFetch(u_scalars, 2 * c + 1);
       g.sf = g.sb = dot(s03 + s47, vec4(0.125));
     }

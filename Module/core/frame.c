@@ -62,7 +62,8 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
     return;
   }
   const int64_t g = cx->base + cell;
-  const uint32_t id = (uint32_t)g | (fans->tet ? PHX_GPU_TET_BIT : 0u);
+  const uint32_t id = (uint32_t)g | (fans->tet ? PHX_GPU_TET_BIT : 0u) |
+                      (fans->window ? PHX_GPU_COVER_BIT : 0u);
   /* The scalars at each vertex's entry and exit points, where the fans know them. */
   float sf[PHX_MAX_FAN_VERTS], sb[PHX_MAX_FAN_VERTS];
   if (cx->point_scalars) {
@@ -81,9 +82,13 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
     const phx_fan_vertex *q = &fans->vert[vi];
     o->x = (float)q->x;
     o->y = (float)q->y;
-    /* As phx_fans_pack: rounded to float, then 1 / depth in perspective. */
-    o->front = cx->perspective ? 1.0f / (float)q->front : (float)q->front;
-    o->back = cx->perspective ? 1.0f / (float)q->back : (float)q->back;
+    /* The front, and the thickness as its own number, in double before rounding to fp32:
+     * back - front of two fp32 depths would cancel for thin cells far from the eye. In
+     * perspective both are in 1 / depth (linear in the image): w_front, and
+     * w_front - w_back = (back - front) / (front back), which is as linear as they are. */
+    o->front = (float)(cx->perspective ? 1.0 / q->front : q->front);
+    o->thick = (float)(cx->perspective ? (q->back - q->front) / (q->front * q->back)
+                                       : q->back - q->front);
     o->cell = id;
     o->sfront = sf[vi];
     o->sback = sb[vi];
@@ -130,7 +135,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     const phx_block *B = &blocks[b];
     if (B->dims[0] < 2 || B->dims[1] < 2 || B->dims[2] < 2) return PHX_E_INVALID;
     ncells += (B->dims[0] - 1) * (B->dims[1] - 1) * (B->dims[2] - 1);
-    if (ncells > (int64_t)INT32_MAX) return PHX_E_INVALID;
+    if (ncells >= (int64_t)PHX_GPU_MAX_CELLS) return PHX_E_INVALID;
   }
   const int ranges = desc && desc->order;
   if (ranges) {

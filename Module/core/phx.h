@@ -438,19 +438,29 @@ void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *block, in
 /* ------------------------------------------------------------ GPU frames */
 
 /*
- * One vertex of the GPU stage (20 bytes, the layout Module/gl reads): the projected x, y,
- * the front and back of the ray segment, and the cell's global index (the cells of block
- * b are numbered after those of blocks 0 .. b-1) in bits 0..30, with bit 31
+ * One vertex of the GPU stage (28 bytes, the layout Module/gl reads): the projected x, y,
+ * the front of the ray segment and its thickness, and the cell's global index (the cells
+ * of block b are numbered after those of blocks 0 .. b-1) in bits 0..29, with bit 31
  * (PHX_GPU_TET_BIT) set when the triangle belongs to a projected tet of the cell (tets
- * mode, or a cell sent to the fallback) rather than to the whole cell's fans. For a parallel view front and back are
- * eye depths; for a perspective view they are 1 / depth, which (unlike depth) is linear
- * over a planar face in the image, so linear interpolation across a triangle is exact on
- * planar cells in both projections.
+ * mode, or a cell sent to the fallback) rather than to the whole cell's fans, and bit 30
+ * (PHX_GPU_COVER_BIT) on a window cover: a cell across a perspective eye's plane, which
+ * cannot be projected, drawn over the whole window for the fragment to intersect its own
+ * ray with the cell (phx_frame_desc.eye_plane).
+ *
+ * For a parallel view, front is the eye depth and thick = back - front; for a perspective
+ * view, front is 1 / depth and thick = 1 / front depth - 1 / back depth, because 1 /
+ * depth (unlike depth) is linear over a planar face in the image. Linear interpolation
+ * across a triangle is exact on planar cells in both projections, and thick is formed in
+ * double (not as the difference of two fp32 depths, which cancels for thin cells or
+ * distant ones).
  */
 #define PHX_GPU_TET_BIT 0x80000000u
+#define PHX_GPU_COVER_BIT 0x40000000u
+/* Global cell indices fit below the flag bits. */
+#define PHX_GPU_MAX_CELLS 0x40000000
 
 typedef struct phx_gpu_vertex {
-  float x, y, front, back;
+  float x, y, front, thick;
   uint32_t cell;
   /* The point scalars at the entry and exit points (phx_frame_desc.point_scalars through
    * phx_fan_vertex_value), or NaN: none given, or a window cover. */
@@ -484,7 +494,7 @@ typedef struct phx_frame_desc {
  * counter-clockwise) as GPU vertices, a cell's triangles together and, with an order,
  * cells in that order. *verts points into the frame until its next build. stats
  * receives the counts (it is zeroed first). Returns the number of vertices (>= 0), or
- * PHX_E_INVALID (bad blocks, more than 2^31 - 1 cells, an order index out of range),
+ * PHX_E_INVALID (bad blocks, PHX_GPU_MAX_CELLS cells or more, an order index out of range),
  * PHX_E_NOMEM or PHX_E_THREAD. Buffers grow geometrically and are kept, so a frame that
  * is no bigger than an earlier one allocates nothing.
  */

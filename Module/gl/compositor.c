@@ -31,7 +31,7 @@ struct phx_gl {
   GLuint variants[PHX_GL_VARIANTS];
   GLuint program, vao, vbo, cells_buf, cells_tex, points_buf, points_tex, fbo, target;
   GLint u_ndc, u_cells, u_points, u_pixel;
-  GLint u_eye, u_right, u_up, u_forward, u_scene_depth;
+  GLint u_eye, u_eye_lo, u_right, u_up, u_forward, u_scene_depth;
   GLuint depth_tex, scalars_buf, scalars_tex, tf_tex;
   GLint u_scalars, u_tf, u_tf_range, u_tf_scale, u_tf_offset, u_tf_samples;
   GLint u_psi, u_psi_scale, u_psi_offset;
@@ -90,6 +90,16 @@ static GLuint compile(phx_gl *gl, char *err, size_t errlen, GLenum type, const c
     return 0;
   }
   return s;
+}
+
+/* x as hi + lo, two floats (about 48 bits), hi the nearest float. hi goes through a
+ * volatile: GCC 12 at -O3 vectorises (double)(float)x into x (found here: the lo parts
+ * came out 0), which would silently drop the low half. */
+static void split_float(double x, float *hi, float *lo) {
+  volatile float h = (float)x;
+  const float rounded = h;
+  *hi = rounded;
+  *lo = (float)(x - (double)rounded);
 }
 
 /* Compiles and links a program of two embedded shaders; 0 with err set on failure. */
@@ -151,6 +161,7 @@ static int use_variant(phx_gl *gl, char *err, size_t errlen, int key) {
   gl->u_points = gl->f.GetUniformLocation(gl->program, "u_points");
   gl->u_pixel = gl->f.GetUniformLocation(gl->program, "u_pixel");
   gl->u_eye = gl->f.GetUniformLocation(gl->program, "u_eye");
+  gl->u_eye_lo = gl->f.GetUniformLocation(gl->program, "u_eye_lo");
   gl->u_right = gl->f.GetUniformLocation(gl->program, "u_right");
   gl->u_up = gl->f.GetUniformLocation(gl->program, "u_up");
   gl->u_forward = gl->f.GetUniformLocation(gl->program, "u_forward");
@@ -560,7 +571,13 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   gl->f.ActiveTexture(GL_TEXTURE3);
   gl->f.BindTexture(GL_TEXTURE_1D, gl->tf_tex);
   gl->f.Uniform2f(gl->u_pixel, 2.0f / (float)frame->width, 2.0f / (float)frame->height);
-  gl->f.Uniform3f(gl->u_eye, (float)v->eye[0], (float)v->eye[1], (float)v->eye[2]);
+  /* The eye as float pairs (hi, lo), like each cell's origin (phx_gl_cell_points): the
+   * shader subtracts them pairwise, so the cell's position relative to the eye keeps
+   * about 48 bits however far both are from the world's origin. */
+  float eye_hi[3], eye_lo[3];
+  for (int a = 0; a < 3; ++a) split_float(v->eye[a], &eye_hi[a], &eye_lo[a]);
+  gl->f.Uniform3f(gl->u_eye, eye_hi[0], eye_hi[1], eye_hi[2]);
+  gl->f.Uniform3f(gl->u_eye_lo, eye_lo[0], eye_lo[1], eye_lo[2]);
   gl->f.Uniform3f(gl->u_right, (float)v->right[0], (float)v->right[1], (float)v->right[2]);
   gl->f.Uniform3f(gl->u_up, (float)v->up[0], (float)v->up[1], (float)v->up[2]);
   gl->f.Uniform3f(gl->u_forward, (float)v->forward[0], (float)v->forward[1],
@@ -678,10 +695,16 @@ void phx_gl_cell_points(float out[32], const double xyz[8][3], const int64_t ids
     uint32_t r = 0;
     for (int u = 0; u < 8; ++u) r += ids[u] < ids[v] || (ids[u] == ids[v] && u < v);
     ranks |= r << (3 * v);
-    for (int a = 0; a < 3; ++a) out[4 * v + a] = (float)xyz[v][a];
-    out[4 * v + 3] = 0;
   }
+  /* Point 0 is the cell's origin, as a float pair (hi, lo): the shader forms its offset
+   * from the eye pairwise (compositor: u_eye, u_eye_lo). Points 1..7 are offsets from it,
+   * subtracted in double: fp32 keeps their 24 bits relative to the cell's own size, so a
+   * cell 1e-9 wide at 1e7 from the origin keeps its shape. */
+  for (int a = 0; a < 3; ++a) split_float(xyz[0][a], &out[a], &out[4 * (a + 1) + 3]);
   out[3] = (float)ranks; /* 24 bits: exact in a float */
+  for (int v = 1; v < 8; ++v)
+    for (int a = 0; a < 3; ++a) out[4 * v + a] = (float)(xyz[v][a] - xyz[0][a]);
+  for (int v = 4; v < 8; ++v) out[4 * v + 3] = 0;
 }
 
 /* The depth renderbuffer format matching the host's depth attachment, or 0. */

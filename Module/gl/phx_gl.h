@@ -77,10 +77,13 @@ typedef enum phx_gl_model {
 int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t ncells);
 
 /*
- * Cell geometry for exact thickness: 8 texels (32 floats) per global cell, the cell's
- * world points in VTK_HEXAHEDRON order as (x, y, z, ·); the 4th float of the first texel
- * holds the rank (0..7) of each point's global id, 3 bits a point (bits 3v..3v+2 for
- * point v), which decides each face's diagonal (see phx_gl_cell_points).
+ * Cell geometry for exact thickness and window covers: 8 texels (32 floats) per global
+ * cell, its points in VTK_HEXAHEDRON order in a cell-local frame. Texel 0 holds point 0
+ * (the origin) rounded to float, and the w of texels 1, 2, 3 the rest of its x, y, z
+ * (origin = hi + lo, about 48 bits); texels 1..7 hold points 1..7 minus point 0,
+ * subtracted in double. The w of texel 0 holds the rank (0..7) of each point's global
+ * id, 3 bits a point (bits 3v..3v+2 for point v), which decides each face's diagonal.
+ * phx_gl_cell_points fills one cell.
  */
 int phx_gl_set_points(phx_gl *gl, char *err, size_t errlen, const float *points,
                       size_t ncells);

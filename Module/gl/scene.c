@@ -358,7 +358,9 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.order = order;
   fd.norder = order ? s->ncells : 0;
   fd.skip = tfm ? s->tf_skip : s->empty;
-  fd.eye_plane = d->thickness == PHX_GL_EXACT; /* exact thickness measures cells around the eye */
+  /* Cells across a perspective eye's plane: window covers, whose fragments measure their
+   * own ray from the eye on (every thickness mode), rather than dropped. */
+  fd.eye_plane = 1;
   /* Fans thickness with a transfer function: the fans carry their vertices' scalars. */
   fd.point_scalars = tfm && d->thickness == PHX_GL_FANS ? s->scalars : NULL;
   /* The visible rectangle in projected coordinates (vtkCamera's framing). */
