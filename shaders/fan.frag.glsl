@@ -24,8 +24,9 @@
 //    sign(det) t| over the hits, for convex and non-convex cells alike. Geometry:
 //    texels 8 cell .. 8 cell + 7 of u_points, in a cell-local frame (phx_gl.h,
 //    phx_gl_set_points).
-// A window cover (bit 30 of the cell: a cell across a perspective eye's plane, which has
-// no projection) takes the exact segment in every mode, from the eye on.
+// Cells flagged with bit 30 (a window cover of a cell across a perspective eye's plane,
+// which has no projection, or fans with a projection tie) take the exact segment in every
+// mode, from the eye on.
 
 // precise (GLSL 4.0, or ARB_gpu_shader5) keeps a compiler from reassociating the
 // pairwise subtraction of the eye and the cell's origin (exact_segment).
@@ -235,24 +236,26 @@ vec4 phi(vec4 x) {
 
 void main() {
   // Bit 31 marks the fans of one tet of the cell (tets mode or the fallback): their
-  // thickness is the tet's own, from the fans, in every mode. Bit 30 marks a window
-  // cover: the exact segment, in every mode.
+  // thickness is the tet's own, from the fans, in every mode. Bit 30 (PHX_GPU_EXACT_BIT)
+  // asks for the exact segment in every mode: a window cover (a cell across a perspective
+  // eye's plane; its fans have zero thickness) or fans whose depths a projection tie made
+  // unreliable.
   int c = int(v_cell & 0x3fffffffu);
   bool tet = (v_cell & 0x80000000u) != 0u;
-  bool cover = (v_cell & 0x40000000u) != 0u;
+  bool measure = (v_cell & 0x40000000u) != 0u;
   float stop = u_clip != 0 ? texelFetch(u_scene_depth, ivec2(gl_FragCoord.xy), 0).r : 3.0e38;
   // The exact segment gives the thickness in exact mode, and the scalars at the ends for
   // transfer functions in both modes (fans mode keeps the fans' thickness).
   segment g = segment(0.0, 0.0, 0.0, false, 0.0, 0.0, 0.0, 0.0);
   // Fans with a transfer function: the scalars at the ends come from the fans (the
   // paper's model, with the fans' thickness; a tet's from its own fans), so this variant
-  // intersects only covers: the fans carry the scalars of their vertices' entry and
+  // intersects only flagged cells: the fans carry the scalars of their vertices' entry and
   // exit points (phx_frame_desc.point_scalars). Exact thickness intersects each fragment's
   // ray with the cell for its length and its scalars.
   const bool fan_scalars = u_model == 2 && u_thickness == 0;
-  if (cover || (u_thickness == 1 && (!tet || u_model == 2))) g = exact_segment(c, stop);
+  if (measure || (u_thickness == 1 && (!tet || u_model == 2))) g = exact_segment(c, stop);
   float l = g.l;
-  if (!cover && (!g.ok || u_thickness == 0 || tet)) {
+  if (!g.ok || (!measure && (u_thickness == 0 || tet))) {
     // The fans' segment [front, back] in eye depth and its thickness, clipped to
     // [0, stop]: the eye's plane (a perspective cell in front of it is wholly in front;
     // a parallel one may cross the camera plane) and the opaque geometry. Unclipped, the
@@ -271,7 +274,7 @@ void main() {
     }
     float a = max(front, 0.0), b = min(back, stop);
     l = (front >= 0.0 && back <= stop ? thick : max(b - a, 0.0)) * scale;
-    if (fan_scalars) {
+    if (fan_scalars && !measure) {
       vec2 sc = u_perspective != 0 ? v_scalars / vec2(v_depth.x, v_depth.x - v_depth.y) : v_scalars;
       // Ends clipped by the camera plane or opaque geometry take the scalars there.
       g.sf = thick > 0.0 ? mix(sc.x, sc.y, clamp((a - front) / thick, 0.0, 1.0)) : sc.x;
@@ -290,7 +293,7 @@ void main() {
     // back scalar: pre-integrated, the average scalar, or u_tf_samples midpoint pieces
     // composited front to back. Cells without their ends' scalars (no exact segment:
     // grazing rays, tangled cells; and no fan scalars) use their mean scalar.
-    if (fan_scalars && !cover ? isnan(g.sf + g.sb) : !g.ok) {
+    if (fan_scalars && !measure ? isnan(g.sf + g.sb) : !g.ok) {
       vec4 s03 = texelFetch(u_scalars, 2 * c), s47 = texelFetch(u_scalars, 2 * c + 1);
       g.sf = g.sb = dot(s03 + s47, vec4(0.125));
     }

@@ -147,6 +147,7 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   cli_json_num(o, "culled_frustum", (double)r->cases.culled_frustum);
   cli_json_num(o, "behind_eye", (double)r->cases.behind_eye_cells);
   cli_json_num(o, "eye_plane_covers", (double)r->cases.eye_plane_covers);
+  cli_json_num(o, "tie_cells", (double)r->cases.tie_cells);
   cli_json_num(o, "fan_fallbacks", (double)r->cases.fan_fallbacks);
   cli_json_num(o, "tets_emitted", (double)r->cases.tets_emitted);
   cli_json_num(o, "seconds", r->total_seconds);

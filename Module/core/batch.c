@@ -21,6 +21,7 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->culled_empty += add->culled_empty;
   sum->culled_frustum += add->culled_frustum;
   sum->eye_plane_covers += add->eye_plane_covers;
+  sum->tie_cells += add->tie_cells;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {
@@ -101,12 +102,29 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
   phx_edge_table_init(&table, p);
   phx_classify_table(&c, &table, p);
   st->count[c.kase]++;
-  if (phx_case_is_fans(c.kase) && !emit->tets) {
+  /* Cells whose fans are measured per fragment (phx_fans.exact), in every mode: a tie in
+   * the projection, or a perspective cell stretched along the view (its far points more
+   * than PHX_NEAR_RATIO times as deep as its near ones: near the eye's plane, where the
+   * projection magnifies). There the fans' interpolated depths lose accuracy (measured:
+   * 2e-2 of the optical depth for an eye 0.04 cell widths from a face, looking
+   * obliquely), while the exact segment does not; such cells are few, next to the eye. */
+  int measure = emit->on && table.ties;
+  if (emit->on && !view->parallel) {
+    double wlo = p[0][2], whi = p[0][2];
+    for (int v = 1; v < 8; ++v) {
+      wlo = fmin(wlo, p[v][2]);
+      whi = fmax(whi, p[v][2]);
+    }
+    measure |= whi > PHX_NEAR_RATIO * wlo; /* w = 1 / depth */
+  }
+  if (phx_case_is_fans(c.kase) && (!emit->tets || measure)) {
     if (!emit->on) return;
     phx_fans fans;
     const int tris = phx_emit_table(&fans, &c, &table, p, ids, view);
     if (tris >= 0) {
+      fans.exact = (uint8_t)measure;
       st->triangles += (uint64_t)tris;
+      st->tie_cells += (uint64_t)measure;
       if (emit->sink) emit->sink(emit->user, emit->thread, cell, c.kase, &fans);
       return;
     }
@@ -120,17 +138,36 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
   if (!emit->on) return;
   /* Back to front inside the cell, for data that vary inside it. */
   phx_order_tets(tets, nt, p, view->parallel);
+  phx_fans f[PHX_MAX_TETS];
+  int tris[PHX_MAX_TETS], ties = 0;
   for (int t = 0; t < nt; ++t) {
     double q[4][3];
     for (int k = 0; k < 4; ++k) memcpy(q[k], p[tets[t][k]], sizeof q[k]);
-    phx_fans f;
-    const int tris = phx_project_tet(&f, (const double(*)[3])q, view);
+    tris[t] = phx_project_tet(&f[t], (const double(*)[3])q, view);
+    ties |= f[t].exact;
     /* The fans' ends index the tet's vertices: make them the cell's. */
-    for (int v = 0; v < f.nvert; ++v)
+    for (int v = 0; v < f[t].nvert; ++v)
       for (int e = 0; e < 2; ++e)
-        for (int k = 0; k < 3; ++k) f.vert[v].at_v[e][k] = tets[t][f.vert[v].at_v[e][k]];
-    st->triangles += (uint64_t)tris;
-    if (tris > 0 && emit->sink) emit->sink(emit->user, emit->thread, cell, c.kase, &f);
+        for (int k = 0; k < 3; ++k) f[t].vert[v].at_v[e][k] = tets[t][f[t].vert[v].at_v[e][k]];
+  }
+  /* A tie in a tet's projection (phx_fans.exact): the tets' own depths are unreliable
+   * there, and a tet has no exact segment of its own on the GPU, so the whole cell is
+   * drawn as its fans, flagged, for the renderer to measure each fragment against the
+   * cell (the same triangle faces as its tets on planar cells). */
+  if (ties && phx_case_is_fans(c.kase)) {
+    phx_fans fans;
+    const int n = phx_emit_table(&fans, &c, &table, p, ids, view);
+    if (n >= 0) {
+      fans.exact = 1;
+      st->triangles += (uint64_t)n;
+      st->tie_cells++;
+      if (emit->sink) emit->sink(emit->user, emit->thread, cell, c.kase, &fans);
+      return;
+    }
+  }
+  for (int t = 0; t < nt; ++t) {
+    st->triangles += (uint64_t)tris[t];
+    if (tris[t] > 0 && emit->sink) emit->sink(emit->user, emit->thread, cell, c.kase, &f[t]);
   }
 }
 

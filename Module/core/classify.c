@@ -218,6 +218,7 @@ void phx_edge_table_init(phx_edge_table *t, const double p[8][3]) {
   /* The filter leaves near-ties undecided (and an edge's own endpoints, which are never
    * asked for): the exact symbolic predicate decides the rest. */
   uint64_t open[2];
+  t->ties = 0;
   for (int w = 0; w < 2; ++w) {
     t->pos[w] &= ~edge_ends[w];
     t->neg[w] &= ~edge_ends[w];
@@ -227,6 +228,7 @@ void phx_edge_table_init(phx_edge_table *t, const double p[8][3]) {
     for (uint64_t o = open[w]; o; o &= o - 1) {
       const int bit = __builtin_ctzll(o), e = 8 * w + bit / 8, v = bit % 8;
       const int s = phx_orient_sos_slow(p[phx_hex_edges[e][0]], p[phx_hex_edges[e][1]], p[v]);
+      t->ties |= phx_orient2d(p[phx_hex_edges[e][0]], p[phx_hex_edges[e][1]], p[v]) == 0;
       t->pos[w] |= (uint64_t)(s > 0) << bit;
       t->neg[w] |= (uint64_t)(s < 0) << bit;
     }

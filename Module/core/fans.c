@@ -131,7 +131,7 @@ double phx_fan_vertex_value(const phx_fan_vertex *v, int end, const double value
 
 int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
                   const int64_t ids[8], const phx_view *view) {
-  out->nvert = out->nlist = out->strip_mask = out->tet = out->window = 0;
+  out->nvert = out->nlist = out->strip_mask = out->tet = out->window = out->exact = 0;
   if (!phx_case_is_fans(c->kase) || !view || !phx_coords_in_range(&p[0][0], 24))
     return PHX_E_INVALID;
   phx_edge_table t;
@@ -142,6 +142,7 @@ int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
 int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *t,
                    const double p[8][3], const int64_t ids[8], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = out->tet = out->window = 0;
+  out->exact = (uint8_t)(t->ties != 0);
   const case_table *T = &tables[c->kase - PHX_CASE_STANDARD];
   const uint8_t *R = c->perm;
 

@@ -63,7 +63,7 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   }
   const int64_t g = cx->base + cell;
   const uint32_t id = (uint32_t)g | (fans->tet ? PHX_GPU_TET_BIT : 0u) |
-                      (fans->window ? PHX_GPU_COVER_BIT : 0u);
+                      (fans->window || fans->exact ? PHX_GPU_EXACT_BIT : 0u);
   /* The scalars at each vertex's entry and exit points, where the fans know them. */
   float sf[PHX_MAX_FAN_VERTS], sb[PHX_MAX_FAN_VERTS];
   if (cx->point_scalars) {

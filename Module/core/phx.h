@@ -221,6 +221,12 @@ typedef struct phx_fans {
   uint8_t nvert, nlist, strip_mask;
   uint8_t tet;    /* 1 when these are the fans of one projected tet (phx_project_tet) */
   uint8_t window; /* 1 for a window cover of a cell across the eye plane (phx_batch_desc) */
+  /* 1 when the projection has an exact tie that only the symbolic perturbation decided
+   * (vertices projecting onto one another or onto an edge: an eye on a line through two
+   * of the cell's points, such as the centre of a lattice cell). The fans still tile the
+   * silhouette exactly once, but their depths at the tied points are not the cell's, so
+   * a renderer takes their coverage and measures the thickness per fragment. */
+  uint8_t exact;
 } phx_fans;
 
 /*
@@ -303,6 +309,9 @@ typedef struct phx_stats {
   uint64_t culled_empty, culled_frustum;
   /* Cells across a perspective eye's plane handed over as window covers (eye_plane). */
   uint64_t eye_plane_covers;
+  /* Cells whose projection has an exact tie (phx_fans.exact): their fans give coverage
+   * only, and a renderer measures each fragment's ray itself. */
+  uint64_t tie_cells;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
@@ -443,9 +452,10 @@ void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *block, in
  * of block b are numbered after those of blocks 0 .. b-1) in bits 0..29, with bit 31
  * (PHX_GPU_TET_BIT) set when the triangle belongs to a projected tet of the cell (tets
  * mode, or a cell sent to the fallback) rather than to the whole cell's fans, and bit 30
- * (PHX_GPU_COVER_BIT) on a window cover: a cell across a perspective eye's plane, which
- * cannot be projected, drawn over the whole window for the fragment to intersect its own
- * ray with the cell (phx_frame_desc.eye_plane).
+ * (PHX_GPU_EXACT_BIT) where the fragment must intersect its own ray with the cell, in
+ * every thickness mode: a window cover (a cell across a perspective eye's plane, which
+ * cannot be projected, phx_frame_desc.eye_plane) or fans whose depths a projection tie
+ * made unreliable (phx_fans.exact).
  *
  * For a parallel view, front is the eye depth and thick = back - front; for a perspective
  * view, front is 1 / depth and thick = 1 / front depth - 1 / back depth, because 1 /
@@ -455,7 +465,7 @@ void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *block, in
  * distant ones).
  */
 #define PHX_GPU_TET_BIT 0x80000000u
-#define PHX_GPU_COVER_BIT 0x40000000u
+#define PHX_GPU_EXACT_BIT 0x40000000u
 /* Global cell indices fit below the flag bits. */
 #define PHX_GPU_MAX_CELLS 0x40000000
 

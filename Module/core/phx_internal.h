@@ -81,10 +81,15 @@ static inline int phx_sos_sign(const double a[3], const double b[3], const doubl
  * each within bound of the exact one; bit 8e + v of pos[e / 8] / neg[e / 8] holds the
  * exact symbolic sign (phx_orient2d_sos) for every v off edge e.
  */
+/* A perspective cell whose farthest point is more than this many times as deep as its
+ * nearest is measured per fragment (batch.c, phx_fans.exact). */
+#define PHX_NEAR_RATIO 8.0
+
 typedef struct phx_edge_table {
   double det[12][8];
   double bound;
   uint64_t pos[2], neg[2];
+  int ties; /* some orient(edge, v) is exactly 0, decided symbolically (phx_fans.exact) */
 } phx_edge_table;
 
 static inline unsigned phx_sign_byte(const uint64_t m[2], int e) {

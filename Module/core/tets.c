@@ -105,7 +105,7 @@ static int orient_both(double *val, const double a[3], const double b[3], const 
 }
 
 int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
-  out->nvert = out->nlist = out->strip_mask = out->window = 0;
+  out->nvert = out->nlist = out->strip_mask = out->window = out->exact = 0;
   out->tet = 1;
   if (!phx_coords_in_range(&p[0][0], 12)) return 0;
   /*
@@ -124,6 +124,7 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
       o[k] = -o[k];
     }
     if (!t[k]) return 0; /* three vertices collinear in 3D: nothing to draw */
+    out->exact |= o[k] == 0; /* a tie the perturbation decided (phx_fans.exact) */
   }
   const int plus = (t[0] > 0) + (t[1] > 0) + (t[2] > 0) + (t[3] > 0);
   if (plus == 1 || plus == 3) {
