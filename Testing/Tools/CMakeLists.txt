@@ -90,3 +90,12 @@ set_tests_properties(phx.conventions PROPERTIES TIMEOUT 600)
 add_test(NAME phx.hostile COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.py
                                   $<TARGET_FILE:phx_cli> ${PHX_DATA_DIR})
 set_tests_properties(phx.hostile PROPERTIES TIMEOUT 60)
+
+# phx.extremes: analytic boxes at the numerical extremes (far from the origin, tiny, 1e6
+# aspect ratios, slivers, the camera inside the grid or on a vertex, 1e-3 degree views,
+# sub-pixel grids, opaque media, a million cells) by every render method, against the
+# analytic optical depth; bounds and today's known limits in the script's tables. Writes
+# every number to extremes.json in the build tree.
+add_test(NAME phx.extremes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_extremes.py
+                                   $<TARGET_FILE:phx_cli> --json ${CMAKE_CURRENT_BINARY_DIR}/extremes.json)
+set_tests_properties(phx.extremes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
