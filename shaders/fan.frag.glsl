@@ -129,47 +129,12 @@ struct segment {
   float enter, exit, s_enter, s_exit; // unclipped ends (eye depths) and their scalars
 };
 
-// The eye-frame direction of a cell-local vector.
-vec3 to_eye(vec3 q) { return vec3(dot(q, u_right), dot(q, u_up), dot(q, u_forward)); }
-
-// The exact segment of the fragment's ray inside cell c, from the eye's plane on and
-// before depth `stop`; not ok when its hits do not pair up (a grazing face, a tangled
-// cell): then the caller uses the fans' thickness. Each pair [enter, exit] clipped is
-// min(exit, stop) - min(enter, stop), so the clipped sums stay a difference.
-//
-// No cancellation: the cell's points are offsets from its origin (u_points), the origin's
-// offset from the eye is formed pairwise from float pairs, and the ray is moved along
-// itself to its point nearest the origin (base depth t0), so every hit's t is of the
-// cell's size, not of its distance, and the thickness (a difference of them) keeps fp32's
-// relative precision for cells however thin or far. Scalars (u_model 2) come from
-// texels 2 cell, 2 cell + 1 of u_scalars (the 8 point scalars in VTK order); with one
-// pair, a clipped back end takes the scalar interpolated at the stop.
-segment exact_segment(int c, float stop) {
-  vec3 P[8];
-  int rank[8];
-  float S[8];
-  vec4 t0 = texelFetch(u_points, 8 * c);
-  vec4 t1 = texelFetch(u_points, 8 * c + 1), t2 = texelFetch(u_points, 8 * c + 2),
-       t3 = texelFetch(u_points, 8 * c + 3);
-  PHX_PRECISE vec3 rel = (t0.xyz - u_eye) + (vec3(t1.w, t2.w, t3.w) - u_eye_lo);
-  vec3 origin = to_eye(rel);
-  uint ranks = uint(t0.w);
-  vec4 s03 = u_model == 2 ? texelFetch(u_scalars, 2 * c) : vec4(0.0);
-  vec4 s47 = u_model == 2 ? texelFetch(u_scalars, 2 * c + 1) : vec4(0.0);
-  P[0] = vec3(0.0);
-  for (int v = 1; v < 8; ++v) P[v] = to_eye(texelFetch(u_points, 8 * c + v).xyz);
-  for (int v = 0; v < 8; ++v) {
-    rank[v] = int((ranks >> uint(3 * v)) & 7u);
-    S[v] = v < 4 ? s03[v] : s47[v - 4];
-  }
-  vec2 xy = (gl_FragCoord.xy * u_pixel - 1.0) / u_ndc;
-  // The ray starts at depth 0 (the eye, or the camera plane), here relative to the origin.
-  vec3 start = (u_perspective != 0 ? vec3(0.0) : vec3(xy, 0.0)) - origin;
-  vec3 d = u_perspective != 0 ? vec3(xy, 1.0) : vec3(0.0, 0.0, 1.0);
-  // Depth = base + t: d's depth component is 1.
-  float base = -dot(start, d) / dot(d, d);
-  vec3 o = start + base * d;
-  vec2 range = vec2(-base, stop - base);
+// The ray o + t d against the cell's 12 triangles (each face split along the diagonal
+// through its lowest-ranked point), with the eye on the cell's boundary paired up: the
+// missing hit is at the start (t = -base), where the scalar is the mean of the other
+// side's (exact for one hit, a cell the ray leaves or enters once).
+hits cell_hits(vec3 o, vec3 d, vec3 start, vec3 P[8], int rank[8], float S[8], vec2 range,
+               float base) {
   hits h = hits(vec2(0.0), vec2(0.0), vec2(0.0), ivec2(0), false);
   for (int f = 0; f < 6; ++f) {
     ivec4 q = FACES[f];
@@ -181,9 +146,6 @@ segment exact_segment(int c, float stop) {
     hit(o, d, start, P[ia], P[ib], P[ic], vec3(S[ia], S[ib], S[ic]), true, false, range, h);
     hit(o, d, start, P[ia], P[ic], P[id], vec3(S[ia], S[ic], S[id]), false, false, range, h);
   }
-  // The eye on the cell's boundary: the missing hit is at the start (t = -base), where
-  // the scalar is the mean of the other side's (exact for one hit, a cell the ray
-  // leaves or enters once).
   if (h.start_on && abs(h.n.x - h.n.y) == 1) {
     int side = h.n.x < h.n.y ? 0 : 1;
     float s_other = h.s[1 - side] / float(h.n[1 - side]);
@@ -192,10 +154,77 @@ segment exact_segment(int c, float stop) {
     h.s[side] += s_other;
     h.n[side] += 1;
   }
-  segment g = segment(0.0, 0.0, 0.0, h.n.x == h.n.y && h.n.x > 0, 0.0, 0.0, 0.0, 0.0);
+  return h;
+}
+
+// The exact segment of the fragment's ray inside cell c, from the eye's plane on and
+// before depth `stop`; not ok when its hits do not pair up (a grazing face, a tangled
+// cell): then the caller uses the fans' thickness. Each pair [enter, exit] clipped is
+// min(exit, stop) - min(enter, stop), so the clipped sums stay a difference.
+//
+// No cancellation, at any position or scale: the cell keeps its own frame, the world's
+// axes at its origin, scaled by its size. Its points are offsets from the origin
+// (u_points, subtracted in double), so a thin cell keeps its thin coordinates at fp32's
+// relative precision (rotating the cell into the eye's frame would mix them with the
+// long ones); the ray is brought into that frame instead, the origin's offset from the
+// eye formed pairwise from float pairs; and the ray is moved along itself to its point
+// nearest the origin (base), so every hit's t is of the cell's size, not of its
+// distance, and the thickness (a difference of them) keeps fp32's relative precision.
+// Scalars (u_model 2) come from texels 2 cell, 2 cell + 1 of u_scalars (the 8 point
+// scalars in VTK order); clipped ends take the scalar interpolated where they are clipped.
+segment exact_segment(int c, float stop) {
+  vec3 P[8];
+  int rank[8];
+  float S[8];
+  vec4 t0 = texelFetch(u_points, 8 * c);
+  vec4 t1 = texelFetch(u_points, 8 * c + 1), t2 = texelFetch(u_points, 8 * c + 2),
+       t3 = texelFetch(u_points, 8 * c + 3);
+  PHX_PRECISE vec3 rel = (t0.xyz - u_eye) + (vec3(t1.w, t2.w, t3.w) - u_eye_lo);
+  uint ranks = uint(t0.w);
+  vec4 s03 = u_model == 2 ? texelFetch(u_scalars, 2 * c) : vec4(0.0);
+  vec4 s47 = u_model == 2 ? texelFetch(u_scalars, 2 * c + 1) : vec4(0.0);
+  P[0] = vec3(0.0);
+  float size = 0.0;
+  for (int v = 1; v < 8; ++v) {
+    P[v] = texelFetch(u_points, 8 * c + v).xyz;
+    vec3 m = abs(P[v]);
+    size = max(size, max(m.x, max(m.y, m.z)));
+  }
+  segment g = segment(0.0, 0.0, 0.0, false, 0.0, 0.0, 0.0, 0.0);
+  if (!(size > 0.0)) return g;
+  float scale = 1.0 / size;
+  for (int v = 0; v < 8; ++v) {
+    P[v] *= scale;
+    rank[v] = int((ranks >> uint(3 * v)) & 7u);
+    S[v] = v < 4 ? s03[v] : s47[v - 4];
+  }
+  vec2 xy = (gl_FragCoord.xy * u_pixel - 1.0) / u_ndc;
+  // The ray from depth 0 (the eye, or the camera plane) in the cell's frame, t along d
+  // in units of the cell's size per unit of eye depth (d's depth component is 1).
+  vec3 d = u_perspective != 0 ? xy.x * u_right + xy.y * u_up + u_forward : u_forward;
+  vec3 start = ((u_perspective != 0 ? vec3(0.0) : xy.x * u_right + xy.y * u_up) - rel) * scale;
+  float base = -dot(start, d) / dot(d, d);
+  vec3 o = start + base * d;
+  // Depth = (base + t) / scale: the eye's plane at t = -base, the stop beyond.
+  vec2 range = vec2(-base, stop >= 3.0e38 ? 3.0e38 : stop * scale - base);
+  hits h = cell_hits(o, d, start, P, rank, S, range, base);
+  // A segment much shorter than the cell (a thin cell, a boundary layer): its t's are
+  // of the cell's size and their difference loses fp32's digits, so the ray is moved
+  // once more, to the segment's first end, and measured again there (t of the
+  // segment's own size). Axis-aligned thin cells then keep their thickness to fp32's
+  // relative precision; a thin cell at an angle to the axes holds its thin coordinate
+  // only to 2^-24 of its size in fp32 (the fans, formed in double, do better there).
+  if (h.n.x == h.n.y && h.n.x > 0 && abs(h.raw.x - h.raw.y) < 1e-2 * float(h.n.x)) {
+    float shift = min(h.raw.x, h.raw.y) / float(h.n.x);
+    o += shift * d;
+    base += shift;
+    range -= shift;
+    h = cell_hits(o, d, start, P, rank, S, range, base);
+  }
+  g.ok = h.n.x == h.n.y && h.n.x > 0;
   if (!g.ok) return g;
-  // t is the eye depth along d = (x, y, 1): the length is t |d|.
-  g.l = abs(h.t.x - h.t.y) * length(d);
+  // t is the eye depth along d times scale: the length is t |d| / scale.
+  g.l = abs(h.t.x - h.t.y) * length(d) / scale;
   float n = float(h.n.x);
   // Which side is the entry depends on the cell's handedness (and the eye frame's, which
   // is left-handed): the entry is the side nearer the eye.
@@ -203,8 +232,8 @@ segment exact_segment(int c, float stop) {
   g.sf = (swap ? h.s.y : h.s.x) / n;
   g.sb = (swap ? h.s.x : h.s.y) / n;
   float enter = (swap ? h.raw.y : h.raw.x) / n, exit = (swap ? h.raw.x : h.raw.y) / n;
-  g.enter = base + enter;
-  g.exit = base + exit;
+  g.enter = (base + enter) / scale;
+  g.exit = (base + exit) / scale;
   g.s_enter = g.sf;
   g.s_exit = g.sb;
   // Clipped ends take the scalar interpolated where they are clipped.
