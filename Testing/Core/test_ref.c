@@ -3,8 +3,8 @@
  * caster (raycast.c) on the built-in grids (gen.c). One plain executable; checks stay on
  * in every build type. Usage:
  *   test_ref [section] [--quick]
- * with section one of chord, slabs, faces, multiblock, degenerate, badinput (default:
- * all). --quick uses smaller grids and images (for the sanitizer builds).
+ * with section one of chord, slabs, faces, multiblock, degenerate, eye, tf, badinput
+ * (default: all). --quick uses smaller grids and images (for the sanitizer builds).
  */
 #include "check.h"
 #include "phx_ref.h"
@@ -907,6 +907,258 @@ static void test_degenerate(void) {
   phx_gen_free(&g);
 }
 
+/* ---------------------------------------------------------------- eye */
+
+/*
+ * Eyes exactly on the grid: on a vertex (of the block boundary, or interior and shared by
+ * 8 cells), on an edge, on a face, or inside a cell, where every ray starts on the cells'
+ * edges and corners. The grids are lattices x = A p + b of the unit cube's n^3 cells
+ * (p in [0, 1]^3; A = I, or a rotation times a shear), so the solid is the parallelepiped
+ * and the chord from the eye has a closed form in p.
+ */
+typedef struct affine {
+  double A[3][3], inv[3][3], b[3];
+} affine;
+
+static void affine_apply(double x[3], const affine *m, const double p[3]) {
+  for (int a = 0; a < 3; ++a) x[a] = m->A[a][0] * p[0] + m->A[a][1] * p[1] + m->A[a][2] * p[2] + m->b[a];
+}
+
+/* inv = A^-1 by cofactors. */
+static void affine_invert(affine *m) {
+  double (*A)[3] = m->A;
+  const double det = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) -
+                     A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
+                     A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      const int r1 = (c + 1) % 3, r2 = (c + 2) % 3, c1 = (r + 1) % 3, c2 = (r + 2) % 3;
+      m->inv[r][c] = (A[r1][c1] * A[r2][c2] - A[r1][c2] * A[r2][c1]) / det;
+    }
+}
+
+/*
+ * The chord of the half-line o + t d (t >= 0, |d| = 1) through the parallelepiped: the
+ * slab test on [0, 1]^3 in p, where the ray is inv (o - b) + t inv d with the same t.
+ * *closed is the chord of the closed solid when the ray runs within a face plane (to
+ * 1e-12 of the lattice): the answer is then 0 or that, both right; else -1.
+ */
+static double chord_affine(double *closed, const affine *m, const double o[3], const double d[3]) {
+  double po[3], pd[3];
+  for (int a = 0; a < 3; ++a) {
+    po[a] = pd[a] = 0;
+    for (int c = 0; c < 3; ++c) {
+      po[a] += m->inv[a][c] * (o[c] - m->b[c]);
+      pd[a] += m->inv[a][c] * d[c];
+    }
+  }
+  double lo = 0, hi = HUGE_VAL;
+  int in_face = 0;
+  for (int a = 0; a < 3; ++a) {
+    if (fabs(pd[a]) <= 1e-12) {
+      if (fabs(po[a]) <= 1e-12 || fabs(po[a] - 1) <= 1e-12) in_face = 1;
+      if (po[a] < -1e-12 || po[a] > 1 + 1e-12) return *closed = -1, 0;
+      continue;
+    }
+    double t1 = -po[a] / pd[a], t2 = (1 - po[a]) / pd[a];
+    if (t1 > t2) {
+      const double x = t1;
+      t1 = t2;
+      t2 = x;
+    }
+    if (t1 > lo) lo = t1;
+    if (t2 < hi) hi = t2;
+  }
+  const double len = hi > lo ? hi - lo : 0;
+  *closed = in_face ? len : -1;
+  return in_face ? 0 : len;
+}
+
+/* The lattice of n^3 cells under m, kappa 1.5; the caller frees it with phx_gen_free. */
+static phx_gen_grid eye_lattice(const affine *m, int n) {
+  char spec[64];
+  snprintf(spec, sizeof spec, "gen:warpedbox?amp=0&n=%d&kappa=1.5", n);
+  phx_gen_grid g = gen(spec);
+  for (int64_t p = 0; g.xyz && p < g.npoints; ++p) {
+    const int64_t ijk[3] = {p % (n + 1), (p / (n + 1)) % (n + 1), p / ((n + 1) * (n + 1))};
+    const double u[3] = {(double)ijk[0] / n, (double)ijk[1] / n, (double)ijk[2] / n};
+    affine_apply(g.xyz + 3 * p, m, u);
+  }
+  return g;
+}
+
+/* An eye at lattice position p (in cells, so integers are vertices) and its name. */
+typedef struct eye_spot {
+  double p[3];
+  const char *what;
+} eye_spot;
+
+/* One camera: perspective (angle in degrees) or parallel (half-height scale). */
+typedef struct eye_cam {
+  double dir[3];
+  int parallel;
+  double scale;
+} eye_cam;
+
+/*
+ * Renders one eye and camera with both face models and compares every pixel with
+ * kappa x chord. Returns the error relative to the image's largest optical depth (the
+ * worse face model) and adds the walks the reference reported broken or long.
+ */
+static double eye_compare(uint64_t *broken, const phx_raycast_scene *sc, const affine *m,
+                          const double eye[3], const eye_cam *ec, int W, const char *what) {
+  phx_camera_desc d;
+  memset(&d, 0, sizeof d);
+  for (int a = 0; a < 3; ++a) {
+    d.position[a] = eye[a]; /* bitwise the grid's point, not a rounded sum */
+    d.focal_point[a] = eye[a] + ec->dir[a];
+  }
+  d.view_up[fabs(ec->dir[1]) > 0.9 * sqrt(ec->dir[0] * ec->dir[0] + ec->dir[1] * ec->dir[1] +
+                                          ec->dir[2] * ec->dir[2])
+                ? 2
+                : 1] = 1;
+  d.parallel = ec->parallel;
+  if (ec->parallel)
+    d.parallel_scale = ec->scale;
+  else
+    d.view_angle = ec->scale;
+  phx_view v;
+  CHECK(phx_view_init(&v, &d) == PHX_OK, "view init (%s)", what);
+  double worst = 0;
+  for (int model = 0; model < 2; ++model) {
+    phx_raycast_stats st;
+    double *img = render(sc, 1, &v, W, W, (phx_face_model)model, PHX_QUANTITY_OPTICAL_DEPTH, 2, &st);
+    if (!img) continue;
+    *broken += st.broken_walks + st.long_walks;
+    CHECK(st.broken_walks == 0 && st.long_walks == 0, "%s %s: %llu broken and %llu long walks",
+          what, model_name((phx_face_model)model), (unsigned long long)st.broken_walks,
+          (unsigned long long)st.long_walks);
+    double mx = 0, err = 0;
+    int wi = -1, wj = -1;
+    double wgot = 0, wwant = 0;
+    for (int j = 0; j < W; ++j)
+      for (int i = 0; i < W; ++i) {
+        double o[3], dd[3], closed;
+        own_ray(o, dd, &v, W, W, i, j);
+        const double want = 1.5 * chord_affine(&closed, m, o, dd), got = img[(size_t)j * W + i];
+        if (want > mx) mx = want;
+        double e = fabs(got - want);
+        if (closed >= 0) e = fmin(fabs(got), fabs(got - 1.5 * closed));
+        if (e > err) {
+          err = e;
+          wi = i;
+          wj = j;
+          wgot = got;
+          wwant = want;
+        }
+      }
+    const double rel = err / (mx > 0 ? mx : 1);
+    CHECK(rel <= 1e-4, "%s %s: error %.3g of the largest optical depth %.4g, at pixel (%d,%d): "
+          "tau %.17g, kappa x chord %.17g", what, model_name((phx_face_model)model), rel, mx, wi,
+          wj, wgot, wwant);
+    if (rel > worst) worst = rel;
+    free(img);
+  }
+  return worst;
+}
+
+static void test_eye(void) {
+  const int n = 4, W = quick ? 33 : 65; /* odd: the centre ray runs along the view direction */
+  const double c30 = cos(0.5), s30 = sin(0.5), c20 = cos(0.3), s20 = sin(0.3);
+  /* The unit cube, and a rotation (about z, then x) of a sheared, stretched lattice away
+   * from the origin, so no coordinate of it is a round number. */
+  const double R[3][3] = {{c30, -s30 * c20, s30 * s20}, {s30, c30 * c20, -c30 * s20},
+                          {0, s20, c20}};
+  const double S[3][3] = {{1.3, 0.4, -0.2}, {0, 0.9, 0.3}, {0, 0, 1.1}};
+  affine grids[2];
+  memset(grids, 0, sizeof grids);
+  for (int a = 0; a < 3; ++a) grids[0].A[a][a] = 1;
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 3; ++k) grids[1].A[a][c] += R[a][k] * S[k][c];
+  grids[1].b[0] = 10.3;
+  grids[1].b[1] = -4.7;
+  grids[1].b[2] = 2.9;
+  const char *grid_names[2] = {"unit lattice", "sheared lattice"};
+  const eye_spot spots[] = {
+      {{2, 2, 2}, "interior vertex (8 cells)"},
+      {{0, 0, 0}, "block corner"},
+      {{2, 0, 0}, "vertex on a block edge"},
+      {{0, 2, 1}, "vertex on a block face"},
+      {{1.5, 2, 2}, "interior edge midpoint"},
+      {{0, 1.5, 2}, "edge midpoint on a block face"},
+      {{1.5, 1.5, 2}, "interior face centre"},
+      {{1.5, 1.5, 0}, "face centre on the block boundary"},
+      {{1.37, 2.21, 1.64}, "inside a cell"},
+  };
+  /* Wide perspective views, along the lattice axes and diagonals and obliquely; a parallel
+   * view along an axis whose pixel origins are lattice vertices, edge midpoints and face
+   * centres (spacing 1/8 = half a cell, for the unit lattice), and an oblique one. */
+  const eye_cam cams[] = {
+      {{0.3, -0.2, -1}, 0, 100}, {{0, 0, -1}, 0, 90}, {{1, 1, 1}, 0, 90},
+      {{-1, 0.5, 0.7}, 0, 120},  {{1, 0, 0}, 0, 60},  {{0, 0, -1}, 1, W / 16.0},
+      {{0.3, -0.2, -1}, 1, 0.7}};
+  const int ncams = (int)(sizeof cams / sizeof cams[0]);
+  for (size_t s = 0; s < sizeof spots / sizeof spots[0]; ++s) {
+    double worst = 0;
+    uint64_t broken = 0;
+    for (int gi = 0; gi < 2; ++gi) {
+      affine_invert(&grids[gi]);
+      phx_gen_grid g = eye_lattice(&grids[gi], n);
+      phx_raycast_scene *sc = g.xyz ? scene_of(&g) : NULL;
+      double eye[3];
+      const double u[3] = {spots[s].p[0] / n, spots[s].p[1] / n, spots[s].p[2] / n};
+      affine_apply(eye, &grids[gi], u);
+      for (int c = 0; sc && c < ncams; ++c) {
+        char what[160];
+        snprintf(what, sizeof what, "%s, eye at %s, camera %d", grid_names[gi], spots[s].what, c);
+        const double e = eye_compare(&broken, sc, &grids[gi], eye, &cams[c], W, what);
+        if (e > worst) worst = e;
+      }
+      phx_raycast_scene_destroy(sc);
+      phx_gen_free(&g);
+    }
+    printf("  eye at %-34s: worst error %.3g of the largest optical depth, %llu broken walks "
+           "(2 lattices x %d cameras x 2 face models, %dx%d)\n",
+           spots[s].what, worst, (unsigned long long)broken, ncams, W, W);
+  }
+  /* Two blocks sharing the plane z = 1/2, with the eye on that face. */
+  {
+    phx_gen_grid g = eye_lattice(&grids[0], n);
+    phx_raycast_block rb[2];
+    memset(rb, 0, sizeof rb);
+    double *xyz[2] = {0, 0}, *kap[2] = {0, 0}, *em[2] = {0, 0};
+    phx_raycast_scene *two = NULL;
+    char err[200];
+    if (g.xyz && split_k(rb, xyz, kap, em, &g, n / 2))
+      CHECK(phx_raycast_scene_create(&two, err, sizeof err, rb, 2, 1) == PHX_OK, "%s", err);
+    const eye_spot shared[] = {{{2, 2, 2}, "shared-face vertex"},
+                               {{0, 2, 2}, "shared-face vertex on the boundary"},
+                               {{1.5, 2, 2}, "shared-face edge midpoint"},
+                               {{1.5, 1.5, 2}, "shared-face centre"}};
+    for (size_t s = 0; two && s < sizeof shared / sizeof shared[0]; ++s) {
+      double worst = 0;
+      uint64_t broken = 0;
+      const double eye[3] = {shared[s].p[0] / n, shared[s].p[1] / n, shared[s].p[2] / n};
+      for (int c = 0; c < ncams; ++c) {
+        char what[160];
+        snprintf(what, sizeof what, "two blocks, eye at %s, camera %d", shared[s].what, c);
+        const double e = eye_compare(&broken, two, &grids[0], eye, &cams[c], W, what);
+        if (e > worst) worst = e;
+      }
+      printf("  two blocks, eye at %-34s: worst error %.3g, %llu broken walks\n", shared[s].what,
+             worst, (unsigned long long)broken);
+    }
+    phx_raycast_scene_destroy(two);
+    for (int b = 0; b < 2; ++b) {
+      free(xyz[b]);
+      free(kap[b]);
+      free(em[b]);
+    }
+    phx_gen_free(&g);
+  }
+}
+
 /* --------------------------------------------------------------- badinput */
 
 static void test_badinput(void) {
@@ -1051,7 +1303,8 @@ int main(int argc, char **argv) {
   const check_section sections[] = {
       {"chord", test_chord},           {"slabs", test_slabs},
       {"faces", test_faces},           {"multiblock", test_multiblock},
-      {"degenerate", test_degenerate}, {"tf", test_tf},
+      {"degenerate", test_degenerate}, {"eye", test_eye},
+      {"tf", test_tf},
       {"badinput", test_badinput}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
