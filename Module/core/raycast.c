@@ -401,14 +401,27 @@ static void xform(double q[3], const ray *r, const double p[3]) {
 /*
  * Which side of the directed edge p -> q the ray passes (the ray is the origin of ray
  * coordinates, tilted symbolically by phx_orient2d_sos). The sign is antisymmetric in
- * (p, q), so the two faces sharing an edge always see the ray on opposite sides. A tie
- * (the edge's line passes through the ray origin, e.g. a ray along an edge) is broken by
- * the point ids, which keeps that antisymmetry.
+ * (p, q), so the two faces sharing an edge always see the ray on opposite sides.
+ *
+ * The tilt turns the ray about its origin, so it cannot decide an edge whose line passes
+ * through the origin: a ray along an edge, or from an eye on an edge or a vertex (where
+ * the point at the eye is exactly 0 in ray coordinates). There the ray is also shifted
+ * sideways, symbolically, to (d, d^2, 0) with d infinitesimal beside the tilt's e
+ * (d << e^k for every k): the line (d + e w, d^2 + e^2 w, w). The sign of the orientation
+ * is then, exactly (the tilt's terms vanish identically),
+ *   -d (qy - py) + d e^2 (qw - pw) + d^2 (qx - px) + ...,
+ * decided by the first difference that is not zero. One line for every edge, so the
+ * signs around a vertex at the eye agree with each other (any fixed rule per edge, such
+ * as the point ids, does not, and broke the walks there). Only coincident points (an
+ * edge of a degenerate cell) fall to the point ids.
  */
 static int edge_sign(const double p[3], const double q[3], int64_t idp, int64_t idq) {
   static const double origin[3] = {0, 0, 0};
   const int s = phx_sos_sign(p, q, origin);
   if (s) return s;
+  if (q[1] != p[1]) return q[1] > p[1] ? -1 : 1;
+  if (q[2] != p[2]) return q[2] > p[2] ? 1 : -1;
+  if (q[0] != p[0]) return q[0] > p[0] ? 1 : -1;
   return idp < idq ? 1 : -1;
 }
 
@@ -416,12 +429,18 @@ static double cross2(const double a[3], const double b[3]) { return a[0] * b[1] 
 
 static double clamp(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
 
-/* Depth along the ray where it meets the plane of triangle abc (barycentric weights from
- * the 2D cross products), kept within the triangle's depth range. */
+/*
+ * Depth along the ray where it meets the plane of triangle abc (barycentric weights from
+ * the 2D cross products), kept within the triangle's depth range. A triangle seen exactly
+ * edge-on (zero projected area, decided exactly) is crossed only when its plane holds the
+ * ray's line; edge_sign's perturbed line then meets that plane at the ray's origin, in
+ * the limit, so the depth is 0 (an eye in a face's plane, e.g. on a face, an edge or a
+ * vertex, with the ray along the face).
+ */
 static double tri_depth(const double a[3], const double b[3], const double c[3]) {
   const double wa = cross2(b, c), wb = cross2(c, a), wc = cross2(a, b);
-  const double s = wa + wb + wc;
-  double t = s != 0 ? (wa * a[2] + wb * b[2] + wc * c[2]) / s : (a[2] + b[2] + c[2]) / 3.0;
+  const double s = phx_orient2d_value(a, b, c) == 0 ? 0 : wa + wb + wc;
+  double t = s != 0 ? (wa * a[2] + wb * b[2] + wc * c[2]) / s : 0;
   double lo = a[2], hi = a[2];
   if (b[2] < lo) lo = b[2];
   if (b[2] > hi) hi = b[2];

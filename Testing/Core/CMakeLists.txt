@@ -26,7 +26,8 @@ endforeach()
 # PHX_SANITIZE=ON) runs it for PHX_FUZZ_SECONDS; new inputs go to the build tree, the
 # seeds in fuzz_corpus/ are only read.
 # The reference ray caster and the built-in grids (issue 3): analytic chords, slabs in
-# order, face models, multiblock, degenerate cells, bad input.
+# order, face models, multiblock, degenerate cells, eyes on grid vertices, edges and faces,
+# bad input.
 add_executable(test_ref test_ref.c)
 target_link_libraries(test_ref PRIVATE phx_check)
 target_compile_options(test_ref PRIVATE ${PHX_WARNINGS})
@@ -36,7 +37,7 @@ if(PHX_SANITIZE)
 else()
   set(PHX_REF_ARGS)
 endif()
-foreach(section chord slabs faces multiblock degenerate badinput)
+foreach(section chord slabs faces multiblock degenerate eye badinput)
   add_test(NAME ref.${section} COMMAND test_ref ${section} ${PHX_REF_ARGS})
 endforeach()
 

@@ -1092,11 +1092,12 @@ static void test_eye(void) {
       {{1.37, 2.21, 1.64}, "inside a cell"},
   };
   /* Wide perspective views, along the lattice axes and diagonals and obliquely; a parallel
-   * view along an axis whose pixel origins are lattice vertices, edge midpoints and face
-   * centres (spacing 1/8 = half a cell, for the unit lattice), and an oblique one. */
+   * view along an axis whose pixel origins, 1/64 apart, fall on lattice vertices (every
+   * 16th), edge midpoints and face centres of the unit lattice, and an oblique one whose
+   * camera plane holds the eye. */
   const eye_cam cams[] = {
       {{0.3, -0.2, -1}, 0, 100}, {{0, 0, -1}, 0, 90}, {{1, 1, 1}, 0, 90},
-      {{-1, 0.5, 0.7}, 0, 120},  {{1, 0, 0}, 0, 60},  {{0, 0, -1}, 1, W / 16.0},
+      {{-1, 0.5, 0.7}, 0, 120},  {{1, 0, 0}, 0, 60},  {{0, 0, -1}, 1, W / 128.0},
       {{0.3, -0.2, -1}, 1, 0.7}};
   const int ncams = (int)(sizeof cams / sizeof cams[0]);
   for (size_t s = 0; s < sizeof spots / sizeof spots[0]; ++s) {
