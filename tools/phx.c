@@ -315,6 +315,27 @@ static void show_progress(void *user, int done, int total) {
   fflush(stderr);
 }
 
+/* A reference frame the ray caster knows to be approximate says so at run time (DESIGN.md
+ * "Precision on the GPU"), in one line on stderr beside the JSON's counts; not with
+ * --quiet. Walks break only on tangled cells; Newton fails only there too. */
+static void warn_reference(const phx_raycast_stats *st, int quiet) {
+  if (quiet || (st->broken_rays == 0 && st->tf_newton_failures == 0)) return;
+  char walks[200] = "", newton[200] = "";
+  if (st->broken_rays)
+    snprintf(walks, sizeof walks,
+             "%llu of %llu rays miss part of their path (%llu cell walks stopped at tangled "
+             "cells)",
+             (unsigned long long)st->broken_rays, (unsigned long long)st->rays,
+             (unsigned long long)(st->broken_walks + st->long_walks));
+  if (st->tf_newton_failures)
+    snprintf(newton, sizeof newton,
+             "%llu of %llu scalar samples are clamped to their cell (no parametric coordinates "
+             "found: tangled cells)",
+             (unsigned long long)st->tf_newton_failures, (unsigned long long)st->tf_samples);
+  fprintf(stderr, "phx: warning: the reference is approximate: %s%s%s\n", walks,
+          walks[0] && newton[0] ? "; " : "", newton);
+}
+
 typedef struct render_opts {
   const char *input, *q, *out, *ext_array, *emi_array, *scalars, *tf_file, *tf_range;
   int model, method, face, quantity, sort, tf_integration; /* indices, -1: not given */
@@ -645,6 +666,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
       rd.background[b] = o->background[o->nbackground > 1 ? b : 0];
     rs = phx_raycast_image(pixels, count, &st, scene, &view, &rd);
     phx_raycast_scene_destroy(scene);
+    if (rs >= 0) warn_reference(&st, o->quiet);
     if (rs < 0) {
       free(pixels);
       phx_image_free(&im);
@@ -742,6 +764,8 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
   }
   cli_json_num(root, "segments", (double)st.segments);
   cli_json_num(root, "broken_walks", (double)st.broken_walks);
+  cli_json_num(root, "long_walks", (double)st.long_walks);
+  cli_json_num(root, "broken_rays", (double)st.broken_rays);
   cli_json_num(root, "frame_seconds", st.seconds);
   cli_json_num(root, "seconds", st.seconds);
   return cli_json_print(root);

@@ -192,8 +192,10 @@ typedef struct phx_raycast_segment {
  * distance) crosses, with entry and exit distances, sorted by t0; segments that start
  * behind the origin are clipped to t0 = 0 (a camera inside the grid works). Segments of
  * zero length appear where the ray only touches a cell. Which faces a ray crosses is
- * decided by exact orientation signs in ray coordinates (phx_orient2d_sos), so a ray
- * through an edge or a corner is counted in exactly one of the cells there.
+ * decided by exact orientation signs in ray coordinates (phx_orient2d_sos, and a symbolic
+ * sideways shift of the ray where the tilt cannot decide), so a ray through an edge or a
+ * corner is counted in exactly one of the cells there, and an origin exactly on a
+ * vertex, an edge or a face (an eye inside the grid) starts in one cell.
  * Returns the number of segments written, PHX_E_RANGE when there are more than
  * max_segs (nothing useful is written), PHX_E_INVALID for a zero or non-finite dir or
  * origin, or PHX_E_NOMEM. segs must hold max_segs entries.
@@ -254,6 +256,8 @@ typedef struct phx_raycast_stats {
    * ray is still walked from its next exterior crossing. */
   uint64_t broken_walks;
   uint64_t long_walks; /* walks stopped after 2 ncells + 16 steps (a guard; none seen) */
+  uint64_t broken_rays; /* rays with one or more broken or long walks: their pixels are
+                         * approximate (cells of the ray are missing) */
   uint64_t tf_samples; /* transfer-function renders: scalar samples taken */
   /* samples whose parametric coordinates did not converge in 20 Newton steps (tangled
    * cells); they use the last iterate, clamped to the cell's parameter box */

@@ -1206,7 +1206,7 @@ typedef struct job {
   double *image;
   int index, nthreads;
   scratch s;
-  uint64_t rays, segments;
+  uint64_t rays, segments, broken_rays;
 } job;
 
 static void *run_job(void *arg) {
@@ -1224,7 +1224,9 @@ static void *run_job(void *arg) {
         for (int b = 0; b < nb; ++b) px[b] = radiance ? jb->desc->background[b] : 0;
         continue;
       }
+      const uint64_t stopped = jb->s.broken + jb->s.long_walks;
       trace(&jb->s, jb->sc, &r, jb->desc->face_model, radiance);
+      jb->broken_rays += jb->s.broken + jb->s.long_walks != stopped;
       if (jb->desc->clip_depth) {
         const double dz = jb->desc->clip_depth[(size_t)j * (size_t)W + (size_t)i];
         const double cosv = r.d[0] * jb->view->forward[0] + r.d[1] * jb->view->forward[1] +
@@ -1307,6 +1309,7 @@ int phx_raycast_image(double *image, size_t image_count, phx_raycast_stats *stat
     st.boundary_hits += jobs[t].s.boundary_hits;
     st.broken_walks += jobs[t].s.broken;
     st.long_walks += jobs[t].s.long_walks;
+    st.broken_rays += jobs[t].broken_rays;
     st.tf_samples += jobs[t].s.tf_samples;
     st.tf_newton_failures += jobs[t].s.tf_newton_failures;
     free(jobs[t].s.bh);

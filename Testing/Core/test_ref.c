@@ -861,6 +861,8 @@ static double chord_wedge(const double o[3], const double d[3], double s) {
   return b > a ? b - a : 0;
 }
 
+static void broken_rays(void);
+
 static void test_degenerate(void) {
   const int n = 4, W = quick ? 21 : 41;
   phx_gen_grid g = gen("gen:warpedbox?amp=0&n=4&kappa=1.5");
@@ -903,6 +905,51 @@ static void test_degenerate(void) {
     }
   CHECK(broken == 0, "%llu walks broken on the wedge grid", (unsigned long long)broken);
   printf("  collapsed i=0 face (wedge cells): worst error vs the closed-form chord %.3g\n", worst);
+  phx_raycast_scene_destroy(sc);
+  phx_gen_free(&g);
+  broken_rays();
+}
+
+/*
+ * Tangled cells (points moved by up to a cell) break walks: broken_rays counts the rays
+ * with one or more, each pixel once. Each pixel's ray is cast again alone, as the centre
+ * ray of a 1 x 1 parallel view whose eye is that pixel's origin (bitwise the same ray).
+ */
+static void broken_rays(void) {
+  const int W = quick ? 15 : 33;
+  phx_gen_grid g = gen("gen:random?n=6&sigma=0.9&seed=2");
+  phx_raycast_scene *sc = g.xyz ? scene_of(&g) : NULL;
+  if (!sc) return;
+  const cam c = {{0.5, 0.5, 0.5}, {0.3, -0.2, -1}, 1, 0.8, 3, "tangled grid"};
+  const phx_view v = make_view(&c);
+  phx_raycast_stats st;
+  double *img = render(sc, 1, &v, W, W, PHX_FACE_BILINEAR, PHX_QUANTITY_OPTICAL_DEPTH, 3, &st);
+  uint64_t alone = 0, inconsistent = 0;
+  for (int j = 0; j < W; ++j)
+    for (int i = 0; i < W; ++i) {
+      phx_view one = v;
+      double d[3];
+      phx_raycast_pixel_ray(one.eye, d, &v, W, W, i, j);
+      phx_raycast_stats s1;
+      double px;
+      phx_raycast_desc dd;
+      memset(&dd, 0, sizeof dd);
+      dd.width = dd.height = 1;
+      CHECK(phx_raycast_image(&px, 1, &s1, sc, &one, &dd) == 1, "1x1 render");
+      alone += s1.broken_rays;
+      inconsistent += s1.broken_rays != (s1.broken_walks + s1.long_walks > 0);
+      if (img) CHECK(px == img[(size_t)j * W + i], "pixel (%d,%d) alone differs", i, j);
+    }
+  CHECK(st.broken_walks > 0, "sigma 0.9 should break walks (none broke)");
+  CHECK(st.broken_rays == alone && inconsistent == 0 &&
+            st.broken_rays <= st.broken_walks + st.long_walks,
+        "broken_rays %llu, but %llu rays broke alone (%llu inconsistent), %llu walks broke",
+        (unsigned long long)st.broken_rays, (unsigned long long)alone,
+        (unsigned long long)inconsistent, (unsigned long long)st.broken_walks);
+  printf("  tangled grid (sigma 0.9): %llu of %llu rays broken, %llu broken walks\n",
+         (unsigned long long)st.broken_rays, (unsigned long long)st.rays,
+         (unsigned long long)st.broken_walks);
+  free(img);
   phx_raycast_scene_destroy(sc);
   phx_gen_free(&g);
 }

@@ -116,6 +116,24 @@ check "garbage in a legacy header: printable ASCII only" "! LC_ALL=C grep -q '[^
 check "garbage in a legacy header: bytes shown as \\xNN" "grep -qF '\\x7f\\x80' $tmp/err"
 check "garbage in a legacy header: the reader's text cut to 200 characters" \
   "[ \$(wc -c < $tmp/err) -le \$((200 + \${#tmp} + 20)) ] && grep -q '\\.\\.\\.\$' $tmp/err"
+# The reference says when it knows its frame is approximate: walks broken on tangled cells
+# give one warning line whose ray count is the JSON's; --quiet and valid grids give none.
+ref_render() { # out-prefix, grid, options...
+  local out=$1 grid=$2; shift 2
+  "$phx" render "$grid" --method reference --model xray --size 48x48 -o "$tmp/$out.pfm" "$@" \
+    > "$tmp/$out.json" 2> "$tmp/$out.err"
+}
+ref_render tangled 'gen:random?n=6&sigma=0.9&seed=2'
+check "tangled reference render: one warning line on stderr" \
+  "[ \$(wc -l < $tmp/tangled.err) -eq 1 ] && grep -q '^phx: warning: .* rays miss part' $tmp/tangled.err"
+check "tangled reference render: the warning's count is the JSON's broken_rays" \
+  "/usr/bin/python3 -c \"import json,re; s=json.load(open('$tmp/tangled.json')); n=int(re.search(r'(\\\\d+) of (\\\\d+) rays', open('$tmp/tangled.err').read()).group(1)); assert s['broken_rays']==n>0 and s['broken_walks']>=n, (s, n)\""
+ref_render tangledq 'gen:random?n=6&sigma=0.9&seed=2' --quiet
+check "tangled reference render with --quiet: stderr empty" "[ ! -s $tmp/tangledq.err ]"
+ref_render eye 'gen:warpedbox?amp=0&n=4' --position 0.5,0.5,0.5 --focal-point 0.8,0.6,0.1 \
+  --view-angle 100
+check "reference render from an eye on an interior vertex: no warning, no broken walk" \
+  "[ ! -s $tmp/eye.err ] && /usr/bin/python3 -c \"import json; s=json.load(open('$tmp/eye.json')); assert s['broken_walks']==s['broken_rays']==s['long_walks']==0, s\""
 "$phx" stats "$tmp/nope.vts" 2> "$tmp/err"
 check "the error names the file" "grep -q 'nope.vts' $tmp/err"
 echo "$checks checks, $fails failed"
