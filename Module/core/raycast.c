@@ -439,8 +439,10 @@ static double clamp(double x, double lo, double hi) { return x < lo ? lo : x > h
  */
 static double tri_depth(const double a[3], const double b[3], const double c[3]) {
   const double wa = cross2(b, c), wb = cross2(c, a), wc = cross2(a, b);
-  const double s = phx_orient2d_value(a, b, c) == 0 ? 0 : wa + wb + wc;
-  double t = s != 0 ? (wa * a[2] + wb * b[2] + wc * c[2]) / s : 0;
+  const double area = phx_orient2d_value(a, b, c);
+  double s = wa + wb + wc; /* the weights' own sum normalises them best */
+  if (s == 0) s = area;    /* rounded away: the exact value's */
+  double t = area != 0 ? (wa * a[2] + wb * b[2] + wc * c[2]) / s : 0;
   double lo = a[2], hi = a[2];
   if (b[2] < lo) lo = b[2];
   if (b[2] > hi) hi = b[2];
