@@ -968,12 +968,13 @@ typedef struct affine {
 } affine;
 
 static void affine_apply(double x[3], const affine *m, const double p[3]) {
-  for (int a = 0; a < 3; ++a) x[a] = m->A[a][0] * p[0] + m->A[a][1] * p[1] + m->A[a][2] * p[2] + m->b[a];
+  for (int a = 0; a < 3; ++a)
+    x[a] = m->A[a][0] * p[0] + m->A[a][1] * p[1] + m->A[a][2] * p[2] + m->b[a];
 }
 
 /* inv = A^-1 by cofactors. */
 static void affine_invert(affine *m) {
-  double (*A)[3] = m->A;
+  double(*A)[3] = m->A;
   const double det = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) -
                      A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
                      A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
@@ -1074,7 +1075,8 @@ static double eye_compare(uint64_t *broken, const phx_raycast_scene *sc, const a
   double worst = 0;
   for (int model = 0; model < 2; ++model) {
     phx_raycast_stats st;
-    double *img = render(sc, 1, &v, W, W, (phx_face_model)model, PHX_QUANTITY_OPTICAL_DEPTH, 2, &st);
+    double *img =
+        render(sc, 1, &v, W, W, (phx_face_model)model, PHX_QUANTITY_OPTICAL_DEPTH, 2, &st);
     if (!img) continue;
     *broken += st.broken_walks + st.long_walks;
     CHECK(st.broken_walks == 0 && st.long_walks == 0, "%s %s: %llu broken and %llu long walks",
@@ -1100,9 +1102,10 @@ static double eye_compare(uint64_t *broken, const phx_raycast_scene *sc, const a
         }
       }
     const double rel = err / (mx > 0 ? mx : 1);
-    CHECK(rel <= 1e-4, "%s %s: error %.3g of the largest optical depth %.4g, at pixel (%d,%d): "
-          "tau %.17g, kappa x chord %.17g", what, model_name((phx_face_model)model), rel, mx, wi,
-          wj, wgot, wwant);
+    CHECK(rel <= 1e-4,
+          "%s %s: error %.3g of the largest optical depth %.4g, at pixel (%d,%d): "
+          "tau %.17g, kappa x chord %.17g",
+          what, model_name((phx_face_model)model), rel, mx, wi, wj, wgot, wwant);
     if (rel > worst) worst = rel;
     free(img);
   }
@@ -1111,11 +1114,11 @@ static double eye_compare(uint64_t *broken, const phx_raycast_scene *sc, const a
 
 static void test_eye(void) {
   const int n = 4, W = quick ? 33 : 65; /* odd: the centre ray runs along the view direction */
-  const double c30 = cos(0.5), s30 = sin(0.5), c20 = cos(0.3), s20 = sin(0.3);
+  const double ca = cos(0.5), sa = sin(0.5), cb = cos(0.3), sb = sin(0.3); /* z, x angles */
   /* The unit cube, and a rotation (about z, then x) of a sheared, stretched lattice away
    * from the origin, so no coordinate of it is a round number. */
-  const double R[3][3] = {{c30, -s30 * c20, s30 * s20}, {s30, c30 * c20, -c30 * s20},
-                          {0, s20, c20}};
+  const double R[3][3] = {
+      {ca, -sa * cb, sa * sb}, {sa, ca * cb, -ca * sb}, {0, sb, cb}};
   const double S[3][3] = {{1.3, 0.4, -0.2}, {0, 0.9, 0.3}, {0, 0, 1.1}};
   affine grids[2];
   memset(grids, 0, sizeof grids);
@@ -1142,10 +1145,10 @@ static void test_eye(void) {
    * view along an axis whose pixel origins, 1/64 apart, fall on lattice vertices (every
    * 16th), edge midpoints and face centres of the unit lattice, and an oblique one whose
    * camera plane holds the eye. */
-  const eye_cam cams[] = {
-      {{0.3, -0.2, -1}, 0, 100}, {{0, 0, -1}, 0, 90}, {{1, 1, 1}, 0, 90},
-      {{-1, 0.5, 0.7}, 0, 120},  {{1, 0, 0}, 0, 60},  {{0, 0, -1}, 1, W / 128.0},
-      {{0.3, -0.2, -1}, 1, 0.7}};
+  const eye_cam cams[] = {{{0.3, -0.2, -1}, 0, 100}, {{0, 0, -1}, 0, 90},
+                          {{1, 1, 1}, 0, 90},        {{-1, 0.5, 0.7}, 0, 120},
+                          {{1, 0, 0}, 0, 60},        {{0, 0, -1}, 1, W / 128.0},
+                          {{0.3, -0.2, -1}, 1, 0.7}};
   const int ncams = (int)(sizeof cams / sizeof cams[0]);
   for (size_t s = 0; s < sizeof spots / sizeof spots[0]; ++s) {
     double worst = 0;
@@ -1348,11 +1351,13 @@ int main(int argc, char **argv) {
     else
       only = argv[i];
   }
-  const check_section sections[] = {
-      {"chord", test_chord},           {"slabs", test_slabs},
-      {"faces", test_faces},           {"multiblock", test_multiblock},
-      {"degenerate", test_degenerate}, {"eye", test_eye},
-      {"tf", test_tf},
-      {"badinput", test_badinput}};
+  const check_section sections[] = {{"chord", test_chord},
+                                    {"slabs", test_slabs},
+                                    {"faces", test_faces},
+                                    {"multiblock", test_multiblock},
+                                    {"degenerate", test_degenerate},
+                                    {"eye", test_eye},
+                                    {"tf", test_tf},
+                                    {"badinput", test_badinput}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
