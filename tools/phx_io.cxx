@@ -1,6 +1,7 @@
 // phx_io.cxx - structured-grid files into phx_block arrays through VTK's IO readers.
 // The adapter only copies points and data arrays out of VTK objects; it holds no geometry.
 #include "phx_io.h"
+#include "phx_io_internal.h"
 #include "phx_xml_reader.h"
 
 #include <vtkAlgorithm.h>
@@ -245,6 +246,7 @@ private:
 // prints one line, the file and the captured message, to the real stderr and exits with
 // status 2. Only async-signal-safe calls (pread, write, _exit) run in the handler.
 namespace abort_guard {
+bool enabled = true; // phx_io_set_abort_guard
 volatile sig_atomic_t captured = -1, saved = -1;
 char prefix[600];
 size_t prefixLength = 0;
@@ -301,7 +303,7 @@ public:
     std::memset(&sa, 0, sizeof sa);
     sa.sa_handler = abort_guard::OnAbort;
     sigemptyset(&sa.sa_mask);
-    this->Guarded = sigaction(SIGABRT, &sa, &this->Previous) == 0;
+    this->Guarded = abort_guard::enabled && sigaction(SIGABRT, &sa, &this->Previous) == 0;
   }
   ~StderrCapture() { this->Finish(); }
 
@@ -1558,6 +1560,8 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, double budget, Fai
 }
 
 } // namespace
+
+extern "C" void phx_io_set_abort_guard(int on) { abort_guard::enabled = on != 0; }
 
 extern "C" uint64_t phx_grid_memory_budget(uint64_t max_bytes) {
   if (max_bytes > 0) {

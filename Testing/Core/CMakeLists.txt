@@ -78,3 +78,42 @@ if(PHX_FUZZ)
             -max_len=4096 -len_control=0 ${CMAKE_CURRENT_BINARY_DIR}/fuzz_sort_work
             ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_sort_corpus)
 endif()
+
+# The phx tool's file loader (phx_vtkio, with VTK's readers) on untrusted files: one
+# libFuzzer target (Testing/Tools/fuzz_io.cxx), one test per format, io.fuzz.FORMAT, each
+# PHX_FUZZ_IO_SECONDS long. Seeds are small valid files written by VTK's and ParaView's
+# writers and by hand for PLOT3D (Testing/Tools/fuzz_io_seeds.py, the fixture test
+# io.fuzz_seeds); Testing/Tools/fuzz_io_corpus/FORMAT holds the inputs that found bugs,
+# read as seeds too. -close_fd_mask=2: the loader sends file descriptor 2 to a temporary
+# file during each read (phx_io.cxx's StderrCapture), where a sanitizer report would be
+# lost, so libFuzzer prints to its own copy of stderr and the sanitizers to log_path
+# files, printed after a failed run. VTK's own code is not instrumented; see lsan.supp.
+if(PHX_FUZZ AND PHX_FUZZ_IO AND TARGET phx_vtkio)
+  set(PHX_FUZZ_IO_SECONDS 15 CACHE STRING "Seconds each format's loader fuzz test runs")
+  find_package(ZLIB REQUIRED)
+  add_executable(fuzz_io ${PROJECT_SOURCE_DIR}/Testing/Tools/fuzz_io.cxx)
+  target_link_libraries(fuzz_io PRIVATE phx_vtkio ZLIB::ZLIB)
+  target_compile_options(fuzz_io PRIVATE -fsanitize=fuzzer ${PHX_WARNINGS})
+  target_link_options(fuzz_io PRIVATE -fsanitize=fuzzer)
+  set(_phx_io_seeds ${CMAKE_CURRENT_BINARY_DIR}/fuzz_io_seeds)
+  add_test(NAME io.fuzz_seeds
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/Testing/Tools/fuzz_io_seeds.py ${_phx_io_seeds})
+  set_tests_properties(io.fuzz_seeds PROPERTIES FIXTURES_SETUP phx_fuzz_io_seeds TIMEOUT 120)
+  foreach(_phx_f xyz xyzq p3d vts vtk cgns)
+    set(_phx_work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_io_work/${_phx_f})
+    file(MAKE_DIRECTORY ${_phx_work})
+    set(_phx_found ${PROJECT_SOURCE_DIR}/Testing/Tools/fuzz_io_corpus/${_phx_f})
+    if(NOT IS_DIRECTORY ${_phx_found})
+      set(_phx_found)
+    endif()
+    add_test(NAME io.fuzz.${_phx_f}
+      COMMAND sh -c "rm -f sanitizer.*; \"$0\" \"$@\"; rc=$?; cat sanitizer.* 2>/dev/null; exit $rc"
+              $<TARGET_FILE:fuzz_io> -max_total_time=${PHX_FUZZ_IO_SECONDS} -seed=1
+              -print_final_stats=1 -close_fd_mask=2 -max_len=20000 -rss_limit_mb=4096
+              ${_phx_work} ${_phx_io_seeds}/${_phx_f} ${_phx_found}
+      WORKING_DIRECTORY ${_phx_work})
+    set_tests_properties(io.fuzz.${_phx_f} PROPERTIES FIXTURES_REQUIRED phx_fuzz_io_seeds
+      TIMEOUT 600 ENVIRONMENT
+      "PHX_FUZZ_IO_FORMAT=${_phx_f};ASAN_OPTIONS=log_path=sanitizer:detect_leaks=1;UBSAN_OPTIONS=log_path=sanitizer:print_stacktrace=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/Testing/Tools/lsan.supp")
+  endforeach()
+endif()
