@@ -818,6 +818,87 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
   return true;
 }
 
+// A legacy file's dataset-level FIELD block, from `at` (just after the word; on return,
+// after the block): VTK's structured-grid reader scans the words up to POINT_DATA or
+// CELL_DATA for its metadata, reads a FIELD block wherever a word starts with "field",
+// and dereferences the result without a check, so a block that does not parse crashes it
+// (SIGSEGV). Checked here as VTK's ReadFieldData reads it: a name and an array count,
+// then per array a name (NULL_ARRAY: nothing more) with components, tuples and a type,
+// then its values: components * tuples numbers in an ascii file, that many values of the
+// type in a binary one (after the line). Stops at METADATA (VTK 5.1's per-array
+// information), which is left to VTK. Returns false with the problem in why.
+bool CheckLegacyField(const std::string &text, size_t &at, bool binary, double size,
+                      std::string &why) {
+  auto token = [&](std::string &t) {
+    while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at]))) ++at;
+    const size_t b = at;
+    while (at < text.size() && !std::isspace(static_cast<unsigned char>(text[at]))) ++at;
+    t = text.substr(b, at - b);
+    return !t.empty();
+  };
+  auto number = [](const std::string &t, double &v) {
+    char *end = nullptr;
+    v = std::strtod(t.c_str(), &end);
+    return end && *end == '\0' && end != t.c_str();
+  };
+  std::string name, t;
+  double arrays = 0;
+  if (!token(name) || !token(t) || !number(t, arrays) || arrays < 0 || arrays != std::floor(arrays)) {
+    why = "the dataset's FIELD block has no name and array count";
+    return false;
+  }
+  for (double a = 0; a < arrays; ++a) {
+    double comps = 0, tuples = 0;
+    std::string type;
+    if (!token(name)) {
+      why = "the dataset's FIELD block ends before array " + Count(a + 1) + " of " + Count(arrays);
+      return false;
+    }
+    if (Lower(name) == "metadata") {
+      return true;
+    }
+    if (name == "NULL_ARRAY") {
+      continue;
+    }
+    if (!token(t) || !number(t, comps) || !token(t) || !number(t, tuples) || !token(type) ||
+        comps < 1 || tuples < 0 || TypeBytes(type) <= 0) {
+      why = "the dataset's FIELD array " + Printable(name) + " has no valid components, tuples and type";
+      return false;
+    }
+    const double values = comps * tuples;
+    if (binary) {
+      const size_t eol = text.find('\n', at);
+      const double end = (eol == std::string::npos ? double(size) : double(eol) + 1) +
+                         values * TypeBytes(type);
+      if (end > size) {
+        why = "the dataset's FIELD array " + Printable(name) + " claims " + Bytes(values * TypeBytes(type)) +
+              " of binary values past the end of the file";
+        return false;
+      }
+      if (end > double(text.size())) {
+        return true; // past what was read of the header: VTK's reads stay within the file
+      }
+      at = static_cast<size_t>(end);
+      continue;
+    }
+    for (double v = 0; v < values; ++v) {
+      double x;
+      if (!token(t)) {
+        if (at >= text.size() && double(text.size()) < size) {
+          return true; // past what was read of the header
+        }
+        why = "the dataset's FIELD array " + Printable(name) + " holds fewer than " + Count(values) + " values";
+        return false;
+      }
+      if (!number(t, x)) {
+        why = "the dataset's FIELD array " + Printable(name) + " holds a value that is not a number";
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
 // Checks a legacy .vtk file's DIMENSIONS and POINTS n type against the bytes after the
 // POINTS line: ascii values take at least 2 bytes ("0 "), binary ones exactly their type's
 // size. The header is read from the first 64 KiB; a file without one is left to VTK.
@@ -836,9 +917,10 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
   size_t at = 0;
   for (int line = 0; at < text.size() && points < 0; ++line) {
     size_t end = text.find('\n', at);
-    if (end == std::string::npos) {
+    if (end == std::string::npos && double(text.size()) < size) {
       break;
     }
+    end = std::min(end, text.size()); // the file's last line may have no newline
     const std::string l = text.substr(at, end - at);
     at = end + 1;
     if (line < 2) {
@@ -860,6 +942,26 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
       points = a > 0 ? double(a) : 0;
       type = t;
       dataStart = double(at);
+    }
+  }
+  // The words VTK's metadata scan reads, from the third line (after the version and the
+  // title) to POINT_DATA or CELL_DATA; FIELD blocks among them are checked.
+  size_t word = 0;
+  for (int nl = 0; nl < 2 && word != std::string::npos; ++nl) {
+    word = text.find('\n', word);
+    word = word == std::string::npos ? word : word + 1;
+  }
+  while (word != std::string::npos && word < text.size()) {
+    while (word < text.size() && std::isspace(static_cast<unsigned char>(text[word]))) ++word;
+    size_t e = word;
+    while (e < text.size() && !std::isspace(static_cast<unsigned char>(text[e]))) ++e;
+    const std::string w = Lower(text.substr(word, e - word));
+    word = e;
+    if (w.empty() || w.compare(0, 10, "point_data") == 0 || w.compare(0, 9, "cell_data") == 0) {
+      break;
+    }
+    if (w.compare(0, 5, "field") == 0 && !CheckLegacyField(text, word, binary, size, why)) {
+      return false;
     }
   }
   if (points < 0) {
@@ -891,6 +993,13 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
   return true;
 }
 
+// A 4-byte int of a binary PLOT3D file in either byte order.
+int32_t Int32(const unsigned char b[4], bool big) {
+  return static_cast<int32_t>(
+      big ? uint32_t(b[0]) << 24 | uint32_t(b[1]) << 16 | uint32_t(b[2]) << 8 | b[3]
+          : uint32_t(b[3]) << 24 | uint32_t(b[2]) << 16 | uint32_t(b[1]) << 8 | b[0]);
+}
+
 // One layout of a binary PLOT3D xyz file, as VTK's auto-detection understands them:
 // Fortran record markers or none, either byte order, one grid or a grid count, 2D or 3D.
 struct Plot3DLayout {
@@ -915,9 +1024,7 @@ bool CheckPlot3DClaims(const std::string &path, double size, bool withQ, Claim &
         std::fread(b, 1, 4, fp) != 4) {
       return false;
     }
-    const uint32_t u = big ? (uint32_t(b[0]) << 24 | uint32_t(b[1]) << 16 | uint32_t(b[2]) << 8 | b[3])
-                           : (uint32_t(b[3]) << 24 | uint32_t(b[2]) << 16 | uint32_t(b[1]) << 8 | b[0]);
-    v = static_cast<int32_t>(u);
+    v = Int32(b, big);
     return true;
   };
   bool anyFits = false;
@@ -1000,6 +1107,184 @@ bool CheckPlot3DClaims(const std::string &path, double size, bool withQ, Claim &
 double FileSize(const std::string &path) {
   struct stat st;
   return stat(path.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
+}
+
+// VTK's PLOT3D reader decides that a binary file has Fortran record markers as its
+// CheckByteCount does: the first int, in the byte order its CheckByteOrder picks (big-endian
+// when the first byte is 0 and the fourth is not), found again right after that many bytes.
+// It then trusts every marker (the Q file's too, read with the xyz file's settings), and a
+// marker that does not fit fails an assertion in ReadMesh or sends its reads past their
+// buffers. So a file read with markers must be a chain of whole records up to its end:
+// leading marker, that many bytes, the same trailing marker (gfortran's sub-records of
+// long records carry a sign, hence the absolute values).
+bool Plot3DHasMarkers(const std::string &path, double size, bool &big) {
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
+    return false;
+  }
+  unsigned char b[4], c[4];
+  bool found = false;
+  if (std::fread(b, 1, 4, fp) == 4) {
+    big = b[0] == 0 && b[3] != 0;
+    const int32_t first = Int32(b, big);
+    found = first >= 0 && 8.0 + first <= size &&
+            std::fseek(fp, 4L + first, SEEK_SET) == 0 && std::fread(c, 1, 4, fp) == 4 &&
+            std::memcmp(b, c, 4) == 0;
+  }
+  std::fclose(fp);
+  return found;
+}
+
+bool CheckPlot3DRecords(const std::string &path, double size, bool big, std::string &why) {
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
+    return true;
+  }
+  auto marker = [&](double at, long long &v) {
+    unsigned char b[4];
+    if (std::fseek(fp, static_cast<long>(at), SEEK_SET) != 0 || std::fread(b, 1, 4, fp) != 4) {
+      return false;
+    }
+    v = Int32(b, big);
+    return true;
+  };
+  double at = 0;
+  for (int n = 0; at < size && why.empty(); ++n) {
+    long long lead = 0, trail = 0;
+    const double len = at + 4 <= size && marker(at, lead) ? double(std::llabs(lead)) : -1;
+    char where[160];
+    std::snprintf(where, sizeof where, "Fortran record %d (at byte %.0f)", n + 1, at);
+    if (len < 0) {
+      why = std::string(where) + " has no complete record marker";
+    } else if (at + 8 + len > size) {
+      why = std::string(where) + " claims " + Bytes(len) + "; the file holds " +
+            Bytes(size - at - 4) + " after its marker";
+    } else if (!marker(at + 4 + len, trail) || std::llabs(trail) != std::llabs(lead)) {
+      why = std::string(where) + " starts with marker " + std::to_string(lead) +
+            " but ends with " + std::to_string(trail);
+    }
+    at += 8 + len;
+  }
+  std::fclose(fp);
+  if (!why.empty()) {
+    why = "the file has Fortran record markers, but " + why + " (damaged file)";
+  }
+  return why.empty();
+}
+
+// What VTK's PLOT3D reader reads of an xyz file and its optional Q file, before it reads:
+// the header's claims (CheckPlot3DClaims) and, when it will trust record markers, the
+// chain of records of both files. A Q file without markers must hold the dimensions of
+// the grids it counts (its first int, the grid count, as in the xyz file's layouts).
+// blameQ: the Q file is at fault.
+bool CheckPlot3DFiles(const std::string &xyz, const std::string &q, Claim &c, std::string &why,
+                      bool &blameQ) {
+  const double size = FileSize(xyz);
+  if (!CheckPlot3DClaims(xyz, size, !q.empty(), c, why)) {
+    return false;
+  }
+  bool big = false;
+  const bool markers = Plot3DHasMarkers(xyz, size, big);
+  if (markers && !CheckPlot3DRecords(xyz, size, big, why)) {
+    return false;
+  }
+  if (q.empty() || LooksLikeText(q)) {
+    return true;
+  }
+  const double qsize = FileSize(q);
+  blameQ = true;
+  if (markers) {
+    return CheckPlot3DRecords(q, qsize, big, why);
+  }
+  // Without markers every layout's first int is the grid count or a dimension, and each
+  // grid has 2 or 3 ints of dimensions.
+  FILE *fp = std::fopen(q.c_str(), "rb");
+  unsigned char b[4];
+  const bool got = fp && std::fread(b, 1, 4, fp) == 4;
+  if (fp) {
+    std::fclose(fp);
+  }
+  if (!got) {
+    why = "a Q file shorter than its header";
+    return false;
+  }
+  const double first = Int32(b, big);
+  if (first < 1 || 4 + first * 8 > qsize) {
+    why = "the Q file's header claims " + Count(first) + " grids, whose dimensions alone take " +
+          Bytes(first * 8) + "; the file holds " + Bytes(qsize) + " (not a Q file, or damaged)";
+    return false;
+  }
+  blameQ = false;
+  return true;
+}
+
+// The PLOT3D files a .p3d meta file names ("xyz" and "q" values of its "filenames"
+// entries), checked as the xyz and Q files of a plain PLOT3D read (CheckPlot3DFiles)
+// before vtkPlot3DMetaReader hands them to the same VTK reader. The JSON is only scanned
+// for those keys' string values (names with escapes are left to VTK); relative names are
+// resolved as the meta reader does, against the meta file's folder. Files that are missing
+// or formatted are left to VTK's message.
+bool CheckPlot3DMetaFiles(const std::string &meta, std::string &why) {
+  FILE *fp = std::fopen(meta.c_str(), "rb");
+  if (!fp) {
+    return true;
+  }
+  std::string text(1 << 20, '\0');
+  text.resize(std::fread(&text[0], 1, text.size(), fp));
+  std::fclose(fp);
+  const size_t slash = meta.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? std::string() : meta.substr(0, slash);
+  std::string xyz;
+  std::vector<std::pair<std::string, std::string>> pairs; // (xyz, q or "")
+  for (size_t at = text.find('"'); at != std::string::npos; at = text.find('"', at + 1)) {
+    const size_t end = text.find('"', at + 1);
+    if (end == std::string::npos) {
+      break;
+    }
+    const std::string key = text.substr(at + 1, end - at - 1);
+    size_t p = end + 1;
+    while (p < text.size() && std::isspace(static_cast<unsigned char>(text[p]))) ++p;
+    at = end;
+    if ((key != "xyz" && key != "q") || p >= text.size() || text[p] != ':') {
+      continue;
+    }
+    ++p;
+    while (p < text.size() && std::isspace(static_cast<unsigned char>(text[p]))) ++p;
+    const size_t vend = p < text.size() && text[p] == '"' ? text.find('"', p + 1) : std::string::npos;
+    if (vend == std::string::npos) {
+      continue;
+    }
+    std::string name = text.substr(p + 1, vend - p - 1);
+    at = vend;
+    if (name.empty() || name.find('\\') != std::string::npos) {
+      continue;
+    }
+    if (name[0] != '/') {
+      name = dir + "/" + name;
+    }
+    if (key == "xyz") {
+      xyz = name;
+      pairs.emplace_back(xyz, std::string());
+    } else if (!xyz.empty()) {
+      pairs.emplace_back(xyz, name);
+    }
+  }
+  for (const auto &pq : pairs) {
+    struct stat st;
+    const std::string &shown = pq.second.empty() ? pq.first : pq.second;
+    if (stat(pq.first.c_str(), &st) != 0 || LooksLikeText(pq.first) ||
+        (!pq.second.empty() && stat(pq.second.c_str(), &st) != 0)) {
+      continue;
+    }
+    Claim c;
+    bool blameQ = false;
+    std::string w;
+    if (!CheckPlot3DFiles(pq.first, pq.second, c, w, blameQ)) {
+      why = "the file it names, " + (blameQ ? shown : pq.first) + ": " + w;
+      return false;
+    }
+  }
+  return true;
 }
 
 std::string BudgetText(double need, double budget, const char *what) {
@@ -1488,6 +1773,7 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, double budget, Fai
   }
 
   // What the header claims, against the file's size and the budget, before VTK allocates.
+  bool blameQ = false;
   {
     Claim claim;
     std::string why;
@@ -1497,11 +1783,13 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, double budget, Fai
       fits = CheckVtsClaims(readPath, size, claim, why);
     } else if (ext == ".vtk") {
       fits = CheckLegacyClaims(readPath, size, claim, why);
+    } else if (ext == ".p3d") {
+      fits = CheckPlot3DMetaFiles(readPath, why);
     } else if (plot3d && !LooksLikeText(readPath)) {
-      fits = CheckPlot3DClaims(readPath, size, q_c != nullptr, claim, why);
+      fits = CheckPlot3DFiles(readPath, q_c ? readQ : std::string(), claim, why, blameQ);
     }
     if (!fits) {
-      f = Fail(PHX_E_FORMAT, path, why);
+      f = Fail(PHX_E_FORMAT, blameQ ? std::string(q_c) : path, why);
       return f.status;
     }
     if (claim.memory > budget) {
@@ -1512,7 +1800,7 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, double budget, Fai
 
   Messages m;
   Output out;
-  bool ok = false, blameQ = false;
+  bool ok = false;
   std::string printed;
   {
     StderrCapture capture(path);

@@ -128,8 +128,8 @@ def main():
 
     # A damaged PLOT3D file that fails an assertion inside VTK's reader (Debian builds VTK
     # with assertions on): the blunt fin's binary multi-grid file with block 1's coordinate
-    # record marker 8 bytes short (the case a fuzzer of the loader found). The reader's
-    # abort becomes one line and exit 2, not SIGABRT with its message swallowed.
+    # record marker 8 bytes short (the case a fuzzer of the loader found). The loader walks
+    # the record markers first and names the bad one, before VTK reads.
     src = os.path.join(DATA, "plot3d-multiblock-bluntfin", "multi-bin.xyz") if DATA else ""
     marker_at = 27700
     if src and os.path.exists(src):
@@ -140,11 +140,42 @@ def main():
         if marker == 27648:
             struct.pack_into("<i", data, marker_at, marker - 8)
             p = write("damaged-marker.xyz", bytes(data))
-            refused("a PLOT3D record marker that fails VTK's assertion",
-                    ["damaged-marker.xyz", "reader aborted", "Assertion"], "stats", p)
+            for verb in ("stats", "render"):
+                refused("%s: a PLOT3D record marker that would fail VTK's assertion" % verb,
+                        ["damaged-marker.xyz", "Fortran record", "damaged file"], verb, p,
+                        *(["-o", os.path.join(tmp, "m.png")] if verb == "render" else []))
     else:
         print("SKIP: no ../shared/data/plot3d-multiblock-bluntfin/multi-bin.xyz: the damaged "
               "PLOT3D case is not run")
+
+    # The inputs the loader's fuzzer found (Testing/Tools/fuzz_io_corpus/FORMAT, in fuzz_io's
+    # input layout: byte 0 flags, 1 = gzip the first file, 2 = gzip the Q file; two length
+    # bytes before the first of two files), each unpacked here and given to phx stats and
+    # phx render: every one must be refused with one line, never a signal.
+    corpus = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fuzz_io_corpus")
+    names = {"xyz": ("in.xyz", None), "xyzq": ("in.xyz", "in.q"), "p3d": ("in.p3d", "grid.xyz"),
+             "vts": ("in.vts", None), "vtk": ("in.vtk", None), "cgns": ("in.cgns", None)}
+    for fmt in sorted(os.listdir(corpus)):
+        for seed in sorted(os.listdir(os.path.join(corpus, fmt))):
+            raw = open(os.path.join(corpus, fmt, seed), "rb").read()
+            flags, raw = raw[0], raw[1:]
+            first, second = names[fmt]
+            parts = [raw]
+            if second:
+                n = min(raw[0] | raw[1] << 8, len(raw) - 2)
+                parts = [raw[2:2 + n], raw[2 + n:]]
+            d = os.path.join(tmp, "found-%s-%s" % (fmt, seed))
+            os.makedirs(d)
+            files = []
+            for k, (name, body) in enumerate(zip((first, second), parts)):
+                gz = flags & (1 << k) and (k == 0 or fmt == "xyzq")
+                files.append(write(os.path.join(d, name + (".gz" if gz else "")),
+                                   gzip.compress(body) if gz else body))
+            args = [files[0]] + (["--q", files[1]] if fmt == "xyzq" else [])
+            refused("fuzz_io_corpus/%s/%s: stats" % (fmt, seed), [],
+                    "stats", *args)
+            refused("fuzz_io_corpus/%s/%s: render" % (fmt, seed), [],
+                    "render", *args, "-o", os.path.join(d, "out.png"))
 
     print("%d failed" % len(FAILS))
     return 1 if FAILS else 0
