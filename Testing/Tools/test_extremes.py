@@ -270,88 +270,25 @@ def limit(err=None, nonfinite=0, empty=False, fails=False, why=""):
 
 
 LIMITS = {
-    # Measured on 72a38a2 (OSMesa llvmpipe, Mesa 22.3.6). Each group says what is seen.
-    # exact far from the origin or at tiny scales: the per-fragment thickness loses the
-    # cell (1e-15 draws nothing); hex and tets meet TOLERANCE on the same scenes, and exact
-    # does again at 1e8.
-    ("far-1e4-persp", "exact"): limit(0.0014),
-    ("far-1e4-par", "exact"): limit(0.00043),
-    ("far-1e6-persp", "exact"): limit(0.22),
-    ("far-1e6-par", "exact"): limit(0.11),
-    ("far-1e7-persp", "exact"): limit(0.38),
-    ("far-1e7-par", "exact"): limit(0.4),
-    ("far-1e6-rot-persp", "exact"): limit(0.2),
-    ("far-mm-1e2-persp", "exact"): limit(0.066),
-    ("far-mm-1e2-par", "exact"): limit(0.027),
-    ("far-mm-1e4-persp", "exact"): limit(0.74),
-    ("far-mm-1e4-par", "exact"): limit(0.79),
-    ("small-1e-11-par", "exact"): limit(0.00067),
-    ("small-1e-15-persp", "exact"): limit(1, empty=True),
-    ("small-1e-15-par", "exact"): limit(1, empty=True),
-    ("small-1e-18-persp", "exact"): limit(0.87),
-    ("small-1e-18-par", "exact"): limit(1),
-    # Aspect 1e6 and slivers: every pixel of the slab is wrong on the GPU (hex, exact and
-    # tets alike); 1e-9 slivers draw nothing (hex, tets) or 200 times too much (exact).
-    ("aspect-1e6-persp", "hex"): limit(0.37),
-    ("aspect-1e6-persp", "exact"): limit(0.58),
-    ("aspect-1e6-persp", "tets"): limit(0.49),
-    ("aspect-1e6-par", "hex"): limit(0.37),
-    ("aspect-1e6-par", "exact"): limit(0.66),
-    ("aspect-1e6-par", "tets"): limit(0.82),
-    ("aspect-1e6-rot-persp", "hex"): limit(0.44),
-    ("aspect-1e6-rot-persp", "exact"): limit(0.82),
-    ("aspect-1e6-rot-persp", "tets"): limit(0.69),
-    ("sliver-1e-6-persp", "hex"): limit(0.18),
-    ("sliver-1e-6-persp", "exact"): limit(0.29),
-    ("sliver-1e-6-persp", "tets"): limit(0.28),
-    ("sliver-1e-6-par", "hex"): limit(0.26),
-    ("sliver-1e-6-par", "exact"): limit(0.26),
-    ("sliver-1e-6-par", "tets"): limit(0.37),
-    ("sliver-1e-9-persp", "hex"): limit(0.98, empty=True),
-    ("sliver-1e-9-persp", "exact"): limit(1.9e+02),
-    ("sliver-1e-9-persp", "tets"): limit(0.98, empty=True),
-    ("sliver-1e-9-par", "hex"): limit(1, empty=True),
-    ("sliver-1e-9-par", "exact"): limit(2.3e+02),
-    ("sliver-1e-9-par", "tets"): limit(1, empty=True),
-    ("far-1e6-aspect-1e4-persp", "hex"): limit(0.0057),
-    ("far-1e6-aspect-1e4-persp", "exact"): limit(0.98),
-    ("far-1e6-aspect-1e4-persp", "tets"): limit(0.009),
-    ("far-1e6-aspect-1e4-par", "hex"): limit(0.0092),
-    ("far-1e6-aspect-1e4-par", "exact"): limit(1),
-    ("far-1e6-aspect-1e4-par", "tets"): limit(0.016),
-    ("far-1e4-sliver-1e-6-persp", "hex"): limit(0.18),
-    ("far-1e4-sliver-1e-6-persp", "exact"): limit(0.96),
-    ("far-1e4-sliver-1e-6-persp", "tets"): limit(0.28),
-    # The camera inside the grid: hex and tets miss part of every ray (23% of the total
-    # optical depth in inside-eye-persp); exact is right except with the eye on an edge or
-    # a vertex. The reference's walks break with the eye on a vertex (broken_walks in its
-    # JSON), the only scene it misses.
-    ("inside-eye-persp", "hex"): limit(0.31),
-    ("inside-eye-persp", "tets"): limit(0.31),
-    ("inside-plane-par", "hex"): limit(0.65),
-    ("inside-plane-par", "tets"): limit(0.65),
-    ("eye-on-vertex-persp", "reference"): limit(0.99),
-    ("eye-on-vertex-persp", "hex"): limit(0.5),
-    ("eye-on-vertex-persp", "exact"): limit(0.5),
-    ("eye-on-vertex-persp", "tets"): limit(0.5),
-    ("eye-on-edge-persp", "hex"): limit(0.47),
-    ("eye-on-edge-persp", "exact"): limit(0.4),
-    ("eye-on-edge-persp", "tets"): limit(0.47),
-    ("eye-on-face-persp", "hex"): limit(0.32),
-    ("eye-on-face-persp", "tets"): limit(0.32),
-    ("inside-aspect-1e6-persp", "hex"): limit(0.98, empty=True),
-    ("inside-aspect-1e6-persp", "tets"): limit(0.98, empty=True),
-    # Extreme views: a 1e-3 degree view near a silhouette; a grid below a pixel, whose
-    # one lit pixel gets 2.9 (hex, exact) or 5.3 (tets) times its optical depth.
-    ("narrow-1e-3deg-near-persp", "hex"): limit(0.00019),
-    ("narrow-1e-3deg-silhouette-persp", "hex"): limit(0.0068),
-    ("narrow-1e-3deg-silhouette-persp", "exact"): limit(0.014),
-    ("narrow-1e-3deg-silhouette-persp", "tets"): limit(0.0074),
-    ("subpixel-par", "hex"): limit(1.8),
-    ("subpixel-par", "exact"): limit(1.8),
-    ("subpixel-par", "tets"): limit(4),
-    # A million cells of about a pixel each.
-    ("cells-1e6-persp", "hex"): limit(0.00041),
+    # Measured after the local-frame GPU path (OSMesa llvmpipe, Mesa 22.3.6): what still
+    # misses TOLERANCE, and why (docs/accuracy.md, "At the extremes").
+    ('aspect-1e6-rot-persp', 'exact'): limit(0.026, why='exact: a thin cell at an angle to the axes holds its thin coordinate only to 2^-24 of its size in fp32 (the fans, formed in double, do not lose it)'),
+    ('eye-on-vertex-persp', 'hex'): limit(0.5, why='GPU: an eye exactly on a grid vertex: the exact segments of the cells around it do not pair up (open)'),
+    ('eye-on-vertex-persp', 'exact'): limit(0.5, why='GPU: an eye exactly on a grid vertex: the exact segments of the cells around it do not pair up (open)'),
+    ('eye-on-vertex-persp', 'tets'): limit(0.5, why='GPU: an eye exactly on a grid vertex: the exact segments of the cells around it do not pair up (open)'),
+    ('eye-on-edge-persp', 'hex'): limit(0.4, why='GPU: an eye exactly on a grid edge: as on a vertex (open)'),
+    ('eye-on-edge-persp', 'exact'): limit(0.4, why='GPU: an eye exactly on a grid edge: as on a vertex (open)'),
+    ('eye-on-edge-persp', 'tets'): limit(0.4, why='GPU: an eye exactly on a grid edge: as on a vertex (open)'),
+    ('narrow-1e-3deg-near-persp', 'hex'): limit(0.00019, why='hex: a 1e-3 degree view on the near corner (cause not analysed)'),
+    ('narrow-1e-3deg-silhouette-persp', 'exact'): limit(0.0073, why='exact: a 1e-3 degree view on a silhouette corner (cause not analysed)'),
+    ('subpixel-par', 'hex'): limit(1.8, why='GPU: a grid smaller than a pixel: rasterisation covers the pixel while its centre ray misses or clips the box (a stated limit)'),
+    ('subpixel-par', 'exact'): limit(1.8, why='GPU: a grid smaller than a pixel: rasterisation covers the pixel while its centre ray misses or clips the box (a stated limit)'),
+    ('subpixel-par', 'tets'): limit(2.8, why='GPU: a grid smaller than a pixel: rasterisation covers the pixel while its centre ray misses or clips the box (a stated limit)'),
+    ('cells-1e6-persp', 'hex'): limit(0.00035, why='hex: 10^6 cells (cause not analysed)'),
+    ('far-1e6-aspect-1e4-persp', 'exact'): limit(0.00028, why='exact: the same, a rotated 1e-4 slab'),
+    ('far-1e6-aspect-1e4-par', 'exact'): limit(0.00034, why='exact: the same, a rotated 1e-4 slab'),
+    ('inside-aspect-1e6-persp', 'hex'): limit(0.0002, why='GPU: the eye inside a 1e-6 slab (cause not analysed)'),
+    ('inside-aspect-1e6-persp', 'exact'): limit(0.0002, why='GPU: the eye inside a 1e-6 slab (cause not analysed)'),
 }
 
 
