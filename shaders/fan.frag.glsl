@@ -77,10 +77,9 @@ const ivec4 FACES[6] = ivec4[6](ivec4(0, 4, 7, 3), ivec4(1, 2, 6, 5), ivec4(0, 1
 // skip_v make the u = 0 / v = 0 edge exclusive, so that a ray through the diagonal of a
 // face counts in one of its two triangles only. A triangle within 1e-4 rad of edge-on is
 // skipped: its hit is ill-conditioned (and a plane through a perspective eye is edge-on
-// to every ray). If the ray's start (the eye) lies on such a triangle, the ray enters or
-// leaves the cell right there, and the caller pairs the hits with one at the start (eye
-// on a vertex, an edge or a face); otherwise, if the ray really crosses it, the counts
-// disagree and the caller falls back to the fans.
+// to every ray): if the ray really crosses it, the counts disagree and the caller falls
+// back to the fans. A triangle the ray's start lies on (the eye on a vertex, an edge or a
+// face of the cell) gives no hit either: the caller pairs the hits with one at the start.
 // Hits accumulated over a cell's triangles: entering (x) and exiting (y) sums of the
 // clipped t, of the unclipped t and of the point scalar at the hit (linear on the
 // triangle), their counts, and whether the start lies on an edge-on triangle.
@@ -94,17 +93,20 @@ void hit(vec3 o, vec3 d, vec3 start, vec3 a, vec3 b, vec3 c, vec3 sabc, bool ski
          bool skip_v, vec2 range, inout hits h) {
   vec3 e1 = b - a, e2 = c - a, pv = cross(d, e2), n = cross(e1, e2);
   float det = dot(e1, pv), nn = dot(n, n);
-  if (abs(det) <= 1e-4 * length(d) * sqrt(nn)) {
-    // Tolerances relative to the triangle: its plane within 1e-4 of its size, its
-    // barycentric coordinates within 1e-4.
-    vec3 w = start - a;
-    float size = length(e1) + length(e2);
+  // The start on the triangle (within fp32's resolution of the cell's frame: 2.5e-7 of
+  // the triangle's size and the start's distance): the ray enters or leaves the cell
+  // right there, where the faces through the start would each count a hit (or none, by
+  // the edge rules). Left to the caller, which pairs the hits with one at the start.
+  vec3 w = start - a;
+  float size = length(e1) + length(e2);
+  if (abs(dot(n, w)) <= 2.5e-7 * sqrt(nn) * (size + length(start))) {
     float bu = dot(cross(w, e2), n) / nn, bv = dot(cross(e1, w), n) / nn;
-    if (abs(dot(n, w)) <= 1e-4 * sqrt(nn) * size && bu >= -1e-4 && bv >= -1e-4 &&
-        bu + bv <= 1.0 + 1e-4)
+    if (bu >= -1e-6 && bv >= -1e-6 && bu + bv <= 1.0 + 1e-6) {
       h.start_on = true;
-    return;
+      return;
+    }
   }
+  if (abs(det) <= 1e-4 * length(d) * sqrt(nn)) return;
   float inv = 1.0 / det;
   vec3 tv = o - a;
   float u = dot(tv, pv) * inv;

@@ -62,6 +62,30 @@ typedef struct emit_to {
   int thread;
 } emit_to;
 
+/* Hands the sink a cover: the rectangle r (projected x0, x1, y0, y1, widened by 1% a
+ * side) as one fan of zero thickness (front = back = 1) flagged window, whose fragments
+ * measure their own ray against the cell (PHX_GPU_EXACT_BIT). */
+static void emit_cover(phx_stats *st, const emit_to *emit, int64_t cell, const double r[4]) {
+  const double mx = 0.01 * (r[1] - r[0]), my = 0.01 * (r[3] - r[2]);
+  phx_fans f;
+  memset(&f, 0, sizeof f);
+  const double xs[4] = {r[0] - mx, r[1] + mx, r[1] + mx, r[0] - mx};
+  const double ys[4] = {r[2] - my, r[2] - my, r[3] + my, r[3] + my};
+  for (int k = 0; k < 4; ++k) {
+    f.vert[k].x = xs[k];
+    f.vert[k].y = ys[k];
+    f.vert[k].front = f.vert[k].back = 1.0;
+    f.index[k] = (uint8_t)k;
+  }
+  f.nvert = 4;
+  f.nlist = 1;
+  f.start[0] = 0;
+  f.start[1] = 4;
+  f.window = 1;
+  st->triangles += 2;
+  emit->sink(emit->user, emit->thread, cell, PHX_CASE_DEGENERATE, &f);
+}
+
 static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
                          const void *ctx, const int64_t ids[8], uint8_t bad,
                          const phx_view *view, const emit_to *emit, int64_t cell) {
@@ -75,25 +99,8 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
      * triangles covering the window, of zero thickness, for a renderer that measures
      * each fragment's ray itself (exact thickness). */
     if ((bad & 7) == 6 && emit->on && emit->eye_plane && emit->sink) {
-      const double *w = emit->window, mx = 0.01 * (w[1] - w[0]), my = 0.01 * (w[3] - w[2]);
-      phx_fans f;
-      memset(&f, 0, sizeof f);
-      const double xs[4] = {w[0] - mx, w[1] + mx, w[1] + mx, w[0] - mx};
-      const double ys[4] = {w[2] - my, w[2] - my, w[3] + my, w[3] + my};
-      for (int k = 0; k < 4; ++k) {
-        f.vert[k].x = xs[k];
-        f.vert[k].y = ys[k];
-        f.vert[k].front = f.vert[k].back = 1.0;
-        f.index[k] = (uint8_t)k;
-      }
-      f.nvert = 4;
-      f.nlist = 1;
-      f.start[0] = 0;
-      f.start[1] = 4;
-      f.window = 1;
       st->eye_plane_covers++;
-      st->triangles += 2;
-      emit->sink(emit->user, emit->thread, cell, PHX_CASE_DEGENERATE, &f);
+      emit_cover(st, emit, cell, emit->window);
     }
     return;
   }
@@ -116,6 +123,22 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
       whi = fmax(whi, p[v][2]);
     }
     measure |= whi > PHX_NEAR_RATIO * wlo; /* w = 1 / depth */
+    /* A near tie in perspective (a face in a plane through the eye, rounded by the
+     * division into a sliver of no real width): even the fans' coverage is unreliable
+     * there, so the cell's projected box is drawn as a cover and each fragment's own ray
+     * decides whether and how far it crosses the cell. */
+    if (emit->sink && phx_edge_table_near_ties(&table)) {
+      double r[4] = {p[0][0], p[0][0], p[0][1], p[0][1]};
+      for (int v = 1; v < 8; ++v) {
+        r[0] = fmin(r[0], p[v][0]);
+        r[1] = fmax(r[1], p[v][0]);
+        r[2] = fmin(r[2], p[v][1]);
+        r[3] = fmax(r[3], p[v][1]);
+      }
+      st->tie_cells++;
+      emit_cover(st, emit, cell, r);
+      return;
+    }
   }
   if (phx_case_is_fans(c.kase) && (!emit->tets || measure)) {
     if (!emit->on) return;

@@ -234,6 +234,17 @@ void phx_edge_table_init(phx_edge_table *t, const double p[8][3]) {
     }
 }
 
+int phx_edge_table_near_ties(const phx_edge_table *t) {
+  /* The filter's bound is 7e-16 of the projected box's area: a point within 1e-9 of it
+   * from an edge's line is a near tie. */
+  const double near = t->bound * (1e-9 / 7e-16);
+  for (int e = 0; e < 12; ++e)
+    for (int v = 0; v < 8; ++v)
+      if (v != phx_hex_edges[e][0] && v != phx_hex_edges[e][1] && fabs(t->det[e][v]) < near)
+        return 1;
+  return 0;
+}
+
 double phx_edge_det(const phx_edge_table *t, int a, int b, int v) {
   const int id = edge_id[a][b];
   const double det = t->det[(id > 0 ? id : -id) - 1][v];

@@ -117,6 +117,17 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
   static const int tri[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
   double o[4];
   int t[4];
+  /* A tie, or a near tie (three points within 1e-9 of the projected box's area of a
+   * line: a face in a plane through a perspective eye, rounded into a sliver), leaves the
+   * fans' depths unreliable: phx_fans.exact. */
+  double xlo = p[0][0], xhi = p[0][0], ylo = p[0][1], yhi = p[0][1];
+  for (int k = 1; k < 4; ++k) {
+    xlo = fmin(xlo, p[k][0]);
+    xhi = fmax(xhi, p[k][0]);
+    ylo = fmin(ylo, p[k][1]);
+    yhi = fmax(yhi, p[k][1]);
+  }
+  const double near = 1e-9 * (xhi - xlo) * (yhi - ylo);
   for (int k = 0; k < 4; ++k) {
     t[k] = orient_both(&o[k], p[tri[k][0]], p[tri[k][1]], p[tri[k][2]]);
     if (k & 1) {
@@ -124,7 +135,7 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
       o[k] = -o[k];
     }
     if (!t[k]) return 0; /* three vertices collinear in 3D: nothing to draw */
-    out->exact |= o[k] == 0; /* a tie the perturbation decided (phx_fans.exact) */
+    out->exact |= fabs(o[k]) <= near;
   }
   const int plus = (t[0] > 0) + (t[1] > 0) + (t[2] > 0) + (t[3] > 0);
   if (plus == 1 || plus == 3) {
