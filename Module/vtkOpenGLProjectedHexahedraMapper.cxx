@@ -104,6 +104,7 @@ public:
   std::string DataKey;     // what Blocks were gathered from
   std::string UploadedKey; // what the scene holds
   std::string TFKey;       // what the scene's transfer function was made from
+  std::string LastWarning; // the last frame's phx_gl_scene_warning, said once
   TransferFunction TF;
   std::vector<float> Depth, Image, Tau;
   bool WarnedCamera = false;
@@ -882,6 +883,19 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "culled_empty", static_cast<double>(rep.cases.culled_empty));
   SetStat(stats, "culled_frustum", static_cast<double>(rep.cases.culled_frustum));
   SetStat(stats, "behind_eye", static_cast<double>(rep.cases.behind_eye_cells));
+  SetStat(stats, "eye_plane_covers", static_cast<double>(rep.cases.eye_plane_covers));
+  SetStat(stats, "tie_cells", static_cast<double>(rep.cases.tie_cells));
+  SetStat(stats, "tie_covers", static_cast<double>(rep.cases.tie_covers));
+  {
+    // What the frame approximated: once per distinct sentence, not every frame.
+    char warning[512];
+    phx_gl_scene_warning(warning, sizeof warning, &rep, sd.model);
+    if (warning[0] && in->LastWarning != warning)
+    {
+      vtkWarningMacro(<< warning);
+    }
+    in->LastWarning = warning;
+  }
   SetStat(stats, "fan_fallbacks", static_cast<double>(rep.cases.fan_fallbacks));
   SetStat(stats, "tets_emitted", static_cast<double>(rep.cases.tets_emitted));
   SetStat(stats, "triangles", static_cast<double>(rep.gl.triangles + absorb.gl.triangles));

@@ -71,57 +71,14 @@ const int u_clip = PHX_CLIP;
 const ivec4 FACES[6] = ivec4[6](ivec4(0, 4, 7, 3), ivec4(1, 2, 6, 5), ivec4(0, 1, 5, 4),
                                 ivec4(3, 7, 6, 2), ivec4(0, 3, 2, 1), ivec4(4, 5, 6, 7));
 
-// The ray o + t d against triangle (a, b, c), all in the cell's local frame: adds t
-// (clamped to range: the eye plane and the opaque geometry) to enter or exit (by the side
-// the ray crosses from, for consistently oriented triangles) and counts the hit. skip_u /
-// skip_v make the u = 0 / v = 0 edge exclusive, so that a ray through the diagonal of a
-// face counts in one of its two triangles only. A triangle within 1e-4 rad of edge-on is
-// skipped: its hit is ill-conditioned (and a plane through a perspective eye is edge-on
-// to every ray): if the ray really crosses it, the counts disagree and the caller falls
-// back to the fans. A triangle the ray's start lies on (the eye on a vertex, an edge or a
-// face of the cell) gives no hit either: the caller pairs the hits with one at the start.
 // Hits accumulated over a cell's triangles: entering (x) and exiting (y) sums of the
 // clipped t, of the unclipped t and of the point scalar at the hit (linear on the
-// triangle), their counts, and whether the start lies on an edge-on triangle.
+// triangle), their counts, and whether the ray's start lies on one of the triangles.
 struct hits {
   vec2 t, raw, s;
   ivec2 n;
   bool start_on;
 };
-
-void hit(vec3 o, vec3 d, vec3 start, vec3 a, vec3 b, vec3 c, vec3 sabc, bool skip_u,
-         bool skip_v, vec2 range, inout hits h) {
-  vec3 e1 = b - a, e2 = c - a, pv = cross(d, e2), n = cross(e1, e2);
-  float det = dot(e1, pv), nn = dot(n, n);
-  // The start on the triangle (within fp32's resolution of the cell's frame: 2.5e-7 of
-  // the triangle's size and the start's distance): the ray enters or leaves the cell
-  // right there, where the faces through the start would each count a hit (or none, by
-  // the edge rules). Left to the caller, which pairs the hits with one at the start.
-  vec3 w = start - a;
-  float size = length(e1) + length(e2);
-  if (abs(dot(n, w)) <= 2.5e-7 * sqrt(nn) * (size + length(start))) {
-    float bu = dot(cross(w, e2), n) / nn, bv = dot(cross(e1, w), n) / nn;
-    if (bu >= -1e-6 && bv >= -1e-6 && bu + bv <= 1.0 + 1e-6) {
-      h.start_on = true;
-      return;
-    }
-  }
-  if (abs(det) <= 1e-4 * length(d) * sqrt(nn)) return;
-  float inv = 1.0 / det;
-  vec3 tv = o - a;
-  float u = dot(tv, pv) * inv;
-  if (u < 0.0 || u > 1.0 || (skip_u && u == 0.0)) return;
-  vec3 qv = cross(tv, e1);
-  float v = dot(d, qv) * inv;
-  if (v < 0.0 || u + v > 1.0 || (skip_v && v == 0.0)) return;
-  float raw = dot(e2, qv) * inv;
-  float sv = (1.0 - u - v) * sabc.x + u * sabc.y + v * sabc.z;
-  int side = det > 0.0 ? 0 : 1;
-  h.t[side] += clamp(raw, range.x, range.y);
-  h.raw[side] += raw;
-  h.s[side] += sv;
-  h.n[side] += 1;
-}
 
 // The fragment's segment through a cell: its length, the scalar at its front and back
 // ends, and whether the hits paired up.
@@ -132,21 +89,86 @@ struct segment {
 };
 
 // The ray o + t d against the cell's 12 triangles (each face split along the diagonal
-// through its lowest-ranked point), with the eye on the cell's boundary paired up: the
-// missing hit is at the start (t = -base), where the scalar is the mean of the other
-// side's (exact for one hit, a cell the ray leaves or enters once).
+// through its lowest-ranked point), all in the cell's local frame, watertight (Woop,
+// Benthin and Wald 2013): the points are sheared once into the ray's frame, and each
+// triangle's edge functions are 2D cross products of two of them, so a ray through an
+// edge shared by two triangles gets exactly opposite values there (precise: no fused
+// multiply-add may break the symmetry) and cannot slip between them. Zero counts as
+// inside, so such a ray hits both: hits at the same point on the same side (within 1e-6
+// of the cell's size) count once, so that a ray through a face's diagonal, or through an
+// edge between two faces it enters together, enters once, and one grazing the cell's
+// silhouette edge enters and leaves there. The side is the sign of the triangle's
+// orientation seen along the ray (consistent, with the triangles consistently oriented);
+// t comes from the triangle's plane.
+// A triangle the ray's start lies on (within fp32's resolution of the cell's frame) gives
+// no hit: the eye on a vertex, an edge or a face of the cell, where the ray enters or
+// leaves right at the start; if the counts then differ by one, the missing hit is put at
+// the start (t = range.x), with the scalar of the other side's mean (exact for a ray that
+// leaves or enters once). Hits are clamped to range: the eye's plane and the stop.
 hits cell_hits(vec3 o, vec3 d, vec3 start, vec3 P[8], int rank[8], float S[8], vec2 range,
                float base) {
   hits h = hits(vec2(0.0), vec2(0.0), vec2(0.0), ivec2(0), false);
+  // The shear: kz the dominant axis of d, (kx, ky) keeping the winding.
+  vec3 ad = abs(d);
+  int kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
+  int kx = kz == 2 ? 0 : kz + 1, ky = kx == 2 ? 0 : kx + 1;
+  if (d[kz] < 0.0) {
+    int tmp = kx;
+    kx = ky;
+    ky = tmp;
+  }
+  float sx = d[kx] / d[kz], sy = d[ky] / d[kz];
+  float X[8], Y[8];
+  for (int v = 0; v < 8; ++v) {
+    vec3 q = P[v] - o;
+    X[v] = q[kx] - sx * q[kz];
+    Y[v] = q[ky] - sy * q[kz];
+  }
+  float ht[12], hsv[12];
+  int hside[12];
+  int nh = 0;
   for (int f = 0; f < 6; ++f) {
     ivec4 q = FACES[f];
     int lo = 0;
     for (int k = 1; k < 4; ++k)
       if (rank[q[k]] < rank[q[lo]]) lo = k;
     // The diagonal from corner lo to lo + 2; triangles (lo, lo+1, lo+2), (lo, lo+2, lo+3).
-    int ia = q[lo], ib = q[(lo + 1) & 3], ic = q[(lo + 2) & 3], id = q[(lo + 3) & 3];
-    hit(o, d, start, P[ia], P[ib], P[ic], vec3(S[ia], S[ib], S[ic]), true, false, range, h);
-    hit(o, d, start, P[ia], P[ic], P[id], vec3(S[ia], S[ic], S[id]), false, false, range, h);
+    for (int half_ = 0; half_ < 2; ++half_) {
+      int ia = q[lo], ib = q[(lo + 1 + half_) & 3], ic = q[(lo + 2 + half_) & 3];
+      vec3 e1 = P[ib] - P[ia], e2 = P[ic] - P[ia], n = cross(e1, e2);
+      float nn = dot(n, n);
+      if (!(nn > 0.0)) continue;
+      vec3 w = start - P[ia];
+      if (abs(dot(n, w)) <= 2.5e-7 * sqrt(nn) * (length(e1) + length(e2) + length(start))) {
+        float bu = dot(cross(w, e2), n) / nn, bv = dot(cross(e1, w), n) / nn;
+        if (bu >= -1e-6 && bv >= -1e-6 && bu + bv <= 1.0 + 1e-6) {
+          h.start_on = true;
+          continue;
+        }
+      }
+      PHX_PRECISE float U = X[ic] * Y[ib] - Y[ic] * X[ib];
+      PHX_PRECISE float V = X[ia] * Y[ic] - Y[ia] * X[ic];
+      PHX_PRECISE float W = X[ib] * Y[ia] - Y[ib] * X[ia];
+      if ((U < 0.0 || V < 0.0 || W < 0.0) && (U > 0.0 || V > 0.0 || W > 0.0)) continue;
+      float det = U + V + W;
+      if (det == 0.0) continue; // edge-on: the ray lies in the triangle's plane
+      // t from the triangle's plane in the cell's own axes, not from the sheared points:
+      // a thin cell's thin coordinate stays unmixed with its long ones.
+      ht[nh] = dot(n, P[ia] - o) / dot(n, d);
+      hsv[nh] = (U * S[ia] + V * S[ib] + W * S[ic]) / det;
+      hside[nh] = det > 0.0 ? 0 : 1;
+      ++nh;
+    }
+  }
+  for (int i = 0; i < nh; ++i) {
+    bool dup = false;
+    for (int j = 0; j < i; ++j) dup = dup || (hside[j] == hside[i] && abs(ht[j] - ht[i]) <= 1e-6);
+    if (dup) continue;
+    int side = hside[i];
+    h.t[side] += clamp(ht[i], range.x, range.y);
+    h.raw[side] += ht[i];
+    h.s[side] += hsv[i];
+    h.n[side] += 1;
   }
   if (h.start_on && abs(h.n.x - h.n.y) == 1) {
     int side = h.n.x < h.n.y ? 0 : 1;

@@ -85,6 +85,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     rep->fragments = sr.gl.fragments;
     rep->draws = sr.gl.draws;
     rep->cells_data = sr.cells;
+    phx_gl_scene_warning(rep->warning, sizeof rep->warning, &sr, sd.model);
   }
   for (size_t p = 0; p < npx; ++p)
     for (int k = 0; k < nbands; ++k) image[p * (size_t)nbands + (size_t)k] = rgba[4 * p + (size_t)k];
@@ -148,6 +149,7 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   cli_json_num(o, "behind_eye", (double)r->cases.behind_eye_cells);
   cli_json_num(o, "eye_plane_covers", (double)r->cases.eye_plane_covers);
   cli_json_num(o, "tie_cells", (double)r->cases.tie_cells);
+  cli_json_num(o, "tie_covers", (double)r->cases.tie_covers);
   cli_json_num(o, "fan_fallbacks", (double)r->cases.fan_fallbacks);
   cli_json_num(o, "tets_emitted", (double)r->cases.tets_emitted);
   cli_json_num(o, "seconds", r->total_seconds);

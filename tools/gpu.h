@@ -38,6 +38,7 @@ typedef struct cli_gpu_report {
   double sort_seconds;
   phx_sort_stats sort_stats;
   char renderer[128], version[128];
+  char warning[512]; /* phx_gl_scene_warning of the last frame, or "" */
 } cli_gpu_report;
 
 /*

@@ -692,6 +692,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     for (int b = 0; b < nbands && o->nbackground; ++b)
       gd.background[b] = o->background[o->nbackground > 1 ? b : 0];
     rs = cli_render_gpu(pixels, &gr, rb, in->nblocks, nbands, &view, &gd);
+    if (!rs && gr.warning[0] && !o->quiet) fprintf(stderr, "phx: warning: %s\n", gr.warning);
     if (rs) {
       free(pixels);
       phx_image_free(&im);

@@ -22,6 +22,7 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->culled_frustum += add->culled_frustum;
   sum->eye_plane_covers += add->eye_plane_covers;
   sum->tie_cells += add->tie_cells;
+  sum->tie_covers += add->tie_covers;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {
@@ -135,7 +136,7 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
         r[2] = fmin(r[2], p[v][1]);
         r[3] = fmax(r[3], p[v][1]);
       }
-      st->tie_cells++;
+      st->tie_covers++;
       emit_cover(st, emit, cell, r);
       return;
     }
@@ -188,7 +189,10 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
       return;
     }
   }
+  /* Otherwise (a cell whose own fans fail) the tets are drawn with their fans' depths:
+   * a tet has no exact segment of its own, and the cell's would count once per tet. */
   for (int t = 0; t < nt; ++t) {
+    f[t].exact = 0;
     st->triangles += (uint64_t)tris[t];
     if (tris[t] > 0 && emit->sink) emit->sink(emit->user, emit->thread, cell, c.kase, &f[t]);
   }

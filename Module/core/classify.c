@@ -235,13 +235,20 @@ void phx_edge_table_init(phx_edge_table *t, const double p[8][3]) {
 }
 
 int phx_edge_table_near_ties(const phx_edge_table *t) {
-  /* The filter's bound is 7e-16 of the projected box's area: a point within 1e-9 of it
-   * from an edge's line is a near tie. */
+  /* A face seen edge-on: one of its corners within 1e-9 of the projected box's area
+   * (the filter's bound is 7e-16 of it) from the line of one of its edges. Other
+   * collinear projections (a diagonal plane of the cell through the eye) leave the fans
+   * well conditioned. */
+  static const int faces[6][4] = {{0, 4, 7, 3}, {1, 2, 6, 5}, {0, 1, 5, 4},
+                                  {3, 7, 6, 2}, {0, 3, 2, 1}, {4, 5, 6, 7}};
   const double near = t->bound * (1e-9 / 7e-16);
-  for (int e = 0; e < 12; ++e)
-    for (int v = 0; v < 8; ++v)
-      if (v != phx_hex_edges[e][0] && v != phx_hex_edges[e][1] && fabs(t->det[e][v]) < near)
+  for (int f = 0; f < 6; ++f)
+    for (int k = 0; k < 4; ++k) {
+      const int a = faces[f][k], b = faces[f][(k + 1) & 3];
+      if (fabs(phx_edge_det(t, a, b, faces[f][(k + 2) & 3])) < near ||
+          fabs(phx_edge_det(t, a, b, faces[f][(k + 3) & 3])) < near)
         return 1;
+    }
   return 0;
 }
 

@@ -309,9 +309,13 @@ typedef struct phx_stats {
   uint64_t culled_empty, culled_frustum;
   /* Cells across a perspective eye's plane handed over as window covers (eye_plane). */
   uint64_t eye_plane_covers;
-  /* Cells whose projection has an exact tie (phx_fans.exact): their fans give coverage
-   * only, and a renderer measures each fragment's ray itself. */
+  /* Cells whose fans give coverage only, a renderer measuring each fragment's ray itself
+   * (phx_fans.exact): an exact tie in the projection, or a perspective cell stretched
+   * along the view near the eye's plane. */
   uint64_t tie_cells;
+  /* Cells with a face seen edge-on in perspective (a near tie), drawn as covers of their
+   * projected boxes, measured per fragment. */
+  uint64_t tie_covers;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);

@@ -83,7 +83,8 @@ int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, si
  * (origin = hi + lo, about 48 bits); texels 1..7 hold points 1..7 minus point 0,
  * subtracted in double. The w of texel 0 holds the rank (0..7) of each point's global
  * id, 3 bits a point (bits 3v..3v+2 for point v), which decides each face's diagonal.
- * phx_gl_cell_points fills one cell.
+ * phx_gl_cell_points fills one cell. Needed in every thickness mode: cells flagged
+ * PHX_GPU_EXACT_BIT (covers, ties) are measured against them.
  */
 int phx_gl_set_points(phx_gl *gl, char *err, size_t errlen, const float *points,
                       size_t ncells);

@@ -85,7 +85,22 @@ typedef struct phx_gl_scene_report {
   double classify_seconds; /* phx_frame_build: culling, classification, fans */
   phx_gl_stats gl;         /* the draw (read_seconds is phx_gl_read's) */
   uint64_t cells;          /* cells in the data */
+  /* What the frame approximated, for phx_gl_scene_warning: the grid's projected size in
+   * pixels (its bounding box's larger side; +inf when the box surrounds the eye), and the
+   * cells whose extinction was stored at the fp32 bound (opaque, see scene.c). */
+  double extent_pixels;
+  uint64_t kappa_clamped;
 } phx_gl_scene_report;
+
+/*
+ * One sentence on what the frame of report approximated, beyond the thickness model the
+ * caller chose, for a run-time warning (the CLI's stderr, the mapper's vtkWarningMacro):
+ * a grid smaller than a pixel (below the rasteriser's vertex snapping, 1/256 pixel), or
+ * extinctions stored at the fp32 bound in an absorption image (its optical depth there is
+ * that bound, not the exact value). Writes "" and returns 0 when there is none.
+ */
+int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *report,
+                         phx_gl_model model);
 
 /*
  * Renders one frame of the data for view into the compositor's target (read it with

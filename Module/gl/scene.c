@@ -18,6 +18,8 @@ struct phx_gl_scene {
   float *scalar_lo, *scalar_hi; /* per cell: its corner scalars' range */
   float *scalars;               /* per cell: its 8 point scalars (the fans' vertex scalars) */
   int has_tf;
+  double lo[3], hi[3];    /* the points' bounds */
+  uint64_t kappa_clamped; /* cells with a kappa stored at the fp32 bound */
   int64_t *order;
   char emission_error[256]; /* why the emission model cannot draw these data, or "" */
 };
@@ -58,6 +60,7 @@ static void free_data(phx_gl_scene *s) {
   s->order = NULL;
   s->nblocks = s->ncells = 0;
   s->has_kappa = s->has_scalars = s->has_tf = s->convex = 0;
+  s->kappa_clamped = 0;
   s->emission_error[0] = 0;
 }
 
@@ -107,9 +110,12 @@ static size_t block_cells(const phx_block *b) {
 
 /* Checks the points against GPU_LENGTH_MAX and gives the bounds' largest side and
  * diagonal. */
-static int gpu_extent(double *extent, double *diagonal, char *err, size_t errlen,
-                      const phx_raycast_block *rb, size_t nblocks) {
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+static int gpu_extent(double *extent, double *diagonal, double lo[3], double hi[3], char *err,
+                      size_t errlen, const phx_raycast_block *rb, size_t nblocks) {
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = INFINITY;
+    hi[a] = -INFINITY;
+  }
   for (size_t b = 0; b < nblocks; ++b) {
     const phx_block *k = &rb[b].block;
     const int64_t np = k->dims[0] * k->dims[1] * k->dims[2];
@@ -148,7 +154,8 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
   int st = phx_raycast_check_blocks(err, errlen, rb, nblocks, nbands);
   if (st != PHX_OK) return st;
   double extent = 0, diagonal = 0;
-  st = gpu_extent(&extent, &diagonal, err, errlen, rb, nblocks);
+  double lo[3], hi[3];
+  st = gpu_extent(&extent, &diagonal, lo, hi, err, errlen, rb, nblocks);
   if (st != PHX_OK) return st;
   size_t ncells = 0;
   int kappa = nblocks > 0, scalars = nblocks > 0;
@@ -199,6 +206,7 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
             if (kap > kappa_opaque) {
               e *= kappa_opaque / kap;
               kap = kappa_opaque;
+              s->kappa_clamped += q == 0;
             }
             const double radiance = fabs(e) * (kap > 0 ? fmin(diagonal, 1 / kap) : diagonal);
             if (kap > GPU_KAPPA_MAX) {
@@ -255,6 +263,8 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
   }
   s->nblocks = nblocks;
   s->ncells = ncells;
+  memcpy(s->lo, lo, sizeof s->lo);
+  memcpy(s->hi, hi, sizeof s->hi);
   s->nbands = nbands;
   s->has_kappa = kappa;
   s->has_scalars = scalars;
@@ -325,6 +335,25 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     return PHX_E_INVALID;
   }
   rep->cells = s->ncells;
+  rep->kappa_clamped = s->kappa_clamped;
+  /* The grid's projected size: its bounding box's corners, if all are in front. */
+  {
+    double corner[8][3], pr[8][3];
+    for (int c = 0; c < 8; ++c)
+      for (int a = 0; a < 3; ++a) corner[c][a] = (c >> a) & 1 ? s->hi[a] : s->lo[a];
+    rep->extent_pixels = INFINITY;
+    if (phx_view_project(&pr[0][0], view, &corner[0][0], 8, 3) == 0) {
+      double xl = pr[0][0], xh = pr[0][0], yl = pr[0][1], yh = pr[0][1];
+      for (int c = 1; c < 8; ++c) {
+        xl = fmin(xl, pr[c][0]);
+        xh = fmax(xh, pr[c][0]);
+        yl = fmin(yl, pr[c][1]);
+        yh = fmax(yh, pr[c][1]);
+      }
+      const double half = view->parallel ? view->parallel_scale : view->tan_half_angle;
+      rep->extent_pixels = fmax(xh - xl, yh - yl) * d->height / (2 * half);
+    }
+  }
   /* Emission and transfer functions composite back to front. */
   const int64_t *order = NULL;
   if (d->model != PHX_GL_ABSORPTION) {
@@ -391,4 +420,26 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   gf.tf_samples = d->tf_samples;
   memcpy(gf.background, d->background, sizeof gf.background);
   return phx_gl_render(s->gl, &rep->gl, err, errlen, &gf, verts, (size_t)nv);
+}
+
+int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *r,
+                         phx_gl_model model) {
+  if (!buf || !len) return 0;
+  buf[0] = 0;
+  if (!r) return 0;
+  size_t n = 0;
+  /* Below one pixel the rasteriser's vertex snapping (1/256 pixel on llvmpipe and GPUs)
+   * moves the fans by more than they are wide. */
+  if (r->extent_pixels < 1)
+    n += (size_t)snprintf(buf + n, len - n,
+                          "the grid spans %.2g pixels: below a pixel the rasteriser's vertex "
+                          "snapping (1/256 pixel) dominates the image, which may be wrong "
+                          "(the CPU reference has no such limit)",
+                          r->extent_pixels);
+  if (r->kappa_clamped && model == PHX_GL_ABSORPTION && n < len)
+    snprintf(buf + n, len - n,
+             "%s%llu cells' extinction exceeds what fp32 sums hold and is stored at the bound "
+             "(opaque): their optical depth is that bound, not the exact value",
+             n ? "; " : "", (unsigned long long)r->kappa_clamped);
+  return buf[0] != 0;
 }

@@ -57,6 +57,7 @@ typedef struct result {
   double rmse, max_abs, mean_ref;
   int outliers; /* pixels off by more than 3e-3 (1 + mean) */
   uint64_t fragments, segments, triangles;
+  uint64_t covers; /* cells drawn as covers (their boxes' fragments come on top) */
 } result;
 
 enum { HEX = 0, TETS = 1, EXACT = 2 };
@@ -98,7 +99,8 @@ static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, in
         err);
   phx_frame *fr = NULL;
   CHECK(phx_frame_create(&fr) == PHX_OK, "frame");
-  if (mode == EXACT) {
+  /* Every mode: cells flagged for the exact segment (covers, ties) read their points. */
+  {
     float *pts = malloc((size_t)g->ncells * 32 * sizeof *pts);
     const int64_t *n = g->block.dims;
     int64_t c = 0;
@@ -142,6 +144,7 @@ static result compare(const phx_gen_grid *g, const phx_view *v, int W, int H, in
   CHECK(phx_gl_read(gl, img, npx * 4, &gs) == PHX_OK, "read");
   r.fragments = gs.fragments;
   r.triangles = gs.triangles;
+  r.covers = st.eye_plane_covers + st.tie_covers;
   double se = 0, sum = 0;
   for (size_t p = 0; p < npx; ++p) {
     const double d = fabs(img[4 * p] - ref[p * g->nbands]);
@@ -197,17 +200,23 @@ static void test_planar(void) {
                (unsigned long long)r.triangles);
         /* Rasterisers snap vertices to 1/256 pixel (llvmpipe, like GPUs), which moves a
          * depth by up to its slope times that: a relative 2e-3 bound at these sizes. */
-        /* Exact thickness: a camera on a lattice plane (the close one) makes that plane's
-         * faces edge-on to every ray; rays through their edges can be mis-paired. Allow
-         * 0.1% of the pixels there. */
-        CHECK(r.rmse <= (t == EXACT ? 3e-3 : 2e-4) * (1 + r.mean_ref) &&
-                  (t == EXACT ? r.outliers <= 8 : r.max_abs <= 3e-3 * (1 + r.mean_ref)),
+        /* Exact thickness too: its intersection is watertight, so a camera on a lattice
+         * plane (the close one), whose faces there are edge-on to every ray, pairs every
+         * hit. */
+        CHECK(r.rmse <= 2e-4 * (1 + r.mean_ref) && r.max_abs <= 3e-3 * (1 + r.mean_ref),
               "%s %s %s: rmse %g, max %g, %d outliers vs the reference", specs[s], cams[c].what,
               mode_name[t], r.rmse, r.max_abs, r.outliers);
-        if (t != TETS) {
+        /* The fans tile each cell's silhouette once: one fragment per reference segment.
+         * Covers (cells with a face in a plane through the eye, the close camera on a
+         * lattice plane) draw their projected boxes on top, measured per fragment. */
+        if (t != TETS && r.covers == 0) {
           const double rel = fabs((double)r.fragments - (double)r.segments) / (double)r.segments;
           CHECK(rel <= 5e-3, "%s %s: %llu fragments, %llu reference segments", specs[s],
                 cams[c].what, (unsigned long long)r.fragments, (unsigned long long)r.segments);
+        } else if (t != TETS) {
+          CHECK(r.fragments >= r.segments, "%s %s: %llu fragments, fewer than the %llu reference "
+                "segments", specs[s], cams[c].what, (unsigned long long)r.fragments,
+                (unsigned long long)r.segments);
         }
       }
     }

@@ -134,6 +134,20 @@ ref_render eye 'gen:warpedbox?amp=0&n=4' --position 0.5,0.5,0.5 --focal-point 0.
   --view-angle 100
 check "reference render from an eye on an interior vertex: no warning, no broken walk" \
   "[ ! -s $tmp/eye.err ] && /usr/bin/python3 -c \"import json; s=json.load(open('$tmp/eye.json')); assert s['broken_walks']==s['broken_rays']==s['long_walks']==0, s\""
+# The GPU methods say so too: a grid smaller than a pixel (below the rasteriser's vertex
+# snapping) gives one warning line; the same grid framed normally, or --quiet, none.
+gpu_render() { # out-prefix, options...
+  local out=$1; shift
+  "$phx" render 'gen:warpedbox?amp=0&n=2' --method hex --model xray --size 9x9 \
+    -o "$tmp/$out.pfm" "$@" > "$tmp/$out.json" 2> "$tmp/$out.err"
+}
+gpu_render tiny --parallel-scale 2000
+check "GPU render of a sub-pixel grid: one warning line naming its size in pixels" \
+  "[ \$(wc -l < $tmp/tiny.err) -eq 1 ] && grep -q '^phx: warning: the grid spans .* pixels' $tmp/tiny.err"
+gpu_render tinyq --parallel-scale 2000 --quiet
+check "GPU render of a sub-pixel grid with --quiet: stderr empty" "[ ! -s $tmp/tinyq.err ]"
+gpu_render framed --quiet
+check "GPU render of a framed grid: no warning" "[ ! -s $tmp/framed.err ]"
 "$phx" stats "$tmp/nope.vts" 2> "$tmp/err"
 check "the error names the file" "grep -q 'nope.vts' $tmp/err"
 echo "$checks checks, $fails failed"

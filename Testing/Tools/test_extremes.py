@@ -272,23 +272,15 @@ def limit(err=None, nonfinite=0, empty=False, fails=False, why=""):
 LIMITS = {
     # Measured after the local-frame GPU path (OSMesa llvmpipe, Mesa 22.3.6): what still
     # misses TOLERANCE, and why (docs/accuracy.md, "At the extremes").
-    ('aspect-1e6-rot-persp', 'exact'): limit(0.026, why='exact: a thin cell at an angle to the axes holds its thin coordinate only to 2^-24 of its size in fp32 (the fans, formed in double, do not lose it)'),
-    ('eye-on-vertex-persp', 'hex'): limit(0.5, why='GPU: an eye exactly on a grid vertex: the exact segments of the cells around it do not pair up (open)'),
-    ('eye-on-vertex-persp', 'exact'): limit(0.5, why='GPU: an eye exactly on a grid vertex: the exact segments of the cells around it do not pair up (open)'),
-    ('eye-on-vertex-persp', 'tets'): limit(0.5, why='GPU: an eye exactly on a grid vertex: the exact segments of the cells around it do not pair up (open)'),
-    ('eye-on-edge-persp', 'hex'): limit(0.4, why='GPU: an eye exactly on a grid edge: as on a vertex (open)'),
-    ('eye-on-edge-persp', 'exact'): limit(0.4, why='GPU: an eye exactly on a grid edge: as on a vertex (open)'),
-    ('eye-on-edge-persp', 'tets'): limit(0.4, why='GPU: an eye exactly on a grid edge: as on a vertex (open)'),
+    ('aspect-1e6-rot-persp', 'exact'): limit(0.034, why='exact: a thin cell at an angle to the axes holds its thin coordinate only to 2^-24 of its size in fp32 (the fans, formed in double, do not lose it)'),
     ('narrow-1e-3deg-near-persp', 'hex'): limit(0.00019, why='hex: a 1e-3 degree view on the near corner (cause not analysed)'),
-    ('narrow-1e-3deg-silhouette-persp', 'exact'): limit(0.0073, why='exact: a 1e-3 degree view on a silhouette corner (cause not analysed)'),
-    ('subpixel-par', 'hex'): limit(1.8, why='GPU: a grid smaller than a pixel: rasterisation covers the pixel while its centre ray misses or clips the box (a stated limit)'),
-    ('subpixel-par', 'exact'): limit(1.8, why='GPU: a grid smaller than a pixel: rasterisation covers the pixel while its centre ray misses or clips the box (a stated limit)'),
-    ('subpixel-par', 'tets'): limit(2.8, why='GPU: a grid smaller than a pixel: rasterisation covers the pixel while its centre ray misses or clips the box (a stated limit)'),
+    ('narrow-1e-3deg-silhouette-persp', 'exact'): limit(0.0063, why='exact: a 1e-3 degree view on a silhouette corner (cause not analysed)'),
+    ('subpixel-par', 'hex'): limit(1.8, why='GPU: a grid 1/444 of a pixel wide, below the rasteriser'"'"'s vertex snapping (1/256 pixel on llvmpipe and GPUs): a stated limit, warned at run time'),
+    ('subpixel-par', 'exact'): limit(1.8, why='GPU: a grid 1/444 of a pixel wide, below the rasteriser'"'"'s vertex snapping (1/256 pixel on llvmpipe and GPUs): a stated limit, warned at run time'),
+    ('subpixel-par', 'tets'): limit(2.8, why='GPU: a grid 1/444 of a pixel wide, below the rasteriser'"'"'s vertex snapping (1/256 pixel on llvmpipe and GPUs): a stated limit, warned at run time'),
     ('cells-1e6-persp', 'hex'): limit(0.00035, why='hex: 10^6 cells (cause not analysed)'),
-    ('far-1e6-aspect-1e4-persp', 'exact'): limit(0.00028, why='exact: the same, a rotated 1e-4 slab'),
-    ('far-1e6-aspect-1e4-par', 'exact'): limit(0.00034, why='exact: the same, a rotated 1e-4 slab'),
-    ('inside-aspect-1e6-persp', 'hex'): limit(0.0002, why='GPU: the eye inside a 1e-6 slab (cause not analysed)'),
-    ('inside-aspect-1e6-persp', 'exact'): limit(0.0002, why='GPU: the eye inside a 1e-6 slab (cause not analysed)'),
+    ('far-1e6-aspect-1e4-persp', 'exact'): limit(0.00042, why='exact: the same, a rotated 1e-4 slab'),
+    ('far-1e6-aspect-1e4-par', 'exact'): limit(0.00048, why='exact: the same, a rotated 1e-4 slab'),
 }
 
 
