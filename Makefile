@@ -28,7 +28,7 @@ PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev
 
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
 
-.PHONY: all deps deps-fresh build demo test test-plain test-vtk91 test-asan test-fuzz test-fresh bench bench-vtk bench-paraview format clean
+.PHONY: all deps deps-fresh build demo test test-plain test-vtk91 test-asan test-fuzz test-fresh bench bench-vtk bench-scale bench-paraview format clean
 
 all: build
 
@@ -132,6 +132,19 @@ bench-vtk: build
 	@mkdir -p $(OUT)
 	PYTHONPATH=$(CURDIR)/$(BUILD)/lib/python3/dist-packages $(XVFB) /usr/bin/python3 \
 	  Testing/Benchmarks/bench_vtk_mappers.py --json $(OUT)/bench_vtk.json --markdown $(OUT)/bench_vtk.md
+
+# Time and peak memory of every phx render method against the number of cells, 1e4 to 5e7
+# cells of gen:shell (Testing/Benchmarks/bench_scale.py), and vtkProjectedHexahedraMapper
+# against vtkProjectedTetrahedraMapper up to 4e5 cells: docs/performance.md's Scale section.
+# Runs too large for 60% of the RAM are skipped from the smaller sizes' memory per cell;
+# --max-seconds keeps the whole run under about 20 minutes (the larger sizes that would not
+# fit are recorded as skipped).
+BENCH_SCALE_SECONDS ?= 1080
+bench-scale: build
+	@mkdir -p $(OUT)/bench-scale
+	PYTHONPATH=$(CURDIR)/$(BUILD)/lib/python3/dist-packages $(XVFB) /usr/bin/python3 \
+	  Testing/Benchmarks/bench_scale.py --build $(BUILD) --max-seconds $(BENCH_SCALE_SECONDS) \
+	  --json $(OUT)/bench-scale/scale.json --markdown $(OUT)/bench-scale/scale.md --plot docs/images/scale.png
 
 # The plugin against ParaView's own Volume representation, same grids, cameras and
 # transfer functions (Testing/Benchmarks/bench_paraview.py), and ParaView's parallel

@@ -13,3 +13,12 @@ add_executable(bench_sort bench_sort.c)
 target_link_libraries(bench_sort PRIVATE phx)
 target_compile_options(bench_sort PRIVATE ${PHX_WARNINGS})
 target_compile_definitions(bench_sort PRIVATE _POSIX_C_SOURCE=200809L)
+
+# bench_scale.py's guards (memory estimate, watchdog, timeout, failures, --max-seconds) on
+# grids of a few hundred cells; no timing assertions. Only where the phx tool is built
+# (not in the PHX_WITH_VTK=OFF trees).
+if(TARGET phx_cli)
+  add_test(NAME bench.scale_guards COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_scale.py
+                                           $<TARGET_FILE:phx_cli>)
+  set_tests_properties(bench.scale_guards PROPERTIES TIMEOUT 300)
+endif()
