@@ -305,7 +305,8 @@ def plot(report, path):
     import matplotlib.pyplot as plt
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
-    for i, meth in enumerate(report["methods"]):
+    for meth in report["methods"]:
+        i = METHODS.index(meth)  # the same colour for a method whatever --methods says
         rs = [r for r in report["results"] if r["method"] == meth and r["status"] == "ok"]
         if not rs:
             continue
