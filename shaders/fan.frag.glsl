@@ -124,9 +124,14 @@ hits cell_hits(vec3 o, vec3 d, vec3 start, vec3 P[8], int rank[8], float S[8], v
     X[v] = q[kx] - sx * q[kz];
     Y[v] = q[ky] - sy * q[kz];
   }
-  float ht[12], hsv[12];
-  int hside[12];
-  int nh = 0;
+  // Hits on an edge (an edge function exactly 0, so both triangles there count it): up
+  // to 4, to count each point once per side. Other hits go straight into the sums.
+  vec4 edge_t = vec4(0.0);
+  ivec4 edge_side = ivec4(-1);
+  int n_edge = 0;
+  // The start can lie on a triangle only if it lies in the cell's box (points within
+  // [-1, 1] of the origin in the cell's frame): tested once, not per triangle.
+  bool near_start = all(lessThanEqual(abs(start), vec3(1.0 + 1e-6)));
   for (int f = 0; f < 6; ++f) {
     ivec4 q = FACES[f];
     int lo = 0;
@@ -139,7 +144,8 @@ hits cell_hits(vec3 o, vec3 d, vec3 start, vec3 P[8], int rank[8], float S[8], v
       float nn = dot(n, n);
       if (!(nn > 0.0)) continue;
       vec3 w = start - P[ia];
-      if (abs(dot(n, w)) <= 2.5e-7 * sqrt(nn) * (length(e1) + length(e2) + length(start))) {
+      if (near_start &&
+          abs(dot(n, w)) <= 2.5e-7 * sqrt(nn) * (length(e1) + length(e2) + length(start))) {
         float bu = dot(cross(w, e2), n) / nn, bv = dot(cross(e1, w), n) / nn;
         if (bu >= -1e-6 && bv >= -1e-6 && bu + bv <= 1.0 + 1e-6) {
           h.start_on = true;
@@ -154,21 +160,34 @@ hits cell_hits(vec3 o, vec3 d, vec3 start, vec3 P[8], int rank[8], float S[8], v
       if (det == 0.0) continue; // edge-on: the ray lies in the triangle's plane
       // t from the triangle's plane in the cell's own axes, not from the sheared points:
       // a thin cell's thin coordinate stays unmixed with its long ones.
-      ht[nh] = dot(n, P[ia] - o) / dot(n, d);
-      hsv[nh] = (U * S[ia] + V * S[ib] + W * S[ic]) / det;
-      hside[nh] = det > 0.0 ? 0 : 1;
-      ++nh;
+      float t = dot(n, P[ia] - o) / dot(n, d);
+      int side = det > 0.0 ? 0 : 1;
+      if (U == 0.0 || V == 0.0 || W == 0.0) {
+        bvec4 same = bvec4(edge_side.x == side && abs(edge_t.x - t) <= 1e-6,
+                           edge_side.y == side && abs(edge_t.y - t) <= 1e-6,
+                           edge_side.z == side && abs(edge_t.z - t) <= 1e-6,
+                           edge_side.w == side && abs(edge_t.w - t) <= 1e-6);
+        if (any(same)) continue;
+        if (n_edge == 0) {
+          edge_t.x = t;
+          edge_side.x = side;
+        } else if (n_edge == 1) {
+          edge_t.y = t;
+          edge_side.y = side;
+        } else if (n_edge == 2) {
+          edge_t.z = t;
+          edge_side.z = side;
+        } else {
+          edge_t.w = t;
+          edge_side.w = side;
+        }
+        n_edge = min(n_edge + 1, 3);
+      }
+      h.t[side] += clamp(t, range.x, range.y);
+      h.raw[side] += t;
+      h.s[side] += (U * S[ia] + V * S[ib] + W * S[ic]) / det;
+      h.n[side] += 1;
     }
-  }
-  for (int i = 0; i < nh; ++i) {
-    bool dup = false;
-    for (int j = 0; j < i; ++j) dup = dup || (hside[j] == hside[i] && abs(ht[j] - ht[i]) <= 1e-6);
-    if (dup) continue;
-    int side = hside[i];
-    h.t[side] += clamp(ht[i], range.x, range.y);
-    h.raw[side] += ht[i];
-    h.s[side] += hsv[i];
-    h.n[side] += 1;
   }
   if (h.start_on && abs(h.n.x - h.n.y) == 1) {
     int side = h.n.x < h.n.y ? 0 : 1;
@@ -289,26 +308,26 @@ vec4 phi(vec4 x) {
 
 void main() {
   // Bit 31 marks the fans of one tet of the cell (tets mode or the fallback): their
-  // thickness is the tet's own, from the fans, in every mode. Bit 30 (PHX_GPU_EXACT_BIT)
-  // asks for the exact segment in every mode: a window cover (a cell across a perspective
-  // eye's plane; its fans have zero thickness) or fans whose depths a projection tie made
-  // unreliable.
+  // thickness is the tet's own, from the fans, in every mode. Bit 30 (PHX_GPU_EXACT_BIT:
+  // a window cover, whose fans have zero thickness, or fans whose depths are unreliable)
+  // asks for the exact segment: the compositor draws those triangles with the exact
+  // variant whatever the mode, so no variant branches on it (a CPU rasteriser would run
+  // both sides for every fragment).
   int c = int(v_cell & 0x3fffffffu);
   bool tet = (v_cell & 0x80000000u) != 0u;
-  bool measure = (v_cell & 0x40000000u) != 0u;
   float stop = u_clip != 0 ? texelFetch(u_scene_depth, ivec2(gl_FragCoord.xy), 0).r : 3.0e38;
   // The exact segment gives the thickness in exact mode, and the scalars at the ends for
   // transfer functions in both modes (fans mode keeps the fans' thickness).
   segment g = segment(0.0, 0.0, 0.0, false, 0.0, 0.0, 0.0, 0.0);
   // Fans with a transfer function: the scalars at the ends come from the fans (the
   // paper's model, with the fans' thickness; a tet's from its own fans), so this variant
-  // intersects only flagged cells: the fans carry the scalars of their vertices' entry and
+  // never intersects the cell: the fans carry the scalars of their vertices' entry and
   // exit points (phx_frame_desc.point_scalars). Exact thickness intersects each fragment's
   // ray with the cell for its length and its scalars.
   const bool fan_scalars = u_model == 2 && u_thickness == 0;
-  if (measure || (u_thickness == 1 && (!tet || u_model == 2))) g = exact_segment(c, stop);
+  if (u_thickness == 1 && (!tet || u_model == 2)) g = exact_segment(c, stop);
   float l = g.l;
-  if (!g.ok || (!measure && (u_thickness == 0 || tet))) {
+  if (!g.ok || u_thickness == 0 || tet) {
     // The fans' segment [front, back] in eye depth and its thickness, clipped to
     // [0, stop]: the eye's plane (a perspective cell in front of it is wholly in front;
     // a parallel one may cross the camera plane) and the opaque geometry. Unclipped, the
@@ -327,7 +346,7 @@ void main() {
     }
     float a = max(front, 0.0), b = min(back, stop);
     l = (front >= 0.0 && back <= stop ? thick : max(b - a, 0.0)) * scale;
-    if (fan_scalars && !measure) {
+    if (fan_scalars) {
       vec2 sc = u_perspective != 0 ? v_scalars / vec2(v_depth.x, v_depth.x - v_depth.y) : v_scalars;
       // Ends clipped by the camera plane or opaque geometry take the scalars there.
       g.sf = thick > 0.0 ? mix(sc.x, sc.y, clamp((a - front) / thick, 0.0, 1.0)) : sc.x;
@@ -346,7 +365,7 @@ void main() {
     // back scalar: pre-integrated, the average scalar, or u_tf_samples midpoint pieces
     // composited front to back. Cells without their ends' scalars (no exact segment:
     // grazing rays, tangled cells; and no fan scalars) use their mean scalar.
-    if (fan_scalars && !measure ? isnan(g.sf + g.sb) : !g.ok) {
+    if (fan_scalars ? isnan(g.sf + g.sb) : !g.ok) {
       vec4 s03 = texelFetch(u_scalars, 2 * c), s47 = texelFetch(u_scalars, 2 * c + 1);
       g.sf = g.sb = dot(s03 + s47, vec4(0.125));
     }

@@ -124,11 +124,11 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
       whi = fmax(whi, p[v][2]);
     }
     measure |= whi > PHX_NEAR_RATIO * wlo; /* w = 1 / depth */
-    /* A near tie in perspective (a face in a plane through the eye, rounded by the
-     * division into a sliver of no real width): even the fans' coverage is unreliable
-     * there, so the cell's projected box is drawn as a cover and each fragment's own ray
-     * decides whether and how far it crosses the cell. */
-    if (emit->sink && phx_edge_table_near_ties(&table)) {
+    /* An edge seen end-on in perspective (on a line through the eye: its two faces
+     * edge-on, its ends rounded apart by the division): even the fans' coverage is
+     * unreliable there, so the cell's projected box is drawn as a cover and each
+     * fragment's own ray decides whether and how far it crosses the cell. */
+    if (emit->sink && phx_cell_edge_end_on(p)) {
       double r[4] = {p[0][0], p[0][0], p[0][1], p[0][1]};
       for (int v = 1; v < 8; ++v) {
         r[0] = fmin(r[0], p[v][0]);

@@ -234,21 +234,24 @@ void phx_edge_table_init(phx_edge_table *t, const double p[8][3]) {
     }
 }
 
-int phx_edge_table_near_ties(const phx_edge_table *t) {
-  /* A face seen edge-on: one of its corners within 1e-9 of the projected box's area
-   * (the filter's bound is 7e-16 of it) from the line of one of its edges. Other
-   * collinear projections (a diagonal plane of the cell through the eye) leave the fans
-   * well conditioned. */
-  static const int faces[6][4] = {{0, 4, 7, 3}, {1, 2, 6, 5}, {0, 1, 5, 4},
-                                  {3, 7, 6, 2}, {0, 3, 2, 1}, {4, 5, 6, 7}};
-  const double near = t->bound * (1e-9 / 7e-16);
-  for (int f = 0; f < 6; ++f)
-    for (int k = 0; k < 4; ++k) {
-      const int a = faces[f][k], b = faces[f][(k + 1) & 3];
-      if (fabs(phx_edge_det(t, a, b, faces[f][(k + 2) & 3])) < near ||
-          fabs(phx_edge_det(t, a, b, faces[f][(k + 3) & 3])) < near)
-        return 1;
-    }
+int phx_cell_edge_end_on(const double p[8][3]) {
+  /* An edge whose line passes through a perspective eye projects to a point: its two
+   * ends within 1e-9 of the projected box's diagonal of each other (rounding puts them
+   * apart by about 1e-16 of it). A single face seen edge-on is not such a tie: the
+   * classification's perturbation handles it, and the fans stay right. */
+  double xlo = p[0][0], xhi = p[0][0], ylo = p[0][1], yhi = p[0][1];
+  for (int v = 1; v < 8; ++v) {
+    xlo = fmin(xlo, p[v][0]);
+    xhi = fmax(xhi, p[v][0]);
+    ylo = fmin(ylo, p[v][1]);
+    yhi = fmax(yhi, p[v][1]);
+  }
+  const double near2 = 1e-18 * ((xhi - xlo) * (xhi - xlo) + (yhi - ylo) * (yhi - ylo));
+  for (int e = 0; e < 12; ++e) {
+    const double *a = p[phx_hex_edges[e][0]], *b = p[phx_hex_edges[e][1]];
+    const double dx = b[0] - a[0], dy = b[1] - a[1];
+    if (dx * dx + dy * dy <= near2) return 1;
+  }
   return 0;
 }
 

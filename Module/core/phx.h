@@ -313,8 +313,8 @@ typedef struct phx_stats {
    * (phx_fans.exact): an exact tie in the projection, or a perspective cell stretched
    * along the view near the eye's plane. */
   uint64_t tie_cells;
-  /* Cells with a face seen edge-on in perspective (a near tie), drawn as covers of their
-   * projected boxes, measured per fragment. */
+  /* Cells with an edge seen end-on in perspective (on a line through the eye), drawn as
+   * covers of their projected boxes, measured per fragment. */
   uint64_t tie_covers;
 } phx_stats;
 

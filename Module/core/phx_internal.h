@@ -99,9 +99,10 @@ static inline unsigned phx_sign_byte(const uint64_t m[2], int e) {
 /* Fills the table; p must pass phx_coords_in_range. */
 void phx_edge_table_init(phx_edge_table *t, const double p[8][3]);
 
-/* Nonzero when some point lies within 1e-9 (relative to the projected box) of an edge's
- * line: a near tie, whose fans are ill-conditioned (batch.c draws a cover instead). */
-int phx_edge_table_near_ties(const phx_edge_table *t);
+/* Nonzero when an edge of the projected cell p (x, y, w) is seen end-on: its ends within
+ * 1e-9 of the projected box's diagonal of each other (an edge on a line through a
+ * perspective eye). The fans' coverage is ill-conditioned there (batch.c draws a cover). */
+int phx_cell_edge_end_on(const double p[8][3]);
 
 /*
  * The filtered orient(a, b, v) for an edge a-b of the cell: within t->bound of the exact

@@ -488,6 +488,53 @@ static int ensure_target(phx_gl *gl, char *err, size_t errlen, int w, int h) {
   return PHX_OK;
 }
 
+/* Makes the frame's program variant (exact or fans thickness) current and sets its
+ * uniforms; they stay with the program, so a frame can switch between two such programs
+ * with UseProgram alone. */
+static int set_program(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame *frame,
+                       int exact) {
+  const phx_view *v = frame->view;
+  const double aspect = (double)frame->width / frame->height;
+  const double half = v->parallel ? v->parallel_scale : v->tan_half_angle;
+  const int s = use_variant(gl, err, errlen,
+                            variant_key((int)frame->model, exact, (int)frame->tf_integration,
+                                        !v->parallel, frame->scene_depth != NULL));
+  if (s != PHX_OK) return s;
+  gl->f.Uniform2f(gl->u_ndc, (float)(1.0 / (half * aspect)), (float)(1.0 / half));
+  gl->f.Uniform1i(gl->u_scalars, 4);
+  gl->f.Uniform1i(gl->u_tf, 3);
+  gl->f.Uniform2f(gl->u_tf_range, gl->tf_lo, gl->tf_hi);
+  /* Texel k's centre is at (k + 0.5) / n: map [lo, hi] onto the first and last centres. */
+  gl->f.Uniform1f(gl->u_tf_scale, gl->tf_n > 1 ? (float)(gl->tf_n - 1) / (float)gl->tf_n : 1.0f);
+  gl->f.Uniform1f(gl->u_tf_offset, gl->tf_n > 1 ? 0.5f / (float)gl->tf_n : 0.5f);
+  gl->f.Uniform1i(gl->u_tf_samples, frame->tf_samples > 0 ? frame->tf_samples : 8);
+  gl->f.Uniform1i(gl->u_psi, 5);
+  gl->f.Uniform1f(gl->u_psi_scale, (float)(PHX_GL_PSI_SIZE - 1) / PHX_GL_PSI_SIZE);
+  gl->f.Uniform1f(gl->u_psi_offset, 0.5f / PHX_GL_PSI_SIZE);
+  gl->f.ActiveTexture(GL_TEXTURE5);
+  gl->f.BindTexture(GL_TEXTURE_2D, gl->psi_tex);
+  gl->f.ActiveTexture(GL_TEXTURE4);
+  gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->scalars_tex);
+  gl->f.ActiveTexture(GL_TEXTURE3);
+  gl->f.BindTexture(GL_TEXTURE_1D, gl->tf_tex);
+  gl->f.Uniform2f(gl->u_pixel, 2.0f / (float)frame->width, 2.0f / (float)frame->height);
+  /* The eye as float pairs (hi, lo), like each cell's origin (phx_gl_cell_points): the
+   * shader subtracts them pairwise, so the cell's position relative to the eye keeps
+   * about 48 bits however far both are from the world's origin. */
+  float eye_hi[3], eye_lo[3];
+  for (int a = 0; a < 3; ++a) split_float(v->eye[a], &eye_hi[a], &eye_lo[a]);
+  gl->f.Uniform3f(gl->u_eye, eye_hi[0], eye_hi[1], eye_hi[2]);
+  gl->f.Uniform3f(gl->u_eye_lo, eye_lo[0], eye_lo[1], eye_lo[2]);
+  gl->f.Uniform3f(gl->u_right, (float)v->right[0], (float)v->right[1], (float)v->right[2]);
+  gl->f.Uniform3f(gl->u_up, (float)v->up[0], (float)v->up[1], (float)v->up[2]);
+  gl->f.Uniform3f(gl->u_forward, (float)v->forward[0], (float)v->forward[1],
+                  (float)v->forward[2]);
+  gl->f.Uniform1i(gl->u_scene_depth, 2);
+  gl->f.Uniform1i(gl->u_cells, 0);
+  gl->f.Uniform1i(gl->u_points, 1);
+  return PHX_OK;
+}
+
 static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
                         const phx_gl_frame *frame, const phx_gpu_vertex *verts, size_t nverts) {
   phx_gl_stats st;
@@ -546,51 +593,31 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
     return PHX_E_INVALID;
   }
 
-  const phx_view *v = frame->view;
-  const double aspect = (double)frame->width / frame->height;
-  const double half = v->parallel ? v->parallel_scale : v->tan_half_angle;
-  s = use_variant(gl, err, errlen,
-                  variant_key((int)frame->model, exact, (int)frame->tf_integration, !v->parallel,
-                              frame->scene_depth != NULL));
-  if (s != PHX_OK) return s;
-  gl->f.Uniform2f(gl->u_ndc, (float)(1.0 / (half * aspect)), (float)(1.0 / half));
-  gl->f.Uniform1i(gl->u_scalars, 4);
-  gl->f.Uniform1i(gl->u_tf, 3);
-  gl->f.Uniform2f(gl->u_tf_range, gl->tf_lo, gl->tf_hi);
-  /* Texel k's centre is at (k + 0.5) / n: map [lo, hi] onto the first and last centres. */
-  gl->f.Uniform1f(gl->u_tf_scale, gl->tf_n > 1 ? (float)(gl->tf_n - 1) / (float)gl->tf_n : 1.0f);
-  gl->f.Uniform1f(gl->u_tf_offset, gl->tf_n > 1 ? 0.5f / (float)gl->tf_n : 0.5f);
-  gl->f.Uniform1i(gl->u_tf_samples, frame->tf_samples > 0 ? frame->tf_samples : 8);
-  gl->f.Uniform1i(gl->u_psi, 5);
-  gl->f.Uniform1f(gl->u_psi_scale, (float)(PHX_GL_PSI_SIZE - 1) / PHX_GL_PSI_SIZE);
-  gl->f.Uniform1f(gl->u_psi_offset, 0.5f / PHX_GL_PSI_SIZE);
-  gl->f.ActiveTexture(GL_TEXTURE5);
-  gl->f.BindTexture(GL_TEXTURE_2D, gl->psi_tex);
-  gl->f.ActiveTexture(GL_TEXTURE4);
-  gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->scalars_tex);
-  gl->f.ActiveTexture(GL_TEXTURE3);
-  gl->f.BindTexture(GL_TEXTURE_1D, gl->tf_tex);
-  gl->f.Uniform2f(gl->u_pixel, 2.0f / (float)frame->width, 2.0f / (float)frame->height);
-  /* The eye as float pairs (hi, lo), like each cell's origin (phx_gl_cell_points): the
-   * shader subtracts them pairwise, so the cell's position relative to the eye keeps
-   * about 48 bits however far both are from the world's origin. */
-  float eye_hi[3], eye_lo[3];
-  for (int a = 0; a < 3; ++a) split_float(v->eye[a], &eye_hi[a], &eye_lo[a]);
-  gl->f.Uniform3f(gl->u_eye, eye_hi[0], eye_hi[1], eye_hi[2]);
-  gl->f.Uniform3f(gl->u_eye_lo, eye_lo[0], eye_lo[1], eye_lo[2]);
-  gl->f.Uniform3f(gl->u_right, (float)v->right[0], (float)v->right[1], (float)v->right[2]);
-  gl->f.Uniform3f(gl->u_up, (float)v->up[0], (float)v->up[1], (float)v->up[2]);
-  gl->f.Uniform3f(gl->u_forward, (float)v->forward[0], (float)v->forward[1],
-                  (float)v->forward[2]);
   if (frame->scene_depth) {
     gl->f.ActiveTexture(GL_TEXTURE2);
     if ((s = upload_image(gl, err, errlen, gl->depth_tex, GL_R32F, GL_RED, 1, frame->scene_depth,
                           frame->width, frame->height, "the scene depth")) != PHX_OK)
       return s;
   }
-  gl->f.Uniform1i(gl->u_scene_depth, 2);
-  gl->f.Uniform1i(gl->u_cells, 0);
-  gl->f.Uniform1i(gl->u_points, 1);
+  /* Triangles flagged PHX_GPU_EXACT_BIT (window covers, fans with unreliable depths) are
+   * drawn with the exact variant in every mode, in runs between the others, so that the
+   * fans variant has no branch to the exact segment (llvmpipe runs a branch's body for
+   * every fragment: 5x the draw on the combustor). */
+  int flagged = 0;
+  for (size_t k = 0; k < nverts && !flagged; k += 3) flagged = (verts[k].cell & PHX_GPU_EXACT_BIT) != 0;
+  if (flagged && gl->npoints_cells < gl->ncells) {
+    set_err(err, errlen, "cells measured per fragment need the cell points (phx_gl_set_points) "
+            "of all %zu cells, has %zu", gl->ncells, gl->npoints_cells);
+    return PHX_E_INVALID;
+  }
+  GLuint programs[2] = {0, 0}; /* [0] the mode's, [1] for flagged triangles */
+  if (flagged && !exact) {
+    if ((s = set_program(gl, err, errlen, frame, 1)) != PHX_OK) return s;
+    programs[1] = gl->program;
+  }
+  if ((s = set_program(gl, err, errlen, frame, exact)) != PHX_OK) return s;
+  programs[0] = gl->program;
+  if (!programs[1]) programs[1] = programs[0];
   gl->f.ActiveTexture(GL_TEXTURE1);
   gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->points_tex);
   gl->f.ActiveTexture(GL_TEXTURE0);
@@ -628,8 +655,17 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
       set_err(err, errlen, "out of GL memory for %zu vertices", whole ? nverts : n);
       return PHX_E_GL;
     }
-    gl->f.DrawArrays(GL_TRIANGLES, whole ? (GLint)first : 0, (GLsizei)n);
-    ++st.draws;
+    /* Runs of triangles of one kind, each with its program. */
+    const GLint base = whole ? (GLint)first : 0;
+    for (size_t r = 0; r < n;) {
+      const int kind = (verts[first + r].cell & PHX_GPU_EXACT_BIT) != 0;
+      size_t e = programs[0] == programs[1] ? n : r + 3;
+      while (e < n && ((verts[first + e].cell & PHX_GPU_EXACT_BIT) != 0) == kind) e += 3;
+      if (programs[0] != programs[1]) gl->f.UseProgram(programs[kind]);
+      gl->f.DrawArrays(GL_TRIANGLES, base + (GLint)r, (GLsizei)(e - r));
+      ++st.draws;
+      r = e;
+    }
   }
   gl->f.EndQuery(GL_TIME_ELAPSED);
   gl->f.EndQuery(GL_SAMPLES_PASSED);
