@@ -337,7 +337,7 @@ void main() {
       float wf = v_depth.x, wb = v_depth.x - v_depth.y;
       front = 1.0 / wf;
       back = 1.0 / wb;
-      thick = v_depth.y / (wf * wb);
+      thick = v_depth.y / wf / wb; // not / (wf wb): that product leaves fp32's range first
       scale = sqrt(1.0 + dot(v_xy, v_xy));
     } else {
       front = v_depth.x;
@@ -345,7 +345,11 @@ void main() {
       back = front + thick;
     }
     float a = max(front, 0.0), b = min(back, stop);
+    // An interpolated thickness may round a little below 0 at a silhouette. Absorption
+    // keeps it (neighbouring tets' roundings cancel in the sum); the models with
+    // exp(-kappa l) take 0, or an opaque cell's kappa l would round to -inf.
     l = (front >= 0.0 && back <= stop ? thick : max(b - a, 0.0)) * scale;
+    if (u_model != 0) l = max(l, 0.0);
     if (fan_scalars) {
       vec2 sc = u_perspective != 0 ? v_scalars / vec2(v_depth.x, v_depth.x - v_depth.y) : v_scalars;
       // Ends clipped by the camera plane or opaque geometry take the scalars there.
