@@ -19,7 +19,9 @@
 #include <vtkDataSetReader.h>
 #include <vtkDoubleArray.h>
 #include <vtkErrorCode.h>
+#include <vtkFieldData.h>
 #include <vtkFloatArray.h>
+#include <vtkInformation.h>
 #include <vtkLogger.h>
 #include <vtkMultiBlockPLOT3DReader.h>
 #include <vtkNew.h>
@@ -29,7 +31,9 @@
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkSmartPointer.h>
+#include <vtkStreamingDemandDrivenPipeline.h>
 #include <vtkStructuredGrid.h>
+#include <vtkStructuredGridReader.h>
 #include <vtkType.h>
 #include <vtkXMLStructuredGridWriter.h>
 
@@ -818,29 +822,36 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
   return true;
 }
 
-// A legacy file's dataset-level FIELD block, from `at` (just after the word; on return,
-// after the block): VTK's structured-grid reader scans the words up to POINT_DATA or
-// CELL_DATA for its metadata, reads a FIELD block wherever a word starts with "field",
-// and dereferences the result without a check, so a block that does not parse crashes it
-// (SIGSEGV). Checked here as VTK's ReadFieldData reads it: a name and an array count,
+// The next word of a legacy file's text from `at` (moved past it), as vtkDataReader's
+// ReadString reads one: istream >> into 256 chars, so at most 255 characters, a longer
+// run of non-blanks being several words. False at the end of the text.
+bool LegacyWord(const std::string &text, size_t &at, std::string &w) {
+  while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at]))) ++at;
+  const size_t b = at;
+  while (at < text.size() && at - b < 255 && !std::isspace(static_cast<unsigned char>(text[at]))) ++at;
+  w = text.substr(b, at - b);
+  return !w.empty();
+}
+
+bool LegacyNumber(const std::string &t, double &v) {
+  char *end = nullptr;
+  v = std::strtod(t.c_str(), &end);
+  return end && *end == '\0' && end != t.c_str();
+}
+
+// A legacy file's dataset-level FIELD block, from `at` in text, which starts at byte base
+// of the file (just after the word; on return, after the block): VTK's structured-grid
+// reader's mesh pass reads the words up to POINT_DATA or CELL_DATA, reads a FIELD block
+// wherever a word starts with "field", and dereferences the result without a check, so a
+// block that does not parse crashes it (SIGSEGV). Checked here as VTK's ReadFieldData reads it: a name and an array count,
 // then per array a name (NULL_ARRAY: nothing more) with components, tuples and a type,
 // then its values: components * tuples numbers in an ascii file, that many values of the
 // type in a binary one (after the line). Stops at METADATA (VTK 5.1's per-array
 // information), which is left to VTK. Returns false with the problem in why.
-bool CheckLegacyField(const std::string &text, size_t &at, bool binary, double size,
-                      std::string &why) {
-  auto token = [&](std::string &t) {
-    while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at]))) ++at;
-    const size_t b = at;
-    while (at < text.size() && !std::isspace(static_cast<unsigned char>(text[at]))) ++at;
-    t = text.substr(b, at - b);
-    return !t.empty();
-  };
-  auto number = [](const std::string &t, double &v) {
-    char *end = nullptr;
-    v = std::strtod(t.c_str(), &end);
-    return end && *end == '\0' && end != t.c_str();
-  };
+bool CheckLegacyField(const std::string &text, double base, size_t &at, bool binary,
+                      double size, std::string &why) {
+  auto token = [&](std::string &t) { return LegacyWord(text, at, t); };
+  auto number = LegacyNumber;
   std::string name, t;
   double arrays = 0;
   if (!token(name) || !token(t) || !number(t, arrays) || arrays < 0 || arrays != std::floor(arrays)) {
@@ -868,9 +879,9 @@ bool CheckLegacyField(const std::string &text, size_t &at, bool binary, double s
     const double values = comps * tuples;
     if (binary) {
       const size_t eol = text.find('\n', at);
-      const double end = (eol == std::string::npos ? double(size) : double(eol) + 1) +
+      const double end = (eol == std::string::npos ? size - base : double(eol) + 1) +
                          values * TypeBytes(type);
-      if (end > size) {
+      if (base + end > size) {
         why = "the dataset's FIELD array " + Printable(name) + " claims " + Bytes(values * TypeBytes(type)) +
               " of binary values past the end of the file";
         return false;
@@ -884,7 +895,7 @@ bool CheckLegacyField(const std::string &text, size_t &at, bool binary, double s
     for (double v = 0; v < values; ++v) {
       double x;
       if (!token(t)) {
-        if (at >= text.size() && double(text.size()) < size) {
+        if (at >= text.size() && base + double(text.size()) < size) {
           return true; // past what was read of the header
         }
         why = "the dataset's FIELD array " + Printable(name) + " holds fewer than " + Count(values) + " values";
@@ -944,24 +955,71 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
       dataStart = double(at);
     }
   }
-  // The words VTK's metadata scan reads, from the third line (after the version and the
-  // title) to POINT_DATA or CELL_DATA; FIELD blocks among them are checked.
+  // The words VTK's mesh pass reads (its information pass is LegacyGridReader's), from
+  // the third line (after the version and the title) to POINT_DATA or CELL_DATA: FIELD
+  // blocks among them are checked, and a POINTS section's values are skipped as the reader
+  // reads them: binary ones after the rest of their line, ascii ones as words, up to one
+  // that is not a number, where the reader stops; then a METADATA block, to a blank line.
+  // The text read is the first 64 KiB, moved to the end of binary values past it.
+  double base = 0; // where text[0] lies in the file
   size_t word = 0;
   for (int nl = 0; nl < 2 && word != std::string::npos; ++nl) {
     word = text.find('\n', word);
     word = word == std::string::npos ? word : word + 1;
   }
-  while (word != std::string::npos && word < text.size()) {
-    while (word < text.size() && std::isspace(static_cast<unsigned char>(text[word]))) ++word;
-    size_t e = word;
-    while (e < text.size() && !std::isspace(static_cast<unsigned char>(text[e]))) ++e;
-    const std::string w = Lower(text.substr(word, e - word));
-    word = e;
-    if (w.empty() || w.compare(0, 10, "point_data") == 0 || w.compare(0, 9, "cell_data") == 0) {
+  std::string w;
+  while (word != std::string::npos && LegacyWord(text, word, w)) {
+    w = Lower(w);
+    if (w.compare(0, 10, "point_data") == 0 || w.compare(0, 9, "cell_data") == 0) {
       break;
     }
-    if (w.compare(0, 5, "field") == 0 && !CheckLegacyField(text, word, binary, size, why)) {
-      return false;
+    if (w.compare(0, 5, "field") == 0) {
+      if (!CheckLegacyField(text, base, word, binary, size, why)) {
+        return false;
+      }
+      continue;
+    }
+    if (w.compare(0, 6, "points") != 0) {
+      continue;
+    }
+    std::string n, t;
+    double count = 0;
+    if (!LegacyWord(text, word, n) || !LegacyNumber(n, count) || !LegacyWord(text, word, t)) {
+      break; // VTK's reader fails there; the claims below say why
+    }
+    const double values = 3 * std::max(count, 0.0);
+    if (binary) {
+      const size_t eol = text.find('\n', word);
+      const double end = base + (eol == std::string::npos ? double(text.size()) : double(eol) + 1) +
+                         values * std::max(TypeBytes(t), 0);
+      if (TypeBytes(t) <= 0 || end >= size) {
+        break;
+      }
+      if (end - base <= double(text.size())) {
+        word = static_cast<size_t>(end - base);
+      } else if (FILE *more = std::fopen(path.c_str(), "rb")) {
+        text.assign(1 << 16, '\0');
+        text.resize(std::fseek(more, static_cast<long>(end), SEEK_SET) == 0
+                        ? std::fread(&text[0], 1, text.size(), more)
+                        : 0);
+        std::fclose(more);
+        base = end, word = 0;
+      }
+    } else {
+      std::string v;
+      double x = 0;
+      bool numbers = true;
+      for (double k = 0; k < values && numbers; ++k) {
+        numbers = LegacyWord(text, word, v) && LegacyNumber(v, x);
+      }
+      if (!numbers) {
+        break;
+      }
+    }
+    size_t next = word;
+    if (LegacyWord(text, next, w) && Lower(w).compare(0, 8, "metadata") == 0) {
+      const size_t blank = text.find("\n\n", next);
+      word = blank == std::string::npos ? text.size() : blank + 2;
     }
   }
   if (points < 0) {
@@ -1006,12 +1064,118 @@ struct Plot3DLayout {
   bool markers, bigEndian, multi, threeD;
 };
 
-// Checks a binary PLOT3D xyz file's claims under every layout; passes when any layout
-// fits (the file's own layout always does), so no valid file is refused. A layout fits
-// when its grid count is at least 1, the dimensions it announces (count * 3 * 4 bytes)
-// fit in the file, and so do float coordinates for every point (points * 3 * 4 bytes,
-// the least any precision takes). Refused files get the message of the most plausible
-// layout: the first whose leading record marker matches, else little-endian multi-grid.
+bool Plot3DHasMarkers(const std::string &path, double size, bool &big);
+
+// The one layout VTK's auto-detection reads a binary xyz file as: 1 with L set, or -1
+// (the problem in why) where it would take a layout that the file does not hold, or finds
+// none. The latter is refused too: vtkPlot3DMetaReader then goes on to read the file
+// with its default layout (one big-endian 3D float grid), whatever its header claims. With Fortran record markers: the byte
+// order and markers from the first record, a grid count when that record is 4 bytes, 3D
+// when the dimensions record holds 3 ints per grid (plus 2, as VTK allows), else 2D.
+// Without (vtkMultiBlockPLOT3DReaderInternals::CheckCFile): the first of one grid, then a
+// grid count; float, then double; without, then with iblank; 2D, then 3D, whose size
+// equals the file's, summed as VTK sums it, in 64-bit unsigned integers from the header's
+// ints. The same sum in doubles tells a true match from one that wrapped around (negative
+// or huge dimensions, which VTK then allocates). VTK reads the grid count's dimensions
+// into memory first, so a count the file cannot hold is refused too.
+int Plot3DVtkLayout(const std::string &path, double size, Plot3DLayout &L, std::string &why) {
+  bool big = false; // VTK's rule too: big-endian when the first byte is 0 and the 4th not
+  const bool markers = Plot3DHasMarkers(path, size, big);
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
+    return 0;
+  }
+  std::vector<unsigned char> head(static_cast<size_t>(std::min(size, double(1 << 16))));
+  head.resize(std::fread(head.data(), 1, head.size(), fp));
+  auto intAt = [&](size_t k, long long &v) { // the k-th 4-byte int
+    unsigned char b[4];
+    if (4 * k + 4 <= head.size()) {
+      std::memcpy(b, &head[4 * k], 4);
+    } else if (std::fseek(fp, static_cast<long>(4 * k), SEEK_SET) != 0 || std::fread(b, 1, 4, fp) != 4) {
+      return false;
+    }
+    v = Int32(b, big);
+    return true;
+  };
+  long long first = 0;
+  int result = 0;
+  if (size < 12 || !intAt(0, first)) {
+    why = "the file holds " + Bytes(size) + ", less than a PLOT3D header";
+    result = -1;
+  } else if (markers) {
+    L.markers = true, L.bigEndian = big, L.multi = first == 4;
+    long long grids = 1, dimsMarker = first;
+    if (L.multi && !(intAt(1, grids) && intAt(3, dimsMarker))) {
+      dimsMarker = -1;
+    }
+    L.threeD = dimsMarker == grids * 12 || dimsMarker == grids * 12 + 8;
+    result = 1;
+  } else {
+    L.markers = false, L.bigEndian = big;
+    for (int multi = 0; multi < 2 && result == 0; ++multi) {
+      long long grids = 1;
+      if (multi && (!intAt(0, grids) || grids < 1 || 4 + 12.0 * double(grids) > size)) {
+        why = "the header claims " + std::to_string(grids) + " grids, whose dimensions alone take " +
+              Bytes(12.0 * double(grids)) + "; the file holds " + Bytes(size);
+        result = -1;
+        break;
+      }
+      std::vector<long long> dims(static_cast<size_t>(3 * grids));
+      for (size_t k = 0; k < dims.size(); ++k) {
+        if (!intAt(k + multi, dims[k])) {
+          dims.clear();
+          break;
+        }
+      }
+      if (dims.empty()) {
+        why = "the file ends inside the header's dimensions";
+        result = -1;
+        break;
+      }
+      for (int prec = 4; prec <= 8 && result == 0; prec += 4) {
+        for (int blank = 0; blank < 2 && result == 0; ++blank) {
+          for (int ndim = 2; ndim <= 3 && result == 0; ++ndim) {
+            uint64_t wrapped = (multi ? 4 : 0) + uint64_t(grids) * ndim * 4;
+            double exact = double(wrapped);
+            for (long long g = 0; g < grids; ++g) {
+              uint64_t n = 1;
+              double nd = 1;
+              for (int a = 0; a < ndim; ++a) {
+                n *= static_cast<uint64_t>(static_cast<int64_t>(dims[size_t(g * ndim + a)]));
+                nd *= double(dims[size_t(g * ndim + a)]);
+              }
+              wrapped += n * ndim * prec + (blank ? n * 4 : 0);
+              exact += nd * (ndim * prec + (blank ? 4 : 0));
+            }
+            if (double(wrapped) != size) {
+              continue;
+            }
+            L.multi = multi != 0, L.threeD = ndim == 3;
+            result = 1;
+            if (exact != size) {
+              why = "the header's dimensions, read as VTK reads them (" +
+                    std::string(multi ? "a grid count, " : "one grid, ") + std::to_string(ndim) +
+                    "D), claim " + Count(std::fabs(exact)) + " bytes, not the file's " + Count(size);
+              result = -1;
+            }
+          }
+        }
+      }
+    }
+  }
+  std::fclose(fp);
+  if (result == 0) {
+    why = "no layout of one grid or a grid count, float or double, with or without iblank, 2D "
+          "or 3D, has the file's size";
+    result = -1;
+  }
+  return result;
+}
+
+// Checks a binary PLOT3D xyz file's claims under the layout VTK reads it as
+// (Plot3DVtkLayout), one of the 16 below. It fits when its grid count is at least 1, the
+// dimensions it announces (count * 3 * 4 bytes) fit in the file, and so do float
+// coordinates for every point (points * 3 * 4 bytes, the least any precision takes).
 bool CheckPlot3DClaims(const std::string &path, double size, bool withQ, Claim &c,
                        std::string &why) {
   FILE *fp = std::fopen(path.c_str(), "rb");
@@ -1030,8 +1194,20 @@ bool CheckPlot3DClaims(const std::string &path, double size, bool withQ, Claim &
   bool anyFits = false;
   double fewestPoints = -1;
   std::string firstWhy, markedWhy;
+  Plot3DLayout vtkLayout;
+  const int chosen = Plot3DVtkLayout(path, size, vtkLayout, why);
+  if (chosen < 0) {
+    std::fclose(fp);
+    why += " (not a PLOT3D file, or damaged)";
+    return false;
+  }
+  const bool fixed = chosen == 1;
   for (int k = 0; k < 16; ++k) {
     const Plot3DLayout L = {(k & 1) != 0, (k & 2) != 0, (k & 4) == 0, (k & 8) == 0};
+    if (fixed && (L.markers != vtkLayout.markers || L.bigEndian != vtkLayout.bigEndian ||
+                  L.multi != vtkLayout.multi || L.threeD != vtkLayout.threeD)) {
+      continue;
+    }
     const int ndim = L.threeD ? 3 : 2;
     const double m = L.markers ? 4 : 0;
     long long grids = 1, v = 0;
@@ -1218,34 +1394,28 @@ bool CheckPlot3DFiles(const std::string &xyz, const std::string &q, Claim &c, st
   return true;
 }
 
-// The PLOT3D files a .p3d meta file names ("xyz" and "q" values of its "filenames"
-// entries), checked as the xyz and Q files of a plain PLOT3D read (CheckPlot3DFiles)
-// before vtkPlot3DMetaReader hands them to the same VTK reader. The JSON is only scanned
-// for those keys' string values (names with escapes are left to VTK); relative names are
-// resolved as the meta reader does, against the meta file's folder. Files that are missing
-// or formatted are left to VTK's message.
-bool CheckPlot3DMetaFiles(const std::string &meta, std::string &why) {
-  FILE *fp = std::fopen(meta.c_str(), "rb");
-  if (!fp) {
-    return true;
-  }
-  std::string text(1 << 20, '\0');
-  text.resize(std::fread(&text[0], 1, text.size(), fp));
-  std::fclose(fp);
-  const size_t slash = meta.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? std::string() : meta.substr(0, slash);
-  std::string xyz;
-  std::vector<std::pair<std::string, std::string>> pairs; // (xyz, q or "")
+// The file names a .p3d meta file holds: the string values of its "xyz", "q" and
+// "function" keys, in order, with where each value's text lies. The JSON is only scanned
+// for those keys; a name with escapes is left out (and to VTK).
+struct MetaName {
+  std::string key, name;
+  size_t begin = 0, end = 0; // the value between its quotes: text[begin, end)
+};
+
+std::vector<MetaName> Plot3DMetaNames(const std::string &text) {
+  std::vector<MetaName> names;
   for (size_t at = text.find('"'); at != std::string::npos; at = text.find('"', at + 1)) {
     const size_t end = text.find('"', at + 1);
     if (end == std::string::npos) {
       break;
     }
-    const std::string key = text.substr(at + 1, end - at - 1);
+    MetaName n;
+    n.key = text.substr(at + 1, end - at - 1);
     size_t p = end + 1;
     while (p < text.size() && std::isspace(static_cast<unsigned char>(text[p]))) ++p;
     at = end;
-    if ((key != "xyz" && key != "q") || p >= text.size() || text[p] != ':') {
+    if ((n.key != "xyz" && n.key != "q" && n.key != "function") || p >= text.size() ||
+        text[p] != ':') {
       continue;
     }
     ++p;
@@ -1254,18 +1424,89 @@ bool CheckPlot3DMetaFiles(const std::string &meta, std::string &why) {
     if (vend == std::string::npos) {
       continue;
     }
-    std::string name = text.substr(p + 1, vend - p - 1);
+    n.begin = p + 1, n.end = vend;
+    n.name = text.substr(n.begin, n.end - n.begin);
     at = vend;
-    if (name.empty() || name.find('\\') != std::string::npos) {
-      continue;
+    if (!n.name.empty() && n.name.find('\\') == std::string::npos) {
+      names.push_back(n);
     }
-    if (name[0] != '/') {
-      name = dir + "/" + name;
+  }
+  return names;
+}
+
+// The folder a .p3d's relative names are read from: its own, "." for a bare name.
+std::string MetaFolder(const std::string &meta) {
+  const size_t slash = meta.find_last_of('/');
+  return slash == std::string::npos ? std::string(".") : meta.substr(0, slash);
+}
+
+std::string ReadHead(const std::string &path, size_t most) {
+  std::string text;
+  if (FILE *fp = std::fopen(path.c_str(), "rb")) {
+    text.resize(most);
+    text.resize(std::fread(&text[0], 1, text.size(), fp));
+    std::fclose(fp);
+  }
+  return text;
+}
+
+// An unpacked .p3d.gz lies in the temporary folder, where vtkPlot3DMetaReader would look
+// for the files it names: its relative names are rewritten, in place, to start with the
+// folder of the .p3d.gz, made absolute (JSON-escaped). Returns false with the problem in why.
+bool AnchorMetaNames(const std::string &unpacked, const std::string &folder, std::string &why) {
+  std::string text = ReadHead(unpacked, static_cast<size_t>(FileSize(unpacked)));
+  std::string anchor = folder;
+  if (anchor[0] != '/') { // relative to the current folder, not the temporary one
+    std::vector<char> cwd(4096);
+    if (!getcwd(cwd.data(), cwd.size())) {
+      why = std::string("cannot name the current folder: ") + std::strerror(errno);
+      return false;
     }
-    if (key == "xyz") {
+    anchor = std::string(cwd.data()) + "/" + anchor;
+  }
+  std::string escaped;
+  for (const char ch : anchor + "/") {
+    char u[8];
+    if (ch == '"' || ch == '\\') {
+      escaped += '\\', escaped += ch;
+    } else if (static_cast<unsigned char>(ch) < 0x20) {
+      std::snprintf(u, sizeof u, "\\u%04x", static_cast<unsigned char>(ch));
+      escaped += u;
+    } else {
+      escaped += ch;
+    }
+  }
+  const std::vector<MetaName> names = Plot3DMetaNames(text);
+  for (auto n = names.rbegin(); n != names.rend(); ++n) { // from the back: offsets stay valid
+    if (n->name[0] != '/') {
+      text.insert(n->begin, escaped);
+    }
+  }
+  FILE *fp = std::fopen(unpacked.c_str(), "wb");
+  bool ok = fp && std::fwrite(text.data(), 1, text.size(), fp) == text.size();
+  ok = fp && std::fclose(fp) == 0 && ok;
+  if (!ok) {
+    why = std::string("cannot rewrite the unpacked copy: ") + std::strerror(errno);
+  }
+  return ok;
+}
+
+// The PLOT3D files a .p3d meta file names ("xyz" and "q" values of its "filenames"
+// entries), checked as the xyz and Q files of a plain PLOT3D read (CheckPlot3DFiles)
+// before vtkPlot3DMetaReader hands them to the same VTK reader. Relative names are
+// resolved as the meta reader does, against the meta file's folder. Files that are missing
+// or formatted are left to VTK's message.
+bool CheckPlot3DMetaFiles(const std::string &meta, std::string &why) {
+  const std::string text = ReadHead(meta, size_t(1) << 20);
+  const std::string dir = MetaFolder(meta);
+  std::string xyz;
+  std::vector<std::pair<std::string, std::string>> pairs; // (xyz, q or "")
+  for (const MetaName &n : Plot3DMetaNames(text)) {
+    const std::string name = n.name[0] == '/' ? n.name : dir + "/" + n.name;
+    if (n.key == "xyz") {
       xyz = name;
       pairs.emplace_back(xyz, std::string());
-    } else if (!xyz.empty()) {
+    } else if (n.key == "q" && !xyz.empty()) {
       pairs.emplace_back(xyz, name);
     }
   }
@@ -1528,6 +1769,82 @@ bool ReadXML(const std::string &path, Messages &m, Output &out) {
   return Run(r, m, out);
 }
 
+// VTK's legacy structured-grid reader, with its information pass replaced. VTK 9.2's pass
+// reads every word to the end of the file and calls ReadFieldData on each that starts with
+// "field", dereferencing the result unchecked: a point-data array named FieldData..., or a
+// second file after a truncated POINTS section, crashes it (SIGSEGV). This pass reads what
+// the pipeline needs, the extent from DIMENSIONS or EXTENT, and stops there or at the first
+// POINTS, POINT_DATA or CELL_DATA; a FIELD block before it that does not parse is an
+// error. The mesh pass stays VTK's: it stops at POINT_DATA or CELL_DATA, and the FIELD
+// blocks before them are checked by CheckLegacyClaims.
+class LegacyGridReader : public vtkStructuredGridReader {
+public:
+  static LegacyGridReader *New();
+  vtkTypeMacro(LegacyGridReader, vtkStructuredGridReader);
+
+  int ReadMetaDataSimple(const std::string &fname, vtkInformation *metadata) override {
+    if (!this->OpenVTKFile(fname.c_str()) || !this->ReadHeader(fname.c_str())) {
+      return 1; // VTK's own pass says so the same way; the mesh pass reports it
+    }
+    char line[256];
+    if (!this->ReadString(line) || std::strncmp(this->LowerCase(line), "dataset", 7) != 0 ||
+        !this->ReadString(line) ||
+        std::strncmp(this->LowerCase(line), "structured_grid", 15) != 0) {
+      vtkErrorMacro(<< "not a legacy STRUCTURED_GRID file");
+      this->CloseVTKFile();
+      return 0;
+    }
+    bool dimsRead = false;
+    while (!dimsRead && this->ReadString(line)) {
+      this->LowerCase(line);
+      if (std::strncmp(line, "field", 5) == 0) {
+        vtkFieldData *fd = this->ReadFieldData();
+        if (!fd) {
+          vtkErrorMacro(<< "the dataset's FIELD block does not parse");
+          this->CloseVTKFile();
+          return 0;
+        }
+        fd->Delete();
+      } else if (std::strncmp(line, "dimensions", 10) == 0) {
+        int d[3];
+        if (!(this->Read(d) && this->Read(d + 1) && this->Read(d + 2))) {
+          vtkErrorMacro(<< "DIMENSIONS is not followed by three integers");
+          this->CloseVTKFile();
+          return 0;
+        }
+        metadata->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), 0, d[0] - 1, 0,
+                      d[1] - 1, 0, d[2] - 1);
+        dimsRead = true;
+      } else if (std::strncmp(line, "extent", 6) == 0) {
+        int e[6];
+        if (!(this->Read(e) && this->Read(e + 1) && this->Read(e + 2) && this->Read(e + 3) &&
+              this->Read(e + 4) && this->Read(e + 5))) {
+          vtkErrorMacro(<< "EXTENT is not followed by six integers");
+          this->CloseVTKFile();
+          return 0;
+        }
+        metadata->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), e, 6);
+        dimsRead = true;
+      } else if (std::strncmp(line, "points", 6) == 0 ||
+                 std::strncmp(line, "point_data", 10) == 0 ||
+                 std::strncmp(line, "cell_data", 9) == 0) {
+        break;
+      }
+    }
+    this->CloseVTKFile();
+    if (!dimsRead) {
+      vtkErrorMacro(<< "no DIMENSIONS before the grid's POINTS");
+      return 0;
+    }
+    return 1;
+  }
+
+protected:
+  LegacyGridReader() = default;
+  ~LegacyGridReader() override = default;
+};
+vtkStandardNewMacro(LegacyGridReader);
+
 bool ReadLegacy(const std::string &path, Messages &m, Output &out) {
   vtkNew<vtkDataSetReader> r;
   r->SetFileName(path.c_str());
@@ -1543,7 +1860,9 @@ bool ReadLegacy(const std::string &path, Messages &m, Output &out) {
               ", not a STRUCTURED_GRID";
     return false;
   }
-  return Run(r, m, out);
+  vtkNew<LegacyGridReader> grid;
+  grid->SetFileName(path.c_str());
+  return Run(grid, m, out);
 }
 
 // ------------------------------------------------------------------ conversion
@@ -1764,6 +2083,13 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, double budget, Fai
       return f.status;
     }
     readPath = tmpMain.path;
+    std::string why;
+    if (ext == ".p3d" && !AnchorMetaNames(readPath, MetaFolder(path), why)) {
+      f = Fail(PHX_E_IO, path, why);
+      return f.status;
+    }
+  } else if (ext == ".p3d" && path.find('/') == std::string::npos) {
+    readPath = "./" + path; // VTK's meta reader would look for a bare name's files under "/"
   }
   if (q_c && EndsWith(Lower(readQ), ".gz")) {
     if (!Gunzip(q_c, tmpQ, f)) {

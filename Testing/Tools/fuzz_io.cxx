@@ -126,7 +126,7 @@ extern "C" int LLVMFuzzerInitialize(int *, char ***) {
     std::exit(2);
   }
   dir = templ;
-  // The loader unpacks .gz files under TMPDIR: there, a .p3d.gz still finds grid.xyz.
+  // The loader unpacks .gz files under TMPDIR: kept in the work directory, removed with it.
   setenv("TMPDIR", dir.c_str(), 1);
   std::atexit(RemoveWorkDir);
   phx_io_set_abort_guard(0);
