@@ -822,94 +822,6 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
   return true;
 }
 
-// The next word of a legacy file's text from `at` (moved past it), as vtkDataReader's
-// ReadString reads one: istream >> into 256 chars, so at most 255 characters, a longer
-// run of non-blanks being several words. False at the end of the text.
-bool LegacyWord(const std::string &text, size_t &at, std::string &w) {
-  while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at]))) ++at;
-  const size_t b = at;
-  while (at < text.size() && at - b < 255 && !std::isspace(static_cast<unsigned char>(text[at]))) ++at;
-  w = text.substr(b, at - b);
-  return !w.empty();
-}
-
-bool LegacyNumber(const std::string &t, double &v) {
-  char *end = nullptr;
-  v = std::strtod(t.c_str(), &end);
-  return end && *end == '\0' && end != t.c_str();
-}
-
-// A legacy file's dataset-level FIELD block, from `at` in text, which starts at byte base
-// of the file (just after the word; on return, after the block): VTK's structured-grid
-// reader's mesh pass reads the words up to POINT_DATA or CELL_DATA, reads a FIELD block
-// wherever a word starts with "field", and dereferences the result without a check, so a
-// block that does not parse crashes it (SIGSEGV). Checked here as VTK's ReadFieldData reads it: a name and an array count,
-// then per array a name (NULL_ARRAY: nothing more) with components, tuples and a type,
-// then its values: components * tuples numbers in an ascii file, that many values of the
-// type in a binary one (after the line). Stops at METADATA (VTK 5.1's per-array
-// information), which is left to VTK. Returns false with the problem in why.
-bool CheckLegacyField(const std::string &text, double base, size_t &at, bool binary,
-                      double size, std::string &why) {
-  auto token = [&](std::string &t) { return LegacyWord(text, at, t); };
-  auto number = LegacyNumber;
-  std::string name, t;
-  double arrays = 0;
-  if (!token(name) || !token(t) || !number(t, arrays) || arrays < 0 || arrays != std::floor(arrays)) {
-    why = "the dataset's FIELD block has no name and array count";
-    return false;
-  }
-  for (double a = 0; a < arrays; ++a) {
-    double comps = 0, tuples = 0;
-    std::string type;
-    if (!token(name)) {
-      why = "the dataset's FIELD block ends before array " + Count(a + 1) + " of " + Count(arrays);
-      return false;
-    }
-    if (Lower(name) == "metadata") {
-      return true;
-    }
-    if (name == "NULL_ARRAY") {
-      continue;
-    }
-    if (!token(t) || !number(t, comps) || !token(t) || !number(t, tuples) || !token(type) ||
-        comps < 1 || tuples < 0 || TypeBytes(type) <= 0) {
-      why = "the dataset's FIELD array " + Printable(name) + " has no valid components, tuples and type";
-      return false;
-    }
-    const double values = comps * tuples;
-    if (binary) {
-      const size_t eol = text.find('\n', at);
-      const double end = (eol == std::string::npos ? size - base : double(eol) + 1) +
-                         values * TypeBytes(type);
-      if (base + end > size) {
-        why = "the dataset's FIELD array " + Printable(name) + " claims " + Bytes(values * TypeBytes(type)) +
-              " of binary values past the end of the file";
-        return false;
-      }
-      if (end > double(text.size())) {
-        return true; // past what was read of the header: VTK's reads stay within the file
-      }
-      at = static_cast<size_t>(end);
-      continue;
-    }
-    for (double v = 0; v < values; ++v) {
-      double x;
-      if (!token(t)) {
-        if (at >= text.size() && base + double(text.size()) < size) {
-          return true; // past what was read of the header
-        }
-        why = "the dataset's FIELD array " + Printable(name) + " holds fewer than " + Count(values) + " values";
-        return false;
-      }
-      if (!number(t, x)) {
-        why = "the dataset's FIELD array " + Printable(name) + " holds a value that is not a number";
-        return false;
-      }
-    }
-  }
-  return true;
-}
-
 // Checks a legacy .vtk file's DIMENSIONS and POINTS n type against the bytes after the
 // POINTS line: ascii values take at least 2 bytes ("0 "), binary ones exactly their type's
 // size. The header is read from the first 64 KiB; a file without one is left to VTK.
@@ -953,73 +865,6 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
       points = a > 0 ? double(a) : 0;
       type = t;
       dataStart = double(at);
-    }
-  }
-  // The words VTK's mesh pass reads (its information pass is LegacyGridReader's), from
-  // the third line (after the version and the title) to POINT_DATA or CELL_DATA: FIELD
-  // blocks among them are checked, and a POINTS section's values are skipped as the reader
-  // reads them: binary ones after the rest of their line, ascii ones as words, up to one
-  // that is not a number, where the reader stops; then a METADATA block, to a blank line.
-  // The text read is the first 64 KiB, moved to the end of binary values past it.
-  double base = 0; // where text[0] lies in the file
-  size_t word = 0;
-  for (int nl = 0; nl < 2 && word != std::string::npos; ++nl) {
-    word = text.find('\n', word);
-    word = word == std::string::npos ? word : word + 1;
-  }
-  std::string w;
-  while (word != std::string::npos && LegacyWord(text, word, w)) {
-    w = Lower(w);
-    if (w.compare(0, 10, "point_data") == 0 || w.compare(0, 9, "cell_data") == 0) {
-      break;
-    }
-    if (w.compare(0, 5, "field") == 0) {
-      if (!CheckLegacyField(text, base, word, binary, size, why)) {
-        return false;
-      }
-      continue;
-    }
-    if (w.compare(0, 6, "points") != 0) {
-      continue;
-    }
-    std::string n, t;
-    double count = 0;
-    if (!LegacyWord(text, word, n) || !LegacyNumber(n, count) || !LegacyWord(text, word, t)) {
-      break; // VTK's reader fails there; the claims below say why
-    }
-    const double values = 3 * std::max(count, 0.0);
-    if (binary) {
-      const size_t eol = text.find('\n', word);
-      const double end = base + (eol == std::string::npos ? double(text.size()) : double(eol) + 1) +
-                         values * std::max(TypeBytes(t), 0);
-      if (TypeBytes(t) <= 0 || end >= size) {
-        break;
-      }
-      if (end - base <= double(text.size())) {
-        word = static_cast<size_t>(end - base);
-      } else if (FILE *more = std::fopen(path.c_str(), "rb")) {
-        text.assign(1 << 16, '\0');
-        text.resize(std::fseek(more, static_cast<long>(end), SEEK_SET) == 0
-                        ? std::fread(&text[0], 1, text.size(), more)
-                        : 0);
-        std::fclose(more);
-        base = end, word = 0;
-      }
-    } else {
-      std::string v;
-      double x = 0;
-      bool numbers = true;
-      for (double k = 0; k < values && numbers; ++k) {
-        numbers = LegacyWord(text, word, v) && LegacyNumber(v, x);
-      }
-      if (!numbers) {
-        break;
-      }
-    }
-    size_t next = word;
-    if (LegacyWord(text, next, w) && Lower(w).compare(0, 8, "metadata") == 0) {
-      const size_t blank = text.find("\n\n", next);
-      word = blank == std::string::npos ? text.size() : blank + 2;
     }
   }
   if (points < 0) {
@@ -1348,11 +1193,69 @@ bool CheckPlot3DRecords(const std::string &path, double size, bool big, std::str
   return why.empty();
 }
 
+// A Q file's header against its xyz file's, both read in the xyz file's layout L: the
+// same grid count and dimensions, all within the file. VTK's information pass reads the Q
+// header with its own grid count, unchecked, and where a read runs past the end of the
+// file its record-marker skip closes the file that its caller closes again (a double
+// free). Returns false with the problem in why.
+bool CheckPlot3DQHeader(const std::string &xyz, const std::string &q, double qsize,
+                        const Plot3DLayout &L, std::string &why) {
+  const int ndim = L.threeD ? 3 : 2;
+  const double m = L.markers ? 4 : 0;
+  auto ints = [&](const std::string &path, double at, size_t n, std::vector<long long> &v) {
+    v.assign(n, 0);
+    FILE *fp = std::fopen(path.c_str(), "rb");
+    bool ok = fp && std::fseek(fp, static_cast<long>(at), SEEK_SET) == 0;
+    for (size_t k = 0; ok && k < n; ++k) {
+      unsigned char b[4];
+      ok = std::fread(b, 1, 4, fp) == 4;
+      v[k] = ok ? Int32(b, L.bigEndian) : 0;
+    }
+    if (fp) {
+      std::fclose(fp);
+    }
+    return ok;
+  };
+  std::vector<long long> xg, qg, xd, qd;
+  long long grids = 1;
+  if (L.multi) {
+    if (!ints(xyz, m, 1, xg) || !ints(q, m, 1, qg)) {
+      why = "the Q file ends before its grid count";
+      return false;
+    }
+    if (qg[0] != xg[0]) {
+      why = "the Q file counts " + std::to_string(qg[0]) + " grids, the xyz file " +
+            std::to_string(xg[0]);
+      return false;
+    }
+    grids = xg[0];
+  }
+  const double at = L.multi ? m + 4 + m : 0;
+  if (at + m + double(grids) * ndim * 4 + m > qsize) {
+    why = "the Q file ends inside the dimensions of its " + std::to_string(grids) + " grid(s)";
+    return false;
+  }
+  if (!ints(xyz, at + m, size_t(grids) * ndim, xd) || !ints(q, at + m, size_t(grids) * ndim, qd)) {
+    why = "the Q file ends inside its dimensions";
+    return false;
+  }
+  for (long long g = 0; g < grids; ++g) {
+    for (int a = 0; a < ndim; ++a) {
+      if (qd[size_t(g * ndim + a)] != xd[size_t(g * ndim + a)]) {
+        why = "the Q file's grid " + std::to_string(g + 1) + " has dimension " +
+              std::to_string(qd[size_t(g * ndim + a)]) + " where the xyz file's has " +
+              std::to_string(xd[size_t(g * ndim + a)]);
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
 // What VTK's PLOT3D reader reads of an xyz file and its optional Q file, before it reads:
 // the header's claims (CheckPlot3DClaims) and, when it will trust record markers, the
-// chain of records of both files. A Q file without markers must hold the dimensions of
-// the grids it counts (its first int, the grid count, as in the xyz file's layouts).
-// blameQ: the Q file is at fault.
+// chain of records of both files, and the Q file's header against the xyz file's
+// (CheckPlot3DQHeader). blameQ: the Q file is at fault.
 bool CheckPlot3DFiles(const std::string &xyz, const std::string &q, Claim &c, std::string &why,
                       bool &blameQ) {
   const double size = FileSize(xyz);
@@ -1369,25 +1272,11 @@ bool CheckPlot3DFiles(const std::string &xyz, const std::string &q, Claim &c, st
   }
   const double qsize = FileSize(q);
   blameQ = true;
-  if (markers) {
-    return CheckPlot3DRecords(q, qsize, big, why);
-  }
-  // Without markers every layout's first int is the grid count or a dimension, and each
-  // grid has 2 or 3 ints of dimensions.
-  FILE *fp = std::fopen(q.c_str(), "rb");
-  unsigned char b[4];
-  const bool got = fp && std::fread(b, 1, 4, fp) == 4;
-  if (fp) {
-    std::fclose(fp);
-  }
-  if (!got) {
-    why = "a Q file shorter than its header";
+  Plot3DLayout L; // the layout CheckPlot3DClaims has passed
+  if (Plot3DVtkLayout(xyz, size, L, why) != 1 || !CheckPlot3DQHeader(xyz, q, qsize, L, why)) {
     return false;
   }
-  const double first = Int32(b, big);
-  if (first < 1 || 4 + first * 8 > qsize) {
-    why = "the Q file's header claims " + Count(first) + " grids, whose dimensions alone take " +
-          Bytes(first * 8) + "; the file holds " + Bytes(qsize) + " (not a Q file, or damaged)";
+  if (markers && !CheckPlot3DRecords(q, qsize, big, why)) {
     return false;
   }
   blameQ = false;
@@ -1769,79 +1658,113 @@ bool ReadXML(const std::string &path, Messages &m, Output &out) {
   return Run(r, m, out);
 }
 
-// VTK's legacy structured-grid reader, with its information pass replaced. VTK 9.2's pass
-// reads every word to the end of the file and calls ReadFieldData on each that starts with
-// "field", dereferencing the result unchecked: a point-data array named FieldData..., or a
-// second file after a truncated POINTS section, crashes it (SIGSEGV). This pass reads what
-// the pipeline needs, the extent from DIMENSIONS or EXTENT, and stops there or at the first
-// POINTS, POINT_DATA or CELL_DATA; a FIELD block before it that does not parse is an
-// error. The mesh pass stays VTK's: it stops at POINT_DATA or CELL_DATA, and the FIELD
-// blocks before them are checked by CheckLegacyClaims.
+// VTK's legacy structured-grid reader with both of its passes replaced, because VTK 9.2's
+// call ReadFieldData on a word starting with "field" and dereference the result unchecked
+// (SIGSEGV on a FIELD block that does not parse). Its information pass reads every word to
+// the end of the file, so a point-data array named field_1 in a valid file crashes it; its
+// mesh pass ignores a failed read of the points and, the stream's error cleared by the
+// array reader's look for METADATA, goes on from the word that failed. Here both passes
+// stop at the first failure with an error: the information pass once it has the extent
+// (DIMENSIONS or EXTENT), the mesh pass at POINT_DATA or CELL_DATA, whose arrays VTK's
+// ReadPointData and ReadCellData read (they check ReadFieldData). BLANKING, a keyword of
+// files before version 4, is not read.
 class LegacyGridReader : public vtkStructuredGridReader {
 public:
   static LegacyGridReader *New();
   vtkTypeMacro(LegacyGridReader, vtkStructuredGridReader);
 
   int ReadMetaDataSimple(const std::string &fname, vtkInformation *metadata) override {
-    if (!this->OpenVTKFile(fname.c_str()) || !this->ReadHeader(fname.c_str())) {
-      return 1; // VTK's own pass says so the same way; the mesh pass reports it
-    }
-    char line[256];
-    if (!this->ReadString(line) || std::strncmp(this->LowerCase(line), "dataset", 7) != 0 ||
-        !this->ReadString(line) ||
-        std::strncmp(this->LowerCase(line), "structured_grid", 15) != 0) {
-      vtkErrorMacro(<< "not a legacy STRUCTURED_GRID file");
-      this->CloseVTKFile();
-      return 0;
-    }
-    bool dimsRead = false;
-    while (!dimsRead && this->ReadString(line)) {
-      this->LowerCase(line);
-      if (std::strncmp(line, "field", 5) == 0) {
-        vtkFieldData *fd = this->ReadFieldData();
-        if (!fd) {
-          vtkErrorMacro(<< "the dataset's FIELD block does not parse");
-          this->CloseVTKFile();
-          return 0;
-        }
-        fd->Delete();
-      } else if (std::strncmp(line, "dimensions", 10) == 0) {
-        int d[3];
-        if (!(this->Read(d) && this->Read(d + 1) && this->Read(d + 2))) {
-          vtkErrorMacro(<< "DIMENSIONS is not followed by three integers");
-          this->CloseVTKFile();
-          return 0;
-        }
-        metadata->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), 0, d[0] - 1, 0,
-                      d[1] - 1, 0, d[2] - 1);
-        dimsRead = true;
-      } else if (std::strncmp(line, "extent", 6) == 0) {
-        int e[6];
-        if (!(this->Read(e) && this->Read(e + 1) && this->Read(e + 2) && this->Read(e + 3) &&
-              this->Read(e + 4) && this->Read(e + 5))) {
-          vtkErrorMacro(<< "EXTENT is not followed by six integers");
-          this->CloseVTKFile();
-          return 0;
-        }
-        metadata->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), e, 6);
-        dimsRead = true;
-      } else if (std::strncmp(line, "points", 6) == 0 ||
-                 std::strncmp(line, "point_data", 10) == 0 ||
-                 std::strncmp(line, "cell_data", 9) == 0) {
-        break;
-      }
-    }
-    this->CloseVTKFile();
-    if (!dimsRead) {
-      vtkErrorMacro(<< "no DIMENSIONS before the grid's POINTS");
-      return 0;
-    }
-    return 1;
+    return this->Scan(fname, nullptr, metadata);
+  }
+  int ReadMeshSimple(const std::string &fname, vtkDataObject *output) override {
+    vtkStructuredGrid *grid = vtkStructuredGrid::SafeDownCast(output);
+    return grid ? this->Scan(fname, grid, nullptr) : 0;
   }
 
 protected:
   LegacyGridReader() = default;
   ~LegacyGridReader() override = default;
+
+  // One pass: with grid null the information pass (the extent into metadata), else the
+  // mesh pass. Returns 1, or 0 after an error message.
+  int Scan(const std::string &fname, vtkStructuredGrid *grid, vtkInformation *metadata) {
+    if (!this->OpenVTKFile(fname.c_str()) || !this->ReadHeader(fname.c_str())) {
+      return 0; // VTK has said why
+    }
+    auto fail = [this](const std::string &why) {
+      vtkErrorMacro(<< why);
+      this->CloseVTKFile();
+      return 0;
+    };
+    char line[256];
+    if (!this->ReadString(line) || std::strncmp(this->LowerCase(line), "dataset", 7) != 0 ||
+        !this->ReadString(line) ||
+        std::strncmp(this->LowerCase(line), "structured_grid", 15) != 0) {
+      return fail("not a legacy STRUCTURED_GRID file");
+    }
+    bool dimsRead = false;
+    vtkIdType points = -1;
+    while (this->ReadString(line)) {
+      const std::string word = this->LowerCase(line);
+      if (word.compare(0, 5, "field") == 0) {
+        vtkFieldData *fd = this->ReadFieldData();
+        if (!fd) {
+          return fail("the dataset's FIELD block does not parse");
+        }
+        if (grid) {
+          grid->SetFieldData(fd);
+        }
+        fd->Delete();
+      } else if (word.compare(0, 10, "dimensions") == 0 || word.compare(0, 6, "extent") == 0) {
+        const bool dims = word[0] == 'd';
+        int e[6];
+        for (int k = 0; k < (dims ? 3 : 6); ++k) {
+          if (!this->Read(e + k)) {
+            return fail(dims ? "DIMENSIONS is not followed by three integers"
+                             : "EXTENT is not followed by six integers");
+          }
+        }
+        if (dims) {
+          e[5] = e[2] - 1, e[4] = 0, e[3] = e[1] - 1, e[2] = 0, e[1] = e[0] - 1, e[0] = 0;
+        }
+        dimsRead = true;
+        if (!grid) {
+          metadata->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), e, 6);
+          break;
+        }
+        grid->SetExtent(e);
+      } else if (!grid) {
+        break; // the grid's data before its size: the mesh pass says so
+      } else if (word.compare(0, 6, "points") == 0) {
+        if (!this->Read(&points) || points < 0 || !this->ReadPointCoordinates(grid, points)) {
+          return fail("cannot read the POINTS section");
+        }
+      } else if (word.compare(0, 9, "cell_data") == 0 || word.compare(0, 10, "point_data") == 0) {
+        const bool cells = word[0] == 'c';
+        vtkIdType n = -1;
+        if (!this->Read(&n) || n != (cells ? grid->GetNumberOfCells() : points)) {
+          return fail(std::string(cells ? "CELL_DATA" : "POINT_DATA") +
+                      " does not give the grid's number of " + (cells ? "cells" : "points"));
+        }
+        if (!(cells ? this->ReadCellData(grid, n) : this->ReadPointData(grid, n))) {
+          return fail(std::string("cannot read the ") + (cells ? "CELL_DATA" : "POINT_DATA"));
+        }
+        break;
+      } else {
+        return fail("unknown keyword " + Printable(word.substr(0, 40)));
+      }
+    }
+    this->CloseVTKFile();
+    if (!dimsRead) {
+      vtkErrorMacro(<< "no DIMENSIONS before the grid's data");
+      return 0;
+    }
+    if (grid && points < 0) {
+      vtkErrorMacro(<< "no POINTS section");
+      return 0;
+    }
+    return 1;
+  }
 };
 vtkStandardNewMacro(LegacyGridReader);
 

@@ -7,12 +7,13 @@ case must end within seconds with an exit status in 1..125 (never a signal: VTK'
 give 134), exactly one line on stderr, and the words saying what is wrong. Then the budget:
 --max-memory refuses a valid grid it cannot hold, with both sizes, and accepts one it can.
 """
-import gzip, os, struct, subprocess, sys, tempfile, time
+import gzip, json, os, struct, subprocess, sys, tempfile, time
 
 PHX = sys.argv[1]
 DATA = sys.argv[2] if len(sys.argv) > 2 else ""  # ../shared/data, for the damaged real file
 FAILS = []
 LIMIT = ["prlimit", "--as=2000000000", "--"]
+TMP_ELSEWHERE = tempfile.mkdtemp(prefix="phx-hostile-tmpdir-")  # TMPDIR: not the grids' folder
 
 
 def check(ok, what):
@@ -25,6 +26,16 @@ def run(*args):
     t = time.time()
     r = subprocess.run(LIMIT + [PHX] + list(args), capture_output=True, text=True, timeout=50)
     return r.returncode, r.stdout, r.stderr, time.time() - t
+
+
+def reads(what, cwd, cells, *args):
+    """phx stats reads the input, run from cwd: exit 0, the one grid of `cells` cells."""
+    r = subprocess.run(LIMIT + [PHX, "stats"] + list(args), capture_output=True, text=True,
+                       timeout=50, cwd=cwd, env=dict(os.environ, TMPDIR=TMP_ELSEWHERE))
+    got = json.loads(r.stdout) if r.returncode == 0 else {}
+    check(r.returncode == 0 and got.get("blocks") == 1 and got.get("total") == cells,
+          "%s: exit %d, %s block(s), %s cell(s) (want 1, %d) %s" % (
+              what, r.returncode, got.get("blocks"), got.get("total"), cells, r.stderr.strip()[:300]))
 
 
 def refused(what, words, *args):
@@ -104,6 +115,32 @@ def main():
               + b"\0" * 4000)
     refused("binary legacy .vtk with 1e6 points in 4 KB", ["binary.vtk", "binary coordinates"],
             "stats", p)
+
+    # A valid legacy file whose point data names an array field_1: VTK 9.2's information
+    # pass read every word of the file and took any starting with "field" for a FIELD block
+    # (SIGSEGV on this valid file); the loader's own pass stops at the dimensions.
+    cube = "0 0 0 1 0 0 0 1 0 1 1 0 0 0 1 1 0 1 0 1 1 1 1 1\n"
+    write("field-named.vtk", head % "ASCII" + "DIMENSIONS 2 2 2\nPOINTS 8 float\n" + cube +
+          "POINT_DATA 8\nSCALARS field_1 float 1\nLOOKUP_TABLE default\n0 1 2 3 4 5 6 7\n")
+    reads("legacy .vtk with a point array named field_1", tmp, 1, "field-named.vtk")
+
+    # A .p3d names its files relative to its own folder: given as a bare name (from the
+    # current folder), as a relative path from elsewhere, and gzipped (unpacked into TMPDIR,
+    # which is another folder here). One 2x2x2 float grid, no record markers.
+    sub = os.path.join(tmp, "p3d")
+    os.makedirs(sub)
+    xyz = struct.pack("<3i", 2, 2, 2) + struct.pack("<24f", *(
+        [i & 1 for i in range(8)] + [i >> 1 & 1 for i in range(8)] + [i >> 2 for i in range(8)]))
+    write(os.path.join(sub, "grid.xyz"), xyz)
+    meta = '{"auto-detect-format": true, "filenames": [{"time": 0, "xyz": "grid.xyz"}]}\n'
+    write(os.path.join(sub, "in.p3d"), meta)
+    with gzip.open(os.path.join(sub, "packed.p3d.gz"), "wb") as f:
+        f.write(meta.encode())
+    reads(".p3d given as a bare name", sub, 1, "in.p3d")
+    reads(".p3d given as a relative path", tmp, 1, "p3d/in.p3d")
+    reads(".p3d.gz given as a bare name", sub, 1, "packed.p3d.gz")
+    reads(".p3d.gz given as a relative path", tmp, 1, "p3d/packed.p3d.gz")
+    reads(".p3d.gz given as an absolute path", "/", 1, os.path.join(sub, "packed.p3d.gz"))
 
     # The memory budget, on a valid grid: phx export writes one (8^3 cells, 729 points).
     good = os.path.join(tmp, "box.vts")
