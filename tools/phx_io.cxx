@@ -636,12 +636,14 @@ int TypeBytes(std::string t) {
   static const struct {
     const char *name;
     int bytes;
-  } kTypes[] = {{"int8", 1},    {"uint8", 1},          {"char", 1},         {"unsigned_char", 1},
-                {"bit", 1},     {"int16", 2},          {"uint16", 2},       {"short", 2},
-                {"unsigned_short", 2}, {"int32", 4},   {"uint32", 4},       {"int", 4},
-                {"unsigned_int", 4},   {"float32", 4}, {"float", 4},        {"int64", 8},
-                {"uint64", 8},  {"long", 8},           {"unsigned_long", 8}, {"vtkidtype", 8},
-                {"vtktypeint64", 8},   {"vtktypeuint64", 8}, {"float64", 8}, {"double", 8}};
+  } kTypes[] = {{"int8", 1},          {"uint8", 1},     {"char", 1},
+                {"unsigned_char", 1}, {"bit", 1},       {"int16", 2},
+                {"uint16", 2},        {"short", 2},     {"unsigned_short", 2},
+                {"int32", 4},         {"uint32", 4},    {"int", 4},
+                {"unsigned_int", 4},  {"float32", 4},   {"float", 4},
+                {"int64", 8},         {"uint64", 8},    {"long", 8},
+                {"unsigned_long", 8}, {"vtkidtype", 8}, {"vtktypeint64", 8},
+                {"vtktypeuint64", 8}, {"float64", 8},   {"double", 8}};
   for (const auto &k : kTypes) {
     if (t == k.name) {
       return k.bytes;
@@ -725,10 +727,10 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
   bool compressed = false, haveWhole = false;
   long long whole[6] = {0, 0, 0, 0, 0, 0};
   double wholeN[3] = {0, 0, 0};
-  double piecePoints = 0, pieceCells = 0;  // the current piece
-  double fileMin = 0;                      // bytes the declared data takes at the least
-  double coordMin = 0;                     // of which the points' coordinates
-  double memory = 0;                       // the read's estimate over the whole extent
+  double piecePoints = 0, pieceCells = 0; // the current piece
+  double fileMin = 0;                     // bytes the declared data takes at the least
+  double coordMin = 0;                    // of which the points' coordinates
+  double memory = 0;                      // the read's estimate over the whole extent
   int pieces = 0;
   int section = 0; // 0 none, 1 Points, 2 PointData, 3 CellData
   for (size_t lt = text.find('<'); lt != std::string::npos; lt = text.find('<', lt + 1)) {
@@ -778,21 +780,24 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
       section = 0;
     } else if (name == "DataArray" && section != 0 && pieces > 0) {
       const std::string nc = Attribute(tag, "NumberOfComponents");
-      const double comps = nc.empty() ? (section == 1 ? 3.0 : 1.0) : std::strtod(nc.c_str(), nullptr);
+      const double comps =
+          nc.empty() ? (section == 1 ? 3.0 : 1.0) : std::strtod(nc.c_str(), nullptr);
       const int tb = TypeBytes(Attribute(tag, "type"));
       const std::string format = Lower(Attribute(tag, "format"));
       const double typeBytes = tb > 0 ? tb : 1;
       // The fewest bytes one value takes in the file: "0 " in ascii; base64 grows binary
       // by 4/3; raw appended data is the type's size; zlib divides by at most kZlibRatio.
-      double perValue = format == "ascii" ? 2.0 : format == "binary" ? typeBytes * 4 / 3 : typeBytes;
+      double perValue = format == "ascii"    ? 2.0
+                        : format == "binary" ? typeBytes * 4 / 3
+                                             : typeBytes;
       if (compressed && format != "ascii") {
         perValue /= kZlibRatio;
       }
       const double tuples = section == 3 ? pieceCells : piecePoints;
-      const double wholeTuples =
-          section == 3 ? std::max(wholeN[0] - 1, 1.0) * std::max(wholeN[1] - 1, 1.0) *
-                             std::max(wholeN[2] - 1, 1.0)
-                       : wholeN[0] * wholeN[1] * wholeN[2];
+      const double wholeTuples = section == 3
+                                     ? std::max(wholeN[0] - 1, 1.0) * std::max(wholeN[1] - 1, 1.0) *
+                                           std::max(wholeN[2] - 1, 1.0)
+                                     : wholeN[0] * wholeN[1] * wholeN[2];
       if (!(comps >= 1)) {
         continue; // VTK's own message
       }
@@ -813,8 +818,9 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
     }
   }
   if (fileMin > size) {
-    why = "the arrays declared take at least " + Bytes(compressed ? fileMin * kZlibRatio : fileMin) +
-          (compressed ? " uncompressed" : "") + "; a " + Bytes(size) + " file holds at most " +
+    why = "the arrays declared take at least " +
+          Bytes(compressed ? fileMin * kZlibRatio : fileMin) + (compressed ? " uncompressed" : "") +
+          "; a " + Bytes(size) + " file holds at most " +
           Bytes(compressed ? size * kZlibRatio : size);
     return false;
   }
@@ -857,8 +863,7 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
     const std::string w = Lower(word);
     if (w == "binary") {
       binary = true;
-    } else if (w == "dimensions" &&
-               std::sscanf(l.c_str(), "%*s %lld %lld %lld", &a, &b, &e) == 3) {
+    } else if (w == "dimensions" && std::sscanf(l.c_str(), "%*s %lld %lld %lld", &a, &b, &e) == 3) {
       d[0] = a, d[1] = b, d[2] = e;
       dims = a > 0 && b > 0 && e > 0 ? double(a) * double(b) * double(e) : 0;
     } else if (w == "points" && std::sscanf(l.c_str(), "%*s %lld %31s", &a, t) == 2) {
@@ -882,14 +887,14 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
     char s[96];
     std::snprintf(s, sizeof s, "%lld x %lld x %lld", d[0], d[1], d[2]);
     why = std::string("DIMENSIONS ") + s + " claims " + Count(dims) + " points, whose " + mode +
-          " coordinates take at least " + Bytes(dims * 3 * perValue) +
-          "; the file holds " + Bytes(std::max(room, 0.0)) + " after its POINTS line";
+          " coordinates take at least " + Bytes(dims * 3 * perValue) + "; the file holds " +
+          Bytes(std::max(room, 0.0)) + " after its POINTS line";
     return false;
   }
   if (points * 3 * perValue > room) {
     why = "POINTS claims " + Count(points) + " points, whose " + mode +
-          " coordinates take at least " + Bytes(points * 3 * perValue) +
-          "; the file holds " + Bytes(std::max(room, 0.0)) + " after its POINTS line";
+          " coordinates take at least " + Bytes(points * 3 * perValue) + "; the file holds " +
+          Bytes(std::max(room, 0.0)) + " after its POINTS line";
     return false;
   }
   c.memory = std::max(points, dims) * 3 * (typeBytes + 8.0);
@@ -914,9 +919,9 @@ bool Plot3DHasMarkers(const std::string &path, double size, bool &big);
 // The one layout VTK's auto-detection reads a binary xyz file as: 1 with L set, or -1
 // (the problem in why) where it would take a layout that the file does not hold, or finds
 // none. The latter is refused too: vtkPlot3DMetaReader then goes on to read the file
-// with its default layout (one big-endian 3D float grid), whatever its header claims. With Fortran record markers: the byte
-// order and markers from the first record, a grid count when that record is 4 bytes, 3D
-// when the dimensions record holds 3 ints per grid (plus 2, as VTK allows), else 2D.
+// with its default layout (one big-endian 3D float grid), whatever its header claims. With Fortran
+// record markers: the byte order and markers from the first record, a grid count when that record
+// is 4 bytes, 3D when the dimensions record holds 3 ints per grid (plus 2, as VTK allows), else 2D.
 // Without (vtkMultiBlockPLOT3DReaderInternals::CheckCFile): the first of one grid, then a
 // grid count; float, then double; without, then with iblank; 2D, then 3D, whose size
 // equals the file's, summed as VTK sums it, in 64-bit unsigned integers from the header's
@@ -936,7 +941,8 @@ int Plot3DVtkLayout(const std::string &path, double size, Plot3DLayout &L, std::
     unsigned char b[4];
     if (4 * k + 4 <= head.size()) {
       std::memcpy(b, &head[4 * k], 4);
-    } else if (std::fseek(fp, static_cast<long>(4 * k), SEEK_SET) != 0 || std::fread(b, 1, 4, fp) != 4) {
+    } else if (std::fseek(fp, static_cast<long>(4 * k), SEEK_SET) != 0 ||
+               std::fread(b, 1, 4, fp) != 4) {
       return false;
     }
     v = Int32(b, big);
@@ -960,8 +966,9 @@ int Plot3DVtkLayout(const std::string &path, double size, Plot3DLayout &L, std::
     for (int multi = 0; multi < 2 && result == 0; ++multi) {
       long long grids = 1;
       if (multi && (!intAt(0, grids) || grids < 1 || 4 + 12.0 * double(grids) > size)) {
-        why = "the header claims " + std::to_string(grids) + " grids, whose dimensions alone take " +
-              Bytes(12.0 * double(grids)) + "; the file holds " + Bytes(size);
+        why = "the header claims " + std::to_string(grids) +
+              " grids, whose dimensions alone take " + Bytes(12.0 * double(grids)) +
+              "; the file holds " + Bytes(size);
         result = -1;
         break;
       }
@@ -1000,7 +1007,8 @@ int Plot3DVtkLayout(const std::string &path, double size, Plot3DLayout &L, std::
             if (exact != size) {
               why = "the header's dimensions, read as VTK reads them (" +
                     std::string(multi ? "a grid count, " : "one grid, ") + std::to_string(ndim) +
-                    "D), claim " + Count(std::fabs(exact)) + " bytes, not the file's " + Count(size);
+                    "D), claim " + Count(std::fabs(exact)) + " bytes, not the file's " +
+                    Count(size);
               result = -1;
             }
           }
@@ -1148,9 +1156,8 @@ bool Plot3DHasMarkers(const std::string &path, double size, bool &big) {
   if (std::fread(b, 1, 4, fp) == 4) {
     big = b[0] == 0 && b[3] != 0;
     const int32_t first = Int32(b, big);
-    found = first >= 0 && 8.0 + first <= size &&
-            std::fseek(fp, 4L + first, SEEK_SET) == 0 && std::fread(c, 1, 4, fp) == 4 &&
-            std::memcmp(b, c, 4) == 0;
+    found = first >= 0 && 8.0 + first <= size && std::fseek(fp, 4L + first, SEEK_SET) == 0 &&
+            std::fread(c, 1, 4, fp) == 4 && std::memcmp(b, c, 4) == 0;
   }
   std::fclose(fp);
   return found;
@@ -1181,8 +1188,8 @@ bool CheckPlot3DRecords(const std::string &path, double size, bool big, std::str
       why = std::string(where) + " claims " + Bytes(len) + "; the file holds " +
             Bytes(size - at - 4) + " after its marker";
     } else if (!marker(at + 4 + len, trail) || std::llabs(trail) != std::llabs(lead)) {
-      why = std::string(where) + " starts with marker " + std::to_string(lead) +
-            " but ends with " + std::to_string(trail);
+      why = std::string(where) + " starts with marker " + std::to_string(lead) + " but ends with " +
+            std::to_string(trail);
     }
     at += 8 + len;
   }
@@ -1267,8 +1274,8 @@ bool CheckPlot3DFiles(const std::string &xyz, const std::string &q, Claim &c, st
   if (markers && !CheckPlot3DRecords(xyz, size, big, why)) {
     return false;
   }
-  if (q.empty() || LooksLikeText(q)) {
-    return true;
+  if (q.empty()) {
+    return true; // (a Q file that looks like text is read in binary too, as its xyz file)
   }
   const double qsize = FileSize(q);
   blameQ = true;
@@ -1309,7 +1316,8 @@ std::vector<MetaName> Plot3DMetaNames(const std::string &text) {
     }
     ++p;
     while (p < text.size() && std::isspace(static_cast<unsigned char>(text[p]))) ++p;
-    const size_t vend = p < text.size() && text[p] == '"' ? text.find('"', p + 1) : std::string::npos;
+    const size_t vend =
+        p < text.size() && text[p] == '"' ? text.find('"', p + 1) : std::string::npos;
     if (vend == std::string::npos) {
       continue;
     }
@@ -1544,6 +1552,35 @@ int AsciiHeaderFits(const std::string &path, bool multi, std::string &why) {
   return 2;
 }
 
+// A formatted Q file's header against its formatted xyz file's: the grid count (multi)
+// and every grid's 3 dimensions the same. VTK reads the Q file's grid count unchecked and
+// allocates for it. Returns false with the problem in why.
+bool AsciiQHeaderMatches(const std::string &xyz, const std::string &q, bool multi,
+                         std::string &why) {
+  FILE *fx = std::fopen(xyz.c_str(), "r"), *fq = std::fopen(q.c_str(), "r");
+  long long grids = 1, a = 0, b = 0;
+  bool ok = fx && fq;
+  for (long long k = 0; ok && k < (multi ? 1 : 0) + 3 * grids; ++k) {
+    ok = std::fscanf(fx, "%lld", &a) == 1;
+    if (ok && std::fscanf(fq, "%lld", &b) != 1) {
+      why = "the Q file's header ends after " + std::to_string(k) + " of its integers";
+      ok = false;
+    } else if (ok && a != b) {
+      why = "the Q file's header integer " + std::to_string(k + 1) + " is " + std::to_string(b) +
+            ", the xyz file's " + std::to_string(a);
+      ok = false;
+    }
+    grids = multi && k == 0 && ok ? a : grids; // AsciiHeaderFits has bounded it
+  }
+  if (fx) {
+    std::fclose(fx);
+  }
+  if (fq) {
+    std::fclose(fq);
+  }
+  return ok || why.empty();
+}
+
 // PLOT3D xyz (+ Q). Auto-detection only understands binary files: on a formatted file it
 // reads garbage without an error. The ASCII settings on a binary file are no better (they
 // fscanf dimensions out of binary data), so the file's look picks one family of settings.
@@ -1569,6 +1606,11 @@ bool ReadPlot3D(const std::string &xyz, const char *q, const std::string &qShown
         bestLevel = level;
       }
       continue;
+    }
+    if (q && mode != P3D_AUTO && !AsciiQHeaderMatches(xyz, q, mode == P3D_ASCII_MULTI, o.why)) {
+      blameQ = true;
+      out.why = o.why;
+      return false;
     }
     level = 3;
     if (ReadPlot3DOnce(xyz, q, mode, m, o)) {
@@ -1905,9 +1947,9 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, double budget, std::st
     }
     // The core's one counting rule, before anything is read: the points against the
     // dimensions. The block's number is the one it gets in grid.blocks, as in every other
-    // message of phx and the mapper (from 0, counting only the 3D blocks kept). Arrays of another length
-    // are not read at all (CopyArrays skips them: a legacy FIELD in CELL_DATA may hold
-    // any length).
+    // message of phx and the mapper (from 0, counting only the 3D blocks kept). Arrays of another
+    // length are not read at all (CopyArrays skips them: a legacy FIELD in CELL_DATA may hold any
+    // length).
     const int64_t dims[3] = {d[0], d[1], d[2]};
     char counts[256];
     if (phx_check_block_counts(counts, sizeof counts, s.blocks.size(), dims, static_cast<size_t>(n),
@@ -2304,8 +2346,8 @@ extern "C" int phx_gen_write_vts(const phx_gen_grid *g, const char *path, char *
   }
   if (!ok || code != vtkErrorCode::NoError || m.AnyError()) {
     const std::string why = code == vtkErrorCode::OutOfDiskSpaceError ? "out of disk space"
-                            : !m.First().empty()                        ? m.First()
-                                : "cannot be written";
+                            : !m.First().empty()                      ? m.First()
+                                                                      : "cannot be written";
     WriteError(err, errlen, path, "write failed: " + why);
     std::remove(path); // no partial file
     return PHX_E_IO;

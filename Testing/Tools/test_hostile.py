@@ -104,6 +104,16 @@ def main():
     refused("PLOT3D grid of 1e12 points (no markers)", ["dims-raw.xyz", "not a PLOT3D file"],
             "stats", p)
 
+    # A formatted Q file whose grid count is not its formatted xyz file's (VTK allocates for
+    # the Q file's count before it compares them).
+    cube = "0 0 0 1 0 0 0 1 0 1 1 0 0 0 1 1 0 1 0 1 1 1 1 1\n"
+    grid = "1\n2 2 2\n" + " ".join(cube.split()[k] for k in list(range(0, 24, 3)) +
+                                  list(range(1, 24, 3)) + list(range(2, 24, 3))) + "\n"
+    p = write("text.xyz", grid)
+    q = write("text.q", "100000000\n2 2 2\n0.5 0 1000 0\n" + "1 " * 40 + "\n")
+    refused("formatted Q file counting 1e8 grids", ["text.q", "header integer 1 is 100000000"],
+            "stats", p, "--q", q)
+
     # Legacy .vtk: POINTS and DIMENSIONS that the file cannot hold.
     head = "# vtk DataFile Version 3.0\nhostile\n%s\nDATASET STRUCTURED_GRID\n"
     p = write("points.vtk", head % "ASCII" + "DIMENSIONS 2 2 2\nPOINTS 300000000 float\n" + "0 " * 24)
@@ -119,7 +129,6 @@ def main():
     # A valid legacy file whose point data names an array field_1: VTK 9.2's information
     # pass read every word of the file and took any starting with "field" for a FIELD block
     # (SIGSEGV on this valid file); the loader's own pass stops at the dimensions.
-    cube = "0 0 0 1 0 0 0 1 0 1 1 0 0 0 1 1 0 1 0 1 1 1 1 1\n"
     write("field-named.vtk", head % "ASCII" + "DIMENSIONS 2 2 2\nPOINTS 8 float\n" + cube +
           "POINT_DATA 8\nSCALARS field_1 float 1\nLOOKUP_TABLE default\n0 1 2 3 4 5 6 7\n")
     reads("legacy .vtk with a point array named field_1", tmp, 1, "field-named.vtk")
