@@ -918,10 +918,11 @@ bool Plot3DHasMarkers(const std::string &path, double size, bool &big);
 
 // The one layout VTK's auto-detection reads a binary xyz file as: 1 with L set, or -1
 // (the problem in why) where it would take a layout that the file does not hold, or finds
-// none. The latter is refused too: vtkPlot3DMetaReader then goes on to read the file
-// with its default layout (one big-endian 3D float grid), whatever its header claims. With Fortran
-// record markers: the byte order and markers from the first record, a grid count when that record
-// is 4 bytes, 3D when the dimensions record holds 3 ints per grid (plus 2, as VTK allows), else 2D.
+// none. The latter is refused too: vtkPlot3DMetaReader then goes on to read the file with
+// its default or the .p3d's layout, whatever the header claims (and a .p3d whose layout
+// differs from the detected one is refused by VTK). With Fortran record markers: the byte
+// order and markers from the first record, a grid count when that record is 4 bytes, 3D
+// when the dimensions record holds 3 ints per grid (plus 2, as VTK allows), else 2D.
 // Without (vtkMultiBlockPLOT3DReaderInternals::CheckCFile): the first of one grid, then a
 // grid count; float, then double; without, then with iblank; 2D, then 3D, whose size
 // equals the file's, summed as VTK sums it, in 64-bit unsigned integers from the header's
@@ -1254,6 +1255,42 @@ bool CheckPlot3DQHeader(const std::string &xyz, const std::string &q, double qsi
               std::to_string(xd[size_t(g * ndim + a)]);
         return false;
       }
+    }
+  }
+  // With record markers and without Overflow's 2 extra header ints (whose records VTK
+  // reads otherwise), VTK reads each grid's Q data as one record of 4 values (Mach
+  // number, angle of attack, Reynolds number, time) and one of 5 values per point, in the
+  // xyz file's precision, and asserts that each record ends where that read does.
+  std::vector<long long> marker;
+  if (!L.markers || !ints(q, at, 1, marker) || marker[0] != double(grids) * ndim * 4) {
+    return true;
+  }
+  // The precision, from the xyz file's first coordinate record: 3 or 2 values per point
+  // (plus an int iblank) of 4 or 8 bytes.
+  double npts0 = 1;
+  for (int a = 0; a < ndim; ++a) {
+    npts0 *= double(xd[size_t(a)]);
+  }
+  const double xyzHeader = at + m + double(grids) * ndim * 4 + m;
+  if (!ints(xyz, xyzHeader, 1, marker)) {
+    return true;
+  }
+  const double perPoint = double(marker[0]) / npts0;
+  const int prec = perPoint == ndim * 8 || perPoint == ndim * 8 + 4 ? 8 : 4;
+  double r = xyzHeader; // the Q file's header is laid out as the xyz file's
+  for (long long g = 0; g < grids; ++g) {
+    double npts = 1;
+    for (int a = 0; a < ndim; ++a) {
+      npts *= double(xd[size_t(g * ndim + a)]);
+    }
+    for (const double want : {4.0 * prec, 5.0 * npts * prec}) {
+      if (!ints(q, r, 1, marker) || double(marker[0]) != want || r + 8 + want > qsize) {
+        why = "the Q file's record at byte " + Count(r) + " for grid " + std::to_string(g + 1) +
+              " does not hold " + Count(want / prec) + " values of " + std::to_string(prec) +
+              " bytes";
+        return false;
+      }
+      r += 8 + want;
     }
   }
   return true;
