@@ -110,7 +110,7 @@ test-asan: deps $(ASAN)/CMakeCache.txt
 
 test-fuzz: deps $(FUZZ)/CMakeCache.txt
 	cmake --build $(FUZZ) -j $(JOBS) --target fuzz_classify fuzz_sort fuzz_io
-	cd $(FUZZ) && ctest --output-on-failure -R '^(core\.fuzz(_sort)?|io\.fuzz.*)$$' -LE fuzz_open
+	cd $(FUZZ) && ctest --output-on-failure -R '^(core\.fuzz(_sort)?|io\.fuzz.*)$$'
 
 test: test-plain test-vtk91 test-asan test-fuzz
 

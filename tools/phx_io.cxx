@@ -1201,105 +1201,130 @@ bool CheckPlot3DRecords(const std::string &path, double size, bool big, std::str
   return why.empty();
 }
 
-// A Q file's header against its xyz file's, both read in the xyz file's layout L: the
-// same grid count and dimensions, all within the file. VTK's information pass reads the Q
-// header with its own grid count, unchecked, and where a read runs past the end of the
+// The 4-byte ints of a file from byte at, in byte order big; false past its end.
+bool Plot3DInts(const std::string &path, double at, size_t n, bool big, std::vector<long long> &v) {
+  v.assign(n, 0);
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  bool ok = fp && std::fseek(fp, static_cast<long>(at), SEEK_SET) == 0;
+  for (size_t k = 0; ok && k < n; ++k) {
+    unsigned char b[4];
+    ok = std::fread(b, 1, 4, fp) == 4;
+    v[k] = ok ? Int32(b, big) : 0;
+  }
+  if (fp) {
+    std::fclose(fp);
+  }
+  return ok;
+}
+
+// The records VTK reads of a binary xyz file with record markers, and of its Q file, in
+// the xyz file's layout L (CheckPlot3DClaims has checked the xyz header): VTK asserts
+// that each record ends where its read does, and where a read runs past the end of the
 // file its record-marker skip closes the file that its caller closes again (a double
-// free). Returns false with the problem in why.
-bool CheckPlot3DQHeader(const std::string &xyz, const std::string &q, double qsize,
-                        const Plot3DLayout &L, std::string &why) {
+// free). xyz: per grid one coordinate record of 3 (2D: 2) values per point, in the
+// precision and with the iblank ints that the first one's length shows, as VTK detects
+// them. Q: the xyz header's grid count and dimensions (VTK's information pass reads the
+// Q header with its own count, unchecked), then, unless the header has Overflow's 2
+// extra ints, per grid a record of 4 values (Mach number, angle of attack, Reynolds
+// number, time) and one of 5 values per point. Without markers only the Q header is
+// checked. Returns false with the problem in why; blameQ: the Q file's.
+bool CheckPlot3DLayoutRecords(const std::string &xyz, double size, const std::string &q,
+                              const Plot3DLayout &L, std::string &why, bool &blameQ) {
   const int ndim = L.threeD ? 3 : 2;
   const double m = L.markers ? 4 : 0;
-  auto ints = [&](const std::string &path, double at, size_t n, std::vector<long long> &v) {
-    v.assign(n, 0);
-    FILE *fp = std::fopen(path.c_str(), "rb");
-    bool ok = fp && std::fseek(fp, static_cast<long>(at), SEEK_SET) == 0;
-    for (size_t k = 0; ok && k < n; ++k) {
-      unsigned char b[4];
-      ok = std::fread(b, 1, 4, fp) == 4;
-      v[k] = ok ? Int32(b, L.bigEndian) : 0;
-    }
-    if (fp) {
-      std::fclose(fp);
-    }
-    return ok;
-  };
-  std::vector<long long> xg, qg, xd, qd;
+  std::vector<long long> xg, qg, xd, qd, marker;
   long long grids = 1;
+  if (L.multi && Plot3DInts(xyz, m, 1, L.bigEndian, xg)) {
+    grids = xg[0];
+  }
+  const double at = L.multi ? m + 4 + m : 0; // the dimensions record
+  const double headerEnd = at + m + double(grids) * ndim * 4 + m;
+  if (!Plot3DInts(xyz, at + m, size_t(grids) * ndim, L.bigEndian, xd)) {
+    return true; // CheckPlot3DClaims has said so
+  }
+  auto points = [&](long long g) {
+    double n = 1;
+    for (int a = 0; a < ndim; ++a) {
+      n *= double(xd[size_t(g * ndim + a)]);
+    }
+    return n;
+  };
+  // Walks records of the given lengths from byte r of path.
+  auto records = [&](const std::string &path, double psize, double r,
+                     const std::vector<double> &lengths, const char *what) {
+    for (size_t k = 0; k < lengths.size(); ++k) {
+      if (!Plot3DInts(path, r, 1, L.bigEndian, marker) || double(marker[0]) != lengths[k] ||
+          r + 8 + lengths[k] > psize) {
+        why = std::string(what) + " record at byte " + Count(r) + " is not the " +
+              Count(lengths[k]) + " bytes VTK reads there";
+        return false;
+      }
+      r += 8 + lengths[k];
+    }
+    return true;
+  };
+  int prec = 4;
+  if (L.markers) {
+    if (!Plot3DInts(xyz, headerEnd, 1, L.bigEndian, marker)) {
+      return true; // CheckPlot3DRecords has said so
+    }
+    const double perPoint = double(marker[0]) / points(0);
+    prec = perPoint == ndim * 8 || perPoint == ndim * 8 + 4 ? 8 : 4;
+    const bool blank = perPoint == ndim * prec + 4;
+    std::vector<double> lengths;
+    for (long long g = 0; g < grids; ++g) {
+      lengths.push_back(points(g) * (ndim * prec + (blank ? 4 : 0)));
+    }
+    if (!records(xyz, size, headerEnd, lengths, "the xyz file's coordinate")) {
+      return false;
+    }
+  }
+  if (q.empty()) {
+    return true;
+  }
+  blameQ = true;
+  const double qsize = FileSize(q);
   if (L.multi) {
-    if (!ints(xyz, m, 1, xg) || !ints(q, m, 1, qg)) {
+    if (!Plot3DInts(q, m, 1, L.bigEndian, qg)) {
       why = "the Q file ends before its grid count";
       return false;
     }
-    if (qg[0] != xg[0]) {
+    if (qg[0] != grids) {
       why = "the Q file counts " + std::to_string(qg[0]) + " grids, the xyz file " +
-            std::to_string(xg[0]);
+            std::to_string(grids);
       return false;
     }
-    grids = xg[0];
   }
-  const double at = L.multi ? m + 4 + m : 0;
-  if (at + m + double(grids) * ndim * 4 + m > qsize) {
+  if (headerEnd > qsize || !Plot3DInts(q, at + m, size_t(grids) * ndim, L.bigEndian, qd)) {
     why = "the Q file ends inside the dimensions of its " + std::to_string(grids) + " grid(s)";
     return false;
   }
-  if (!ints(xyz, at + m, size_t(grids) * ndim, xd) || !ints(q, at + m, size_t(grids) * ndim, qd)) {
-    why = "the Q file ends inside its dimensions";
+  for (size_t k = 0; k < qd.size(); ++k) {
+    if (qd[k] != xd[k]) {
+      why = "the Q file's grid " + std::to_string(k / ndim + 1) + " has dimension " +
+            std::to_string(qd[k]) + " where the xyz file's has " + std::to_string(xd[k]);
+      return false;
+    }
+  }
+  if (!L.markers || !Plot3DInts(q, at, 1, L.bigEndian, marker) || marker[0] != grids * ndim * 4) {
+    return true; // no markers, or Overflow's header, whose records VTK reads otherwise
+  }
+  std::vector<double> lengths;
+  for (long long g = 0; g < grids; ++g) {
+    lengths.push_back(4.0 * prec);
+    lengths.push_back(5.0 * points(g) * prec);
+  }
+  if (!records(q, qsize, headerEnd, lengths, "the Q file's")) {
     return false;
   }
-  for (long long g = 0; g < grids; ++g) {
-    for (int a = 0; a < ndim; ++a) {
-      if (qd[size_t(g * ndim + a)] != xd[size_t(g * ndim + a)]) {
-        why = "the Q file's grid " + std::to_string(g + 1) + " has dimension " +
-              std::to_string(qd[size_t(g * ndim + a)]) + " where the xyz file's has " +
-              std::to_string(xd[size_t(g * ndim + a)]);
-        return false;
-      }
-    }
-  }
-  // With record markers and without Overflow's 2 extra header ints (whose records VTK
-  // reads otherwise), VTK reads each grid's Q data as one record of 4 values (Mach
-  // number, angle of attack, Reynolds number, time) and one of 5 values per point, in the
-  // xyz file's precision, and asserts that each record ends where that read does.
-  std::vector<long long> marker;
-  if (!L.markers || !ints(q, at, 1, marker) || marker[0] != double(grids) * ndim * 4) {
-    return true;
-  }
-  // The precision, from the xyz file's first coordinate record: 3 or 2 values per point
-  // (plus an int iblank) of 4 or 8 bytes.
-  double npts0 = 1;
-  for (int a = 0; a < ndim; ++a) {
-    npts0 *= double(xd[size_t(a)]);
-  }
-  const double xyzHeader = at + m + double(grids) * ndim * 4 + m;
-  if (!ints(xyz, xyzHeader, 1, marker)) {
-    return true;
-  }
-  const double perPoint = double(marker[0]) / npts0;
-  const int prec = perPoint == ndim * 8 || perPoint == ndim * 8 + 4 ? 8 : 4;
-  double r = xyzHeader; // the Q file's header is laid out as the xyz file's
-  for (long long g = 0; g < grids; ++g) {
-    double npts = 1;
-    for (int a = 0; a < ndim; ++a) {
-      npts *= double(xd[size_t(g * ndim + a)]);
-    }
-    for (const double want : {4.0 * prec, 5.0 * npts * prec}) {
-      if (!ints(q, r, 1, marker) || double(marker[0]) != want || r + 8 + want > qsize) {
-        why = "the Q file's record at byte " + Count(r) + " for grid " + std::to_string(g + 1) +
-              " does not hold " + Count(want / prec) + " values of " + std::to_string(prec) +
-              " bytes";
-        return false;
-      }
-      r += 8 + want;
-    }
-  }
+  blameQ = false;
   return true;
 }
 
 // What VTK's PLOT3D reader reads of an xyz file and its optional Q file, before it reads:
 // the header's claims (CheckPlot3DClaims) and, when it will trust record markers, the
-// chain of records of both files, and the Q file's header against the xyz file's
-// (CheckPlot3DQHeader). blameQ: the Q file is at fault.
+// chain of records of both files, and the records VTK reads in them
+// (CheckPlot3DLayoutRecords). blameQ: the Q file is at fault.
 bool CheckPlot3DFiles(const std::string &xyz, const std::string &q, Claim &c, std::string &why,
                       bool &blameQ) {
   const double size = FileSize(xyz);
@@ -1311,19 +1336,16 @@ bool CheckPlot3DFiles(const std::string &xyz, const std::string &q, Claim &c, st
   if (markers && !CheckPlot3DRecords(xyz, size, big, why)) {
     return false;
   }
-  if (q.empty()) {
-    return true; // (a Q file that looks like text is read in binary too, as its xyz file)
-  }
-  const double qsize = FileSize(q);
-  blameQ = true;
+  // (a Q file that looks like text is read in binary too, as its xyz file)
   Plot3DLayout L; // the layout CheckPlot3DClaims has passed
-  if (Plot3DVtkLayout(xyz, size, L, why) != 1 || !CheckPlot3DQHeader(xyz, q, qsize, L, why)) {
+  if (Plot3DVtkLayout(xyz, size, L, why) != 1 ||
+      !CheckPlot3DLayoutRecords(xyz, size, q, L, why, blameQ)) {
     return false;
   }
-  if (markers && !CheckPlot3DRecords(q, qsize, big, why)) {
+  if (!q.empty() && markers && !CheckPlot3DRecords(q, FileSize(q), big, why)) {
+    blameQ = true;
     return false;
   }
-  blameQ = false;
   return true;
 }
 

@@ -117,9 +117,4 @@ if(PHX_FUZZ AND PHX_FUZZ_IO AND TARGET phx_vtkio)
       TIMEOUT 600 ENVIRONMENT
       "PHX_FUZZ_IO_FORMAT=${_phx_f};ASAN_OPTIONS=log_path=sanitizer:detect_leaks=1;UBSAN_OPTIONS=log_path=sanitizer:print_stacktrace=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/Testing/Tools/lsan.supp")
   endforeach()
-  # Formats whose loader still crashes on inputs the fuzzer found (a legacy file's
-  # truncated POINTS followed by a second file, inside VTK's metadata scan; PLOT3D with a
-  # Q file and .p3d, new inputs not yet analysed): run them with ctest -L fuzz_open;
-  # make test leaves them out until the loader's prechecks cover them.
-  set_tests_properties(io.fuzz.vtk io.fuzz.xyzq io.fuzz.p3d PROPERTIES LABELS fuzz_open)
 endif()
