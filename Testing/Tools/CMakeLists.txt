@@ -87,6 +87,9 @@ set_tests_properties(phx.conventions PROPERTIES TIMEOUT 600)
 # PLOT3D grid counts and dimensions, legacy POINTS and DIMENSIONS, .gz), read under a 2 GB
 # address-space limit: each must fail within seconds with one line; and --max-memory.
 # And a real file damaged so that VTK's PLOT3D reader fails an assertion: one line, exit 2.
+# Valid files VTK 9.2 misread: a legacy .vtk with an array named field_1 (its information
+# pass crashed), a .p3d and a .p3d.gz named bare, relative and absolute (names resolved
+# against the .p3d's folder).
 add_test(NAME phx.hostile COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.py
                                   $<TARGET_FILE:phx_cli> ${PHX_DATA_DIR})
 set_tests_properties(phx.hostile PROPERTIES TIMEOUT 60)

@@ -6,6 +6,7 @@ limit of 2 GB (prlimit), so an allocation explosion fails at once instead of swa
 case must end within seconds with an exit status in 1..125 (never a signal: VTK's aborts
 give 134), exactly one line on stderr, and the words saying what is wrong. Then the budget:
 --max-memory refuses a valid grid it cannot hold, with both sizes, and accepts one it can.
+A few valid files that VTK's readers alone got wrong must read (one grid, its cell count).
 """
 import gzip, json, os, struct, subprocess, sys, tempfile, time
 
