@@ -1578,12 +1578,12 @@ int AsciiHeaderFits(const std::string &path, bool multi, std::string &why) {
         why = "not a formatted PLOT3D file (no plausible grid dimensions)";
         return 0;
       }
-      n *= d;
-      if (n > (1LL << 40)) {
+      if (n > (1LL << 40) / d) { // n * d would pass 2^40 (tested before it can overflow)
         std::fclose(fp);
         why = "not a formatted PLOT3D file (grid dimensions too large)";
         return 0;
       }
+      n *= d;
     }
     points += n;
     if (points > (1LL << 40)) {
