@@ -19,7 +19,9 @@
 #include <vtkDataSetReader.h>
 #include <vtkDoubleArray.h>
 #include <vtkErrorCode.h>
+#include <vtkFieldData.h>
 #include <vtkFloatArray.h>
+#include <vtkInformation.h>
 #include <vtkLogger.h>
 #include <vtkMultiBlockPLOT3DReader.h>
 #include <vtkNew.h>
@@ -29,7 +31,9 @@
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkSmartPointer.h>
+#include <vtkStreamingDemandDrivenPipeline.h>
 #include <vtkStructuredGrid.h>
+#include <vtkStructuredGridReader.h>
 #include <vtkType.h>
 #include <vtkXMLStructuredGridWriter.h>
 
@@ -632,12 +636,14 @@ int TypeBytes(std::string t) {
   static const struct {
     const char *name;
     int bytes;
-  } kTypes[] = {{"int8", 1},    {"uint8", 1},          {"char", 1},         {"unsigned_char", 1},
-                {"bit", 1},     {"int16", 2},          {"uint16", 2},       {"short", 2},
-                {"unsigned_short", 2}, {"int32", 4},   {"uint32", 4},       {"int", 4},
-                {"unsigned_int", 4},   {"float32", 4}, {"float", 4},        {"int64", 8},
-                {"uint64", 8},  {"long", 8},           {"unsigned_long", 8}, {"vtkidtype", 8},
-                {"vtktypeint64", 8},   {"vtktypeuint64", 8}, {"float64", 8}, {"double", 8}};
+  } kTypes[] = {{"int8", 1},          {"uint8", 1},     {"char", 1},
+                {"unsigned_char", 1}, {"bit", 1},       {"int16", 2},
+                {"uint16", 2},        {"short", 2},     {"unsigned_short", 2},
+                {"int32", 4},         {"uint32", 4},    {"int", 4},
+                {"unsigned_int", 4},  {"float32", 4},   {"float", 4},
+                {"int64", 8},         {"uint64", 8},    {"long", 8},
+                {"unsigned_long", 8}, {"vtkidtype", 8}, {"vtktypeint64", 8},
+                {"vtktypeuint64", 8}, {"float64", 8},   {"double", 8}};
   for (const auto &k : kTypes) {
     if (t == k.name) {
       return k.bytes;
@@ -721,10 +727,10 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
   bool compressed = false, haveWhole = false;
   long long whole[6] = {0, 0, 0, 0, 0, 0};
   double wholeN[3] = {0, 0, 0};
-  double piecePoints = 0, pieceCells = 0;  // the current piece
-  double fileMin = 0;                      // bytes the declared data takes at the least
-  double coordMin = 0;                     // of which the points' coordinates
-  double memory = 0;                       // the read's estimate over the whole extent
+  double piecePoints = 0, pieceCells = 0; // the current piece
+  double fileMin = 0;                     // bytes the declared data takes at the least
+  double coordMin = 0;                    // of which the points' coordinates
+  double memory = 0;                      // the read's estimate over the whole extent
   int pieces = 0;
   int section = 0; // 0 none, 1 Points, 2 PointData, 3 CellData
   for (size_t lt = text.find('<'); lt != std::string::npos; lt = text.find('<', lt + 1)) {
@@ -774,21 +780,24 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
       section = 0;
     } else if (name == "DataArray" && section != 0 && pieces > 0) {
       const std::string nc = Attribute(tag, "NumberOfComponents");
-      const double comps = nc.empty() ? (section == 1 ? 3.0 : 1.0) : std::strtod(nc.c_str(), nullptr);
+      const double comps =
+          nc.empty() ? (section == 1 ? 3.0 : 1.0) : std::strtod(nc.c_str(), nullptr);
       const int tb = TypeBytes(Attribute(tag, "type"));
       const std::string format = Lower(Attribute(tag, "format"));
       const double typeBytes = tb > 0 ? tb : 1;
       // The fewest bytes one value takes in the file: "0 " in ascii; base64 grows binary
       // by 4/3; raw appended data is the type's size; zlib divides by at most kZlibRatio.
-      double perValue = format == "ascii" ? 2.0 : format == "binary" ? typeBytes * 4 / 3 : typeBytes;
+      double perValue = format == "ascii"    ? 2.0
+                        : format == "binary" ? typeBytes * 4 / 3
+                                             : typeBytes;
       if (compressed && format != "ascii") {
         perValue /= kZlibRatio;
       }
       const double tuples = section == 3 ? pieceCells : piecePoints;
-      const double wholeTuples =
-          section == 3 ? std::max(wholeN[0] - 1, 1.0) * std::max(wholeN[1] - 1, 1.0) *
-                             std::max(wholeN[2] - 1, 1.0)
-                       : wholeN[0] * wholeN[1] * wholeN[2];
+      const double wholeTuples = section == 3
+                                     ? std::max(wholeN[0] - 1, 1.0) * std::max(wholeN[1] - 1, 1.0) *
+                                           std::max(wholeN[2] - 1, 1.0)
+                                     : wholeN[0] * wholeN[1] * wholeN[2];
       if (!(comps >= 1)) {
         continue; // VTK's own message
       }
@@ -809,93 +818,13 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
     }
   }
   if (fileMin > size) {
-    why = "the arrays declared take at least " + Bytes(compressed ? fileMin * kZlibRatio : fileMin) +
-          (compressed ? " uncompressed" : "") + "; a " + Bytes(size) + " file holds at most " +
+    why = "the arrays declared take at least " +
+          Bytes(compressed ? fileMin * kZlibRatio : fileMin) + (compressed ? " uncompressed" : "") +
+          "; a " + Bytes(size) + " file holds at most " +
           Bytes(compressed ? size * kZlibRatio : size);
     return false;
   }
   c.memory = memory;
-  return true;
-}
-
-// A legacy file's dataset-level FIELD block, from `at` (just after the word; on return,
-// after the block): VTK's structured-grid reader scans the words up to POINT_DATA or
-// CELL_DATA for its metadata, reads a FIELD block wherever a word starts with "field",
-// and dereferences the result without a check, so a block that does not parse crashes it
-// (SIGSEGV). Checked here as VTK's ReadFieldData reads it: a name and an array count,
-// then per array a name (NULL_ARRAY: nothing more) with components, tuples and a type,
-// then its values: components * tuples numbers in an ascii file, that many values of the
-// type in a binary one (after the line). Stops at METADATA (VTK 5.1's per-array
-// information), which is left to VTK. Returns false with the problem in why.
-bool CheckLegacyField(const std::string &text, size_t &at, bool binary, double size,
-                      std::string &why) {
-  auto token = [&](std::string &t) {
-    while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at]))) ++at;
-    const size_t b = at;
-    while (at < text.size() && !std::isspace(static_cast<unsigned char>(text[at]))) ++at;
-    t = text.substr(b, at - b);
-    return !t.empty();
-  };
-  auto number = [](const std::string &t, double &v) {
-    char *end = nullptr;
-    v = std::strtod(t.c_str(), &end);
-    return end && *end == '\0' && end != t.c_str();
-  };
-  std::string name, t;
-  double arrays = 0;
-  if (!token(name) || !token(t) || !number(t, arrays) || arrays < 0 || arrays != std::floor(arrays)) {
-    why = "the dataset's FIELD block has no name and array count";
-    return false;
-  }
-  for (double a = 0; a < arrays; ++a) {
-    double comps = 0, tuples = 0;
-    std::string type;
-    if (!token(name)) {
-      why = "the dataset's FIELD block ends before array " + Count(a + 1) + " of " + Count(arrays);
-      return false;
-    }
-    if (Lower(name) == "metadata") {
-      return true;
-    }
-    if (name == "NULL_ARRAY") {
-      continue;
-    }
-    if (!token(t) || !number(t, comps) || !token(t) || !number(t, tuples) || !token(type) ||
-        comps < 1 || tuples < 0 || TypeBytes(type) <= 0) {
-      why = "the dataset's FIELD array " + Printable(name) + " has no valid components, tuples and type";
-      return false;
-    }
-    const double values = comps * tuples;
-    if (binary) {
-      const size_t eol = text.find('\n', at);
-      const double end = (eol == std::string::npos ? double(size) : double(eol) + 1) +
-                         values * TypeBytes(type);
-      if (end > size) {
-        why = "the dataset's FIELD array " + Printable(name) + " claims " + Bytes(values * TypeBytes(type)) +
-              " of binary values past the end of the file";
-        return false;
-      }
-      if (end > double(text.size())) {
-        return true; // past what was read of the header: VTK's reads stay within the file
-      }
-      at = static_cast<size_t>(end);
-      continue;
-    }
-    for (double v = 0; v < values; ++v) {
-      double x;
-      if (!token(t)) {
-        if (at >= text.size() && double(text.size()) < size) {
-          return true; // past what was read of the header
-        }
-        why = "the dataset's FIELD array " + Printable(name) + " holds fewer than " + Count(values) + " values";
-        return false;
-      }
-      if (!number(t, x)) {
-        why = "the dataset's FIELD array " + Printable(name) + " holds a value that is not a number";
-        return false;
-      }
-    }
-  }
   return true;
 }
 
@@ -934,34 +863,13 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
     const std::string w = Lower(word);
     if (w == "binary") {
       binary = true;
-    } else if (w == "dimensions" &&
-               std::sscanf(l.c_str(), "%*s %lld %lld %lld", &a, &b, &e) == 3) {
+    } else if (w == "dimensions" && std::sscanf(l.c_str(), "%*s %lld %lld %lld", &a, &b, &e) == 3) {
       d[0] = a, d[1] = b, d[2] = e;
       dims = a > 0 && b > 0 && e > 0 ? double(a) * double(b) * double(e) : 0;
     } else if (w == "points" && std::sscanf(l.c_str(), "%*s %lld %31s", &a, t) == 2) {
       points = a > 0 ? double(a) : 0;
       type = t;
       dataStart = double(at);
-    }
-  }
-  // The words VTK's metadata scan reads, from the third line (after the version and the
-  // title) to POINT_DATA or CELL_DATA; FIELD blocks among them are checked.
-  size_t word = 0;
-  for (int nl = 0; nl < 2 && word != std::string::npos; ++nl) {
-    word = text.find('\n', word);
-    word = word == std::string::npos ? word : word + 1;
-  }
-  while (word != std::string::npos && word < text.size()) {
-    while (word < text.size() && std::isspace(static_cast<unsigned char>(text[word]))) ++word;
-    size_t e = word;
-    while (e < text.size() && !std::isspace(static_cast<unsigned char>(text[e]))) ++e;
-    const std::string w = Lower(text.substr(word, e - word));
-    word = e;
-    if (w.empty() || w.compare(0, 10, "point_data") == 0 || w.compare(0, 9, "cell_data") == 0) {
-      break;
-    }
-    if (w.compare(0, 5, "field") == 0 && !CheckLegacyField(text, word, binary, size, why)) {
-      return false;
     }
   }
   if (points < 0) {
@@ -979,14 +887,14 @@ bool CheckLegacyClaims(const std::string &path, double size, Claim &c, std::stri
     char s[96];
     std::snprintf(s, sizeof s, "%lld x %lld x %lld", d[0], d[1], d[2]);
     why = std::string("DIMENSIONS ") + s + " claims " + Count(dims) + " points, whose " + mode +
-          " coordinates take at least " + Bytes(dims * 3 * perValue) +
-          "; the file holds " + Bytes(std::max(room, 0.0)) + " after its POINTS line";
+          " coordinates take at least " + Bytes(dims * 3 * perValue) + "; the file holds " +
+          Bytes(std::max(room, 0.0)) + " after its POINTS line";
     return false;
   }
   if (points * 3 * perValue > room) {
     why = "POINTS claims " + Count(points) + " points, whose " + mode +
-          " coordinates take at least " + Bytes(points * 3 * perValue) +
-          "; the file holds " + Bytes(std::max(room, 0.0)) + " after its POINTS line";
+          " coordinates take at least " + Bytes(points * 3 * perValue) + "; the file holds " +
+          Bytes(std::max(room, 0.0)) + " after its POINTS line";
     return false;
   }
   c.memory = std::max(points, dims) * 3 * (typeBytes + 8.0);
@@ -1006,12 +914,122 @@ struct Plot3DLayout {
   bool markers, bigEndian, multi, threeD;
 };
 
-// Checks a binary PLOT3D xyz file's claims under every layout; passes when any layout
-// fits (the file's own layout always does), so no valid file is refused. A layout fits
-// when its grid count is at least 1, the dimensions it announces (count * 3 * 4 bytes)
-// fit in the file, and so do float coordinates for every point (points * 3 * 4 bytes,
-// the least any precision takes). Refused files get the message of the most plausible
-// layout: the first whose leading record marker matches, else little-endian multi-grid.
+bool Plot3DHasMarkers(const std::string &path, double size, bool &big);
+
+// The one layout VTK's auto-detection reads a binary xyz file as: 1 with L set, or -1
+// (the problem in why) where it would take a layout that the file does not hold, or finds
+// none. The latter is refused too: vtkPlot3DMetaReader then goes on to read the file with
+// its default or the .p3d's layout, whatever the header claims (and a .p3d whose layout
+// differs from the detected one is refused by VTK). With Fortran record markers: the byte
+// order and markers from the first record, a grid count when that record is 4 bytes, 3D
+// when the dimensions record holds 3 ints per grid (plus 2, as VTK allows), else 2D.
+// Without (vtkMultiBlockPLOT3DReaderInternals::CheckCFile): the first of one grid, then a
+// grid count; float, then double; without, then with iblank; 2D, then 3D, whose size
+// equals the file's, summed as VTK sums it, in 64-bit unsigned integers from the header's
+// ints. The same sum in doubles tells a true match from one that wrapped around (negative
+// or huge dimensions, which VTK then allocates). VTK reads the grid count's dimensions
+// into memory first, so a count the file cannot hold is refused too.
+int Plot3DVtkLayout(const std::string &path, double size, Plot3DLayout &L, std::string &why) {
+  bool big = false; // VTK's rule too: big-endian when the first byte is 0 and the 4th not
+  const bool markers = Plot3DHasMarkers(path, size, big);
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
+    return 0;
+  }
+  std::vector<unsigned char> head(static_cast<size_t>(std::min(size, double(1 << 16))));
+  head.resize(std::fread(head.data(), 1, head.size(), fp));
+  auto intAt = [&](size_t k, long long &v) { // the k-th 4-byte int
+    unsigned char b[4];
+    if (4 * k + 4 <= head.size()) {
+      std::memcpy(b, &head[4 * k], 4);
+    } else if (std::fseek(fp, static_cast<long>(4 * k), SEEK_SET) != 0 ||
+               std::fread(b, 1, 4, fp) != 4) {
+      return false;
+    }
+    v = Int32(b, big);
+    return true;
+  };
+  long long first = 0;
+  int result = 0;
+  if (size < 12 || !intAt(0, first)) {
+    why = "the file holds " + Bytes(size) + ", less than a PLOT3D header";
+    result = -1;
+  } else if (markers) {
+    L.markers = true, L.bigEndian = big, L.multi = first == 4;
+    long long grids = 1, dimsMarker = first;
+    if (L.multi && !(intAt(1, grids) && intAt(3, dimsMarker))) {
+      dimsMarker = -1;
+    }
+    L.threeD = dimsMarker == grids * 12 || dimsMarker == grids * 12 + 8;
+    result = 1;
+  } else {
+    L.markers = false, L.bigEndian = big;
+    for (int multi = 0; multi < 2 && result == 0; ++multi) {
+      long long grids = 1;
+      if (multi && (!intAt(0, grids) || grids < 1 || 4 + 12.0 * double(grids) > size)) {
+        why = "the header claims " + std::to_string(grids) +
+              " grids, whose dimensions alone take " + Bytes(12.0 * double(grids)) +
+              "; the file holds " + Bytes(size);
+        result = -1;
+        break;
+      }
+      std::vector<long long> dims(static_cast<size_t>(3 * grids));
+      for (size_t k = 0; k < dims.size(); ++k) {
+        if (!intAt(k + multi, dims[k])) {
+          dims.clear();
+          break;
+        }
+      }
+      if (dims.empty()) {
+        why = "the file ends inside the header's dimensions";
+        result = -1;
+        break;
+      }
+      for (int prec = 4; prec <= 8 && result == 0; prec += 4) {
+        for (int blank = 0; blank < 2 && result == 0; ++blank) {
+          for (int ndim = 2; ndim <= 3 && result == 0; ++ndim) {
+            uint64_t wrapped = (multi ? 4 : 0) + uint64_t(grids) * ndim * 4;
+            double exact = double(wrapped);
+            for (long long g = 0; g < grids; ++g) {
+              uint64_t n = 1;
+              double nd = 1;
+              for (int a = 0; a < ndim; ++a) {
+                n *= static_cast<uint64_t>(static_cast<int64_t>(dims[size_t(g * ndim + a)]));
+                nd *= double(dims[size_t(g * ndim + a)]);
+              }
+              wrapped += n * ndim * prec + (blank ? n * 4 : 0);
+              exact += nd * (ndim * prec + (blank ? 4 : 0));
+            }
+            if (double(wrapped) != size) {
+              continue;
+            }
+            L.multi = multi != 0, L.threeD = ndim == 3;
+            result = 1;
+            if (exact != size) {
+              why = "the header's dimensions, read as VTK reads them (" +
+                    std::string(multi ? "a grid count, " : "one grid, ") + std::to_string(ndim) +
+                    "D), claim " + Count(std::fabs(exact)) + " bytes, not the file's " +
+                    Count(size);
+              result = -1;
+            }
+          }
+        }
+      }
+    }
+  }
+  std::fclose(fp);
+  if (result == 0) {
+    why = "no layout of one grid or a grid count, float or double, with or without iblank, 2D "
+          "or 3D, has the file's size";
+    result = -1;
+  }
+  return result;
+}
+
+// Checks a binary PLOT3D xyz file's claims under the layout VTK reads it as
+// (Plot3DVtkLayout), one of the 16 below. It fits when its grid count is at least 1, the
+// dimensions it announces (count * 3 * 4 bytes) fit in the file, and so do float
+// coordinates for every point (points * 3 * 4 bytes, the least any precision takes).
 bool CheckPlot3DClaims(const std::string &path, double size, bool withQ, Claim &c,
                        std::string &why) {
   FILE *fp = std::fopen(path.c_str(), "rb");
@@ -1030,8 +1048,20 @@ bool CheckPlot3DClaims(const std::string &path, double size, bool withQ, Claim &
   bool anyFits = false;
   double fewestPoints = -1;
   std::string firstWhy, markedWhy;
+  Plot3DLayout vtkLayout;
+  const int chosen = Plot3DVtkLayout(path, size, vtkLayout, why);
+  if (chosen < 0) {
+    std::fclose(fp);
+    why += " (not a PLOT3D file, or damaged)";
+    return false;
+  }
+  const bool fixed = chosen == 1;
   for (int k = 0; k < 16; ++k) {
     const Plot3DLayout L = {(k & 1) != 0, (k & 2) != 0, (k & 4) == 0, (k & 8) == 0};
+    if (fixed && (L.markers != vtkLayout.markers || L.bigEndian != vtkLayout.bigEndian ||
+                  L.multi != vtkLayout.multi || L.threeD != vtkLayout.threeD)) {
+      continue;
+    }
     const int ndim = L.threeD ? 3 : 2;
     const double m = L.markers ? 4 : 0;
     long long grids = 1, v = 0;
@@ -1127,9 +1157,8 @@ bool Plot3DHasMarkers(const std::string &path, double size, bool &big) {
   if (std::fread(b, 1, 4, fp) == 4) {
     big = b[0] == 0 && b[3] != 0;
     const int32_t first = Int32(b, big);
-    found = first >= 0 && 8.0 + first <= size &&
-            std::fseek(fp, 4L + first, SEEK_SET) == 0 && std::fread(c, 1, 4, fp) == 4 &&
-            std::memcmp(b, c, 4) == 0;
+    found = first >= 0 && 8.0 + first <= size && std::fseek(fp, 4L + first, SEEK_SET) == 0 &&
+            std::fread(c, 1, 4, fp) == 4 && std::memcmp(b, c, 4) == 0;
   }
   std::fclose(fp);
   return found;
@@ -1160,8 +1189,8 @@ bool CheckPlot3DRecords(const std::string &path, double size, bool big, std::str
       why = std::string(where) + " claims " + Bytes(len) + "; the file holds " +
             Bytes(size - at - 4) + " after its marker";
     } else if (!marker(at + 4 + len, trail) || std::llabs(trail) != std::llabs(lead)) {
-      why = std::string(where) + " starts with marker " + std::to_string(lead) +
-            " but ends with " + std::to_string(trail);
+      why = std::string(where) + " starts with marker " + std::to_string(lead) + " but ends with " +
+            std::to_string(trail);
     }
     at += 8 + len;
   }
@@ -1172,11 +1201,130 @@ bool CheckPlot3DRecords(const std::string &path, double size, bool big, std::str
   return why.empty();
 }
 
+// The 4-byte ints of a file from byte at, in byte order big; false past its end.
+bool Plot3DInts(const std::string &path, double at, size_t n, bool big, std::vector<long long> &v) {
+  v.assign(n, 0);
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  bool ok = fp && std::fseek(fp, static_cast<long>(at), SEEK_SET) == 0;
+  for (size_t k = 0; ok && k < n; ++k) {
+    unsigned char b[4];
+    ok = std::fread(b, 1, 4, fp) == 4;
+    v[k] = ok ? Int32(b, big) : 0;
+  }
+  if (fp) {
+    std::fclose(fp);
+  }
+  return ok;
+}
+
+// The records VTK reads of a binary xyz file with record markers, and of its Q file, in
+// the xyz file's layout L (CheckPlot3DClaims has checked the xyz header): VTK asserts
+// that each record ends where its read does, and where a read runs past the end of the
+// file its record-marker skip closes the file that its caller closes again (a double
+// free). xyz: per grid one coordinate record of 3 (2D: 2) values per point, in the
+// precision and with the iblank ints that the first one's length shows, as VTK detects
+// them. Q: the xyz header's grid count and dimensions (VTK's information pass reads the
+// Q header with its own count, unchecked), then, unless the header has Overflow's 2
+// extra ints, per grid a record of 4 values (Mach number, angle of attack, Reynolds
+// number, time) and one of 5 values per point. Without markers only the Q header is
+// checked. Returns false with the problem in why; blameQ: the Q file's.
+bool CheckPlot3DLayoutRecords(const std::string &xyz, double size, const std::string &q,
+                              const Plot3DLayout &L, std::string &why, bool &blameQ) {
+  const int ndim = L.threeD ? 3 : 2;
+  const double m = L.markers ? 4 : 0;
+  std::vector<long long> xg, qg, xd, qd, marker;
+  long long grids = 1;
+  if (L.multi && Plot3DInts(xyz, m, 1, L.bigEndian, xg)) {
+    grids = xg[0];
+  }
+  const double at = L.multi ? m + 4 + m : 0; // the dimensions record
+  const double headerEnd = at + m + double(grids) * ndim * 4 + m;
+  if (!Plot3DInts(xyz, at + m, size_t(grids) * ndim, L.bigEndian, xd)) {
+    return true; // CheckPlot3DClaims has said so
+  }
+  auto points = [&](long long g) {
+    double n = 1;
+    for (int a = 0; a < ndim; ++a) {
+      n *= double(xd[size_t(g * ndim + a)]);
+    }
+    return n;
+  };
+  // Walks records of the given lengths from byte r of path.
+  auto records = [&](const std::string &path, double psize, double r,
+                     const std::vector<double> &lengths, const char *what) {
+    for (size_t k = 0; k < lengths.size(); ++k) {
+      if (!Plot3DInts(path, r, 1, L.bigEndian, marker) || double(marker[0]) != lengths[k] ||
+          r + 8 + lengths[k] > psize) {
+        why = std::string(what) + " record at byte " + Count(r) + " is not the " +
+              Count(lengths[k]) + " bytes VTK reads there";
+        return false;
+      }
+      r += 8 + lengths[k];
+    }
+    return true;
+  };
+  int prec = 4;
+  if (L.markers) {
+    if (!Plot3DInts(xyz, headerEnd, 1, L.bigEndian, marker)) {
+      return true; // CheckPlot3DRecords has said so
+    }
+    const double perPoint = double(marker[0]) / points(0);
+    prec = perPoint == ndim * 8 || perPoint == ndim * 8 + 4 ? 8 : 4;
+    const bool blank = perPoint == ndim * prec + 4;
+    std::vector<double> lengths;
+    for (long long g = 0; g < grids; ++g) {
+      lengths.push_back(points(g) * (ndim * prec + (blank ? 4 : 0)));
+    }
+    if (!records(xyz, size, headerEnd, lengths, "the xyz file's coordinate")) {
+      return false;
+    }
+  }
+  if (q.empty()) {
+    return true;
+  }
+  blameQ = true;
+  const double qsize = FileSize(q);
+  if (L.multi) {
+    if (!Plot3DInts(q, m, 1, L.bigEndian, qg)) {
+      why = "the Q file ends before its grid count";
+      return false;
+    }
+    if (qg[0] != grids) {
+      why = "the Q file counts " + std::to_string(qg[0]) + " grids, the xyz file " +
+            std::to_string(grids);
+      return false;
+    }
+  }
+  if (headerEnd > qsize || !Plot3DInts(q, at + m, size_t(grids) * ndim, L.bigEndian, qd)) {
+    why = "the Q file ends inside the dimensions of its " + std::to_string(grids) + " grid(s)";
+    return false;
+  }
+  for (size_t k = 0; k < qd.size(); ++k) {
+    if (qd[k] != xd[k]) {
+      why = "the Q file's grid " + std::to_string(k / ndim + 1) + " has dimension " +
+            std::to_string(qd[k]) + " where the xyz file's has " + std::to_string(xd[k]);
+      return false;
+    }
+  }
+  if (!L.markers || !Plot3DInts(q, at, 1, L.bigEndian, marker) || marker[0] != grids * ndim * 4) {
+    return true; // no markers, or Overflow's header, whose records VTK reads otherwise
+  }
+  std::vector<double> lengths;
+  for (long long g = 0; g < grids; ++g) {
+    lengths.push_back(4.0 * prec);
+    lengths.push_back(5.0 * points(g) * prec);
+  }
+  if (!records(q, qsize, headerEnd, lengths, "the Q file's")) {
+    return false;
+  }
+  blameQ = false;
+  return true;
+}
+
 // What VTK's PLOT3D reader reads of an xyz file and its optional Q file, before it reads:
 // the header's claims (CheckPlot3DClaims) and, when it will trust record markers, the
-// chain of records of both files. A Q file without markers must hold the dimensions of
-// the grids it counts (its first int, the grid count, as in the xyz file's layouts).
-// blameQ: the Q file is at fault.
+// chain of records of both files, and the records VTK reads in them
+// (CheckPlot3DLayoutRecords). blameQ: the Q file is at fault.
 bool CheckPlot3DFiles(const std::string &xyz, const std::string &q, Claim &c, std::string &why,
                       bool &blameQ) {
   const double size = FileSize(xyz);
@@ -1188,84 +1336,133 @@ bool CheckPlot3DFiles(const std::string &xyz, const std::string &q, Claim &c, st
   if (markers && !CheckPlot3DRecords(xyz, size, big, why)) {
     return false;
   }
-  if (q.empty() || LooksLikeText(q)) {
-    return true;
-  }
-  const double qsize = FileSize(q);
-  blameQ = true;
-  if (markers) {
-    return CheckPlot3DRecords(q, qsize, big, why);
-  }
-  // Without markers every layout's first int is the grid count or a dimension, and each
-  // grid has 2 or 3 ints of dimensions.
-  FILE *fp = std::fopen(q.c_str(), "rb");
-  unsigned char b[4];
-  const bool got = fp && std::fread(b, 1, 4, fp) == 4;
-  if (fp) {
-    std::fclose(fp);
-  }
-  if (!got) {
-    why = "a Q file shorter than its header";
+  // (a Q file that looks like text is read in binary too, as its xyz file)
+  Plot3DLayout L; // the layout CheckPlot3DClaims has passed
+  if (Plot3DVtkLayout(xyz, size, L, why) != 1 ||
+      !CheckPlot3DLayoutRecords(xyz, size, q, L, why, blameQ)) {
     return false;
   }
-  const double first = Int32(b, big);
-  if (first < 1 || 4 + first * 8 > qsize) {
-    why = "the Q file's header claims " + Count(first) + " grids, whose dimensions alone take " +
-          Bytes(first * 8) + "; the file holds " + Bytes(qsize) + " (not a Q file, or damaged)";
+  if (!q.empty() && markers && !CheckPlot3DRecords(q, FileSize(q), big, why)) {
+    blameQ = true;
     return false;
   }
-  blameQ = false;
   return true;
 }
 
-// The PLOT3D files a .p3d meta file names ("xyz" and "q" values of its "filenames"
-// entries), checked as the xyz and Q files of a plain PLOT3D read (CheckPlot3DFiles)
-// before vtkPlot3DMetaReader hands them to the same VTK reader. The JSON is only scanned
-// for those keys' string values (names with escapes are left to VTK); relative names are
-// resolved as the meta reader does, against the meta file's folder. Files that are missing
-// or formatted are left to VTK's message.
-bool CheckPlot3DMetaFiles(const std::string &meta, std::string &why) {
-  FILE *fp = std::fopen(meta.c_str(), "rb");
-  if (!fp) {
-    return true;
-  }
-  std::string text(1 << 20, '\0');
-  text.resize(std::fread(&text[0], 1, text.size(), fp));
-  std::fclose(fp);
-  const size_t slash = meta.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? std::string() : meta.substr(0, slash);
-  std::string xyz;
-  std::vector<std::pair<std::string, std::string>> pairs; // (xyz, q or "")
+// The file names a .p3d meta file holds: the string values of its "xyz", "q" and
+// "function" keys, in order, with where each value's text lies. The JSON is only scanned
+// for those keys; a name with escapes is left out (and to VTK).
+struct MetaName {
+  std::string key, name;
+  size_t begin = 0, end = 0; // the value between its quotes: text[begin, end)
+};
+
+std::vector<MetaName> Plot3DMetaNames(const std::string &text) {
+  std::vector<MetaName> names;
   for (size_t at = text.find('"'); at != std::string::npos; at = text.find('"', at + 1)) {
     const size_t end = text.find('"', at + 1);
     if (end == std::string::npos) {
       break;
     }
-    const std::string key = text.substr(at + 1, end - at - 1);
+    MetaName n;
+    n.key = text.substr(at + 1, end - at - 1);
     size_t p = end + 1;
     while (p < text.size() && std::isspace(static_cast<unsigned char>(text[p]))) ++p;
     at = end;
-    if ((key != "xyz" && key != "q") || p >= text.size() || text[p] != ':') {
+    if ((n.key != "xyz" && n.key != "q" && n.key != "function") || p >= text.size() ||
+        text[p] != ':') {
       continue;
     }
     ++p;
     while (p < text.size() && std::isspace(static_cast<unsigned char>(text[p]))) ++p;
-    const size_t vend = p < text.size() && text[p] == '"' ? text.find('"', p + 1) : std::string::npos;
+    const size_t vend =
+        p < text.size() && text[p] == '"' ? text.find('"', p + 1) : std::string::npos;
     if (vend == std::string::npos) {
       continue;
     }
-    std::string name = text.substr(p + 1, vend - p - 1);
+    n.begin = p + 1, n.end = vend;
+    n.name = text.substr(n.begin, n.end - n.begin);
     at = vend;
-    if (name.empty() || name.find('\\') != std::string::npos) {
-      continue;
+    if (!n.name.empty() && n.name.find('\\') == std::string::npos) {
+      names.push_back(n);
     }
-    if (name[0] != '/') {
-      name = dir + "/" + name;
+  }
+  return names;
+}
+
+// The folder a .p3d's relative names are read from: its own, "." for a bare name.
+std::string MetaFolder(const std::string &meta) {
+  const size_t slash = meta.find_last_of('/');
+  return slash == std::string::npos ? std::string(".") : meta.substr(0, slash);
+}
+
+std::string ReadHead(const std::string &path, size_t most) {
+  std::string text;
+  if (FILE *fp = std::fopen(path.c_str(), "rb")) {
+    text.resize(most);
+    text.resize(std::fread(&text[0], 1, text.size(), fp));
+    std::fclose(fp);
+  }
+  return text;
+}
+
+// An unpacked .p3d.gz lies in the temporary folder, where vtkPlot3DMetaReader would look
+// for the files it names: its relative names are rewritten, in place, to start with the
+// folder of the .p3d.gz, made absolute (JSON-escaped). Returns false with the problem in why.
+bool AnchorMetaNames(const std::string &unpacked, const std::string &folder, std::string &why) {
+  std::string text = ReadHead(unpacked, static_cast<size_t>(FileSize(unpacked)));
+  std::string anchor = folder;
+  if (anchor[0] != '/') { // relative to the current folder, not the temporary one
+    std::vector<char> cwd(4096);
+    if (!getcwd(cwd.data(), cwd.size())) {
+      why = std::string("cannot name the current folder: ") + std::strerror(errno);
+      return false;
     }
-    if (key == "xyz") {
+    anchor = std::string(cwd.data()) + "/" + anchor;
+  }
+  std::string escaped;
+  for (const char ch : anchor + "/") {
+    char u[8];
+    if (ch == '"' || ch == '\\') {
+      escaped += '\\', escaped += ch;
+    } else if (static_cast<unsigned char>(ch) < 0x20) {
+      std::snprintf(u, sizeof u, "\\u%04x", static_cast<unsigned char>(ch));
+      escaped += u;
+    } else {
+      escaped += ch;
+    }
+  }
+  const std::vector<MetaName> names = Plot3DMetaNames(text);
+  for (auto n = names.rbegin(); n != names.rend(); ++n) { // from the back: offsets stay valid
+    if (n->name[0] != '/') {
+      text.insert(n->begin, escaped);
+    }
+  }
+  FILE *fp = std::fopen(unpacked.c_str(), "wb");
+  bool ok = fp && std::fwrite(text.data(), 1, text.size(), fp) == text.size();
+  ok = fp && std::fclose(fp) == 0 && ok;
+  if (!ok) {
+    why = std::string("cannot rewrite the unpacked copy: ") + std::strerror(errno);
+  }
+  return ok;
+}
+
+// The PLOT3D files a .p3d meta file names ("xyz" and "q" values of its "filenames"
+// entries), checked as the xyz and Q files of a plain PLOT3D read (CheckPlot3DFiles)
+// before vtkPlot3DMetaReader hands them to the same VTK reader. Relative names are
+// resolved as the meta reader does, against the meta file's folder. Files that are missing
+// or formatted are left to VTK's message.
+bool CheckPlot3DMetaFiles(const std::string &meta, std::string &why) {
+  const std::string text = ReadHead(meta, size_t(1) << 20);
+  const std::string dir = MetaFolder(meta);
+  std::string xyz;
+  std::vector<std::pair<std::string, std::string>> pairs; // (xyz, q or "")
+  for (const MetaName &n : Plot3DMetaNames(text)) {
+    const std::string name = n.name[0] == '/' ? n.name : dir + "/" + n.name;
+    if (n.key == "xyz") {
       xyz = name;
       pairs.emplace_back(xyz, std::string());
-    } else if (!xyz.empty()) {
+    } else if (n.key == "q" && !xyz.empty()) {
       pairs.emplace_back(xyz, name);
     }
   }
@@ -1381,12 +1578,12 @@ int AsciiHeaderFits(const std::string &path, bool multi, std::string &why) {
         why = "not a formatted PLOT3D file (no plausible grid dimensions)";
         return 0;
       }
-      n *= d;
-      if (n > (1LL << 40)) {
+      if (n > (1LL << 40) / d) { // n * d would pass 2^40 (tested before it can overflow)
         std::fclose(fp);
         why = "not a formatted PLOT3D file (grid dimensions too large)";
         return 0;
       }
+      n *= d;
     }
     points += n;
     if (points > (1LL << 40)) {
@@ -1414,6 +1611,35 @@ int AsciiHeaderFits(const std::string &path, bool multi, std::string &why) {
   return 2;
 }
 
+// A formatted Q file's header against its formatted xyz file's: the grid count (multi)
+// and every grid's 3 dimensions the same. VTK reads the Q file's grid count unchecked and
+// allocates for it. Returns false with the problem in why.
+bool AsciiQHeaderMatches(const std::string &xyz, const std::string &q, bool multi,
+                         std::string &why) {
+  FILE *fx = std::fopen(xyz.c_str(), "r"), *fq = std::fopen(q.c_str(), "r");
+  long long grids = 1, a = 0, b = 0;
+  bool ok = fx && fq;
+  for (long long k = 0; ok && k < (multi ? 1 : 0) + 3 * grids; ++k) {
+    ok = std::fscanf(fx, "%lld", &a) == 1;
+    if (ok && std::fscanf(fq, "%lld", &b) != 1) {
+      why = "the Q file's header ends after " + std::to_string(k) + " of its integers";
+      ok = false;
+    } else if (ok && a != b) {
+      why = "the Q file's header integer " + std::to_string(k + 1) + " is " + std::to_string(b) +
+            ", the xyz file's " + std::to_string(a);
+      ok = false;
+    }
+    grids = multi && k == 0 && ok ? a : grids; // AsciiHeaderFits has bounded it
+  }
+  if (fx) {
+    std::fclose(fx);
+  }
+  if (fq) {
+    std::fclose(fq);
+  }
+  return ok || why.empty();
+}
+
 // PLOT3D xyz (+ Q). Auto-detection only understands binary files: on a formatted file it
 // reads garbage without an error. The ASCII settings on a binary file are no better (they
 // fscanf dimensions out of binary data), so the file's look picks one family of settings.
@@ -1439,6 +1665,11 @@ bool ReadPlot3D(const std::string &xyz, const char *q, const std::string &qShown
         bestLevel = level;
       }
       continue;
+    }
+    if (q && mode != P3D_AUTO && !AsciiQHeaderMatches(xyz, q, mode == P3D_ASCII_MULTI, o.why)) {
+      blameQ = true;
+      out.why = o.why;
+      return false;
     }
     level = 3;
     if (ReadPlot3DOnce(xyz, q, mode, m, o)) {
@@ -1528,6 +1759,116 @@ bool ReadXML(const std::string &path, Messages &m, Output &out) {
   return Run(r, m, out);
 }
 
+// VTK's legacy structured-grid reader with both of its passes replaced, because VTK 9.2's
+// call ReadFieldData on a word starting with "field" and dereference the result unchecked
+// (SIGSEGV on a FIELD block that does not parse). Its information pass reads every word to
+// the end of the file, so a point-data array named field_1 in a valid file crashes it; its
+// mesh pass ignores a failed read of the points and, the stream's error cleared by the
+// array reader's look for METADATA, goes on from the word that failed. Here both passes
+// stop at the first failure with an error: the information pass once it has the extent
+// (DIMENSIONS or EXTENT), the mesh pass at POINT_DATA or CELL_DATA, whose arrays VTK's
+// ReadPointData and ReadCellData read (they check ReadFieldData). BLANKING, a keyword of
+// files before version 4, is not read.
+class LegacyGridReader : public vtkStructuredGridReader {
+public:
+  static LegacyGridReader *New();
+  vtkTypeMacro(LegacyGridReader, vtkStructuredGridReader);
+
+  int ReadMetaDataSimple(const std::string &fname, vtkInformation *metadata) override {
+    return this->Scan(fname, nullptr, metadata);
+  }
+  int ReadMeshSimple(const std::string &fname, vtkDataObject *output) override {
+    vtkStructuredGrid *grid = vtkStructuredGrid::SafeDownCast(output);
+    return grid ? this->Scan(fname, grid, nullptr) : 0;
+  }
+
+protected:
+  LegacyGridReader() = default;
+  ~LegacyGridReader() override = default;
+
+  // One pass: with grid null the information pass (the extent into metadata), else the
+  // mesh pass. Returns 1, or 0 after an error message.
+  int Scan(const std::string &fname, vtkStructuredGrid *grid, vtkInformation *metadata) {
+    if (!this->OpenVTKFile(fname.c_str()) || !this->ReadHeader(fname.c_str())) {
+      return 0; // VTK has said why
+    }
+    auto fail = [this](const std::string &why) {
+      vtkErrorMacro(<< why);
+      this->CloseVTKFile();
+      return 0;
+    };
+    char line[256];
+    if (!this->ReadString(line) || std::strncmp(this->LowerCase(line), "dataset", 7) != 0 ||
+        !this->ReadString(line) ||
+        std::strncmp(this->LowerCase(line), "structured_grid", 15) != 0) {
+      return fail("not a legacy STRUCTURED_GRID file");
+    }
+    bool dimsRead = false;
+    vtkIdType points = -1;
+    while (this->ReadString(line)) {
+      const std::string word = this->LowerCase(line);
+      if (word.compare(0, 5, "field") == 0) {
+        vtkFieldData *fd = this->ReadFieldData();
+        if (!fd) {
+          return fail("the dataset's FIELD block does not parse");
+        }
+        if (grid) {
+          grid->SetFieldData(fd);
+        }
+        fd->Delete();
+      } else if (word.compare(0, 10, "dimensions") == 0 || word.compare(0, 6, "extent") == 0) {
+        const bool dims = word[0] == 'd';
+        int e[6];
+        for (int k = 0; k < (dims ? 3 : 6); ++k) {
+          if (!this->Read(e + k)) {
+            return fail(dims ? "DIMENSIONS is not followed by three integers"
+                             : "EXTENT is not followed by six integers");
+          }
+        }
+        if (dims) {
+          e[5] = e[2] - 1, e[4] = 0, e[3] = e[1] - 1, e[2] = 0, e[1] = e[0] - 1, e[0] = 0;
+        }
+        dimsRead = true;
+        if (!grid) {
+          metadata->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), e, 6);
+          break;
+        }
+        grid->SetExtent(e);
+      } else if (!grid) {
+        break; // the grid's data before its size: the mesh pass says so
+      } else if (word.compare(0, 6, "points") == 0) {
+        if (!this->Read(&points) || points < 0 || !this->ReadPointCoordinates(grid, points)) {
+          return fail("cannot read the POINTS section");
+        }
+      } else if (word.compare(0, 9, "cell_data") == 0 || word.compare(0, 10, "point_data") == 0) {
+        const bool cells = word[0] == 'c';
+        vtkIdType n = -1;
+        if (!this->Read(&n) || n != (cells ? grid->GetNumberOfCells() : points)) {
+          return fail(std::string(cells ? "CELL_DATA" : "POINT_DATA") +
+                      " does not give the grid's number of " + (cells ? "cells" : "points"));
+        }
+        if (!(cells ? this->ReadCellData(grid, n) : this->ReadPointData(grid, n))) {
+          return fail(std::string("cannot read the ") + (cells ? "CELL_DATA" : "POINT_DATA"));
+        }
+        break;
+      } else {
+        return fail("unknown keyword " + Printable(word.substr(0, 40)));
+      }
+    }
+    this->CloseVTKFile();
+    if (!dimsRead) {
+      vtkErrorMacro(<< "no DIMENSIONS before the grid's data");
+      return 0;
+    }
+    if (grid && points < 0) {
+      vtkErrorMacro(<< "no POINTS section");
+      return 0;
+    }
+    return 1;
+  }
+};
+vtkStandardNewMacro(LegacyGridReader);
+
 bool ReadLegacy(const std::string &path, Messages &m, Output &out) {
   vtkNew<vtkDataSetReader> r;
   r->SetFileName(path.c_str());
@@ -1543,7 +1884,9 @@ bool ReadLegacy(const std::string &path, Messages &m, Output &out) {
               ", not a STRUCTURED_GRID";
     return false;
   }
-  return Run(r, m, out);
+  vtkNew<LegacyGridReader> grid;
+  grid->SetFileName(path.c_str());
+  return Run(grid, m, out);
 }
 
 // ------------------------------------------------------------------ conversion
@@ -1663,9 +2006,9 @@ int Convert(vtkDataObject *data, Storage &s, phx_grid &g, double budget, std::st
     }
     // The core's one counting rule, before anything is read: the points against the
     // dimensions. The block's number is the one it gets in grid.blocks, as in every other
-    // message of phx and the mapper (from 0, counting only the 3D blocks kept). Arrays of another length
-    // are not read at all (CopyArrays skips them: a legacy FIELD in CELL_DATA may hold
-    // any length).
+    // message of phx and the mapper (from 0, counting only the 3D blocks kept). Arrays of another
+    // length are not read at all (CopyArrays skips them: a legacy FIELD in CELL_DATA may hold any
+    // length).
     const int64_t dims[3] = {d[0], d[1], d[2]};
     char counts[256];
     if (phx_check_block_counts(counts, sizeof counts, s.blocks.size(), dims, static_cast<size_t>(n),
@@ -1764,6 +2107,13 @@ int Read(phx_grid *grid, const char *path_c, const char *q_c, double budget, Fai
       return f.status;
     }
     readPath = tmpMain.path;
+    std::string why;
+    if (ext == ".p3d" && !AnchorMetaNames(readPath, MetaFolder(path), why)) {
+      f = Fail(PHX_E_IO, path, why);
+      return f.status;
+    }
+  } else if (ext == ".p3d" && path.find('/') == std::string::npos) {
+    readPath = "./" + path; // VTK's meta reader would look for a bare name's files under "/"
   }
   if (q_c && EndsWith(Lower(readQ), ".gz")) {
     if (!Gunzip(q_c, tmpQ, f)) {
@@ -2055,8 +2405,8 @@ extern "C" int phx_gen_write_vts(const phx_gen_grid *g, const char *path, char *
   }
   if (!ok || code != vtkErrorCode::NoError || m.AnyError()) {
     const std::string why = code == vtkErrorCode::OutOfDiskSpaceError ? "out of disk space"
-                            : !m.First().empty()                        ? m.First()
-                                : "cannot be written";
+                            : !m.First().empty()                      ? m.First()
+                                                                      : "cannot be written";
     WriteError(err, errlen, path, "write failed: " + why);
     std::remove(path); // no partial file
     return PHX_E_IO;

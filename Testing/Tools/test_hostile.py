@@ -6,13 +6,15 @@ limit of 2 GB (prlimit), so an allocation explosion fails at once instead of swa
 case must end within seconds with an exit status in 1..125 (never a signal: VTK's aborts
 give 134), exactly one line on stderr, and the words saying what is wrong. Then the budget:
 --max-memory refuses a valid grid it cannot hold, with both sizes, and accepts one it can.
+A few valid files that VTK's readers alone got wrong must read (one grid, its cell count).
 """
-import gzip, os, struct, subprocess, sys, tempfile, time
+import gzip, json, os, struct, subprocess, sys, tempfile, time
 
 PHX = sys.argv[1]
 DATA = sys.argv[2] if len(sys.argv) > 2 else ""  # ../shared/data, for the damaged real file
 FAILS = []
 LIMIT = ["prlimit", "--as=2000000000", "--"]
+TMP_ELSEWHERE = tempfile.mkdtemp(prefix="phx-hostile-tmpdir-")  # TMPDIR: not the grids' folder
 
 
 def check(ok, what):
@@ -25,6 +27,16 @@ def run(*args):
     t = time.time()
     r = subprocess.run(LIMIT + [PHX] + list(args), capture_output=True, text=True, timeout=50)
     return r.returncode, r.stdout, r.stderr, time.time() - t
+
+
+def reads(what, cwd, cells, *args):
+    """phx stats reads the input, run from cwd: exit 0, the one grid of `cells` cells."""
+    r = subprocess.run(LIMIT + [PHX, "stats"] + list(args), capture_output=True, text=True,
+                       timeout=50, cwd=cwd, env=dict(os.environ, TMPDIR=TMP_ELSEWHERE))
+    got = json.loads(r.stdout) if r.returncode == 0 else {}
+    check(r.returncode == 0 and got.get("blocks") == 1 and got.get("total") == cells,
+          "%s: exit %d, %s block(s), %s cell(s) (want 1, %d) %s" % (
+              what, r.returncode, got.get("blocks"), got.get("total"), cells, r.stderr.strip()[:300]))
 
 
 def refused(what, words, *args):
@@ -93,6 +105,16 @@ def main():
     refused("PLOT3D grid of 1e12 points (no markers)", ["dims-raw.xyz", "not a PLOT3D file"],
             "stats", p)
 
+    # A formatted Q file whose grid count is not its formatted xyz file's (VTK allocates for
+    # the Q file's count before it compares them).
+    cube = "0 0 0 1 0 0 0 1 0 1 1 0 0 0 1 1 0 1 0 1 1 1 1 1\n"
+    grid = "1\n2 2 2\n" + " ".join(cube.split()[k] for k in list(range(0, 24, 3)) +
+                                  list(range(1, 24, 3)) + list(range(2, 24, 3))) + "\n"
+    p = write("text.xyz", grid)
+    q = write("text.q", "100000000\n2 2 2\n0.5 0 1000 0\n" + "1 " * 40 + "\n")
+    refused("formatted Q file counting 1e8 grids", ["text.q", "header integer 1 is 100000000"],
+            "stats", p, "--q", q)
+
     # Legacy .vtk: POINTS and DIMENSIONS that the file cannot hold.
     head = "# vtk DataFile Version 3.0\nhostile\n%s\nDATASET STRUCTURED_GRID\n"
     p = write("points.vtk", head % "ASCII" + "DIMENSIONS 2 2 2\nPOINTS 300000000 float\n" + "0 " * 24)
@@ -104,6 +126,31 @@ def main():
               + b"\0" * 4000)
     refused("binary legacy .vtk with 1e6 points in 4 KB", ["binary.vtk", "binary coordinates"],
             "stats", p)
+
+    # A valid legacy file whose point data names an array field_1: VTK 9.2's information
+    # pass read every word of the file and took any starting with "field" for a FIELD block
+    # (SIGSEGV on this valid file); the loader's own pass stops at the dimensions.
+    write("field-named.vtk", head % "ASCII" + "DIMENSIONS 2 2 2\nPOINTS 8 float\n" + cube +
+          "POINT_DATA 8\nSCALARS field_1 float 1\nLOOKUP_TABLE default\n0 1 2 3 4 5 6 7\n")
+    reads("legacy .vtk with a point array named field_1", tmp, 1, "field-named.vtk")
+
+    # A .p3d names its files relative to its own folder: given as a bare name (from the
+    # current folder), as a relative path from elsewhere, and gzipped (unpacked into TMPDIR,
+    # which is another folder here). One 2x2x2 float grid, no record markers.
+    sub = os.path.join(tmp, "p3d")
+    os.makedirs(sub)
+    xyz = struct.pack("<3i", 2, 2, 2) + struct.pack("<24f", *(
+        [i & 1 for i in range(8)] + [i >> 1 & 1 for i in range(8)] + [i >> 2 for i in range(8)]))
+    write(os.path.join(sub, "grid.xyz"), xyz)
+    meta = '{"auto-detect-format": true, "filenames": [{"time": 0, "xyz": "grid.xyz"}]}\n'
+    write(os.path.join(sub, "in.p3d"), meta)
+    with gzip.open(os.path.join(sub, "packed.p3d.gz"), "wb") as f:
+        f.write(meta.encode())
+    reads(".p3d given as a bare name", sub, 1, "in.p3d")
+    reads(".p3d given as a relative path", tmp, 1, "p3d/in.p3d")
+    reads(".p3d.gz given as a bare name", sub, 1, "packed.p3d.gz")
+    reads(".p3d.gz given as a relative path", tmp, 1, "p3d/packed.p3d.gz")
+    reads(".p3d.gz given as an absolute path", "/", 1, os.path.join(sub, "packed.p3d.gz"))
 
     # The memory budget, on a valid grid: phx export writes one (8^3 cells, 729 points).
     good = os.path.join(tmp, "box.vts")
