@@ -109,6 +109,8 @@ test-asan: deps $(ASAN)/CMakeCache.txt
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j 1
 
 test-fuzz: deps $(FUZZ)/CMakeCache.txt
+	@# Configure first: a tree from before a target existed would not know it yet.
+	cmake -S . -B $(FUZZ) > /dev/null
 	cmake --build $(FUZZ) -j $(JOBS) --target fuzz_classify fuzz_sort fuzz_io
 	cd $(FUZZ) && ctest --output-on-failure -R '^(core\.fuzz(_sort)?|io\.fuzz.*)$$'
 

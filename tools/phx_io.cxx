@@ -1759,6 +1759,68 @@ bool ReadXML(const std::string &path, Messages &m, Output &out) {
   return Run(r, m, out);
 }
 
+// The whole file in text; false if it cannot be read.
+bool ReadWhole(const std::string &path, std::string &text) {
+  FILE *fp = std::fopen(path.c_str(), "rb");
+  if (!fp) {
+    return false;
+  }
+  char buf[1 << 16];
+  size_t n;
+  text.clear();
+  while ((n = std::fread(buf, 1, sizeof buf, fp)) > 0) {
+    text.append(buf, n);
+  }
+  std::fclose(fp);
+  return true;
+}
+
+// Whether a line of text starts with word (lower case; the line's case ignored).
+bool HasLineStarting(const std::string &text, const char *word) {
+  const size_t len = std::strlen(word);
+  for (size_t at = 0; at < text.size();) {
+    size_t k = 0;
+    while (k < len && at + k < text.size() &&
+           std::tolower(static_cast<unsigned char>(text[at + k])) == word[k]) {
+      ++k;
+    }
+    if (k == len) {
+      return true;
+    }
+    const size_t nl = text.find('\n', at);
+    if (nl == std::string::npos) {
+      break;
+    }
+    at = nl + 1;
+  }
+  return false;
+}
+
+// The legacy file without its METADATA blocks: each from its METADATA line to the empty
+// line that ends it (kept), or to the end of the file.
+std::string StripLegacyMetadata(const std::string &text) {
+  std::string out;
+  out.reserve(text.size());
+  bool skipping = false;
+  for (size_t at = 0; at < text.size();) {
+    size_t nl = text.find('\n', at);
+    const size_t end = nl == std::string::npos ? text.size() : nl + 1;
+    std::string line = text.substr(at, end - at);
+    std::string word = Lower(line.substr(0, 8));
+    const bool empty = line.find_first_not_of(" \t\r\n") == std::string::npos;
+    if (!skipping && word == "metadata") {
+      skipping = true;
+    } else if (skipping && empty) {
+      skipping = false;
+      out += line;
+    } else if (!skipping) {
+      out += line;
+    }
+    at = end;
+  }
+  return out;
+}
+
 // VTK's legacy structured-grid reader with both of its passes replaced, because VTK 9.2's
 // call ReadFieldData on a word starting with "field" and dereference the result unchecked
 // (SIGSEGV on a FIELD block that does not parse). Its information pass reads every word to
@@ -1886,6 +1948,16 @@ bool ReadLegacy(const std::string &path, Messages &m, Output &out) {
   }
   vtkNew<LegacyGridReader> grid;
   grid->SetFileName(path.c_str());
+  // VTK 9.2's METADATA parser (vtkDataReader::ReadInformation) loops without end on a
+  // damaged INFORMATION block (found by fuzz_io: a 582-byte file hung phx). The blocks
+  // hold only component names and information keys, which phx does not use: they are
+  // left out, from a METADATA line to the empty line that ends it (or the file's end),
+  // and VTK reads the rest from memory.
+  std::string text;
+  if (ReadWhole(path, text) && HasLineStarting(text, "metadata")) {
+    grid->ReadFromInputStringOn();
+    grid->SetInputString(StripLegacyMetadata(text));
+  }
   return Run(grid, m, out);
 }
 
