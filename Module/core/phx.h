@@ -470,8 +470,9 @@ void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *block, in
  */
 #define PHX_GPU_TET_BIT 0x80000000u
 #define PHX_GPU_EXACT_BIT 0x40000000u
-/* Global cell indices fit below the flag bits. */
+/* Global cell indices fit below the flag bits: cell & PHX_GPU_CELL_MASK is the index. */
 #define PHX_GPU_MAX_CELLS 0x40000000
+#define PHX_GPU_CELL_MASK 0x3fffffffu
 
 typedef struct phx_gpu_vertex {
   float x, y, front, thick;

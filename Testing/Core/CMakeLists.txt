@@ -89,6 +89,8 @@ endif()
 # file during each read (phx_io.cxx's StderrCapture), where a sanitizer report would be
 # lost, so libFuzzer prints to its own copy of stderr and the sanitizers to log_path
 # files, printed after a failed run. VTK's own code is not instrumented; see lsan.supp.
+# -timeout=60: an input that runs a minute is a hang (VTK's legacy METADATA parser had
+# one), reported with its input rather than left to the test's own time limit.
 if(PHX_FUZZ AND PHX_FUZZ_IO AND TARGET phx_vtkio)
   set(PHX_FUZZ_IO_SECONDS 15 CACHE STRING "Seconds each format's loader fuzz test runs")
   find_package(ZLIB REQUIRED)
@@ -109,7 +111,7 @@ if(PHX_FUZZ AND PHX_FUZZ_IO AND TARGET phx_vtkio)
     endif()
     add_test(NAME io.fuzz.${_phx_f}
       COMMAND sh -c "rm -f sanitizer.*; \"$0\" \"$@\"; rc=$?; cat sanitizer.* 2>/dev/null; exit $rc"
-              $<TARGET_FILE:fuzz_io> -max_total_time=${PHX_FUZZ_IO_SECONDS} -seed=1
+              $<TARGET_FILE:fuzz_io> -max_total_time=${PHX_FUZZ_IO_SECONDS} -seed=1 -timeout=60
               -print_final_stats=1 -close_fd_mask=2 -max_len=20000 -rss_limit_mb=4096
               ${_phx_work} ${_phx_io_seeds}/${_phx_f} ${_phx_found}
       WORKING_DIRECTORY ${_phx_work})

@@ -122,7 +122,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     for (int64_t c = 0; c < ncells; ++c) rank[order[c]] = c;
     int64_t last = -1;
     for (int64_t k = 0; k < nv; ++k) {
-      const int64_t c = (int64_t)(v[k].cell & ~PHX_GPU_TET_BIT);
+      const int64_t c = (int64_t)(v[k].cell & PHX_GPU_CELL_MASK);
       REQUIRE(c < ncells && rank[c] >= last);
       last = rank[c];
     }
