@@ -120,24 +120,19 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
   if (emit->on && !view->parallel) {
     double wlo = p[0][2], whi = p[0][2];
     for (int v = 1; v < 8; ++v) {
-      wlo = fmin(wlo, p[v][2]);
-      whi = fmax(whi, p[v][2]);
+      wlo = p[v][2] < wlo ? p[v][2] : wlo;
+      whi = p[v][2] > whi ? p[v][2] : whi;
     }
     measure |= whi > PHX_NEAR_RATIO * wlo; /* w = 1 / depth */
     /* An edge seen end-on in perspective (on a line through the eye: its two faces
      * edge-on, its ends rounded apart by the division): even the fans' coverage is
      * unreliable there, so the cell's projected box is drawn as a cover and each
      * fragment's own ray decides whether and how far it crosses the cell. */
-    if (emit->sink && phx_cell_edge_end_on(p)) {
-      double r[4] = {p[0][0], p[0][0], p[0][1], p[0][1]};
-      for (int v = 1; v < 8; ++v) {
-        r[0] = fmin(r[0], p[v][0]);
-        r[1] = fmax(r[1], p[v][0]);
-        r[2] = fmin(r[2], p[v][1]);
-        r[3] = fmax(r[3], p[v][1]);
-      }
+    double box[4];
+    phx_xy_box(box, p, 8);
+    if (emit->sink && phx_cell_edge_end_on(p, box)) {
       st->tie_covers++;
-      emit_cover(st, emit, cell, r);
+      emit_cover(st, emit, cell, box);
       return;
     }
   }

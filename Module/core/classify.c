@@ -234,18 +234,12 @@ void phx_edge_table_init(phx_edge_table *t, const double p[8][3]) {
     }
 }
 
-int phx_cell_edge_end_on(const double p[8][3]) {
+int phx_cell_edge_end_on(const double p[8][3], const double box[4]) {
   /* An edge whose line passes through a perspective eye projects to a point: its two
    * ends within 1e-9 of the projected box's diagonal of each other (rounding puts them
    * apart by about 1e-16 of it). A single face seen edge-on is not such a tie: the
    * classification's perturbation handles it, and the fans stay right. */
-  double xlo = p[0][0], xhi = p[0][0], ylo = p[0][1], yhi = p[0][1];
-  for (int v = 1; v < 8; ++v) {
-    xlo = fmin(xlo, p[v][0]);
-    xhi = fmax(xhi, p[v][0]);
-    ylo = fmin(ylo, p[v][1]);
-    yhi = fmax(yhi, p[v][1]);
-  }
+  const double xlo = box[0], xhi = box[1], ylo = box[2], yhi = box[3];
   const double near2 = 1e-18 * ((xhi - xlo) * (xhi - xlo) + (yhi - ylo) * (yhi - ylo));
   for (int e = 0; e < 12; ++e) {
     const double *a = p[phx_hex_edges[e][0]], *b = p[phx_hex_edges[e][1]];

@@ -99,10 +99,24 @@ static inline unsigned phx_sign_byte(const uint64_t m[2], int e) {
 /* Fills the table; p must pass phx_coords_in_range. */
 void phx_edge_table_init(phx_edge_table *t, const double p[8][3]);
 
-/* Nonzero when an edge of the projected cell p (x, y, w) is seen end-on: its ends within
- * 1e-9 of the projected box's diagonal of each other (an edge on a line through a
- * perspective eye). The fans' coverage is ill-conditioned there (batch.c draws a cover). */
-int phx_cell_edge_end_on(const double p[8][3]);
+/* The box of n projected points (x, y, w) in the image: x0, x1, y0, y1. Ternaries, not
+ * fmin: without -ffast-math that is a libm call, on the per-cell path. */
+static inline void phx_xy_box(double box[4], const double (*p)[3], int n) {
+  box[0] = box[1] = p[0][0];
+  box[2] = box[3] = p[0][1];
+  for (int v = 1; v < n; ++v) {
+    box[0] = p[v][0] < box[0] ? p[v][0] : box[0];
+    box[1] = p[v][0] > box[1] ? p[v][0] : box[1];
+    box[2] = p[v][1] < box[2] ? p[v][1] : box[2];
+    box[3] = p[v][1] > box[3] ? p[v][1] : box[3];
+  }
+}
+
+/* Nonzero when an edge of the projected cell p (x, y, w), whose box is box
+ * (phx_xy_box), is seen end-on: its ends within 1e-9 of the box's diagonal of each other
+ * (an edge on a line through a perspective eye). The fans' coverage is ill-conditioned
+ * there (batch.c draws a cover). */
+int phx_cell_edge_end_on(const double p[8][3], const double box[4]);
 
 /*
  * The filtered orient(a, b, v) for an edge a-b of the cell: within t->bound of the exact

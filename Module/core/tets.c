@@ -120,14 +120,9 @@ int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
   /* A tie, or a near tie (three points within 1e-9 of the projected box's area of a
    * line: a face in a plane through a perspective eye, rounded into a sliver), leaves the
    * fans' depths unreliable: phx_fans.exact. */
-  double xlo = p[0][0], xhi = p[0][0], ylo = p[0][1], yhi = p[0][1];
-  for (int k = 1; k < 4; ++k) {
-    xlo = fmin(xlo, p[k][0]);
-    xhi = fmax(xhi, p[k][0]);
-    ylo = fmin(ylo, p[k][1]);
-    yhi = fmax(yhi, p[k][1]);
-  }
-  const double near = 1e-9 * (xhi - xlo) * (yhi - ylo);
+  double box[4];
+  phx_xy_box(box, p, 4);
+  const double near = 1e-9 * (box[1] - box[0]) * (box[3] - box[2]);
   for (int k = 0; k < 4; ++k) {
     t[k] = orient_both(&o[k], p[tri[k][0]], p[tri[k][1]], p[tri[k][2]]);
     if (k & 1) {
