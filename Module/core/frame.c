@@ -13,6 +13,10 @@
 #include <string.h>
 
 #define MAX_THREADS 256
+/* A triangle clipped to a rectangle has up to 7 corners: 5 triangles. */
+#define MAX_PLACED_TRIANGLES 5
+/* Cells whose image box holds at most this many pixel centres: pixel_triangles. */
+#define PIXEL_CELL_CENTRES 4
 
 typedef struct vbuf {
   phx_gpu_vertex *v;
@@ -31,12 +35,29 @@ struct phx_frame {
   size_t cells_cap;
 };
 
+/* Where a frame's triangles land in the image (phx_frame_desc.width, height): pixel
+ * coordinates X = x sx + ox, Y = y sy + oy; the clip rectangle [-1, w + 1] x [-1, h + 1];
+ * grid sub-pixel steps a pixel. on = 0: triangles as classified. */
+typedef struct raster {
+  int on;
+  double sx, ox, sy, oy, w, h, grid;
+} raster;
+
+/* A triangle corner: its values, linear in the image, as the vertex shader interpolates
+ * them: the front and thickness as stored (phx_gpu_vertex), and the scalars times the
+ * 1 / depth of their end in perspective (the shader's s / depth). */
+typedef struct corner {
+  double x, y, a[4];
+  float sf, sb; /* the scalars as given */
+} corner;
+
 typedef struct sink_ctx {
   phx_frame *f;
   int64_t base;    /* global index of the block's first cell */
   int perspective; /* store 1 / depth */
   int ranges;      /* record each cell's range */
   const float *point_scalars; /* 8 per global cell, or NULL */
+  raster r;
 } sink_ctx;
 
 static int reserve(void **p, size_t *cap, size_t need, size_t elem) {
@@ -50,6 +71,204 @@ static int reserve(void **p, size_t *cap, size_t need, size_t elem) {
   return 1;
 }
 
+/* One GPU vertex at pixel (X, Y) with values a (corner.a). */
+static void put_vertex(phx_gpu_vertex *o, const raster *r, double X, double Y, const double a[4],
+                       int perspective, uint32_t id) {
+  o->x = (float)((X - r->ox) / r->sx);
+  o->y = (float)((Y - r->oy) / r->sy);
+  o->front = (float)a[0];
+  o->thick = (float)a[1];
+  o->cell = id;
+  o->sfront = (float)(perspective ? a[2] / a[0] : a[2]);
+  o->sback = (float)(perspective ? a[3] / (a[0] - a[1]) : a[3]);
+}
+
+/* The plane of each value over triangle c in pixels (p, its corners there): value u at
+ * (X, Y) is a0[u] + gx[u] (X - p[0][0]) + gy[u] (Y - p[0][1]). Returns 0 for a triangle
+ * without area (or not finite). */
+static int value_planes(double a0[4], double gx[4], double gy[4], const double p[3][2],
+                        const corner c[3]) {
+  const double area =
+      (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+  if (!(area != 0.0) || !isfinite(area)) return 0;
+  for (int v = 0; v < 4; ++v) {
+    const double d1 = c[1].a[v] - c[0].a[v], d2 = c[2].a[v] - c[0].a[v];
+    a0[v] = c[0].a[v];
+    gx[v] = (d1 * (p[2][1] - p[0][1]) - d2 * (p[1][1] - p[0][1])) / area;
+    gy[v] = (d2 * (p[1][0] - p[0][0]) - d1 * (p[2][0] - p[0][0])) / area;
+  }
+  return 1;
+}
+
+/* Clips polygon in (n corners, positions only) to the side of the line p[axis] = bound
+ * where sign (p[axis] - bound) >= 0; returns the corners left. A crossing is computed
+ * from the edge's lexicographically lower end, so the two triangles sharing the edge get
+ * the same point and stay watertight. */
+static int clip_side(double (*out)[2], double (*in)[2], int n, int axis, double bound,
+                     double sign) {
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    const double *a = in[i], *b = in[i + 1 < n ? i + 1 : 0];
+    const double da = sign * (a[axis] - bound), db = sign * (b[axis] - bound);
+    if (da >= 0) {
+      out[m][0] = a[0];
+      out[m][1] = a[1];
+      ++m;
+    }
+    if ((da >= 0) != (db >= 0)) {
+      const int swap = a[0] > b[0] || (a[0] == b[0] && a[1] > b[1]);
+      const double *u = swap ? b : a, *v = swap ? a : b;
+      const double du = swap ? db : da, dv = swap ? da : db;
+      out[m][axis] = bound;
+      out[m][1 - axis] = u[1 - axis] + du / (du - dv) * (v[1 - axis] - u[1 - axis]);
+      ++m;
+    }
+  }
+  return m;
+}
+
+/*
+ * Writes triangle c (counter-clockwise) as GPU vertices placed for the rasteriser r, and
+ * returns how many (a multiple of 3, at most 3 MAX_PLACED_TRIANGLES).
+ *
+ * A rasteriser snaps each corner to its sub-pixel grid (1/256 pixel on llvmpipe and on
+ * most GPUs) and interpolates the corners' values over the snapped triangle, so the
+ * snap tilts every value's plane: by up to half a step over the triangle's size, which
+ * for a sub-pixel cell's triangles is a percent of its thickness. And a triangle far
+ * larger than the image (a narrow view sees a small part of a few cells) is clipped and
+ * set up in fp32 from corners thousands of images away, which tilts the planes too.
+ * Here both are done first, in double: the triangle is clipped to the image and a pixel
+ * around it, each corner is snapped to the grid, and each value is evaluated at the
+ * snapped corner on the triangle's own plane, so that the rasteriser, taking the corners
+ * as they are, interpolates the true planes. Coverage is what the rasteriser would give
+ * anyway, and shared edges stay shared (the same corners snap the same way).
+ */
+static int place_triangle(phx_gpu_vertex *out, const raster *r, const corner c[3],
+                          int perspective, uint32_t id) {
+  double p[8][2], q[8][2], a0[4], gx[4], gy[4];
+  int m = 3;
+  if (r->on)
+    for (int k = 0; k < 3; ++k) {
+      p[k][0] = c[k].x * r->sx + r->ox;
+      p[k][1] = c[k].y * r->sy + r->oy;
+    }
+  if (!r->on || !value_planes(a0, gx, gy, (const double(*)[2])p, c)) {
+    /* No plane to evaluate (or no raster given): the corners as they are. */
+    for (int k = 0; k < 3; ++k) {
+      phx_gpu_vertex *o = &out[k];
+      o->x = (float)c[k].x;
+      o->y = (float)c[k].y;
+      o->front = (float)c[k].a[0];
+      o->thick = (float)c[k].a[1];
+      o->cell = id;
+      o->sfront = c[k].sf;
+      o->sback = c[k].sb;
+    }
+    return 3;
+  }
+  const double x0 = p[0][0], y0 = p[0][1];
+  int inside = 1;
+  for (int k = 0; k < 3; ++k)
+    inside &= p[k][0] >= -1.0 && p[k][0] <= r->w + 1.0 && p[k][1] >= -1.0 &&
+              p[k][1] <= r->h + 1.0;
+  if (!inside) {
+    m = clip_side(q, p, m, 0, -1.0, 1.0);
+    m = clip_side(p, q, m, 0, r->w + 1.0, -1.0);
+    m = clip_side(q, p, m, 1, -1.0, 1.0);
+    m = clip_side(p, q, m, 1, r->h + 1.0, -1.0);
+    if (m < 3) return 0;
+  }
+  phx_gpu_vertex v[8];
+  for (int k = 0; k < m; ++k) {
+    const double X = nearbyint(p[k][0] * r->grid) / r->grid;
+    const double Y = nearbyint(p[k][1] * r->grid) / r->grid;
+    p[k][0] = X;
+    p[k][1] = Y;
+    double a[4];
+    for (int u = 0; u < 4; ++u) a[u] = a0[u] + gx[u] * (X - x0) + gy[u] * (Y - y0);
+    put_vertex(&v[k], r, X, Y, a, perspective, id);
+  }
+  int n = 0;
+  for (int k = 1; k + 1 < m; ++k) {
+    /* A triangle the snap flattened covers no pixel centre: left out. */
+    const double s = (p[k][0] - p[0][0]) * (p[k + 1][1] - p[0][1]) -
+                     (p[k + 1][0] - p[0][0]) * (p[k][1] - p[0][1]);
+    if (s == 0.0) continue;
+    out[n++] = v[0];
+    out[n++] = v[k];
+    out[n++] = v[k + 1];
+  }
+  return n;
+}
+
+/* Whether pixel centre c lies in counter-clockwise triangle p, decided exactly, with the
+ * top-left rule for a centre on an edge (an edge is owned when it runs downwards, or
+ * leftwards along a row): of two triangles sharing an edge, exactly one holds it, as a
+ * rasteriser decides. */
+static int holds_centre(const double p[3][2], const double c[2]) {
+  for (int k = 0; k < 3; ++k) {
+    const double *a = p[k], *b = p[k == 2 ? 0 : k + 1];
+    const int o = phx_orient2d(a, b, c);
+    if (o < 0 || (o == 0 && !(b[1] < a[1] || (b[1] == a[1] && b[0] < a[0])))) return 0;
+  }
+  return 1;
+}
+
+/*
+ * A cell (or tet) whose image box holds at most PIXEL_CELL_CENTRES pixel centres, drawn
+ * as one small triangle per pixel centre it covers, with the values of its fan there:
+ * which fan triangle holds each centre is decided exactly, in double, and the values are
+ * evaluated on that triangle's plane at the centre itself. A sub-pixel cell's own
+ * triangles, snapped to the rasteriser's grid, would move its silhouette by up to half a
+ * step (1/512 pixel), and with it whether a centre near an edge is covered: for cells
+ * about a pixel wide that gives errors of 1e-4 of the image's optical depth. The small
+ * triangle (a quarter pixel around the centre) covers that centre and no other, whatever
+ * the snap. A box without centres draws nothing: only pixel-centre rays are sampled.
+ * Returns the number of vertices written, or -1 when the box holds more centres.
+ */
+static int pixel_triangles(phx_gpu_vertex *out, const raster *r, corner (*c)[3], int tris,
+                           int perspective, uint32_t id) {
+  double p[PHX_MAX_FAN_TRIANGLES][3][2], lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
+  for (int t = 0; t < tris; ++t)
+    for (int k = 0; k < 3; ++k) {
+      p[t][k][0] = c[t][k].x * r->sx + r->ox;
+      p[t][k][1] = c[t][k].y * r->sy + r->oy;
+      for (int a = 0; a < 2; ++a) {
+        lo[a] = p[t][k][a] < lo[a] ? p[t][k][a] : lo[a];
+        hi[a] = p[t][k][a] > hi[a] ? p[t][k][a] : hi[a];
+      }
+    }
+  if (!(isfinite(lo[0]) && isfinite(lo[1]) && isfinite(hi[0]) && isfinite(hi[1]))) return -1;
+  /* Pixel centres (i + 0.5, j + 0.5) of the image inside the box. */
+  double i0 = ceil(lo[0] - 0.5), i1 = floor(hi[0] - 0.5);
+  double j0 = ceil(lo[1] - 0.5), j1 = floor(hi[1] - 0.5);
+  i0 = i0 > 0 ? i0 : 0;
+  j0 = j0 > 0 ? j0 : 0;
+  i1 = i1 < r->w - 1 ? i1 : r->w - 1;
+  j1 = j1 < r->h - 1 ? j1 : r->h - 1;
+  const double count = (i1 >= i0 ? i1 - i0 + 1 : 0) * (j1 >= j0 ? j1 - j0 + 1 : 0);
+  if (count > PIXEL_CELL_CENTRES) return -1;
+  static const double around[3][2] = {{-0.25, -0.25}, {0.25, -0.25}, {0.0, 0.25}};
+  int n = 0;
+  for (double j = j0; j <= j1; ++j)
+    for (double i = i0; i <= i1; ++i) {
+      const double centre[2] = {i + 0.5, j + 0.5};
+      for (int t = 0; t < tris; ++t) {
+        double a0[4], gx[4], gy[4], a[4];
+        if (!holds_centre((const double(*)[2])p[t], centre) ||
+            !value_planes(a0, gx, gy, (const double(*)[2])p[t], c[t]))
+          continue;
+        for (int u = 0; u < 4; ++u)
+          a[u] = a0[u] + gx[u] * (centre[0] - p[t][0][0]) + gy[u] * (centre[1] - p[t][0][1]);
+        for (int k = 0; k < 3; ++k)
+          put_vertex(&out[n++], r, centre[0] + around[k][0], centre[1] + around[k][1], a,
+                     perspective, id);
+        break;
+      }
+    }
+  return n;
+}
+
 static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_fans *fans) {
   (void)kase;
   const sink_ctx *cx = (const sink_ctx *)user;
@@ -57,7 +276,9 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   if (b->nomem) return;
   uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
   const int tris = phx_fans_triangles(tri, fans);
-  if (!reserve((void **)&b->v, &b->cap, b->n + 3 * (size_t)tris, sizeof *b->v)) {
+  /* A triangle clipped to the image becomes up to MAX_PLACED_TRIANGLES. */
+  if (!reserve((void **)&b->v, &b->cap, b->n + 3 * MAX_PLACED_TRIANGLES * (size_t)tris,
+               sizeof *b->v)) {
     b->nomem = 1;
     return;
   }
@@ -76,23 +297,33 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   } else {
     for (int v = 0; v < fans->nvert; ++v) sf[v] = sb[v] = NAN;
   }
-  for (int k = 0; k < 3 * tris; ++k) {
-    phx_gpu_vertex *o = &b->v[b->n + (size_t)k];
-    const int vi = tri[k / 3][k % 3];
-    const phx_fan_vertex *q = &fans->vert[vi];
-    o->x = (float)q->x;
-    o->y = (float)q->y;
-    /* The front, and the thickness as its own number, in double before rounding to fp32:
-     * back - front of two fp32 depths would cancel for thin cells far from the eye. In
-     * perspective both are in 1 / depth (linear in the image): w_front, and
-     * w_front - w_back = (back - front) / (front back), which is as linear as they are. */
-    o->front = (float)(cx->perspective ? 1.0 / q->front : q->front);
-    o->thick = (float)(cx->perspective ? (q->back - q->front) / (q->front * q->back)
-                                       : q->back - q->front);
-    o->cell = id;
-    o->sfront = sf[vi];
-    o->sback = sb[vi];
+  corner c[PHX_MAX_FAN_TRIANGLES][3];
+  for (int t = 0; t < tris; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const int vi = tri[t][k];
+      const phx_fan_vertex *q = &fans->vert[vi];
+      c[t][k].x = q->x;
+      c[t][k].y = q->y;
+      /* The front, and the thickness as its own number, in double before rounding to
+       * fp32: back - front of two fp32 depths would cancel for thin cells far from the
+       * eye. In perspective both are in 1 / depth (linear in the image): w_front, and
+       * w_front - w_back = (back - front) / (front back), which is as linear as they are. */
+      c[t][k].a[0] = cx->perspective ? 1.0 / q->front : q->front;
+      c[t][k].a[1] = cx->perspective ? (q->back - q->front) / (q->front * q->back)
+                                  : q->back - q->front;
+      c[t][k].a[2] = sf[vi] * (cx->perspective ? 1.0 / q->front : 1.0);
+      c[t][k].a[3] = sb[vi] * (cx->perspective ? 1.0 / q->back : 1.0);
+      c[t][k].sf = sf[vi];
+      c[t][k].sb = sb[vi];
+    }
   }
+  phx_gpu_vertex *o = b->v + b->n;
+  const int small = cx->r.on && !fans->window && tris > 0
+                        ? pixel_triangles(o, &cx->r, c, tris, cx->perspective, id)
+                        : -1;
+  size_t n = small >= 0 ? (size_t)small : 0;
+  for (int t = 0; small < 0 && t < tris; ++t)
+    n += (size_t)place_triangle(o + n, &cx->r, c[t], cx->perspective, id);
   if (cx->ranges) {
     phx_frame *f = cx->f;
     /* The tets of one fallback cell arrive one after another on one thread. */
@@ -100,9 +331,9 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
       f->cell_thread[g] = (uint8_t)thread;
       f->cell_first[g] = b->n;
     }
-    f->cell_count[g] = (uint16_t)(f->cell_count[g] + 3 * tris);
+    f->cell_count[g] = (uint16_t)(f->cell_count[g] + n);
   }
-  b->n += 3 * (size_t)tris;
+  b->n += n;
 }
 
 int phx_frame_create(phx_frame **out) {
@@ -150,7 +381,24 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     memset(f->cell_count, 0, (size_t)ncells * sizeof *f->cell_count);
   }
   for (int t = 0; t < threads; ++t) f->thread[t].n = 0, f->thread[t].nomem = 0;
-  sink_ctx cx = {f, 0, !view->parallel, ranges, desc ? desc->point_scalars : NULL};
+  sink_ctx cx = {f, 0, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0}};
+  if (desc && desc->width > 0 && desc->height > 0 && desc->window[1] > desc->window[0] &&
+      desc->window[3] > desc->window[2]) {
+    /* Pixel X = (x - window[0]) / (window[1] - window[0]) width, row 0 at the bottom as
+     * in GL's window coordinates (only positions relative to pixel centres matter). */
+    raster *r = &cx.r;
+    const int bits = desc->subpixel_bits > 0 ? (desc->subpixel_bits < 16 ? desc->subpixel_bits
+                                                                          : 16)
+                                             : 8;
+    r->on = getenv("PHX_NO_PLACE") ? 0 : 1;
+    r->w = desc->width;
+    r->h = desc->height;
+    r->sx = desc->width / (desc->window[1] - desc->window[0]);
+    r->ox = -desc->window[0] * r->sx;
+    r->sy = desc->height / (desc->window[3] - desc->window[2]);
+    r->oy = -desc->window[2] * r->sy;
+    r->grid = (double)(1 << bits);
+  }
   phx_batch_desc bd;
   memset(&bd, 0, sizeof bd);
   bd.threads = threads;

@@ -502,6 +502,14 @@ typedef struct phx_frame_desc {
   /* Optional: 8 floats per global cell, its vertices' scalars (VTK_HEXAHEDRON order), for
    * phx_gpu_vertex.sfront and sback. */
   const float *point_scalars;
+  /* Optional: the image the triangles are rasterised into, width x height pixels over
+   * window (which must then be set), and the rasteriser's sub-pixel precision
+   * (GL_SUBPIXEL_BITS, 0: 8). With them every triangle is placed where the rasteriser can
+   * take it as given: clipped in double to the image (plus a pixel), so the GPU never
+   * clips or sets up a triangle far larger than the image, and its corners snapped to the
+   * rasteriser's sub-pixel grid, with its values evaluated there on its own plane, so the
+   * snap moves no value off the plane. 0: the triangles as classified. */
+  int width, height, subpixel_bits;
 } phx_frame_desc;
 
 /*

@@ -27,7 +27,7 @@ typedef struct gl_api {
 struct phx_gl {
   gl_api f;
   char renderer[128], version[128];
-  GLint max_tbo, max_size;
+  GLint max_tbo, max_size, subpixel_bits;
   GLuint variants[PHX_GL_VARIANTS];
   GLuint program, vao, vbo, cells_buf, cells_tex, points_buf, points_tex, fbo, target;
   GLint u_ndc, u_cells, u_points, u_pixel;
@@ -236,6 +236,7 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
   gl->f.GetIntegerv(GL_MAX_DUAL_SOURCE_DRAW_BUFFERS, &dual);
   gl->f.GetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &gl->max_tbo);
   gl->f.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &gl->max_size);
+  gl->f.GetIntegerv(GL_SUBPIXEL_BITS, &gl->subpixel_bits);
   if (dual < 1) {
     set_err(err, errlen, "%s has no dual-source blending (GL_MAX_DUAL_SOURCE_DRAW_BUFFERS %d)",
             gl->renderer, dual);
@@ -724,6 +725,8 @@ int phx_gl_read(phx_gl *gl, float *image, size_t count, phx_gl_stats *stats) {
   if (stats) stats->read_seconds = phx_seconds() - t0;
   return PHX_OK;
 }
+
+int phx_gl_subpixel_bits(const phx_gl *gl) { return gl ? gl->subpixel_bits : 0; }
 
 void phx_gl_cell_points(float out[32], const double xyz[8][3], const int64_t ids[8]) {
   uint32_t ranks = 0;

@@ -135,6 +135,10 @@ int phx_gl_composite(phx_gl *gl, char *err, size_t errlen, int x, int y, int ban
 /* Fills the 32 floats of one cell for phx_gl_set_points from its points and ids. */
 void phx_gl_cell_points(float out[32], const double xyz[8][3], const int64_t ids[8]);
 
+/* The context's GL_SUBPIXEL_BITS: the grid its rasteriser snaps triangle corners to
+ * (phx_frame_desc.subpixel_bits). */
+int phx_gl_subpixel_bits(const phx_gl *gl);
+
 /* Thickness modes: the paper's fans, or the exact intersection per fragment. */
 typedef enum phx_gl_thickness { PHX_GL_FANS = 0, PHX_GL_EXACT = 1 } phx_gl_thickness;
 

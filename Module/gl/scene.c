@@ -399,6 +399,11 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.window[1] = half * aspect;
   fd.window[2] = -half;
   fd.window[3] = half;
+  /* Triangles clipped to the image and snapped to the rasteriser's grid, their values
+   * on their own planes (phx_frame_desc.width). */
+  fd.width = d->width;
+  fd.height = d->height;
+  fd.subpixel_bits = phx_gl_subpixel_bits(s->gl);
   const phx_gpu_vertex *verts = NULL;
   const double t0 = phx_seconds();
   const int64_t nv = phx_frame_build(&verts, &rep->cases, s->frame, s->blocks, s->nblocks, view,
@@ -428,14 +433,9 @@ int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *r,
   buf[0] = 0;
   if (!r) return 0;
   size_t n = 0;
-  /* Below one pixel the rasteriser's vertex snapping (1/256 pixel on llvmpipe and GPUs)
-   * moves the fans by more than they are wide. */
-  if (r->extent_pixels < 1)
-    n += (size_t)snprintf(buf + n, len - n,
-                          "the grid spans %.2g pixels: below a pixel the rasteriser's vertex "
-                          "snapping (1/256 pixel) dominates the image, which may be wrong "
-                          "(the CPU reference has no such limit)",
-                          r->extent_pixels);
+  /* A grid smaller than a pixel needs no warning: its cells cover a pixel centre or two,
+   * and such cells are drawn by the centres they hold, decided exactly on the CPU
+   * (phx_frame_desc.width), not by their snapped triangles. */
   if (r->kappa_clamped && model == PHX_GL_ABSORPTION && n < len)
     snprintf(buf + n, len - n,
              "%s%llu cells' extinction exceeds what fp32 sums hold and is stored at the bound "

@@ -134,19 +134,24 @@ ref_render eye 'gen:warpedbox?amp=0&n=4' --position 0.5,0.5,0.5 --focal-point 0.
   --view-angle 100
 check "reference render from an eye on an interior vertex: no warning, no broken walk" \
   "[ ! -s $tmp/eye.err ] && /usr/bin/python3 -c \"import json; s=json.load(open('$tmp/eye.json')); assert s['broken_walks']==s['broken_rays']==s['long_walks']==0, s\""
-# The GPU methods say so too: a grid smaller than a pixel (below the rasteriser's vertex
-# snapping) gives one warning line; the same grid framed normally, or --quiet, none.
+# A grid smaller than a pixel (1/40 of one here, seen at an angle) is no limit for the GPU
+# methods: its cells are drawn by the pixel centres they hold, decided exactly, so the
+# image is the reference's, with no warning (their triangles, snapped to 1/256 pixel, gave
+# transmittance errors of 0.05 to 0.47 here).
 gpu_render() { # out-prefix, options...
   local out=$1; shift
-  "$phx" render 'gen:warpedbox?amp=0&n=2' --method hex --model xray --size 9x9 \
-    -o "$tmp/$out.pfm" "$@" > "$tmp/$out.json" 2> "$tmp/$out.err"
+  "$phx" render 'gen:warpedbox?amp=0&n=2' --model xray --size 9x9 -o "$tmp/$out.npy" "$@" \
+    > "$tmp/$out.json" 2> "$tmp/$out.err"
 }
-gpu_render tiny --parallel-scale 2000
-check "GPU render of a sub-pixel grid: one warning line naming its size in pixels" \
-  "[ \$(wc -l < $tmp/tiny.err) -eq 1 ] && grep -q '^phx: warning: the grid spans .* pixels' $tmp/tiny.err"
-gpu_render tinyq --parallel-scale 2000 --quiet
-check "GPU render of a sub-pixel grid with --quiet: stderr empty" "[ ! -s $tmp/tinyq.err ]"
-gpu_render framed --quiet
+tiny="--position 2.3,1.9,3.1 --focal-point 0.45,0.55,0.5 --parallel-scale 400"
+gpu_render tinyref $tiny --method reference --quiet
+for m in hex exact tets; do
+  gpu_render tiny$m $tiny --method $m
+  "$phx" compare "$tmp/tinyref.npy" "$tmp/tiny$m.npy" > "$tmp/tiny$m.cmp"
+  check "GPU render ($m) of a sub-pixel grid: the reference's image, no warning" \
+    "[ ! -s $tmp/tiny$m.err ] && /usr/bin/python3 -c \"import json; d=json.load(open('$tmp/tiny$m.cmp')); assert d['max_abs']<1e-6 and d['rmse']<1e-7, d\""
+done
+gpu_render framed --method hex --quiet
 check "GPU render of a framed grid: no warning" "[ ! -s $tmp/framed.err ]"
 "$phx" stats "$tmp/nope.vts" 2> "$tmp/err"
 check "the error names the file" "grep -q 'nope.vts' $tmp/err"
