@@ -200,15 +200,27 @@ hits cell_hits(vec3 o, vec3 d, vec3 start, vec3 P[8], int rank[8], float S[8], v
   return h;
 }
 
+// The cell's own axes (phx_gl_cell_points) from its unit quaternion (x, y, z, w): the
+// matrix whose columns are the axes in world coordinates (the identity, exactly, for
+// (0, 0, 0, 1)).
+mat3 cell_axes(vec4 q) {
+  q = normalize(q);
+  float x = q.x, y = q.y, z = q.z, w = q.w;
+  return mat3(vec3(1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + z * w), 2.0 * (x * z - y * w)),
+              vec3(2.0 * (x * y - z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + x * w)),
+              vec3(2.0 * (x * z + y * w), 2.0 * (y * z - x * w), 1.0 - 2.0 * (x * x + y * y)));
+}
+
 // The exact segment of the fragment's ray inside cell c, from the eye's plane on and
 // before depth `stop`; not ok when its hits do not pair up (a grazing face, a tangled
 // cell): then the caller uses the fans' thickness. Each pair [enter, exit] clipped is
 // min(exit, stop) - min(enter, stop), so the clipped sums stay a difference.
 //
-// No cancellation, at any position or scale: the cell keeps its own frame, the world's
-// axes at its origin, scaled by its size. Its points are offsets from the origin
-// (u_points, subtracted in double), so a thin cell keeps its thin coordinates at fp32's
-// relative precision (rotating the cell into the eye's frame would mix them with the
+// No cancellation, at any position or scale: the cell keeps its own frame, its own axes
+// (a thin cell's thin direction is one of them) at its origin, scaled by its size. Its
+// points are offsets from the origin in those axes (u_points, subtracted and rotated in
+// double), so a thin cell keeps its thin coordinates at fp32's relative precision at any
+// angle to the world (rotating the cell into the eye's frame would mix them with the
 // long ones); the ray is brought into that frame instead, the origin's offset from the
 // eye formed pairwise from float pairs; and the ray is moved along itself to its point
 // nearest the origin (base), so every hit's t is of the cell's size, not of its
@@ -228,11 +240,15 @@ segment exact_segment(int c, float stop) {
   vec4 s47 = u_model == 2 ? texelFetch(u_scalars, 2 * c + 1) : vec4(0.0);
   P[0] = vec3(0.0);
   float size = 0.0;
+  vec4 q = vec4(0.0);
   for (int v = 1; v < 8; ++v) {
-    P[v] = texelFetch(u_points, 8 * c + v).xyz;
+    vec4 tv = texelFetch(u_points, 8 * c + v);
+    P[v] = tv.xyz;
+    if (v >= 4) q[v - 4] = tv.w;
     vec3 m = abs(P[v]);
     size = max(size, max(m.x, max(m.y, m.z)));
   }
+  mat3 R = cell_axes(q); // v * R: world vector v in the cell's axes
   segment g = segment(0.0, 0.0, 0.0, false, 0.0, 0.0, 0.0, 0.0);
   if (!(size > 0.0)) return g;
   float scale = 1.0 / size;
@@ -244,8 +260,8 @@ segment exact_segment(int c, float stop) {
   vec2 xy = (gl_FragCoord.xy * u_pixel - 1.0) / u_ndc;
   // The ray from depth 0 (the eye, or the camera plane) in the cell's frame, t along d
   // in units of the cell's size per unit of eye depth (d's depth component is 1).
-  vec3 d = u_perspective != 0 ? xy.x * u_right + xy.y * u_up + u_forward : u_forward;
-  vec3 start = ((u_perspective != 0 ? vec3(0.0) : xy.x * u_right + xy.y * u_up) - rel) * scale;
+  vec3 d = (u_perspective != 0 ? xy.x * u_right + xy.y * u_up + u_forward : u_forward) * R;
+  vec3 start = ((u_perspective != 0 ? vec3(0.0) : xy.x * u_right + xy.y * u_up) - rel) * R * scale;
   float base = -dot(start, d) / dot(d, d);
   vec3 o = start + base * d;
   // Depth = (base + t) / scale: the eye's plane at t = -base, the stop beyond.
@@ -254,9 +270,8 @@ segment exact_segment(int c, float stop) {
   // A segment much shorter than the cell (a thin cell, a boundary layer): its t's are
   // of the cell's size and their difference loses fp32's digits, so the ray is moved
   // once more, to the segment's first end, and measured again there (t of the
-  // segment's own size). Axis-aligned thin cells then keep their thickness to fp32's
-  // relative precision; a thin cell at an angle to the axes holds its thin coordinate
-  // only to 2^-24 of its size in fp32 (the fans, formed in double, do better there).
+  // segment's own size). Thin cells then keep their thickness to fp32's relative
+  // precision, in the cell's own axes.
   if (h.n.x == h.n.y && h.n.x > 0 && abs(h.raw.x - h.raw.y) < 1e-2 * float(h.n.x)) {
     float shift = min(h.raw.x, h.raw.y) / float(h.n.x);
     o += shift * d;

@@ -123,6 +123,8 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   cli_json_num(o, "triangles", (double)r->triangles);
   cli_json_num(o, "fragments", (double)r->fragments);
   cli_json_num(o, "draws", (double)r->draws);
+  /* The run-time warning (phx_gl_scene_warning), also under --quiet: "" when none. */
+  cli_json_str(o, "warning", r->warning);
   cJSON *cases = cli_json_object();
   for (int k = 0; k < PHX_CASE_COUNT_; ++k)
     cli_json_num(cases, phx_case_name((phx_case)k), (double)r->cases.count[k]);

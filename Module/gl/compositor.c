@@ -728,6 +728,97 @@ int phx_gl_read(phx_gl *gl, float *image, size_t count, phx_gl_stats *stats) {
 
 int phx_gl_subpixel_bits(const phx_gl *gl) { return gl ? gl->subpixel_bits : 0; }
 
+/* The rotation (a unit quaternion x, y, z, w) as the matrix whose columns are the rotated
+ * axes: the shader's cell_frame builds the same one from the stored floats. */
+static void quat_matrix(double m[3][3], const double q[4]) {
+  const double x = q[0], y = q[1], z = q[2], w = q[3];
+  m[0][0] = 1 - 2 * (y * y + z * z), m[0][1] = 2 * (x * y - z * w), m[0][2] = 2 * (x * z + y * w);
+  m[1][0] = 2 * (x * y + z * w), m[1][1] = 1 - 2 * (x * x + z * z), m[1][2] = 2 * (y * z - x * w);
+  m[2][0] = 2 * (x * z - y * w), m[2][1] = 2 * (y * z + x * w), m[2][2] = 1 - 2 * (x * x + y * y);
+}
+
+static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+/*
+ * A cell's own axes (phx_gl_cell_points), as a unit quaternion q: the third axis normal to
+ * the cell's two longest mean edges, the first along the longest, so that a thin cell's
+ * thin coordinate is one coordinate of the frame. Of the 24 frames those axes give up to
+ * signs and order, the one nearest the world's (the largest trace), so that a cell whose
+ * axes are the world's gets the identity, exactly. Returns 0 (q the identity) when the
+ * cell has no two independent edges.
+ */
+static int cell_rotation(double q[4], const double xyz[8][3]) {
+  /* The mean edge along i, j and k (VTK_HEXAHEDRON order). */
+  static const int pairs[3][4][2] = {{{0, 1}, {3, 2}, {4, 5}, {7, 6}},
+                                     {{0, 3}, {1, 2}, {4, 7}, {5, 6}},
+                                     {{0, 4}, {1, 5}, {2, 6}, {3, 7}}};
+  double e[3][3] = {{0}}, len[3];
+  for (int d = 0; d < 3; ++d) {
+    for (int k = 0; k < 4; ++k)
+      for (int a = 0; a < 3; ++a) e[d][a] += xyz[pairs[d][k][1]][a] - xyz[pairs[d][k][0]][a];
+    len[d] = norm3(e[d]);
+  }
+  q[0] = q[1] = q[2] = 0, q[3] = 1;
+  /* a and b: the longest and second longest mean edges (the shortest left out). */
+  int shortest = 0;
+  for (int d = 1; d < 3; ++d) shortest = len[d] < len[shortest] ? d : shortest;
+  int l0 = shortest == 0 ? 1 : 0, l1 = shortest == 2 ? 1 : 2;
+  if (len[l1] > len[l0]) {
+    const int t = l0;
+    l0 = l1;
+    l1 = t;
+  }
+  double f[3][3]; /* the frame's axes, as rows */
+  const double *a = e[l0], *b = e[l1];
+  double n[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  const double nn = norm3(n), la = len[l0];
+  if (!(nn > 0) || !(la > 0) || !isfinite(nn) || !isfinite(la)) return 0;
+  for (int c = 0; c < 3; ++c) f[2][c] = n[c] / nn, f[0][c] = a[c] / la;
+  /* a is normal to n already (n = a x b); f[1] = f[2] x f[0]. */
+  f[1][0] = f[2][1] * f[0][2] - f[2][2] * f[0][1];
+  f[1][1] = f[2][2] * f[0][0] - f[2][0] * f[0][2];
+  f[1][2] = f[2][0] * f[0][1] - f[2][1] * f[0][0];
+  /* The proper signed permutation of the rows whose matrix G (columns: local axes in world
+   * coordinates) has the largest trace. */
+  static const int perm[6][3] = {{0, 1, 2}, {1, 2, 0}, {2, 0, 1}, {0, 2, 1}, {2, 1, 0}, {1, 0, 2}};
+  double best = -HUGE_VAL, g[3][3] = {{0}};
+  for (int p = 0; p < 6; ++p)
+    for (int sgn = 0; sgn < 8; ++sgn) {
+      /* det of the permutation times the signs' product must be +1. */
+      const int odd = p >= 3, neg = (sgn & 1) + ((sgn >> 1) & 1) + ((sgn >> 2) & 1);
+      if ((odd + neg) & 1) continue;
+      double t = 0;
+      for (int c = 0; c < 3; ++c) t += ((sgn >> c) & 1 ? -1 : 1) * f[perm[p][c]][c];
+      if (t > best) {
+        best = t;
+        for (int c = 0; c < 3; ++c)
+          for (int r = 0; r < 3; ++r) g[r][c] = ((sgn >> c) & 1 ? -1 : 1) * f[perm[p][c]][r];
+      }
+    }
+  /* The quaternion of G (Shepperd's method: the largest of the four squares first). */
+  const double tr = g[0][0] + g[1][1] + g[2][2];
+  if (tr >= g[0][0] && tr >= g[1][1] && tr >= g[2][2]) {
+    const double s = 2 * sqrt(1 + tr);
+    q[3] = s / 4, q[0] = (g[2][1] - g[1][2]) / s, q[1] = (g[0][2] - g[2][0]) / s,
+    q[2] = (g[1][0] - g[0][1]) / s;
+  } else if (g[0][0] >= g[1][1] && g[0][0] >= g[2][2]) {
+    const double s = 2 * sqrt(1 + g[0][0] - g[1][1] - g[2][2]);
+    q[0] = s / 4, q[3] = (g[2][1] - g[1][2]) / s, q[1] = (g[0][1] + g[1][0]) / s,
+    q[2] = (g[0][2] + g[2][0]) / s;
+  } else if (g[1][1] >= g[2][2]) {
+    const double s = 2 * sqrt(1 + g[1][1] - g[0][0] - g[2][2]);
+    q[1] = s / 4, q[3] = (g[0][2] - g[2][0]) / s, q[0] = (g[0][1] + g[1][0]) / s,
+    q[2] = (g[1][2] + g[2][1]) / s;
+  } else {
+    const double s = 2 * sqrt(1 + g[2][2] - g[0][0] - g[1][1]);
+    q[2] = s / 4, q[3] = (g[1][0] - g[0][1]) / s, q[0] = (g[0][2] + g[2][0]) / s,
+    q[1] = (g[1][2] + g[2][1]) / s;
+  }
+  if (q[3] < 0)
+    for (int c = 0; c < 4; ++c) q[c] = -q[c];
+  return 1;
+}
+
 void phx_gl_cell_points(float out[32], const double xyz[8][3], const int64_t ids[8]) {
   uint32_t ranks = 0;
   for (int v = 0; v < 8; ++v) {
@@ -737,13 +828,28 @@ void phx_gl_cell_points(float out[32], const double xyz[8][3], const int64_t ids
   }
   /* Point 0 is the cell's origin, as a float pair (hi, lo): the shader forms its offset
    * from the eye pairwise (compositor: u_eye, u_eye_lo). Points 1..7 are offsets from it,
-   * subtracted in double: fp32 keeps their 24 bits relative to the cell's own size, so a
-   * cell 1e-9 wide at 1e7 from the origin keeps its shape. */
+   * subtracted in double and rotated into the cell's own axes (cell_rotation): fp32 keeps
+   * each coordinate to 24 bits of the cell's size along it, so a cell 1e-9 wide at 1e7
+   * from the origin keeps its shape, and so does a thin cell at an angle to the world's
+   * axes, whose thin coordinate would otherwise be mixed into long ones. The rotation is
+   * stored rounded to float, and the points rotated by what the shader rebuilds from it,
+   * so the two agree to fp32's rounding of the matrix, a rotation of the whole cell by
+   * about 1e-7 that changes no length. */
+  double qd[4], m[3][3];
+  cell_rotation(qd, xyz);
+  float qf[4];
+  double norm = 0;
+  for (int c = 0; c < 4; ++c) qf[c] = (float)qd[c], norm += (double)qf[c] * qf[c];
+  for (int c = 0; c < 4; ++c) qd[c] = qf[c] / sqrt(norm);
+  quat_matrix(m, qd);
   for (int a = 0; a < 3; ++a) split_float(xyz[0][a], &out[a], &out[4 * (a + 1) + 3]);
   out[3] = (float)ranks; /* 24 bits: exact in a float */
-  for (int v = 1; v < 8; ++v)
-    for (int a = 0; a < 3; ++a) out[4 * v + a] = (float)(xyz[v][a] - xyz[0][a]);
-  for (int v = 4; v < 8; ++v) out[4 * v + 3] = 0;
+  for (int v = 1; v < 8; ++v) {
+    const double d[3] = {xyz[v][0] - xyz[0][0], xyz[v][1] - xyz[0][1], xyz[v][2] - xyz[0][2]};
+    for (int a = 0; a < 3; ++a) /* the local coordinate a: column a of m dotted with d */
+      out[4 * v + a] = (float)(m[0][a] * d[0] + m[1][a] * d[1] + m[2][a] * d[2]);
+  }
+  for (int v = 4; v < 8; ++v) out[4 * v + 3] = qf[v - 4];
 }
 
 /* The depth renderbuffer format matching the host's depth attachment, or 0. */

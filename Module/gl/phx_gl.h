@@ -81,7 +81,10 @@ int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, si
  * cell, its points in VTK_HEXAHEDRON order in a cell-local frame. Texel 0 holds point 0
  * (the origin) rounded to float, and the w of texels 1, 2, 3 the rest of its x, y, z
  * (origin = hi + lo, about 48 bits); texels 1..7 hold points 1..7 minus point 0,
- * subtracted in double. The w of texel 0 holds the rank (0..7) of each point's global
+ * subtracted in double and rotated into the cell's own axes, whose rotation (a unit
+ * quaternion x, y, z, w, the identity for a cell along the world's axes) is the w of
+ * texels 4..7: a thin cell's thin direction is one of its axes, so fp32 keeps it at any
+ * angle. The w of texel 0 holds the rank (0..7) of each point's global
  * id, 3 bits a point (bits 3v..3v+2 for point v), which decides each face's diagonal.
  * phx_gl_cell_points fills one cell. Needed in every thickness mode: cells flagged
  * PHX_GPU_EXACT_BIT (covers, ties) are measured against them.

@@ -86,18 +86,23 @@ typedef struct phx_gl_scene_report {
   phx_gl_stats gl;         /* the draw (read_seconds is phx_gl_read's) */
   uint64_t cells;          /* cells in the data */
   /* What the frame approximated, for phx_gl_scene_warning: the grid's projected size in
-   * pixels (its bounding box's larger side; +inf when the box surrounds the eye), and the
-   * cells whose extinction was stored at the fp32 bound (opaque, see scene.c). */
+   * pixels (its bounding box's larger side; +inf when the box surrounds the eye), the
+   * cells whose extinction was stored at the fp32 bound (opaque, see scene.c), how far
+   * in pixels fp32 may put an exact segment's ray from the pixel centre's (ray_pixels),
+   * and whether any fragment took the exact segment (exact thickness, or flagged cells). */
   double extent_pixels;
   uint64_t kappa_clamped;
+  double ray_pixels;
+  int exact_segments;
 } phx_gl_scene_report;
 
 /*
  * One sentence on what the frame of report approximated, beyond the thickness model the
  * caller chose, for a run-time warning (the CLI's stderr, the mapper's vtkWarningMacro):
- * a grid smaller than a pixel (below the rasteriser's vertex snapping, 1/256 pixel), or
- * extinctions stored at the fp32 bound in an absorption image (its optical depth there is
- * that bound, not the exact value). Writes "" and returns 0 when there is none.
+ * exact segments in a view so narrow that fp32 places their rays more than 1/256 pixel
+ * off (ray_pixels: a view of a few thousandths of a degree), or extinctions stored at the
+ * fp32 bound in an absorption image (its optical depth there is that bound, not the
+ * exact value). Writes "" and returns 0 when there is none.
  */
 int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *report,
                          phx_gl_model model);

@@ -353,6 +353,18 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
       const double half = view->parallel ? view->parallel_scale : view->tan_half_angle;
       rep->extent_pixels = fmax(xh - xl, yh - yl) * d->height / (2 * half);
     }
+    /* An exact segment's ray is formed in fp32 from the cell's offset from the eye, at
+     * most the distance D to the grid's farthest corner, held to 2^-24 D: a pixel is
+     * 2 D tan(angle / 2) / height wide there in perspective (the ratio does not depend on
+     * D), 2 scale / height in parallel views. */
+    double far = 0;
+    for (int c = 0; c < 8; ++c) {
+      double dd = 0;
+      for (int a = 0; a < 3; ++a) dd += (corner[c][a] - view->eye[a]) * (corner[c][a] - view->eye[a]);
+      far = fmax(far, sqrt(dd));
+    }
+    rep->ray_pixels = ldexp(1.0, -24) * d->height / 2 *
+                      (view->parallel ? far / view->parallel_scale : 1 / view->tan_half_angle);
   }
   /* Emission and transfer functions composite back to front. */
   const int64_t *order = NULL;
@@ -424,6 +436,8 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   gf.tf_integration = d->tf_integration;
   gf.tf_samples = d->tf_samples;
   memcpy(gf.background, d->background, sizeof gf.background);
+  rep->exact_segments = d->thickness == PHX_GL_EXACT || rep->cases.tie_cells ||
+                        rep->cases.tie_covers || rep->cases.eye_plane_covers;
   return phx_gl_render(s->gl, &rep->gl, err, errlen, &gf, verts, (size_t)nv);
 }
 
@@ -435,7 +449,16 @@ int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *r,
   size_t n = 0;
   /* A grid smaller than a pixel needs no warning: its cells cover a pixel centre or two,
    * and such cells are drawn by the centres they hold, decided exactly on the CPU
-   * (phx_frame_desc.width), not by their snapped triangles. */
+   * (phx_frame_desc.width), not by their snapped triangles. A narrow view does, for exact
+   * segments: their rays are placed to ray_pixels, and a cell's silhouette then moves by
+   * as much (at 1e-3 degrees over 96 pixels, a third of a pixel: 6e-3 of the image's
+   * optical depth at a silhouette corner). */
+  if (r->exact_segments && r->ray_pixels > 1.0 / 256)
+    n += (size_t)snprintf(buf + n, len - n,
+                          "the view is so narrow that exact thickness places its fp32 rays "
+                          "only to %.2g pixels, which moves cells' silhouettes by as much "
+                          "(the fans' thickness is formed in double and has no such limit)",
+                          r->ray_pixels);
   if (r->kappa_clamped && model == PHX_GL_ABSORPTION && n < len)
     snprintf(buf + n, len - n,
              "%s%llu cells' extinction exceeds what fp32 sums hold and is stored at the bound "

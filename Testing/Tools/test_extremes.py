@@ -265,22 +265,17 @@ TOLERANCE = {"reference": 1e-4, "exact": 1e-4, "hex": 1e-4, "tets": 5e-4}
 LIMIT_SLACK = 1.25
 
 
-def limit(err=None, nonfinite=0, empty=False, fails=False, why=""):
-    return {"err": err, "nonfinite": nonfinite, "empty": empty, "fails": fails, "why": why}
+def limit(err=None, nonfinite=0, empty=False, fails=False, warned=False, why=""):
+    """warned: the frame must say so at run time (the JSON's "warning", which phx prints on
+    stderr without --quiet): a limit nobody is told of is a silent wrong image."""
+    return {"err": err, "nonfinite": nonfinite, "empty": empty, "fails": fails,
+            "warned": warned, "why": why}
 
 
 LIMITS = {
     # Measured after the local-frame GPU path (OSMesa llvmpipe, Mesa 22.3.6): what still
     # misses TOLERANCE, and why (docs/accuracy.md, "At the extremes").
-    ('aspect-1e6-rot-persp', 'exact'): limit(0.034, why='exact: a thin cell at an angle to the axes holds its thin coordinate only to 2^-24 of its size in fp32 (the fans, formed in double, do not lose it)'),
-    ('narrow-1e-3deg-near-persp', 'hex'): limit(0.00019, why='hex: a 1e-3 degree view on the near corner (cause not analysed)'),
-    ('narrow-1e-3deg-silhouette-persp', 'exact'): limit(0.0063, why='exact: a 1e-3 degree view on a silhouette corner (cause not analysed)'),
-    ('subpixel-par', 'hex'): limit(1.8, why='GPU: a grid 1/444 of a pixel wide, below the rasteriser'"'"'s vertex snapping (1/256 pixel on llvmpipe and GPUs): a stated limit, warned at run time'),
-    ('subpixel-par', 'exact'): limit(1.8, why='GPU: a grid 1/444 of a pixel wide, below the rasteriser'"'"'s vertex snapping (1/256 pixel on llvmpipe and GPUs): a stated limit, warned at run time'),
-    ('subpixel-par', 'tets'): limit(2.8, why='GPU: a grid 1/444 of a pixel wide, below the rasteriser'"'"'s vertex snapping (1/256 pixel on llvmpipe and GPUs): a stated limit, warned at run time'),
-    ('cells-1e6-persp', 'hex'): limit(0.00035, why='hex: 10^6 cells (cause not analysed)'),
-    ('far-1e6-aspect-1e4-persp', 'exact'): limit(0.00042, why='exact: the same, a rotated 1e-4 slab'),
-    ('far-1e6-aspect-1e4-par', 'exact'): limit(0.00048, why='exact: the same, a rotated 1e-4 slab'),
+    ('narrow-1e-3deg-silhouette-persp', 'exact'): limit(0.0073, warned=True, why='exact: a 1e-3 degree view over 96 pixels; fp32 places the rays relative to each cell to 2^-24 of its distance, a third of a pixel here, which moves the silhouettes by as much; warned at run time (ray_pixels > 1/256)'),
 }
 
 
@@ -384,6 +379,8 @@ def judge(name, method, res):
     res["bound"] = bound
     if not res["err"] <= bound:
         bad.append("err %.3g > %.3g" % (res["err"], bound))
+    if lim and lim["warned"] and not (res.get("phx") or {}).get("warning"):
+        bad.append("no run-time warning")
     if lim and res["err"] <= TOLERANCE[method] and res["nan"] + res["inf"] == 0 and not res["empty"]:
         stale = True
     return not bad, bad, stale
@@ -402,6 +399,8 @@ def cell(res, ok):
             s += " empty"
     if res["stderr"]:
         s += " warn"
+    if (res.get("phx") or {}).get("warning"):
+        s += " warned"
     if res.get("limit"):
         s += " (limit %.2g)" % res["bound"] if "bound" in res else " (limit: fails)"
     return s + ("" if ok else " **FAIL**")
@@ -481,7 +480,7 @@ def main():
         print("| %s | %s |" % (name, " | ".join(cell(row["methods"][m], row["methods"][m]["ok"])
                                                if m in row["methods"] else "-" for m in methods)))
     print("\nerr: 99.9th percentile of |image - analytic| / max(analytic); warn: phx wrote on "
-          "stderr under --quiet; tolerance %s" % ", ".join("%s %g" % kv for kv in TOLERANCE.items()))
+          "stderr under --quiet; warned: the frame's run-time warning (JSON); tolerance %s" % ", ".join("%s %g" % kv for kv in TOLERANCE.items()))
     print("%d scenes, %d renders in %.0f s" % (len(results), sum(len(r["methods"]) for r in results.values()),
                                                time.time() - t0))
     if stale:
