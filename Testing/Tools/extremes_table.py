@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The before/after table of docs/accuracy.md ("At the extremes"): the errors of two runs
 of test_extremes.py (--json), scene by method, "before -> after", in bold where the after
-misses the tolerance.
+misses the tolerance, with "warned" where the frame said so at run time.
 
 usage: extremes_table.py BEFORE.json AFTER.json   (before: Testing/Data/extremes_before.json)
 """
@@ -32,6 +32,8 @@ def main():
             fa, fb = fmt(ra), fmt(rb)
             bad = ra["err"] > after["tolerance"][m] or ra.get("empty")
             shown = "**%s**" % fa if bad else fa
+            if (ra.get("phx") or {}).get("warning"):
+                shown += " warned"
             row.append(shown if fb in (fa, "–") else "%s → %s" % (fb, shown))
         print("| %s | %s |" % (name, " | ".join(row)))
 
