@@ -900,6 +900,9 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "tets_emitted", static_cast<double>(rep.cases.tets_emitted));
   SetStat(stats, "triangles", static_cast<double>(rep.gl.triangles + absorb.gl.triangles));
   SetStat(stats, "fragments", static_cast<double>(rep.gl.fragments + absorb.gl.fragments));
+  // 1 when the frame redrew the last frame's order and fans (the camera, the image and
+  // the geometry unchanged: a transfer-function edit), 0 when it sorted and classified.
+  SetStat(stats, "reused_geometry", rep.reused ? 1.0 : 0.0);
   SetStat(stats, "sort_mode", rep.sorted ? phx_sort_mode_name(rep.sort) : "none");
   SetStat(stats, "layers", static_cast<double>(rep.sort_stats.layers));
   SetStat(stats, "cycles_broken", static_cast<double>(rep.sort_stats.cycles_broken));

@@ -51,6 +51,7 @@ struct phx_gl {
   GLuint queries[2];
   int width, height; /* of the target */
   size_t vbo_bytes;  /* the vertex buffer's storage */
+  size_t resident_verts; /* vertices the last frame left whole in the vertex buffer, or 0 */
   size_t ncells, npoints_cells;
 };
 
@@ -638,7 +639,10 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   for (size_t first = 0; first < nverts; first += chunk) {
     const size_t n = nverts - first < chunk ? nverts - first : chunk;
     const double t0 = phx_seconds();
-    if (!whole || first == 0) {
+    /* A redraw of the same vertices (a new transfer function on the same camera) finds
+     * them still in the buffer when the last frame left them there whole. */
+    const int resident = whole && frame->vertices_unchanged && gl->resident_verts == nverts;
+    if ((!whole || first == 0) && !resident) {
       const size_t bytes = (whole ? nverts : n) * sizeof *verts;
       if (bytes > gl->vbo_bytes) {
         const size_t grown = gl->vbo_bytes + gl->vbo_bytes / 2;
@@ -652,6 +656,7 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
       gl->f.EndQuery(GL_TIME_ELAPSED);
       gl->f.EndQuery(GL_SAMPLES_PASSED);
       gl->vbo_bytes = 0; /* allocate again next time */
+      gl->resident_verts = 0;
       set_err(err, errlen, "out of GL memory for %zu vertices", whole ? nverts : n);
       return PHX_E_GL;
     }
@@ -669,6 +674,7 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   }
   gl->f.EndQuery(GL_TIME_ELAPSED);
   gl->f.EndQuery(GL_SAMPLES_PASSED);
+  gl->resident_verts = whole ? nverts : 0;
   gl->f.Finish();
   st.draw_seconds = phx_seconds() - t_draw - st.upload_seconds;
   gl->f.BindVertexArray(0);

@@ -156,6 +156,11 @@ typedef struct phx_gl_frame {
    * tf_samples midpoint pieces composited front to back (0: 8; at most 64). */
   enum { PHX_GL_TF_PREINTEGRATED = 0, PHX_GL_TF_AVERAGE = 1, PHX_GL_TF_PIECES = 2 } tf_integration;
   int tf_samples;
+  /* Nonzero: verts are the very vertices of this compositor's previous phx_gl_render,
+   * unchanged (a redraw for a new transfer function, phx_gl_scene_render's reuse). A frame
+   * that the previous draw left whole in the vertex buffer (PHX_GL_RESIDENT_BYTES) is then
+   * drawn from there without an upload; otherwise it is uploaded as usual. */
+  int vertices_unchanged;
 } phx_gl_frame;
 
 typedef struct phx_gl_stats {

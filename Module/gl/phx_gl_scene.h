@@ -6,7 +6,8 @@
  *
  * Recomputes only what changed: phx_gl_scene_set_blocks uploads the data,
  * phx_gl_scene_set_tf the transfer function's table (and its culling), and
- * phx_gl_scene_render classifies and sorts for its camera. Errors: PHX_OK or a negative
+ * phx_gl_scene_render classifies and sorts for its camera, unless the previous frame's
+ * order and fans still hold (the same camera: see there). Errors: PHX_OK or a negative
  * phx_status, with a one-line message in err (256 bytes hold any).
  */
 #ifndef PHX_GL_SCENE_H
@@ -90,6 +91,10 @@ typedef struct phx_gl_scene_report {
    * cells whose extinction was stored at the fp32 bound (opaque, see scene.c). */
   double extent_pixels;
   uint64_t kappa_clamped;
+  /* Nonzero when the frame redrew the previous frame's order and fans (reuse, see
+   * phx_gl_scene_render): cases and sort_stats are then that frame's, and the sort and
+   * classification took no time. */
+  int reused;
 } phx_gl_scene_report;
 
 /*
@@ -104,7 +109,17 @@ int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *repor
 
 /*
  * Renders one frame of the data for view into the compositor's target (read it with
- * phx_gl_read). report may be NULL. Fails with PHX_E_INVALID when no data was set, when
+ * phx_gl_read). report may be NULL. Reuse: when the view (every field equal), the image
+ * size, the model, the thickness mode, tets and the sort mode are the previous successful
+ * frame's, and the data were not set since, the frame redraws that frame's visibility
+ * order and fans (still in the vertex buffer when they fit PHX_GL_RESIDENT_BYTES) with the
+ * current transfer function: no sort, no classification, no upload. A new transfer
+ * function keeps them unless it makes visible a cell the kept fans culled (zero opacity
+ * then); cells it culls are still drawn, at zero opacity, which adds nothing beyond
+ * the table's interpolation between texels at the ends of their scalar range (the
+ * culling's own approximation: the image may differ from a fresh frame's by that). The
+ * scene depth, integration and background are the frame's own in either case. Fails with
+ * PHX_E_INVALID when no data was set, when
  * the model needs what the data lack (kappa for absorption, scalars and a transfer
  * function for PHX_GL_TF), or for a bad description.
  */

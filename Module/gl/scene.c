@@ -22,6 +22,22 @@ struct phx_gl_scene {
   uint64_t kappa_clamped; /* cells with a kappa stored at the fp32 bound */
   int64_t *order;
   char emission_error[256]; /* why the emission model cannot draw these data, or "" */
+  /* The last frame's fans, sort and counts, kept for a redraw whose camera, image size and
+   * geometry settings are the same (phx_gl_scene_render): only the transfer function may
+   * have changed since. kept_skip is the culling they were built with (tf_skip or empty). */
+  struct {
+    int valid;
+    phx_view view;
+    int width, height, tets, sorted;
+    phx_gl_model model;
+    phx_gl_thickness thickness;
+    phx_sort_mode sort_asked, sort;
+    phx_stats cases;
+    phx_sort_stats sort_stats;
+    const phx_gpu_vertex *verts; /* in frame, until the next phx_frame_build */
+    int64_t nverts;
+    uint8_t *skip;
+  } kept;
 };
 
 #define SET_ERR(...) (err && errlen ? (void)snprintf(err, errlen, __VA_ARGS__) : (void)0)
@@ -54,6 +70,8 @@ static void free_data(phx_gl_scene *s) {
   free(s->scalar_hi);
   free(s->scalars);
   free(s->order);
+  free(s->kept.skip);
+  memset(&s->kept, 0, sizeof s->kept);
   s->blocks = NULL;
   s->empty = s->tf_skip = NULL;
   s->scalar_lo = s->scalar_hi = s->scalars = NULL;
@@ -174,12 +192,13 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
   s->empty = (uint8_t *)malloc(n);
   s->tf_skip = (uint8_t *)calloc(n, 1);
   s->order = (int64_t *)malloc(n * sizeof *s->order);
+  s->kept.skip = (uint8_t *)malloc(n);
   if (scalars) {
     s->scalar_lo = (float *)malloc(n * sizeof(float));
     s->scalar_hi = (float *)malloc(n * sizeof(float));
   }
   if (!cells || !pts || (scalars && (!sc || !s->scalar_lo || !s->scalar_hi)) || !s->blocks ||
-      !s->empty || !s->tf_skip || !s->order) {
+      !s->empty || !s->tf_skip || !s->order || !s->kept.skip) {
     free(cells);
     free(pts);
     free(sc);
@@ -303,7 +322,30 @@ int phx_gl_scene_set_tf(phx_gl_scene *s, char *err, size_t errlen, const phx_tf 
   for (size_t c = 0; c < s->ncells; ++c)
     s->tf_skip[c] = phx_tf_max_opacity(tf, s->scalar_lo[c], s->scalar_hi[c]) == 0;
   s->has_tf = 1;
+  /* The kept fans stay right for the new function when every cell it draws was drawn:
+   * those culled now but drawn then have zero opacity over their whole scalar range, so
+   * they add nothing. A cell culled then but visible now needs new fans. */
+  if (s->kept.valid && s->kept.model == PHX_GL_TF)
+    for (size_t c = 0; c < s->ncells; ++c)
+      if (s->kept.skip[c] && !s->tf_skip[c]) {
+        s->kept.valid = 0;
+        break;
+      }
   return PHX_OK;
+}
+
+static int draw(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, size_t errlen,
+                const phx_view *view, const phx_gl_scene_desc *d, const phx_gpu_vertex *verts,
+                int64_t nv, int unchanged);
+
+/* Whether two views are the same camera, field by field (phx_view has padding). */
+static int same_view(const phx_view *a, const phx_view *b) {
+  for (int k = 0; k < 3; ++k)
+    if (a->eye[k] != b->eye[k] || a->right[k] != b->right[k] || a->up[k] != b->up[k] ||
+        a->forward[k] != b->forward[k])
+      return 0;
+  return a->parallel == b->parallel && a->parallel_scale == b->parallel_scale &&
+         a->tan_half_angle == b->tan_half_angle;
 }
 
 int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, size_t errlen,
@@ -354,6 +396,23 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
       rep->extent_pixels = fmax(xh - xl, yh - yl) * d->height / (2 * half);
     }
   }
+  /* The same camera, image and geometry settings as the kept frame: its order and fans
+   * hold (only the transfer function's table or culling may differ, set_tf checked
+   * them). Any change of the camera, however small, sorts and classifies again. */
+  const uint8_t *skip = tfm ? s->tf_skip : s->empty;
+  if (s->kept.valid && s->kept.model == d->model && s->kept.width == d->width &&
+      s->kept.height == d->height && s->kept.tets == (d->tets != 0) &&
+      s->kept.thickness == d->thickness && s->kept.sort_asked == d->sort &&
+      same_view(&s->kept.view, view)) {
+    rep->reused = 1;
+    rep->cases = s->kept.cases;
+    rep->sorted = s->kept.sorted;
+    rep->sort = s->kept.sort;
+    rep->sort_stats = s->kept.sort_stats;
+    rep->sort_stats.seconds = 0;
+    return draw(s, rep, err, errlen, view, d, s->kept.verts, s->kept.nverts, 1);
+  }
+  s->kept.valid = 0;
   /* Emission and transfer functions composite back to front. */
   const int64_t *order = NULL;
   if (d->model != PHX_GL_ABSORPTION) {
@@ -386,7 +445,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.tets = d->tets;
   fd.order = order;
   fd.norder = order ? s->ncells : 0;
-  fd.skip = tfm ? s->tf_skip : s->empty;
+  fd.skip = skip;
   /* Cells across a perspective eye's plane: window covers, whose fragments measure their
    * own ray from the eye on (every thickness mode), rather than dropped. */
   fd.eye_plane = 1;
@@ -408,6 +467,31 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     SET_ERR("building the frame failed: %s", phx_status_string((int)nv));
     return (int)nv;
   }
+  const int st = draw(s, rep, err, errlen, view, d, verts, nv, 0);
+  if (st == PHX_OK) {
+    s->kept.view = *view;
+    s->kept.width = d->width;
+    s->kept.height = d->height;
+    s->kept.tets = d->tets != 0;
+    s->kept.thickness = d->thickness;
+    s->kept.model = d->model;
+    s->kept.sort_asked = d->sort;
+    s->kept.sorted = rep->sorted;
+    s->kept.sort = rep->sort;
+    s->kept.sort_stats = rep->sort_stats;
+    s->kept.cases = rep->cases;
+    s->kept.verts = verts;
+    s->kept.nverts = nv;
+    memcpy(s->kept.skip, skip, s->ncells);
+    s->kept.valid = 1;
+  }
+  return st;
+}
+
+/* Draws the frame's vertices (phx_gl_render); unchanged: they are the kept frame's. */
+static int draw(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, size_t errlen,
+                const phx_view *view, const phx_gl_scene_desc *d, const phx_gpu_vertex *verts,
+                int64_t nv, int unchanged) {
   phx_gl_frame gf;
   memset(&gf, 0, sizeof gf);
   gf.width = d->width;
@@ -419,6 +503,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   gf.tf_integration = d->tf_integration;
   gf.tf_samples = d->tf_samples;
   memcpy(gf.background, d->background, sizeof gf.background);
+  gf.vertices_unchanged = unchanged;
   return phx_gl_render(s->gl, &rep->gl, err, errlen, &gf, verts, (size_t)nv);
 }
 

@@ -16,7 +16,8 @@ set(phx_cxx_tests
   TestBadInput.cxx
   TestHostileValues.cxx
   TestEXRImageWriter.cxx
-  TestReadmeExample.cxx)
+  TestReadmeExample.cxx
+  TestFrameReuse.cxx)
 set(phx_cxx_present)
 foreach(t IN LISTS phx_cxx_tests)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t})

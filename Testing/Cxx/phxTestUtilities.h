@@ -18,6 +18,7 @@
 
 #include "phx_image.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -192,6 +193,33 @@ inline bool Compare(vtkProjectedHexahedraMapper* mapper, const char* array, cons
     ok ? "ok" : "FAIL", what, d.rmse, maxRmse, d.max_abs, maxAbs, d.max_i, d.max_j, d.mean_a,
     d.mean_b);
   return ok;
+}
+
+// Two float images' array (same size and components: else +inf) compared over every pixel
+// and component: the RMSE, and the largest difference in max_abs.
+inline double ImageRmse(vtkImageData* a, vtkImageData* b, const char* array, double& max_abs)
+{
+  vtkDataArray* x = a->GetPointData()->GetArray(array);
+  vtkDataArray* y = b->GetPointData()->GetArray(array);
+  max_abs = INFINITY;
+  if (!x || !y || x->GetNumberOfTuples() != y->GetNumberOfTuples() ||
+    x->GetNumberOfComponents() != y->GetNumberOfComponents() || x->GetNumberOfTuples() == 0)
+  {
+    return INFINITY;
+  }
+  double sum = 0;
+  max_abs = 0;
+  const int c = x->GetNumberOfComponents();
+  for (vtkIdType t = 0; t < x->GetNumberOfTuples(); ++t)
+  {
+    for (int k = 0; k < c; ++k)
+    {
+      const double d = x->GetComponent(t, k) - y->GetComponent(t, k);
+      sum += d * d;
+      max_abs = std::max(max_abs, std::fabs(d));
+    }
+  }
+  return std::sqrt(sum / (static_cast<double>(x->GetNumberOfTuples()) * c));
 }
 
 // The statistics' case counts add up to the cells classified.
