@@ -11,6 +11,7 @@
 #include "vtkFieldData.h"
 #include "vtkFloatArray.h"
 #include "vtkImageData.h"
+#include "vtkMath.h"
 #include "vtkMatrix4x4.h"
 #include "vtkObjectFactory.h"
 #include "vtkOpenGLRenderWindow.h"
@@ -31,6 +32,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -108,6 +110,40 @@ public:
   TransferFunction TF;
   std::vector<float> Depth, Image, Tau;
   bool WarnedCamera = false;
+
+  // Level of detail: the coarse lattices of the input's blocks (each keyed by its fine
+  // grid and that grid's MTime), and the last time of a frame at level 1, 2, 4 (0:
+  // none yet), its one-off gather and upload left out.
+  struct Coarse
+  {
+    vtkStructuredGrid* Fine;
+    vtkMTimeType MTime;
+    int Level;
+    vtkSmartPointer<vtkStructuredGrid> Grid;
+  };
+  std::vector<Coarse> CoarseGrids;
+  double LevelSeconds[5] = { 0, 0, 0, 0, 0 };
+
+  // The finest level whose estimated time fits allocated seconds (the coarsest when none
+  // does); full detail until a full frame was timed.
+  int ChooseLevel(double allocated) const
+  {
+    if (!(allocated > 0) || this->LevelSeconds[1] <= 0)
+    {
+      return 1;
+    }
+    for (int level = 1; level <= 4; level *= 2)
+    {
+      const double estimate = this->LevelSeconds[level] > 0
+        ? this->LevelSeconds[level]
+        : this->LevelSeconds[1] / (level * level * level);
+      if (estimate <= allocated)
+      {
+        return level;
+      }
+    }
+    return 4;
+  }
 
   void Drop()
   {
@@ -384,6 +420,163 @@ bool BuildTF(TransferFunction& out, vtkVolumeProperty* p, std::string& error)
   return true;
 }
 
+// The volume of a hexahedron (VTK_HEXAHEDRON order) bounded by its faces split into
+// triangles (divergence theorem), relative to point 0 for precision: the weight of a fine
+// cell in its coarse cell's average.
+double HexVolume(vtkPoints* pts, const vtkIdType ids[8])
+{
+  static const int faces[6][4] = { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 },
+    { 0, 3, 2, 1 }, { 4, 5, 6, 7 } };
+  double p[8][3], o[3];
+  pts->GetPoint(ids[0], o);
+  for (int v = 0; v < 8; ++v)
+  {
+    pts->GetPoint(ids[v], p[v]);
+    for (int a = 0; a < 3; ++a)
+    {
+      p[v][a] -= o[a];
+    }
+  }
+  double sum = 0;
+  for (const auto& f : faces)
+  {
+    for (int t = 1; t < 3; ++t)
+    {
+      double c[3];
+      vtkMath::Cross(p[f[t]], p[f[t + 1]], c);
+      sum += vtkMath::Dot(p[f[0]], c);
+    }
+  }
+  return std::fabs(sum) / 6.0;
+}
+
+// The lattice of every level-th grid line of g (and its last line, so the extent stays):
+// the kept points with their point data, and each coarse cell's cell data the average of
+// its fine cells weighted by volume (by count where they have none). Arrays other than
+// numeric ones, and the ghost array (whose flags do not average), are left out.
+vtkSmartPointer<vtkStructuredGrid> Coarsen(vtkStructuredGrid* g, int level)
+{
+  int d[3];
+  g->GetDimensions(d);
+  std::vector<int> keep[3];
+  int nd[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    for (int i = 0; i < d[a] - 1; i += level)
+    {
+      keep[a].push_back(i);
+    }
+    keep[a].push_back(d[a] - 1);
+    nd[a] = static_cast<int>(keep[a].size());
+  }
+  auto pid = [&](int i, int j, int k) {
+    return static_cast<vtkIdType>(i) + static_cast<vtkIdType>(d[0]) * (j + static_cast<vtkIdType>(d[1]) * k);
+  };
+  auto out = vtkSmartPointer<vtkStructuredGrid>::New();
+  out->SetDimensions(nd);
+  vtkNew<vtkPoints> pts;
+  pts->SetDataTypeToDouble();
+  const vtkIdType np = static_cast<vtkIdType>(nd[0]) * nd[1] * nd[2];
+  pts->SetNumberOfPoints(np);
+  vtkPointData* pd = out->GetPointData();
+  pd->CopyAllocate(g->GetPointData(), np);
+  vtkPoints* fine = g->GetPoints();
+  vtkIdType q = 0;
+  for (int k = 0; k < nd[2]; ++k)
+  {
+    for (int j = 0; j < nd[1]; ++j)
+    {
+      for (int i = 0; i < nd[0]; ++i, ++q)
+      {
+        const vtkIdType p = pid(keep[0][i], keep[1][j], keep[2][k]);
+        pts->SetPoint(q, fine->GetPoint(p));
+        pd->CopyData(g->GetPointData(), p, q);
+      }
+    }
+  }
+  out->SetPoints(pts);
+
+  vtkCellData* fcd = g->GetCellData();
+  std::vector<vtkDataArray*> arrays;
+  for (int a = 0; a < fcd->GetNumberOfArrays(); ++a)
+  {
+    vtkDataArray* arr = fcd->GetArray(a);
+    if (arr && arr->GetName() &&
+      std::strcmp(arr->GetName(), vtkDataSetAttributes::GhostArrayName()) != 0)
+    {
+      arrays.push_back(arr);
+    }
+  }
+  if (arrays.empty())
+  {
+    return out;
+  }
+  const vtkIdType nc = static_cast<vtkIdType>(nd[0] - 1) * (nd[1] - 1) * (nd[2] - 1);
+  std::vector<vtkSmartPointer<vtkDoubleArray>> avg;
+  for (vtkDataArray* arr : arrays)
+  {
+    auto x = vtkSmartPointer<vtkDoubleArray>::New();
+    x->SetName(arr->GetName());
+    x->SetNumberOfComponents(arr->GetNumberOfComponents());
+    x->SetNumberOfTuples(nc);
+    avg.push_back(x);
+    out->GetCellData()->AddArray(x);
+  }
+  for (int t = 0; t < vtkDataSetAttributes::NUM_ATTRIBUTES; ++t)
+  {
+    vtkDataArray* act = fcd->GetAttribute(t);
+    if (act && act->GetName())
+    {
+      out->GetCellData()->SetActiveAttribute(act->GetName(), t);
+    }
+  }
+  const int fc[2] = { d[0] - 1, d[1] - 1 };
+  std::vector<double> sum;
+  vtkIdType c = 0;
+  for (int k = 0; k + 1 < nd[2]; ++k)
+  {
+    for (int j = 0; j + 1 < nd[1]; ++j)
+    {
+      for (int i = 0; i + 1 < nd[0]; ++i, ++c)
+      {
+        for (size_t a = 0; a < arrays.size(); ++a)
+        {
+          const int nco = arrays[a]->GetNumberOfComponents();
+          sum.assign(static_cast<size_t>(nco) * 2, 0.0); // weighted sums, then counted ones
+          double w = 0;
+          vtkIdType n = 0;
+          for (int kk = keep[2][k]; kk < keep[2][k + 1]; ++kk)
+          {
+            for (int jj = keep[1][j]; jj < keep[1][j + 1]; ++jj)
+            {
+              for (int ii = keep[0][i]; ii < keep[0][i + 1]; ++ii, ++n)
+              {
+                const vtkIdType ids[8] = { pid(ii, jj, kk), pid(ii + 1, jj, kk), pid(ii + 1, jj + 1, kk),
+                  pid(ii, jj + 1, kk), pid(ii, jj, kk + 1), pid(ii + 1, jj, kk + 1),
+                  pid(ii + 1, jj + 1, kk + 1), pid(ii, jj + 1, kk + 1) };
+                const double v = HexVolume(fine, ids);
+                const vtkIdType fcell = ii + static_cast<vtkIdType>(fc[0]) * (jj + static_cast<vtkIdType>(fc[1]) * kk);
+                w += v;
+                for (int m = 0; m < nco; ++m)
+                {
+                  const double x = arrays[a]->GetComponent(fcell, m);
+                  sum[m] += v * x;
+                  sum[nco + m] += x;
+                }
+              }
+            }
+          }
+          for (int m = 0; m < nco; ++m)
+          {
+            avg[a]->SetComponent(c, m, w > 0 ? sum[m] / w : sum[nco + m] / static_cast<double>(n));
+          }
+        }
+      }
+    }
+  }
+  return out;
+}
+
 void SetStat(vtkFieldData* fd, const char* name, double value)
 {
   vtkDataArray* a = fd->GetArray(name);
@@ -477,10 +670,13 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
   const bool tfm = this->OpticalModel == TRANSFER_FUNCTION;
+  const double allocated = vol->GetAllocatedRenderTime();
+  const int level =
+    this->AutoAdjustLevelOfDetail ? in->ChooseLevel(allocated) : this->LevelOfDetail;
   vtkMatrix4x4* m = vol->GetMatrix();
   std::ostringstream key;
   key.precision(17); // the matrix exactly
-  key << input << ' ' << input->GetMTime() << ' ' << this->OpticalModel << ' '
+  key << input << ' ' << input->GetMTime() << ' ' << level << ' ' << this->OpticalModel << ' '
       << this->ScalarMode << ' ' << this->ArrayAccessMode << ' ' << this->ArrayId << ' '
       << (this->ArrayName ? this->ArrayName : "") << ' ' << this->VectorMode << ' '
       << this->VectorComponent << ' '
@@ -503,6 +699,36 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     {
       fail(error);
       return;
+    }
+    // A coarser level draws each block's coarse lattice, built once per modification of
+    // its grid; lattices of grids no longer in the input go.
+    std::vector<vtkInternals::Coarse> kept;
+    for (vtkInternals::Coarse& c : in->CoarseGrids)
+    {
+      if (std::find(grids.begin(), grids.end(), c.Fine) != grids.end() &&
+        c.Fine->GetMTime() == c.MTime)
+      {
+        kept.push_back(c);
+      }
+    }
+    in->CoarseGrids.swap(kept);
+    for (vtkStructuredGrid*& g : grids)
+    {
+      if (level == 1)
+      {
+        continue;
+      }
+      vtkStructuredGrid* coarse = nullptr;
+      for (vtkInternals::Coarse& c : in->CoarseGrids)
+      {
+        coarse = c.Fine == g && c.Level == level ? c.Grid.Get() : coarse;
+      }
+      if (!coarse)
+      {
+        in->CoarseGrids.push_back({ g, g->GetMTime(), level, Coarsen(g, level) });
+        coarse = in->CoarseGrids.back().Grid;
+      }
+      g = coarse;
     }
     int comps = 0;
     in->Blocks.resize(grids.size());
@@ -723,6 +949,7 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     in->Window = win;
   }
   const double t_upload = phx_seconds();
+  double blocks_seconds = 0; // uploading the blocks: one-off, not the level's frame time
   if (in->UploadedKey != in->DataKey)
   {
     if (phx_gl_scene_set_blocks(in->Scene, err, sizeof err, rb.data(), rb.size(),
@@ -735,6 +962,7 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     }
     in->UploadedKey = in->DataKey;
     in->TFKey.clear();
+    blocks_seconds = phx_seconds() - t_upload;
   }
   if (tfm && tfKey != in->TFKey)
   {
@@ -915,7 +1143,15 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "draw_seconds", rep.gl.draw_seconds + absorb.gl.draw_seconds);
   SetStat(stats, "read_seconds", read_seconds);
   SetStat(stats, "composite_seconds", composite_seconds);
-  SetStat(stats, "total_seconds", phx_seconds() - t_start);
+  const double total = phx_seconds() - t_start;
+  SetStat(stats, "total_seconds", total);
+  SetStat(stats, "level_of_detail", level);
+  SetStat(stats, "allocated_render_time", allocated);
+  if (!rep.reused)
+  {
+    // What a frame of this level costs when the camera moves (a redraw costs less).
+    in->LevelSeconds[level] = std::max(total - gather_seconds - blocks_seconds, 1e-9);
+  }
   finish();
 }
 

@@ -51,6 +51,20 @@ int vtkProjectedHexahedraMapper::FillInputPortInformation(int, vtkInformation* i
   return 1;
 }
 
+void vtkProjectedHexahedraMapper::SetLevelOfDetail(int level)
+{
+  if (level != 1 && level != 2 && level != 4)
+  {
+    vtkErrorMacro(<< "LevelOfDetail " << level << ": it must be 1, 2 or 4");
+    return;
+  }
+  if (level != this->LevelOfDetail)
+  {
+    this->LevelOfDetail = level;
+    this->Modified();
+  }
+}
+
 vtkImageData* vtkProjectedHexahedraMapper::GetFloatImage()
 {
   return this->FloatImage;
@@ -148,6 +162,9 @@ void vtkProjectedHexahedraMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "TransferFunctionSamples: " << this->TransferFunctionSamples << "\n";
   os << indent << "TransferFunctionTableSize: " << this->TransferFunctionTableSize << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "AutoAdjustLevelOfDetail: " << (this->AutoAdjustLevelOfDetail ? "On" : "Off")
+     << "\n";
+  os << indent << "LevelOfDetail: " << this->LevelOfDetail << "\n";
   int dims[3];
   this->FloatImage->GetDimensions(dims);
   os << indent << "FloatImage: " << dims[0] << " x " << dims[1] << "\n";

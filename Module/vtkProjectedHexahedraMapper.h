@@ -198,6 +198,34 @@ public:
   vtkGetMacro(NumberOfThreads, int);
   ///@}
 
+  ///@{
+  /**
+   * Interactive level of detail, VTK's way (as vtkGPUVolumeRayCastMapper's
+   * AutoAdjustSampleDistances): when on, each frame draws the finest lattice whose
+   * estimated time fits the volume's allocated render time (vtkProp::
+   * GetAllocatedRenderTime, which the renderer derives from the render window's
+   * DesiredUpdateRate: high while an interactor moves the camera, StillUpdateRate
+   * 0.0001, so 1e4 s and full detail, for still frames). Level 1 is the grid itself,
+   * level 2 and 4 keep every 2nd or 4th grid line of each block (and its last line):
+   * point data sampled at the kept points, cell data averaged over the fine cells weighted
+   * by their volume. The estimate of a level is its last frame's time, or the last full
+   * frame's scaled by the cells (1/8 per level). The coarse grids are built once per input
+   * modification. Default on.
+   */
+  vtkSetMacro(AutoAdjustLevelOfDetail, vtkTypeBool);
+  vtkGetMacro(AutoAdjustLevelOfDetail, vtkTypeBool);
+  vtkBooleanMacro(AutoAdjustLevelOfDetail, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * The level drawn when AutoAdjustLevelOfDetail is off: 1 (the grid), 2 or 4 (every 2nd or
+   * 4th grid line); any other value is an error and leaves it. Default 1.
+   */
+  void SetLevelOfDetail(int level);
+  vtkGetMacro(LevelOfDetail, int);
+  ///@}
+
   /**
    * The last frame's fp32 result, of the viewport's size, rows in VTK order (row 0 at the
    * bottom), one component per band: "Radiance" (the volume alone over black) and, for
@@ -210,8 +238,12 @@ public:
    * What the last frame did, one single-tuple array each: the case counts of the paper's
    * results table (degenerate, nonconvex, standard, a, b, c, d, count2, ...), the culled
    * cells, triangles, fragments, the sort (sort_mode as a string array, layers,
-   * cycles_broken, edges, abuffer_edges) and the seconds of each phase (gather, upload,
-   * sort, classify, draw, read, composite, total).
+   * cycles_broken, edges, abuffer_edges), the seconds of each phase (gather, upload,
+   * sort, classify, draw, read, composite, total), reused_geometry (1 when the frame
+   * redrew the last frame's order and fans: same camera, image and geometry settings, only
+   * the transfer function or the property changed; 0 when it sorted and classified),
+   * level_of_detail (1, 2 or 4, see AutoAdjustLevelOfDetail) and allocated_render_time
+   * (the volume's, in seconds).
    */
   vtkFieldData* GetLastRenderStatistics();
 
@@ -255,6 +287,8 @@ protected:
   int TransferFunctionSamples = 8;
   int TransferFunctionTableSize = 4096;
   int NumberOfThreads = 0;
+  vtkTypeBool AutoAdjustLevelOfDetail = 1;
+  int LevelOfDetail = 1;
   char* UnsupportedReason = nullptr;
 
   vtkImageData* FloatImage;

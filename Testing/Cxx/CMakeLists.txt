@@ -17,7 +17,8 @@ set(phx_cxx_tests
   TestHostileValues.cxx
   TestEXRImageWriter.cxx
   TestReadmeExample.cxx
-  TestFrameReuse.cxx)
+  TestFrameReuse.cxx
+  TestLevelOfDetail.cxx)
 set(phx_cxx_present)
 foreach(t IN LISTS phx_cxx_tests)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t})
