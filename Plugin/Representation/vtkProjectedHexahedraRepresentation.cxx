@@ -395,6 +395,11 @@ int vtkProjectedHexahedraRepresentation::ProcessViewRequest(
     this->Mapper->SetInputConnection(vtkPVRenderView::GetPieceProducer(inInfo, this, 0));
     this->OutlineMapper->SetInputConnection(vtkPVRenderView::GetPieceProducer(inInfo, this, 1));
     this->UpdateMapperParameters();
+    // The view's LOD settings: an interactive render of data above its LOD threshold
+    // (USE_LOD) draws the level that fits the volume's allocated time (the view's
+    // interactive DesiredUpdateRate is 5); every other render draws the grid itself.
+    this->Mapper->SetAutoAdjustLevelOfDetail(inInfo->Has(vtkPVRenderView::USE_LOD()) ? 1 : 0);
+    this->Mapper->SetLevelOfDetail(1);
   }
   return 1;
 }

@@ -23,7 +23,7 @@ function(phx_plugin_test name)
     ENVIRONMENT "${phx_plugin_env};PHX_TEMP=${dir}")
 endfunction()
 
-foreach(case IN ITEMS combustor cgns shell badinput version offered)
+foreach(case IN ITEMS combustor cgns shell badinput version offered lod)
   foreach(exe IN ITEMS pvpython pvbatch)
     string(TOUPPER "${exe}" EXE)
     if(PHX_${EXE})

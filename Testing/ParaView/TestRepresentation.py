@@ -299,6 +299,45 @@ def case_shell():
     check_statistics(display, reader, "shell, emission")
 
 
+def case_lod():
+    """The view's LOD settings: an interactive render above the LOD threshold lets the
+    mapper pick its level from the allocated time (under a second: the view's interactive
+    DesiredUpdateRate), below it and in still renders the grid itself is drawn."""
+    vts = export_shell()
+    reader = pv.XMLStructuredGridReader(FileName=[vts])
+    reader.UpdatePipeline()
+    lo, hi = reader.PointData["density"].GetRange()
+    view = new_view()
+    display = show(reader, view)
+    lut_from_nodes(display, "density", [(lo, 0.2, 0.3, 0.9), (hi, 0.9, 0.6, 0.1)],
+                   [(lo, 0.1), (hi, 0.8)], 0.2)
+    phxparaview.set_camera(view, *phxparaview.SHELL_CAMERA)
+    pv.Render(view)
+    mapper = phxparaview.mapper_of(display)
+
+    def stat(name):
+        return mapper.GetLastRenderStatistics().GetArray(name).GetValue(0)
+
+    check(stat("level_of_detail") == 1 and stat("allocated_render_time") >= 1 and
+          not mapper.GetAutoAdjustLevelOfDetail(),
+          "still render: level 1, allocated %g s" % stat("allocated_render_time"))
+    view.LODThreshold = 0.0  # every interactive render uses LOD
+    view.InteractiveRender()
+    check(mapper.GetAutoAdjustLevelOfDetail() == 1 and stat("allocated_render_time") < 1 and
+          stat("level_of_detail") in (1, 2, 4),
+          "interactive render above the LOD threshold: the mapper adjusts (allocated %g s, "
+          "level %g)" % (stat("allocated_render_time"), stat("level_of_detail")))
+    view.LODThreshold = 1e9  # never
+    view.InteractiveRender()
+    check(not mapper.GetAutoAdjustLevelOfDetail() and stat("level_of_detail") == 1,
+          "interactive render below the LOD threshold: level 1")
+    view.LODThreshold = 0.0
+    view.InteractiveRender()
+    pv.Render(view)
+    check(stat("level_of_detail") == 1 and not mapper.GetAutoAdjustLevelOfDetail(),
+          "still render after interaction: level 1")
+
+
 def nothing_drawn(view, name):
     a = phxtest.read_png(screenshot(view, name))[..., :3]
     return int(a.max())
@@ -467,7 +506,8 @@ def case_version():
 def main():
     case = sys.argv[1] if len(sys.argv) > 1 else ""
     cases = {"combustor": case_combustor, "cgns": case_cgns, "shell": case_shell,
-             "badinput": case_badinput, "version": case_version, "offered": case_offered}
+             "badinput": case_badinput, "version": case_version, "offered": case_offered,
+             "lod": case_lod}
     if case not in cases:
         print("usage: TestRepresentation.py %s" % "|".join(cases))
         return 1
