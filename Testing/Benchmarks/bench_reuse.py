@@ -23,10 +23,11 @@ warm-up frames.
   interactive   DesiredUpdateRate RATE (default 20, VTK's interactive rate is 15), the
                 same camera path.
 
-The error of each level of detail: the GetFloatImage() radiance of a frame drawn at that
-level (SetLevelOfDetail) against the full frame of the same camera, RMSE over all pixels
-and the 3 channels, relative to nothing (the radiance is in [0, 1] for this preset), the
-same quantity the C++ test bounds.
+Each level of detail (SetLevelOfDetail, AutoAdjustLevelOfDetailOff): its frame time as
+"camera move", and its error: the GetFloatImage() radiance of a frame drawn at that level
+against the full frame of the same camera, RMSE over all pixels and the 3 channels (the
+radiance is in [0, 1] for this preset), the quantity cxx.TestLevelOfDetail bounds; over 4
+views 30 degrees apart.
 """
 import argparse
 import json
@@ -145,8 +146,13 @@ def main(argv):
         win.SetDesiredUpdateRate(0.0001)
         out["interactive_rate"] = args.rate
         out["interactive_over_still"] = out["interactive"]["median_seconds"] / out["still"]["median_seconds"]
-        # The error of each level against the full frame of the same camera.
+        # Each level's frame time (forced), the camera moving.
         mapper.AutoAdjustLevelOfDetailOff()
+        out["level_seconds"] = {}
+        for lev in (1, 2, 4):
+            mapper.SetLevelOfDetail(lev)
+            out["level_seconds"][str(lev)] = measure(lambda: cam.Azimuth(1.0))["median_seconds"]
+        # The error of each level against the full frame of the same camera.
 
         def radiance():
             a = mapper.GetFloatImage().GetPointData().GetArray("Radiance")
@@ -175,6 +181,8 @@ def main(argv):
                   out[k]["reused_geometry"][-1], out[k]["level_of_detail"][-1],
                   " ".join("%s %.4f" % kv for kv in out[k]["phase_median_seconds"].items())))
     if "rmse_per_level" in out:
+        for k, v in out["level_seconds"].items():
+            print("level %s: median %.4f s (%.2fx level 1)" % (k, v, v / out["level_seconds"]["1"]))
         for k, v in out["rmse_per_level"].items():
             print("level %s: RMSE max %.4f mean %.4f" % (k, v["max"], v["mean"]))
     if args.json:
