@@ -495,6 +495,35 @@ static void test_host(void) {
   }
   CHECK(phx_gl_composite(phx_gl_scene_gl(scene), err, sizeof err, 0, 0, 1, NULL) == PHX_E_INVALID,
         "emission without tau");
+
+  /* Reuse: the previous frame's view, size and settings redraw its fans from the vertex
+   * buffer, to the image of a frame built afresh (tau, the first absorption frame, bit for
+   * bit); another model, a moved eye or new data build again. */
+  {
+    phx_gl_scene_report rr;
+    float *again = malloc((size_t)w * h * 4 * sizeof *again);
+    sd.model = PHX_GL_ABSORPTION;
+    CHECK(phx_gl_scene_render(scene, &rr, err, sizeof err, &v, &sd) == PHX_OK && !rr.reused,
+          "reuse: after the emission frame, absorption builds (reused %d)", rr.reused);
+    const uint64_t triangles = rr.gl.triangles, classified = rr.cases.count[PHX_CASE_STANDARD];
+    CHECK(phx_gl_scene_render(scene, &rr, err, sizeof err, &v, &sd) == PHX_OK && rr.reused &&
+              rr.classify_seconds == 0 && rr.gl.triangles == triangles &&
+              rr.cases.count[PHX_CASE_STANDARD] == classified,
+          "reuse: the same frame again is redrawn (reused %d)", rr.reused);
+    CHECK(phx_gl_read(phx_gl_scene_gl(scene), again, (size_t)w * h * 4, NULL) == PHX_OK, "read");
+    CHECK(memcmp(again, tau, (size_t)w * h * 4 * sizeof *tau) == 0,
+          "reuse: the redrawn image is the built one, bit for bit");
+    phx_view moved = v;
+    moved.eye[0] = nextafter(moved.eye[0], 1.0);
+    CHECK(phx_gl_scene_render(scene, &rr, err, sizeof err, &moved, &sd) == PHX_OK && !rr.reused,
+          "reuse: an eye moved by one ulp builds again");
+    CHECK(phx_gl_scene_set_blocks(scene, err, sizeof err, &rb, 1, 1) == PHX_OK, "%s", err);
+    CHECK(phx_gl_scene_render(scene, &rr, err, sizeof err, &moved, &sd) == PHX_OK && !rr.reused,
+          "reuse: new data build again");
+    printf("  reuse: redraw of %llu triangles equals the built frame\n",
+           (unsigned long long)triangles);
+    free(again);
+  }
   phx_gl_scene_destroy(scene);
   free(tau);
   free(rad);
