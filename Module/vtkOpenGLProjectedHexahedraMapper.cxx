@@ -721,7 +721,7 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       vtkStructuredGrid* coarse = nullptr;
       for (vtkInternals::Coarse& c : in->CoarseGrids)
       {
-        coarse = c.Fine == g && c.Level == level ? c.Grid.Get() : coarse;
+        coarse = c.Fine == g && c.Level == level ? c.Grid.GetPointer() : coarse;
       }
       if (!coarse)
       {
