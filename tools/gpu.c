@@ -53,6 +53,9 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   sd.tf_samples = d->tf_samples > 0 ? d->tf_samples : 8;
   sd.tf_integration = d->tf_integration;
   for (int k = 0; k < nbands; ++k) sd.background[k] = (float)d->background[k];
+  /* --repeat times whole frames, as a camera move costs them: the same camera would
+   * otherwise redraw the first frame's order and fans. */
+  sd.rebuild = 1;
   const size_t npx = (size_t)d->width * (size_t)d->height;
   rgba = (float *)malloc(npx * 4 * sizeof(float));
   const int repeat = d->repeat > 0 ? d->repeat : 1;

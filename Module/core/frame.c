@@ -41,6 +41,7 @@ struct phx_frame {
 typedef struct raster {
   int on;
   double sx, ox, sy, oy, w, h, grid;
+  double isx, isy, igrid; /* 1 / sx, 1 / sy, 1 / grid: the per-vertex path multiplies */
 } raster;
 
 /* A triangle corner: its values, linear in the image, as the vertex shader interpolates
@@ -74,8 +75,8 @@ static int reserve(void **p, size_t *cap, size_t need, size_t elem) {
 /* One GPU vertex at pixel (X, Y) with values a (corner.a). */
 static void put_vertex(phx_gpu_vertex *o, const raster *r, double X, double Y, const double a[4],
                        int perspective, uint32_t id) {
-  o->x = (float)((X - r->ox) / r->sx);
-  o->y = (float)((Y - r->oy) / r->sy);
+  o->x = (float)((X - r->ox) * r->isx);
+  o->y = (float)((Y - r->oy) * r->isy);
   o->front = (float)a[0];
   o->thick = (float)a[1];
   o->cell = id;
@@ -180,8 +181,8 @@ static int place_triangle(phx_gpu_vertex *out, const raster *r, const corner c[3
   }
   phx_gpu_vertex v[8];
   for (int k = 0; k < m; ++k) {
-    const double X = nearbyint(p[k][0] * r->grid) / r->grid;
-    const double Y = nearbyint(p[k][1] * r->grid) / r->grid;
+    const double X = nearbyint(p[k][0] * r->grid) * r->igrid;
+    const double Y = nearbyint(p[k][1] * r->grid) * r->igrid;
     p[k][0] = X;
     p[k][1] = Y;
     double a[4];
@@ -390,7 +391,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     const int bits = desc->subpixel_bits > 0 ? (desc->subpixel_bits < 16 ? desc->subpixel_bits
                                                                           : 16)
                                              : 8;
-    r->on = getenv("PHX_NO_PLACE") ? 0 : 1;
+    r->on = 1;
     r->w = desc->width;
     r->h = desc->height;
     r->sx = desc->width / (desc->window[1] - desc->window[0]);
@@ -398,6 +399,9 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     r->sy = desc->height / (desc->window[3] - desc->window[2]);
     r->oy = -desc->window[2] * r->sy;
     r->grid = (double)(1 << bits);
+    r->igrid = 1.0 / r->grid; /* a power of two: exact */
+    r->isx = 1.0 / r->sx;
+    r->isy = 1.0 / r->sy;
   }
   phx_batch_desc bd;
   memset(&bd, 0, sizeof bd);

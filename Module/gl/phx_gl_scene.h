@@ -75,6 +75,9 @@ typedef struct phx_gl_scene_desc {
   int tf_integration, tf_samples; /* phx_gl_frame's */
   float background[4];            /* emission: the radiance behind the volume */
   const float *scene_depth;       /* phx_gl_frame's (optional) */
+  /* Nonzero: classify (and sort) even when the previous frame's order and fans would
+   * hold (phx_gl_scene_render's reuse), to time a frame as a camera move costs it. */
+  int rebuild;
 } phx_gl_scene_desc;
 
 typedef struct phx_gl_scene_report {

@@ -412,7 +412,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
    * hold (only the transfer function's table or culling may differ, set_tf checked
    * them). Any change of the camera, however small, sorts and classifies again. */
   const uint8_t *skip = tfm ? s->tf_skip : s->empty;
-  if (s->kept.valid && s->kept.model == d->model && s->kept.width == d->width &&
+  if (s->kept.valid && !d->rebuild && s->kept.model == d->model && s->kept.width == d->width &&
       s->kept.height == d->height && s->kept.tets == (d->tets != 0) &&
       s->kept.thickness == d->thickness && s->kept.sort_asked == d->sort &&
       same_view(&s->kept.view, view)) {
