@@ -23,6 +23,8 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->eye_plane_covers += add->eye_plane_covers;
   sum->tie_cells += add->tie_cells;
   sum->tie_covers += add->tie_covers;
+  sum->auto_fans_cells += add->auto_fans_cells;
+  sum->auto_exact_cells += add->auto_exact_cells;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {
@@ -57,6 +59,8 @@ typedef struct emit_to {
   int on;             /* build the fans */
   int tets;           /* every cell as tets */
   int eye_plane;      /* hand cells across a perspective eye's plane over as window covers */
+  int auto_on;        /* auto thickness: flag fans beyond tolerance (phx_batch_desc) */
+  double tolerance;
   double window[4];   /* the view window (projected), for those covers */
   phx_fans_sink sink; /* and hand them over, when set */
   void *user;
@@ -141,7 +145,15 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
     phx_fans fans;
     const int tris = phx_emit_table(&fans, &c, &table, p, ids, view);
     if (tris >= 0) {
-      fans.exact = (uint8_t)measure;
+      /* Auto thickness: the fans where their error bound allows, measured elsewhere. */
+      if (emit->auto_on && !measure) {
+        const int over = phx_fans_error_bound(p, ids, view->parallel) > emit->tolerance;
+        st->auto_exact_cells += (uint64_t)over;
+        st->auto_fans_cells += (uint64_t)!over;
+        fans.exact = (uint8_t)over;
+      } else {
+        fans.exact = (uint8_t)measure;
+      }
       st->triangles += (uint64_t)tris;
       st->tie_cells += (uint64_t)measure;
       if (emit->sink) emit->sink(emit->user, emit->thread, cell, c.kase, &fans);
@@ -350,6 +362,8 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
     jobs[t].emit.thread = t;
     jobs[t].emit.tets = desc ? desc->tets : 0;
     jobs[t].emit.eye_plane = desc ? desc->eye_plane : 0;
+    jobs[t].emit.auto_on = desc ? desc->auto_thickness : 0;
+    jobs[t].emit.tolerance = desc ? desc->tolerance : 0;
     if (desc) memcpy(jobs[t].emit.window, desc->window, sizeof jobs[t].emit.window);
     jobs[t].skip = desc ? desc->skip : NULL;
     if (desc) memcpy(jobs[t].window, desc->window, sizeof jobs[t].window);
@@ -368,6 +382,11 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
   return status;
 }
 
+/* Auto thickness needs a tolerance >= 0 (NaN is not). */
+static int auto_ok(const phx_batch_desc *desc) {
+  return !desc || !desc->auto_thickness || desc->tolerance >= 0;
+}
+
 static int thread_count(const phx_batch_desc *desc) {
   const int threads = desc && desc->threads > 0 ? desc->threads : 1;
   return threads > 256 ? 256 : threads;
@@ -375,7 +394,7 @@ static int thread_count(const phx_batch_desc *desc) {
 
 int phx_classify_cells(phx_stats *stats, const double *xyz, const int64_t *ids, size_t count,
                        const phx_view *view, const phx_batch_desc *desc) {
-  if (!stats || !view || (!xyz && count)) return PHX_E_INVALID;
+  if (!stats || !view || (!xyz && count) || !auto_ok(desc)) return PHX_E_INVALID;
   const int threads = thread_count(desc);
   job *jobs = (job *)calloc((size_t)threads, sizeof(job));
   if (!jobs) return PHX_E_NOMEM;
@@ -411,7 +430,7 @@ size_t phx_block_scratch_bytes(const phx_block *b, const phx_batch_desc *desc) {
 
 int phx_classify_block(phx_stats *stats, const phx_block *block, const phx_view *view,
                        const phx_batch_desc *desc) {
-  if (!stats || !block || !view || !block->xyz) return PHX_E_INVALID;
+  if (!stats || !block || !view || !block->xyz || !auto_ok(desc)) return PHX_E_INVALID;
   for (int a = 0; a < 3; ++a)
     if (block->dims[a] < 1) return PHX_E_INVALID;
   if (block->dims[0] < 2 || block->dims[1] < 2 || block->dims[2] < 2)

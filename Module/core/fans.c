@@ -231,3 +231,57 @@ int phx_fans_pack(float *out, const phx_fans *fans) {
     }
   return n;
 }
+
+/* ---------------------------------------------- the fans' thickness error bound */
+
+/*
+ * Why this bounds the error (docs/accuracy.md, "Auto thickness"). Over one fan triangle
+ * the ray enters through one face F and leaves through another B (the fans respect the
+ * regions cut out by the 12 projected edges). Each face is two triangles a b c, a c d
+ * along its min-id diagonal a c, so its w over its projected quad is the plane of a b c
+ * plus r, where r is 0 on a b c and linear on a c d, from 0 on a c to
+ * D = det[b-a, c-a, d-a] / orient(a, b, c) at d: r lies between 0 and D (or, taking the
+ * plane of a c d instead, between 0 and D' = det / orient(a, c, d)). The fans are exact
+ * at their vertices (DESIGN.md) and linear between them, so on a ray they miss the entry
+ * w by at most min(|D|, |D'|) of F, and the exit w by at most that of B. det is the same
+ * for both diagonals (6 times the volume of the tet a b c d in projected coordinates).
+ */
+static double face_w_bound(const double p[8][3], const int64_t ids[8], int f) {
+  const uint8_t *q = phx_hex_faces[f];
+  /* Rotate the cycle so that the diagonal is a - c. */
+  int lo = 0;
+  for (int k = 1; k < 4; ++k)
+    if ((ids ? ids[q[k]] : q[k]) < (ids ? ids[q[lo]] : q[lo])) lo = k;
+  const int r = lo & 1;
+  const double *a = p[q[r]], *b = p[q[r + 1]], *c = p[q[r + 2]], *d = p[q[(r + 3) & 3]];
+  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+  const double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  const double t[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+  const double det = u[0] * (v[1] * t[2] - v[2] * t[1]) - u[1] * (v[0] * t[2] - v[2] * t[0]) +
+                     u[2] * (v[0] * t[1] - v[1] * t[0]);
+  if (det == 0) return 0; /* planar (to rounding): no error, even edge-on */
+  const double abc = fabs(u[0] * v[1] - u[1] * v[0]), acd = fabs(v[0] * t[1] - v[1] * t[0]);
+  const double area = abc > acd ? abc : acd;
+  return area > 0 ? fabs(det) / area : INFINITY;
+}
+
+double phx_fans_error_bound(const double p[8][3], const int64_t ids[8], int parallel) {
+  double b1 = 0, b2 = 0; /* the two largest face bounds: a ray's entry and exit faces */
+  for (int f = 0; f < 6; ++f) {
+    const double b = face_w_bound(p, ids, f);
+    if (b > b1) b2 = b1, b1 = b;
+    else if (b > b2) b2 = b;
+  }
+  const double sum = b1 + b2;
+  if (sum == 0) return 0;
+  double wlo = p[0][2], whi = p[0][2];
+  for (int v = 1; v < 8; ++v) {
+    wlo = p[v][2] < wlo ? p[v][2] : wlo;
+    whi = p[v][2] > whi ? p[v][2] : whi;
+  }
+  if (!(whi > wlo)) return INFINITY;
+  /* Parallel: w is depth. Perspective: w = 1 / depth, and every w the fans interpolate
+   * lies in [wlo, whi], so an error e in w is at most e / wlo^2 in depth, against the
+   * depth extent 1 / wlo - 1 / whi. */
+  return parallel ? sum / (whi - wlo) : sum * whi / (wlo * (whi - wlo));
+}

@@ -158,6 +158,8 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   bd.tets = desc ? desc->tets : 0;
   if (desc) memcpy(bd.window, desc->window, sizeof bd.window);
   bd.eye_plane = desc ? desc->eye_plane : 0;
+  bd.auto_thickness = desc ? desc->auto_thickness : 0;
+  bd.tolerance = desc ? desc->tolerance : 0;
   bd.sink = sink;
   bd.sink_user = &cx;
   for (size_t b = 0; b < nblocks; ++b) {

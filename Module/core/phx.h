@@ -258,6 +258,21 @@ int phx_fans_triangles(uint8_t tri[][3], const phx_fans *fans);
 #define PHX_MAX_PACKED_FLOATS (PHX_MAX_FAN_TRIANGLES * 12)
 int phx_fans_pack(float *out, const phx_fans *fans);
 
+/*
+ * A bound on how far the fans' thickness can be from the exact one (the ray's segment
+ * through the cell's 12 triangles, each face split along its lowest-id diagonal: what the
+ * exact thickness mode and the reference with triangle faces measure), on any ray through
+ * the cell, as a fraction of the cell's eye-depth extent (its farthest point's depth minus
+ * its nearest's). Zero for planar faces; it grows with each face's non-planarity (the
+ * distance in w of its 4th point from the plane of the other three) over the face's
+ * projected area, so faces seen edge-on give large bounds (infinity when a non-planar face
+ * projects to a segment). p: the cell's 8 projected points (x, y, w) as phx_classify_hex
+ * takes them; ids: global point ids or NULL for 0..7; parallel: the view's. Cheap: one
+ * 3x3 and two 2x2 determinants per face. The derivation is in fans.c and
+ * docs/accuracy.md.
+ */
+double phx_fans_error_bound(const double p[8][3], const int64_t ids[8], int parallel);
+
 /* ------------------------------------------------------------- tetrahedra */
 
 #define PHX_MAX_TETS 6
@@ -316,6 +331,11 @@ typedef struct phx_stats {
   /* Cells with an edge seen end-on in perspective (on a line through the eye), drawn as
    * covers of their projected boxes, measured per fragment. */
   uint64_t tie_covers;
+  /* Auto thickness (phx_batch_desc.auto_thickness): cells drawn as fans that it kept as
+   * fans (their phx_fans_error_bound within the tolerance) and that it flagged to be
+   * measured per fragment (phx_fans.exact). Cells flagged for a tie count in tie_cells
+   * only; cells drawn as tets in neither. */
+  uint64_t auto_fans_cells, auto_exact_cells;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
@@ -414,6 +434,12 @@ typedef struct phx_batch_desc {
   int eye_plane;
   phx_fans_sink sink;
   void *sink_user;
+  /* Nonzero (with emit): auto thickness. A cell drawn whole as fans whose
+   * phx_fans_error_bound is above tolerance (a fraction of its depth extent, >= 0; +inf
+   * keeps every cell as fans) is flagged phx_fans.exact, to be measured per fragment;
+   * counted in phx_stats.auto_*. A tolerance below 0 or NaN is PHX_E_INVALID. */
+  int auto_thickness;
+  double tolerance;
   /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a
    * renderer classifies every frame): when scratch_bytes >= phx_block_scratch_bytes(),
    * nothing is allocated. */
@@ -502,6 +528,9 @@ typedef struct phx_frame_desc {
   /* Optional: 8 floats per global cell, its vertices' scalars (VTK_HEXAHEDRON order), for
    * phx_gpu_vertex.sfront and sback. */
   const float *point_scalars;
+  /* Auto thickness: phx_batch_desc.auto_thickness and tolerance. */
+  int auto_thickness;
+  double tolerance;
 } phx_frame_desc;
 
 /*

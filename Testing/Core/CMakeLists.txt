@@ -21,6 +21,10 @@ endif()
 foreach(section predicates random cases extremes views tets badinput batch filters counts)
   add_test(NAME core.${section} COMMAND test_core ${section} --cells ${PHX_CELLS})
 endforeach()
+# Auto thickness: the fans' error bound against the reference on random cells and on the
+# combustor's real cells (shared/data, see its README).
+add_test(NAME core.auto COMMAND test_core auto --cells ${PHX_CELLS}
+         --data ${PROJECT_SOURCE_DIR}/../shared/data)
 
 # libFuzzer (clang): the fuzz build (`make test` configures it with PHX_FUZZ=ON and
 # PHX_SANITIZE=ON) runs it for PHX_FUZZ_SECONDS; new inputs go to the build tree, the

@@ -3,7 +3,8 @@
  * One plain executable; checks stay on in every build type. Usage:
  *   test_core [section] [--cells N]
  * with section one of predicates, random, cases, extremes, views, tets, badinput, batch
- * (default: all). --cells sets the random cells per mode (default 1000000).
+ * or auto (default: all). --cells sets the random cells per mode (default 1000000);
+ * --data the directory of the real grids (shared/data), for auto's real cells.
  */
 #include "check.h"
 #include "phx_internal.h" /* phx_filter_select, to test every sign-filter variant */
@@ -1073,16 +1074,251 @@ static void test_batch(void) {
     }
 }
 
+/* ------------------------------------------------------------ auto thickness */
+
+static const char *data_dir = NULL; /* --data: shared/data, for the real cells */
+
+/* The fans' depth thickness at (x, y) inside fan triangle tri, with weights l: linear in
+ * w over the triangle, as the GPU interpolates it (w = depth in parallel, 1 / depth in
+ * perspective; phx_fan_vertex holds depths). */
+static double fans_thickness(const phx_fans *f, const uint8_t tri[3], const double l[3],
+                             int parallel) {
+  double wf = 0, wb = 0;
+  for (int k = 0; k < 3; ++k) {
+    const phx_fan_vertex *v = &f->vert[tri[k]];
+    wf += l[k] * (parallel ? v->front : 1 / v->front);
+    wb += l[k] * (parallel ? v->back : 1 / v->back);
+  }
+  return parallel ? wb - wf : 1 / wb - 1 / wf;
+}
+
+typedef struct auto_tally {
+  long cells, rays, infinite, violations;
+  double worst_ratio; /* max measured / bound over cells with a finite, nonzero bound */
+  double max_planar;  /* the largest bound of a planar cell */
+} auto_tally;
+
+/*
+ * One cell against the reference ray caster: the fans' thickness (above) against the
+ * segment of the ray through scene's cell `cell` with triangle faces (the exact model), at
+ * `samples` points inside each fan triangle, must stay within phx_fans_error_bound times
+ * the cell's depth extent. The reference is independent of the fans and of the bound.
+ */
+static void auto_check_cell(auto_tally *t, const phx_raycast_scene *scene, int64_t cell,
+                            const double xyz[8][3], const int64_t ids[8], const phx_view *view,
+                            int samples, phx_rng *rng) {
+  double p[8][3];
+  if (project(p, xyz, view)) return;
+  phx_hex_class c;
+  phx_classify_hex(&c, (const double(*)[3])p);
+  if (!phx_case_is_fans(c.kase)) return;
+  phx_fans f;
+  if (phx_emit_fans(&f, &c, (const double(*)[3])p, ids, view) < 0) return;
+  const double bound = phx_fans_error_bound((const double(*)[3])p, ids, view->parallel);
+  double dlo = INFINITY, dhi = -INFINITY;
+  for (int v = 0; v < 8; ++v) {
+    const double d = phx_view_depth(view, p[v][2]);
+    dlo = fmin(dlo, d);
+    dhi = fmax(dhi, d);
+  }
+  const double ext = dhi - dlo;
+  t->cells++;
+  if (isinf(bound)) {
+    t->infinite++;
+    return;
+  }
+  uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
+  const int nt = phx_fans_triangles(tri, &f);
+  double worst = 0;
+  for (int k = 0; k < nt; ++k)
+    for (int s = 0; s < samples; ++s) {
+      /* Strictly inside the triangle, where one fan triangle alone covers the ray. */
+      double l[3] = {0.02 + phx_rng_uniform(rng), 0.02 + phx_rng_uniform(rng),
+                     0.02 + phx_rng_uniform(rng)};
+      const double sum = l[0] + l[1] + l[2];
+      double x = 0, y = 0;
+      for (int q = 0; q < 3; ++q) {
+        l[q] /= sum;
+        x += l[q] * f.vert[tri[k][q]].x;
+        y += l[q] * f.vert[tri[k][q]].y;
+      }
+      double o[3], dir[3];
+      for (int a = 0; a < 3; ++a) {
+        o[a] = view->eye[a] + (view->parallel ? x * view->right[a] + y * view->up[a] : 0);
+        dir[a] = view->forward[a] + (view->parallel ? 0 : x * view->right[a] + y * view->up[a]);
+      }
+      static phx_raycast_segment seg[4096];
+      const int n = phx_raycast_ray(seg, 4096, scene, o, dir, PHX_FACE_TRIANGLES);
+      CHECK(n >= 0, "reference ray");
+      double len = -1;
+      for (int q = 0; q < n; ++q)
+        if (seg[q].cell == cell) len = seg[q].t1 - seg[q].t0;
+      if (len < 0) continue; /* a ray the reference puts in a neighbour (grazing) */
+      /* Distance along the unit ray to eye depth. */
+      const double exact = view->parallel ? len : len / sqrt(1 + x * x + y * y);
+      const double err = fabs(fans_thickness(&f, tri[k], l, view->parallel) - exact);
+      t->rays++;
+      /* Rounding: the reference and the fans each carry ~1e-13 of the cell's scale. */
+      if (err > bound * ext * (1 + 1e-9) + 1e-10 * ext) {
+        if (t->violations++ < 5)
+          printf("  bound violated: cell %lld err %.3e > bound %.3e x extent %.3e\n",
+                 (long long)cell, err, bound, ext);
+      }
+      /* (Planar cells' bounds are rounding, ~1e-12: their ratio says nothing.) */
+      if (bound > 1e-9) worst = fmax(worst, err / (bound * ext));
+    }
+  t->worst_ratio = fmax(t->worst_ratio, worst);
+}
+
+/* A one-cell block of the cell's 8 points (VTK order to i fastest), kappa 1. */
+static void auto_random(auto_tally *t, phx_random_mode mode, int parallel, long n,
+                        uint64_t seed) {
+  static const int block_of[8] = {0, 1, 3, 2, 4, 5, 7, 6}; /* VTK vertex -> point index */
+  phx_rng rng;
+  phx_rng_seed(&rng, seed);
+  for (long i = 0; i < n; ++i) {
+    double xyz[8][3], pts[8][3];
+    phx_random_hex(xyz, &rng, mode);
+    int64_t ids[8];
+    for (int v = 0; v < 8; ++v) {
+      memcpy(pts[block_of[v]], xyz[v], sizeof pts[0]);
+      ids[v] = block_of[v];
+    }
+    /* A fresh view direction per cell (off the axes: no projection ties), from close by
+     * in perspective so that the rays fan out. */
+    const double dir[3] = {phx_rng_normal(&rng), phx_rng_normal(&rng), phx_rng_normal(&rng)};
+    const double at[3] = {0.5, 0.5, 0.5};
+    const phx_view view = view_along(dir, at, parallel, parallel ? 10 : 2.5);
+    const double one = 1;
+    const phx_raycast_block rb = {{&pts[0][0], {2, 2, 2}, 0}, &one, NULL, NULL, 0};
+    phx_raycast_scene *scene = NULL;
+    if (phx_raycast_scene_create(&scene, NULL, 0, &rb, 1, 1) != PHX_OK) continue;
+    const long before = t->cells;
+    auto_check_cell(t, scene, 0, (const double(*)[3])xyz, ids, &view, 3, &rng);
+    if (mode == PHX_RANDOM_PLANAR && t->cells > before) {
+      double p[8][3];
+      project(p, (const double(*)[3])xyz, &view);
+      t->max_planar = fmax(t->max_planar, phx_fans_error_bound((const double(*)[3])p, ids,
+                                                               view.parallel));
+    }
+    phx_raycast_scene_destroy(scene);
+  }
+}
+
+/* The combustor's grid (PLOT3D XYZ, C binary, big-endian float32, one block), or NULL. */
+static double *read_combustor(int64_t dims[3], const char *dir) {
+  char path[1024];
+  snprintf(path, sizeof path, "%s/combustor/combxyz.bin", dir);
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return NULL;
+  unsigned char b[4];
+  for (int a = 0; a < 3; ++a) {
+    if (fread(b, 1, 4, fp) != 4) return fclose(fp), NULL;
+    dims[a] = (int64_t)((uint32_t)b[0] << 24 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 8 | b[3]);
+  }
+  const size_t n = (size_t)(dims[0] * dims[1] * dims[2]);
+  double *xyz = (double *)malloc(3 * n * sizeof(double));
+  for (int a = 0; a < 3 && xyz; ++a)
+    for (size_t i = 0; i < n; ++i) {
+      if (fread(b, 1, 4, fp) != 4) return fclose(fp), free(xyz), NULL;
+      const uint32_t u = (uint32_t)b[0] << 24 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 8 | b[3];
+      float f;
+      memcpy(&f, &u, 4);
+      xyz[3 * i + (size_t)a] = f;
+    }
+  fclose(fp);
+  return xyz;
+}
+
+static void auto_report(const char *what, const auto_tally *t) {
+  printf("auto bound %-28s %ld cells, %ld rays, %ld infinite bounds, %ld violations, "
+         "worst measured/bound %.3f\n",
+         what, t->cells, t->rays, t->infinite, t->violations, t->worst_ratio);
+  CHECK(t->violations == 0, "%s: the fans' error exceeded the bound on %ld rays", what,
+        t->violations);
+}
+
+static void test_auto(void) {
+  const long n = cells_per_mode / 200 > 200 ? cells_per_mode / 200 : 200;
+  for (int parallel = 1; parallel >= 0; --parallel) {
+    auto_tally t;
+    memset(&t, 0, sizeof t);
+    auto_random(&t, PHX_RANDOM_PERTURBED, parallel, n, 7100 + (uint64_t)parallel);
+    auto_report(parallel ? "perturbed parallel" : "perturbed perspective", &t);
+    CHECK(t.cells > n / 5 && t.rays > 10 * t.cells, "perturbed cells checked (%ld)", t.cells);
+    /* Not vacuous: on some cell the error reaches a good share of the bound. */
+    CHECK(t.worst_ratio > 0.1, "the bound is loose everywhere (worst ratio %.3f)",
+          t.worst_ratio);
+    memset(&t, 0, sizeof t);
+    auto_random(&t, PHX_RANDOM_PLANAR, parallel, n / 4, 7200 + (uint64_t)parallel);
+    auto_report(parallel ? "planar parallel" : "planar perspective", &t);
+    printf("  largest bound of a planar cell %.2e\n", t.max_planar);
+    CHECK(t.max_planar < 1e-9, "planar cells' bound %.2e (want ~0)", t.max_planar);
+  }
+  /* Real cells: the combustor, seen from two oblique directions, parallel and perspective,
+   * every 5th cell, against the reference on the whole grid. */
+  if (!data_dir) {
+    printf("auto: no --data directory; the combustor's cells were not checked\n");
+    return;
+  }
+  int64_t dims[3];
+  double *xyz = read_combustor(dims, data_dir);
+  CHECK(xyz != NULL, "cannot read %s/combustor/combxyz.bin", data_dir);
+  if (!xyz) return;
+  const size_t ncells = (size_t)((dims[0] - 1) * (dims[1] - 1) * (dims[2] - 1));
+  double *kappa = (double *)malloc(ncells * sizeof(double));
+  for (size_t c = 0; c < ncells; ++c) kappa[c] = 1;
+  const phx_raycast_block rb = {{xyz, {dims[0], dims[1], dims[2]}, 0}, kappa, NULL, NULL, 0};
+  phx_raycast_scene *scene = NULL;
+  CHECK(phx_raycast_scene_create(&scene, NULL, 0, &rb, 1, 1) == PHX_OK, "combustor scene");
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t i = 0; i < (size_t)(dims[0] * dims[1] * dims[2]); ++i)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = fmin(lo[a], xyz[3 * i + (size_t)a]);
+      hi[a] = fmax(hi[a], xyz[3 * i + (size_t)a]);
+    }
+  const double at[3] = {(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
+  const double diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                           (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  static const double dirs[2][3] = {{0.31, -0.47, -1}, {1, 0.62, 0.23}};
+  phx_rng rng;
+  phx_rng_seed(&rng, 7300);
+  for (int parallel = 1; parallel >= 0; --parallel)
+    for (int d = 0; d < 2; ++d) {
+      const phx_view view = view_along(dirs[d], at, parallel, 1.5 * diag);
+      auto_tally t;
+      memset(&t, 0, sizeof t);
+      for (int64_t k = 0; k + 1 < dims[2]; ++k)
+        for (int64_t j = 0; j + 1 < dims[1]; ++j)
+          for (int64_t i = 0; i + 1 < dims[0]; ++i) {
+            const int64_t cell = i + (dims[0] - 1) * (j + (dims[1] - 1) * k);
+            if (cell % 5) continue;
+            double cxyz[8][3];
+            int64_t ids[8];
+            phx_block_cell(cxyz, ids, &rb.block, i, j, k);
+            auto_check_cell(&t, scene, cell, (const double(*)[3])cxyz, ids, &view, 2, &rng);
+          }
+      char what[64];
+      snprintf(what, sizeof what, "combustor %s view %d", parallel ? "parallel" : "persp.", d);
+      auto_report(what, &t);
+      CHECK(t.rays > 10 * t.cells / 2, "combustor rays checked");
+    }
+  phx_raycast_scene_destroy(scene);
+  free(kappa);
+  free(xyz);
+}
+
 int main(int argc, char **argv) {
   const char *only = NULL;
   for (int i = 1; i < argc; ++i) {
     if (strcmp(argv[i], "--cells") == 0 && i + 1 < argc) cells_per_mode = atol(argv[++i]);
+    else if (strcmp(argv[i], "--data") == 0 && i + 1 < argc) data_dir = argv[++i];
     else only = argv[i];
   }
   const check_section sections[] = {
       {"predicates", test_predicates}, {"random", test_random},   {"cases", test_cases},
       {"extremes", test_extremes},     {"views", test_views},     {"tets", test_tets},
       {"badinput", test_badinput},     {"batch", test_batch},     {"filters", test_filters},
-      {"counts", test_counts}};
+      {"counts", test_counts},         {"auto", test_auto}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
