@@ -1238,7 +1238,84 @@ static void auto_report(const char *what, const auto_tally *t) {
         t->violations);
 }
 
+/* Counts the flagged fans handed to the sink, per thread. */
+static void count_flagged(void *user, int thread, int64_t cell, phx_case kase,
+                          const phx_fans *f) {
+  (void)cell;
+  long *n = (long *)user;
+  if (phx_case_is_fans(kase) && !f->tet) n[2 * thread + (f->exact != 0)]++;
+}
+
+/* The batch's auto thickness: which cells it flags, its counts, its bad tolerances. */
+static void auto_batch(void) {
+  enum { NI = 16, NJ = 12, NK = 8 };
+  static double pts[NI * NJ * NK][3];
+  phx_rng rng;
+  phx_rng_seed(&rng, 7400);
+  for (int k = 0; k < NK; ++k)
+    for (int j = 0; j < NJ; ++j)
+      for (int i = 0; i < NI; ++i) {
+        double *q = pts[i + NI * (j + NJ * k)];
+        q[0] = i + 0.1 * phx_rng_normal(&rng);
+        q[1] = j + 0.1 * phx_rng_normal(&rng);
+        q[2] = k + 0.1 * phx_rng_normal(&rng);
+      }
+  const phx_block blk = {&pts[0][0], {NI, NJ, NK}, 0};
+  const double dir[3] = {0.3, -0.4, -1}, at[3] = {8, 6, 4};
+  const phx_view view = view_along(dir, at, 1, 100);
+  /* The tolerance's median over the drawn cells splits them about in half. */
+  static double bounds[(NI - 1) * (NJ - 1) * (NK - 1)];
+  long nb = 0;
+  for (int k = 0; k + 1 < NK; ++k)
+    for (int j = 0; j + 1 < NJ; ++j)
+      for (int i = 0; i + 1 < NI; ++i) {
+        double xyz[8][3], p[8][3];
+        int64_t ids[8];
+        phx_block_cell(xyz, ids, &blk, i, j, k);
+        project(p, (const double(*)[3])xyz, &view);
+        phx_hex_class c;
+        phx_classify_hex(&c, (const double(*)[3])p);
+        if (phx_case_is_fans(c.kase))
+          bounds[nb++] = phx_fans_error_bound((const double(*)[3])p, ids, 1);
+      }
+  double median = 0;
+  for (long a = 0; a < nb; ++a) { /* the nb/2-th smallest, by counting */
+    long below = 0;
+    for (long b = 0; b < nb; ++b) below += bounds[b] < bounds[a];
+    if (below == nb / 2) median = bounds[a];
+  }
+  const double tols[3] = {0, median, INFINITY};
+  for (int q = 0; q < 3; ++q)
+    for (int threads = 1; threads <= 3; threads += 2) {
+      long flagged[8] = {0};
+      phx_stats st;
+      memset(&st, 0, sizeof st);
+      const phx_batch_desc desc = {.threads = threads, .emit = 1, .sink = count_flagged,
+                                   .sink_user = flagged, .auto_thickness = 1,
+                                   .tolerance = tols[q]};
+      CHECK(phx_classify_block(&st, &blk, &view, &desc) == PHX_OK, "auto batch");
+      long over = 0, exact = 0, fans = 0;
+      for (long a = 0; a < nb; ++a) over += bounds[a] > tols[q];
+      for (int t = 0; t < 4; ++t) fans += flagged[2 * t], exact += flagged[2 * t + 1];
+      CHECK((long)st.auto_exact_cells == over && exact == over,
+            "tolerance %g: %llu cells counted exact, %ld flagged, %ld over the bound", tols[q],
+            (unsigned long long)st.auto_exact_cells, exact, over);
+      CHECK((long)(st.auto_fans_cells + st.auto_exact_cells) == nb && fans + exact == nb,
+            "tolerance %g: every drawn cell counted once", tols[q]);
+      if (q == 1) CHECK(over > nb / 4 && over < 3 * nb / 4, "the median splits (%ld of %ld)", over, nb);
+    }
+  phx_stats st;
+  memset(&st, 0, sizeof st);
+  const double bad[2] = {-1e-3, NAN};
+  for (int q = 0; q < 2; ++q) {
+    const phx_batch_desc desc = {.emit = 1, .auto_thickness = 1, .tolerance = bad[q]};
+    CHECK(phx_classify_block(&st, &blk, &view, &desc) == PHX_E_INVALID,
+          "tolerance %g is refused", bad[q]);
+  }
+}
+
 static void test_auto(void) {
+  auto_batch();
   const long n = cells_per_mode / 200 > 200 ? cells_per_mode / 200 : 200;
   for (int parallel = 1; parallel >= 0; --parallel) {
     auto_tally t;
