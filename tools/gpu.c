@@ -50,6 +50,8 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   sd.model = tfm ? PHX_GL_TF : d->emission ? PHX_GL_EMISSION : PHX_GL_ABSORPTION;
   sd.thickness = d->exact ? PHX_GL_EXACT : PHX_GL_FANS;
   sd.tets = d->tets;
+  sd.auto_thickness = d->auto_thickness;
+  sd.tolerance = d->tolerance;
   sd.tf_samples = d->tf_samples > 0 ? d->tf_samples : 8;
   sd.tf_integration = d->tf_integration;
   for (int k = 0; k < nbands; ++k) sd.background[k] = (float)d->background[k];
@@ -150,6 +152,8 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   cli_json_num(o, "eye_plane_covers", (double)r->cases.eye_plane_covers);
   cli_json_num(o, "tie_cells", (double)r->cases.tie_cells);
   cli_json_num(o, "tie_covers", (double)r->cases.tie_covers);
+  cli_json_num(o, "auto_fans_cells", (double)r->cases.auto_fans_cells);
+  cli_json_num(o, "auto_exact_cells", (double)r->cases.auto_exact_cells);
   cli_json_num(o, "fan_fallbacks", (double)r->cases.fan_fallbacks);
   cli_json_num(o, "tets_emitted", (double)r->cases.tets_emitted);
   cli_json_num(o, "seconds", r->total_seconds);

@@ -17,6 +17,8 @@ typedef struct cli_gpu_desc {
   int width, height, threads;
   int tets;     /* --method tets: every cell as tets */
   int exact;    /* --method exact: fans for coverage, exact thickness per fragment */
+  int auto_thickness; /* --method auto: per cell, fans within tolerance, else exact */
+  double tolerance;   /* --tolerance (phx_frame_desc.tolerance) */
   int emission; /* emission + absorption (else absorption only: optical depth) */
   double background[PHX_MAX_BANDS];
   const char *sort;     /* emission: auto, none, centroid, mpvo (NULL: auto) */

@@ -216,11 +216,11 @@ static int cmd_stats(int argc, char **argv) {
 enum {
   R_MODEL = CLI_LONG, R_METHOD, R_FACE, R_QUANTITY, R_EXT, R_EMI, R_Q, R_SCALARS, R_TF,
   R_TF_RANGE, R_SORT, R_TF_INTEGRATION, R_SIZE, R_THREADS, R_SOURCE, R_TF_SAMPLES, R_REPEAT,
-  R_TF_TOLERANCE, R_BACKGROUND, R_QUIET
+  R_TF_TOLERANCE, R_BACKGROUND, R_QUIET, R_TOLERANCE
 };
 
 static const char *const models[] = {"tf", "xray", "emission", NULL};
-static const char *const methods[] = {"hex", "exact", "tets", "reference", NULL};
+static const char *const methods[] = {"hex", "exact", "tets", "reference", "auto", NULL};
 static const char *const face_models[] = {"bilinear", "triangles", NULL};
 static const char *const quantities[] = {"intensity", "optical-depth", NULL};
 static const char *const sort_modes[] = {"auto", "none", "centroid", "mpvo", "exact", NULL};
@@ -235,11 +235,16 @@ static const cli_opt render_opts_table[] = {
      "absorption only (radiography); emission is emission + absorption of cell arrays, "
      "per band. Without --model and --scalars: tf over the first point array, else the "
      "first cell array, else xray with kappa = 1; a note on stderr says which"},
-    {"method", R_METHOD, "hex|exact|tets|reference", "hex",
+    {"method", R_METHOD, "hex|exact|auto|tets|reference", "hex",
      "hex: projected hexahedra, the fans' thickness, on the GPU compositor (OSMesa, no X "
-     "server); exact: the fans for coverage and the exact thickness per fragment; tets: "
-     "every cell as tetrahedra; reference: the CPU ray caster in double precision, the "
-     "accuracy reference (slow)"},
+     "server); exact: the fans for coverage and the exact thickness per fragment; auto: "
+     "per cell, the fans where their error bound is within --tolerance, exact elsewhere; "
+     "tets: every cell as tetrahedra; reference: the CPU ray caster in double precision, "
+     "the accuracy reference (slow)"},
+    {"tolerance", R_TOLERANCE, "T", "1e-4",
+     "--method auto: the largest thickness error a cell may have as fans, as a fraction of "
+     "its depth extent (so a ray's optical-depth error is at most T times the sum of "
+     "kappa times depth extent of the cells it crosses), 0..1"},
     {"size", R_SIZE, "WxH", "512x512", "the image size, 1..16384 each"},
     {"scalars", R_SCALARS, "NAME[:K]", "the first point array, else the first cell array",
      "tf: the point or cell array to colour (component K; several components give their "
@@ -340,14 +345,14 @@ typedef struct render_opts {
   const char *input, *q, *out, *ext_array, *emi_array, *scalars, *tf_file, *tf_range;
   int model, method, face, quantity, sort, tf_integration; /* indices, -1: not given */
   int width, height, threads, quiet, repeat, tf_samples, has_source;
-  double source, tf_tolerance;
+  double source, tf_tolerance, tolerance; /* tolerance: --method auto's, -1: not given */
   double background[PHX_MAX_BANDS];
   int nbackground;
   cli_camera cam;
 } render_opts;
 
 enum { MODEL_TF, MODEL_XRAY, MODEL_EMISSION };
-enum { METHOD_HEX, METHOD_EXACT, METHOD_TETS, METHOD_REFERENCE };
+enum { METHOD_HEX, METHOD_EXACT, METHOD_TETS, METHOD_REFERENCE, METHOD_AUTO };
 
 static int parse_size(int *w, int *h, const char *s) {
   char *end;
@@ -681,6 +686,8 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     gd.threads = o->threads;
     gd.tets = o->method == METHOD_TETS;
     gd.exact = o->method == METHOD_EXACT;
+    gd.auto_thickness = o->method == METHOD_AUTO;
+    gd.tolerance = o->tolerance;
     gd.repeat = o->repeat;
     gd.sort = o->sort >= 0 ? sort_modes[o->sort] : NULL;
     gd.tf = tfm ? &tf.tf : NULL;
@@ -735,6 +742,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
   cli_json_str(root, "model", models[model]);
   cli_json_str(root, "quantity", absorb ? (intensity ? "intensity" : "optical-depth") : "radiance");
   cli_json_str(root, "method", methods[o->method]);
+  if (o->method == METHOD_AUTO) cli_json_num(root, "tolerance", o->tolerance);
   cli_json_put(root, "camera", cli_json_camera(&cam));
   if (tfm) {
     double trange[2];
@@ -789,6 +797,7 @@ static int cmd_render(int argc, char **argv) {
   o.width = o.height = 512;
   o.threads = cli_cpu_count();
   o.source = 1;
+  o.tolerance = -1;
   int method_given = 0;
   cli_parser p;
   if (cli_parser_init(&p, &render_verb, &o.cam, argc, argv)) return PHX_EXIT_FAIL;
@@ -853,6 +862,11 @@ static int cmd_render(int argc, char **argv) {
       if (end == val || *end || !(o.tf_tolerance >= 1e-12 && o.tf_tolerance <= 1))
         status = cli_error("--tf-tolerance wants a number in [1e-12, 1], got '%s'", val);
       break;
+    case R_TOLERANCE:
+      o.tolerance = strtod(val, &end);
+      if (end == val || *end || !(o.tolerance >= 0 && o.tolerance <= 1))
+        status = cli_error("--tolerance wants a number in [0, 1], got '%s'", val);
+      break;
     case R_BACKGROUND: {
       int n = 1;
       for (const char *c = val; *c; ++c) n += *c == ',';
@@ -889,6 +903,8 @@ static int cmd_render(int argc, char **argv) {
   if (model == MODEL_XRAY && o.nbackground)
     return cli_error("--background is for --model emission and tf (xray's background is "
                      "--source-intensity)");
+  if (o.method != METHOD_AUTO && o.tolerance >= 0)
+    return misplaced("--tolerance", "--method auto", method_given ? NULL : "--method hex");
   if (!reference && (o.face >= 0 || o.tf_tolerance > 0))
     return misplaced(o.face >= 0 ? "--face-model" : "--tf-tolerance", "--method reference",
                      method_given ? NULL : "--method hex");
@@ -896,9 +912,10 @@ static int cmd_render(int argc, char **argv) {
     return misplaced(o.repeat       ? "--repeat"
                      : o.sort >= 0  ? "--sort"
                                     : "--tf-integration and --tf-samples",
-                     "the GPU methods (--method hex, exact or tets)", NULL);
+                     "the GPU methods (--method hex, exact, auto or tets)", NULL);
   if (o.face < 0) o.face = 0;
   if (o.quantity < 0) o.quantity = 0;
+  if (o.tolerance < 0) o.tolerance = 1e-4; /* --tolerance's default, as its help says */
   cli_input in;
   const int open_status = cli_input_open(&in, o.input, o.q);
   if (open_status) return open_status;

@@ -273,15 +273,10 @@ double phx_fans_error_bound(const double p[8][3], const int64_t ids[8], int para
     else if (b > b2) b2 = b;
   }
   const double sum = b1 + b2;
-  if (sum == 0) return 0;
-  double wlo = p[0][2], whi = p[0][2];
-  for (int v = 1; v < 8; ++v) {
-    wlo = p[v][2] < wlo ? p[v][2] : wlo;
-    whi = p[v][2] > whi ? p[v][2] : whi;
-  }
-  if (!(whi > wlo)) return INFINITY;
-  /* Parallel: w is depth. Perspective: w = 1 / depth, and every w the fans interpolate
-   * lies in [wlo, whi], so an error e in w is at most e / wlo^2 in depth, against the
-   * depth extent 1 / wlo - 1 / whi. */
-  return parallel ? sum / (whi - wlo) : sum * whi / (wlo * (whi - wlo));
+  if (parallel || sum == 0) return sum; /* w is depth */
+  /* Perspective: w = 1 / depth, and every w the fans interpolate lies in the cell's
+   * range [wlo, whi], so an error e in w is at most e / wlo^2 in depth. */
+  double wlo = p[0][2];
+  for (int v = 1; v < 8; ++v) wlo = p[v][2] < wlo ? p[v][2] : wlo;
+  return sum / (wlo * wlo);
 }

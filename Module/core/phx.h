@@ -259,17 +259,17 @@ int phx_fans_triangles(uint8_t tri[][3], const phx_fans *fans);
 int phx_fans_pack(float *out, const phx_fans *fans);
 
 /*
- * A bound on how far the fans' thickness can be from the exact one (the ray's segment
- * through the cell's 12 triangles, each face split along its lowest-id diagonal: what the
- * exact thickness mode and the reference with triangle faces measure), on any ray through
- * the cell, as a fraction of the cell's eye-depth extent (its farthest point's depth minus
- * its nearest's). Zero for planar faces; it grows with each face's non-planarity (the
- * distance in w of its 4th point from the plane of the other three) over the face's
- * projected area, so faces seen edge-on give large bounds (infinity when a non-planar face
- * projects to a segment). p: the cell's 8 projected points (x, y, w) as phx_classify_hex
- * takes them; ids: global point ids or NULL for 0..7; parallel: the view's. Cheap: one
- * 3x3 and two 2x2 determinants per face. The derivation is in fans.c and
- * docs/accuracy.md.
+ * A bound, in eye depth (world units), on how far the fans' thickness can be from the
+ * exact one on any ray through the cell: the exact one is the ray's segment through the
+ * cell's 12 triangles, each face split along its lowest-id diagonal (what the exact
+ * thickness mode and the reference with triangle faces measure). Zero for planar faces.
+ * Each face contributes its non-planarity (the distance in w of its 4th point from the
+ * plane of the other three) over its projected area; a ray's entry and exit faces add, so
+ * the bound is the sum of the two largest. Faces seen edge-on give large bounds (infinity
+ * when a non-planar face projects to a segment). p: the cell's 8 projected points
+ * (x, y, w) as phx_classify_hex takes them; ids: global point ids or NULL for 0..7;
+ * parallel: the view's. Cheap: one 3x3 and two 2x2 determinants per face. The derivation
+ * is in fans.c and docs/accuracy.md.
  */
 double phx_fans_error_bound(const double p[8][3], const int64_t ids[8], int parallel);
 
@@ -435,9 +435,9 @@ typedef struct phx_batch_desc {
   phx_fans_sink sink;
   void *sink_user;
   /* Nonzero (with emit): auto thickness. A cell drawn whole as fans whose
-   * phx_fans_error_bound is above tolerance (a fraction of its depth extent, >= 0; +inf
-   * keeps every cell as fans) is flagged phx_fans.exact, to be measured per fragment;
-   * counted in phx_stats.auto_*. A tolerance below 0 or NaN is PHX_E_INVALID. */
+   * phx_fans_error_bound is above tolerance (eye depth, world units, >= 0; +inf keeps
+   * every cell as fans) is flagged phx_fans.exact, to be measured per fragment; counted
+   * in phx_stats.auto_*. A tolerance below 0 or NaN is PHX_E_INVALID. */
   int auto_thickness;
   double tolerance;
   /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a

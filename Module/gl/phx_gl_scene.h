@@ -67,6 +67,11 @@ typedef struct phx_gl_scene_desc {
   phx_gl_model model;
   phx_gl_thickness thickness;
   int tets; /* nonzero: every cell as tets (the comparison mode) */
+  /* Nonzero with PHX_GL_FANS: auto thickness (phx_frame_desc.auto_thickness), the fans
+   * where phx_fans_error_bound is within tolerance (a fraction of each cell's depth
+   * extent, >= 0) and the exact segment elsewhere; counted in the report's cases. */
+  int auto_thickness;
+  double tolerance;
   /* Emission and transfer functions: the draw order. PHX_SORT_AUTO (0) is MPVO for one
    * block with a convex boundary (exact there) and PHX_SORT_EXACT otherwise. Absorption
    * needs no order and ignores it. */

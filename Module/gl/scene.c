@@ -390,6 +390,11 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   /* Cells across a perspective eye's plane: window covers, whose fragments measure their
    * own ray from the eye on (every thickness mode), rather than dropped. */
   fd.eye_plane = 1;
+  /* Auto: the tolerance is relative to the grid's scale, its bounds' diagonal. */
+  fd.auto_thickness = d->auto_thickness && d->thickness == PHX_GL_FANS;
+  fd.tolerance = d->tolerance * sqrt((s->hi[0] - s->lo[0]) * (s->hi[0] - s->lo[0]) +
+                                     (s->hi[1] - s->lo[1]) * (s->hi[1] - s->lo[1]) +
+                                     (s->hi[2] - s->lo[2]) * (s->hi[2] - s->lo[2]));
   /* Fans thickness with a transfer function: the fans carry their vertices' scalars. */
   fd.point_scalars = tfm && d->thickness == PHX_GL_FANS ? s->scalars : NULL;
   /* The visible rectangle in projected coordinates (vtkCamera's framing). */

@@ -1,12 +1,13 @@
 #!/usr/bin/python3
-"""bench_methods.py PHX DATA_DIR [--size N] [--frames K] [--json OUT] - speed and accuracy
-of every phx render method, side by side in one run.
+"""bench_methods.py PHX DATA_DIR [--size N] [--frames K] [--json OUT] [--tolerances T,...]
+[--grids NAME,...] - speed and accuracy of every phx render method, side by side in one run.
 
 For each grid (the combustor, the LOX post, gen:shell?twist=30) and K cameras rotating
 about the grid's centre (azimuth steps of 360/K degrees, 20 degrees elevation), renders the
 optical depth (absorption only, kappa = 1 for files, the generator's kappa for gen:) with
 --method reference (triangle faces: the model the GPU methods share, and bilinear faces),
-hex, exact and tets at N x N, and prints per method: the median frame time (reference:
+hex, exact, tets and auto (once per --tolerances value, default 1e-4: method "auto:T")
+at N x N, and prints per method: the median frame time (reference:
 the ray caster's time; GPU methods: classify + upload + draw + read back of a warm frame,
 the median of frames 2 and 3 of `--repeat 3`, without the process start, file reading,
 context creation or first-frame allocations), RMSE and max error against the
@@ -39,6 +40,8 @@ def run(phx, inp, method, cam, size, out):
     if method.startswith("reference"):
         args += ["--method", "reference", "--face-model",
                  "bilinear" if method.endswith("bilinear") else "triangles"]
+    elif method.startswith("auto:"):
+        args += ["--method", "auto", "--tolerance", method[5:], "--repeat", "3"]
     else:
         args += ["--method", method, "--repeat", "3"]
     r = subprocess.run(args, capture_output=True, text=True)
@@ -57,9 +60,14 @@ def main():
     size = int(sys.argv[sys.argv.index("--size") + 1]) if "--size" in sys.argv else 512
     frames = int(sys.argv[sys.argv.index("--frames") + 1]) if "--frames" in sys.argv else 5
     out_json = sys.argv[sys.argv.index("--json") + 1] if "--json" in sys.argv else None
+    tols = sys.argv[sys.argv.index("--tolerances") + 1] if "--tolerances" in sys.argv else "1e-4"
+    only = sys.argv[sys.argv.index("--grids") + 1].split(",") if "--grids" in sys.argv else None
+    methods = METHODS + ["auto:" + t for t in tols.split(",")]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name, spec in GRIDS:
+            if only and name not in only:
+                continue
             inp = spec[0].format(data=data)
             if not inp.startswith("gen:") and not os.path.exists(inp):
                 print("skip %s: no %s" % (name, inp))
@@ -67,7 +75,7 @@ def main():
             c0 = bounds_of(phx, inp)
             fp = np.array(c0["focal_point"])
             dist = np.linalg.norm(np.array(c0["position"]) - fp)
-            acc = {m: {"t": [], "rmse": [], "max": [], "tri": 0, "frag": 0} for m in METHODS + ["reference-triangles"]}
+            acc = {m: {"t": [], "rmse": [], "max": [], "tri": 0, "frag": 0} for m in methods + ["reference-triangles"]}
             for k in range(frames):
                 az = 2 * math.pi * k / frames
                 el = math.radians(20)
@@ -77,7 +85,7 @@ def main():
                 acc["reference-triangles"]["t"].append(t)
                 mask = ref > 0
                 scale = ref[mask].mean() if mask.any() else 1.0
-                for m in METHODS:
+                for m in methods:
                     t, info, img = run(phx, inp, m, cam, size, os.path.join(tmp, "m.npy"))
                     d = np.abs(img - ref)
                     a = acc[m]
@@ -86,17 +94,22 @@ def main():
                     a["max"].append(d.max() / scale)
                     a["tri"] = info.get("triangles", 0)
                     a["frag"] = info.get("fragments", 0)
+                    if m.startswith("auto:"):
+                        a["auto"] = (info["auto_exact_cells"], info["auto_fans_cells"])
             print("%s, %dx%d, %d rotating frames (errors relative to the mean optical depth):" % (name, size, size, frames))
-            for m in ["reference-triangles"] + METHODS:
+            for m in ["reference-triangles"] + methods:
                 a = acc[m]
                 row = {"grid": name, "method": m, "size": size, "frames": frames,
                        "median_seconds": statistics.median(a["t"]),
                        "rmse_rel": statistics.mean(a["rmse"]) if a["rmse"] else 0.0,
                        "max_rel": max(a["max"]) if a["max"] else 0.0,
                        "triangles": a["tri"], "fragments": a["frag"]}
+                if m.startswith("auto:"):
+                    row["auto_exact_cells"], row["auto_fans_cells"] = a["auto"]
                 rows.append(row)
-                print("  %-20s %8.3f s   rmse %.2e   max %.2e   triangles %9d   fragments %10d" % (
-                    m, row["median_seconds"], row["rmse_rel"], row["max_rel"], row["triangles"], row["fragments"]))
+                print("  %-20s %8.3f s   rmse %.2e   max %.2e   triangles %9d   fragments %10d%s" % (
+                    m, row["median_seconds"], row["rmse_rel"], row["max_rel"], row["triangles"], row["fragments"],
+                    "   exact/fans cells %d/%d" % a["auto"] if "auto" in a else ""))
     if out_json:
         with open(out_json, "w") as f:
             json.dump(rows, f, indent=1)

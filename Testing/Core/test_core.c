@@ -1095,14 +1095,14 @@ static double fans_thickness(const phx_fans *f, const uint8_t tri[3], const doub
 typedef struct auto_tally {
   long cells, rays, infinite, violations;
   double worst_ratio; /* max measured / bound over cells with a finite, nonzero bound */
-  double max_planar;  /* the largest bound of a planar cell */
+  double max_planar;  /* the largest bound of a planar cell (unit-sized) */
 } auto_tally;
 
 /*
  * One cell against the reference ray caster: the fans' thickness (above) against the
  * segment of the ray through scene's cell `cell` with triangle faces (the exact model), at
- * `samples` points inside each fan triangle, must stay within phx_fans_error_bound times
- * the cell's depth extent. The reference is independent of the fans and of the bound.
+ * `samples` points inside each fan triangle, must stay within phx_fans_error_bound. The
+ * reference is independent of the fans and of the bound.
  */
 static void auto_check_cell(auto_tally *t, const phx_raycast_scene *scene, int64_t cell,
                             const double xyz[8][3], const int64_t ids[8], const phx_view *view,
@@ -1159,13 +1159,13 @@ static void auto_check_cell(auto_tally *t, const phx_raycast_scene *scene, int64
       const double err = fabs(fans_thickness(&f, tri[k], l, view->parallel) - exact);
       t->rays++;
       /* Rounding: the reference and the fans each carry ~1e-13 of the cell's scale. */
-      if (err > bound * ext * (1 + 1e-9) + 1e-10 * ext) {
+      if (err > bound * (1 + 1e-9) + 1e-10 * ext) {
         if (t->violations++ < 5)
-          printf("  bound violated: cell %lld err %.3e > bound %.3e x extent %.3e\n",
+          printf("  bound violated: cell %lld err %.3e > bound %.3e (depth extent %.3e)\n",
                  (long long)cell, err, bound, ext);
       }
       /* (Planar cells' bounds are rounding, ~1e-12: their ratio says nothing.) */
-      if (bound > 1e-9) worst = fmax(worst, err / (bound * ext));
+      if (bound > 1e-9 * ext) worst = fmax(worst, err / bound);
     }
   t->worst_ratio = fmax(t->worst_ratio, worst);
 }
@@ -1198,6 +1198,7 @@ static void auto_random(auto_tally *t, phx_random_mode mode, int parallel, long 
     if (mode == PHX_RANDOM_PLANAR && t->cells > before) {
       double p[8][3];
       project(p, (const double(*)[3])xyz, &view);
+      /* Relative to the depth extent (the cells are about 1 wide). */
       t->max_planar = fmax(t->max_planar, phx_fans_error_bound((const double(*)[3])p, ids,
                                                                view.parallel));
     }
