@@ -797,6 +797,8 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     ? this->NumberOfThreads
     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   sd.thickness = this->ThicknessMode == FRAGMENT_EXACT ? PHX_GL_EXACT : PHX_GL_FANS;
+  sd.auto_thickness = this->ThicknessMode == AUTO;
+  sd.tolerance = this->Tolerance;
   sd.tets = this->CellMode == TETRAHEDRA;
   static const phx_sort_mode sorts[] = { PHX_SORT_AUTO, PHX_SORT_NONE, PHX_SORT_CENTROID,
     PHX_SORT_MPVO, PHX_SORT_EXACT };
@@ -886,6 +888,8 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "eye_plane_covers", static_cast<double>(rep.cases.eye_plane_covers));
   SetStat(stats, "tie_cells", static_cast<double>(rep.cases.tie_cells));
   SetStat(stats, "tie_covers", static_cast<double>(rep.cases.tie_covers));
+  SetStat(stats, "auto_fans_cells", static_cast<double>(rep.cases.auto_fans_cells));
+  SetStat(stats, "auto_exact_cells", static_cast<double>(rep.cases.auto_exact_cells));
   {
     // What the frame approximated: once per distinct sentence, not every frame.
     char warning[512];

@@ -131,8 +131,9 @@ void vtkProjectedHexahedraMapper::PrintSelf(ostream& os, vtkIndent indent)
   static const char* const sorts[] = { "Auto", "None", "Centroid", "MPVO", "ImageSpaceExact" };
   static const char* const integrations[] = { "PreIntegrated", "Average", "Pieces" };
   os << indent << "OpticalModel: " << models[this->OpticalModel] << "\n";
-  os << indent << "ThicknessMode: " << (this->ThicknessMode == FANS ? "Fans" : "FragmentExact")
-     << "\n";
+  static const char* const thickness[] = { "Fans", "FragmentExact", "Auto" };
+  os << indent << "ThicknessMode: " << thickness[this->ThicknessMode] << "\n";
+  os << indent << "Tolerance: " << this->Tolerance << "\n";
   os << indent << "CellMode: " << (this->CellMode == HEXAHEDRA ? "Hexahedra" : "Tetrahedra")
      << "\n";
   os << indent << "SortMode: " << sorts[this->SortMode] << "\n";

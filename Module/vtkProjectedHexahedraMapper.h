@@ -79,18 +79,33 @@ public:
   enum ThicknessModes
   {
     FANS = 0,
-    FRAGMENT_EXACT = 1
+    FRAGMENT_EXACT = 1,
+    AUTO = 2
   };
   ///@{
   /**
    * How a fragment's path length through its cell is found: FANS interpolates it over the
    * projected fans (the paper; exact for planar faces), FRAGMENT_EXACT intersects each
-   * fragment's own ray with the cell's triangles. Default FANS.
+   * fragment's own ray with the cell's triangles, AUTO chooses per cell and per frame:
+   * the fans where a bound on their error (from the faces' non-planarity and the view)
+   * is within Tolerance, the exact segment elsewhere. Default FANS.
    */
-  vtkSetClampMacro(ThicknessMode, int, FANS, FRAGMENT_EXACT);
+  vtkSetClampMacro(ThicknessMode, int, FANS, AUTO);
   vtkGetMacro(ThicknessMode, int);
   void SetThicknessModeToFans() { this->SetThicknessMode(FANS); }
   void SetThicknessModeToFragmentExact() { this->SetThicknessMode(FRAGMENT_EXACT); }
+  void SetThicknessModeToAuto() { this->SetThicknessMode(AUTO); }
+  ///@}
+
+  ///@{
+  /**
+   * AUTO thickness: the largest thickness error a cell may have as fans, as a fraction of
+   * the input's bounds diagonal D (so its optical-depth error is at most Tolerance x
+   * kappa x D). The statistics count the cells of each model (auto_fans_cells,
+   * auto_exact_cells). Clamped to [0, 1]; default 1e-4.
+   */
+  vtkSetClampMacro(Tolerance, double, 0.0, 1.0);
+  vtkGetMacro(Tolerance, double);
   ///@}
 
   enum CellModes
@@ -245,6 +260,7 @@ protected:
 
   int OpticalModel = TRANSFER_FUNCTION;
   int ThicknessMode = FANS;
+  double Tolerance = 1e-4;
   int CellMode = HEXAHEDRA;
   int SortMode = SORT_AUTO;
   char* ExtinctionArrayName = nullptr;

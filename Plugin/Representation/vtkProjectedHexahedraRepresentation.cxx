@@ -634,6 +634,11 @@ void vtkProjectedHexahedraRepresentation::SetThicknessMode(int mode)
   this->Mapper->SetThicknessMode(mode);
 }
 
+void vtkProjectedHexahedraRepresentation::SetTolerance(double tolerance)
+{
+  this->Mapper->SetTolerance(tolerance);
+}
+
 void vtkProjectedHexahedraRepresentation::SetCellMode(int mode)
 {
   this->Mapper->SetCellMode(mode);

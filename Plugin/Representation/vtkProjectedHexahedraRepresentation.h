@@ -60,6 +60,7 @@ public:
    */
   void SetOpticalModel(int model);
   void SetThicknessMode(int mode);
+  void SetTolerance(double tolerance);
   void SetCellMode(int mode);
   void SetSortMode(int mode);
   void SetTransferFunctionIntegration(int mode);

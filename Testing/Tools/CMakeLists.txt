@@ -57,6 +57,11 @@ set_tests_properties(image.io PROPERTIES TIMEOUT 120)
 add_test(NAME phx.render COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_render.sh $<TARGET_FILE:phx_cli>
                                  ${PHX_DATA_DIR})
 
+# --method auto on the combustor against the reference (accuracy, counts, bad tolerances).
+add_test(NAME phx.auto COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_auto.sh $<TARGET_FILE:phx_cli>
+                               ${PHX_DATA_DIR})
+set_tests_properties(phx.auto PROPERTIES SKIP_RETURN_CODE 77)
+
 # --model tf on the combustor and the LOX post: stored float statistics (determinism),
 # thread invariance, not blank, face-model difference (Testing/Data/tf_renders.json).
 add_test(NAME phx.tf_renders COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_tf_renders.py
