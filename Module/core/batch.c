@@ -147,7 +147,7 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
     if (tris >= 0) {
       /* Auto thickness: the fans where their error bound allows, measured elsewhere. */
       if (emit->auto_on && !measure) {
-        const int over = phx_fans_error_bound(p, ids, view->parallel) > emit->tolerance;
+        const int over = phx_fans_error_bound(&fans, p, ids, view->parallel) > emit->tolerance;
         st->auto_exact_cells += (uint64_t)over;
         st->auto_fans_cells += (uint64_t)!over;
         fans.exact = (uint8_t)over;

@@ -235,18 +235,24 @@ int phx_fans_pack(float *out, const phx_fans *fans) {
 /* ---------------------------------------------- the fans' thickness error bound */
 
 /*
- * Why this bounds the error (docs/accuracy.md, "Auto thickness"). Over one fan triangle
- * the ray enters through one face F and leaves through another B (the fans respect the
- * regions cut out by the 12 projected edges). Each face is two triangles a b c, a c d
- * along its min-id diagonal a c, so its w over its projected quad is the plane of a b c
- * plus r, where r is 0 on a b c and linear on a c d, from 0 on a c to
- * D = det[b-a, c-a, d-a] / orient(a, b, c) at d: r lies between 0 and D (or, taking the
- * plane of a c d instead, between 0 and D' = det / orient(a, c, d)). The fans are exact
- * at their vertices (DESIGN.md) and linear between them, so on a ray they miss the entry
- * w by at most min(|D|, |D'|) of F, and the exit w by at most that of B. det is the same
- * for both diagonals (6 times the volume of the tet a b c d in projected coordinates).
+ * Why this bounds the error (docs/accuracy.md, "Auto thickness"). A fan triangle T lies in
+ * one region cut out by the 12 projected edges, so its rays enter through one face F and
+ * leave through one face B, whose projected quads contain T. Each face is two triangles
+ * a b c, a c d along its min-id diagonal a c, so its w over its quad is the plane of a b c
+ * plus r = g on d's side of the line a c and 0 on b's, where g, the plane of a c d minus
+ * that of a b c, is linear and 0 on a c. The fans are exact at their vertices (DESIGN.md)
+ * and linear over T, so they miss F's w by interp(r) - r, with r = max(0, g) or min(0, g).
+ * Since g is linear, interp(g+) - g+ = interp(g-) - g-, so the miss is at most
+ * min(max g+, max g-) over T's three vertices: 0 unless the diagonal's line crosses T.
+ * The same for B; the bound is the largest sum over the triangles.
  */
-static double face_w_bound(const double p[8][3], const int64_t ids[8], int f) {
+typedef struct face_g {
+  double ax, ay, cx, cy, k; /* g(x, y) = k cross(c - a, (x, y) - a) */
+  double qx[4], qy[4];      /* the projected quad, counter-clockwise */
+} face_g;
+
+/* 0: planar (g = 0), 1: g set, -1: non-planar and seen exactly edge-on (no bound). */
+static int face_setup(face_g *F, const double p[8][3], const int64_t ids[8], int f) {
   const uint8_t *q = phx_hex_faces[f];
   /* Rotate the cycle so that the diagonal is a - c. */
   int lo = 0;
@@ -260,23 +266,69 @@ static double face_w_bound(const double p[8][3], const int64_t ids[8], int f) {
   const double det = u[0] * (v[1] * t[2] - v[2] * t[1]) - u[1] * (v[0] * t[2] - v[2] * t[0]) +
                      u[2] * (v[0] * t[1] - v[1] * t[0]);
   if (det == 0) return 0; /* planar (to rounding): no error, even edge-on */
-  const double abc = fabs(u[0] * v[1] - u[1] * v[0]), acd = fabs(v[0] * t[1] - v[1] * t[0]);
-  const double area = abc > acd ? abc : acd;
-  return area > 0 ? fabs(det) / area : INFINITY;
+  const double abc = u[0] * v[1] - u[1] * v[0], acd = v[0] * t[1] - v[1] * t[0];
+  if (abc == 0 || acd == 0) return -1;
+  /* g(d) = det / abc, the w of d off the plane of a b c, and g is linear in
+   * cross(c - a, P - a), which is acd at d. */
+  F->ax = a[0], F->ay = a[1], F->cx = c[0], F->cy = c[1];
+  F->k = det / (abc * acd);
+  const int ccw = abc > 0;
+  for (int k = 0; k < 4; ++k) {
+    const double *P = p[q[ccw ? k : 3 - k]];
+    F->qx[k] = P[0], F->qy[k] = P[1];
+  }
+  return 1;
 }
 
-double phx_fans_error_bound(const double p[8][3], const int64_t ids[8], int parallel) {
-  double b1 = 0, b2 = 0; /* the two largest face bounds: a ray's entry and exit faces */
-  for (int f = 0; f < 6; ++f) {
-    const double b = face_w_bound(p, ids, f);
-    if (b > b1) b2 = b1, b1 = b;
-    else if (b > b2) b2 = b;
+static double face_g_at(const face_g *F, double x, double y) {
+  return F->k * ((F->cx - F->ax) * (y - F->ay) - (F->cy - F->ay) * (x - F->ax));
+}
+
+/* Whether the quad contains (x, y), with a slack of 1e-9 of the sizes involved, so that a
+ * point on an edge counts for both faces there (an over-count only loosens the bound). */
+static int face_contains(const face_g *F, double x, double y) {
+  for (int k = 0; k < 4; ++k) {
+    const double ex = F->qx[(k + 1) & 3] - F->qx[k], ey = F->qy[(k + 1) & 3] - F->qy[k];
+    const double px = x - F->qx[k], py = y - F->qy[k];
+    if (ex * py - ey * px < -1e-9 * (ex * ex + ey * ey + px * px + py * py)) return 0;
   }
-  const double sum = b1 + b2;
-  if (parallel || sum == 0) return sum; /* w is depth */
+  return 1;
+}
+
+double phx_fans_error_bound(const phx_fans *fans, const double p[8][3], const int64_t ids[8],
+                            int parallel) {
+  face_g F[6];
+  int nf = 0;
+  for (int f = 0; f < 6; ++f) {
+    const int s = face_setup(&F[nf], p, ids, f);
+    if (s < 0) return INFINITY;
+    nf += s;
+  }
+  if (!nf) return 0;
+  uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
+  const int nt = phx_fans_triangles(tri, fans);
+  double worst = 0;
+  for (int t = 0; t < nt; ++t) {
+    double sum = 0;
+    for (int f = 0; f < nf; ++f) {
+      double gp = 0, gm = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double g = face_g_at(&F[f], fans->vert[tri[t][k]].x, fans->vert[tri[t][k]].y);
+        gp = g > gp ? g : gp;
+        gm = -g > gm ? -g : gm;
+      }
+      const double e = gp < gm ? gp : gm;
+      if (!(e > 0)) continue; /* the diagonal's line misses the triangle */
+      const double cx = (fans->vert[tri[t][0]].x + fans->vert[tri[t][1]].x + fans->vert[tri[t][2]].x) / 3;
+      const double cy = (fans->vert[tri[t][0]].y + fans->vert[tri[t][1]].y + fans->vert[tri[t][2]].y) / 3;
+      if (face_contains(&F[f], cx, cy)) sum += e;
+    }
+    worst = sum > worst ? sum : worst;
+  }
+  if (parallel || worst == 0) return worst; /* w is depth */
   /* Perspective: w = 1 / depth, and every w the fans interpolate lies in the cell's
    * range [wlo, whi], so an error e in w is at most e / wlo^2 in depth. */
   double wlo = p[0][2];
   for (int v = 1; v < 8; ++v) wlo = p[v][2] < wlo ? p[v][2] : wlo;
-  return sum / (wlo * wlo);
+  return worst / (wlo * wlo);
 }

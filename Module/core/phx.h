@@ -263,15 +263,18 @@ int phx_fans_pack(float *out, const phx_fans *fans);
  * exact one on any ray through the cell: the exact one is the ray's segment through the
  * cell's 12 triangles, each face split along its lowest-id diagonal (what the exact
  * thickness mode and the reference with triangle faces measure). Zero for planar faces.
- * Each face contributes its non-planarity (the distance in w of its 4th point from the
- * plane of the other three) over its projected area; a ray's entry and exit faces add, so
- * the bound is the sum of the two largest. Faces seen edge-on give large bounds (infinity
- * when a non-planar face projects to a segment). p: the cell's 8 projected points
+ * Over each fan triangle, the ray's entry face and exit face each add the miss of the
+ * triangle's linear interpolation of that face's two-triangle surface: 0 unless the
+ * face's projected diagonal crosses the fan triangle, else at most the smaller of the
+ * largest offsets on either side of it, at the triangle's corners, of the face's second
+ * triangle's plane from its first (its non-planarity). A non-planar face seen exactly
+ * edge-on gives infinity. fans: the cell's (phx_emit_fans); p: its 8 projected points
  * (x, y, w) as phx_classify_hex takes them; ids: global point ids or NULL for 0..7;
- * parallel: the view's. Cheap: one 3x3 and two 2x2 determinants per face. The derivation
- * is in fans.c and docs/accuracy.md.
+ * parallel: the view's. Cheap: a few dozen 2x2 determinants per face. The derivation is
+ * in fans.c and docs/accuracy.md.
  */
-double phx_fans_error_bound(const double p[8][3], const int64_t ids[8], int parallel);
+double phx_fans_error_bound(const phx_fans *fans, const double p[8][3], const int64_t ids[8],
+                            int parallel);
 
 /* ------------------------------------------------------------- tetrahedra */
 

@@ -1095,7 +1095,7 @@ static double fans_thickness(const phx_fans *f, const uint8_t tri[3], const doub
 typedef struct auto_tally {
   long cells, rays, infinite, violations;
   double worst_ratio; /* max measured / bound over cells with a finite, nonzero bound */
-  double max_planar;  /* the largest bound of a planar cell (unit-sized) */
+  double max_rel;     /* the largest bound over its cell's depth extent */
 } auto_tally;
 
 /*
@@ -1114,7 +1114,7 @@ static void auto_check_cell(auto_tally *t, const phx_raycast_scene *scene, int64
   if (!phx_case_is_fans(c.kase)) return;
   phx_fans f;
   if (phx_emit_fans(&f, &c, (const double(*)[3])p, ids, view) < 0) return;
-  const double bound = phx_fans_error_bound((const double(*)[3])p, ids, view->parallel);
+  const double bound = phx_fans_error_bound(&f, (const double(*)[3])p, ids, view->parallel);
   double dlo = INFINITY, dhi = -INFINITY;
   for (int v = 0; v < 8; ++v) {
     const double d = phx_view_depth(view, p[v][2]);
@@ -1123,6 +1123,7 @@ static void auto_check_cell(auto_tally *t, const phx_raycast_scene *scene, int64
   }
   const double ext = dhi - dlo;
   t->cells++;
+  t->max_rel = fmax(t->max_rel, bound / ext);
   if (isinf(bound)) {
     t->infinite++;
     return;
@@ -1193,15 +1194,7 @@ static void auto_random(auto_tally *t, phx_random_mode mode, int parallel, long 
     const phx_raycast_block rb = {{&pts[0][0], {2, 2, 2}, 0}, &one, NULL, NULL, 0};
     phx_raycast_scene *scene = NULL;
     if (phx_raycast_scene_create(&scene, NULL, 0, &rb, 1, 1) != PHX_OK) continue;
-    const long before = t->cells;
     auto_check_cell(t, scene, 0, (const double(*)[3])xyz, ids, &view, 3, &rng);
-    if (mode == PHX_RANDOM_PLANAR && t->cells > before) {
-      double p[8][3];
-      project(p, (const double(*)[3])xyz, &view);
-      /* Relative to the depth extent (the cells are about 1 wide). */
-      t->max_planar = fmax(t->max_planar, phx_fans_error_bound((const double(*)[3])p, ids,
-                                                               view.parallel));
-    }
     phx_raycast_scene_destroy(scene);
   }
 }
@@ -1276,8 +1269,9 @@ static void auto_batch(void) {
         project(p, (const double(*)[3])xyz, &view);
         phx_hex_class c;
         phx_classify_hex(&c, (const double(*)[3])p);
-        if (phx_case_is_fans(c.kase))
-          bounds[nb++] = phx_fans_error_bound((const double(*)[3])p, ids, 1);
+        phx_fans f;
+        if (phx_case_is_fans(c.kase) && phx_emit_fans(&f, &c, (const double(*)[3])p, ids, &view) >= 0)
+          bounds[nb++] = phx_fans_error_bound(&f, (const double(*)[3])p, ids, 1);
       }
   double median = 0;
   for (long a = 0; a < nb; ++a) { /* the nb/2-th smallest, by counting */
@@ -1330,8 +1324,8 @@ static void test_auto(void) {
     memset(&t, 0, sizeof t);
     auto_random(&t, PHX_RANDOM_PLANAR, parallel, n / 4, 7200 + (uint64_t)parallel);
     auto_report(parallel ? "planar parallel" : "planar perspective", &t);
-    printf("  largest bound of a planar cell %.2e\n", t.max_planar);
-    CHECK(t.max_planar < 1e-9, "planar cells' bound %.2e (want ~0)", t.max_planar);
+    printf("  largest bound of a planar cell over its depth extent %.2e\n", t.max_rel);
+    CHECK(t.max_rel < 1e-9, "planar cells' bound %.2e (want ~0)", t.max_rel);
   }
   /* Real cells: the combustor, seen from two oblique directions, parallel and perspective,
    * every 5th cell, against the reference on the whole grid. */
