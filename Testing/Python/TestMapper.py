@@ -64,10 +64,11 @@ UNIT_DISTANCE = 0.5
 # reference: RMSE 5e-5). Thresholds are about 2.5x the RMSE and 2x the max error. For
 # scale: the image upside down gives RMSE 0.143, so a row-order or camera mistake fails.
 THRESHOLDS = {"Fans": (0.008, 0.15), "FragmentExact": (0.008, 0.15),
-              "Tetrahedra": (0.0065, 0.14)}
+              "Auto": (0.008, 0.15), "Tetrahedra": (0.0065, 0.14)}
 MODES = [("Fans", vtkProjectedHexahedraMapper.FANS, vtkProjectedHexahedraMapper.HEXAHEDRA),
          ("FragmentExact", vtkProjectedHexahedraMapper.FRAGMENT_EXACT,
           vtkProjectedHexahedraMapper.HEXAHEDRA),
+         ("Auto", vtkProjectedHexahedraMapper.AUTO, vtkProjectedHexahedraMapper.HEXAHEDRA),
          ("Tetrahedra", vtkProjectedHexahedraMapper.FANS,
           vtkProjectedHexahedraMapper.TETRAHEDRA)]
 
@@ -242,6 +243,17 @@ def main():
                                           st["abuffer_edges"], st["layers"],
                                           st["cycles_broken"]))
         check(st["total_seconds"] > 0, "%s: timed (%.3f s)" % (label, st["total_seconds"]))
+        # Auto (Tolerance 1e-4 by default) splits the combustor's cells between the models;
+        # the other modes count none.
+        if label == "Auto":
+            check(mapper.GetTolerance() == 1e-4 and "ThicknessMode: Auto" in str(mapper)
+                  and "Tolerance: 0.0001" in str(mapper), "Auto: Tolerance and PrintSelf")
+            check(st["auto_fans_cells"] > 0 and st["auto_exact_cells"] > 0,
+                  "Auto: %d cells as fans, %d exact" % (st["auto_fans_cells"],
+                                                        st["auto_exact_cells"]))
+        else:
+            check(st["auto_fans_cells"] == st["auto_exact_cells"] == 0,
+                  "%s: no cells counted by Auto" % label)
     check(window_max(window) > 0, "the window shows the volume")
     check(not errors, "no VTK errors while rendering (%d)" % len(errors))
 
