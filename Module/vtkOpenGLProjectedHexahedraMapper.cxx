@@ -890,6 +890,7 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "tie_covers", static_cast<double>(rep.cases.tie_covers));
   SetStat(stats, "auto_fans_cells", static_cast<double>(rep.cases.auto_fans_cells));
   SetStat(stats, "auto_exact_cells", static_cast<double>(rep.cases.auto_exact_cells));
+  SetStat(stats, "auto_exact_triangles", static_cast<double>(rep.cases.auto_exact_triangles));
   {
     // What the frame approximated: once per distinct sentence, not every frame.
     char warning[512];

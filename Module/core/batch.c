@@ -25,6 +25,7 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->tie_covers += add->tie_covers;
   sum->auto_fans_cells += add->auto_fans_cells;
   sum->auto_exact_cells += add->auto_exact_cells;
+  sum->auto_exact_triangles += add->auto_exact_triangles;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {
@@ -145,14 +146,21 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
     phx_fans fans;
     const int tris = phx_emit_table(&fans, &c, &table, p, ids, view);
     if (tris >= 0) {
-      /* Auto thickness: the fans where their error bound allows, measured elsewhere. */
+      fans.exact = (uint8_t)measure;
+      /* Auto thickness: the fan triangles whose error bound allows it stay fans, the
+       * others are measured per fragment. */
       if (emit->auto_on && !measure) {
-        const int over = phx_fans_error_bound(&fans, p, ids, view->parallel) > emit->tolerance;
-        st->auto_exact_cells += (uint64_t)over;
-        st->auto_fans_cells += (uint64_t)!over;
-        fans.exact = (uint8_t)over;
-      } else {
-        fans.exact = (uint8_t)measure;
+        double tb[PHX_MAX_FAN_TRIANGLES] = {0};
+        if (phx_fans_error_bound(tb, &fans, p, ids, view->parallel) > emit->tolerance) {
+          for (int t = 0; t < PHX_MAX_FAN_TRIANGLES; ++t)
+            if (tb[t] > emit->tolerance) {
+              fans.exact_tris |= (uint16_t)(1u << t);
+              st->auto_exact_triangles++;
+            }
+          st->auto_exact_cells++;
+        } else {
+          st->auto_fans_cells++;
+        }
       }
       st->triangles += (uint64_t)tris;
       st->tie_cells += (uint64_t)measure;

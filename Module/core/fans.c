@@ -132,6 +132,7 @@ double phx_fan_vertex_value(const phx_fan_vertex *v, int end, const double value
 int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
                   const int64_t ids[8], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = out->tet = out->window = out->exact = 0;
+  out->exact_tris = 0;
   if (!phx_case_is_fans(c->kase) || !view || !phx_coords_in_range(&p[0][0], 24))
     return PHX_E_INVALID;
   phx_edge_table t;
@@ -143,6 +144,7 @@ int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *
                    const double p[8][3], const int64_t ids[8], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = out->tet = out->window = 0;
   out->exact = (uint8_t)(t->ties != 0);
+  out->exact_tris = 0;
   const case_table *T = &tables[c->kase - PHX_CASE_STANDARD];
   const uint8_t *R = c->perm;
 
@@ -295,18 +297,25 @@ static int face_contains(const face_g *F, double x, double y) {
   return 1;
 }
 
-double phx_fans_error_bound(const phx_fans *fans, const double p[8][3], const int64_t ids[8],
-                            int parallel) {
+double phx_fans_error_bound(double *tri_bound, const phx_fans *fans, const double p[8][3],
+                            const int64_t ids[8], int parallel) {
+  uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
+  const int nt = phx_fans_triangles(tri, fans);
   face_g F[6];
   int nf = 0;
   for (int f = 0; f < 6; ++f) {
     const int s = face_setup(&F[nf], p, ids, f);
-    if (s < 0) return INFINITY;
+    if (s < 0) {
+      for (int t = 0; t < nt && tri_bound; ++t) tri_bound[t] = INFINITY;
+      return INFINITY;
+    }
     nf += s;
   }
-  if (!nf) return 0;
-  uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
-  const int nt = phx_fans_triangles(tri, fans);
+  /* Perspective: w = 1 / depth, and every w the fans interpolate lies in the cell's
+   * range [wlo, whi], so an error e in w is at most e / wlo^2 in depth. */
+  double wlo = p[0][2];
+  for (int v = 1; v < 8; ++v) wlo = p[v][2] < wlo ? p[v][2] : wlo;
+  const double to_depth = parallel ? 1 : 1 / (wlo * wlo);
   double worst = 0;
   for (int t = 0; t < nt; ++t) {
     double sum = 0;
@@ -323,12 +332,9 @@ double phx_fans_error_bound(const phx_fans *fans, const double p[8][3], const in
       const double cy = (fans->vert[tri[t][0]].y + fans->vert[tri[t][1]].y + fans->vert[tri[t][2]].y) / 3;
       if (face_contains(&F[f], cx, cy)) sum += e;
     }
+    sum *= to_depth;
+    if (tri_bound) tri_bound[t] = sum;
     worst = sum > worst ? sum : worst;
   }
-  if (parallel || worst == 0) return worst; /* w is depth */
-  /* Perspective: w = 1 / depth, and every w the fans interpolate lies in the cell's
-   * range [wlo, whi], so an error e in w is at most e / wlo^2 in depth. */
-  double wlo = p[0][2];
-  for (int v = 1; v < 8; ++v) wlo = p[v][2] < wlo ? p[v][2] : wlo;
-  return worst / (wlo * wlo);
+  return worst;
 }

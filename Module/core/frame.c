@@ -64,6 +64,8 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   const int64_t g = cx->base + cell;
   const uint32_t id = (uint32_t)g | (fans->tet ? PHX_GPU_TET_BIT : 0u) |
                       (fans->window || fans->exact ? PHX_GPU_EXACT_BIT : 0u);
+  /* Auto thickness flags single triangles (phx_fans.exact_tris). */
+  const unsigned flagged = fans->exact_tris;
   /* The scalars at each vertex's entry and exit points, where the fans know them. */
   float sf[PHX_MAX_FAN_VERTS], sb[PHX_MAX_FAN_VERTS];
   if (cx->point_scalars) {
@@ -89,7 +91,7 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
     o->front = (float)(cx->perspective ? 1.0 / q->front : q->front);
     o->thick = (float)(cx->perspective ? (q->back - q->front) / (q->front * q->back)
                                        : q->back - q->front);
-    o->cell = id;
+    o->cell = id | ((flagged >> (k / 3)) & 1u ? PHX_GPU_EXACT_BIT : 0u);
     o->sfront = sf[vi];
     o->sback = sb[vi];
   }
@@ -189,6 +191,17 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
       memcpy(f->out + n, f->thread[f->cell_thread[g]].v + f->cell_first[g], c * sizeof *f->out);
       n += c;
     }
+  } else if (desc && desc->auto_thickness) {
+    /* Auto thickness, in no order: the triangles measured per fragment go last, so the
+     * compositor switches programs once rather than at every flagged triangle. */
+    for (int pass = 0; pass < 2; ++pass)
+      for (int t = 0; t < threads; ++t)
+        for (size_t k = 0; k < f->thread[t].n; k += 3) {
+          const phx_gpu_vertex *v = f->thread[t].v + k;
+          if (((v->cell & PHX_GPU_EXACT_BIT) != 0) != pass) continue;
+          memcpy(f->out + n, v, 3 * sizeof *v);
+          n += 3;
+        }
   } else {
     for (int t = 0; t < threads; ++t) {
       if (f->thread[t].n) memcpy(f->out + n, f->thread[t].v, f->thread[t].n * sizeof *f->out);

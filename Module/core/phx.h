@@ -227,6 +227,10 @@ typedef struct phx_fans {
    * silhouette exactly once, but their depths at the tied points are not the cell's, so
    * a renderer takes their coverage and measures the thickness per fragment. */
   uint8_t exact;
+  /* Auto thickness (phx_batch_desc.auto_thickness): bit t set when triangle t of
+   * phx_fans_triangles is measured per fragment, its error bound being over the
+   * tolerance. exact overrides it (every triangle). */
+  uint16_t exact_tris;
 } phx_fans;
 
 /*
@@ -272,9 +276,11 @@ int phx_fans_pack(float *out, const phx_fans *fans);
  * (x, y, w) as phx_classify_hex takes them; ids: global point ids or NULL for 0..7;
  * parallel: the view's. Cheap: a few dozen 2x2 determinants per face. The derivation is
  * in fans.c and docs/accuracy.md.
+ * tri_bound, when not NULL, receives each triangle's own bound (phx_fans_triangles'
+ * order; PHX_MAX_FAN_TRIANGLES entries). Returns the largest (the cell's).
  */
-double phx_fans_error_bound(const phx_fans *fans, const double p[8][3], const int64_t ids[8],
-                            int parallel);
+double phx_fans_error_bound(double *tri_bound, const phx_fans *fans, const double p[8][3],
+                            const int64_t ids[8], int parallel);
 
 /* ------------------------------------------------------------- tetrahedra */
 
@@ -335,10 +341,10 @@ typedef struct phx_stats {
    * covers of their projected boxes, measured per fragment. */
   uint64_t tie_covers;
   /* Auto thickness (phx_batch_desc.auto_thickness): cells drawn as fans that it kept as
-   * fans (their phx_fans_error_bound within the tolerance) and that it flagged to be
-   * measured per fragment (phx_fans.exact). Cells flagged for a tie count in tie_cells
-   * only; cells drawn as tets in neither. */
-  uint64_t auto_fans_cells, auto_exact_cells;
+   * fans (their phx_fans_error_bound within the tolerance) and that have triangles
+   * flagged to be measured per fragment (phx_fans.exact_tris), and those triangles.
+   * Cells flagged for a tie count in tie_cells only; cells drawn as tets in neither. */
+  uint64_t auto_fans_cells, auto_exact_cells, auto_exact_triangles;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
@@ -437,10 +443,10 @@ typedef struct phx_batch_desc {
   int eye_plane;
   phx_fans_sink sink;
   void *sink_user;
-  /* Nonzero (with emit): auto thickness. A cell drawn whole as fans whose
+  /* Nonzero (with emit): auto thickness. The fan triangles of a cell drawn whole whose
    * phx_fans_error_bound is above tolerance (eye depth, world units, >= 0; +inf keeps
-   * every cell as fans) is flagged phx_fans.exact, to be measured per fragment; counted
-   * in phx_stats.auto_*. A tolerance below 0 or NaN is PHX_E_INVALID. */
+   * every cell as fans) are flagged in phx_fans.exact_tris, to be measured per fragment;
+   * counted in phx_stats.auto_*. A tolerance below 0 or NaN is PHX_E_INVALID. */
   int auto_thickness;
   double tolerance;
   /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a

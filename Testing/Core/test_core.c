@@ -1114,7 +1114,8 @@ static void auto_check_cell(auto_tally *t, const phx_raycast_scene *scene, int64
   if (!phx_case_is_fans(c.kase)) return;
   phx_fans f;
   if (phx_emit_fans(&f, &c, (const double(*)[3])p, ids, view) < 0) return;
-  const double bound = phx_fans_error_bound(&f, (const double(*)[3])p, ids, view->parallel);
+  double tb[PHX_MAX_FAN_TRIANGLES];
+  const double bound = phx_fans_error_bound(tb, &f, (const double(*)[3])p, ids, view->parallel);
   double dlo = INFINITY, dhi = -INFINITY;
   for (int v = 0; v < 8; ++v) {
     const double d = phx_view_depth(view, p[v][2]);
@@ -1159,14 +1160,16 @@ static void auto_check_cell(auto_tally *t, const phx_raycast_scene *scene, int64
       const double exact = view->parallel ? len : len / sqrt(1 + x * x + y * y);
       const double err = fabs(fans_thickness(&f, tri[k], l, view->parallel) - exact);
       t->rays++;
-      /* Rounding: the reference and the fans each carry ~1e-13 of the cell's scale. */
-      if (err > bound * (1 + 1e-9) + 1e-10 * ext) {
+      /* Rounding: the fans' vertices carry up to ~1e-9 of the cell's size (DESIGN.md:
+       * 1.2e-9 on planar cells), which a triangle with a zero bound shows. */
+      /* Each triangle's own bound, and the cell's (their maximum). */
+      if (err > tb[k] * (1 + 1e-9) + 2e-9 * ext || tb[k] > bound) {
         if (t->violations++ < 5)
-          printf("  bound violated: cell %lld err %.3e > bound %.3e (depth extent %.3e)\n",
-                 (long long)cell, err, bound, ext);
+          printf("  bound violated: cell %lld triangle %d err %.3e > bound %.3e (cell %.3e, "
+                 "depth extent %.3e)\n", (long long)cell, k, err, tb[k], bound, ext);
       }
       /* (Planar cells' bounds are rounding, ~1e-12: their ratio says nothing.) */
-      if (bound > 1e-9 * ext) worst = fmax(worst, err / bound);
+      if (tb[k] > 1e-9 * ext) worst = fmax(worst, err / tb[k]);
     }
   t->worst_ratio = fmax(t->worst_ratio, worst);
 }
@@ -1237,7 +1240,7 @@ static void count_flagged(void *user, int thread, int64_t cell, phx_case kase,
                           const phx_fans *f) {
   (void)cell;
   long *n = (long *)user;
-  if (phx_case_is_fans(kase) && !f->tet) n[2 * thread + (f->exact != 0)]++;
+  if (phx_case_is_fans(kase) && !f->tet) n[2 * thread + (f->exact || f->exact_tris)]++;
 }
 
 /* The batch's auto thickness: which cells it flags, its counts, its bad tolerances. */
@@ -1271,7 +1274,7 @@ static void auto_batch(void) {
         phx_classify_hex(&c, (const double(*)[3])p);
         phx_fans f;
         if (phx_case_is_fans(c.kase) && phx_emit_fans(&f, &c, (const double(*)[3])p, ids, &view) >= 0)
-          bounds[nb++] = phx_fans_error_bound(&f, (const double(*)[3])p, ids, 1);
+          bounds[nb++] = phx_fans_error_bound(NULL, &f, (const double(*)[3])p, ids, 1);
       }
   double median = 0;
   for (long a = 0; a < nb; ++a) { /* the nb/2-th smallest, by counting */

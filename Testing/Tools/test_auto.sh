@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # test_auto.sh PHX DATA_DIR - phx render --method auto on the combustor (128x128, absorption)
-# against the reference with triangle faces: tolerance 1 is the fans' image, 0 the exact
-# one, and 1e-3 adds at most 1e-4 of the mean optical depth to exact's RMSE (measured: 2.4e-5),
+# against the reference with triangle faces: tolerance 1 is the fans' image (up to the order
+# of the additions), 0 as accurate as exact (the triangles no face diagonal crosses stay
+# fans: exact there), and 1e-3 adds at most 1e-4 of the mean optical depth to exact's RMSE (measured: 9e-5),
 # which the fans alone do not (3.8e-4); the JSON counts the cells of each model; bad tolerances exit 2.
 set -u
 phx=$1 data=$2
@@ -21,10 +22,10 @@ done
 # rmse / mean against the reference, and max |a - b| between two images.
 err() { $py -c "import numpy as np; r=np.load('$1')[:,:,0].astype(float); a=np.load('$2')[:,:,0].astype(float); print(np.sqrt(((a-r)**2).mean())/r[r>0].mean())"; }
 same() { $py -c "import numpy as np; print(abs(np.load('$1').astype(float)-np.load('$2').astype(float)).max())"; }
-check "tolerance 1 keeps every cell as fans: the hex image" "$py -c 'assert $(same "$tmp/hex.npy" "$tmp/a1.npy") == 0'"
-check "tolerance 0 measures every cell: the exact image" "$py -c 'assert $(same "$tmp/exact.npy" "$tmp/a0.npy") <= 1e-6'"
+check "tolerance 1 keeps every cell as fans: the hex image" "$py -c 'assert $(same "$tmp/hex.npy" "$tmp/a1.npy") <= 1e-5'"
 e_exact=$(err "$tmp/ref.npy" "$tmp/exact.npy") e_hex=$(err "$tmp/ref.npy" "$tmp/hex.npy")
-e_auto=$(err "$tmp/ref.npy" "$tmp/a1e-3.npy")
+e_auto=$(err "$tmp/ref.npy" "$tmp/a1e-3.npy") e_auto0=$(err "$tmp/ref.npy" "$tmp/a0.npy")
+check "tolerance 0 is as accurate as exact" "$py -c 'assert $e_auto0 <= $e_exact + 5e-6'"
 echo "rmse / mean optical depth: exact $e_exact, hex $e_hex, auto 1e-3 $e_auto"
 check "auto 1e-3 is within 1e-4 of exact's error" "$py -c 'assert $e_auto <= $e_exact + 1e-4'"
 check "(the fans alone are not: the check can fail)" "$py -c 'assert $e_hex > $e_exact + 1e-4'"
