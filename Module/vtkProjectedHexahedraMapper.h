@@ -86,9 +86,9 @@ public:
   /**
    * How a fragment's path length through its cell is found: FANS interpolates it over the
    * projected fans (the paper; exact for planar faces), FRAGMENT_EXACT intersects each
-   * fragment's own ray with the cell's triangles, AUTO chooses per cell and per frame:
-   * the fans where a bound on their error (from the faces' non-planarity and the view)
-   * is within Tolerance, the exact segment elsewhere. Default FANS.
+   * fragment's own ray with the cell's triangles, AUTO chooses per fan triangle and per
+   * frame: the fans where a bound on their error (from the faces' non-planarity and the
+   * view) is within Tolerance, the exact segment elsewhere. Default FANS.
    */
   vtkSetClampMacro(ThicknessMode, int, FANS, AUTO);
   vtkGetMacro(ThicknessMode, int);
@@ -99,10 +99,10 @@ public:
 
   ///@{
   /**
-   * AUTO thickness: the largest thickness error a cell may have as fans, as a fraction of
-   * the input's bounds diagonal D (so its optical-depth error is at most Tolerance x
-   * kappa x D). The statistics count the cells of each model (auto_fans_cells,
-   * auto_exact_cells). Clamped to [0, 1]; default 1e-4.
+   * AUTO thickness: the largest thickness error a fan triangle may have, as a fraction of
+   * the input's bounds diagonal D (so a cell's optical-depth error is at most Tolerance x
+   * kappa x D on any ray). The statistics count the cells of each model (auto_fans_cells,
+   * auto_exact_cells, auto_exact_triangles). Clamped to [0, 1]; default 1e-4.
    */
   vtkSetClampMacro(Tolerance, double, 0.0, 1.0);
   vtkGetMacro(Tolerance, double);

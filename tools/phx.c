@@ -238,13 +238,13 @@ static const cli_opt render_opts_table[] = {
     {"method", R_METHOD, "hex|exact|auto|tets|reference", "hex",
      "hex: projected hexahedra, the fans' thickness, on the GPU compositor (OSMesa, no X "
      "server); exact: the fans for coverage and the exact thickness per fragment; auto: "
-     "per cell, the fans where their error bound is within --tolerance, exact elsewhere; "
+     "per fan triangle, the fans where their error bound is within --tolerance, else exact; "
      "tets: every cell as tetrahedra; reference: the CPU ray caster in double precision, "
      "the accuracy reference (slow)"},
     {"tolerance", R_TOLERANCE, "T", "1e-4",
-     "--method auto: the largest thickness error a cell may have as fans, as a fraction of "
-     "its depth extent (so a ray's optical-depth error is at most T times the sum of "
-     "kappa times depth extent of the cells it crosses), 0..1"},
+     "--method auto: the largest thickness error a fan triangle may keep, as a fraction of "
+     "the grid's bounds diagonal D (a cell's optical depth then misses by at most T kappa D "
+     "on any ray), 0..1"},
     {"size", R_SIZE, "WxH", "512x512", "the image size, 1..16384 each"},
     {"scalars", R_SCALARS, "NAME[:K]", "the first point array, else the first cell array",
      "tf: the point or cell array to colour (component K; several components give their "
