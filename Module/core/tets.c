@@ -106,6 +106,7 @@ static int orient_both(double *val, const double a[3], const double b[3], const 
 
 int phx_project_tet(phx_fans *out, const double p[4][3], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = out->window = out->exact = 0;
+  out->exact_tris = 0;
   out->tet = 1;
   if (!phx_coords_in_range(&p[0][0], 12)) return 0;
   /*

@@ -1240,6 +1240,8 @@ static void count_flagged(void *user, int thread, int64_t cell, phx_case kase,
                           const phx_fans *f) {
   (void)cell;
   long *n = (long *)user;
+  /* Projected tets carry no auto flags (phx_project_tet clears them). */
+  CHECK(!f->tet || !f->exact_tris, "a projected tet with exact_tris %#x", f->exact_tris);
   if (phx_case_is_fans(kase) && !f->tet) n[2 * thread + (f->exact || f->exact_tris)]++;
 }
 
