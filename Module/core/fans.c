@@ -132,6 +132,7 @@ double phx_fan_vertex_value(const phx_fan_vertex *v, int end, const double value
 int phx_emit_fans(phx_fans *out, const phx_hex_class *c, const double p[8][3],
                   const int64_t ids[8], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = out->tet = out->window = out->exact = 0;
+  out->exact_tris = 0;
   if (!phx_case_is_fans(c->kase) || !view || !phx_coords_in_range(&p[0][0], 24))
     return PHX_E_INVALID;
   phx_edge_table t;
@@ -143,6 +144,7 @@ int phx_emit_table(phx_fans *out, const phx_hex_class *c, const phx_edge_table *
                    const double p[8][3], const int64_t ids[8], const phx_view *view) {
   out->nvert = out->nlist = out->strip_mask = out->tet = out->window = 0;
   out->exact = (uint8_t)(t->ties != 0);
+  out->exact_tris = 0;
   const case_table *T = &tables[c->kase - PHX_CASE_STANDARD];
   const uint8_t *R = c->perm;
 
@@ -230,4 +232,109 @@ int phx_fans_pack(float *out, const phx_fans *fans) {
       o[3] = (float)v->back;
     }
   return n;
+}
+
+/* ---------------------------------------------- the fans' thickness error bound */
+
+/*
+ * Why this bounds the error (docs/accuracy.md, "Auto thickness"). A fan triangle T lies in
+ * one region cut out by the 12 projected edges, so its rays enter through one face F and
+ * leave through one face B, whose projected quads contain T. Each face is two triangles
+ * a b c, a c d along its min-id diagonal a c, so its w over its quad is the plane of a b c
+ * plus r = g on d's side of the line a c and 0 on b's, where g, the plane of a c d minus
+ * that of a b c, is linear and 0 on a c. The fans are exact at their vertices (DESIGN.md)
+ * and linear over T, so they miss F's w by interp(r) - r, with r = max(0, g) or min(0, g).
+ * Since g is linear, interp(g+) - g+ = interp(g-) - g-, so the miss is at most
+ * min(max g+, max g-) over T's three vertices: 0 unless the diagonal's line crosses T.
+ * The same for B; the bound is the largest sum over the triangles.
+ */
+typedef struct face_g {
+  double ax, ay, cx, cy, k; /* g(x, y) = k cross(c - a, (x, y) - a) */
+  double qx[4], qy[4];      /* the projected quad, counter-clockwise */
+} face_g;
+
+/* 0: planar (g = 0), 1: g set, -1: non-planar and seen exactly edge-on (no bound). */
+static int face_setup(face_g *F, const double p[8][3], const int64_t ids[8], int f) {
+  const uint8_t *q = phx_hex_faces[f];
+  /* Rotate the cycle so that the diagonal is a - c. */
+  int lo = 0;
+  for (int k = 1; k < 4; ++k)
+    if ((ids ? ids[q[k]] : q[k]) < (ids ? ids[q[lo]] : q[lo])) lo = k;
+  const int r = lo & 1;
+  const double *a = p[q[r]], *b = p[q[r + 1]], *c = p[q[r + 2]], *d = p[q[(r + 3) & 3]];
+  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+  const double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  const double t[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+  const double det = u[0] * (v[1] * t[2] - v[2] * t[1]) - u[1] * (v[0] * t[2] - v[2] * t[0]) +
+                     u[2] * (v[0] * t[1] - v[1] * t[0]);
+  if (det == 0) return 0; /* planar (to rounding): no error, even edge-on */
+  const double abc = u[0] * v[1] - u[1] * v[0], acd = v[0] * t[1] - v[1] * t[0];
+  if (abc == 0 || acd == 0) return -1;
+  /* g(d) = det / abc, the w of d off the plane of a b c, and g is linear in
+   * cross(c - a, P - a), which is acd at d. */
+  F->ax = a[0], F->ay = a[1], F->cx = c[0], F->cy = c[1];
+  F->k = det / (abc * acd);
+  const int ccw = abc > 0;
+  for (int k = 0; k < 4; ++k) {
+    const double *P = p[q[ccw ? k : 3 - k]];
+    F->qx[k] = P[0], F->qy[k] = P[1];
+  }
+  return 1;
+}
+
+static double face_g_at(const face_g *F, double x, double y) {
+  return F->k * ((F->cx - F->ax) * (y - F->ay) - (F->cy - F->ay) * (x - F->ax));
+}
+
+/* Whether the quad contains (x, y), with a slack of 1e-9 of the sizes involved, so that a
+ * point on an edge counts for both faces there (an over-count only loosens the bound). */
+static int face_contains(const face_g *F, double x, double y) {
+  for (int k = 0; k < 4; ++k) {
+    const double ex = F->qx[(k + 1) & 3] - F->qx[k], ey = F->qy[(k + 1) & 3] - F->qy[k];
+    const double px = x - F->qx[k], py = y - F->qy[k];
+    if (ex * py - ey * px < -1e-9 * (ex * ex + ey * ey + px * px + py * py)) return 0;
+  }
+  return 1;
+}
+
+double phx_fans_error_bound(double *tri_bound, const phx_fans *fans, const double p[8][3],
+                            const int64_t ids[8], int parallel) {
+  uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
+  const int nt = phx_fans_triangles(tri, fans);
+  face_g F[6];
+  int nf = 0;
+  for (int f = 0; f < 6; ++f) {
+    const int s = face_setup(&F[nf], p, ids, f);
+    if (s < 0) {
+      for (int t = 0; t < nt && tri_bound; ++t) tri_bound[t] = INFINITY;
+      return INFINITY;
+    }
+    nf += s;
+  }
+  /* Perspective: w = 1 / depth, and every w the fans interpolate lies in the cell's
+   * range [wlo, whi], so an error e in w is at most e / wlo^2 in depth. */
+  double wlo = p[0][2];
+  for (int v = 1; v < 8; ++v) wlo = p[v][2] < wlo ? p[v][2] : wlo;
+  const double to_depth = parallel ? 1 : 1 / (wlo * wlo);
+  double worst = 0;
+  for (int t = 0; t < nt; ++t) {
+    double sum = 0;
+    for (int f = 0; f < nf; ++f) {
+      double gp = 0, gm = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double g = face_g_at(&F[f], fans->vert[tri[t][k]].x, fans->vert[tri[t][k]].y);
+        gp = g > gp ? g : gp;
+        gm = -g > gm ? -g : gm;
+      }
+      const double e = gp < gm ? gp : gm;
+      if (!(e > 0)) continue; /* the diagonal's line misses the triangle */
+      const double cx = (fans->vert[tri[t][0]].x + fans->vert[tri[t][1]].x + fans->vert[tri[t][2]].x) / 3;
+      const double cy = (fans->vert[tri[t][0]].y + fans->vert[tri[t][1]].y + fans->vert[tri[t][2]].y) / 3;
+      if (face_contains(&F[f], cx, cy)) sum += e;
+    }
+    sum *= to_depth;
+    if (tri_bound) tri_bound[t] = sum;
+    worst = sum > worst ? sum : worst;
+  }
+  return worst;
 }

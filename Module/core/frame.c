@@ -225,10 +225,12 @@ static int holds_centre(const double p[3][2], const double c[2]) {
  * about a pixel wide that gives errors of 1e-4 of the image's optical depth. The small
  * triangle (a quarter pixel around the centre) covers that centre and no other, whatever
  * the snap. A box without centres draws nothing: only pixel-centre rays are sampled.
- * Returns the number of vertices written, or -1 when the box holds more centres.
+ * Each small triangle carries the flags of the fan triangle holding its centre (id, and
+ * bit t of flagged for triangle t: auto thickness). Returns the number of vertices
+ * written, or -1 when the box holds more centres.
  */
 static int pixel_triangles(phx_gpu_vertex *out, const raster *r, corner (*c)[3], int tris,
-                           int perspective, uint32_t id) {
+                           int perspective, uint32_t id, unsigned flagged) {
   double p[PHX_MAX_FAN_TRIANGLES][3][2], lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
   for (int t = 0; t < tris; ++t)
     for (int k = 0; k < 3; ++k) {
@@ -263,7 +265,7 @@ static int pixel_triangles(phx_gpu_vertex *out, const raster *r, corner (*c)[3],
           a[u] = a0[u] + gx[u] * (centre[0] - p[t][0][0]) + gy[u] * (centre[1] - p[t][0][1]);
         for (int k = 0; k < 3; ++k)
           put_vertex(&out[n++], r, centre[0] + around[k][0], centre[1] + around[k][1], a,
-                     perspective, id);
+                     perspective, id | ((flagged >> t) & 1u ? PHX_GPU_EXACT_BIT : 0u));
         break;
       }
     }
@@ -286,6 +288,8 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   const int64_t g = cx->base + cell;
   const uint32_t id = (uint32_t)g | (fans->tet ? PHX_GPU_TET_BIT : 0u) |
                       (fans->window || fans->exact ? PHX_GPU_EXACT_BIT : 0u);
+  /* Auto thickness flags single triangles (phx_fans.exact_tris). */
+  const unsigned flagged = fans->exact_tris;
   /* The scalars at each vertex's entry and exit points, where the fans know them. */
   float sf[PHX_MAX_FAN_VERTS], sb[PHX_MAX_FAN_VERTS];
   if (cx->point_scalars) {
@@ -320,11 +324,12 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   }
   phx_gpu_vertex *o = b->v + b->n;
   const int small = cx->r.on && !fans->window && tris > 0
-                        ? pixel_triangles(o, &cx->r, c, tris, cx->perspective, id)
+                        ? pixel_triangles(o, &cx->r, c, tris, cx->perspective, id, flagged)
                         : -1;
   size_t n = small >= 0 ? (size_t)small : 0;
   for (int t = 0; small < 0 && t < tris; ++t)
-    n += (size_t)place_triangle(o + n, &cx->r, c[t], cx->perspective, id);
+    n += (size_t)place_triangle(o + n, &cx->r, c[t], cx->perspective,
+                                id | ((flagged >> t) & 1u ? PHX_GPU_EXACT_BIT : 0u));
   if (cx->ranges) {
     phx_frame *f = cx->f;
     /* The tets of one fallback cell arrive one after another on one thread. */
@@ -410,6 +415,8 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   bd.tets = desc ? desc->tets : 0;
   if (desc) memcpy(bd.window, desc->window, sizeof bd.window);
   bd.eye_plane = desc ? desc->eye_plane : 0;
+  bd.auto_thickness = desc ? desc->auto_thickness : 0;
+  bd.tolerance = desc ? desc->tolerance : 0;
   bd.sink = sink;
   bd.sink_user = &cx;
   for (size_t b = 0; b < nblocks; ++b) {
@@ -439,6 +446,17 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
       memcpy(f->out + n, f->thread[f->cell_thread[g]].v + f->cell_first[g], c * sizeof *f->out);
       n += c;
     }
+  } else if (desc && desc->auto_thickness) {
+    /* Auto thickness, in no order: the triangles measured per fragment go last, so the
+     * compositor switches programs once rather than at every flagged triangle. */
+    for (int pass = 0; pass < 2; ++pass)
+      for (int t = 0; t < threads; ++t)
+        for (size_t k = 0; k < f->thread[t].n; k += 3) {
+          const phx_gpu_vertex *v = f->thread[t].v + k;
+          if (((v->cell & PHX_GPU_EXACT_BIT) != 0) != pass) continue;
+          memcpy(f->out + n, v, 3 * sizeof *v);
+          n += 3;
+        }
   } else {
     for (int t = 0; t < threads; ++t) {
       if (f->thread[t].n) memcpy(f->out + n, f->thread[t].v, f->thread[t].n * sizeof *f->out);

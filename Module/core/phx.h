@@ -227,6 +227,10 @@ typedef struct phx_fans {
    * silhouette exactly once, but their depths at the tied points are not the cell's, so
    * a renderer takes their coverage and measures the thickness per fragment. */
   uint8_t exact;
+  /* Auto thickness (phx_batch_desc.auto_thickness): bit t set when triangle t of
+   * phx_fans_triangles is measured per fragment, its error bound being over the
+   * tolerance. exact overrides it (every triangle). */
+  uint16_t exact_tris;
 } phx_fans;
 
 /*
@@ -257,6 +261,26 @@ int phx_fans_triangles(uint8_t tri[][3], const phx_fans *fans);
  */
 #define PHX_MAX_PACKED_FLOATS (PHX_MAX_FAN_TRIANGLES * 12)
 int phx_fans_pack(float *out, const phx_fans *fans);
+
+/*
+ * A bound, in eye depth (world units), on how far the fans' thickness can be from the
+ * exact one on any ray through the cell: the exact one is the ray's segment through the
+ * cell's 12 triangles, each face split along its lowest-id diagonal (what the exact
+ * thickness mode and the reference with triangle faces measure). Zero for planar faces.
+ * Over each fan triangle, the ray's entry face and exit face each add the miss of the
+ * triangle's linear interpolation of that face's two-triangle surface: 0 unless the
+ * face's projected diagonal crosses the fan triangle, else at most the smaller of the
+ * largest offsets on either side of it, at the triangle's corners, of the face's second
+ * triangle's plane from its first (its non-planarity). A non-planar face seen exactly
+ * edge-on gives infinity. fans: the cell's (phx_emit_fans); p: its 8 projected points
+ * (x, y, w) as phx_classify_hex takes them; ids: global point ids or NULL for 0..7;
+ * parallel: the view's. Cheap: a few dozen 2x2 determinants per face. The derivation is
+ * in fans.c and docs/accuracy.md.
+ * tri_bound, when not NULL, receives each triangle's own bound (phx_fans_triangles'
+ * order; PHX_MAX_FAN_TRIANGLES entries). Returns the largest (the cell's).
+ */
+double phx_fans_error_bound(double *tri_bound, const phx_fans *fans, const double p[8][3],
+                            const int64_t ids[8], int parallel);
 
 /* ------------------------------------------------------------- tetrahedra */
 
@@ -316,6 +340,11 @@ typedef struct phx_stats {
   /* Cells with an edge seen end-on in perspective (on a line through the eye), drawn as
    * covers of their projected boxes, measured per fragment. */
   uint64_t tie_covers;
+  /* Auto thickness (phx_batch_desc.auto_thickness): cells drawn as fans that it kept as
+   * fans (their phx_fans_error_bound within the tolerance) and that have triangles
+   * flagged to be measured per fragment (phx_fans.exact_tris), and those triangles.
+   * Cells flagged for a tie count in tie_cells only; cells drawn as tets in neither. */
+  uint64_t auto_fans_cells, auto_exact_cells, auto_exact_triangles;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
@@ -414,6 +443,12 @@ typedef struct phx_batch_desc {
   int eye_plane;
   phx_fans_sink sink;
   void *sink_user;
+  /* Nonzero (with emit): auto thickness. The fan triangles of a cell drawn whole whose
+   * phx_fans_error_bound is above tolerance (eye depth, world units, >= 0; +inf keeps
+   * every cell as fans) are flagged in phx_fans.exact_tris, to be measured per fragment;
+   * counted in phx_stats.auto_*. A tolerance below 0 or NaN is PHX_E_INVALID. */
+  int auto_thickness;
+  double tolerance;
   /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a
    * renderer classifies every frame): when scratch_bytes >= phx_block_scratch_bytes(),
    * nothing is allocated. */
@@ -510,6 +545,9 @@ typedef struct phx_frame_desc {
    * rasteriser's sub-pixel grid, with its values evaluated there on its own plane, so the
    * snap moves no value off the plane. 0: the triangles as classified. */
   int width, height, subpixel_bits;
+  /* Auto thickness: phx_batch_desc.auto_thickness and tolerance. */
+  int auto_thickness;
+  double tolerance;
 } phx_frame_desc;
 
 /*
