@@ -30,7 +30,8 @@ def statistics(display=None, view=None):
     Keys:
       every statistic of the mapper under its name, int unless said: "cells" (of the
         structured blocks drawn), "skipped_blocks" (blocks the mapper left out),
-        "culled_empty", "culled_frustum", "behind_eye", "fan_fallbacks", "tets_emitted",
+        "culled_empty", "culled_frustum", "subpixel_culled" (cells whose projected box holds
+        no pixel centre), "behind_eye", "fan_fallbacks", "tets_emitted",
         "triangles", "fragments", "sort_mode" (str: "none", "centroid", "mpvo",
         "exact"), "layers", "cycles_broken", "edges", "abuffer_edges";
       "cases": {case: cells} (int), the paper's cases in the order of its results table:

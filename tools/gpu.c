@@ -146,6 +146,7 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   cli_json_put(o, "sort", sort);
   cli_json_num(o, "culled_empty", (double)r->cases.culled_empty);
   cli_json_num(o, "culled_frustum", (double)r->cases.culled_frustum);
+  cli_json_num(o, "subpixel_culled", (double)r->cases.subpixel_culled);
   cli_json_num(o, "behind_eye", (double)r->cases.behind_eye_cells);
   cli_json_num(o, "eye_plane_covers", (double)r->cases.eye_plane_covers);
   cli_json_num(o, "tie_cells", (double)r->cases.tie_cells);

@@ -20,6 +20,7 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->behind_eye_cells += add->behind_eye_cells;
   sum->culled_empty += add->culled_empty;
   sum->culled_frustum += add->culled_frustum;
+  sum->subpixel_culled += add->subpixel_culled;
   sum->eye_plane_covers += add->eye_plane_covers;
   sum->tie_cells += add->tie_cells;
   sum->tie_covers += add->tie_covers;
@@ -242,18 +243,38 @@ typedef struct job {
   /* Culling (structured blocks). */
   const uint8_t *skip;
   double window[4];
+  double pixel;
 } job;
 
-/* 1 when the cell's projected points all lie beyond one side of the window. */
-static int outside_window(const double p[8][3], const double w[4]) {
-  int out[4] = {1, 1, 1, 1};
-  for (int v = 0; v < 8; ++v) {
-    out[0] &= p[v][0] < w[0];
-    out[1] &= p[v][0] > w[1];
-    out[2] &= p[v][1] < w[2];
-    out[3] &= p[v][1] > w[3];
-  }
-  return out[0] | out[1] | out[2] | out[3];
+/* 1 when the cell's projected box (phx_xy_box) lies beyond one side of the window, that
+ * is, all its points do. */
+static int outside_window(const double box[4], const double w[4]) {
+  return box[1] < w[0] || box[0] > w[1] || box[3] < w[2] || box[2] > w[3];
+}
+
+/* 1 when no pixel centre lies in [lo, hi] (projected, along one axis), widened by a margin,
+ * with centres at origin + (i + 1/2) pixel. */
+static int no_centre_between(double lo, double hi, double origin, double pixel, double extent) {
+  const double u0 = (lo - origin) / pixel - 0.5, u1 = (hi - origin) / pixel - 0.5;
+  /* The margin, in pixels, covers everything that can move a drawn edge across a centre
+   * that the box leaves out:
+   *  - vertex snapping: GL asks for at least 4 sub-pixel bits (GL_SUBPIXEL_BITS >= 4),
+   *    GPUs and llvmpipe use 8; a vertex moves by less than 1/16 pixel on any of them;
+   *  - fp32: the vertices are rounded to float and mapped to the viewport in float,
+   *    relative errors of a few 2^-24 of the coordinate and of the viewport (2^-20 here);
+   *  - covers (edge end-on cells) are drawn over the box widened by 1% a side;
+   * and the closed interval keeps a centre on the box's edge, whatever the fill rule.
+   * The margin only ever keeps more cells than needed: dropping a cell whose triangles
+   * would reach no sample changes no pixel. */
+  const double size = u1 - u0, far = (u0 < 0 ? -u0 : u0) + (u1 < 0 ? -u1 : u1) + extent;
+  const double m = 1.0 / 16 + 0.011 * size + far * 0x1p-20;
+  return floor(u1 + m) < ceil(u0 - m);
+}
+
+/* 1 when the box holds no pixel centre (phx_batch_desc.pixel) in x or in y. */
+static int between_centres(const double box[4], const double w[4], double pixel) {
+  return no_centre_between(box[0], box[1], w[0], pixel, (w[1] - w[0]) / pixel) ||
+         no_centre_between(box[2], box[3], w[2], pixel, (w[3] - w[2]) / pixel);
 }
 
 static void gather_cell(double xyz[8][3], const void *ctx) {
@@ -318,9 +339,20 @@ static void run_block(job *J) {
           ids[v] = b->id_offset + index[v];
         }
         if (!(bad & 2)) bad &= (uint8_t)~4u;
-        if (!bad && J->window[1] > J->window[0] && outside_window((const double(*)[3])p, J->window)) {
-          J->stats.culled_frustum++;
-          continue;
+        if (!bad && J->window[1] > J->window[0]) {
+          double box[4];
+          phx_xy_box(box, (const double(*)[3])p, 8);
+          if (outside_window(box, J->window)) {
+            J->stats.culled_frustum++;
+            continue;
+          }
+          /* The cell's projection lies in the hull of its projected points (a
+           * perspective map keeps convex hulls for points in front of the eye), so its
+           * box bounds every fragment its fans, tets or cover can make. */
+          if (J->pixel > 0 && between_centres(box, J->window, J->pixel)) {
+            J->stats.subpixel_culled++;
+            continue;
+          }
         }
         const block_ctx ctx = {b->xyz, index};
         process_cell(&J->stats, (const double(*)[3])p, gather_block, &ctx, ids, bad, J->view,
@@ -353,6 +385,7 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
     if (desc) memcpy(jobs[t].emit.window, desc->window, sizeof jobs[t].emit.window);
     jobs[t].skip = desc ? desc->skip : NULL;
     if (desc) memcpy(jobs[t].window, desc->window, sizeof jobs[t].window);
+    jobs[t].pixel = desc ? desc->pixel : 0;
   }
   for (int t = 1; t < threads; ++t) {
     if (pthread_create(&tid[t], NULL, run_job, &jobs[t]) != 0) {

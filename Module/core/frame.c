@@ -157,6 +157,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   bd.emit = 1;
   bd.tets = desc ? desc->tets : 0;
   if (desc) memcpy(bd.window, desc->window, sizeof bd.window);
+  bd.pixel = desc ? desc->pixel : 0;
   bd.eye_plane = desc ? desc->eye_plane : 0;
   bd.sink = sink;
   bd.sink_user = &cx;

@@ -307,6 +307,10 @@ typedef struct phx_stats {
   /* Cells removed before classification (not in count[]): marked in the batch's skip
    * mask (e.g. no extinction and no emission), and wholly outside the view window. */
   uint64_t culled_empty, culled_frustum;
+  /* Cells removed before classification (not in count[]) because their projected box
+   * holds no pixel centre (phx_batch_desc.pixel): only pixel-centre rays are sampled, so
+   * they contribute nothing to the image. */
+  uint64_t subpixel_culled;
   /* Cells across a perspective eye's plane handed over as window covers (eye_plane). */
   uint64_t eye_plane_covers;
   /* Cells whose fans give coverage only, a renderer measuring each fragment's ray itself
@@ -406,6 +410,12 @@ typedef struct phx_batch_desc {
    * removed. Both are counted in phx_stats (culled_empty, culled_frustum). */
   const uint8_t *skip;
   double window[4];
+  /* With a window, nonzero: the side of a (square) pixel in projected units, the pixel
+   * centres lying at (window[0] + (i + 1/2) pixel, window[2] + (j + 1/2) pixel), as
+   * vtkCamera frames an image. A cell whose projected box, widened by a margin for the
+   * rasteriser's snapping, holds no pixel centre is removed: it covers no sample, so this
+   * changes no pixel (counted in subpixel_culled). 0: no such culling. */
+  double pixel;
   /* Nonzero (with emit and a window): a finite cell with points on both sides of a
    * perspective eye's plane, which cannot be projected (it stays counted as DEGENERATE and
    * behind_eye), is handed to the sink as a one-fan quad covering the window with zero
@@ -494,6 +504,7 @@ typedef struct phx_frame_desc {
   /* Culling (phx_batch_desc): skip has one byte per global cell; window as there. */
   const uint8_t *skip;
   double window[4];
+  double pixel; /* phx_batch_desc.pixel: cells between pixel centres are culled (0: none) */
   /* Optional draw order: norder global cell indices, back to front. Cells not listed
    * are not drawn. NULL: every cell, in no particular order (order-independent models). */
   const int64_t *order;

@@ -74,6 +74,10 @@ typedef struct phx_gl_scene_desc {
   int tf_integration, tf_samples; /* phx_gl_frame's */
   float background[4];            /* emission: the radiance behind the volume */
   const float *scene_depth;       /* phx_gl_frame's (optional) */
+  /* Nonzero: also draw the cells whose projected box holds no pixel centre, which are
+   * culled by default (phx_batch_desc.pixel; exact, as only pixel centres are sampled).
+   * For tests that prove the culling changes no pixel. */
+  int keep_subpixel;
 } phx_gl_scene_desc;
 
 typedef struct phx_gl_scene_report {

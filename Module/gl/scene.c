@@ -399,6 +399,8 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.window[1] = half * aspect;
   fd.window[2] = -half;
   fd.window[3] = half;
+  /* Square pixels: the window's height over the image's (u_ndc in compositor.c). */
+  fd.pixel = d->keep_subpixel ? 0 : 2 * half / d->height;
   const phx_gpu_vertex *verts = NULL;
   const double t0 = phx_seconds();
   const int64_t nv = phx_frame_build(&verts, &rep->cases, s->frame, s->blocks, s->nblocks, view,

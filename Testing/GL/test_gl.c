@@ -11,6 +11,9 @@
  *  - clip: opaque geometry (a depth per pixel) clips every mode, against the analytic
  *    clipped chord and the reference with the same depths;
  *  - chunks: drawing in many small chunks gives bitwise the same image;
+ *  - subpixel: culling cells whose projected box holds no pixel centre changes no pixel
+ *    and no fragment count (every mode, both compositing orders), on grids of mostly
+ *    sub-pixel cells, and an unwarped box matches its analytic chord;
  *  - host: a host's framebuffer (VTK's): its depth read back as eye depths, single- and
  *    multisampled, 24-bit and float, and the frame composited over its colour, against
  *    closed forms; the host's framebuffer bindings survive;
@@ -322,6 +325,99 @@ static void test_chunks(void) {
   phx_gen_free(&g);
 }
 
+/* One scene frame (band 0 and the report) with or without the sub-pixel culling. */
+static void scene_frame(float *img, phx_gl_scene_report *rep, phx_gl_scene *scene,
+                        const phx_view *v, phx_gl_scene_desc sd, int keep) {
+  char err[256];
+  sd.keep_subpixel = keep;
+  CHECK(phx_gl_scene_render(scene, rep, err, sizeof err, v, &sd) == PHX_OK, "%s", err);
+  CHECK(phx_gl_read(phx_gl_scene_gl(scene), img, (size_t)sd.width * sd.height * 4, NULL) ==
+            PHX_OK,
+        "read");
+}
+
+static void test_subpixel(void) {
+  /* A warped box of 216,000 cells of about 0.3 pixel (oblique views, so their boxes
+   * straddle centres in every way), and an unwarped 48^3 lattice seen along z, whose
+   * optical depth is kappa (2) inside the unit square: cells of 1/4 pixel, every face
+   * edge-on (ties, measured per fragment). Images with width != height check the
+   * pixel mapping along both axes. */
+  const char *specs[] = {"gen:warpedbox?n=60&amp=0.15&kappa=2", "gen:warpedbox?n=48&amp=0&kappa=2"};
+  const double top[3] = {0.5, 0.5, 4}, at[3] = {0.5, 0.5, 0.5};
+  for (int s = 0; s < 2; ++s) {
+    phx_gen_grid g = gen(specs[s]);
+    phx_gl_scene *scene = NULL;
+    char err[256];
+    CHECK(phx_gl_scene_create(&scene, err, sizeof err, phx_osmesa_getproc, NULL) == PHX_OK, "%s",
+          err);
+    phx_raycast_block rb;
+    memset(&rb, 0, sizeof rb);
+    rb.block = g.block;
+    rb.kappa = g.kappa;
+    rb.emission = g.emission;
+    CHECK(phx_gl_scene_set_blocks(scene, err, sizeof err, &rb, 1, 1) == PHX_OK, "%s", err);
+    const int W = s ? 30 : 40, H = s ? 24 : 32;
+    float *a = malloc((size_t)W * H * 4 * sizeof *a), *b = malloc((size_t)W * H * 4 * sizeof *b);
+    const int nviews = s ? 1 : 2;
+    for (int c = 0; c < nviews; ++c) {
+      const phx_view v = s ? make_view(top, at, 1, 1.0)
+                           : make_view(cams[c].pos, cams[c].at, cams[c].parallel, cams[c].scale);
+      for (int mode = 0; mode < 3; ++mode)
+        for (int model = 0; model < (s ? 2 : 1); ++model) {
+          phx_gl_scene_desc sd;
+          memset(&sd, 0, sizeof sd);
+          sd.width = W;
+          sd.height = H;
+          sd.threads = 2;
+          sd.model = model ? PHX_GL_EMISSION : PHX_GL_ABSORPTION;
+          sd.thickness = mode == EXACT ? PHX_GL_EXACT : PHX_GL_FANS;
+          sd.tets = mode == TETS;
+          phx_gl_scene_report ra, rb2;
+          scene_frame(a, &ra, scene, &v, sd, 1);
+          scene_frame(b, &rb2, scene, &v, sd, 0);
+          const uint64_t culled = rb2.cases.subpixel_culled;
+          printf("  %s, %s, %s, %s: %llu of %llu cells culled between pixel centres; "
+                 "triangles %llu -> %llu, fragments %llu -> %llu\n",
+                 specs[s], s ? "parallel, along z" : cams[c].what, mode_name[mode],
+                 model ? "emission" : "absorption", (unsigned long long)culled,
+                 (unsigned long long)g.ncells, (unsigned long long)ra.gl.triangles,
+                 (unsigned long long)rb2.gl.triangles, (unsigned long long)ra.gl.fragments,
+                 (unsigned long long)rb2.gl.fragments);
+          CHECK(ra.cases.subpixel_culled == 0, "keep_subpixel culled %llu cells",
+                (unsigned long long)ra.cases.subpixel_culled);
+          CHECK(culled > (uint64_t)g.ncells / 3, "only %llu of %llu cells culled",
+                (unsigned long long)culled, (unsigned long long)g.ncells);
+          CHECK(phx_stats_total(&rb2.cases) + culled == phx_stats_total(&ra.cases),
+                "culled cells are the ones not classified");
+          CHECK(rb2.gl.triangles < ra.gl.triangles, "culling drew as many triangles");
+          /* The culled cells drew no fragment, and nothing else changed, to the bit. */
+          CHECK(rb2.gl.fragments == ra.gl.fragments, "fragments %llu with culling, %llu without",
+                (unsigned long long)rb2.gl.fragments, (unsigned long long)ra.gl.fragments);
+          CHECK(!memcmp(a, b, (size_t)W * H * 4 * sizeof *a),
+                "%s %s %s: culling changed the image", specs[s], mode_name[mode],
+                model ? "emission" : "absorption");
+          if (!s || model) continue;
+          /* Analytic: kappa times the unit chord at centres inside the square. */
+          double worst = 0;
+          for (int j = 0; j < H; ++j)
+            for (int i = 0; i < W; ++i) {
+              const double x = (2 * i + 1 - W) / (double)H, y = (H - 2 * j - 1) / (double)H;
+              const double ax = fabs(x), ay = fabs(y);
+              if ((ax > 0.49 && ax < 0.51) || (ay > 0.49 && ay < 0.51)) continue;
+              const double want = ax < 0.5 && ay < 0.5 ? 2 : 0;
+              worst = fmax(worst, fabs(b[4 * (j * W + i)] - want));
+            }
+          printf("    analytic: worst error %.3g\n", worst);
+          CHECK(worst <= 2e-3 * 2, "%s: analytic error %g", mode_name[mode], worst);
+        }
+    }
+    free(a);
+    free(b);
+    phx_gl_scene_destroy(scene);
+    phx_gen_free(&g);
+  }
+}
+
 
 /* The raw GL a host would call, through the same getproc. */
 #define HOST_FUNCS(X)                                                                      \
@@ -550,6 +646,7 @@ int main(int argc, char **argv) {
                                     {"warped", test_warped},
                                     {"clip", test_clip},
                                     {"chunks", test_chunks},
+                                    {"subpixel", test_subpixel},
                                     {"host", test_host},
                                     {"badinput", test_badinput}};
   const int rc = check_run(sections, (int)(sizeof sections / sizeof sections[0]),

@@ -90,7 +90,8 @@ def float_image(mapper, name):
 # The phases of the mapper's statistics (its documentation's list).
 PHASES = ["gather", "upload", "sort", "classify", "draw", "read", "composite", "total"]
 # The mapper's counts (the same documentation's).
-COUNTS = ["cells", "skipped_blocks", "culled_empty", "culled_frustum", "behind_eye",
+COUNTS = ["cells", "skipped_blocks", "culled_empty", "culled_frustum", "subpixel_culled",
+          "behind_eye",
           "fan_fallbacks", "tets_emitted", "triangles", "fragments", "layers",
           "cycles_broken", "edges", "abuffer_edges"]
 
@@ -115,7 +116,8 @@ def check_statistics(display, source, what):
     own = [float(v) for v in display.GetProperty("LastRenderCaseCounts")]
     check(own == [float(v) for v in cases.values()],
           "%s: the cases are the display's LastRenderCaseCounts %r" % (what, own))
-    culled = stats.get("culled_empty", 0) + stats.get("culled_frustum", 0)
+    culled = (stats.get("culled_empty", 0) + stats.get("culled_frustum", 0) +
+              stats.get("subpixel_culled", 0))
     check(sum(cases.values()) + culled == stats.get("cells") == cells and sum(cases.values()) > 0,
           "%s: cases %d + culled %d = cells %s = the grid's %d" % (
               what, sum(cases.values()), culled, stats.get("cells"), cells))

@@ -216,11 +216,17 @@ def main():
         # tets per cell it takes (5 or 6 for a whole hexahedron), counts as in phx stats.
         total = sum(st[k] for k in CASES)
         check(st["cells"] == ncells, "%s: statistics cells %d == %d" % (label, st["cells"], ncells))
-        check(total + st["culled_empty"] + st["culled_frustum"] == st["cells"],
-              "%s: sum of the case counts %d + culled %d + %d == cells %d" % (
-                  label, total, st["culled_empty"], st["culled_frustum"], st["cells"]))
-        check(all(st[k] == counts[k] for k in CASES),
-              "%s: case counts equal phx stats' for the same camera" % label)
+        check(total + st["culled_empty"] + st["culled_frustum"] + st["subpixel_culled"] ==
+              st["cells"],
+              "%s: sum of the case counts %d + culled %d + %d + %d (sub-pixel) == cells %d" % (
+                  label, total, st["culled_empty"], st["culled_frustum"],
+                  st["subpixel_culled"], st["cells"]))
+        # phx stats classifies every cell; the mapper leaves out those between pixel
+        # centres before classifying them.
+        check(all(st[k] <= counts[k] for k in CASES) and
+              sum(counts[k] - st[k] for k in CASES) == st["subpixel_culled"],
+              "%s: case counts are phx stats' for the same camera, less the %d cells culled "
+              "between pixel centres" % (label, st["subpixel_culled"]))
         check(st["standard"] > 0.8 * total, "%s: standard cells are most (%d of %d)" % (
             label, st["standard"], total))
         if cells == vtkProjectedHexahedraMapper.TETRAHEDRA:
@@ -254,7 +260,8 @@ def main():
     st = statistics(mapper)
     total = sum(st[k] for k in CASES)
     check(st["culled_frustum"] > 0 and
-          total + st["culled_empty"] + st["culled_frustum"] == st["cells"] == ncells,
+          total + st["culled_empty"] + st["culled_frustum"] + st["subpixel_culled"] ==
+          st["cells"] == ncells,
           "zoomed: %d classified + %d culled (frustum) + %d culled (empty) == %d cells" % (
               total, st["culled_frustum"], st["culled_empty"], ncells))
 
