@@ -4,7 +4,9 @@
  * The batch classifies the blocks on worker threads and hands each drawn cell to a sink;
  * the sink packs the cell's triangles into its thread's buffer. Without an order the
  * thread buffers are concatenated; with one, each cell's range is recorded and the cells
- * are gathered in that order.
+ * are gathered in that order: into one array, or chunk by chunk into a bounded staging
+ * buffer (phx_frame_next), so that a renderer streaming the frame holds one full copy of
+ * it (the thread buffers) rather than three.
  */
 #include "phx_internal.h"
 
@@ -29,6 +31,13 @@ struct phx_frame {
   uint64_t *cell_first;
   uint16_t *cell_count;
   size_t cells_cap;
+  /* Streaming (phx_frame_next): what the last build drew, and the read position: the
+   * thread (or order index) and the vertex within it. */
+  int threads, ranges;
+  const int64_t *order;
+  size_t norder, at, within;
+  phx_gpu_vertex *stage; /* ordered frames gather a chunk here */
+  size_t stage_cap;
 };
 
 typedef struct sink_ctx {
@@ -118,15 +127,19 @@ void phx_frame_destroy(phx_frame *f) {
   free(f->cell_thread);
   free(f->cell_first);
   free(f->cell_count);
+  free(f->stage);
   free(f);
 }
 
 int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_frame *f,
                         const phx_block *blocks, size_t nblocks, const phx_view *view,
                         const phx_frame_desc *desc) {
-  if (!verts || !stats || !f || !view || (!blocks && nblocks)) return PHX_E_INVALID;
+  if (!stats || !f || !view || (!blocks && nblocks)) return PHX_E_INVALID;
   memset(stats, 0, sizeof *stats);
-  *verts = NULL;
+  if (verts) *verts = NULL;
+  f->threads = f->ranges = 0;
+  f->order = NULL;
+  f->norder = f->at = f->within = 0;
   const int threads = desc && desc->threads > 0 ? (desc->threads < MAX_THREADS ? desc->threads
                                                                                  : MAX_THREADS)
                                                 : 1;
@@ -176,6 +189,14 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     total = 0;
     for (size_t k = 0; k < desc->norder; ++k) total += f->cell_count[desc->order[k]];
   }
+  if (!verts) {
+    /* Streamed: read in order by phx_frame_next. */
+    f->threads = threads;
+    f->ranges = ranges;
+    f->order = ranges ? desc->order : NULL;
+    f->norder = ranges ? desc->norder : 0;
+    return (int64_t)total;
+  }
   if (total > (size_t)INT64_MAX / 2 ||
       !reserve((void **)&f->out, &f->out_cap, total ? total : 1, sizeof *f->out))
     return PHX_E_NOMEM;
@@ -196,4 +217,38 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   }
   *verts = f->out;
   return (int64_t)n;
+}
+
+const phx_gpu_vertex *phx_frame_next(phx_frame *f, size_t max, size_t *n) {
+  *n = 0;
+  max -= max % 3;
+  if (!f || !max) return NULL;
+  if (!f->ranges) {
+    /* Thread buffers in turn, straight from where they are. */
+    while (f->at < (size_t)f->threads && f->within >= f->thread[f->at].n) ++f->at, f->within = 0;
+    if (f->at >= (size_t)f->threads) return NULL;
+    const vbuf *b = &f->thread[f->at];
+    const size_t take = b->n - f->within < max ? b->n - f->within : max;
+    const phx_gpu_vertex *p = b->v + f->within;
+    f->within += take;
+    *n = take;
+    return p;
+  }
+  /* Cells in order, gathered into the stage; a cell may straddle two chunks (its
+   * triangles stay whole: counts and max are multiples of 3). */
+  if (!reserve((void **)&f->stage, &f->stage_cap, max, sizeof *f->stage)) return NULL;
+  size_t filled = 0;
+  while (filled < max && f->at < f->norder) {
+    const int64_t g = f->order[f->at];
+    const size_t c = f->cell_count[g] - f->within;
+    const size_t take = c < max - filled ? c : max - filled;
+    if (take)
+      memcpy(f->stage + filled, f->thread[f->cell_thread[g]].v + f->cell_first[g] + f->within,
+             take * sizeof *f->stage);
+    filled += take;
+    f->within += take;
+    if (f->within == f->cell_count[g]) ++f->at, f->within = 0;
+  }
+  *n = filled;
+  return filled ? f->stage : NULL;
 }

@@ -518,7 +518,9 @@ typedef struct phx_frame_desc {
 /*
  * Classifies every cell of the blocks and collects their triangles (3 vertices each,
  * counter-clockwise) as GPU vertices, a cell's triangles together and, with an order,
- * cells in that order. *verts points into the frame until its next build. stats
+ * cells in that order. *verts points into the frame until its next build. verts NULL:
+ * nothing is gathered, and the vertices are read in that order with phx_frame_next (the
+ * order must then stay valid until they are read). stats
  * receives the counts (it is zeroed first). Returns the number of vertices (>= 0), or
  * PHX_E_INVALID (bad blocks, PHX_GPU_MAX_CELLS cells or more, an order index out of range),
  * PHX_E_NOMEM or PHX_E_THREAD. Buffers grow geometrically and are kept, so a frame that
@@ -527,6 +529,16 @@ typedef struct phx_frame_desc {
 int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_frame *frame,
                         const phx_block *blocks, size_t nblocks, const phx_view *view,
                         const phx_frame_desc *desc);
+
+/*
+ * The next vertices of a frame built with verts NULL, in its order: up to max (rounded down
+ * to whole triangles) of them, *n set to how many. Unordered frames are read where the
+ * classification left them; ordered ones are gathered into a staging buffer of max vertices
+ * that the frame keeps. The pointer holds until the next call. Returns NULL with *n = 0 at
+ * the end (or when the stage cannot be allocated: PHX_E_NOMEM is not told apart, so a
+ * caller compares what it read with the count phx_frame_build returned).
+ */
+const phx_gpu_vertex *phx_frame_next(phx_frame *frame, size_t max, size_t *n);
 
 /* ----------------------------------------------------- random test cells */
 

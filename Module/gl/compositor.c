@@ -50,7 +50,6 @@ struct phx_gl {
   int have_frame;
   GLuint queries[2];
   int width, height; /* of the target */
-  size_t vbo_bytes;  /* the vertex buffer's storage */
   size_t ncells, npoints_cells;
 };
 
@@ -536,11 +535,12 @@ static int set_program(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame 
 }
 
 static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
-                        const phx_gl_frame *frame, const phx_gpu_vertex *verts, size_t nverts) {
+                        const phx_gl_frame *frame, phx_gl_vertex_source next, void *user,
+                        size_t nverts) {
   phx_gl_stats st;
   memset(&st, 0, sizeof st);
   if (err && errlen) err[0] = '\0';
-  if (!gl || !frame || !frame->view || (!verts && nverts) || nverts % 3 ||
+  if (!gl || !frame || !frame->view || (!next && nverts) || nverts % 3 ||
       frame->chunk_vertices % 3 ||
       (frame->model != PHX_GL_ABSORPTION && frame->model != PHX_GL_EMISSION &&
        frame->model != PHX_GL_TF) ||
@@ -602,22 +602,12 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   /* Triangles flagged PHX_GPU_EXACT_BIT (window covers, fans with unreliable depths) are
    * drawn with the exact variant in every mode, in runs between the others, so that the
    * fans variant has no branch to the exact segment (llvmpipe runs a branch's body for
-   * every fragment: 5x the draw on the combustor). */
-  int flagged = 0;
-  for (size_t k = 0; k < nverts && !flagged; k += 3) flagged = (verts[k].cell & PHX_GPU_EXACT_BIT) != 0;
-  if (flagged && gl->npoints_cells < gl->ncells) {
-    set_err(err, errlen, "cells measured per fragment need the cell points (phx_gl_set_points) "
-            "of all %zu cells, has %zu", gl->ncells, gl->npoints_cells);
-    return PHX_E_INVALID;
-  }
+   * every fragment: 5x the draw on the combustor). That variant is made current when the
+   * first flagged triangle comes: the frame is streamed, not scanned first. */
   GLuint programs[2] = {0, 0}; /* [0] the mode's, [1] for flagged triangles */
-  if (flagged && !exact) {
-    if ((s = set_program(gl, err, errlen, frame, 1)) != PHX_OK) return s;
-    programs[1] = gl->program;
-  }
   if ((s = set_program(gl, err, errlen, frame, exact)) != PHX_OK) return s;
   programs[0] = gl->program;
-  if (!programs[1]) programs[1] = programs[0];
+  if (exact) programs[1] = programs[0];
   gl->f.ActiveTexture(GL_TEXTURE1);
   gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->points_tex);
   gl->f.ActiveTexture(GL_TEXTURE0);
@@ -629,43 +619,64 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   gl->f.BeginQuery(GL_SAMPLES_PASSED, gl->queries[0]);
   gl->f.BeginQuery(GL_TIME_ELAPSED, gl->queries[1]);
   const size_t chunk = frame->chunk_vertices ? frame->chunk_vertices : PHX_GL_CHUNK_VERTICES;
-  /* The vertex buffer's storage is kept and grown geometrically, and filled with
-   * BufferSubData: reallocating a buffer whose size changes with the view (each frame of a
-   * moving camera) cost llvmpipe 0.1 s a frame on the combustor. A frame that fits in
-   * PHX_GL_RESIDENT_BYTES goes in whole and is drawn chunk by chunk from its offsets;
-   * a larger one goes in chunk by chunk (each waits for the previous chunk's draw). */
-  const int whole = nverts * sizeof *verts <= PHX_GL_RESIDENT_BYTES;
-  for (size_t first = 0; first < nverts; first += chunk) {
-    const size_t n = nverts - first < chunk ? nverts - first : chunk;
+  /* Streamed in chunks of a fixed size: each chunk orphans the buffer's storage
+   * (BufferData with NULL, the same size every time, so drivers recycle it) and is copied
+   * in with BufferSubData, so the copy never waits for the previous chunk's draw and GL
+   * holds a chunk or two in flight, not the frame. Chunks are drawn in the order they
+   * come, which is the compositing order. */
+  const size_t chunk_bytes = chunk * sizeof(phx_gpu_vertex);
+  size_t drawn = 0;
+  s = PHX_OK;
+  while (drawn < nverts) {
+    size_t n = 0;
     const double t0 = phx_seconds();
-    if (!whole || first == 0) {
-      const size_t bytes = (whole ? nverts : n) * sizeof *verts;
-      if (bytes > gl->vbo_bytes) {
-        const size_t grown = gl->vbo_bytes + gl->vbo_bytes / 2;
-        gl->vbo_bytes = bytes > grown ? bytes : grown;
-        gl->f.BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)gl->vbo_bytes, NULL, GL_STREAM_DRAW);
-      }
-      gl->f.BufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bytes, verts + first);
+    const phx_gpu_vertex *verts = next(user, chunk < nverts - drawn ? chunk : nverts - drawn, &n);
+    if (!verts || !n || n % 3 || n > nverts - drawn) {
+      set_err(err, errlen, "the frame's vertices ended after %zu of %zu (out of memory?)", drawn,
+              nverts);
+      s = PHX_E_NOMEM;
+      break;
     }
+    gl->f.BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)chunk_bytes, NULL, GL_STREAM_DRAW);
+    gl->f.BufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)(n * sizeof *verts), verts);
     st.upload_seconds += phx_seconds() - t0;
     if (gl->f.GetError() == GL_OUT_OF_MEMORY) {
-      gl->f.EndQuery(GL_TIME_ELAPSED);
-      gl->f.EndQuery(GL_SAMPLES_PASSED);
-      gl->vbo_bytes = 0; /* allocate again next time */
-      set_err(err, errlen, "out of GL memory for %zu vertices", whole ? nverts : n);
-      return PHX_E_GL;
+      set_err(err, errlen, "out of GL memory for a chunk of %zu vertices", n);
+      s = PHX_E_GL;
+      break;
     }
     /* Runs of triangles of one kind, each with its program. */
-    const GLint base = whole ? (GLint)first : 0;
-    for (size_t r = 0; r < n;) {
-      const int kind = (verts[first + r].cell & PHX_GPU_EXACT_BIT) != 0;
+    for (size_t r = 0; r < n && s == PHX_OK;) {
+      const int kind = (verts[r].cell & PHX_GPU_EXACT_BIT) != 0;
       size_t e = programs[0] == programs[1] ? n : r + 3;
-      while (e < n && ((verts[first + e].cell & PHX_GPU_EXACT_BIT) != 0) == kind) e += 3;
+      while (e < n && ((verts[e].cell & PHX_GPU_EXACT_BIT) != 0) == kind) e += 3;
+      if (kind && !programs[1]) {
+        if (gl->npoints_cells < gl->ncells) {
+          set_err(err, errlen, "cells measured per fragment need the cell points "
+                  "(phx_gl_set_points) of all %zu cells, has %zu", gl->ncells, gl->npoints_cells);
+          s = PHX_E_INVALID;
+          break;
+        }
+        if ((s = set_program(gl, err, errlen, frame, 1)) != PHX_OK) break;
+        programs[1] = gl->program;
+        e = r + 3; /* the run's end, now that the two programs differ */
+        while (e < n && ((verts[e].cell & PHX_GPU_EXACT_BIT) != 0) == kind) e += 3;
+      }
       if (programs[0] != programs[1]) gl->f.UseProgram(programs[kind]);
-      gl->f.DrawArrays(GL_TRIANGLES, base + (GLint)r, (GLsizei)(e - r));
+      gl->f.DrawArrays(GL_TRIANGLES, (GLint)r, (GLsizei)(e - r));
       ++st.draws;
       r = e;
     }
+    if (s != PHX_OK) break;
+    drawn += n;
+  }
+  if (s != PHX_OK) {
+    gl->f.EndQuery(GL_TIME_ELAPSED);
+    gl->f.EndQuery(GL_SAMPLES_PASSED);
+    gl->f.BindVertexArray(0);
+    gl->f.Disable(GL_BLEND);
+    gl->f.UseProgram(0);
+    return s;
   }
   gl->f.EndQuery(GL_TIME_ELAPSED);
   gl->f.EndQuery(GL_SAMPLES_PASSED);
@@ -686,14 +697,36 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   return check(gl, err, errlen, "queries");
 }
 
+/* An array as a vertex source: windows of it in turn. */
+typedef struct array_source {
+  const phx_gpu_vertex *v;
+  size_t at;
+} array_source;
+
+static const phx_gpu_vertex *array_next(void *user, size_t max, size_t *n) {
+  array_source *a = (array_source *)user;
+  const phx_gpu_vertex *p = a->v + a->at;
+  a->at += max;
+  *n = max;
+  return p;
+}
+
 int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
                   const phx_gl_frame *frame, const phx_gpu_vertex *verts, size_t nverts) {
+  array_source a = {verts, 0};
+  return phx_gl_render_stream(gl, stats, err, errlen, frame, verts ? array_next : NULL, &a,
+                              nverts);
+}
+
+int phx_gl_render_stream(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
+                         const phx_gl_frame *frame, phx_gl_vertex_source next, void *user,
+                         size_t nverts) {
   if (!gl) {
     set_err(err, errlen, "phx_gl_render: no compositor");
     return PHX_E_INVALID;
   }
   const fb_bindings b = save_fbs(gl);
-  const int s = render_frame(gl, stats, err, errlen, frame, verts, nverts);
+  const int s = render_frame(gl, stats, err, errlen, frame, next, user, nverts);
   restore_fbs(gl, b);
   gl->last_model = s == PHX_OK ? frame->model : gl->last_model;
   gl->have_frame = s == PHX_OK;

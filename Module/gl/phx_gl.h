@@ -143,7 +143,7 @@ typedef struct phx_gl_frame {
   phx_gl_model model;   /* 0: absorption */
   const phx_view *view; /* the camera the vertices were built for (required) */
   float background[4];  /* emission: the radiance behind the volume; 0 default */
-  size_t chunk_vertices; /* vertices per draw call (a multiple of 3); 0: PHX_GL_CHUNK_VERTICES */
+  size_t chunk_vertices; /* vertices per chunk (a multiple of 3); 0: PHX_GL_CHUNK_VERTICES */
   phx_gl_thickness thickness; /* 0: fans; exact needs phx_gl_set_points */
   /* Opaque geometry (optional): width * height eye depths (along the view direction), row
    * 0 at the top, +inf (or anything beyond the volume) where there is none. Each
@@ -169,10 +169,8 @@ typedef struct phx_gl_stats {
   double read_seconds;   /* wall clock of the read back */
 } phx_gl_stats;
 
-#define PHX_GL_CHUNK_VERTICES (3u << 19) /* 1.5 M vertices, 42 MB a chunk */
-/* Frames up to this size stay resident in one vertex buffer (drawn chunk by chunk from
- * their offsets); larger ones are uploaded chunk by chunk. */
-#define PHX_GL_RESIDENT_BYTES ((size_t)256 << 20)
+/* Vertices per streamed chunk: 11 MB of phx_gpu_vertex, what GL holds of a frame. */
+#define PHX_GL_CHUNK_VERTICES (3u << 17)
 
 /*
  * Draws one frame: clears an RGBA32F target of the frame's size (to 0, or to the
@@ -183,6 +181,22 @@ typedef struct phx_gl_stats {
  */
 int phx_gl_render(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
                   const phx_gl_frame *frame, const phx_gpu_vertex *verts, size_t nverts);
+
+/*
+ * A frame's vertices, chunk by chunk, in drawing order: up to max of them (a multiple of
+ * 3), *n set to how many (whole triangles). The pointer must hold until the next call.
+ * phx_frame_next is one.
+ */
+typedef const phx_gpu_vertex *(*phx_gl_vertex_source)(void *user, size_t max, size_t *n);
+
+/*
+ * phx_gl_render with the nverts vertices read from next, chunk_vertices at a time, each
+ * chunk copied into GL and drawn before the next is asked for: GL holds a chunk of the
+ * frame, not all of it. A source that ends early fails the frame (PHX_E_NOMEM).
+ */
+int phx_gl_render_stream(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
+                         const phx_gl_frame *frame, phx_gl_vertex_source next, void *user,
+                         size_t nverts);
 
 /*
  * Reads the last frame back as floats: image[(j * width + i) * 4 + band] for pixel (i, j),

@@ -306,6 +306,10 @@ int phx_gl_scene_set_tf(phx_gl_scene *s, char *err, size_t errlen, const phx_tf 
   return PHX_OK;
 }
 
+static const phx_gpu_vertex *frame_next(void *user, size_t max, size_t *n) {
+  return phx_frame_next((phx_frame *)user, max, n);
+}
+
 int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, size_t errlen,
                         const phx_view *view, const phx_gl_scene_desc *d) {
   phx_gl_scene_report local;
@@ -401,9 +405,9 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.window[3] = half;
   /* Square pixels: the window's height over the image's (u_ndc in compositor.c). */
   fd.pixel = d->keep_subpixel ? 0 : 2 * half / d->height;
-  const phx_gpu_vertex *verts = NULL;
   const double t0 = phx_seconds();
-  const int64_t nv = phx_frame_build(&verts, &rep->cases, s->frame, s->blocks, s->nblocks, view,
+  /* Not gathered: streamed to GL in chunks from the classification's own buffers. */
+  const int64_t nv = phx_frame_build(NULL, &rep->cases, s->frame, s->blocks, s->nblocks, view,
                                      &fd);
   rep->classify_seconds = phx_seconds() - t0;
   if (nv < 0) {
@@ -421,7 +425,8 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   gf.tf_integration = d->tf_integration;
   gf.tf_samples = d->tf_samples;
   memcpy(gf.background, d->background, sizeof gf.background);
-  return phx_gl_render(s->gl, &rep->gl, err, errlen, &gf, verts, (size_t)nv);
+  return phx_gl_render_stream(s->gl, &rep->gl, err, errlen, &gf, frame_next, s->frame,
+                              (size_t)nv);
 }
 
 int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *r,

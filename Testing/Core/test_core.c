@@ -1073,6 +1073,110 @@ static void test_batch(void) {
     }
 }
 
+/* ------------------------------------------------------------------ frame */
+
+/* One cell of side 0.2 whose projected box starts at (x0, y0) pixels of a 1-unit pixel
+ * grid (centres at k + 1/2): 1 when the batch culls it between pixel centres. */
+static int culled_between_centres(double x0, double y0) {
+  double pts[8][3];
+  for (int v = 0; v < 8; ++v) {
+    pts[v][0] = 0.2 * (v & 1);
+    pts[v][1] = 0.2 * ((v >> 1) & 1);
+    pts[v][2] = 0.2 * ((v >> 2) & 1);
+  }
+  /* i fastest: points (i, j, k) of a 2x2x2 block. */
+  const phx_block blk = {&pts[0][0], {2, 2, 2}, 0};
+  const double dir[3] = {0, 0, -1}, at[3] = {0.1, 0.1, 0.1};
+  const phx_view view = view_along(dir, at, 1, 10);
+  double p[8][3], box[4];
+  CHECK(phx_view_project(&p[0][0], &view, &pts[0][0], 8, 3) == 0, "project");
+  box[0] = box[1] = p[0][0], box[2] = box[3] = p[0][1];
+  for (int v = 1; v < 8; ++v) {
+    box[0] = fmin(box[0], p[v][0]), box[1] = fmax(box[1], p[v][0]);
+    box[2] = fmin(box[2], p[v][1]), box[3] = fmax(box[3], p[v][1]);
+  }
+  CHECK(fabs(box[1] - box[0] - 0.2) < 1e-12 && fabs(box[3] - box[2] - 0.2) < 1e-12, "box");
+  phx_batch_desc d;
+  memset(&d, 0, sizeof d);
+  d.threads = 1;
+  d.pixel = 1;
+  d.window[0] = box[0] - x0;
+  d.window[1] = d.window[0] + 100;
+  d.window[2] = box[2] - y0;
+  d.window[3] = d.window[2] + 100;
+  phx_stats st;
+  memset(&st, 0, sizeof st);
+  CHECK(phx_classify_block(&st, &blk, &view, &d) == PHX_OK, "classify");
+  CHECK(st.subpixel_culled + phx_stats_total(&st) == 1, "one cell, culled or classified");
+  return st.subpixel_culled == 1;
+}
+
+static void test_frame(void) {
+  /* Sub-pixel culling keeps a box that holds a centre or comes within the margin of one
+   * (1/16 pixel, GL's coarsest vertex snapping, plus 1% of the box), in x and in y. */
+  const struct { double x0, y0; int culled; const char *why; } cases[] = {
+      {0.60, 5.4, 1, "[0.60, 0.80] lies between centres 0.5 and 1.5"},
+      {0.57, 5.4, 1, "0.57 is 0.07 past a centre, beyond the margin"},
+      {0.55, 5.4, 0, "0.55 is within 1/16 pixel of centre 0.5"},
+      {0.51, 5.4, 0, "just past a centre"},
+      {0.30, 5.4, 0, "[0.30, 0.50] ends on a centre"},
+      {0.45, 5.4, 0, "holds a centre"},
+      {1.25, 5.4, 0, "[1.25, 1.45] within the margin of 1.5"},
+      {5.4, 0.60, 1, "in y: between centres"},
+      {5.4, 0.55, 0, "in y: within the margin"},
+  };
+  for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c)
+    CHECK(culled_between_centres(cases[c].x0, cases[c].y0) == cases[c].culled,
+          "box at (%g, %g): %s, so %s", cases[c].x0, cases[c].y0, cases[c].why,
+          cases[c].culled ? "culled" : "kept");
+
+  /* Streaming a frame (phx_frame_next) gives the gathered frame's vertices, in its order,
+   * whatever the chunk size: with no order (thread buffers in turn) and with a
+   * permutation (cells straddling chunks). */
+  phx_gen_grid g;
+  char err[200];
+  CHECK(phx_gen_parse(&g, err, sizeof err, "gen:random?n=9&sigma=0.2") == PHX_OK, "%s", err);
+  int64_t *order = malloc((size_t)g.ncells * sizeof *order);
+  for (int64_t c = 0; c < g.ncells; ++c) order[c] = (c * 37) % g.ncells; /* 37 prime to 729 */
+  const double dir[3] = {0.3, -0.4, -1}, at[3] = {0.5, 0.5, 0.5};
+  const phx_view view = view_along(dir, at, 0, 4);
+  phx_frame *f = NULL;
+  CHECK(phx_frame_create(&f) == PHX_OK, "frame");
+  for (int ordered = 0; ordered < 2; ++ordered) {
+    phx_frame_desc fd;
+    memset(&fd, 0, sizeof fd);
+    fd.threads = 2;
+    fd.order = ordered ? order : NULL;
+    fd.norder = ordered ? (size_t)g.ncells : 0;
+    const phx_gpu_vertex *v = NULL;
+    phx_stats st;
+    const int64_t nv = phx_frame_build(&v, &st, f, &g.block, 1, &view, &fd);
+    CHECK(nv > 0, "gathered: %lld", (long long)nv);
+    phx_gpu_vertex *want = malloc((size_t)nv * sizeof *want), *got = malloc((size_t)nv * sizeof *got);
+    memcpy(want, v, (size_t)nv * sizeof *want);
+    const size_t maxes[] = {3, 4, 21, 3000, (size_t)nv + 3};
+    for (size_t m = 0; m < sizeof maxes / sizeof maxes[0]; ++m) {
+      CHECK(phx_frame_build(NULL, &st, f, &g.block, 1, &view, &fd) == nv, "streamed count");
+      size_t have = 0, n = 0;
+      const phx_gpu_vertex *p;
+      while ((p = phx_frame_next(f, maxes[m], &n)) != NULL) {
+        CHECK(n > 0 && n % 3 == 0 && n <= maxes[m] && have + n <= (size_t)nv, "chunk of %zu", n);
+        memcpy(got + have, p, n * sizeof *got);
+        have += n;
+      }
+      CHECK(n == 0 && have == (size_t)nv && !memcmp(got, want, (size_t)nv * sizeof *got),
+            "%s, chunks of %zu: %zu of %lld vertices, as gathered", ordered ? "ordered" : "no order",
+            maxes[m], have, (long long)nv);
+      CHECK(phx_frame_next(f, maxes[m], &n) == NULL && n == 0, "stays at the end");
+    }
+    free(want);
+    free(got);
+  }
+  phx_frame_destroy(f);
+  free(order);
+  phx_gen_free(&g);
+}
+
 int main(int argc, char **argv) {
   const char *only = NULL;
   for (int i = 1; i < argc; ++i) {
@@ -1083,6 +1187,6 @@ int main(int argc, char **argv) {
       {"predicates", test_predicates}, {"random", test_random},   {"cases", test_cases},
       {"extremes", test_extremes},     {"views", test_views},     {"tets", test_tets},
       {"badinput", test_badinput},     {"batch", test_batch},     {"filters", test_filters},
-      {"counts", test_counts}};
+      {"counts", test_counts},         {"frame", test_frame}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
