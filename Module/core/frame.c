@@ -143,7 +143,9 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   const int threads = desc && desc->threads > 0 ? (desc->threads < MAX_THREADS ? desc->threads
                                                                                  : MAX_THREADS)
                                                 : 1;
-  int64_t ncells = 0;
+  const int64_t first = desc ? desc->first_cell : 0;
+  if (first < 0 || (first && desc->order)) return PHX_E_INVALID;
+  int64_t ncells = first;
   for (size_t b = 0; b < nblocks; ++b) {
     const phx_block *B = &blocks[b];
     if (B->dims[0] < 2 || B->dims[1] < 2 || B->dims[2] < 2) return PHX_E_INVALID;
@@ -163,7 +165,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     memset(f->cell_count, 0, (size_t)ncells * sizeof *f->cell_count);
   }
   for (int t = 0; t < threads; ++t) f->thread[t].n = 0, f->thread[t].nomem = 0;
-  sink_ctx cx = {f, 0, !view->parallel, ranges, desc ? desc->point_scalars : NULL};
+  sink_ctx cx = {f, first, !view->parallel, ranges, desc ? desc->point_scalars : NULL};
   phx_batch_desc bd;
   memset(&bd, 0, sizeof bd);
   bd.threads = threads;

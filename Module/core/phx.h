@@ -505,6 +505,10 @@ typedef struct phx_frame_desc {
   const uint8_t *skip;
   double window[4];
   double pixel; /* phx_batch_desc.pixel: cells between pixel centres are culled (0: none) */
+  /* The global index of the first block's first cell (0 unless the blocks are a part of
+   * the grid, e.g. a run of k-slabs built as a block of its own): the vertices' cell
+   * indices and skip count from it. Must be 0 with an order. */
+  int64_t first_cell;
   /* Optional draw order: norder global cell indices, back to front. Cells not listed
    * are not drawn. NULL: every cell, in no particular order (order-independent models). */
   const int64_t *order;

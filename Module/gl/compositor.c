@@ -556,6 +556,12 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
             frame->height, gl->max_size);
     return PHX_E_INVALID;
   }
+  if (frame->accumulate && (!gl->have_frame || gl->width != frame->width ||
+                            gl->height != frame->height || gl->last_model != frame->model)) {
+    set_err(err, errlen, "phx_gl_render: accumulating needs a last frame of the same size and "
+            "model");
+    return PHX_E_INVALID;
+  }
   int s = ensure_target(gl, err, errlen, frame->width, frame->height);
   if (s != PHX_OK) return s;
   const GLenum draw = GL_COLOR_ATTACHMENT0;
@@ -568,7 +574,7 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
     gl->f.ClearColor(bg[0], bg[1], bg[2], bg[3]);
   else
     gl->f.ClearColor(0, 0, 0, 0);
-  gl->f.Clear(GL_COLOR_BUFFER_BIT);
+  if (!frame->accumulate) gl->f.Clear(GL_COLOR_BUFFER_BIT);
   gl->f.Disable(GL_DEPTH_TEST);
   gl->f.Disable(GL_CULL_FACE);
   gl->f.Disable(GL_SCISSOR_TEST);
@@ -593,7 +599,7 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
     return PHX_E_INVALID;
   }
 
-  if (frame->scene_depth) {
+  if (frame->scene_depth && !frame->accumulate) {
     gl->f.ActiveTexture(GL_TEXTURE2);
     if ((s = upload_image(gl, err, errlen, gl->depth_tex, GL_R32F, GL_RED, 1, frame->scene_depth,
                           frame->width, frame->height, "the scene depth")) != PHX_OK)

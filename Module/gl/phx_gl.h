@@ -144,6 +144,10 @@ typedef struct phx_gl_frame {
   const phx_view *view; /* the camera the vertices were built for (required) */
   float background[4];  /* emission: the radiance behind the volume; 0 default */
   size_t chunk_vertices; /* vertices per chunk (a multiple of 3); 0: PHX_GL_CHUNK_VERTICES */
+  /* Nonzero: draw over the last frame (same size, model and camera) instead of clearing
+   * the target first, so an order-independent frame can be drawn in parts (absorption:
+   * its optical depths add). scene_depth is then the one the last frame uploaded. */
+  int accumulate;
   phx_gl_thickness thickness; /* 0: fans; exact needs phx_gl_set_points */
   /* Opaque geometry (optional): width * height eye depths (along the view direction), row
    * 0 at the top, +inf (or anything beyond the volume) where there is none. Each

@@ -87,6 +87,9 @@ typedef struct phx_gl_scene_report {
   phx_sort_stats sort_stats;
   double sort_seconds;
   double classify_seconds; /* phx_frame_build: culling, classification, fans */
+  /* Parts the frame was classified and drawn in: 1 for ordered frames, else one per run
+   * of about 2^17 cells (k-slabs). */
+  uint64_t passes;
   phx_gl_stats gl;         /* the draw (read_seconds is phx_gl_read's) */
   uint64_t cells;          /* cells in the data */
   /* What the frame approximated, for phx_gl_scene_warning: the grid's projected size in

@@ -306,6 +306,10 @@ int phx_gl_scene_set_tf(phx_gl_scene *s, char *err, size_t errlen, const phx_tf 
   return PHX_OK;
 }
 
+/* Cells per pass of an order-independent frame: about 130 MB of fans at 12 triangles a
+ * cell, few enough passes (each a GL frame part) not to matter against the cells' cost. */
+#define PASS_CELLS ((int64_t)1 << 17)
+
 static const phx_gpu_vertex *frame_next(void *user, size_t max, size_t *n) {
   return phx_frame_next((phx_frame *)user, max, n);
 }
@@ -405,15 +409,6 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.window[3] = half;
   /* Square pixels: the window's height over the image's (u_ndc in compositor.c). */
   fd.pixel = d->keep_subpixel ? 0 : 2 * half / d->height;
-  const double t0 = phx_seconds();
-  /* Not gathered: streamed to GL in chunks from the classification's own buffers. */
-  const int64_t nv = phx_frame_build(NULL, &rep->cases, s->frame, s->blocks, s->nblocks, view,
-                                     &fd);
-  rep->classify_seconds = phx_seconds() - t0;
-  if (nv < 0) {
-    SET_ERR("building the frame failed: %s", phx_status_string((int)nv));
-    return (int)nv;
-  }
   phx_gl_frame gf;
   memset(&gf, 0, sizeof gf);
   gf.width = d->width;
@@ -425,8 +420,72 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   gf.tf_integration = d->tf_integration;
   gf.tf_samples = d->tf_samples;
   memcpy(gf.background, d->background, sizeof gf.background);
-  return phx_gl_render_stream(s->gl, &rep->gl, err, errlen, &gf, frame_next, s->frame,
-                              (size_t)nv);
+  /* Not gathered: streamed to GL in chunks from the classification's own buffers. An
+   * ordered frame is classified whole (its order spans the grid). An order-independent
+   * one is classified and drawn in passes of about PASS_CELLS cells (runs of k-slabs,
+   * built as blocks of their own), so the classification's buffers hold a pass, not the
+   * frame: memory that does not grow with the grid. */
+  size_t nparts = order ? 1 : 0;
+  phx_block part;
+  const phx_block *parts = s->blocks;
+  int64_t base = 0;
+  size_t b = 0;
+  int64_t k0 = 0;
+  const int threads = d->threads > 0 ? d->threads : 1;
+  for (int pass = 0;; ++pass) {
+    if (!order) {
+      /* The next run of k-slabs: about PASS_CELLS cells, a multiple of the threads'
+       * count of slabs so each thread gets as many. */
+      while (b < s->nblocks && k0 >= s->blocks[b].dims[2] - 1) {
+        base += (s->blocks[b].dims[0] - 1) * (s->blocks[b].dims[1] - 1) *
+                (s->blocks[b].dims[2] - 1);
+        ++b;
+        k0 = 0;
+      }
+      if (b == s->nblocks && pass > 0) break;
+      if (b < s->nblocks) {
+        const phx_block *B = &s->blocks[b];
+        const int64_t slab = (B->dims[0] - 1) * (B->dims[1] - 1), plane = B->dims[0] * B->dims[1];
+        int64_t n = (PASS_CELLS + slab - 1) / slab;
+        n = (n + threads - 1) / threads * threads;
+        if (n > B->dims[2] - 1 - k0) n = B->dims[2] - 1 - k0;
+        part = *B;
+        part.xyz = B->xyz + 3 * plane * k0;
+        part.dims[2] = n + 1;
+        part.id_offset = B->id_offset + plane * k0;
+        fd.first_cell = base + slab * k0;
+        k0 += n;
+        parts = &part;
+        nparts = 1;
+      } else {
+        nparts = 0; /* no blocks: one empty pass clears the target */
+      }
+    }
+    phx_stats cases;
+    const double t0 = phx_seconds();
+    const int64_t nv = phx_frame_build(NULL, &cases, s->frame, parts, nparts, view, &fd);
+    rep->classify_seconds += phx_seconds() - t0;
+    if (nv < 0) {
+      SET_ERR("building the frame failed: %s", phx_status_string((int)nv));
+      return (int)nv;
+    }
+    phx_stats_add(&rep->cases, &cases);
+    ++rep->passes;
+    phx_gl_stats gs;
+    gf.accumulate = pass > 0;
+    const int st = phx_gl_render_stream(s->gl, &gs, err, errlen, &gf, frame_next, s->frame,
+                                        (size_t)nv);
+    if (st != PHX_OK) return st;
+    rep->gl.vertices += gs.vertices;
+    rep->gl.triangles += gs.triangles;
+    rep->gl.draws += gs.draws;
+    rep->gl.fragments += gs.fragments;
+    rep->gl.upload_seconds += gs.upload_seconds;
+    rep->gl.draw_seconds += gs.draw_seconds;
+    rep->gl.gpu_seconds += gs.gpu_seconds;
+    if (order) break;
+  }
+  return PHX_OK;
 }
 
 int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *r,

@@ -396,6 +396,22 @@ static void test_subpixel(void) {
           CHECK(!memcmp(a, b, (size_t)W * H * 4 * sizeof *a),
                 "%s %s %s: culling changed the image", specs[s], mode_name[mode],
                 model ? "emission" : "absorption");
+          /* Order-independent frames come in passes of about 2^17 cells; their sum is
+           * the one-pass frame's up to the order of fp32 additions. */
+          if (!s && mode == HEX) {
+            CHECK(rb2.passes == 2, "%llu passes for %llu cells", (unsigned long long)rb2.passes,
+                  (unsigned long long)g.ncells);
+            float *one = malloc((size_t)W * H * 4 * sizeof *one);
+            compare(&g, &v, W, H, HEX, 0, one);
+            double worst = 0, top = 0;
+            for (size_t p = 0; p < (size_t)W * H; ++p) {
+              worst = fmax(worst, fabs(one[4 * p] - a[4 * p]));
+              top = fmax(top, fabs(one[4 * p]));
+            }
+            printf("    2 passes against one: max difference %.3g of %.3g\n", worst, top);
+            CHECK(worst <= 1e-5 * top, "passes differ from one frame by %g of %g", worst, top);
+            free(one);
+          }
           if (!s || model) continue;
           /* Analytic: kappa times the unit chord at centres inside the square. */
           double worst = 0;
