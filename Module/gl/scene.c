@@ -425,7 +425,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
    * one is classified and drawn in passes of about PASS_CELLS cells (runs of k-slabs,
    * built as blocks of their own), so the classification's buffers hold a pass, not the
    * frame: memory that does not grow with the grid. */
-  size_t nparts = order ? 1 : 0;
+  size_t nparts = order ? s->nblocks : 0;
   phx_block part;
   const phx_block *parts = s->blocks;
   int64_t base = 0;
