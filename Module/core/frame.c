@@ -4,7 +4,9 @@
  * The batch classifies the blocks on worker threads and hands each drawn cell to a sink;
  * the sink packs the cell's triangles into its thread's buffer. Without an order the
  * thread buffers are concatenated; with one, each cell's range is recorded and the cells
- * are gathered in that order.
+ * are gathered in that order: into one array, or chunk by chunk into a bounded staging
+ * buffer (phx_frame_next), so that a renderer streaming the frame holds one full copy of
+ * it (the thread buffers) rather than three.
  */
 #include "phx_internal.h"
 
@@ -33,6 +35,13 @@ struct phx_frame {
   uint64_t *cell_first;
   uint16_t *cell_count;
   size_t cells_cap;
+  /* Streaming (phx_frame_next): what the last build drew, and the read position: the
+   * thread (or order index) and the vertex within it. */
+  int threads, ranges;
+  const int64_t *order;
+  size_t norder, at, within;
+  phx_gpu_vertex *stage; /* ordered frames gather a chunk here */
+  size_t stage_cap;
 };
 
 /* Where a frame's triangles land in the image (phx_frame_desc.width, height): pixel
@@ -342,6 +351,23 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   b->n += n;
 }
 
+/* Moves b's triangles flagged PHX_GPU_EXACT_BIT after the others (order-independent
+ * frames only: it does not keep the order). */
+static void partition_flagged(vbuf *b) {
+  size_t lo = 0, hi = b->n;
+  for (;;) {
+    while (lo < hi && !(b->v[lo].cell & PHX_GPU_EXACT_BIT)) lo += 3;
+    while (lo < hi && (b->v[hi - 3].cell & PHX_GPU_EXACT_BIT)) hi -= 3;
+    if (lo >= hi) return;
+    phx_gpu_vertex t[3];
+    memcpy(t, b->v + lo, sizeof t);
+    memcpy(b->v + lo, b->v + hi - 3, sizeof t);
+    memcpy(b->v + hi - 3, t, sizeof t);
+    lo += 3;
+    hi -= 3;
+  }
+}
+
 int phx_frame_create(phx_frame **out) {
   if (!out) return PHX_E_INVALID;
   *out = (phx_frame *)calloc(1, sizeof **out);
@@ -355,19 +381,25 @@ void phx_frame_destroy(phx_frame *f) {
   free(f->cell_thread);
   free(f->cell_first);
   free(f->cell_count);
+  free(f->stage);
   free(f);
 }
 
 int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_frame *f,
                         const phx_block *blocks, size_t nblocks, const phx_view *view,
                         const phx_frame_desc *desc) {
-  if (!verts || !stats || !f || !view || (!blocks && nblocks)) return PHX_E_INVALID;
+  if (!stats || !f || !view || (!blocks && nblocks)) return PHX_E_INVALID;
   memset(stats, 0, sizeof *stats);
-  *verts = NULL;
+  if (verts) *verts = NULL;
+  f->threads = f->ranges = 0;
+  f->order = NULL;
+  f->norder = f->at = f->within = 0;
   const int threads = desc && desc->threads > 0 ? (desc->threads < MAX_THREADS ? desc->threads
                                                                                  : MAX_THREADS)
                                                 : 1;
-  int64_t ncells = 0;
+  const int64_t first = desc ? desc->first_cell : 0;
+  if (first < 0 || (first && desc->order)) return PHX_E_INVALID;
+  int64_t ncells = first;
   for (size_t b = 0; b < nblocks; ++b) {
     const phx_block *B = &blocks[b];
     if (B->dims[0] < 2 || B->dims[1] < 2 || B->dims[2] < 2) return PHX_E_INVALID;
@@ -387,7 +419,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     memset(f->cell_count, 0, (size_t)ncells * sizeof *f->cell_count);
   }
   for (int t = 0; t < threads; ++t) f->thread[t].n = 0, f->thread[t].nomem = 0;
-  sink_ctx cx = {f, 0, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0}};
+  sink_ctx cx = {f, first, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0}};
   if (desc && desc->width > 0 && desc->height > 0 && desc->window[1] > desc->window[0] &&
       desc->window[3] > desc->window[2]) {
     /* Pixel X = (x - window[0]) / (window[1] - window[0]) width, row 0 at the bottom as
@@ -414,6 +446,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   bd.emit = 1;
   bd.tets = desc ? desc->tets : 0;
   if (desc) memcpy(bd.window, desc->window, sizeof bd.window);
+  bd.pixel = desc ? desc->pixel : 0;
   bd.eye_plane = desc ? desc->eye_plane : 0;
   bd.auto_thickness = desc ? desc->auto_thickness : 0;
   bd.tolerance = desc ? desc->tolerance : 0;
@@ -430,9 +463,22 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     if (f->thread[t].nomem) return PHX_E_NOMEM;
     total += f->thread[t].n;
   }
+  /* Auto thickness in no order: each thread's triangles measured per fragment go after
+   * its others, so the compositor switches programs twice a thread rather than at every
+   * flagged triangle (in order, they must stay where the order puts them). */
+  if (desc && desc->auto_thickness && !ranges)
+    for (int t = 0; t < threads; ++t) partition_flagged(&f->thread[t]);
   if (ranges) {
     total = 0;
     for (size_t k = 0; k < desc->norder; ++k) total += f->cell_count[desc->order[k]];
+  }
+  if (!verts) {
+    /* Streamed: read in order by phx_frame_next. */
+    f->threads = threads;
+    f->ranges = ranges;
+    f->order = ranges ? desc->order : NULL;
+    f->norder = ranges ? desc->norder : 0;
+    return (int64_t)total;
   }
   if (total > (size_t)INT64_MAX / 2 ||
       !reserve((void **)&f->out, &f->out_cap, total ? total : 1, sizeof *f->out))
@@ -446,17 +492,6 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
       memcpy(f->out + n, f->thread[f->cell_thread[g]].v + f->cell_first[g], c * sizeof *f->out);
       n += c;
     }
-  } else if (desc && desc->auto_thickness) {
-    /* Auto thickness, in no order: the triangles measured per fragment go last, so the
-     * compositor switches programs once rather than at every flagged triangle. */
-    for (int pass = 0; pass < 2; ++pass)
-      for (int t = 0; t < threads; ++t)
-        for (size_t k = 0; k < f->thread[t].n; k += 3) {
-          const phx_gpu_vertex *v = f->thread[t].v + k;
-          if (((v->cell & PHX_GPU_EXACT_BIT) != 0) != pass) continue;
-          memcpy(f->out + n, v, 3 * sizeof *v);
-          n += 3;
-        }
   } else {
     for (int t = 0; t < threads; ++t) {
       if (f->thread[t].n) memcpy(f->out + n, f->thread[t].v, f->thread[t].n * sizeof *f->out);
@@ -465,4 +500,42 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   }
   *verts = f->out;
   return (int64_t)n;
+}
+
+void phx_frame_rewind(phx_frame *f) {
+  if (f) f->at = f->within = 0;
+}
+
+const phx_gpu_vertex *phx_frame_next(phx_frame *f, size_t max, size_t *n) {
+  *n = 0;
+  max -= max % 3;
+  if (!f || !max) return NULL;
+  if (!f->ranges) {
+    /* Thread buffers in turn, straight from where they are. */
+    while (f->at < (size_t)f->threads && f->within >= f->thread[f->at].n) ++f->at, f->within = 0;
+    if (f->at >= (size_t)f->threads) return NULL;
+    const vbuf *b = &f->thread[f->at];
+    const size_t take = b->n - f->within < max ? b->n - f->within : max;
+    const phx_gpu_vertex *p = b->v + f->within;
+    f->within += take;
+    *n = take;
+    return p;
+  }
+  /* Cells in order, gathered into the stage; a cell may straddle two chunks (its
+   * triangles stay whole: counts and max are multiples of 3). */
+  if (!reserve((void **)&f->stage, &f->stage_cap, max, sizeof *f->stage)) return NULL;
+  size_t filled = 0;
+  while (filled < max && f->at < f->norder) {
+    const int64_t g = f->order[f->at];
+    const size_t c = f->cell_count[g] - f->within;
+    const size_t take = c < max - filled ? c : max - filled;
+    if (take)
+      memcpy(f->stage + filled, f->thread[f->cell_thread[g]].v + f->cell_first[g] + f->within,
+             take * sizeof *f->stage);
+    filled += take;
+    f->within += take;
+    if (f->within == f->cell_count[g]) ++f->at, f->within = 0;
+  }
+  *n = filled;
+  return filled ? f->stage : NULL;
 }

@@ -331,6 +331,10 @@ typedef struct phx_stats {
   /* Cells removed before classification (not in count[]): marked in the batch's skip
    * mask (e.g. no extinction and no emission), and wholly outside the view window. */
   uint64_t culled_empty, culled_frustum;
+  /* Cells removed before classification (not in count[]) because their projected box
+   * holds no pixel centre (phx_batch_desc.pixel): only pixel-centre rays are sampled, so
+   * they contribute nothing to the image. */
+  uint64_t subpixel_culled;
   /* Cells across a perspective eye's plane handed over as window covers (eye_plane). */
   uint64_t eye_plane_covers;
   /* Cells whose fans give coverage only, a renderer measuring each fragment's ray itself
@@ -435,6 +439,12 @@ typedef struct phx_batch_desc {
    * removed. Both are counted in phx_stats (culled_empty, culled_frustum). */
   const uint8_t *skip;
   double window[4];
+  /* With a window, nonzero: the side of a (square) pixel in projected units, the pixel
+   * centres lying at (window[0] + (i + 1/2) pixel, window[2] + (j + 1/2) pixel), as
+   * vtkCamera frames an image. A cell whose projected box, widened by a margin for the
+   * rasteriser's snapping, holds no pixel centre is removed: it covers no sample, so this
+   * changes no pixel (counted in subpixel_culled). 0: no such culling. */
+  double pixel;
   /* Nonzero (with emit and a window): a finite cell with points on both sides of a
    * perspective eye's plane, which cannot be projected (it stays counted as DEGENERATE and
    * behind_eye), is handed to the sink as a one-fan quad covering the window with zero
@@ -529,6 +539,11 @@ typedef struct phx_frame_desc {
   /* Culling (phx_batch_desc): skip has one byte per global cell; window as there. */
   const uint8_t *skip;
   double window[4];
+  double pixel; /* phx_batch_desc.pixel: cells between pixel centres are culled (0: none) */
+  /* The global index of the first block's first cell (0 unless the blocks are a part of
+   * the grid, e.g. a run of k-slabs built as a block of its own): the vertices' cell
+   * indices and skip count from it. Must be 0 with an order. */
+  int64_t first_cell;
   /* Optional draw order: norder global cell indices, back to front. Cells not listed
    * are not drawn. NULL: every cell, in no particular order (order-independent models). */
   const int64_t *order;
@@ -553,7 +568,9 @@ typedef struct phx_frame_desc {
 /*
  * Classifies every cell of the blocks and collects their triangles (3 vertices each,
  * counter-clockwise) as GPU vertices, a cell's triangles together and, with an order,
- * cells in that order. *verts points into the frame until its next build. stats
+ * cells in that order. *verts points into the frame until its next build. verts NULL:
+ * nothing is gathered, and the vertices are read in that order with phx_frame_next (the
+ * order must then stay valid until they are read). stats
  * receives the counts (it is zeroed first). Returns the number of vertices (>= 0), or
  * PHX_E_INVALID (bad blocks, PHX_GPU_MAX_CELLS cells or more, an order index out of range),
  * PHX_E_NOMEM or PHX_E_THREAD. Buffers grow geometrically and are kept, so a frame that
@@ -562,6 +579,20 @@ typedef struct phx_frame_desc {
 int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_frame *frame,
                         const phx_block *blocks, size_t nblocks, const phx_view *view,
                         const phx_frame_desc *desc);
+
+/*
+ * The next vertices of a frame built with verts NULL, in its order: up to max (rounded down
+ * to whole triangles) of them, *n set to how many. Unordered frames are read where the
+ * classification left them; ordered ones are gathered into a staging buffer of max vertices
+ * that the frame keeps. The pointer holds until the next call. Returns NULL with *n = 0 at
+ * the end (or when the stage cannot be allocated: PHX_E_NOMEM is not told apart, so a
+ * caller compares what it read with the count phx_frame_build returned).
+ */
+const phx_gpu_vertex *phx_frame_next(phx_frame *frame, size_t max, size_t *n);
+
+/* Reads a frame built with verts NULL again from its start (phx_frame_next): a redraw of
+ * the same triangles. */
+void phx_frame_rewind(phx_frame *frame);
 
 /* ----------------------------------------------------- random test cells */
 

@@ -83,6 +83,10 @@ typedef struct phx_gl_scene_desc {
   /* Nonzero: classify (and sort) even when the previous frame's order and fans would
    * hold (phx_gl_scene_render's reuse), to time a frame as a camera move costs it. */
   int rebuild;
+  /* Nonzero: also draw the cells whose projected box holds no pixel centre, which are
+   * culled by default (phx_batch_desc.pixel; exact, as only pixel centres are sampled).
+   * For tests that prove the culling changes no pixel. */
+  int keep_subpixel;
 } phx_gl_scene_desc;
 
 typedef struct phx_gl_scene_report {
@@ -92,6 +96,9 @@ typedef struct phx_gl_scene_report {
   phx_sort_stats sort_stats;
   double sort_seconds;
   double classify_seconds; /* phx_frame_build: culling, classification, fans */
+  /* Parts the frame was classified and drawn in: 1 for ordered frames, else one per run
+   * of about 2^17 cells (k-slabs). */
+  uint64_t passes;
   phx_gl_stats gl;         /* the draw (read_seconds is phx_gl_read's) */
   uint64_t cells;          /* cells in the data */
   /* What the frame approximated, for phx_gl_scene_warning: the grid's projected size in

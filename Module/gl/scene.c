@@ -34,8 +34,9 @@ struct phx_gl_scene {
     phx_sort_mode sort_asked, sort;
     phx_stats cases;
     phx_sort_stats sort_stats;
-    const phx_gpu_vertex *verts; /* in frame, until the next phx_frame_build */
-    int64_t nverts;
+    int auto_thickness, keep_subpixel;
+    double tolerance;
+    int64_t nverts; /* in frame (phx_frame_rewind), until the next phx_frame_build */
     uint8_t *skip;
   } kept;
 };
@@ -334,9 +335,27 @@ int phx_gl_scene_set_tf(phx_gl_scene *s, char *err, size_t errlen, const phx_tf 
   return PHX_OK;
 }
 
-static int draw(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, size_t errlen,
-                const phx_view *view, const phx_gl_scene_desc *d, const phx_gpu_vertex *verts,
-                int64_t nv, int unchanged);
+/* Cells per pass of an order-independent frame: about 130 MB of fans at 12 triangles a
+ * cell, few enough passes (each a GL frame part) not to matter against the cells' cost. */
+#define PASS_CELLS ((int64_t)1 << 17)
+
+static const phx_gpu_vertex *frame_next(void *user, size_t max, size_t *n) {
+  return phx_frame_next((phx_frame *)user, max, n);
+}
+
+/* Fills gf for drawing desc's frame from view. */
+static void frame_gl(phx_gl_frame *gf, const phx_gl_scene_desc *d, const phx_view *view) {
+  memset(gf, 0, sizeof *gf);
+  gf->width = d->width;
+  gf->height = d->height;
+  gf->model = d->model;
+  gf->view = view;
+  gf->thickness = d->thickness;
+  gf->scene_depth = d->scene_depth;
+  gf->tf_integration = d->tf_integration;
+  gf->tf_samples = d->tf_samples;
+  memcpy(gf->background, d->background, sizeof gf->background);
+}
 
 /* Whether two views are the same camera, field by field (phx_view has padding). */
 static int same_view(const phx_view *a, const phx_view *b) {
@@ -415,6 +434,8 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   if (s->kept.valid && !d->rebuild && s->kept.model == d->model && s->kept.width == d->width &&
       s->kept.height == d->height && s->kept.tets == (d->tets != 0) &&
       s->kept.thickness == d->thickness && s->kept.sort_asked == d->sort &&
+      s->kept.auto_thickness == (d->auto_thickness && d->thickness == PHX_GL_FANS) &&
+      s->kept.tolerance == d->tolerance && s->kept.keep_subpixel == (d->keep_subpixel != 0) &&
       same_view(&s->kept.view, view)) {
     rep->reused = 1;
     rep->cases = s->kept.cases;
@@ -422,7 +443,15 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     rep->sort = s->kept.sort;
     rep->sort_stats = s->kept.sort_stats;
     rep->sort_stats.seconds = 0;
-    return draw(s, rep, err, errlen, view, d, s->kept.verts, s->kept.nverts, 1);
+    rep->passes = 1;
+    rep->exact_segments = d->thickness == PHX_GL_EXACT || rep->cases.tie_cells ||
+                          rep->cases.tie_covers || rep->cases.eye_plane_covers ||
+                          rep->cases.auto_exact_triangles;
+    phx_gl_frame gf;
+    frame_gl(&gf, d, view);
+    phx_frame_rewind(s->frame);
+    return phx_gl_render_stream(s->gl, &rep->gl, err, errlen, &gf, frame_next, s->frame,
+                                (size_t)s->kept.nverts);
   }
   s->kept.valid = 0;
   /* Emission and transfer functions composite back to front. */
@@ -475,60 +504,107 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.window[1] = half * aspect;
   fd.window[2] = -half;
   fd.window[3] = half;
+  /* Square pixels: the window's height over the image's (u_ndc in compositor.c). */
+  fd.pixel = d->keep_subpixel ? 0 : 2 * half / d->height;
   /* Triangles clipped to the image and snapped to the rasteriser's grid, their values
    * on their own planes (phx_frame_desc.width). */
   fd.width = d->width;
   fd.height = d->height;
   fd.subpixel_bits = phx_gl_subpixel_bits(s->gl);
-  const phx_gpu_vertex *verts = NULL;
-  const double t0 = phx_seconds();
-  const int64_t nv = phx_frame_build(&verts, &rep->cases, s->frame, s->blocks, s->nblocks, view,
-                                     &fd);
-  rep->classify_seconds = phx_seconds() - t0;
-  if (nv < 0) {
-    SET_ERR("building the frame failed: %s", phx_status_string((int)nv));
-    return (int)nv;
+  phx_gl_frame gf;
+  frame_gl(&gf, d, view);
+  /* Not gathered: streamed to GL in chunks from the classification's own buffers. An
+   * ordered frame is classified whole (its order spans the grid). An order-independent
+   * one is classified and drawn in passes of about PASS_CELLS cells (runs of k-slabs,
+   * built as blocks of their own), so the classification's buffers hold a pass, not the
+   * frame: memory that does not grow with the grid. */
+  size_t nparts = order ? s->nblocks : 0;
+  phx_block part;
+  const phx_block *parts = s->blocks;
+  int64_t base = 0;
+  size_t b = 0;
+  int64_t k0 = 0;
+  const int threads = d->threads > 0 ? d->threads : 1;
+  int64_t last_nv = 0;
+  for (int pass = 0;; ++pass) {
+    if (!order) {
+      /* The next run of k-slabs: about PASS_CELLS cells, a multiple of the threads'
+       * count of slabs so each thread gets as many. */
+      while (b < s->nblocks && k0 >= s->blocks[b].dims[2] - 1) {
+        base += (s->blocks[b].dims[0] - 1) * (s->blocks[b].dims[1] - 1) *
+                (s->blocks[b].dims[2] - 1);
+        ++b;
+        k0 = 0;
+      }
+      if (b == s->nblocks && pass > 0) break;
+      if (b < s->nblocks) {
+        const phx_block *B = &s->blocks[b];
+        const int64_t slab = (B->dims[0] - 1) * (B->dims[1] - 1), plane = B->dims[0] * B->dims[1];
+        int64_t n = (PASS_CELLS + slab - 1) / slab;
+        n = (n + threads - 1) / threads * threads;
+        if (n > B->dims[2] - 1 - k0) n = B->dims[2] - 1 - k0;
+        part = *B;
+        part.xyz = B->xyz + 3 * plane * k0;
+        part.dims[2] = n + 1;
+        part.id_offset = B->id_offset + plane * k0;
+        fd.first_cell = base + slab * k0;
+        k0 += n;
+        parts = &part;
+        nparts = 1;
+      } else {
+        nparts = 0; /* no blocks: one empty pass clears the target */
+      }
+    }
+    phx_stats cases;
+    const double t0 = phx_seconds();
+    const int64_t nv = phx_frame_build(NULL, &cases, s->frame, parts, nparts, view, &fd);
+    rep->classify_seconds += phx_seconds() - t0;
+    if (nv < 0) {
+      SET_ERR("building the frame failed: %s", phx_status_string((int)nv));
+      return (int)nv;
+    }
+    phx_stats_add(&rep->cases, &cases);
+    ++rep->passes;
+    phx_gl_stats gs;
+    gf.accumulate = pass > 0;
+    const int st = phx_gl_render_stream(s->gl, &gs, err, errlen, &gf, frame_next, s->frame,
+                                        (size_t)nv);
+    if (st != PHX_OK) return st;
+    rep->gl.vertices += gs.vertices;
+    rep->gl.triangles += gs.triangles;
+    rep->gl.draws += gs.draws;
+    rep->gl.fragments += gs.fragments;
+    rep->gl.upload_seconds += gs.upload_seconds;
+    rep->gl.draw_seconds += gs.draw_seconds;
+    rep->gl.gpu_seconds += gs.gpu_seconds;
+    last_nv = nv;
+    if (order) break;
   }
-  const int st = draw(s, rep, err, errlen, view, d, verts, nv, 0);
-  if (st == PHX_OK) {
+  rep->exact_segments = d->thickness == PHX_GL_EXACT || rep->cases.tie_cells ||
+                        rep->cases.tie_covers || rep->cases.eye_plane_covers ||
+                        rep->cases.auto_exact_triangles;
+  if (rep->passes == 1) {
+    /* A frame drawn in one pass is still whole in the frame's buffers: kept for a redraw
+     * with a new transfer function. */
     s->kept.view = *view;
     s->kept.width = d->width;
     s->kept.height = d->height;
     s->kept.tets = d->tets != 0;
     s->kept.thickness = d->thickness;
+    s->kept.auto_thickness = fd.auto_thickness;
+    s->kept.tolerance = d->tolerance;
+    s->kept.keep_subpixel = d->keep_subpixel != 0;
     s->kept.model = d->model;
     s->kept.sort_asked = d->sort;
     s->kept.sorted = rep->sorted;
     s->kept.sort = rep->sort;
     s->kept.sort_stats = rep->sort_stats;
     s->kept.cases = rep->cases;
-    s->kept.verts = verts;
-    s->kept.nverts = nv;
+    s->kept.nverts = last_nv;
     memcpy(s->kept.skip, skip, s->ncells);
     s->kept.valid = 1;
   }
-  return st;
-}
-
-/* Draws the frame's vertices (phx_gl_render); unchanged: they are the kept frame's. */
-static int draw(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, size_t errlen,
-                const phx_view *view, const phx_gl_scene_desc *d, const phx_gpu_vertex *verts,
-                int64_t nv, int unchanged) {
-  phx_gl_frame gf;
-  memset(&gf, 0, sizeof gf);
-  gf.width = d->width;
-  gf.height = d->height;
-  gf.model = d->model;
-  gf.view = view;
-  gf.thickness = d->thickness;
-  gf.scene_depth = d->scene_depth;
-  gf.tf_integration = d->tf_integration;
-  gf.tf_samples = d->tf_samples;
-  memcpy(gf.background, d->background, sizeof gf.background);
-  gf.vertices_unchanged = unchanged;
-  rep->exact_segments = d->thickness == PHX_GL_EXACT || rep->cases.tie_cells ||
-                        rep->cases.tie_covers || rep->cases.eye_plane_covers;
-  return phx_gl_render(s->gl, &rep->gl, err, errlen, &gf, verts, (size_t)nv);
+  return PHX_OK;
 }
 
 int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *r,
