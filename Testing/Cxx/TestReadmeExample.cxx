@@ -41,7 +41,9 @@ vtkImageData* RenderCombustor(vtkRenderWindow* window, const std::string& dir)
   mapper->SetInputConnection(reader->GetOutputPort());
   mapper->SetScalarModeToUsePointFieldData();
   mapper->SelectScalarArray("Density");
-  mapper->SetThicknessModeToFragmentExact(); // or the paper's fans (the default)
+  mapper->SetThicknessModeToFragmentExact(); // or the paper's fans (the default), or
+  // SetThicknessModeToAuto() and SetTolerance(1e-4): exact only where the fans' error bound
+  // exceeds 1e-4 of the grid's diagonal
 
   vtkNew<vtkVolume> volume;
   volume->SetMapper(mapper);
