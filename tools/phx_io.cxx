@@ -425,7 +425,19 @@ void WriteError(char *err, size_t errlen, const std::string &where, const std::s
   if (!err || errlen == 0) {
     return;
   }
-  std::string line = where + ": " + what;
+  // One printable line: a reader's message may quote the damaged file's own bytes (control
+  // characters, bytes of no encoding), which would garble a terminal; the file name is the
+  // user's and is kept as given, but for line breaks.
+  std::string said = what;
+  for (char &c : said) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (c == '\n' || c == '\r' || c == '\t') {
+      c = ' ';
+    } else if (u < 0x20 || u >= 0x7f) {
+      c = '?';
+    }
+  }
+  std::string line = where + ": " + said;
   for (char &c : line) {
     if (c == '\n' || c == '\r' || c == '\t') {
       c = ' ';

@@ -288,6 +288,7 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   if (b->nomem) return;
   uint8_t tri[PHX_MAX_FAN_TRIANGLES][3];
   const int tris = phx_fans_triangles(tri, fans);
+  if (tris == 0) return; /* nothing to draw (and b->v may not exist yet) */
   /* A triangle clipped to the image becomes up to MAX_PLACED_TRIANGLES. */
   if (!reserve((void **)&b->v, &b->cap, b->n + 3 * MAX_PLACED_TRIANGLES * (size_t)tris,
                sizeof *b->v)) {
