@@ -357,6 +357,13 @@ static void frame_gl(phx_gl_frame *gf, const phx_gl_scene_desc *d, const phx_vie
   memcpy(gf->background, d->background, sizeof gf->background);
 }
 
+/* Whether any fragment of the frame takes the exact segment: exact thickness, or cells
+ * flagged for it (covers, ties, auto's measured triangles). */
+static int exact_segments(const phx_gl_scene_desc *d, const phx_stats *c) {
+  return d->thickness == PHX_GL_EXACT || c->tie_cells || c->tie_covers || c->eye_plane_covers ||
+         c->auto_exact_triangles;
+}
+
 /* Whether two views are the same camera, field by field (phx_view has padding). */
 static int same_view(const phx_view *a, const phx_view *b) {
   for (int k = 0; k < 3; ++k)
@@ -444,9 +451,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     rep->sort_stats = s->kept.sort_stats;
     rep->sort_stats.seconds = 0;
     rep->passes = 1;
-    rep->exact_segments = d->thickness == PHX_GL_EXACT || rep->cases.tie_cells ||
-                          rep->cases.tie_covers || rep->cases.eye_plane_covers ||
-                          rep->cases.auto_exact_triangles;
+    rep->exact_segments = exact_segments(d, &rep->cases);
     phx_gl_frame gf;
     frame_gl(&gf, d, view);
     phx_frame_rewind(s->frame);
@@ -580,9 +585,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     last_nv = nv;
     if (order) break;
   }
-  rep->exact_segments = d->thickness == PHX_GL_EXACT || rep->cases.tie_cells ||
-                        rep->cases.tie_covers || rep->cases.eye_plane_covers ||
-                        rep->cases.auto_exact_triangles;
+  rep->exact_segments = exact_segments(d, &rep->cases);
   if (rep->passes == 1) {
     /* A frame drawn in one pass is still whole in the frame's buffers: kept for a redraw
      * with a new transfer function. */
