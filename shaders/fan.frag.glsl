@@ -66,6 +66,15 @@ uniform float u_psi_scale, u_psi_offset;
 // Opaque geometry: the eye depth of the scene per pixel (+inf where there is none).
 uniform sampler2D u_scene_depth;
 const int u_clip = PHX_CLIP;
+// A region (phx_gl_frame.region, u_region 1): each ray is integrated only where it lies
+// in an axis-aligned box, given by its corners less the eye (formed in double). A scene
+// split into boxes that tile it, each drawn on its own, gives images whose ordered blend
+// is the whole scene's: two boxes sharing a face compute its depth on a ray by the same
+// expression (plane_depth), so one's exit is exactly the other's entry.
+// A side at infinity (phx_gl_frame.region's +-inf: a box on the scene's boundary, whose
+// fans may reach past the grid's bounds) is open: its flag in u_region_open_lo/hi is 1.
+uniform int u_region;
+uniform vec3 u_region_lo, u_region_hi, u_region_open_lo, u_region_open_hi;
 
 // VTK_HEXAHEDRON's faces, outward for a positive Jacobian.
 const ivec4 FACES[6] = ivec4[6](ivec4(0, 4, 7, 3), ivec4(1, 2, 6, 5), ivec4(0, 1, 5, 4),
@@ -211,10 +220,42 @@ mat3 cell_axes(vec4 q) {
               vec3(2.0 * (x * z + y * w), 2.0 * (y * z - x * w), 1.0 - 2.0 * (x * x + y * y)));
 }
 
+// The fragment's ray through its pixel centre: projected x, y (world units across the
+// view for parallel views, the tangents for perspective ones).
+vec2 ray_xy() { return (gl_FragCoord.xy * u_pixel - 1.0) / u_ndc; }
+
+// The eye depth at which the ray (origin o less the eye, direction d with a depth
+// component of 1) crosses the plane at rel (a coordinate less the eye's) on axis k.
+float plane_depth(float rel, float o, float d) { return (rel - o) / d; }
+
+// The eye depths [enter, exit] of the ray's part in the region (exit <= enter: none).
+vec2 region_range(vec2 xy) {
+  vec3 d = u_perspective != 0 ? xy.x * u_right + xy.y * u_up + u_forward : u_forward;
+  vec3 o = u_perspective != 0 ? vec3(0.0) : xy.x * u_right + xy.y * u_up;
+  vec2 r = vec2(-3.0e38, 3.0e38);
+  for (int k = 0; k < 3; ++k) {
+    bool open_lo = u_region_open_lo[k] != 0.0, open_hi = u_region_open_hi[k] != 0.0;
+    if (d[k] == 0.0) {
+      // Parallel to the slab: all in it, or none ([lo, hi), as a crossing would count).
+      if ((!open_lo && o[k] < u_region_lo[k]) || (!open_hi && o[k] >= u_region_hi[k]))
+        r = vec2(1.0, 0.0);
+      continue;
+    }
+    // Entering through lo and leaving through hi when d[k] > 0, the other way otherwise.
+    float far = d[k] > 0.0 ? 3.0e38 : -3.0e38;
+    float a = open_lo ? -far : plane_depth(u_region_lo[k], o[k], d[k]);
+    float b = open_hi ? far : plane_depth(u_region_hi[k], o[k], d[k]);
+    r = vec2(max(r.x, min(a, b)), min(r.y, max(a, b)));
+  }
+  return r;
+}
+
 // The exact segment of the fragment's ray inside cell c, from the eye's plane on and
 // before depth `stop`; not ok when its hits do not pair up (a grazing face, a tangled
-// cell): then the caller uses the fans' thickness. Each pair [enter, exit] clipped is
-// min(exit, stop) - min(enter, stop), so the clipped sums stay a difference.
+// cell): then the caller uses the fans' thickness. The segment is clipped to the eye
+// depths span = [from, stop] (the eye's plane or the region's entry, the opaque
+// geometry or the region's exit): each pair [enter, exit] clipped is
+// clamp(exit) - clamp(enter), so the clipped sums stay a difference.
 //
 // No cancellation, at any position or scale: the cell keeps its own frame, its own axes
 // (a thin cell's thin direction is one of them) at its origin, scaled by its size. Its
@@ -227,7 +268,7 @@ mat3 cell_axes(vec4 q) {
 // distance, and the thickness (a difference of them) keeps fp32's relative precision.
 // Scalars (u_model 2) come from texels 2 cell, 2 cell + 1 of u_scalars (the 8 point
 // scalars in VTK order); clipped ends take the scalar interpolated where they are clipped.
-segment exact_segment(int c, float stop) {
+segment exact_segment(int c, vec2 span) {
   vec3 P[8];
   int rank[8];
   float S[8];
@@ -257,7 +298,7 @@ segment exact_segment(int c, float stop) {
     rank[v] = int((ranks >> uint(3 * v)) & 7u);
     S[v] = v < 4 ? s03[v] : s47[v - 4];
   }
-  vec2 xy = (gl_FragCoord.xy * u_pixel - 1.0) / u_ndc;
+  vec2 xy = ray_xy();
   // The ray from depth 0 (the eye, or the camera plane) in the cell's frame, t along d
   // in units of the cell's size per unit of eye depth (d's depth component is 1).
   vec3 d = (u_perspective != 0 ? xy.x * u_right + xy.y * u_up + u_forward : u_forward) * R;
@@ -265,7 +306,8 @@ segment exact_segment(int c, float stop) {
   float base = -dot(start, d) / dot(d, d);
   vec3 o = start + base * d;
   // Depth = (base + t) / scale: the eye's plane at t = -base, the stop beyond.
-  vec2 range = vec2(-base, stop >= 3.0e38 ? 3.0e38 : stop * scale - base);
+  vec2 range = vec2(span.x == 0.0 ? -base : span.x * scale - base,
+                    span.y >= 3.0e38 ? 3.0e38 : span.y * scale - base);
   hits h = cell_hits(o, d, start, P, rank, S, range, base);
   // A segment much shorter than the cell (a thin cell, a boundary layer): its t's are
   // of the cell's size and their difference loses fp32's digits, so the ray is moved
@@ -295,11 +337,11 @@ segment exact_segment(int c, float stop) {
   g.s_enter = g.sf;
   g.s_exit = g.sb;
   // Clipped ends take the scalar interpolated where they are clipped.
-  float span = exit - enter;
-  if (span > 0.0) {
+  float width = exit - enter;
+  if (width > 0.0) {
     float a = clamp(range.x, enter, exit), b = clamp(range.y, enter, exit);
-    g.sf = mix(g.s_enter, g.s_exit, (a - enter) / span);
-    g.sb = mix(g.s_enter, g.s_exit, (b - enter) / span);
+    g.sf = mix(g.s_enter, g.s_exit, (a - enter) / width);
+    g.sb = mix(g.s_enter, g.s_exit, (b - enter) / width);
   }
   return g;
 }
@@ -331,6 +373,14 @@ void main() {
   int c = int(v_cell & 0x3fffffffu);
   bool tet = (v_cell & 0x80000000u) != 0u;
   float stop = u_clip != 0 ? texelFetch(u_scene_depth, ivec2(gl_FragCoord.xy), 0).r : 3.0e38;
+  // The eye depths the fragment integrates: from the eye's plane to the stop, within the
+  // region's part of the ray. A ray that misses the region contributes nothing.
+  vec2 span = vec2(0.0, stop);
+  if (u_region != 0) {
+    vec2 r = region_range(ray_xy());
+    span = vec2(max(span.x, r.x), min(span.y, r.y));
+    if (!(span.y > span.x)) discard;
+  }
   // The exact segment gives the thickness in exact mode, and the scalars at the ends for
   // transfer functions in both modes (fans mode keeps the fans' thickness).
   segment g = segment(0.0, 0.0, 0.0, false, 0.0, 0.0, 0.0, 0.0);
@@ -340,11 +390,11 @@ void main() {
   // exit points (phx_frame_desc.point_scalars). Exact thickness intersects each fragment's
   // ray with the cell for its length and its scalars.
   const bool fan_scalars = u_model == 2 && u_thickness == 0;
-  if (u_thickness == 1 && (!tet || u_model == 2)) g = exact_segment(c, stop);
+  if (u_thickness == 1 && (!tet || u_model == 2)) g = exact_segment(c, span);
   float l = g.l;
   if (!g.ok || u_thickness == 0 || tet) {
-    // The fans' segment [front, back] in eye depth and its thickness, clipped to
-    // [0, stop]: the eye's plane (a perspective cell in front of it is wholly in front;
+    // The fans' segment [front, back] in eye depth and its thickness, clipped to span,
+    // [0, stop] within the region: the eye's plane (a perspective cell in front of it is wholly in front;
     // a parallel one may cross the camera plane) and the opaque geometry. Unclipped, the
     // thickness is the interpolated one, never back - front of two large depths.
     float front, back, thick, scale = 1.0;
@@ -359,11 +409,16 @@ void main() {
       thick = v_depth.y;
       back = front + thick;
     }
-    float a = max(front, 0.0), b = min(back, stop);
+    float a = max(front, span.x), b = min(back, span.y);
     // An interpolated thickness may round a little below 0 at a silhouette. Absorption
     // keeps it (neighbouring tets' roundings cancel in the sum); the models with
     // exp(-kappa l) take 0, or an opaque cell's kappa l would round to -inf.
-    l = (front >= 0.0 && back <= stop ? thick : max(b - a, 0.0)) * scale;
+    // A negative thickness (back before front) is clipped as the interval [back, front]
+    // and keeps its sign, so that the parts of one fragment in boxes that tile its ray
+    // still add up to it.
+    float part = thick >= 0.0 ? max(b - a, 0.0)
+                              : -max(min(front, span.y) - max(back, span.x), 0.0);
+    l = (front >= span.x && back <= span.y ? thick : part) * scale;
     if (u_model != 0) l = max(l, 0.0);
     if (fan_scalars) {
       vec2 sc = u_perspective != 0 ? v_scalars / vec2(v_depth.x, v_depth.x - v_depth.y) : v_scalars;
@@ -374,9 +429,9 @@ void main() {
     // A tet's piece of the cell's segment: its scalars, linear in depth along the cell's
     // exact segment (the same linear-along-the-ray model).
     if (u_thickness == 1 && tet && g.ok && g.exit > g.enter) {
-      float span = g.exit - g.enter;
-      g.sf = mix(g.s_enter, g.s_exit, clamp((a - g.enter) / span, 0.0, 1.0));
-      g.sb = mix(g.s_enter, g.s_exit, clamp((b - g.enter) / span, 0.0, 1.0));
+      float width = g.exit - g.enter;
+      g.sf = mix(g.s_enter, g.s_exit, clamp((a - g.enter) / width, 0.0, 1.0));
+      g.sb = mix(g.s_enter, g.s_exit, clamp((b - g.enter) / width, 0.0, 1.0));
     }
   }
   if (u_model == 2) {

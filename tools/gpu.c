@@ -54,6 +54,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   sd.tolerance = d->tolerance;
   sd.tf_samples = d->tf_samples > 0 ? d->tf_samples : 8;
   sd.tf_integration = d->tf_integration;
+  sd.region = d->region;
   for (int k = 0; k < nbands; ++k) sd.background[k] = (float)d->background[k];
   /* --repeat times whole frames, as a camera move costs them: the same camera would
    * otherwise redraw the first frame's order and fans. */

@@ -26,6 +26,7 @@ typedef struct cli_gpu_desc {
   const phx_tf *tf; /* --model tf (exact only): the blocks' scalars through it, RGB */
   int tf_samples;   /* pieces per fragment segment (0: 8) */
   int tf_integration; /* phx_gl_frame.tf_integration */
+  const double *region; /* --region: phx_gl_frame.region (NULL: none) */
 } cli_gpu_desc;
 
 /* What a GPU render did, for the JSON report. */

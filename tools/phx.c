@@ -216,7 +216,7 @@ static int cmd_stats(int argc, char **argv) {
 enum {
   R_MODEL = CLI_LONG, R_METHOD, R_FACE, R_QUANTITY, R_EXT, R_EMI, R_Q, R_SCALARS, R_TF,
   R_TF_RANGE, R_SORT, R_TF_INTEGRATION, R_SIZE, R_THREADS, R_SOURCE, R_TF_SAMPLES, R_REPEAT,
-  R_TF_TOLERANCE, R_BACKGROUND, R_QUIET, R_TOLERANCE
+  R_TF_TOLERANCE, R_BACKGROUND, R_QUIET, R_TOLERANCE, R_REGION
 };
 
 static const char *const models[] = {"tf", "xray", "emission", NULL};
@@ -270,6 +270,11 @@ static const cli_opt render_opts_table[] = {
     {"source-intensity", R_SOURCE, "I0", "1", "xray: the source's intensity"},
     {"background", R_BACKGROUND, "V|R,G,B[,A]", "0",
      "emission and tf: the radiance behind the volume (one value, or one per band)"},
+    {"region", R_REGION, "X0,X1,Y0,Y1,Z0,Z1", NULL,
+     "GPU methods: integrate each ray only where it lies in this box (one MPI rank's "
+     "region): the images of boxes that tile the grid, blended front to back in the boxes' "
+     "visibility order, are the whole grid's image (absorption: their sum); give "
+     "--background 0 to each"},
     {"sort", R_SORT, "auto|none|centroid|mpvo|exact", "auto",
      "emission and tf on the GPU: the cells' order; exact is MPVO with an A-buffer of the "
      "exterior faces, auto is MPVO for one convex block, else exact (xray needs none; the "
@@ -348,6 +353,8 @@ typedef struct render_opts {
   double source, tf_tolerance, tolerance; /* tolerance: --method auto's, -1: not given */
   double background[PHX_MAX_BANDS];
   int nbackground;
+  double region[6];
+  int has_region;
   cli_camera cam;
 } render_opts;
 
@@ -696,6 +703,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
                         : o->tf_integration == 2 ? PHX_GL_TF_PIECES
                                                  : PHX_GL_TF_PREINTEGRATED;
     gd.emission = !absorb;
+    gd.region = o->has_region ? o->region : NULL;
     for (int b = 0; b < nbands && o->nbackground; ++b)
       gd.background[b] = o->background[o->nbackground > 1 ? b : 0];
     rs = cli_render_gpu(pixels, &gr, rb, in->nblocks, nbands, &view, &gd);
@@ -875,6 +883,13 @@ static int cmd_render(int argc, char **argv) {
       o.nbackground = n;
       break;
     }
+    case R_REGION:
+      if (!cli_parse_numbers(o.region, 6, val) || !(o.region[0] < o.region[1]) ||
+          !(o.region[2] < o.region[3]) || !(o.region[4] < o.region[5]))
+        status = cli_error("--region wants 6 finite numbers X0,X1,Y0,Y1,Z0,Z1 with X0 < X1, "
+                           "Y0 < Y1 and Z0 < Z1, got '%s'", val);
+      o.has_region = 1;
+      break;
     case R_QUIET: o.quiet = 1; break;
     case CLI_POSITIONAL: status = cli_take_input(&p, &o.input, val); break;
     }
@@ -908,9 +923,11 @@ static int cmd_render(int argc, char **argv) {
   if (!reference && (o.face >= 0 || o.tf_tolerance > 0))
     return misplaced(o.face >= 0 ? "--face-model" : "--tf-tolerance", "--method reference",
                      method_given ? NULL : "--method hex");
-  if (reference && (o.repeat || o.sort >= 0 || o.tf_integration >= 0 || o.tf_samples))
-    return misplaced(o.repeat       ? "--repeat"
-                     : o.sort >= 0  ? "--sort"
+  if (reference && (o.repeat || o.sort >= 0 || o.tf_integration >= 0 || o.tf_samples ||
+                    o.has_region))
+    return misplaced(o.repeat         ? "--repeat"
+                     : o.has_region   ? "--region"
+                     : o.sort >= 0    ? "--sort"
                                     : "--tf-integration and --tf-samples",
                      "the GPU methods (--method hex, exact, auto or tets)", NULL);
   if (o.face < 0) o.face = 0;

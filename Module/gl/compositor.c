@@ -32,6 +32,7 @@ struct phx_gl {
   GLuint program, vao, vbo, cells_buf, cells_tex, points_buf, points_tex, fbo, target;
   GLint u_ndc, u_cells, u_points, u_pixel;
   GLint u_eye, u_eye_lo, u_right, u_up, u_forward, u_scene_depth;
+  GLint u_region, u_region_lo, u_region_hi, u_region_open_lo, u_region_open_hi;
   GLuint depth_tex, scalars_buf, scalars_tex, tf_tex;
   GLint u_scalars, u_tf, u_tf_range, u_tf_scale, u_tf_offset, u_tf_samples;
   GLint u_psi, u_psi_scale, u_psi_offset;
@@ -165,6 +166,11 @@ static int use_variant(phx_gl *gl, char *err, size_t errlen, int key) {
   gl->u_up = gl->f.GetUniformLocation(gl->program, "u_up");
   gl->u_forward = gl->f.GetUniformLocation(gl->program, "u_forward");
   gl->u_scene_depth = gl->f.GetUniformLocation(gl->program, "u_scene_depth");
+  gl->u_region = gl->f.GetUniformLocation(gl->program, "u_region");
+  gl->u_region_lo = gl->f.GetUniformLocation(gl->program, "u_region_lo");
+  gl->u_region_hi = gl->f.GetUniformLocation(gl->program, "u_region_hi");
+  gl->u_region_open_lo = gl->f.GetUniformLocation(gl->program, "u_region_open_lo");
+  gl->u_region_open_hi = gl->f.GetUniformLocation(gl->program, "u_region_open_hi");
   gl->u_scalars = gl->f.GetUniformLocation(gl->program, "u_scalars");
   gl->u_tf = gl->f.GetUniformLocation(gl->program, "u_tf");
   gl->u_tf_range = gl->f.GetUniformLocation(gl->program, "u_tf_range");
@@ -529,6 +535,23 @@ static int set_program(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame 
   gl->f.Uniform3f(gl->u_up, (float)v->up[0], (float)v->up[1], (float)v->up[2]);
   gl->f.Uniform3f(gl->u_forward, (float)v->forward[0], (float)v->forward[1],
                   (float)v->forward[2]);
+  /* The region's corners less the eye, formed in double: every box sharing a face with
+   * it gets the same float for that face (fan.frag.glsl, plane_depth). */
+  gl->f.Uniform1i(gl->u_region, frame->region != NULL);
+  if (frame->region) {
+    float lo[3], hi[3], open_lo[3], open_hi[3];
+    for (int a = 0; a < 3; ++a) {
+      const double l = frame->region[2 * a], h = frame->region[2 * a + 1];
+      open_lo[a] = isinf(l) ? 1.0f : 0.0f;
+      open_hi[a] = isinf(h) ? 1.0f : 0.0f;
+      lo[a] = isinf(l) ? 0.0f : (float)(l - v->eye[a]);
+      hi[a] = isinf(h) ? 0.0f : (float)(h - v->eye[a]);
+    }
+    gl->f.Uniform3f(gl->u_region_lo, lo[0], lo[1], lo[2]);
+    gl->f.Uniform3f(gl->u_region_hi, hi[0], hi[1], hi[2]);
+    gl->f.Uniform3f(gl->u_region_open_lo, open_lo[0], open_lo[1], open_lo[2]);
+    gl->f.Uniform3f(gl->u_region_open_hi, open_hi[0], open_hi[1], open_hi[2]);
+  }
   gl->f.Uniform1i(gl->u_scene_depth, 2);
   gl->f.Uniform1i(gl->u_cells, 0);
   gl->f.Uniform1i(gl->u_points, 1);
@@ -550,6 +573,15 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
       (frame->thickness != PHX_GL_FANS && frame->thickness != PHX_GL_EXACT)) {
     set_err(err, errlen, "phx_gl_render: bad arguments");
     return PHX_E_INVALID;
+  }
+  if (frame->region) {
+    for (int a = 0; a < 3; ++a)
+      if (!(frame->region[2 * a] < frame->region[2 * a + 1]) ||
+          frame->region[2 * a] == HUGE_VAL || frame->region[2 * a + 1] == -HUGE_VAL) {
+        set_err(err, errlen, "region: axis %d is [%g, %g]; each axis needs min < max", a,
+                frame->region[2 * a], frame->region[2 * a + 1]);
+        return PHX_E_INVALID;
+      }
   }
   if (frame->width < 1 || frame->height < 1 || frame->width > gl->max_size ||
       frame->height > gl->max_size) {

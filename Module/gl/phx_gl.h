@@ -167,6 +167,14 @@ typedef struct phx_gl_frame {
    * tf_samples midpoint pieces composited front to back (0: 8; at most 64). */
   enum { PHX_GL_TF_PREINTEGRATED = 0, PHX_GL_TF_AVERAGE = 1, PHX_GL_TF_PIECES = 2 } tf_integration;
   int tf_samples;
+  /* Optional: a region {xmin, xmax, ymin, ymax, zmin, zmax} (world coordinates,
+   * xmin < xmax ...; a side may be -inf or +inf: open). Each ray is integrated only where it lies in the box, in every
+   * model and thickness mode (a fan's front and back, an exact segment's ends, clamped to
+   * the box's entry and exit on the ray). Boxes that tile a scene, each drawn on its own
+   * (one per MPI rank), give images whose front-to-back blend in the boxes' visibility
+   * order is the whole scene's: a face two boxes share is crossed at the same depth in
+   * both. A face is placed to fp32's precision of its distance from the eye. */
+  const double *region;
 } phx_gl_frame;
 
 typedef struct phx_gl_stats {

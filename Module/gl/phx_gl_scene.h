@@ -87,6 +87,10 @@ typedef struct phx_gl_scene_desc {
    * culled by default (phx_batch_desc.pixel; exact, as only pixel centres are sampled).
    * For tests that prove the culling changes no pixel. */
   int keep_subpixel;
+  /* Optional: phx_gl_frame.region, {xmin, xmax, ymin, ymax, zmin, zmax}: only the rays'
+   * parts in the box are integrated. It changes no geometry, so a frame that differs
+   * from the last in its region alone redraws the last one's order and fans. */
+  const double *region;
 } phx_gl_scene_desc;
 
 typedef struct phx_gl_scene_report {

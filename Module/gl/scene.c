@@ -354,6 +354,7 @@ static void frame_gl(phx_gl_frame *gf, const phx_gl_scene_desc *d, const phx_vie
   gf->scene_depth = d->scene_depth;
   gf->tf_integration = d->tf_integration;
   gf->tf_samples = d->tf_samples;
+  gf->region = d->region;
   memcpy(gf->background, d->background, sizeof gf->background);
 }
 

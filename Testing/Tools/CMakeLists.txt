@@ -107,3 +107,11 @@ set_tests_properties(phx.hostile PROPERTIES TIMEOUT 60)
 add_test(NAME phx.extremes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_extremes.py
                                    $<TARGET_FILE:phx_cli> --json ${CMAKE_CURRENT_BINARY_DIR}/extremes.json)
 set_tests_properties(phx.extremes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# phx.regions: --region. gen:shell cut into 4 kd boxes, each rendered on its own and the
+# images blended in the boxes' visibility order, against the whole render and the
+# reference (emission, transfer function, absorption; hex and exact; parallel,
+# perspective and inside the grid): the mechanism the MPI ranks' regions use.
+add_test(NAME phx.regions COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_regions.py
+                                  $<TARGET_FILE:phx_cli>)
+set_tests_properties(phx.regions PROPERTIES TIMEOUT 600)
