@@ -14,7 +14,8 @@ add_library(phx STATIC
   convex.c
   sort.c
   status.c
-  counts.c)
+  counts.c
+  kd.c)
 target_include_directories(phx PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/ProjectedHexahedra>)
 target_compile_options(phx PRIVATE ${PHX_WARNINGS})

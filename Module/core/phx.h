@@ -413,6 +413,19 @@ int phx_check_block_counts(char *err, size_t errlen, size_t block, const int64_t
                            size_t npoints, const phx_array_extent *arrays, size_t narrays);
 
 /*
+ * Regions for distributed rendering: cuts box {xmin, xmax, ymin, ymax, zmin, zmax} into
+ * parts convex boxes (a kd-tree) that tile it, each holding an equal share of the points
+ * (3 doubles each, e.g. a sample of cell centres; reordered). Each cut halves the parts
+ * (the lower half of them on the low side) across the box's longest side, halfway
+ * between the last point below the share and the first above, or at the share's
+ * fraction of the side where there are no points. The result depends only on the points
+ * as a set and the box, so ranks that gather the same sample agree. boxes receives
+ * 6 * parts doubles, in the tree's order: leaf r for rank r. PHX_E_INVALID for parts
+ * outside 1 .. 2^20, a box side that is not finite and positive, or a point not finite.
+ */
+int phx_kd_regions(double *boxes, double *points, size_t npoints, int parts, const double box[6]);
+
+/*
  * Receives what a batch draws, from the worker threads: the fans of a cell drawn whole,
  * or one fan per projected tet of a cell sent to the fallback. cell is the cell's index
  * in its block (i fastest) or in the cell array; thread is 0 .. threads-1, so a sink can

@@ -1489,6 +1489,68 @@ static void test_frame(void) {
   phx_gen_free(&g);
 }
 
+/* phx_kd_regions: the boxes tile the box (their volumes add up to it and no two overlap
+ * with a positive volume), each holds its share of distinct points (within 1) under
+ * [lo, hi) sides, and the same points in another order give the same boxes. */
+static void test_regions(void) {
+  phx_rng rng;
+  phx_rng_seed(&rng, 23);
+  const double box[6] = {-3.0, 5.0, 0.0, 1.0, 10.0, 10.5};
+  enum { N = 5000 };
+  static double pts[3 * N], copy[3 * N], shuffled[3 * N];
+  for (int parts = 1; parts <= 7; ++parts) {
+    for (int k = 0; k < N; ++k)
+      for (int a = 0; a < 3; ++a) {
+        const double u = phx_rng_uniform(&rng);
+        pts[3 * k + a] = box[2 * a] + u * u * (box[2 * a + 1] - box[2 * a]); /* skewed */
+      }
+    memcpy(copy, pts, sizeof pts);
+    for (int k = 0; k < N; ++k) memcpy(shuffled + 3 * k, pts + 3 * ((k * 7919) % N), 3 * sizeof(double));
+    double boxes[6 * 7], again[6 * 7];
+    CHECK(phx_kd_regions(boxes, pts, N, parts, box) == PHX_OK, "%d parts", parts);
+    CHECK(phx_kd_regions(again, shuffled, N, parts, box) == PHX_OK, "%d parts, shuffled", parts);
+    CHECK(memcmp(boxes, again, sizeof(double) * 6 * parts) == 0,
+          "%d parts: the same points in another order give the same boxes", parts);
+    double volume = 0;
+    for (int r = 0; r < parts; ++r) {
+      const double *b = boxes + 6 * r;
+      volume += (b[1] - b[0]) * (b[3] - b[2]) * (b[5] - b[4]);
+      for (int a = 0; a < 3; ++a)
+        CHECK(b[2 * a] >= box[2 * a] && b[2 * a + 1] <= box[2 * a + 1] && b[2 * a] < b[2 * a + 1],
+              "%d parts: box %d inside the box on axis %d", parts, r, a);
+      for (int q = 0; q < r; ++q) {
+        const double *c = boxes + 6 * q;
+        int apart = 0;
+        for (int a = 0; a < 3; ++a) apart |= b[2 * a + 1] <= c[2 * a] || c[2 * a + 1] <= b[2 * a];
+        CHECK(apart, "%d parts: boxes %d and %d do not overlap", parts, q, r);
+      }
+      int held = 0;
+      for (int k = 0; k < N; ++k) {
+        const double *p = copy + 3 * k;
+        int in = 1;
+        for (int a = 0; a < 3; ++a)
+          in &= p[a] >= b[2 * a] && (p[a] < b[2 * a + 1] || b[2 * a + 1] == box[2 * a + 1]);
+        held += in;
+      }
+      CHECK(abs(held - N / parts) <= parts, "%d parts: box %d holds %d points, its share %d",
+            parts, r, held, N / parts);
+    }
+    const double whole = (box[1] - box[0]) * (box[3] - box[2]) * (box[5] - box[4]);
+    CHECK(fabs(volume - whole) <= 1e-12 * whole, "%d parts: the boxes fill the box (%.17g of %.17g)",
+          parts, volume, whole);
+  }
+  /* No points: the box cut by its sides' fractions. Bad arguments. */
+  double boxes[6 * 4];
+  CHECK(phx_kd_regions(boxes, NULL, 0, 4, box) == PHX_OK && boxes[1] == -1.0 && boxes[7] == 1.0,
+        "no points: the longest side halved, twice (%g, %g)", boxes[1], boxes[7]);
+  const double flat[6] = {0, 1, 0, 0, 0, 1}, nan_box[6] = {0, 1, 0, NAN, 0, 1};
+  CHECK(phx_kd_regions(boxes, NULL, 0, 4, flat) == PHX_E_INVALID, "a flat box");
+  CHECK(phx_kd_regions(boxes, NULL, 0, 4, nan_box) == PHX_E_INVALID, "a NaN side");
+  CHECK(phx_kd_regions(boxes, NULL, 0, 0, box) == PHX_E_INVALID, "0 parts");
+  double bad[3] = {0, INFINITY, 0};
+  CHECK(phx_kd_regions(boxes, bad, 1, 2, box) == PHX_E_INVALID, "a point at infinity");
+}
+
 int main(int argc, char **argv) {
   const char *only = NULL;
   for (int i = 1; i < argc; ++i) {
@@ -1501,6 +1563,6 @@ int main(int argc, char **argv) {
       {"extremes", test_extremes},     {"views", test_views},     {"tets", test_tets},
       {"badinput", test_badinput},     {"batch", test_batch},     {"filters", test_filters},
       {"counts", test_counts},         {"auto", test_auto},
-      {"frame", test_frame}};
+      {"frame", test_frame},           {"regions", test_regions}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
