@@ -1034,6 +1034,7 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   sd.tf_integration = this->TransferFunctionIntegration;
   sd.tf_samples = this->TransferFunctionSamples;
   sd.scene_depth = in->Depth.data();
+  sd.region = this->Cropping ? this->CroppingRegionPlanes : nullptr;
   phx_gl_scene_report rep, absorb;
   std::memset(&rep, 0, sizeof rep);
   std::memset(&absorb, 0, sizeof absorb);

@@ -166,6 +166,13 @@ void vtkProjectedHexahedraMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "AutoAdjustLevelOfDetail: " << (this->AutoAdjustLevelOfDetail ? "On" : "Off")
      << "\n";
   os << indent << "LevelOfDetail: " << this->LevelOfDetail << "\n";
+  os << indent << "Cropping: " << (this->Cropping ? "On" : "Off") << "\n";
+  os << indent << "CroppingRegionPlanes: (";
+  for (int k = 0; k < 6; ++k)
+  {
+    os << (k ? ", " : "") << this->CroppingRegionPlanes[k];
+  }
+  os << ")\n";
   int dims[3];
   this->FloatImage->GetDimensions(dims);
   os << indent << "FloatImage: " << dims[0] << " x " << dims[1] << "\n";

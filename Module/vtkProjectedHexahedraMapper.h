@@ -234,6 +234,23 @@ public:
 
   ///@{
   /**
+   * Cropping to a box, as vtkVolumeMapper's sub-volume cropping: when on, each ray is
+   * integrated only where it lies in CroppingRegionPlanes {xmin, xmax, ymin, ymax, zmin,
+   * zmax} (world coordinates; a side may be -inf or +inf, open), in every optical model
+   * and thickness mode: a fragment's segment is clamped to the box's entry and exit on
+   * its ray. Boxes that tile a scene, drawn one per MPI rank and blended in their
+   * visibility order (ParaView's ordered compositing), give the whole scene's image: a
+   * face two boxes share is crossed at the same depth in both. Default off.
+   */
+  vtkSetMacro(Cropping, vtkTypeBool);
+  vtkGetMacro(Cropping, vtkTypeBool);
+  vtkBooleanMacro(Cropping, vtkTypeBool);
+  vtkSetVector6Macro(CroppingRegionPlanes, double);
+  vtkGetVector6Macro(CroppingRegionPlanes, double);
+  ///@}
+
+  ///@{
+  /**
    * The level drawn when AutoAdjustLevelOfDetail is off: 1 (the grid), 2 or 4 (every 2nd or
    * 4th grid line); any other value is an error and leaves it. Default 1.
    */
@@ -293,6 +310,8 @@ protected:
   int OpticalModel = TRANSFER_FUNCTION;
   int ThicknessMode = FANS;
   double Tolerance = 1e-4;
+  vtkTypeBool Cropping = 0;
+  double CroppingRegionPlanes[6] = { 0, 1, 0, 1, 0, 1 };
   int CellMode = HEXAHEDRA;
   int SortMode = SORT_AUTO;
   char* ExtinctionArrayName = nullptr;

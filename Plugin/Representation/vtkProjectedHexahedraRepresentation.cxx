@@ -32,6 +32,7 @@
 #include "vtkVolumeProperty.h"
 
 #include "phx.h"
+#include "phxRegions.h"
 
 
 #include <algorithm>
@@ -298,6 +299,7 @@ int vtkProjectedHexahedraRepresentation::RequestData(
       this->SkippedBlocks = 1;
     }
     this->GatherOnFirstRank();
+    this->DistributeRegions();
     this->Actor->SetEnableLOD(0);
   }
   else
@@ -366,6 +368,29 @@ void vtkProjectedHexahedraRepresentation::GatherOnFirstRank()
   this->Cache = gathered;
 }
 
+void vtkProjectedHexahedraRepresentation::DistributeRegions()
+{
+  vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
+  this->HasRegion = false;
+  if (this->ParallelRendering == DISTRIBUTED && c && c->GetNumberOfProcesses() > 1 &&
+    this->OpticalModel != vtkProjectedHexahedraMapper::ABSORPTION_ONLY)
+  {
+    phxregions::Result r;
+    if (phxregions::Redistribute(this->Cache, c, r))
+    {
+      this->HasRegion = true;
+      this->Cache = r.Cells;
+      std::copy(r.Region, r.Region + 6, this->Region);
+      this->RegionCells[0] = r.Share;
+      this->RegionCells[1] = r.Held;
+      this->RegionCells[2] = r.Blocks;
+      this->RegionSeconds = r.Seconds;
+      this->Mapper->SetCroppingRegionPlanes(r.Crop);
+    }
+  }
+  this->Mapper->SetCropping(this->HasRegion ? 1 : 0);
+}
+
 int vtkProjectedHexahedraRepresentation::ProcessViewRequest(
   vtkInformationRequestKey* request_type, vtkInformation* inInfo, vtkInformation* outInfo)
 {
@@ -377,13 +402,17 @@ int vtkProjectedHexahedraRepresentation::ProcessViewRequest(
   {
     vtkPVView::SetPiece(inInfo, this, this->Cache, this->DataSize, 0);
     vtkPVView::SetPiece(inInfo, this, this->OutlineSource->GetOutputDataObject(0), 0, 1);
-    // Translucent: the ranks' images are blended in the order of their pieces' bounds,
-    // which the view takes from each rank as it is (structured pieces are not moved).
+    // Translucent: the ranks' images are blended in the order of the boxes they report,
+    // which the view takes from each rank as it is (the data are not moved by the view).
+    // With regions the box is the region; ParaView 5.11 reads it from the geometry
+    // bounds, not from the ordered-compositing bounds (vtkPVRenderViewDataDeliveryManager::
+    // RedistributeDataForOrderedCompositing), so both are set to it.
+    const double* box = this->HasRegion ? this->Region : this->DataBounds;
     outInfo->Set(vtkPVRenderView::NEED_ORDERED_COMPOSITING(), 1);
-    vtkPVRenderView::SetGeometryBounds(inInfo, this, this->DataBounds);
+    vtkPVRenderView::SetGeometryBounds(inInfo, this, box);
     vtkPVRenderView::SetRequiresDistributedRendering(inInfo, this, true);
     vtkPVRenderView::SetOrderedCompositingConfiguration(
-      inInfo, this, vtkPVRenderView::USE_BOUNDS_FOR_REDISTRIBUTION, this->DataBounds);
+      inInfo, this, vtkPVRenderView::USE_BOUNDS_FOR_REDISTRIBUTION, box);
     this->CheckPieceOrder();
   }
   else if (request_type == vtkPVView::REQUEST_UPDATE_LOD())
@@ -577,10 +606,10 @@ void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
   }
   this->OrderCheckTime = stamp;
   this->OrderWarning.clear();
-  if (this->OpticalModel == vtkProjectedHexahedraMapper::ABSORPTION_ONLY ||
+  if (this->OpticalModel == vtkProjectedHexahedraMapper::ABSORPTION_ONLY || this->HasRegion ||
     c->GetLocalProcessId() != 0)
   {
-    return; // order-independent; and one warning for all ranks
+    return; // order-independent, or regions in an exact order; and one warning for all ranks
   }
   // Overlap with a positive volume (boxes that only touch along a face are ordered
   // exactly by the view).
@@ -606,7 +635,7 @@ void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
              "on screen: the "
           << ModelName(this->OpticalModel)
           << " image may be wrong there. Absorption only is exact in parallel; for an exact "
-             "image set Parallel Rendering to \"On one rank (exact order)\".";
+             "image set Parallel Rendering to \"Distributed (exact order)\".";
         this->OrderWarning = m.str();
         vtkWarningMacro(<< "Projected Hexahedra: " << this->OrderWarning);
         return;
@@ -619,8 +648,16 @@ void vtkProjectedHexahedraRepresentation::SetOpticalModel(int model)
 {
   if (model != this->OpticalModel)
   {
+    // Absorption only draws the pieces as they are, the other models the regions: a
+    // change between them redistributes.
+    const bool absorb = model == vtkProjectedHexahedraMapper::ABSORPTION_ONLY;
+    const bool was = this->OpticalModel == vtkProjectedHexahedraMapper::ABSORPTION_ONLY;
     this->OpticalModel = model;
     this->Mapper->SetOpticalModel(model);
+    if (absorb != was)
+    {
+      this->MarkModified();
+    }
     this->Modified();
   }
 }
@@ -715,6 +752,22 @@ vtkStringArray* vtkProjectedHexahedraRepresentation::GetLastRenderStatistics()
       v << a->GetVariantValue(0).ToString();
     }
     this->Statistics->InsertNextValue(v.str());
+  }
+  if (this->HasRegion && fd->GetNumberOfArrays() > 0)
+  {
+    // DISTRIBUTED's regions: this rank's share of the cells, the cells it holds (the share
+    // and the halo) in how many blocks, and the exchange's time.
+    const std::pair<const char*, double> region[] = { { "region_cells", double(this->RegionCells[0]) },
+      { "held_cells", double(this->RegionCells[1]) }, { "held_blocks", double(this->RegionCells[2]) },
+      { "redistribute_seconds", this->RegionSeconds } };
+    for (const auto& kv : region)
+    {
+      std::ostringstream v;
+      v.precision(std::numeric_limits<double>::max_digits10);
+      v << kv.second;
+      this->Statistics->InsertNextValue(kv.first);
+      this->Statistics->InsertNextValue(v.str());
+    }
   }
   return this->Statistics;
 }

@@ -70,14 +70,24 @@ public:
 
   enum ParallelRenderingModes
   {
-    DISTRIBUTED = 0, // every rank draws its piece; ParaView orders the ranks by their bounds
-    ONE_RANK = 1     // the pieces sent to the first rank, drawn there in an exact order
+    DISTRIBUTED = 0, // one region per rank, a halo exchanged, each rank cropped to its region
+    ONE_RANK = 1,    // the pieces sent to the first rank, drawn there in an exact order
+    PIECES = 2       // every rank draws its piece; ParaView orders the ranks by their bounds
   };
 
   /**
-   * How the pieces of several ranks are drawn (default DISTRIBUTED). ONE_RANK gives the
-   * exact order of a serial render for the order-dependent models, at the cost of
-   * sending every piece to the first rank, which draws them all.
+   * How the pieces of several ranks are drawn (default DISTRIBUTED).
+   * - DISTRIBUTED: the exact order of a serial render, distributed. The grid's bounds are
+   *   cut into one convex box per rank (a kd-tree balanced by cells, phx_kd_regions);
+   *   each rank receives the cells that meet its box (its share and a halo, as
+   *   structured sub-extents), draws only the part of each ray inside its box (the
+   *   mapper's cropping) and reports the box to the view, whose ordered compositing
+   *   (IceT) blends the ranks' images in the boxes' visibility order. Absorption only
+   *   needs no order: its pieces are drawn as they are.
+   * - ONE_RANK: every piece sent to the first rank, which draws them all.
+   * - PIECES: every rank draws its own piece, blended in the order of the pieces'
+   *   bounding boxes: exact only for absorption or pieces whose boxes do not overlap (the
+   *   representation warns when they do).
    */
   void SetParallelRendering(int mode);
   int GetParallelRendering() { return this->ParallelRendering; }
@@ -158,6 +168,9 @@ protected:
   // ONE_RANK with several ranks: the pieces sent to the first rank, which keeps them all
   // (the others keep nothing). Collective over the global controller.
   void GatherOnFirstRank();
+  // DISTRIBUTED with several ranks and an order-dependent model: the regions and the halo
+  // exchange (phxRegions.h), and the mapper cropped to this rank's region. Collective.
+  void DistributeRegions();
 
   vtkSmartPointer<vtkDataObject> Cache;
   vtkSmartPointer<vtkProjectedHexahedraMapper> Mapper;
@@ -173,6 +186,10 @@ protected:
   std::string OrderWarning;    // CheckPieceOrder's, until the next check ("" none)
   vtkMTimeType OrderCheckTime; // the data time CheckPieceOrder last saw
   int ParallelRendering = DISTRIBUTED;
+  bool HasRegion = false;     // DistributeRegions drew this rank's region
+  double Region[6];           // this rank's box, reported to the view as its bounds
+  long long RegionCells[3];   // its share, the cells held (share and halo), the blocks
+  double RegionSeconds = 0;   // the last exchange's time on this rank
   int StructuredBlocks = 0;    // this rank's 3D structured blocks
   int SkippedBlocks = 0;       // this rank's leaves that are not structured grids
   int BadBlocks = 0;           // its structured leaves whose counts disagree with their dims

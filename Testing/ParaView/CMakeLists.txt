@@ -33,16 +33,25 @@ foreach(case IN ITEMS combustor cgns shell badinput version offered lod)
   endforeach()
 endforeach()
 
-# Two MPI ranks, pvbatch --symmetric (every rank runs the script). OpenMPI refuses root
-# without its two variables; they change nothing for other users.
+# MPI ranks, pvbatch --symmetric (every rank runs the script; --oversubscribe: more ranks
+# than cores). Absorption on 2 ranks; the order-dependent models on 2, 3 and 4 (the
+# distributed exact order, TestParallel.py). OpenMPI refuses root without its two
+# variables; they change nothing for other users.
 if(PHX_PVBATCH AND PHX_MPIEXEC)
-  foreach(model IN ITEMS absorption emission)
-    phx_plugin_test(plugin.mpi.${model}
-      ${PHX_MPIEXEC} -n 2 ${PHX_PVBATCH} --symmetric
+  foreach(run IN ITEMS absorption:2 emission:2 emission:3 emission:4 multiblock:3)
+    string(REPLACE ":" ";" parts "${run}")
+    list(GET parts 0 model)
+    list(GET parts 1 ranks)
+    set(name plugin.mpi.${model})
+    if(NOT model STREQUAL "absorption")
+      set(name plugin.mpi.${model}.${ranks})
+    endif()
+    phx_plugin_test(${name}
+      ${PHX_MPIEXEC} --oversubscribe -n ${ranks} ${PHX_PVBATCH} --symmetric
       ${CMAKE_CURRENT_SOURCE_DIR}/TestParallel.py ${model})
-    set_property(TEST plugin.mpi.${model} APPEND PROPERTY ENVIRONMENT
+    set_property(TEST ${name} APPEND PROPERTY ENVIRONMENT
       "OMPI_ALLOW_RUN_AS_ROOT=1" "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
-    set_tests_properties(plugin.mpi.${model} PROPERTIES
+    set_tests_properties(${name} PROPERTIES
       PASS_REGULAR_EXPRESSION "TestParallel: passed"
       FAIL_REGULAR_EXPRESSION "FAIL:;ERR\\|;Segmentation fault")
   endforeach()

@@ -11,13 +11,22 @@ MODEL:
               the serial one (`phx render --method hex`, the same GPU compositor on the
               whole grid) within fp32 rounding, and the composited screenshot must match
               the serial display 1 - exp(-tau) within 8-bit quantization. No warning.
-  emission    Emission + absorption (kappa, emission), which depends on the order. From
-              EMISSION_CAMERA, ParaView's order of the ranks (by their pieces' bounding
-              boxes, which overlap) is wrong: the image must be wrong there (by more than
-              128 levels somewhere) and the representation must have warned. Then with
-              ParallelRendering "On one rank (exact order)" (the pieces sent to rank 0):
-              no warning, and the image is the serial one within the bounds of
-              ParaView's 8-bit image path (check_ice_t).
+  emission    Emission + absorption (kappa, emission), which depends on the order, with
+              the default ParallelRendering "Distributed (exact order)": one kd-tree box
+              per rank, a halo of cells, each rank cropped to its box and ParaView's IceT
+              ordered compositing given the boxes. From views where the pieces overlap
+              (EMISSION_CAMERA, perspective; a parallel view; the camera inside the
+              grid) the screenshot must be the serial render (`phx render --method hex`)
+              and the CPU reference within the bounds of ParaView's 8-bit image path
+              (check_ice_t), with no warning. The ranks' shares of the cells add up to
+              the grid's, each at most 1.3 times an even share. Then "Pieces as they
+              are": the pieces' boxes overlap, so the representation warns (the
+              error of ParaView's box order is printed: with 3 ranks 1.6% of the pixels
+              are off by more than 2 levels); and "On one rank (exact order)": the serial image, no warning.
+  multiblock  The combustor's 3 VTS pieces grouped as a multiblock (GroupDatasets), a
+              transfer function over Density: "Distributed (exact order)" against "On
+              one rank (exact order)" (the pieces gathered and sorted as one scene) in
+              three views, within check_ice_t, no warning.
 Environment: PHX_PLUGIN, PHX_TOOL, PHX_TEMP. Prints "TestParallel: passed" on success and
 "FAIL: ..." for each failed check.
 """
@@ -70,8 +79,8 @@ def summed_float_image(controller, mapper, name):
 
 def main():
     model = sys.argv[1] if len(sys.argv) > 1 else ""
-    if model not in ("absorption", "emission"):
-        print("usage: TestParallel.py absorption|emission")
+    if model not in ("absorption", "emission", "multiblock"):
+        print("usage: TestParallel.py absorption|emission|multiblock")
         return 1
     controller = vtkMultiProcessController.GetGlobalController()
     rank, ranks = controller.GetLocalProcessId(), controller.GetNumberOfProcesses()
@@ -84,97 +93,211 @@ def main():
         phxtest.run_phx(PHX, ["export", "gen:shell", "-o", vts])
     controller.Barrier()
 
+    if model == "multiblock":
+        return multiblock(controller, rank, ranks)
     reader = pv.XMLStructuredGridReader(FileName=[vts])
     if model == "absorption":
         # A layer of ghost cells on each piece: the representation must leave them out,
         # or the shared layers would count twice.
         reader = pv.GhostCellsGenerator(Input=reader)
+    else:
+        # Emission at most kappa, so that each segment's radiance stays below its opacity
+        # (1 - T): IceT blends the ranks' 8-bit images without saturating (a sum above 255
+        # wraps around), so brighter scenes cannot be composited across ranks by ParaView.
+        reader = pv.Calculator(Input=reader, AttributeType="Cell Data",
+                               ResultArrayName="emission_half", Function="0.5*emission")
     view = phxparaview.new_view(WIDTH, HEIGHT)
     display = pv.Show(reader, view)
     display.SetRepresentationType("Projected Hexahedra")
-    phxparaview.use_model(display, model)
-    def render(name):
-        """Renders on every rank; on rank 0: (screenshot's first channel, the serial
-        display of phx --method hex for the view's camera, the log since, the warnings of
-        statistics()), having checked the cells the ranks drew together."""
-        mark = LOG.mark()
-        shot = os.path.join(TEMP, "parallel-%s.png" % name)
-        pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
-        # Under --symmetric every rank reads its own representation.
-        stats = phxparaview.statistics(display)
-        cells = stats.get("cells", 0)
-        print("%s: rank %d of %d drew %d cells" % (name, rank, ranks, cells), flush=True)
-        drawn, total = vtkDoubleArray(), vtkDoubleArray()
-        drawn.InsertNextValue(cells)
-        total.SetNumberOfTuples(1)
-        controller.Reduce(drawn, total, vtkCommunicator.SUM_OP, 0)
-        if rank != 0:
-            return None
-        args = ["--extinction-array", "kappa"] + phxparaview.view_camera_args(view, (WIDTH, HEIGHT))
-        if model == "absorption":
-            args += ["--model", "xray", "--quantity", "optical-depth"]
-        else:
-            args += ["--model", "emission", "--emission-array", "emission"]
-        serial = phxtest.reference(PHX, vts, args, method="hex")[..., 0]
-        check(total.GetValue(0) == CELLS,
-              "%s: the ranks drew %d cells together, the grid's %d (no ghost cell twice)" % (
-                  name, total.GetValue(0), CELLS))
-        return (phxtest.read_png(shot)[..., 0].astype(np.float64), serial,
-                LOG.since(mark), stats["warnings"])
-
-    def off(got, want):
-        """(max difference in levels, share of the pixels off by more than QUANTIZATION)."""
-        diff = np.abs(got - np.clip(np.round(255.0 * want), 0, 255))
-        return float(diff.max()), float((diff > QUANTIZATION).mean())
+    phxparaview.use_model(display, model, emission="emission" if model == "absorption"
+                          else "emission_half")
+    if model != "absorption":
+        half = os.path.join(TEMP, "shell-half.vts")
+        if rank == 0:
+            phxtest.run_phx(PHX, ["export", "gen:shell", "-o", half])
+            writer = vtkXMLStructuredGridReader()
+            writer.SetFileName(half)
+            writer.Update()
+            grid = writer.GetOutput()
+            e = vtk_to_numpy(grid.GetCellData().GetArray("emission"))
+            arr = numpy_to_vtk(0.5 * e, deep=1)
+            arr.SetName("emission_half")
+            grid.GetCellData().AddArray(arr)
+            from vtkmodules.vtkIOXML import vtkXMLStructuredGridWriter
+            w = vtkXMLStructuredGridWriter()
+            w.SetFileName(half)
+            w.SetInputData(grid)
+            w.Write()
+        controller.Barrier()
+        vts = half
 
     whole = vtkXMLStructuredGridReader()
     whole.SetFileName(vts)
     whole.Update()
-    CELLS = whole.GetOutput().GetNumberOfCells()
+    cells = whole.GetOutput().GetNumberOfCells()
+
+    def serial(method):
+        args = ["--extinction-array", "kappa"] + phxparaview.view_camera_args(view, (WIDTH, HEIGHT))
+        if model == "absorption":
+            args += ["--model", "xray", "--quantity", "optical-depth"]
+        else:
+            args += ["--model", "emission", "--emission-array", "emission_half"]
+        if method == "reference":
+            args += ["--face-model", "triangles"]
+        return phxtest.reference(PHX, vts, args, method=method)[..., 0]
 
     if model == "absorption":
         phxparaview.set_camera(view, *phxparaview.SHELL_CAMERA)
-        result = render("absorption")
+        result = render(controller, view, display, "absorption")
         # Collective: every rank adds its image.
         tau, sized = summed_float_image(controller, phxparaview.mapper_of(display),
                                         "OpticalDepth")
         if rank != 0:
             return 0
-        got, serial, said, warnings = result
-        scale = float(serial.max())
-        err = float(np.abs(tau - serial).max())
+        want = serial("hex")
+        check(result["sum"][0] == cells,
+              "the ranks drew %d cells together, the grid's %d (no ghost cell twice)" % (
+                  result["sum"][0], cells))
+        scale = float(want.max())
+        err = float(np.abs(tau - want).max())
         check(sized, "rank 0's float image is %dx%d" % (WIDTH, HEIGHT))
         check(scale > 0.5 and err <= 1e-5 * scale,
               "the ranks' optical depths add up to the serial one: max error %.3g "
               "(<= 1e-5 of the largest, %.3g)" % (err, scale))
-        level, wrong = off(got, 1.0 - np.exp(-serial))
-        check_ice_t(level, wrong, "absorption, 2-rank screenshot vs the serial display")
-        check("overlapping bounding boxes" not in said and warnings == [],
-              "absorption only: no warning about the pieces' order (%r)" % warnings)
-    else:
-        # A view in which ParaView's order of the ranks' boxes is wrong (found by turning
-        # the camera: this one and its opposite).
-        phxparaview.set_camera(view, *EMISSION_CAMERA)
-        result = render("emission-distributed")
-        display.ParallelRendering = "On one rank (exact order)"
-        exact = render("emission-one-rank")
+        level, wrong = off(result["shot"], 1.0 - np.exp(-want))
+        check_ice_t(level, wrong, "absorption, %d-rank screenshot vs the serial display" % ranks)
+        check("overlapping bounding boxes" not in result["said"] and result["warnings"] == [],
+              "absorption only: no warning about the pieces' order (%r)" % result["warnings"])
+        return phxtest.exit_code()
+
+    # Distributed (exact order), the default, from views where the pieces overlap.
+    views = {
+        "perspective": (EMISSION_CAMERA, None),
+        "parallel": (EMISSION_CAMERA, 1.3),
+        "inside": (((-0.1, 0.95, 0.5), (-0.9, 0.3, 0.5), (0.0, 0.0, 1.0)), None),
+    }
+    for name, (camera, scale) in views.items():
+        phxparaview.set_camera(view, *camera)
+        view.CameraParallelProjection = 1 if scale else 0
+        if scale:
+            view.CameraParallelScale = scale
+        view.CameraViewAngle = 70 if name == "inside" else 30
+        result = render(controller, view, display, "distributed-" + name)
         if rank != 0:
-            return 0
-        got, serial, said, warnings = result
-        level, wrong = off(got, serial)
-        print("emission, distributed, vs serial: max %d levels, %.2f%% of the pixels off by "
-              "more than %d" % (level, 100 * wrong, QUANTIZATION))
-        check("overlapping bounding boxes" in said and
-              any("overlapping bounding boxes" in w for w in warnings),
-              "emission, distributed: the overlapping pieces are reported, in the log (%r) "
-              "and in statistics()['warnings'] (%r)" % (said[:160], [w[:60] for w in warnings]))
-        check(level > 128, "emission, distributed: the image is wrong in this view (max %d "
-              "levels), as the warning says" % level)
-        got, serial, said, warnings = exact
-        level, wrong = off(got, serial)
-        check_ice_t(level, wrong, "emission, on one rank, vs the serial display")
-        check("overlapping bounding boxes" not in said and warnings == [],
-              "emission, on one rank: no warning (one piece, one rank; %r)" % warnings)
+            continue
+        share, held = result["sum"][1], result["sum"][2]
+        print("%s, %d ranks: shares of the cells add up to %d (the grid's %d), the largest %d "
+              "(an even share %.0f), %d held with the halos" % (
+                  name, ranks, share, cells, result["max"][1], cells / ranks, held))
+        check(share == cells, "%s: the ranks' shares add up to the grid's %d cells (%d)" % (
+            name, cells, share))
+        check(result["max"][1] <= 1.3 * cells / ranks,
+              "%s: no rank holds more than 1.3 times an even share (%d)" % (name, result["max"][1]))
+        for method in ("hex", "reference"):
+            level, wrong = off(result["shot"], serial(method))
+            print("%s, distributed vs %s: max %d levels, %.2f%% of the pixels off by more than %d" % (
+                name, method, level, 100 * wrong, QUANTIZATION))
+            check_ice_t(level, wrong, "%s, %d ranks, distributed, vs the serial %s" % (
+                name, ranks, method))
+        check(not result["warnings"] and "overlapping bounding boxes" not in result["said"],
+              "%s, distributed: no warning (%r)" % (name, result["warnings"]))
+    # The other modes, from the view where the pieces' box order is wrong.
+    phxparaview.set_camera(view, *EMISSION_CAMERA)
+    view.CameraParallelProjection = 0
+    view.CameraViewAngle = 30
+    display.ParallelRendering = "Pieces as they are (bounding-box order)"
+    pieces = render(controller, view, display, "emission-pieces")
+    display.ParallelRendering = "On one rank (exact order)"
+    exact = render(controller, view, display, "emission-one-rank")
+    if rank != 0:
+        return 0
+    want = serial("hex")
+    level, wrong = off(pieces["shot"], want)
+    print("emission, pieces, vs serial: max %d levels, %.2f%% of the pixels off by more than %d"
+          % (level, 100 * wrong, QUANTIZATION))
+    check("overlapping bounding boxes" in pieces["said"] and
+          any("overlapping bounding boxes" in w for w in pieces["warnings"]),
+          "emission, pieces: the overlapping pieces are reported, in the log (%r) and in "
+          "statistics()['warnings'] (%r)" % (pieces["said"][:160], [w[:60] for w in pieces["warnings"]]))
+    level, wrong = off(exact["shot"], want)
+    check_ice_t(level, wrong, "emission, on one rank, vs the serial display")
+    check("overlapping bounding boxes" not in exact["said"] and exact["warnings"] == [],
+          "emission, on one rank: no warning (one piece, one rank; %r)" % exact["warnings"])
+    return phxtest.exit_code()
+
+
+def off(got, want):
+    """(max difference in levels, share of the pixels off by more than QUANTIZATION)."""
+    diff = np.abs(got - np.clip(np.round(255.0 * want), 0, 255))
+    return float(diff.max()), float((diff > QUANTIZATION).mean())
+
+
+def reduced(controller, values, op):
+    src, dst = vtkDoubleArray(), vtkDoubleArray()
+    for v in values:
+        src.InsertNextValue(v)
+    dst.SetNumberOfTuples(len(values))
+    controller.Reduce(src, dst, op, 0)
+    return [dst.GetValue(k) for k in range(len(values))]
+
+
+def render(controller, view, display, name):
+    """Renders on every rank (collective); on rank 0 a dict: shot (the screenshot's first
+    channel), said (the log since), warnings (statistics()'s), and sum and max over the
+    ranks of (cells drawn, region_cells, held_cells)."""
+    mark = LOG.mark()
+    shot = os.path.join(TEMP, "parallel-%s.png" % name)
+    pv.SaveScreenshot(shot, view, ImageResolution=[WIDTH, HEIGHT])
+    # Under --symmetric every rank reads its own representation.
+    stats = phxparaview.statistics(display)
+    values = [float(stats.get(k, 0)) for k in ("cells", "region_cells", "held_cells")]
+    print("%s: rank %d drew %d cells (region %d, held %d)" % (
+        name, controller.GetLocalProcessId(), values[0], values[1], values[2]), flush=True)
+    sums = reduced(controller, values, vtkCommunicator.SUM_OP)
+    maxs = reduced(controller, values, vtkCommunicator.MAX_OP)
+    if controller.GetLocalProcessId() != 0:
+        return None
+    return {"shot": phxtest.read_png(shot)[..., 0].astype(np.float64), "said": LOG.since(mark),
+            "warnings": stats["warnings"], "sum": sums, "max": maxs}
+
+
+def multiblock(controller, rank, ranks):
+    """The combustor's 3 VTS pieces as one multiblock, a transfer function: distributed
+    against one rank (the gathered, exactly sorted scene)."""
+    data = os.environ.get("PHX_DATA_DIR", "")
+    files = [os.path.join(data, "combustor-multiblock-vts", "multicomb_%d.vts" % k) for k in range(3)]
+    if not all(os.path.exists(f) for f in files):
+        print("skip: no %s" % files[0])
+        return phxtest.SKIP
+    readers = [pv.XMLStructuredGridReader(FileName=[f]) for f in files]
+    group = pv.GroupDatasets(Input=readers)
+    view = phxparaview.new_view(WIDTH, HEIGHT)
+    display = pv.Show(group, view)
+    display.SetRepresentationType("Projected Hexahedra")
+    pv.ColorBy(display, ("POINTS", "Density"))
+    display.RescaleTransferFunctionToDataRange(True, False)
+    lut = pv.GetColorTransferFunction("Density")
+    lut.ApplyPreset("Cool to Warm", True)
+    pv.ResetCamera(view)
+    base = (tuple(view.CameraPosition), tuple(view.CameraFocalPoint), tuple(view.CameraViewUp))
+    for turn in (0, 100, 215):
+        view.CameraPosition, view.CameraFocalPoint, view.CameraViewUp = [list(v) for v in base]
+        view.GetActiveCamera().Azimuth(turn)
+        display.ParallelRendering = "Distributed (exact order)"
+        dist = render(controller, view, display, "multiblock-%d" % turn)
+        display.ParallelRendering = "On one rank (exact order)"
+        one = render(controller, view, display, "multiblock-one-%d" % turn)
+        if rank != 0:
+            continue
+        diff = np.abs(dist["shot"] - one["shot"])
+        level, wrong = float(diff.max()), float((diff > QUANTIZATION).mean())
+        print("multiblock, azimuth %d, %d ranks, distributed vs one rank: max %d levels, %.2f%% "
+              "of the pixels off by more than %d" % (turn, ranks, level, 100 * wrong, QUANTIZATION))
+        check(one["shot"].max() > 30, "multiblock, azimuth %d: the image shows the volume" % turn)
+        check_ice_t(level, wrong, "multiblock, azimuth %d, distributed vs one rank" % turn)
+        check(not dist["warnings"], "multiblock, distributed: no warning (%r)" % dist["warnings"])
+        check(dist["sum"][1] == 440 + 616 + 704,
+              "multiblock: the shares add up to the 1760 cells (%d)" % dist["sum"][1])
     return phxtest.exit_code()
 
 
