@@ -572,6 +572,11 @@ void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
       " structured block(s) are not drawn, their counts disagree with their dimensions: " +
       this->BadCounts;
   }
+  if (this->Unusable.empty())
+  {
+    const std::string limit = this->CompositingLimit();
+    warning += std::string(warning.empty() || limit.empty() ? "" : " ") + limit;
+  }
   if (!warning.empty() && warning != this->LastWarning)
   {
     vtkWarningMacro(<< "Projected Hexahedra: " << warning);
@@ -586,6 +591,64 @@ void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
     this->Mapper->GetLastRenderStatistics()->Initialize();
     this->Mapper->GetFloatImage()->Initialize();
   }
+}
+
+std::string vtkProjectedHexahedraRepresentation::CompositingLimit()
+{
+  vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
+  if (!c || c->GetNumberOfProcesses() < 2 || this->ParallelRendering == ONE_RANK ||
+    this->OpticalModel != vtkProjectedHexahedraMapper::EMISSION_ABSORPTION || !this->Cache)
+  {
+    return std::string();
+  }
+  // Per data and arrays: the cells are read once, not every frame.
+  std::ostringstream key;
+  key << this->Cache->GetMTime() << '/' << this->ExtinctionArray << '/' << this->EmissionArray;
+  if (key.str() == this->LimitKey)
+  {
+    return this->Limit;
+  }
+  this->LimitKey = key.str();
+  // IceT blends the ranks' 8-bit images with one opacity a pixel, 1 - (mean transmittance),
+  // and without saturating (ICET_BLEND_UBYTE: a sum above 255 wraps around). A segment's
+  // radiance is E / kappa (1 - T) per band, so the blend is exact where every band has
+  // the same kappa and E <= kappa: then no image is brighter than it is opaque.
+  long long bright = 0, banded = 0, cells = 0;
+  ForEachGrid(this->Cache, [&](vtkStructuredGrid* g) {
+    vtkDataArray* k = g->GetCellData()->GetArray(this->ExtinctionArray.c_str());
+    vtkDataArray* e = g->GetCellData()->GetArray(this->EmissionArray.c_str());
+    if (!IsVolume(g) || !k || !e)
+    {
+      return;
+    }
+    const int nk = k->GetNumberOfComponents(), ne = e->GetNumberOfComponents();
+    for (vtkIdType i = 0; i < k->GetNumberOfTuples() && i < e->GetNumberOfTuples(); ++i)
+    {
+      bool b = false, d = false;
+      for (int band = 0; band < ne; ++band)
+      {
+        const double kb = k->GetComponent(i, nk == 1 ? 0 : std::min(band, nk - 1));
+        b = b || e->GetComponent(i, band) > kb;
+        d = d || kb != k->GetComponent(i, 0);
+      }
+      bright += b;
+      banded += d;
+      ++cells;
+    }
+  });
+  std::ostringstream m;
+  if (bright || banded)
+  {
+    m << "on this rank " << (bright ? bright : banded) << " of " << cells << " cells have "
+      << (bright ? "an emission above their extinction" : "extinctions that differ between bands")
+      << ": ParaView blends the ranks' 8-bit images (IceT) with one opacity a pixel and without "
+         "saturating, so where the image is brighter than it is opaque the blend wraps around, "
+         "and bands of different transmittance share one opacity. The "
+      << "image may be wrong where ranks' parts overlap on screen; for an exact image set "
+         "Parallel Rendering to \"On one rank (exact order)\".";
+  }
+  this->Limit = m.str();
+  return this->Limit;
 }
 
 void vtkProjectedHexahedraRepresentation::CheckPieceOrder()

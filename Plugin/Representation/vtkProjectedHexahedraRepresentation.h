@@ -171,6 +171,10 @@ protected:
   // DISTRIBUTED with several ranks and an order-dependent model: the regions and the halo
   // exchange (phxRegions.h), and the mapper cropped to this rank's region. Collective.
   void DistributeRegions();
+  // With several ranks compositing an emission + absorption image: why ParaView's 8-bit
+  // blend of the ranks (IceT) cannot be exact for these cells ("" when it can). Local.
+  std::string CompositingLimit();
+  std::string LimitKey, Limit; // CompositingLimit's data and arrays, and its answer
 
   vtkSmartPointer<vtkDataObject> Cache;
   vtkSmartPointer<vtkProjectedHexahedraMapper> Mapper;

@@ -101,11 +101,12 @@ def main():
         # or the shared layers would count twice.
         reader = pv.GhostCellsGenerator(Input=reader)
     else:
-        # Emission at most kappa, so that each segment's radiance stays below its opacity
-        # (1 - T): IceT blends the ranks' 8-bit images without saturating (a sum above 255
-        # wraps around), so brighter scenes cannot be composited across ranks by ParaView.
+        # Emission at most kappa (half the shell's, at most kappa), so that each segment's
+        # radiance stays below its opacity (1 - T): IceT blends the ranks' 8-bit images
+        # without saturating (a sum above 255 wraps around), so brighter scenes cannot be
+        # composited across ranks by ParaView (the representation warns, checked below).
         reader = pv.Calculator(Input=reader, AttributeType="Cell Data",
-                               ResultArrayName="emission_half", Function="0.5*emission")
+                               ResultArrayName="emission_half", Function="min(0.5*emission,kappa)")
     view = phxparaview.new_view(WIDTH, HEIGHT)
     display = pv.Show(reader, view)
     display.SetRepresentationType("Projected Hexahedra")
@@ -120,7 +121,8 @@ def main():
             writer.Update()
             grid = writer.GetOutput()
             e = vtk_to_numpy(grid.GetCellData().GetArray("emission"))
-            arr = numpy_to_vtk(0.5 * e, deep=1)
+            k = vtk_to_numpy(grid.GetCellData().GetArray("kappa"))
+            arr = numpy_to_vtk(np.minimum(0.5 * e, k), deep=1)
             arr.SetName("emission_half")
             grid.GetCellData().AddArray(arr)
             from vtkmodules.vtkIOXML import vtkXMLStructuredGridWriter
@@ -201,6 +203,15 @@ def main():
                 name, ranks, method))
         check(not result["warnings"] and "overlapping bounding boxes" not in result["said"],
               "%s, distributed: no warning (%r)" % (name, result["warnings"]))
+    # The shell's own emission (0.625) is above kappa in some cells: brighter than opaque,
+    # which IceT's 8-bit blend cannot composite (it wraps around): said at run time.
+    display.EmissionArray = ["CELLS", "emission"]
+    bright = render(controller, view, display, "distributed-bright")
+    display.EmissionArray = ["CELLS", "emission_half"]
+    if rank == 0:
+        check(any("brighter than it is opaque" in w for w in bright["warnings"]),
+              "emission above extinction on several ranks: the 8-bit blend's limit is warned "
+              "(%r)" % [w[:80] for w in bright["warnings"]])
     # The other modes, from the view where the pieces' box order is wrong.
     phxparaview.set_camera(view, *EMISSION_CAMERA)
     view.CameraParallelProjection = 0
