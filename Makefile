@@ -28,7 +28,7 @@ PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev
 
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
 
-.PHONY: all deps deps-fresh build demo test test-plain test-vtk91 test-asan test-fuzz test-fresh bench bench-vtk bench-scale bench-paraview format clean
+.PHONY: all deps deps-fresh build demo test test-plain test-vtk91 test-asan test-fuzz test-fresh bench bench-vtk bench-scale bench-paraview bench-distributed format clean
 
 all: build
 
@@ -158,6 +158,15 @@ bench-paraview: build
 	  --json $(OUT)/bench_paraview.json --markdown $(OUT)/bench_paraview.md
 	$(XVFB) /usr/bin/python3 Testing/Benchmarks/bench_parallel.py --build $(BUILD) \
 	  --markdown $(OUT)/bench_parallel.md
+
+# MPI ranks (1 to 4, oversubscribed on this machine's cores): frame time and peak memory
+# per rank of the distributed exact order, the gather onto one rank and ParaView's own
+# Volume, in one run (Testing/Benchmarks/bench_distributed.py): docs/paraview.md's table.
+bench-distributed: build
+	@mkdir -p $(OUT)/bench-distributed
+	$(XVFB) /usr/bin/python3 Testing/Benchmarks/bench_distributed.py --build $(BUILD) \
+	  --json $(OUT)/bench-distributed/distributed.json \
+	  --markdown $(OUT)/bench-distributed/distributed.md --plot docs/images/distributed.png
 
 format:
 	clang-format -i Module/core/*.[ch] tools/*.[ch] tools/*.cxx Testing/Core/*.[ch] \

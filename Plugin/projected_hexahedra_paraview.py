@@ -38,7 +38,11 @@ def statistics(display=None, view=None):
         degenerate, nonconvex, standard, alt_a, alt_b, alt_c, alt_d, count2, count4,
         count0, unclassified; with the culled cells they add up to "cells";
       "seconds": {phase: seconds} (float): gather, upload, sort, classify, draw, read,
-        composite, total;
+        composite, total; and with ParallelRendering "Distributed (exact order)" on
+        several ranks, redistribute (the last exchange of the regions' cells, once per
+        data change);
+      with those regions: "region_cells" (this rank's share: the cells whose centre lies
+        in its region), "held_cells" (its share and its halo), "held_blocks";
       "warnings": [str], what the representation warns about now (why nothing is drawn,
         the blocks it leaves out, ranks whose pieces overlap);
       "unusable_reason": str, why nothing is drawn ("" when the input is drawable).

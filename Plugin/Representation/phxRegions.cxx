@@ -12,6 +12,7 @@
 #include "phx.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -20,8 +21,8 @@ namespace phxregions
 {
 namespace
 {
-// Cells a tile side: the halo is sent in whole tiles, so a rank holds at most a tile's
-// layer of cells beyond the ones that meet its region.
+// Cells a tile side: the halo is sent per tile, as the range of the tile's cells that meet
+// a region, so a rank holds at most those ranges' slack beyond the cells that meet it.
 const int TILE = 8;
 // Cell centres sampled per rank for the kd-tree: the shares are balanced to about
 // 1 / sqrt of this.
@@ -151,47 +152,107 @@ bool Meets(const double* a, const double* b)
   return true;
 }
 
-// The runs of tiles along i that meet box, each as a sub-grid of g.
-void AddRuns(vtkStructuredGrid* g, const Tiles& t, const double box[6], vtkMultiBlockDataSet* out)
+// The sub-grid of g's cells [lo, hi) (cell indices from the extent's start).
+vtkSmartPointer<vtkStructuredGrid> SubGrid(vtkStructuredGrid* g, const int lo[3], const int hi[3])
 {
-  int ext[6];
+  int ext[6], crop[6];
   g->GetExtent(ext);
+  for (int a = 0; a < 3; ++a)
+  {
+    crop[2 * a] = ext[2 * a] + lo[a];
+    crop[2 * a + 1] = ext[2 * a] + hi[a];
+  }
+  auto sub = vtkSmartPointer<vtkStructuredGrid>::New();
+  sub->ShallowCopy(g);
+  if (!std::equal(crop, crop + 6, ext))
+  {
+    sub->Crop(crop);
+  }
+  return sub;
+}
+
+// The cells of g that meet box, as sub-grids: in each tile whose points' box meets it, the
+// cell range spanning the cells whose own points' box meets it; tiles next to each other
+// along i with the same j and k ranges are sent as one.
+void AddCells(vtkStructuredGrid* g, const Tiles& t, const double box[6], vtkMultiBlockDataSet* out)
+{
+  int dims[3];
+  g->GetDimensions(dims);
+  vtkPoints* pts = g->GetPoints();
+  const double inf = std::numeric_limits<double>::infinity();
   for (int tk = 0; tk < t.n[2]; ++tk)
     for (int tj = 0; tj < t.n[1]; ++tj)
-      for (int ti = 0; ti < t.n[0];)
-      {
-        auto meets = [&](int i) {
-          return Meets(&t.box[6 * (i + t.n[0] * (tj + static_cast<size_t>(t.n[1]) * tk))], box);
-        };
-        if (!meets(ti))
+    {
+      int run_lo[3] = { 0, 0, 0 }, run_hi[3] = { -1, -1, -1 }; // the pending run (none)
+      auto flush = [&]() {
+        if (run_hi[0] >= 0)
         {
-          ++ti;
+          out->SetBlock(out->GetNumberOfBlocks(), SubGrid(g, run_lo, run_hi));
+        }
+        run_hi[0] = -1;
+      };
+      for (int ti = 0; ti < t.n[0]; ++ti)
+      {
+        if (!Meets(&t.box[6 * (ti + t.n[0] * (tj + static_cast<size_t>(t.n[1]) * tk))], box))
+        {
+          flush();
           continue;
         }
-        int end = ti + 1;
-        while (end < t.n[0] && meets(end))
-        {
-          ++end;
-        }
-        // Cells [ti TILE, min(end TILE, cells)) and so on: points one more.
-        const int lo[3] = { ti * TILE, tj * TILE, tk * TILE };
-        const int hi[3] = { std::min(end * TILE, t.cells[0]), std::min((tj + 1) * TILE, t.cells[1]),
-          std::min((tk + 1) * TILE, t.cells[2]) };
-        int crop[6];
+        const int tile[3] = { ti, tj, tk };
+        int lo[3] = { INT_MAX, INT_MAX, INT_MAX }, hi[3] = { -1, -1, -1 };
+        int c0[3], c1[3];
         for (int a = 0; a < 3; ++a)
         {
-          crop[2 * a] = ext[2 * a] + lo[a];
-          crop[2 * a + 1] = ext[2 * a] + hi[a];
+          c0[a] = tile[a] * TILE;
+          c1[a] = std::min(c0[a] + TILE, t.cells[a]);
         }
-        auto sub = vtkSmartPointer<vtkStructuredGrid>::New();
-        sub->ShallowCopy(g);
-        if (!std::equal(crop, crop + 6, ext))
+        for (int k = c0[2]; k < c1[2]; ++k)
+          for (int j = c0[1]; j < c1[1]; ++j)
+            for (int i = c0[0]; i < c1[0]; ++i)
+            {
+              double b[6] = { inf, -inf, inf, -inf, inf, -inf };
+              for (int v = 0; v < 8; ++v)
+              {
+                double p[3];
+                pts->GetPoint((i + (v & 1)) +
+                    dims[0] * ((j + (v >> 1 & 1)) + static_cast<vtkIdType>(dims[1]) * (k + (v >> 2))),
+                  p);
+                for (int a = 0; a < 3; ++a)
+                {
+                  b[2 * a] = std::min(b[2 * a], p[a]);
+                  b[2 * a + 1] = std::max(b[2 * a + 1], p[a]);
+                }
+              }
+              if (Meets(b, box))
+              {
+                const int ijk[3] = { i, j, k };
+                for (int a = 0; a < 3; ++a)
+                {
+                  lo[a] = std::min(lo[a], ijk[a]);
+                  hi[a] = std::max(hi[a], ijk[a] + 1);
+                }
+              }
+            }
+        if (hi[0] < 0)
         {
-          sub->Crop(crop);
+          flush();
+          continue;
         }
-        out->SetBlock(out->GetNumberOfBlocks(), sub);
-        ti = end;
+        const bool extends = run_hi[0] == lo[0] && run_lo[1] == lo[1] && run_hi[1] == hi[1] &&
+          run_lo[2] == lo[2] && run_hi[2] == hi[2];
+        if (extends)
+        {
+          run_hi[0] = hi[0];
+        }
+        else
+        {
+          flush();
+          std::copy(lo, lo + 3, run_lo);
+          std::copy(hi, hi + 3, run_hi);
+        }
       }
+      flush();
+    }
 }
 } // namespace
 
@@ -300,7 +361,7 @@ bool Redistribute(vtkDataObject* pieces, vtkMultiProcessController* c, Result& o
     auto send = vtkSmartPointer<vtkMultiBlockDataSet>::New();
     for (size_t b = 0; b < grids.size(); ++b)
     {
-      AddRuns(grids[b], tiles[b], &boxes[6 * r], send);
+      AddCells(grids[b], tiles[b], &boxes[6 * r], send);
     }
     std::vector<vtkSmartPointer<vtkDataObject>> received;
     c->Gather(send, received, r);

@@ -32,8 +32,9 @@ struct Result
  * Collective over controller (every rank must call it): the regions of a kd-tree over a
  * sample of all ranks' cell centres (phx_kd_regions, balanced by cells), and the
  * exchange. Each rank's structured 3D blocks in pieces are cut into tiles of 8^3 cells;
- * the runs of tiles whose points' box meets a region are sent to its rank as
- * sub-extents, keeping the structure (point and cell data with them). Returns false,
+ * in each tile, the range of cells whose points' box meets a region is sent to its rank
+ * as a sub-extent (neighbours along i merged), keeping the structure (point and cell
+ * data with them). Returns false,
  * with no exchange, where no rank has a cell or the cells' bounds are flat.
  */
 bool Redistribute(vtkDataObject* pieces, vtkMultiProcessController* controller, Result& out);
