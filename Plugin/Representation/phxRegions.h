@@ -25,7 +25,7 @@ struct Result
   long long Share = 0; // cells whose centre lies in Region ([lo, hi) on shared sides)
   long long Held = 0;  // cells held: Share and the halo
   long long Blocks = 0;
-  double Seconds = 0; // the whole exchange, on this rank
+  double Seconds = 0; // the tree and the exchange on this rank (after the ranks meet)
 };
 
 /**
