@@ -28,7 +28,7 @@ PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev
 
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
 
-.PHONY: all deps deps-fresh build demo test test-plain test-vtk91 test-asan test-fuzz test-fresh bench bench-vtk bench-scale bench-paraview format clean
+.PHONY: all deps deps-fresh build demo test test-plain test-vtk91 test-asan test-fuzz test-fresh bench bench-vtk bench-scale bench-trade bench-paraview format clean
 
 all: build
 
@@ -147,6 +147,18 @@ bench-scale: build
 	PYTHONPATH=$(CURDIR)/$(BUILD)/lib/python3/dist-packages $(XVFB) /usr/bin/python3 \
 	  Testing/Benchmarks/bench_scale.py --build $(BUILD) --max-seconds $(BENCH_SCALE_SECONDS) \
 	  --json $(OUT)/bench-scale/scale.json --markdown $(OUT)/bench-scale/scale.md --plot docs/images/scale.png
+
+# Speed against accuracy (Testing/Benchmarks/bench_trade.py): every phx method, auto at
+# 5 tolerances and the mapper's levels of detail on the combustor, the LOX post, the S-duct
+# and 5blocks.cgns, errors against the CPU reference; the Pareto plot docs/images/trade.png
+# and the table of docs/performance.md's "Speed against accuracy". About 8 minutes on 2
+# cores; BENCH_TRADE_ARGS cuts it (e.g. --grids combustor --frames 1).
+BENCH_TRADE_ARGS ?=
+bench-trade: build
+	@mkdir -p $(OUT)
+	PYTHONPATH=$(CURDIR)/$(BUILD)/lib/python3/dist-packages $(XVFB) /usr/bin/python3 \
+	  Testing/Benchmarks/bench_trade.py --phx $(BUILD)/bin/phx --build $(BUILD) $(BENCH_TRADE_ARGS) \
+	  --json $(OUT)/bench_trade.json --markdown $(OUT)/bench_trade.md --plot docs/images/trade.png
 
 # The plugin against ParaView's own Volume representation, same grids, cameras and
 # transfer functions (Testing/Benchmarks/bench_paraview.py), and ParaView's parallel

@@ -22,3 +22,14 @@ if(TARGET phx_cli)
                                            $<TARGET_FILE:phx_cli>)
   set_tests_properties(bench.scale_guards PROPERTIES TIMEOUT 300)
 endif()
+
+# bench_trade.py (make bench-trade) on a built-in grid of 96 cells: its error measure, its
+# placing of auto against the fixed modes' front, and one run's output (the reference run
+# again scores 0, hex does not, the mapper's level 1 scores as phx's hex); no timing
+# assertions. The mapper's levels need the VTK module and an X server (the CTest run is
+# under xvfb-run).
+if(TARGET phx_cli AND PHX_WITH_VTK_MODULE)
+  add_test(NAME bench.trade COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_trade.py
+                                    $<TARGET_FILE:phx_cli> ${PROJECT_BINARY_DIR})
+  set_tests_properties(bench.trade PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${PHX_TEST_PYTHONPATH}")
+endif()

@@ -14,8 +14,9 @@ context creation or first-frame allocations), RMSE and max error against the
 reference with triangle faces (relative to that reference's mean over the covered pixels),
 triangles and fragments. Numbers come from phx render's JSON.
 """
-import json, math, os, statistics, subprocess, sys, tempfile
-import numpy as np
+import json, os, statistics, sys, tempfile
+
+from phx_bench import errors, orbit, render, reset_camera
 
 GRIDS = [
     ("combustor", ["{data}/combustor/combxyz.bin"]),
@@ -23,36 +24,6 @@ GRIDS = [
     ("gen:shell (twist 30)", ["gen:shell?twist=30&ni=48&nj=16&nk=8"]),
 ]
 METHODS = ["reference-bilinear", "hex", "exact", "tets"]
-
-
-def bounds_of(phx, inp):
-    r = subprocess.run([phx, "stats", inp, "--threads", "1"], capture_output=True, text=True)
-    cam = json.loads(r.stdout)["camera"]
-    return cam
-
-
-def run(phx, inp, method, cam, size, out):
-    args = [phx, "render", inp, "--quiet", "--model", "xray", "--quantity", "optical-depth", "--size",
-            "%dx%d" % (size, size), "-o", out,
-            "--position", ",".join("%.9g" % v for v in cam["position"]),
-            "--focal-point", ",".join("%.9g" % v for v in cam["focal_point"]),
-            "--view-up", ",".join("%.9g" % v for v in cam["view_up"]), "--view-angle", "30"]
-    if method.startswith("reference"):
-        args += ["--method", "reference", "--face-model",
-                 "bilinear" if method.endswith("bilinear") else "triangles"]
-    elif method.startswith("auto:"):
-        args += ["--method", "auto", "--tolerance", method[5:], "--repeat", "3"]
-    else:
-        args += ["--method", method, "--repeat", "3"]
-    r = subprocess.run(args, capture_output=True, text=True)
-    if r.returncode:
-        raise SystemExit("bench_methods: %s: %s" % (" ".join(args), r.stderr.strip()))
-    info = json.loads(r.stdout)
-    if method.startswith("reference"):
-        t = info["seconds"]
-    else:
-        t = info["classify_seconds"] + info["upload_seconds"] + info["draw_seconds"] + info["read_seconds"]
-    return t, info, np.load(out)[:, :, 0].astype(np.float64)
 
 
 def main():
@@ -72,26 +43,19 @@ def main():
             if not inp.startswith("gen:") and not os.path.exists(inp):
                 print("skip %s: no %s" % (name, inp))
                 continue
-            c0 = bounds_of(phx, inp)
-            fp = np.array(c0["focal_point"])
-            dist = np.linalg.norm(np.array(c0["position"]) - fp)
+            c0 = reset_camera(phx, inp)
             acc = {m: {"t": [], "rmse": [], "max": [], "tri": 0, "frag": 0} for m in methods + ["reference-triangles"]}
             for k in range(frames):
-                az = 2 * math.pi * k / frames
-                el = math.radians(20)
-                pos = fp + dist * np.array([math.cos(el) * math.sin(az), math.sin(el), math.cos(el) * math.cos(az)])
-                cam = {"position": pos.tolist(), "focal_point": fp.tolist(), "view_up": [0, 1, 0]}
-                t, info, ref = run(phx, inp, "reference-triangles", cam, size, os.path.join(tmp, "r.npy"))
+                cam = orbit(c0, k, frames)
+                t, info, ref = render(phx, inp, "reference-triangles", cam, size, os.path.join(tmp, "r.npy"))
                 acc["reference-triangles"]["t"].append(t)
-                mask = ref > 0
-                scale = ref[mask].mean() if mask.any() else 1.0
                 for m in methods:
-                    t, info, img = run(phx, inp, m, cam, size, os.path.join(tmp, "m.npy"))
-                    d = np.abs(img - ref)
+                    t, info, img = render(phx, inp, m, cam, size, os.path.join(tmp, "m.npy"))
+                    rmse, mx = errors(img, ref)
                     a = acc[m]
                     a["t"].append(t)
-                    a["rmse"].append(math.sqrt((d[mask] ** 2).mean()) / scale)
-                    a["max"].append(d.max() / scale)
+                    a["rmse"].append(rmse)
+                    a["max"].append(mx)
                     a["tri"] = info.get("triangles", 0)
                     a["frag"] = info.get("fragments", 0)
                     if m.startswith("auto:"):
