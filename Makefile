@@ -151,14 +151,15 @@ bench-scale: build
 # Speed against accuracy (Testing/Benchmarks/bench_trade.py): every phx method, auto at
 # 5 tolerances and the mapper's levels of detail on the combustor, the LOX post, the S-duct
 # and 5blocks.cgns, errors against the CPU reference; the Pareto plot docs/images/trade.png
-# and the table of docs/performance.md's "Speed against accuracy". About 8 minutes on 2
+# and its numbers docs/images/trade.json (the table of docs/performance.md's "Speed against
+# accuracy" and of the notebook). About 8 minutes on 2
 # cores; BENCH_TRADE_ARGS cuts it (e.g. --grids combustor --frames 1).
 BENCH_TRADE_ARGS ?=
 bench-trade: build
 	@mkdir -p $(OUT)
 	PYTHONPATH=$(CURDIR)/$(BUILD)/lib/python3/dist-packages $(XVFB) /usr/bin/python3 \
 	  Testing/Benchmarks/bench_trade.py --phx $(BUILD)/bin/phx --build $(BUILD) $(BENCH_TRADE_ARGS) \
-	  --json $(OUT)/bench_trade.json --markdown $(OUT)/bench_trade.md --plot docs/images/trade.png
+	  --json docs/images/trade.json --markdown $(OUT)/bench_trade.md --plot docs/images/trade.png
 
 # The plugin against ParaView's own Volume representation, same grids, cameras and
 # transfer functions (Testing/Benchmarks/bench_paraview.py), and ParaView's parallel
