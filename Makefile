@@ -152,7 +152,7 @@ bench-scale: build
 # 5 tolerances and the mapper's levels of detail on the combustor, the LOX post, the S-duct
 # and 5blocks.cgns, errors against the CPU reference; the Pareto plot docs/images/trade.png
 # and its numbers docs/images/trade.json (the table of docs/performance.md's "Speed against
-# accuracy" and of the notebook). About 8 minutes on 2
+# accuracy" and of the notebook). About 9 minutes on 2
 # cores; BENCH_TRADE_ARGS cuts it (e.g. --grids combustor --frames 1).
 BENCH_TRADE_ARGS ?=
 bench-trade: build

@@ -16,7 +16,7 @@ centre, as bench_methods.py's):
   covered pixels relative to the reference's mean optical depth (phx_bench.errors);
   the mean over the cameras;
 - the frame time: `phx render --repeat R`'s warm frames (classify + upload + draw + read
-  back, the median of frames 2..R), then the median over the cameras; the reference's is
+  back, the median of frames 2..R, R = 6), then the median over the cameras; the reference's is
   its ray casting.
 - the levels of detail (--levels 1,2,4), which only the VTK mapper draws (the phx tool
   has no coarse lattices): vtkProjectedHexahedraMapper in AbsorptionOnly with a cell
@@ -314,6 +314,19 @@ def markdown(rows):
     return "\n".join(out) + "\n"
 
 
+def summary(rows):
+    """One line per grid: where auto's points lie against the fixed modes' front."""
+    out = []
+    for g in dict.fromkeys(r["grid"] for r in rows):
+        auto = [r for r in rows if r["grid"] == g and "front" in r]
+        if not auto:
+            continue
+        count = {k: [r["method"][5:] for r in auto if r["front"] == k] for k in ("below", "on", "above")}
+        out.append("%s: auto %s" % (g, "; ".join("%s the front at T = %s" % (k, ", ".join(v))
+                                                  for k, v in count.items() if v)))
+    return out
+
+
 def parse(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--phx", default=os.path.join(REPO, "build", "bin", "phx"), help="the phx tool (build/bin/phx)")
@@ -323,7 +336,10 @@ def parse(argv):
                     % ", ".join(g for g, _ in GRIDS))
     ap.add_argument("--size", type=int, default=512, help="image width and height (512)")
     ap.add_argument("--frames", type=int, default=2, help="cameras per grid (2)")
-    ap.add_argument("--repeat", type=int, default=3, help="frames per measurement; the warm ones' median (3)")
+    # 6: on the small grids frames 2 and 3 still carry the vertex buffers' first uploads
+    # (5blocks.cgns: 0.2 s against 0.02 s from frame 4 on); the median of frames 2..6 is
+    # past them.
+    ap.add_argument("--repeat", type=int, default=6, help="frames per measurement; the median of frames 2.. (6)")
     ap.add_argument("--methods", default="hex,exact,tets",
                     help="fixed methods (hex,exact,tets), besides auto; also reference-triangles (the reference "
                     "run again, as a method: a check) and reference-bilinear")
@@ -380,6 +396,7 @@ def main(argv):
                 print("  %-10s %8.3f s   rmse %.2e   max %.2e  %s" % (r["method"], r["median_seconds"], r["rmse_rel"],
                                                                    r["max_rel"], r.get("front", "")))
     total = time.perf_counter() - t0
+    print("\n".join(summary(rows)))
     print("total %.0f s" % total)
     if args.json:
         with open(args.json, "w") as f:

@@ -44,7 +44,8 @@ def unit():
     check(errors(ref, ref) == (0.0, 0.0), "errors(ref, ref) is 0")
 
     def row(method, rmse, t):
-        return {"method": method, "series": bench_trade.series_of(method), "rmse_rel": rmse, "median_seconds": t}
+        return {"grid": "g", "method": method, "series": bench_trade.series_of(method), "rmse_rel": rmse,
+                "median_seconds": t}
     rows = [row("hex", 1e-3, 1.0), row("exact", 1e-5, 10.0), row("auto:1e-3", 1e-4, 2.0),
             row("auto:1e-2", 1e-3, 1.05), row("auto:1", 2e-3, 3.0), row("auto:0", 1e-6, 20.0)]
     bench_trade.place(rows, 0.1)
@@ -54,6 +55,9 @@ def unit():
           % got)
     check(rows[4]["front_method"] == "hex" and rows[2]["front_method"] == "exact",
           "place(): the fastest fixed mode at least as accurate")
+    got = bench_trade.summary(rows)
+    check(got == ["g: auto below the front at T = 1e-3, 0; on the front at T = 1e-2; above the front at T = 1"],
+          "summary(): %s" % got)
     check(bench_trade.front([(1e-3, 1.0), (1e-5, 10.0), (2e-3, 3.0)]) == [(1e-5, 10.0), (1e-3, 1.0)],
           "front(): the dominated point dropped, sorted by error")
 
