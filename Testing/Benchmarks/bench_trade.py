@@ -308,7 +308,8 @@ def markdown(rows):
             if r["front_method"]:
                 where += " (%s: %.3f s)" % (r["front_method"], r["front_seconds"])
         if "auto_exact_cells" in r:
-            where += "; %d of %d cells exact" % (r["auto_exact_cells"], r["auto_exact_cells"] + r["auto_fans_cells"])
+            where += "; %d of %d drawn cells exact" % (r["auto_exact_cells"],
+                                                        r["auto_exact_cells"] + r["auto_fans_cells"])
         out.append("| %s | %s | %.3f | %.2e | %.2e | %s |" % (r["grid"], r["method"], r["median_seconds"],
                                                            r["rmse_rel"], r["max_rel"], where))
     return "\n".join(out) + "\n"
