@@ -61,3 +61,12 @@ set_tests_properties(readme.python PROPERTIES
   TIMEOUT 300
   FAIL_REGULAR_EXPRESSION "ERR\\|;ERROR:"
   ENVIRONMENT "${phx_python_env}")
+
+# The levels of detail on the combustor's density: levels 2 and 4 within 0.05 RMSE of the
+# full frame, and level 4 equal to a lattice with averaged point data built with numpy.
+add_test(NAME python.lod_combustor
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/TestLevelOfDetailCombustor.py ${PHX_DATA_DIR})
+set_tests_properties(python.lod_combustor PROPERTIES
+  SKIP_RETURN_CODE 125 TIMEOUT 300
+  FAIL_REGULAR_EXPRESSION "ERR\\|;ERROR:"
+  ENVIRONMENT "${phx_python_env}")

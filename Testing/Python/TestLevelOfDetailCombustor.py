@@ -1,0 +1,132 @@
+"""The levels of detail on a real grid: the combustor's density through its preset
+(Testing/Data/combustor_density.tf.json), 512x512, bench_reuse.py's camera and 4 views 30
+degrees apart.
+
+1. Levels 2 and 4 (SetLevelOfDetail, AutoAdjustLevelOfDetailOff) against the full frame
+   of the same view: radiance RMSE over all pixels and channels at most 0.05, the
+   interactive target (level 4 with its point data sampled at the kept points, as before,
+   missed it: 0.056 over these views).
+2. Level 4's lattice built here with numpy: every 4th grid line and the last, each kept
+   point's density the average of the fine points within 2 steps along each grid line
+   (weights 1/2, 1, 1, 1, 1/2), the window cut at the boundary and the weights
+   renormalised, one axis after the other. Drawn at level 1 by a second mapper, it gives
+   level 4's image (RMSE at most 1e-4: float rounding of the averaged density).
+
+/usr/bin/python3 TestLevelOfDetailCombustor.py DATA_DIR, with the build's
+lib/python3/dist-packages on PYTHONPATH, under an X server. Exit 0 pass, 1 fail, 125 skip.
+"""
+import math
+import os
+import sys
+
+import numpy as np
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+from vtkmodules.vtkCommonCore import vtkPoints
+from vtkmodules.vtkCommonDataModel import vtkStructuredGrid
+from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkVolume, vtkVolumeProperty
+import vtkmodules.vtkRenderingOpenGL2  # noqa: F401 (the OpenGL render window)
+
+from projected_hexahedra import vtkProjectedHexahedraMapper
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
+sys.path.insert(0, os.path.join(REPO, "Testing", "Benchmarks"))
+from bench_vtk_mappers import AZIMUTH0, ELEVATION0, VIEW_ANGLE, load_grid, tf_from_preset  # noqa: E402
+from phxtest import SKIP, check, exit_code  # noqa: E402
+
+
+def averaged_lattice(grid, level):
+    """The coarse lattice of `level` as described in the module's doc."""
+    nx, ny, nz = grid.GetDimensions()
+    pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64).reshape(nz, ny, nx, 3)
+    rho = vtk_to_numpy(grid.GetPointData().GetArray("Density")).astype(np.float64).reshape(nz, ny, nx)
+    keep = [np.array(list(range(0, n - 1, level)) + [n - 1]) for n in (nx, ny, nz)]
+    h = level // 2
+    for axis, n in ((2, nx), (1, ny), (0, nz)):   # numpy axis of i, j, k
+        out = np.zeros_like(rho)
+        for i in range(n):
+            w = {s: (0.5 if abs(s) == h else 1.0) for s in range(-h, h + 1) if 0 <= i + s < n}
+            total = sum(w.values())
+            sl = [slice(None)] * 3
+            sl[axis] = i
+            out[tuple(sl)] = sum(wt / total * np.take(rho, i + s, axis=axis) for s, wt in w.items())
+        rho = out
+    ix = np.ix_(keep[2], keep[1], keep[0])
+    g = vtkStructuredGrid()
+    g.SetDimensions(len(keep[0]), len(keep[1]), len(keep[2]))
+    p = vtkPoints()
+    p.SetData(numpy_to_vtk(np.ascontiguousarray(pts[ix].reshape(-1, 3)), deep=1))
+    g.SetPoints(p)
+    a = numpy_to_vtk(np.ascontiguousarray(rho[ix].ravel()), deep=1)
+    a.SetName("Density")
+    g.GetPointData().AddArray(a)
+    return g
+
+
+def main(data):
+    grid = load_grid({"format": "plot3d", "xyz": os.path.join(data, "combustor", "combxyz.bin"),
+                      "q": os.path.join(data, "combustor", "combq.bin"), "scalars": "Density"})
+    ctf, otf, unit = tf_from_preset(os.path.join(REPO, "Testing", "Data", "combustor_density.tf.json"))
+
+    def mapper_of(g):
+        m = vtkProjectedHexahedraMapper()
+        m.SetInputData(g)
+        m.SetScalarModeToUsePointFieldData()
+        m.SelectScalarArray("Density")
+        m.AutoAdjustLevelOfDetailOff()
+        return m
+
+    mapper, mine = mapper_of(grid), mapper_of(averaged_lattice(grid, 4))
+    prop = vtkVolumeProperty()
+    prop.SetColor(ctf)
+    prop.SetScalarOpacity(otf)
+    prop.SetScalarOpacityUnitDistance(unit)
+    vol = vtkVolume()
+    vol.SetMapper(mapper)
+    vol.SetProperty(prop)
+    ren = vtkRenderer()
+    ren.AddVolume(vol)
+    win = vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.SetMultiSamples(0)
+    win.SetSize(512, 512)
+    win.AddRenderer(ren)
+    if not mapper.IsRenderSupported(win):
+        print("skip: %s" % mapper.GetUnsupportedReason())
+        return SKIP
+    bounds = grid.GetBounds()
+    cam = ren.GetActiveCamera()
+    cam.SetViewAngle(VIEW_ANGLE)
+    c = [0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]), 0.5 * (bounds[4] + bounds[5])]
+    az, el = math.radians(AZIMUTH0), math.radians(ELEVATION0)
+    cam.SetFocalPoint(*c)
+    cam.SetPosition(c[0] + math.cos(el) * math.cos(az), c[1] + math.cos(el) * math.sin(az), c[2] + math.sin(el))
+    cam.SetViewUp(0, 0, 1)
+    ren.ResetCamera(bounds)
+
+    def radiance(m, level=1):
+        vol.SetMapper(m)
+        m.SetLevelOfDetail(level)
+        win.Render()
+        drawn = m.GetLastRenderStatistics().GetAbstractArray("level_of_detail").GetTuple1(0)
+        check(drawn == level, "level %d drawn (%g)" % (level, drawn))
+        return vtk_to_numpy(m.GetFloatImage().GetPointData().GetArray("Radiance")).astype(np.float64).copy()
+
+    rmse = {2: [], 4: []}
+    for view in range(4):
+        cam.Azimuth(30.0)
+        ren.ResetCameraClippingRange(bounds)
+        full = radiance(mapper, 1)
+        for level in (2, 4):
+            rmse[level].append(float(np.sqrt(np.mean((radiance(mapper, level) - full) ** 2))))
+        lev4 = radiance(mapper, 4)
+        d = float(np.sqrt(np.mean((radiance(mine, 1) - lev4) ** 2)))
+        check(d <= 1e-4, "view %d: level 4 against the lattice built here: RMSE %.2e (limit 1e-4)" % (view, d))
+    for level, v in rmse.items():
+        check(max(v) <= 0.05, "level %d against the full frame: RMSE max %.4f, mean %.4f (limit 0.05)"
+              % (level, max(v), sum(v) / len(v)))
+    return exit_code()
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))
