@@ -451,12 +451,15 @@ double HexVolume(vtkPoints* pts, const vtkIdType ids[8])
 }
 
 // The floating-point point arrays of the coarse lattice `out` (copied from g at the kept
-// points): each kept point's value becomes the average of g's points within half a coarse
-// cell of it along each grid line (level / 2 steps each way; weights 1, and 1/2 at the
-// window's two ends, the trapezoid rule over the line), the window cut at the block's
-// boundary, one axis after the other. Sampling alone aliases the field: on the combustor's
-// density at level 4, the radiance missed the full frame by 0.058 RMSE sampled and 0.045
-// averaged, at the same cost. Integer arrays (flags, ids) and the ghost array stay sampled.
+// points): each kept point's value becomes the average of g's points within a quarter of a
+// coarse cell of it along each grid line (level / 4 steps each way; weights 1, and 1/2 at
+// the window's two ends: 1/4, 1/2, 1/4 at level 4, level 2 stays sampled), the window cut
+// at the block's boundary, one axis after the other. Sampling alone aliases the field at
+// level 4: on the combustor's density (bench_reuse.py, radiance RMSE against the full
+// frame, the worst of its 4 views) level 4 was 0.062 sampled and is 0.049 so. Half a
+// coarse cell each way was worse in a trial on the same views (0.054 at level 4, 0.029
+// against 0.024 at level 2: it flattens the field's peaks). Integer arrays (flags, ids)
+// and the ghost array stay sampled.
 void AveragePointData(
   vtkStructuredGrid* g, vtkStructuredGrid* out, const std::vector<int> (&keep)[3], int level)
 {
@@ -467,8 +470,12 @@ void AveragePointData(
   };
   int d[3];
   g->GetDimensions(d);
+  const int h = level / 4;
+  if (h == 0)
+  {
+    return;
+  }
   std::vector<std::vector<Tap>> taps[3];
-  const int h = level / 2;
   for (int a = 0; a < 3; ++a)
   {
     for (int i : keep[a])

@@ -222,8 +222,9 @@ public:
    * DesiredUpdateRate: high while an interactor moves the camera, StillUpdateRate
    * 0.0001, so 1e4 s and full detail, for still frames). Level 1 is the grid itself,
    * level 2 and 4 keep every 2nd or 4th grid line of each block (and its last line):
-   * point data sampled at the kept points, cell data averaged over the fine cells weighted
-   * by their volume. The estimate of a level is its last frame's time, or the last full
+   * point data at the kept points (floating-point arrays at level 4 averaged with their
+   * grid neighbours, weights 1/4, 1/2, 1/4 along each line), cell data averaged over the
+   * fine cells weighted by their volume. The estimate of a level is its last frame's time, or the last full
    * frame's scaled by the cells (1/8 per level). The coarse grids are built once per input
    * modification. Default on.
    */

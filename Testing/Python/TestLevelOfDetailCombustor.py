@@ -7,9 +7,9 @@ degrees apart.
    interactive target (level 4 with its point data sampled at the kept points, as before,
    missed it: 0.056 over these views).
 2. Level 4's lattice built here with numpy: every 4th grid line and the last, each kept
-   point's density the average of the fine points within 2 steps along each grid line
-   (weights 1/2, 1, 1, 1, 1/2), the window cut at the boundary and the weights
-   renormalised, one axis after the other. Drawn at level 1 by a second mapper, it gives
+   point's density the average of the fine points within 1 step along each grid line
+   (weights 1/4, 1/2, 1/4), the window cut at the boundary and the weights renormalised,
+   one axis after the other. Drawn at level 1 by a second mapper, it gives
    level 4's image (RMSE at most 1e-4: float rounding of the averaged density).
 
 /usr/bin/python3 TestLevelOfDetailCombustor.py DATA_DIR, with the build's
@@ -41,7 +41,7 @@ def averaged_lattice(grid, level):
     pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64).reshape(nz, ny, nx, 3)
     rho = vtk_to_numpy(grid.GetPointData().GetArray("Density")).astype(np.float64).reshape(nz, ny, nx)
     keep = [np.array(list(range(0, n - 1, level)) + [n - 1]) for n in (nx, ny, nz)]
-    h = level // 2
+    h = level // 4
     for axis, n in ((2, nx), (1, ny), (0, nz)):   # numpy axis of i, j, k
         out = np.zeros_like(rho)
         for i in range(n):
