@@ -22,7 +22,7 @@
 //    the diagonal through its lowest global id, the reference's triangle faces). With
 //    the triangles oriented consistently, the length inside the cell is |sum of
 //    sign(det) t| over the hits, for convex and non-convex cells alike. Geometry:
-//    texels 8 cell .. 8 cell + 7 of u_points, in a cell-local frame (phx_gl.h,
+//    the cell's 8 texels of u_points (point_texel), in a cell-local frame (phx_gl.h,
 //    phx_gl_set_points).
 // Cells flagged with bit 30 (a window cover of a cell across a perspective eye's plane,
 // which has no projection, or fans with a projection tie) take the exact segment in every
@@ -43,7 +43,10 @@ flat in uint v_cell;
 noperspective in vec2 v_scalars;
 
 uniform samplerBuffer u_cells;
-uniform samplerBuffer u_points;
+// The cells' points: 8 texels a cell along rows of u_points_row cells (compositor.c,
+// phx_gl_alloc_points), a 2D texture because it holds far more texels than a buffer.
+uniform sampler2D u_points;
+uniform int u_points_row;
 // Compile-time constants of the program's variant (the compositor prepends the #defines):
 // a fragment runs only its own variant's code.
 const int u_perspective = PHX_PERSPECTIVE;
@@ -200,6 +203,11 @@ hits cell_hits(vec3 o, vec3 d, vec3 start, vec3 P[8], int rank[8], float S[8], v
   return h;
 }
 
+// Texel v (0..7) of cell c's points.
+vec4 point_texel(int c, int v) {
+  return texelFetch(u_points, ivec2(8 * (c % u_points_row) + v, c / u_points_row), 0);
+}
+
 // The cell's own axes (phx_gl_cell_points) from its unit quaternion (x, y, z, w): the
 // matrix whose columns are the axes in world coordinates (the identity, exactly, for
 // (0, 0, 0, 1)).
@@ -231,9 +239,8 @@ segment exact_segment(int c, float stop) {
   vec3 P[8];
   int rank[8];
   float S[8];
-  vec4 t0 = texelFetch(u_points, 8 * c);
-  vec4 t1 = texelFetch(u_points, 8 * c + 1), t2 = texelFetch(u_points, 8 * c + 2),
-       t3 = texelFetch(u_points, 8 * c + 3);
+  vec4 t0 = point_texel(c, 0);
+  vec4 t1 = point_texel(c, 1), t2 = point_texel(c, 2), t3 = point_texel(c, 3);
   PHX_PRECISE vec3 rel = (t0.xyz - u_eye) + (vec3(t1.w, t2.w, t3.w) - u_eye_lo);
   uint ranks = uint(t0.w);
   vec4 s03 = u_model == 2 ? texelFetch(u_scalars, 2 * c) : vec4(0.0);
@@ -242,7 +249,7 @@ segment exact_segment(int c, float stop) {
   float size = 0.0;
   vec4 q = vec4(0.0);
   for (int v = 1; v < 8; ++v) {
-    vec4 tv = texelFetch(u_points, 8 * c + v);
+    vec4 tv = point_texel(c, v);
     P[v] = tv.xyz;
     if (v >= 4) q[v - 4] = tv.w;
     vec3 m = abs(P[v]);

@@ -85,6 +85,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     times[6 * r + 5] = phx_seconds() - t_frame;
     rep->cases = sr.cases;
     rep->passes = sr.passes;
+    rep->points_cells = sr.points_cells;
     rep->sort = sr.sorted ? phx_sort_mode_name(sr.sort) : NULL;
     rep->sort_stats = sr.sort_stats;
     rep->triangles = sr.gl.triangles;
@@ -156,6 +157,9 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   cli_json_num(o, "culled_frustum", (double)r->cases.culled_frustum);
   cli_json_num(o, "subpixel_culled", (double)r->cases.subpixel_culled);
   cli_json_num(o, "passes", (double)r->passes);
+  /* Cells whose points (128 bytes each) the GPU holds: 0 unless a frame took an exact
+   * segment. */
+  cli_json_num(o, "points_cells", (double)r->points_cells);
   cli_json_num(o, "behind_eye", (double)r->cases.behind_eye_cells);
   cli_json_num(o, "eye_plane_covers", (double)r->cases.eye_plane_covers);
   cli_json_num(o, "tie_cells", (double)r->cases.tie_cells);

@@ -35,6 +35,7 @@ typedef struct cli_gpu_report {
   double frame_seconds; /* one frame, sort to read-back: the median of the warm frames */
   uint64_t triangles, fragments, draws, cells_data;
   uint64_t passes; /* phx_gl_scene_report.passes of the last frame */
+  uint64_t points_cells; /* phx_gl_scene_report.points_cells after the last frame */
   int frames;
   /* The visibility order (emission): mode used, its time and graph. */
   const char *sort;

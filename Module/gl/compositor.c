@@ -28,9 +28,12 @@ struct phx_gl {
   gl_api f;
   char renderer[128], version[128];
   GLint max_tbo, max_size, subpixel_bits;
+  /* GL_MAX_TEXTURE_SIZE (lowered by phx_gl_set_texture_limit), which bounds the points
+   * texture at max_tex^2 / 8 cells. */
+  GLint max_tex;
   GLuint variants[PHX_GL_VARIANTS];
-  GLuint program, vao, vbo, cells_buf, cells_tex, points_buf, points_tex, fbo, target;
-  GLint u_ndc, u_cells, u_points, u_pixel;
+  GLuint program, vao, vbo, cells_buf, cells_tex, points_tex, fbo, target;
+  GLint u_ndc, u_cells, u_points, u_points_row, u_pixel;
   GLint u_eye, u_eye_lo, u_right, u_up, u_forward, u_scene_depth;
   GLuint depth_tex, scalars_buf, scalars_tex, tf_tex;
   GLint u_scalars, u_tf, u_tf_range, u_tf_scale, u_tf_offset, u_tf_samples;
@@ -50,7 +53,10 @@ struct phx_gl {
   int have_frame;
   GLuint queries[2];
   int width, height; /* of the target */
-  size_t ncells, npoints_cells;
+  size_t ncells;
+  /* The points texture (phx_gl_alloc_points): cells it holds, cells per row, and how many
+   * of them phx_gl_put_points has filled, in order from the first. */
+  size_t points_alloc, points_row, npoints_cells;
 };
 
 static void set_err(char *err, size_t errlen, const char *fmt, ...) {
@@ -158,6 +164,7 @@ static int use_variant(phx_gl *gl, char *err, size_t errlen, int key) {
   gl->u_ndc = gl->f.GetUniformLocation(gl->program, "u_ndc");
   gl->u_cells = gl->f.GetUniformLocation(gl->program, "u_cells");
   gl->u_points = gl->f.GetUniformLocation(gl->program, "u_points");
+  gl->u_points_row = gl->f.GetUniformLocation(gl->program, "u_points_row");
   gl->u_pixel = gl->f.GetUniformLocation(gl->program, "u_pixel");
   gl->u_eye = gl->f.GetUniformLocation(gl->program, "u_eye");
   gl->u_eye_lo = gl->f.GetUniformLocation(gl->program, "u_eye_lo");
@@ -235,6 +242,7 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
   gl->f.GetIntegerv(GL_MAX_DUAL_SOURCE_DRAW_BUFFERS, &dual);
   gl->f.GetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &gl->max_tbo);
   gl->f.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &gl->max_size);
+  gl->f.GetIntegerv(GL_MAX_TEXTURE_SIZE, &gl->max_tex);
   gl->f.GetIntegerv(GL_SUBPIXEL_BITS, &gl->subpixel_bits);
   if (dual < 1) {
     set_err(err, errlen, "%s has no dual-source blending (GL_MAX_DUAL_SOURCE_DRAW_BUFFERS %d)",
@@ -248,7 +256,6 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
     gl->f.GenBuffers(1, &gl->vbo);
     gl->f.GenBuffers(1, &gl->cells_buf);
     gl->f.GenTextures(1, &gl->cells_tex);
-    gl->f.GenBuffers(1, &gl->points_buf);
     gl->f.GenTextures(1, &gl->points_tex);
     gl->f.GenTextures(1, &gl->depth_tex);
     gl->f.GenBuffers(1, &gl->scalars_buf);
@@ -322,7 +329,6 @@ void phx_gl_destroy(phx_gl *gl) {
   if (gl->vbo) gl->f.DeleteBuffers(1, &gl->vbo);
   if (gl->cells_buf) gl->f.DeleteBuffers(1, &gl->cells_buf);
   if (gl->cells_tex) gl->f.DeleteTextures(1, &gl->cells_tex);
-  if (gl->points_buf) gl->f.DeleteBuffers(1, &gl->points_buf);
   if (gl->points_tex) gl->f.DeleteTextures(1, &gl->points_tex);
   if (gl->depth_tex) gl->f.DeleteTextures(1, &gl->depth_tex);
   if (gl->scalars_buf) gl->f.DeleteBuffers(1, &gl->scalars_buf);
@@ -373,12 +379,95 @@ int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, si
   return s;
 }
 
+/* The points texture: a 2D RGBA32F texture, 8 texels (one cell) after another along rows
+ * of points_row cells, cell c at texel (8 (c % points_row) + v, c / points_row). A texture
+ * buffer would be simpler, but GL_MAX_TEXTURE_BUFFER_SIZE is 2^27 texels on NVIDIA's
+ * drivers and llvmpipe alike (16.7 M cells at 8 texels), while a 2D texture holds
+ * GL_MAX_TEXTURE_SIZE^2 texels (16384^2 / 8 = 33.5 M cells at the common 16384, 134 M at
+ * 32768), read with texelFetch as on every GL 3.3 context. Rows as wide as the context
+ * allows (a multiple of 8 texels, so a cell never straddles two), no wider than the data. */
+int phx_gl_alloc_points(phx_gl *gl, char *err, size_t errlen, size_t ncells) {
+  if (!gl) return PHX_E_INVALID;
+  gl->points_alloc = gl->npoints_cells = 0;
+  const size_t row_max = (size_t)(gl->max_tex > 0 ? gl->max_tex : 0) / 8;
+  const size_t row = ncells < row_max ? ncells : row_max;
+  const size_t rows = row ? (ncells + row - 1) / row : 0;
+  if (ncells && (!row || rows > (size_t)gl->max_tex)) {
+    set_err(err, errlen, "the cell points: %zu cells exceed the 2D texture limit of %s "
+            "(GL_MAX_TEXTURE_SIZE %d: %zu cells at 8 texels each)", ncells, gl->renderer,
+            gl->max_tex, row_max * (size_t)gl->max_tex);
+    return PHX_E_GL;
+  }
+  gl->f.ActiveTexture(GL_TEXTURE1);
+  gl->f.BindTexture(GL_TEXTURE_2D, gl->points_tex);
+  /* 0 x 0 frees the storage of a previous grid's points (no points: nothing is kept). */
+  gl->f.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, (GLsizei)(8 * row), (GLsizei)rows, 0, GL_RGBA,
+                   GL_FLOAT, NULL);
+  gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+  gl->f.ActiveTexture(GL_TEXTURE0);
+  const GLenum e = gl->f.GetError();
+  if (e == GL_OUT_OF_MEMORY) {
+    set_err(err, errlen, "out of GL memory for the cell points (%zu cells, %zu MB)", ncells,
+            ncells * 128 >> 20);
+    return PHX_E_GL;
+  }
+  if (e != GL_NO_ERROR) {
+    set_err(err, errlen, "GL error 0x%04x allocating the cell points (%zu x %zu texels)",
+            (unsigned)e, 8 * row, rows);
+    return PHX_E_GL;
+  }
+  gl->points_alloc = ncells;
+  gl->points_row = row;
+  return PHX_OK;
+}
+
+int phx_gl_put_points(phx_gl *gl, char *err, size_t errlen, const float *points, size_t first,
+                      size_t n) {
+  if (!gl || (!points && n) || first != gl->npoints_cells || n > gl->points_alloc - first) {
+    set_err(err, errlen, "phx_gl_put_points: cells %zu .. %zu after %zu filled of %zu", first,
+            first + n, gl ? gl->npoints_cells : 0, gl ? gl->points_alloc : 0);
+    return PHX_E_INVALID;
+  }
+  const size_t R = gl->points_row, end = first + n;
+  gl->f.ActiveTexture(GL_TEXTURE1);
+  gl->f.BindTexture(GL_TEXTURE_2D, gl->points_tex);
+  gl->f.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  gl->f.PixelStorei(GL_UNPACK_ROW_LENGTH, 0); /* a host may have set it */
+  gl->f.PixelStorei(GL_UNPACK_SKIP_ROWS, 0);
+  gl->f.PixelStorei(GL_UNPACK_SKIP_PIXELS, 0);
+  /* Whole rows in one call, partial ones at either end. */
+  for (size_t c = first; c < end;) {
+    const size_t x = c % R, y = c / R;
+    size_t rows = 1, m = R - x < end - c ? R - x : end - c;
+    if (x == 0 && end - c >= R) {
+      rows = (end - c) / R;
+      m = R;
+    }
+    gl->f.TexSubImage2D(GL_TEXTURE_2D, 0, (GLint)(8 * x), (GLint)y, (GLsizei)(8 * m),
+                        (GLsizei)rows, GL_RGBA, GL_FLOAT, points + 32 * (c - first));
+    c += m * rows;
+  }
+  gl->f.ActiveTexture(GL_TEXTURE0);
+  const int s = check(gl, err, errlen, "uploading the cell points");
+  if (s == PHX_OK) gl->npoints_cells = end;
+  return s;
+}
+
 int phx_gl_set_points(phx_gl *gl, char *err, size_t errlen, const float *points, size_t ncells) {
   if (!gl || (!points && ncells)) return PHX_E_INVALID;
-  const int s = upload_tbo(gl, err, errlen, gl->points_buf, gl->points_tex, points, 8 * ncells,
-                           "the cell points");
-  gl->npoints_cells = s == PHX_OK ? ncells : 0;
-  return s;
+  const int s = phx_gl_alloc_points(gl, err, errlen, ncells);
+  return s == PHX_OK ? phx_gl_put_points(gl, err, errlen, points, 0, ncells) : s;
+}
+
+size_t phx_gl_points_cells(const phx_gl *gl) { return gl ? gl->npoints_cells : 0; }
+
+void phx_gl_set_texture_limit(phx_gl *gl, int size) {
+  if (!gl) return;
+  GLint max = 0;
+  gl->f.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max);
+  gl->max_tex = size >= 8 && size < max ? size : max;
 }
 
 int phx_gl_set_scalars(phx_gl *gl, char *err, size_t errlen, const float *scalars,
@@ -532,6 +621,7 @@ static int set_program(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame 
   gl->f.Uniform1i(gl->u_scene_depth, 2);
   gl->f.Uniform1i(gl->u_cells, 0);
   gl->f.Uniform1i(gl->u_points, 1);
+  gl->f.Uniform1i(gl->u_points_row, (GLint)(gl->points_row ? gl->points_row : 1));
   return PHX_OK;
 }
 
@@ -588,10 +678,12 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
     gl->f.BlendFunc(GL_ONE, GL_ONE);
   if ((s = check(gl, err, errlen, "clear")) != PHX_OK) return s;
   const int exact = frame->thickness == PHX_GL_EXACT;
-  if (frame->model == PHX_GL_TF && (gl->npoints_cells < gl->ncells ||
-                                    gl->nscalar_cells < gl->ncells || gl->tf_n < 2)) {
-    set_err(err, errlen, "the transfer-function model needs the points and the point scalars "
-            "of every cell and a table (phx_gl_set_points, phx_gl_set_scalars, phx_gl_set_tf)");
+  /* The points are read only by the exact variant (exact thickness, flagged triangles),
+   * checked where it is first made current; fans with a transfer function take their
+   * scalars from the vertices. */
+  if (frame->model == PHX_GL_TF && (gl->nscalar_cells < gl->ncells || gl->tf_n < 2)) {
+    set_err(err, errlen, "the transfer-function model needs the point scalars of every cell "
+            "and a table (phx_gl_set_scalars, phx_gl_set_tf)");
     return PHX_E_INVALID;
   }
   if (exact && gl->npoints_cells < gl->ncells) {
@@ -616,7 +708,7 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   programs[0] = gl->program;
   if (exact) programs[1] = programs[0];
   gl->f.ActiveTexture(GL_TEXTURE1);
-  gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->points_tex);
+  gl->f.BindTexture(GL_TEXTURE_2D, gl->points_tex);
   gl->f.ActiveTexture(GL_TEXTURE0);
   gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->cells_tex);
   gl->f.BindVertexArray(gl->vao);

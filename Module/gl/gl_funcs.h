@@ -35,6 +35,8 @@ PHX_GL_FUNC(void, ActiveTexture, (GLenum texture))
 PHX_GL_FUNC(void, TexImage2D, (GLenum target, GLint level, GLint internalformat, GLsizei w,
                                GLsizei h, GLint border, GLenum format, GLenum type,
                                const void *pixels))
+PHX_GL_FUNC(void, TexSubImage2D, (GLenum target, GLint level, GLint x, GLint y, GLsizei w,
+                                  GLsizei h, GLenum format, GLenum type, const void *pixels))
 PHX_GL_FUNC(void, TexImage1D, (GLenum target, GLint level, GLint internalformat, GLsizei w,
                                GLint border, GLenum format, GLenum type, const void *pixels))
 PHX_GL_FUNC(void, TexParameteri, (GLenum target, GLenum pname, GLint param))

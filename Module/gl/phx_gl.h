@@ -57,8 +57,9 @@ const char *phx_gl_version(const phx_gl *gl);
 /* PHX_GL_TF: RGB radiance from point scalars through a transfer function (phx_ref.h's
  * phx_tf model: kappa(s), E(s) = C(s) kappa(s)), back to front like EMISSION. The scalars
  * at a fragment's entry and exit come from the exact intersection with the cell's
- * triangles (linear on the hit triangle) in both thickness modes, so it needs
- * phx_gl_set_points, phx_gl_set_scalars and phx_gl_set_tf. Fragments of tets (tets
+ * triangles (linear on the hit triangle) where it takes the exact segment (the points,
+ * phx_gl_set_points), and from the fans' vertices (phx_gpu_vertex.sfront, sback) with
+ * fans; it needs phx_gl_set_scalars and phx_gl_set_tf. Fragments of tets (tets
  * mode, the fallback) take their scalars linearly in depth along the cell's exact
  * segment (a cell's tets come back to front, phx_order_tets); rays without one (grazing)
  * use the cell's mean scalar. Band 3 (A) of a PHX_GL_TF frame is the volume's transmittance
@@ -77,20 +78,36 @@ typedef enum phx_gl_model {
 int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t ncells);
 
 /*
- * Cell geometry for exact thickness and window covers: 8 texels (32 floats) per global
- * cell, its points in VTK_HEXAHEDRON order in a cell-local frame. Texel 0 holds point 0
- * (the origin) rounded to float, and the w of texels 1, 2, 3 the rest of its x, y, z
- * (origin = hi + lo, about 48 bits); texels 1..7 hold points 1..7 minus point 0,
- * subtracted in double and rotated into the cell's own axes, whose rotation (a unit
- * quaternion x, y, z, w, the identity for a cell along the world's axes) is the w of
- * texels 4..7: a thin cell's thin direction is one of its axes, so fp32 keeps it at any
- * angle. The w of texel 0 holds the rank (0..7) of each point's global
- * id, 3 bits a point (bits 3v..3v+2 for point v), which decides each face's diagonal.
- * phx_gl_cell_points fills one cell. Needed in every thickness mode: cells flagged
- * PHX_GPU_EXACT_BIT (covers, ties) are measured against them.
+ * Cell geometry for exact segments: 8 texels (32 floats) per global cell, its points in
+ * VTK_HEXAHEDRON order in a cell-local frame. Texel 0 holds point 0 (the origin) rounded
+ * to float, and the w of texels 1, 2, 3 the rest of its x, y, z (origin = hi + lo, about
+ * 48 bits); texels 1..7 hold points 1..7 minus point 0, subtracted in double and rotated
+ * into the cell's own axes, whose rotation (a unit quaternion x, y, z, w, the identity
+ * for a cell along the world's axes) is the w of texels 4..7: a thin cell's thin
+ * direction is one of its axes, so fp32 keeps it at any angle. The w of texel 0 holds
+ * the rank (0..7) of each point's global id, 3 bits a point (bits 3v..3v+2 for point v),
+ * which decides each face's diagonal. phx_gl_cell_points fills one cell.
+ * Read only where a fragment takes the exact segment: exact thickness, and triangles
+ * flagged PHX_GPU_EXACT_BIT (covers, ties, auto's measured triangles) in any mode; a
+ * frame with neither needs none (the scene builds them on the first frame that does).
+ * Held in a 2D texture (GL_MAX_TEXTURE_SIZE^2 / 8 cells; compositor.c says why not a
+ * texture buffer), 128 bytes a cell.
+ * phx_gl_set_points uploads all at once; phx_gl_alloc_points sizes the texture for
+ * ncells (0 frees it) and phx_gl_put_points fills cells first .. first + n - 1, in order
+ * from cell 0, so a caller can stream them from a small buffer. Fails with PHX_E_GL when
+ * ncells exceeds the texture's limit or GL's memory.
  */
 int phx_gl_set_points(phx_gl *gl, char *err, size_t errlen, const float *points,
                       size_t ncells);
+int phx_gl_alloc_points(phx_gl *gl, char *err, size_t errlen, size_t ncells);
+int phx_gl_put_points(phx_gl *gl, char *err, size_t errlen, const float *points, size_t first,
+                      size_t n);
+/* Cells whose points are on the GPU (filled by phx_gl_put_points). */
+size_t phx_gl_points_cells(const phx_gl *gl);
+/* For tests: lays the points texture out as if GL_MAX_TEXTURE_SIZE were size (8 or more,
+ * below the context's; anything else restores the context's), for the next
+ * phx_gl_alloc_points. */
+void phx_gl_set_texture_limit(phx_gl *gl, int size);
 
 /* Point scalars for PHX_GL_TF: 8 floats per global cell, its points' scalars in
  * VTK_HEXAHEDRON order. */

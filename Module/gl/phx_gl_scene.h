@@ -37,8 +37,9 @@ phx_gl *phx_gl_scene_gl(phx_gl_scene *scene);
 /*
  * Sets the data: blocks validated as the reference's scene (phx_raycast_check_blocks),
  * with kappa and emission of nbands bands (absorption, emission models) or scalars
- * (transfer functions), or both. Uploads the cell data, the cells' points and their
- * point scalars. The scene keeps the phx_block structs (copied) and their xyz pointers,
+ * (transfer functions), or both. Uploads the cell data and their point scalars; the
+ * cells' points go up with the first frame that takes an exact segment (exact thickness,
+ * covers, ties, auto's measured triangles), so frames of fans alone never hold them. The scene keeps the phx_block structs (copied) and their xyz pointers,
  * which must stay valid and unchanged until the next call; the other arrays are not kept.
  * Whether one block's boundary is convex (so that MPVO alone is exact) is decided here.
  * What fp32 cannot carry is refused here with PHX_E_INVALID and a one-line message (the
@@ -110,6 +111,9 @@ typedef struct phx_gl_scene_report {
   uint64_t kappa_clamped;
   double ray_pixels;
   int exact_segments;
+  /* Cells whose points are on the GPU (128 bytes each): all of them once a frame since
+   * the data were set took an exact segment, else 0 (phx_gl_set_points). */
+  uint64_t points_cells;
   /* Nonzero when the frame redrew the previous frame's order and fans (reuse, see
    * phx_gl_scene_render): cases and sort_stats are then that frame's, and the sort and
    * classification took no time. */

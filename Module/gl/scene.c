@@ -187,7 +187,6 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
   const double per_cell = FLT_MAX / (2.0 * (double)n); /* the bound above */
   const double kappa_opaque = diagonal > 0 ? per_cell / diagonal : GPU_KAPPA_MAX;
   float *cells = (float *)calloc(n * 8, sizeof(float));
-  float *pts = (float *)malloc(n * 32 * sizeof(float));
   float *sc = scalars ? (float *)malloc(n * 8 * sizeof(float)) : NULL;
   s->blocks = (phx_block *)malloc((nblocks ? nblocks : 1) * sizeof *s->blocks);
   s->empty = (uint8_t *)malloc(n);
@@ -198,17 +197,17 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
     s->scalar_lo = (float *)malloc(n * sizeof(float));
     s->scalar_hi = (float *)malloc(n * sizeof(float));
   }
-  if (!cells || !pts || (scalars && (!sc || !s->scalar_lo || !s->scalar_hi)) || !s->blocks ||
+  if (!cells || (scalars && (!sc || !s->scalar_lo || !s->scalar_hi)) || !s->blocks ||
       !s->empty || !s->tf_skip || !s->order || !s->kept.skip) {
     free(cells);
-    free(pts);
     free(sc);
     free_data(s);
     SET_ERR("out of memory for %zu cells", ncells);
     return PHX_E_NOMEM;
   }
-  /* One pass over the cells: kappa[4], E[4]; the points (exact thickness, and the
-   * scalars' ends); the 8 point scalars (a cell scalar fills all 8) and their range. */
+  /* One pass over the cells: kappa[4], E[4]; the 8 point scalars (a cell scalar fills
+   * all 8) and their range. The points wait for the first frame that needs them
+   * (ensure_points). */
   size_t g = 0;
   for (size_t b = 0; b < nblocks; ++b) {
     const phx_raycast_block *r = &rb[b];
@@ -231,7 +230,6 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
             const double radiance = fabs(e) * (kap > 0 ? fmin(diagonal, 1 / kap) : diagonal);
             if (kap > GPU_KAPPA_MAX) {
               free(cells);
-              free(pts);
               free(sc);
               free_data(s);
               SET_ERR("block %zu cell (%lld, %lld, %lld): kappa[band %d] %g is beyond the GPU's "
@@ -254,11 +252,9 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
             empty &= cells[8 * g + q] == 0 && cells[8 * g + 4 + q] == 0;
           }
           s->empty[g] = (uint8_t)(kappa && empty);
-          double xyz[8][3];
-          int64_t ids[8];
-          phx_block_cell(xyz, ids, &r->block, i, j, k);
-          phx_gl_cell_points(pts + 32 * g, (const double(*)[3])xyz, ids);
           if (!scalars) continue;
+          int64_t ids[8];
+          phx_block_cell(NULL, ids, &r->block, i, j, k);
           float lo = INFINITY, hi = -INFINITY;
           for (int v = 0; v < 8; ++v) {
             const float sv = (float)(r->scalars_on_cells ? r->scalars[c]
@@ -272,10 +268,10 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
         }
   }
   st = phx_gl_set_cells(s->gl, err, errlen, cells, ncells);
-  if (st == PHX_OK) st = phx_gl_set_points(s->gl, err, errlen, pts, ncells);
+  /* The last grid's points are the wrong ones: freed now, built again when needed. */
+  if (st == PHX_OK) st = phx_gl_alloc_points(s->gl, err, errlen, 0);
   if (st == PHX_OK && scalars) st = phx_gl_set_scalars(s->gl, err, errlen, sc, ncells);
   free(cells);
-  free(pts);
   s->scalars = sc; /* kept: the fans take their vertices' scalars from it */
   if (st != PHX_OK) {
     free_data(s);
@@ -333,6 +329,46 @@ int phx_gl_scene_set_tf(phx_gl_scene *s, char *err, size_t errlen, const phx_tf 
         break;
       }
   return PHX_OK;
+}
+
+/* Cells whose points go up per phx_gl_put_points: a 4 MB buffer, not the grid's 128 bytes
+ * a cell on the host. */
+#define POINTS_BATCH ((size_t)1 << 15)
+
+/* The cells' points on the GPU (phx_gl_set_points), built on the first frame that takes
+ * an exact segment and kept until the data change: a frame of fans alone (hex, tets, no
+ * ties or covers) never needs them, and then neither the host nor GL holds them. */
+static int ensure_points(phx_gl_scene *s, char *err, size_t errlen) {
+  if (phx_gl_points_cells(s->gl) == s->ncells && s->ncells) return PHX_OK;
+  int st = phx_gl_alloc_points(s->gl, err, errlen, s->ncells);
+  if (st != PHX_OK) return st;
+  float *pts = (float *)malloc(POINTS_BATCH * 32 * sizeof(float));
+  if (!pts) {
+    SET_ERR("out of memory for the cell points");
+    return PHX_E_NOMEM;
+  }
+  size_t g = 0, n = 0;
+  for (size_t b = 0; b < s->nblocks && st == PHX_OK; ++b) {
+    const phx_block *B = &s->blocks[b];
+    const int64_t *d = B->dims;
+    for (int64_t k = 0; k < d[2] - 1 && st == PHX_OK; ++k)
+      for (int64_t j = 0; j < d[1] - 1 && st == PHX_OK; ++j)
+        for (int64_t i = 0; i < d[0] - 1; ++i) {
+          double xyz[8][3];
+          int64_t ids[8];
+          phx_block_cell(xyz, ids, B, i, j, k);
+          phx_gl_cell_points(pts + 32 * n, (const double(*)[3])xyz, ids);
+          if (++n == POINTS_BATCH) {
+            st = phx_gl_put_points(s->gl, err, errlen, pts, g, n);
+            g += n;
+            n = 0;
+            if (st != PHX_OK) break;
+          }
+        }
+  }
+  if (st == PHX_OK && n) st = phx_gl_put_points(s->gl, err, errlen, pts, g, n);
+  free(pts);
+  return st;
 }
 
 /* Cells per pass of an order-independent frame: about 130 MB of fans at 12 triangles a
@@ -452,6 +488,11 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     rep->sort_stats.seconds = 0;
     rep->passes = 1;
     rep->exact_segments = exact_segments(d, &rep->cases);
+    if (rep->exact_segments) {
+      const int st = ensure_points(s, err, errlen);
+      if (st != PHX_OK) return st;
+    }
+    rep->points_cells = phx_gl_points_cells(s->gl);
     phx_gl_frame gf;
     frame_gl(&gf, d, view);
     phx_frame_rewind(s->frame);
@@ -570,6 +611,11 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     }
     phx_stats_add(&rep->cases, &cases);
     ++rep->passes;
+    /* This pass's triangles that take the exact segment read the points. */
+    if (exact_segments(d, &cases)) {
+      const int st = ensure_points(s, err, errlen);
+      if (st != PHX_OK) return st;
+    }
     phx_gl_stats gs;
     gf.accumulate = pass > 0;
     const int st = phx_gl_render_stream(s->gl, &gs, err, errlen, &gf, frame_next, s->frame,
@@ -586,6 +632,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     if (order) break;
   }
   rep->exact_segments = exact_segments(d, &rep->cases);
+  rep->points_cells = phx_gl_points_cells(s->gl);
   if (rep->passes == 1) {
     /* A frame drawn in one pass is still whole in the frame's buffers: kept for a redraw
      * with a new transfer function. */
