@@ -14,6 +14,9 @@
  *  - subpixel: culling cells whose projected box holds no pixel centre changes no pixel
  *    and no fragment count (every mode, both compositing orders), on grids of mostly
  *    sub-pixel cells, and an unwarped box matches its analytic chord;
+ *  - points: the cells' points are built only for frames that take an exact segment, in a
+ *    2D texture whose limit is its side squared (a lowered limit, checked against the
+ *    reference and the analytic chord);
  *  - host: a host's framebuffer (VTK's): its depth read back as eye depths, single- and
  *    multisampled, 24-bit and float, and the frame composited over its colour, against
  *    closed forms; the host's framebuffer bindings survive;
@@ -448,6 +451,105 @@ static void test_subpixel(void) {
 }
 
 
+/* The cells' points: built only for a frame that takes an exact segment, and laid out in
+ * a 2D texture whose limit is its side squared, not its side. On a scene whose texture
+ * limit is lowered to 256 texels (a texture buffer of that size would hold 32 cells), a
+ * 4096-cell warped box draws: a fans frame holds no points, an exact one holds all and
+ * matches the reference (and, to the bit, the same frame in the context's own layout);
+ * a fans frame with ties (an unwarped lattice seen along z) builds them on its way and
+ * matches the analytic chord. 2048 cells fit a limit of 128 and 4096 do not: a clear
+ * error. */
+static phx_gl_scene *points_scene(const phx_gen_grid *g, int limit, int expect) {
+  phx_gl_scene *scene = NULL;
+  char err[256];
+  CHECK(phx_gl_scene_create(&scene, err, sizeof err, phx_osmesa_getproc, NULL) == PHX_OK, "%s",
+        err);
+  phx_gl_set_texture_limit(phx_gl_scene_gl(scene), limit);
+  phx_raycast_block rb;
+  memset(&rb, 0, sizeof rb);
+  rb.block = g->block;
+  rb.kappa = g->kappa;
+  const int st = phx_gl_scene_set_blocks(scene, err, sizeof err, &rb, 1, 1);
+  CHECK(st == expect, "set_blocks %d (%s), expected %d", st, err, expect);
+  return scene;
+}
+
+static void test_points(void) {
+  phx_gen_grid g = gen("gen:warpedbox?n=16&amp=0.15&kappa=2");
+  const int W = 64, H = 48;
+  const size_t npx = (size_t)W * H;
+  float *a = malloc(npx * 4 * sizeof *a), *b = malloc(npx * 4 * sizeof *b);
+  float *want = malloc(npx * 4 * sizeof *want);
+  const phx_view v = make_view(cams[1].pos, cams[1].at, cams[1].parallel, cams[1].scale);
+  phx_gl_scene_desc sd;
+  memset(&sd, 0, sizeof sd);
+  sd.width = W;
+  sd.height = H;
+  sd.threads = 2;
+  phx_gl_scene *low = points_scene(&g, 256, PHX_OK), *own = points_scene(&g, 0, PHX_OK);
+  phx_gl_scene_report r;
+  scene_frame(a, &r, low, &v, sd, 0);
+  printf("  fans frame: exact segments %d, points on the GPU for %llu of %llu cells\n",
+         r.exact_segments, (unsigned long long)r.points_cells, (unsigned long long)g.ncells);
+  CHECK(!r.exact_segments && r.points_cells == 0, "a fans frame without ties holds %llu "
+        "cells' points", (unsigned long long)r.points_cells);
+  sd.thickness = PHX_GL_EXACT;
+  scene_frame(a, &r, low, &v, sd, 0);
+  CHECK(r.points_cells == (uint64_t)g.ncells, "exact frame: points of %llu cells",
+        (unsigned long long)r.points_cells);
+  scene_frame(b, &r, own, &v, sd, 0);
+  CHECK(!memcmp(a, b, npx * 4 * sizeof *a), "the points' layout changed the exact image");
+  /* The reference, with the triangle faces the exact segment intersects. */
+  const result e = compare(&g, &v, W, H, EXACT, 0, want);
+  printf("  exact frame, 32 cells a row of 256 texels: identical to the context's layout; "
+         "reference rmse %.3g, max %.3g (mean %.3g)\n", e.rmse, e.max_abs, e.mean_ref);
+  CHECK(e.rmse <= 2e-4 * (1 + e.mean_ref) && e.outliers <= 2, "exact vs reference: rmse %g",
+        e.rmse);
+  CHECK(!memcmp(a, want, npx * 4 * sizeof *a), "the scene's exact frame differs from the "
+        "compositor's");
+  phx_gl_scene_destroy(low);
+  phx_gl_scene_destroy(own);
+  /* Too many cells for the lowered limit: refused by the first frame that needs them. */
+  phx_gl_scene *tight = points_scene(&g, 128, PHX_OK);
+  char err[256] = "";
+  sd.thickness = PHX_GL_FANS;
+  CHECK(phx_gl_scene_render(tight, &r, err, sizeof err, &v, &sd) == PHX_OK, "fans: %s", err);
+  sd.thickness = PHX_GL_EXACT;
+  CHECK(phx_gl_scene_render(tight, &r, err, sizeof err, &v, &sd) == PHX_E_GL &&
+            strstr(err, "GL_MAX_TEXTURE_SIZE 128: 2048 cells"),
+        "4096 cells at a limit of 128: '%s'", err);
+  printf("  limit 128: '%s'\n", err);
+  phx_gl_scene_destroy(tight);
+  phx_gen_free(&g);
+  /* Ties: an unwarped 20^3 lattice along z (8000 cells, of the 8192 that fit), its faces edge-on; fans mode measures those
+   * cells per fragment, which builds the points mid-frame. kappa 2 inside the square. */
+  g = gen("gen:warpedbox?n=20&amp=0&kappa=2");
+  const double top[3] = {0.5, 0.5, 4}, at[3] = {0.5, 0.5, 0.5};
+  const phx_view z = make_view(top, at, 1, 1.0);
+  phx_gl_scene *ties = points_scene(&g, 256, PHX_OK);
+  sd.thickness = PHX_GL_FANS;
+  scene_frame(a, &r, ties, &z, sd, 0);
+  double worst = 0;
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) {
+      const double x = (2 * i + 1 - W) / (double)H, y = (H - 2 * j - 1) / (double)H;
+      const double ax = fabs(x), ay = fabs(y);
+      if ((ax > 0.49 && ax < 0.51) || (ay > 0.49 && ay < 0.51)) continue;
+      worst = fmax(worst, fabs(a[4 * (j * W + i)] - (ax < 0.5 && ay < 0.5 ? 2 : 0)));
+    }
+  printf("  ties along z: %llu tie cells, points of %llu cells; analytic worst error %.3g\n",
+         (unsigned long long)(r.cases.tie_cells + r.cases.tie_covers),
+         (unsigned long long)r.points_cells, worst);
+  CHECK(r.exact_segments && r.points_cells == (uint64_t)g.ncells, "ties: points of %llu cells",
+        (unsigned long long)r.points_cells);
+  CHECK(worst <= 2e-3 * 2, "ties: analytic error %g", worst);
+  phx_gl_scene_destroy(ties);
+  phx_gen_free(&g);
+  free(a);
+  free(b);
+  free(want);
+}
+
 /* The raw GL a host would call, through the same getproc. */
 #define HOST_FUNCS(X)                                                                      \
   X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                                             \
@@ -705,6 +807,7 @@ int main(int argc, char **argv) {
                                     {"clip", test_clip},
                                     {"chunks", test_chunks},
                                     {"subpixel", test_subpixel},
+                                    {"points", test_points},
                                     {"host", test_host},
                                     {"badinput", test_badinput}};
   const int rc = check_run(sections, (int)(sizeof sections / sizeof sections[0]),
