@@ -53,7 +53,7 @@ struct phx_gl {
   int have_frame;
   GLuint queries[2];
   int width, height; /* of the target */
-  size_t ncells;
+  size_t ncells, cells_alloc; /* cell data filled (phx_gl_put_cells) and allocated */
   /* The points texture (phx_gl_alloc_points): cells it holds, cells per row, and how many
    * of them phx_gl_put_points has filled, in order from the first. */
   size_t points_alloc, points_row, npoints_cells;
@@ -371,12 +371,35 @@ static int upload_tbo(phx_gl *gl, char *err, size_t errlen, GLuint buf, GLuint t
   return PHX_OK;
 }
 
+int phx_gl_alloc_cells(phx_gl *gl, char *err, size_t errlen, size_t ncells) {
+  if (!gl) return PHX_E_INVALID;
+  gl->ncells = gl->cells_alloc = 0;
+  const int s = upload_tbo(gl, err, errlen, gl->cells_buf, gl->cells_tex, NULL, 2 * ncells,
+                           "the cell data");
+  if (s == PHX_OK) gl->cells_alloc = ncells;
+  return s;
+}
+
+int phx_gl_put_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t first,
+                     size_t n) {
+  if (!gl || (!data && n) || first != gl->ncells || n > gl->cells_alloc - first) {
+    set_err(err, errlen, "phx_gl_put_cells: cells %zu .. %zu after %zu filled of %zu", first,
+            first + n, gl ? gl->ncells : 0, gl ? gl->cells_alloc : 0);
+    return PHX_E_INVALID;
+  }
+  gl->f.BindBuffer(GL_TEXTURE_BUFFER, gl->cells_buf);
+  gl->f.BufferSubData(GL_TEXTURE_BUFFER, (GLintptr)(first * 8 * sizeof(float)),
+                      (GLsizeiptr)(n * 8 * sizeof(float)), data);
+  gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
+  const int s = check(gl, err, errlen, "uploading the cell data");
+  if (s == PHX_OK) gl->ncells = first + n;
+  return s;
+}
+
 int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t ncells) {
   if (!gl || (!data && ncells)) return PHX_E_INVALID;
-  const int s = upload_tbo(gl, err, errlen, gl->cells_buf, gl->cells_tex, data, 2 * ncells,
-                           "the cell data");
-  gl->ncells = s == PHX_OK ? ncells : 0;
-  return s;
+  const int s = phx_gl_alloc_cells(gl, err, errlen, ncells);
+  return s == PHX_OK ? phx_gl_put_cells(gl, err, errlen, data, 0, ncells) : s;
 }
 
 /* The points texture: a 2D RGBA32F texture, 8 texels (one cell) after another along rows

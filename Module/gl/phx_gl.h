@@ -76,6 +76,12 @@ typedef enum phx_gl_model {
  * context's texture-buffer limit (GL_MAX_TEXTURE_BUFFER_SIZE / 2 cells).
  */
 int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t ncells);
+/* The same in parts, so that the host never holds the whole array: phx_gl_alloc_cells
+ * sizes it, phx_gl_put_cells fills cells first .. first + n - 1, in order from cell 0;
+ * frames draw the cells filled so far. */
+int phx_gl_alloc_cells(phx_gl *gl, char *err, size_t errlen, size_t ncells);
+int phx_gl_put_cells(phx_gl *gl, char *err, size_t errlen, const float *data, size_t first,
+                     size_t n);
 
 /*
  * Cell geometry for exact segments: 8 texels (32 floats) per global cell, its points in

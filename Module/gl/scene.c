@@ -105,6 +105,9 @@ static size_t block_cells(const phx_block *b) {
   return (size_t)((b->dims[0] - 1) * (b->dims[1] - 1) * (b->dims[2] - 1));
 }
 
+/* Cells per batch of the cell data's upload (1 MB). */
+#define CELLS_BATCH ((size_t)1 << 15)
+
 /*
  * What the GPU stage's fp32 arithmetic holds (phx_gl_scene.h). Its lengths (coordinates,
  * eye depths of a few extents, thicknesses down to fp32's 2^-24 of them) and their
@@ -186,19 +189,20 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
   const size_t n = ncells ? ncells : 1;
   const double per_cell = FLT_MAX / (2.0 * (double)n); /* the bound above */
   const double kappa_opaque = diagonal > 0 ? per_cell / diagonal : GPU_KAPPA_MAX;
-  float *cells = (float *)calloc(n * 8, sizeof(float));
+  /* The cell data go up in batches (phx_gl_put_cells): the host holds one, not the
+   * grid's 32 bytes a cell next to GL's copy. */
+  float *cells = (float *)calloc(CELLS_BATCH * 8, sizeof(float));
   float *sc = scalars ? (float *)malloc(n * 8 * sizeof(float)) : NULL;
   s->blocks = (phx_block *)malloc((nblocks ? nblocks : 1) * sizeof *s->blocks);
   s->empty = (uint8_t *)malloc(n);
   s->tf_skip = (uint8_t *)calloc(n, 1);
-  s->order = (int64_t *)malloc(n * sizeof *s->order);
   s->kept.skip = (uint8_t *)malloc(n);
   if (scalars) {
     s->scalar_lo = (float *)malloc(n * sizeof(float));
     s->scalar_hi = (float *)malloc(n * sizeof(float));
   }
   if (!cells || (scalars && (!sc || !s->scalar_lo || !s->scalar_hi)) || !s->blocks ||
-      !s->empty || !s->tf_skip || !s->order || !s->kept.skip) {
+      !s->empty || !s->tf_skip || !s->kept.skip) {
     free(cells);
     free(sc);
     free_data(s);
@@ -208,7 +212,14 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
   /* One pass over the cells: kappa[4], E[4]; the 8 point scalars (a cell scalar fills
    * all 8) and their range. The points wait for the first frame that needs them
    * (ensure_points). */
-  size_t g = 0;
+  st = phx_gl_alloc_cells(s->gl, err, errlen, ncells);
+  if (st != PHX_OK) {
+    free(cells);
+    free(sc);
+    free_data(s);
+    return st;
+  }
+  size_t g = 0, m = 0; /* m: cells in the batch, the last m before g */
   for (size_t b = 0; b < nblocks; ++b) {
     const phx_raycast_block *r = &rb[b];
     s->blocks[b] = r->block;
@@ -247,11 +258,22 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
                        "reference has no such limit)",
                        b, (long long)i, (long long)j, (long long)k, q,
                        r->emission[c * nbands + q], per_cell);
-            cells[8 * g + q] = (float)kap;
-            cells[8 * g + 4 + q] = (float)e;
-            empty &= cells[8 * g + q] == 0 && cells[8 * g + 4 + q] == 0;
+            cells[8 * m + q] = (float)kap;
+            cells[8 * m + 4 + q] = (float)e;
+            empty &= cells[8 * m + q] == 0 && cells[8 * m + 4 + q] == 0;
           }
           s->empty[g] = (uint8_t)(kappa && empty);
+          if (++m == CELLS_BATCH) {
+            st = phx_gl_put_cells(s->gl, err, errlen, cells, g + 1 - m, m);
+            m = 0;
+            memset(cells, 0, CELLS_BATCH * 8 * sizeof(float));
+            if (st != PHX_OK) {
+              free(cells);
+              free(sc);
+              free_data(s);
+              return st;
+            }
+          }
           if (!scalars) continue;
           int64_t ids[8];
           phx_block_cell(NULL, ids, &r->block, i, j, k);
@@ -267,7 +289,7 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
           s->scalar_hi[g] = hi;
         }
   }
-  st = phx_gl_set_cells(s->gl, err, errlen, cells, ncells);
+  st = m ? phx_gl_put_cells(s->gl, err, errlen, cells, ncells - m, m) : PHX_OK;
   /* The last grid's points are the wrong ones: freed now, built again when needed. */
   if (st == PHX_OK) st = phx_gl_alloc_points(s->gl, err, errlen, 0);
   if (st == PHX_OK && scalars) st = phx_gl_set_scalars(s->gl, err, errlen, sc, ncells);
@@ -515,6 +537,12 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     sd.abuffer_width = (int)(d->width / shrink) > 0 ? (int)(d->width / shrink) : 1;
     sd.abuffer_height = (int)(d->height / shrink) > 0 ? (int)(d->height / shrink) : 1;
     sd.mode = d->sort != PHX_SORT_AUTO ? d->sort : s->convex ? PHX_SORT_MPVO : PHX_SORT_EXACT;
+    /* The order (8 bytes a cell) exists once a frame needs one: absorption never does. */
+    if (!s->order) s->order = (int64_t *)malloc((s->ncells ? s->ncells : 1) * sizeof *s->order);
+    if (!s->order) {
+      SET_ERR("out of memory for the visibility order of %zu cells", s->ncells);
+      return PHX_E_NOMEM;
+    }
     const int st = phx_sort_blocks(s->order, s->ncells, NULL, 0, &rep->sort_stats, s->blocks,
                                    s->nblocks, view, &sd);
     if (st < 0) {
