@@ -2,7 +2,8 @@
 """test_bench_scale.py PHX - bench_scale.py's guards, on grids of a few hundred cells (no
 timing assertions): the grid sizes, the memory estimate, and that a run too large for
 --max-rss is skipped, a run passing --max-rss is killed, a run past --timeout is stopped,
-a failing run keeps its stderr, --max-seconds skips what does not fit, and the JSON,
+a failing run keeps its stderr, --max-seconds skips what does not fit, exact and tets
+stop at --slow-max-cells, and the JSON,
 markdown and plot are written; the benchmark exits 0 through all of them.
 """
 import json
@@ -78,6 +79,15 @@ def main():
         a = rep["results"][0]
         check(a["status"] == "failed" and a["exit_code"] != 0 and any("size" in ln for ln in a.get("stderr", [])),
               "a failing phx: %s %s" % (a.get("reason"), a.get("stderr")))
+
+        # exact and tets stop at --slow-max-cells; hex goes on (96 and 2592 cells)
+        rep = bench(phx, tmp, "slow", "--methods", "hex,exact", "--sizes", "100,2000", "--slow-max-cells", "500")
+        r = {(x["method"], x["cells"]): x for x in rep["results"]}
+        check(r[("exact", 96)]["status"] == "ok" and r[("hex", 2592)]["status"] == "ok",
+              "below --slow-max-cells exact renders, and hex beyond it")
+        check(r[("exact", 2592)]["status"] == "skipped" and
+              r[("exact", 2592)]["reason"] == "above --slow-max-cells 500", "exact above it skipped: %s" %
+              r[("exact", 2592)].get("reason"))
 
         rep = bench(phx, tmp, "budget", "--methods", "hex,reference", "--sizes", "100", "--max-seconds", "1e-6")
         check(all(r["status"] == "skipped" and r["reason"] == "no time left of --max-seconds" for r in rep["results"]),
