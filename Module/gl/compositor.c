@@ -432,7 +432,8 @@ int phx_gl_alloc_points(phx_gl *gl, char *err, size_t errlen, size_t ncells) {
   gl->f.ActiveTexture(GL_TEXTURE0);
   const GLenum e = gl->f.GetError();
   if (e == GL_OUT_OF_MEMORY) {
-    set_err(err, errlen, "out of GL memory for the cell points (%zu cells, one texture of %zu MB)", ncells,
+    set_err(err, errlen,
+            "out of GL memory for the cell points (%zu cells, one texture of %zu MB)", ncells,
             ncells * 128 >> 20);
     return PHX_E_GL;
   }

@@ -39,8 +39,10 @@ phx_gl *phx_gl_scene_gl(phx_gl_scene *scene);
  * with kappa and emission of nbands bands (absorption, emission models) or scalars
  * (transfer functions), or both. Uploads the cell data and their point scalars; the
  * cells' points go up with the first frame that takes an exact segment (exact thickness,
- * covers, ties, auto's measured triangles), so frames of fans alone never hold them. The scene keeps the phx_block structs (copied) and their xyz pointers,
- * which must stay valid and unchanged until the next call; the other arrays are not kept.
+ * covers, ties, auto's measured triangles), so frames of fans alone never hold them. The
+ * scene keeps the phx_block structs (copied) and their xyz pointers, which must stay
+ * valid and unchanged until the next call (the points are built from them); the other
+ * arrays are not kept.
  * Whether one block's boundary is convex (so that MPVO alone is exact) is decided here.
  * What fp32 cannot carry is refused here with PHX_E_INVALID and a one-line message (the
  * CPU reference has none of these limits): a coordinate beyond 2^110 (1.3e33), a grid

@@ -353,7 +353,8 @@ def main(argv):
     ap.add_argument("--methods", default=",".join(METHODS), help="comma-separated subset of: " + ", ".join(METHODS))
     ap.add_argument("--size", type=int, default=512, help="image width and height (512)")
     ap.add_argument("--slow-max-cells", type=float, default=1e7,
-                    help="exact and tets stop at this many cells (1e7; hex and the reference go on)")
+                    help="exact and tets stop at this many cells (1e7; hex and the reference go "
+                         "on)")
     ap.add_argument("--repeat", type=int, default=3, help="GPU methods: phx --repeat (3)")
     ap.add_argument("--threads", type=int, help="phx --threads (default: phx's, all CPUs)")
     ap.add_argument("--max-rss", type=parse_bytes,

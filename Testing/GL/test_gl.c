@@ -521,8 +521,9 @@ static void test_points(void) {
   printf("  limit 128: '%s'\n", err);
   phx_gl_scene_destroy(tight);
   phx_gen_free(&g);
-  /* Ties: an unwarped 20^3 lattice along z (8000 cells, of the 8192 that fit), its faces edge-on; fans mode measures those
-   * cells per fragment, which builds the points mid-frame. kappa 2 inside the square. */
+  /* Ties: an unwarped 20^3 lattice along z (8000 cells, of the 8192 that fit), its faces
+   * edge-on; fans mode measures those cells per fragment, which builds the points
+   * mid-frame. kappa 2 inside the square. */
   g = gen("gen:warpedbox?n=20&amp=0&kappa=2");
   const double top[3] = {0.5, 0.5, 4}, at[3] = {0.5, 0.5, 0.5};
   const phx_view z = make_view(top, at, 1, 1.0);
