@@ -258,12 +258,11 @@ vec2 region_range(vec2 xy) {
   return r;
 }
 
-// The exact segment of the fragment's ray inside cell c, from the eye's plane on and
-// before depth `stop`; not ok when its hits do not pair up (a grazing face, a tangled
-// cell): then the caller uses the fans' thickness. The segment is clipped to the eye
-// depths span = [from, stop] (the eye's plane or the region's entry, the opaque
-// geometry or the region's exit): each pair [enter, exit] clipped is
-// clamp(exit) - clamp(enter), so the clipped sums stay a difference.
+// The exact segment of the fragment's ray inside cell c, within the eye depths span:
+// from the eye's plane (or the region's entry) to the opaque geometry (or the region's
+// exit). Not ok when its hits do not pair up (a grazing face, a tangled cell): then the
+// caller uses the fans' thickness. Each pair [enter, exit] clipped is clamp(exit) -
+// clamp(enter), so the clipped sums stay a difference.
 //
 // No cancellation, at any position or scale: the cell keeps its own frame, its own axes
 // (a thin cell's thin direction is one of them) at its origin, scaled by its size. Its
