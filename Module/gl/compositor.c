@@ -32,7 +32,11 @@ struct phx_gl {
    * texture at max_tex^2 / 8 cells. */
   GLint max_tex;
   GLuint variants[PHX_GL_VARIANTS];
-  GLuint program, vao, vbo, cells_buf, cells_tex, points_tex, fbo, target;
+  GLuint program, cells_buf, cells_tex, points_tex, fbo, target;
+  /* The vertex chunks' ring (render_frame): PHX_GL_RING buffers, each with its vertex
+   * array, allocated once at ring_bytes and refilled in turn. */
+  GLuint vao[PHX_GL_RING], vbo[PHX_GL_RING];
+  size_t ring_bytes;
   GLint u_ndc, u_cells, u_points, u_points_row, u_pixel;
   GLint u_eye, u_eye_lo, u_right, u_up, u_forward, u_scene_depth;
   GLint u_region, u_region_lo, u_region_hi, u_region_open_lo, u_region_open_hi;
@@ -258,8 +262,8 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
   }
   int s = build_program(gl, err, errlen);
   if (s == PHX_OK) {
-    gl->f.GenVertexArrays(1, &gl->vao);
-    gl->f.GenBuffers(1, &gl->vbo);
+    gl->f.GenVertexArrays(PHX_GL_RING, gl->vao);
+    gl->f.GenBuffers(PHX_GL_RING, gl->vbo);
     gl->f.GenBuffers(1, &gl->cells_buf);
     gl->f.GenTextures(1, &gl->cells_tex);
     gl->f.GenTextures(1, &gl->points_tex);
@@ -275,16 +279,18 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
     gl->f.GenTextures(1, &gl->tau_tex);
     gl->f.GenFramebuffers(1, &gl->depth_fbo);
     gl->f.GenRenderbuffers(1, &gl->depth_rb);
-    gl->f.BindVertexArray(gl->vao);
-    gl->f.BindBuffer(GL_ARRAY_BUFFER, gl->vbo);
-    gl->f.EnableVertexAttribArray(0);
-    gl->f.VertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(phx_gpu_vertex), (void *)0);
-    gl->f.EnableVertexAttribArray(1);
-    gl->f.VertexAttribIPointer(1, 1, GL_UNSIGNED_INT, sizeof(phx_gpu_vertex),
-                               (void *)offsetof(phx_gpu_vertex, cell));
-    gl->f.EnableVertexAttribArray(2);
-    gl->f.VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, sizeof(phx_gpu_vertex),
-                              (void *)offsetof(phx_gpu_vertex, sfront));
+    for (int k = 0; k < PHX_GL_RING; ++k) {
+      gl->f.BindVertexArray(gl->vao[k]);
+      gl->f.BindBuffer(GL_ARRAY_BUFFER, gl->vbo[k]);
+      gl->f.EnableVertexAttribArray(0);
+      gl->f.VertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(phx_gpu_vertex), (void *)0);
+      gl->f.EnableVertexAttribArray(1);
+      gl->f.VertexAttribIPointer(1, 1, GL_UNSIGNED_INT, sizeof(phx_gpu_vertex),
+                                 (void *)offsetof(phx_gpu_vertex, cell));
+      gl->f.EnableVertexAttribArray(2);
+      gl->f.VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, sizeof(phx_gpu_vertex),
+                                (void *)offsetof(phx_gpu_vertex, sfront));
+    }
     gl->f.BindVertexArray(0);
     s = check(gl, err, errlen, "setup");
   }
@@ -331,8 +337,8 @@ void phx_gl_destroy(phx_gl *gl) {
   if (gl->tau_tex) gl->f.DeleteTextures(1, &gl->tau_tex);
   if (gl->depth_fbo) gl->f.DeleteFramebuffers(1, &gl->depth_fbo);
   if (gl->depth_rb) gl->f.DeleteRenderbuffers(1, &gl->depth_rb);
-  if (gl->vao) gl->f.DeleteVertexArrays(1, &gl->vao);
-  if (gl->vbo) gl->f.DeleteBuffers(1, &gl->vbo);
+  if (gl->vao[0]) gl->f.DeleteVertexArrays(PHX_GL_RING, gl->vao);
+  if (gl->vbo[0]) gl->f.DeleteBuffers(PHX_GL_RING, gl->vbo);
   if (gl->cells_buf) gl->f.DeleteBuffers(1, &gl->cells_buf);
   if (gl->cells_tex) gl->f.DeleteTextures(1, &gl->cells_tex);
   if (gl->points_tex) gl->f.DeleteTextures(1, &gl->points_tex);
@@ -767,20 +773,27 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   gl->f.BindTexture(GL_TEXTURE_2D, gl->points_tex);
   gl->f.ActiveTexture(GL_TEXTURE0);
   gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->cells_tex);
-  gl->f.BindVertexArray(gl->vao);
-  gl->f.BindBuffer(GL_ARRAY_BUFFER, gl->vbo);
   gl->f.Finish(); /* the clear and state changes are not the draw's time */
   const double t_draw = phx_seconds();
   gl->f.BeginQuery(GL_SAMPLES_PASSED, gl->queries[0]);
   gl->f.BeginQuery(GL_TIME_ELAPSED, gl->queries[1]);
   const size_t chunk = frame->chunk_vertices ? frame->chunk_vertices : PHX_GL_CHUNK_VERTICES;
-  /* Streamed in chunks of a fixed size: each chunk orphans the buffer's storage
-   * (BufferData with NULL, the same size every time, so drivers recycle it) and is copied
-   * in with BufferSubData, so the copy never waits for the previous chunk's draw and GL
-   * holds a chunk or two in flight, not the frame. Chunks are drawn in the order they
-   * come, which is the compositing order. */
+  /* Streamed in chunks of a fixed size through a ring of PHX_GL_RING buffers, each
+   * allocated once and refilled with BufferSubData when its turn comes: the copy waits at
+   * most for the draw of PHX_GL_RING chunks before (long done on a GPU), and GL holds
+   * the ring, not the frame. Orphaning one buffer per chunk (BufferData NULL) instead
+   * made the driver allocate fresh storage for every chunk: on llvmpipe that storage
+   * comes from the C library's allocator, whose page faults doubled the upload time.
+   * Chunks are drawn in the order they come, which is the compositing order. */
   const size_t chunk_bytes = chunk * sizeof(phx_gpu_vertex);
-  size_t drawn = 0;
+  if (gl->ring_bytes != chunk_bytes) {
+    for (int k = 0; k < PHX_GL_RING; ++k) {
+      gl->f.BindBuffer(GL_ARRAY_BUFFER, gl->vbo[k]);
+      gl->f.BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)chunk_bytes, NULL, GL_STREAM_DRAW);
+    }
+    gl->ring_bytes = chunk_bytes;
+  }
+  size_t drawn = 0, turn = 0;
   s = PHX_OK;
   while (drawn < nverts) {
     size_t n = 0;
@@ -792,7 +805,9 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
       s = PHX_E_NOMEM;
       break;
     }
-    gl->f.BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)chunk_bytes, NULL, GL_STREAM_DRAW);
+    const size_t k = turn++ % PHX_GL_RING;
+    gl->f.BindVertexArray(gl->vao[k]);
+    gl->f.BindBuffer(GL_ARRAY_BUFFER, gl->vbo[k]);
     gl->f.BufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)(n * sizeof *verts), verts);
     st.upload_seconds += phx_seconds() - t0;
     if (gl->f.GetError() == GL_OUT_OF_MEMORY) {

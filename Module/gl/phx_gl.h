@@ -213,6 +213,8 @@ typedef struct phx_gl_stats {
 
 /* Vertices per streamed chunk: 11 MB of phx_gpu_vertex, what GL holds of a frame. */
 #define PHX_GL_CHUNK_VERTICES (3u << 17)
+/* Vertex buffers the chunks cycle through (each allocated once, refilled in turn). */
+#define PHX_GL_RING 3
 
 /*
  * Draws one frame: clears an RGBA32F target of the frame's size (to 0, or to the
