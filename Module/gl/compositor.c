@@ -778,13 +778,13 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   gl->f.BeginQuery(GL_SAMPLES_PASSED, gl->queries[0]);
   gl->f.BeginQuery(GL_TIME_ELAPSED, gl->queries[1]);
   const size_t chunk = frame->chunk_vertices ? frame->chunk_vertices : PHX_GL_CHUNK_VERTICES;
-  /* Streamed in chunks of a fixed size through a ring of PHX_GL_RING buffers, each
-   * allocated once and refilled with BufferSubData when its turn comes: the copy waits at
-   * most for the draw of PHX_GL_RING chunks before (long done on a GPU), and GL holds
-   * the ring, not the frame. Orphaning one buffer per chunk (BufferData NULL) instead
-   * made the driver allocate fresh storage for every chunk: on llvmpipe that storage
-   * comes from the C library's allocator, whose page faults doubled the upload time.
-   * Chunks are drawn in the order they come, which is the compositing order. */
+  /* Streamed in chunks of a fixed size through a ring of PHX_GL_RING buffers, allocated
+   * once and refilled with BufferSubData when their turn comes: a copy waits at most for
+   * the draw of the chunks PHX_GL_RING - 1 before (long done on a GPU), and GL holds the
+   * ring, not the frame. Orphaning a buffer for every chunk (BufferData NULL) instead made
+   * the driver allocate fresh storage each time: on llvmpipe that storage comes from the
+   * C library's allocator, whose page faults made the upload of a many-chunk frame 2 to 5
+   * times slower. Chunks are drawn in the order they come, the compositing order. */
   const size_t chunk_bytes = chunk * sizeof(phx_gpu_vertex);
   if (gl->ring_bytes != chunk_bytes) {
     for (int k = 0; k < PHX_GL_RING; ++k) {
@@ -805,9 +805,15 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
       s = PHX_E_NOMEM;
       break;
     }
-    const size_t k = turn++ % PHX_GL_RING;
+    /* A frame's first chunk orphans buffer 0 (fresh storage: it never waits on the last
+     * frame's draw, and a frame of one chunk, the common small one, costs no more than
+     * orphaning did: on llvmpipe refilling it measured 40% slower draws); the others
+     * cycle through buffers 1 .. PHX_GL_RING - 1 without orphaning. */
+    const size_t k = turn == 0 ? 0 : 1 + (turn - 1) % (PHX_GL_RING - 1);
+    ++turn;
     gl->f.BindVertexArray(gl->vao[k]);
     gl->f.BindBuffer(GL_ARRAY_BUFFER, gl->vbo[k]);
+    if (k == 0) gl->f.BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)chunk_bytes, NULL, GL_STREAM_DRAW);
     gl->f.BufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)(n * sizeof *verts), verts);
     st.upload_seconds += phx_seconds() - t0;
     if (gl->f.GetError() == GL_OUT_OF_MEMORY) {
