@@ -23,9 +23,9 @@ MODEL:
               are": the pieces' boxes overlap, so the representation warns (the
               error of ParaView's box order is printed: with 3 ranks 1.6% of the pixels
               are off by more than 2 levels); and "On one rank (exact order)": the serial image, no warning.
-  multiblock  The combustor's 3 VTS pieces grouped as a multiblock (GroupDatasets), a
-              transfer function over Density: "Distributed (exact order)" against "On
-              one rank (exact order)" (the pieces gathered and sorted as one scene) in
+  multiblock  gen:shell cut into 3 blocks along i (ExtractSubset, GroupDatasets),
+              emission + absorption: "Distributed (exact order)" against "On
+              one rank (exact order)" (the blocks gathered and sorted as one scene) in
               three views, within check_ice_t, no warning.
 Environment: PHX_PLUGIN, PHX_TOOL, PHX_TEMP. Prints "TestParallel: passed" on success and
 "FAIL: ..." for each failed check.
@@ -129,14 +129,20 @@ def main():
             w = vtkXMLStructuredGridWriter()
             w.SetFileName(half)
             w.SetInputData(grid)
+            # Inline data, as phx export writes: VTK 9.2's reader fails on appended data
+            # under a libexpat with reparse deferral (docs/design.md, Environment pitfalls).
+            w.SetDataModeToBinary()
             w.Write()
+            del w, writer, grid
         controller.Barrier()
-        vts = half
 
+    # The grid's cells, from the file every rank's reader read.
     whole = vtkXMLStructuredGridReader()
     whole.SetFileName(vts)
     whole.Update()
     cells = whole.GetOutput().GetNumberOfCells()
+    if model != "absorption":
+        vts = os.path.join(TEMP, "shell-half.vts")  # the serial renders' input
 
     def serial(method):
         args = ["--extinction-array", "kappa"] + phxparaview.view_camera_args(view, (WIDTH, HEIGHT))
@@ -273,22 +279,23 @@ def render(controller, view, display, name):
 
 
 def multiblock(controller, rank, ranks):
-    """The combustor's 3 VTS pieces as one multiblock, a transfer function: distributed
-    against one rank (the gathered, exactly sorted scene)."""
-    data = os.environ.get("PHX_DATA_DIR", "")
-    files = [os.path.join(data, "combustor-multiblock-vts", "multicomb_%d.vts" % k) for k in range(3)]
-    if not all(os.path.exists(f) for f in files):
-        print("skip: no %s" % files[0])
-        return phxtest.SKIP
-    readers = [pv.XMLStructuredGridReader(FileName=[f]) for f in files]
-    group = pv.GroupDatasets(Input=readers)
+    """gen:shell cut into 3 structured blocks along i (ExtractSubset, then GroupDatasets: a
+    multiblock whose blocks share faces, as a multiblock CFD grid's), split further across
+    the ranks by the reader, emission + absorption (E <= kappa): distributed against one
+    rank (the gathered, exactly sorted scene)."""
+    vts = os.path.join(TEMP, "shell.vts")
+    if rank == 0:
+        phxtest.run_phx(PHX, ["export", "gen:shell", "-o", vts])
+    controller.Barrier()
+    reader = pv.XMLStructuredGridReader(FileName=[vts])
+    blocks = [pv.ExtractSubset(Input=reader, VOI=[i0, i1, 0, 8, 0, 4])
+              for i0, i1 in ((0, 8), (8, 16), (16, 24))]
+    field = pv.Calculator(Input=pv.GroupDatasets(Input=blocks), AttributeType="Cell Data",
+                          ResultArrayName="emission_half", Function="min(0.5*emission,kappa)")
     view = phxparaview.new_view(WIDTH, HEIGHT)
-    display = pv.Show(group, view)
+    display = pv.Show(field, view)
     display.SetRepresentationType("Projected Hexahedra")
-    pv.ColorBy(display, ("POINTS", "Density"))
-    display.RescaleTransferFunctionToDataRange(True, False)
-    lut = pv.GetColorTransferFunction("Density")
-    lut.ApplyPreset("Cool to Warm", True)
+    phxparaview.use_model(display, "emission", emission="emission_half")
     pv.ResetCamera(view)
     base = (tuple(view.CameraPosition), tuple(view.CameraFocalPoint), tuple(view.CameraViewUp))
     for turn in (0, 100, 215):
@@ -307,8 +314,9 @@ def multiblock(controller, rank, ranks):
         check(one["shot"].max() > 30, "multiblock, azimuth %d: the image shows the volume" % turn)
         check_ice_t(level, wrong, "multiblock, azimuth %d, distributed vs one rank" % turn)
         check(not dist["warnings"], "multiblock, distributed: no warning (%r)" % dist["warnings"])
-        check(dist["sum"][1] == 440 + 616 + 704,
-              "multiblock: the shares add up to the 1760 cells (%d)" % dist["sum"][1])
+        check(one["sum"][0] > 0 and dist["sum"][1] == one["sum"][0],
+              "multiblock: the shares add up to the %d cells one rank draws (%d)" % (
+                  one["sum"][0], dist["sum"][1]))
     return phxtest.exit_code()
 
 
