@@ -596,8 +596,20 @@ void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
 std::string vtkProjectedHexahedraRepresentation::CompositingLimit()
 {
   vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
-  if (!c || c->GetNumberOfProcesses() < 2 || this->ParallelRendering == ONE_RANK ||
-    this->OpticalModel != vtkProjectedHexahedraMapper::EMISSION_ABSORPTION || !this->Cache)
+  if (!c || c->GetNumberOfProcesses() < 2 || this->ParallelRendering == ONE_RANK || !this->Cache)
+  {
+    return std::string();
+  }
+  if (this->OpticalModel == vtkProjectedHexahedraMapper::TRANSFER_FUNCTION &&
+    this->ParallelRendering == DISTRIBUTED)
+  {
+    // Measured, not explained: docs/paraview.md, "In parallel".
+    return "a transfer function drawn by several ranks in their regions has differed from "
+           "the one-rank image by more than ParaView's 8-bit blend allows (up to 11% of the "
+           "pixels, 65 levels, on a test scene), for a cause not found yet. For an exact "
+           "image set Parallel Rendering to \"On one rank (exact order)\".";
+  }
+  if (this->OpticalModel != vtkProjectedHexahedraMapper::EMISSION_ABSORPTION)
   {
     return std::string();
   }

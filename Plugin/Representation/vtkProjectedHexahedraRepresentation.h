@@ -172,7 +172,8 @@ protected:
   // exchange (phxRegions.h), and the mapper cropped to this rank's region. Collective.
   void DistributeRegions();
   // With several ranks compositing an emission + absorption image: why ParaView's 8-bit
-  // blend of the ranks (IceT) cannot be exact for these cells ("" when it can). Local.
+  // blend of the ranks (IceT) cannot be exact for these cells; with a transfer function in
+  // regions, the measured, unexplained difference ("" when none). Local.
   std::string CompositingLimit();
   std::string LimitKey, Limit; // CompositingLimit's data and arrays, and its answer
 

@@ -317,6 +317,16 @@ def multiblock(controller, rank, ranks):
         check(one["sum"][0] > 0 and dist["sum"][1] == one["sum"][0],
               "multiblock: the shares add up to the %d cells one rank draws (%d)" % (
                   one["sum"][0], dist["sum"][1]))
+    # A transfer function in regions differs from one rank's image for a cause not found
+    # (docs/paraview.md): said at run time.
+    display.ParallelRendering = "Distributed (exact order)"
+    display.OpticalModel = "Transfer function"
+    pv.ColorBy(display, ("POINTS", "density"))
+    tf = render(controller, view, display, "multiblock-tf")
+    if rank == 0:
+        check(any("transfer function drawn by several ranks" in w for w in tf["warnings"]),
+              "multiblock, transfer function, distributed: the unexplained difference is "
+              "warned (%r)" % [w[:60] for w in tf["warnings"]])
     return phxtest.exit_code()
 
 
