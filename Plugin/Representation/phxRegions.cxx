@@ -57,6 +57,13 @@ void Leaves(vtkDataObject* d, std::vector<vtkStructuredGrid*>& out)
   }
 }
 
+// The point id of corner v (0..7, i fastest) of cell (i, j, k) of a grid of dims points.
+vtkIdType CornerId(const int dims[3], int i, int j, int k, int v)
+{
+  return (i + (v & 1)) +
+    dims[0] * ((j + (v >> 1 & 1)) + static_cast<vtkIdType>(dims[1]) * (k + (v >> 2)));
+}
+
 // The centre (mean of the 8 corners) of cell (i, j, k) of a grid of dims points.
 void Centre(vtkPoints* pts, const int dims[3], int i, int j, int k, double c[3])
 {
@@ -64,8 +71,7 @@ void Centre(vtkPoints* pts, const int dims[3], int i, int j, int k, double c[3])
   for (int v = 0; v < 8; ++v)
   {
     double p[3];
-    const vtkIdType id = (i + (v & 1)) + dims[0] * ((j + (v >> 1 & 1)) + dims[1] * (k + (v >> 2)));
-    pts->GetPoint(id, p);
+    pts->GetPoint(CornerId(dims, i, j, k, v), p);
     for (int a = 0; a < 3; ++a)
     {
       c[a] += 0.125 * p[a];
@@ -214,9 +220,7 @@ void AddCells(vtkStructuredGrid* g, const Tiles& t, const double box[6], vtkMult
               for (int v = 0; v < 8; ++v)
               {
                 double p[3];
-                pts->GetPoint((i + (v & 1)) +
-                    dims[0] * ((j + (v >> 1 & 1)) + static_cast<vtkIdType>(dims[1]) * (k + (v >> 2))),
-                  p);
+                pts->GetPoint(CornerId(dims, i, j, k, v), p);
                 for (int a = 0; a < 3; ++a)
                 {
                   b[2 * a] = std::min(b[2 * a], p[a]);

@@ -195,6 +195,16 @@ void ForEachGrid(vtkDataObject* d, F f)
   }
 }
 
+// A statistic's value as text: enough digits that every double reads back as itself, and
+// a count as an integer.
+std::string StatisticText(double value)
+{
+  std::ostringstream v;
+  v.precision(std::numeric_limits<double>::max_digits10);
+  v << value;
+  return v.str();
+}
+
 const char* ModelName(int model)
 {
   switch (model)
@@ -815,18 +825,9 @@ vtkStringArray* vtkProjectedHexahedraRepresentation::GetLastRenderStatistics()
   {
     vtkAbstractArray* a = fd->GetAbstractArray(i);
     this->Statistics->InsertNextValue(a->GetName());
-    std::ostringstream v;
-    // Enough digits that every double reads back as itself, and a count as an integer.
-    v.precision(std::numeric_limits<double>::max_digits10);
-    if (auto d = vtkDataArray::SafeDownCast(a))
-    {
-      v << d->GetTuple1(0);
-    }
-    else
-    {
-      v << a->GetVariantValue(0).ToString();
-    }
-    this->Statistics->InsertNextValue(v.str());
+    auto d = vtkDataArray::SafeDownCast(a);
+    this->Statistics->InsertNextValue(
+      d ? StatisticText(d->GetTuple1(0)) : a->GetVariantValue(0).ToString());
   }
   if (this->HasRegion && fd->GetNumberOfArrays() > 0)
   {
@@ -837,11 +838,8 @@ vtkStringArray* vtkProjectedHexahedraRepresentation::GetLastRenderStatistics()
       { "redistribute_seconds", this->RegionSeconds } };
     for (const auto& kv : region)
     {
-      std::ostringstream v;
-      v.precision(std::numeric_limits<double>::max_digits10);
-      v << kv.second;
       this->Statistics->InsertNextValue(kv.first);
-      this->Statistics->InsertNextValue(v.str());
+      this->Statistics->InsertNextValue(StatisticText(kv.second));
     }
   }
   return this->Statistics;
