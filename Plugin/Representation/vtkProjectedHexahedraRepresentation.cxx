@@ -18,6 +18,7 @@
 #include "vtkObjectFactory.h"
 #include "vtkOutlineSource.h"
 #include "vtkPVLODVolume.h"
+#include "vtkPiecewiseFunction.h"
 #include "vtkPVRenderView.h"
 #include "vtkPointData.h"
 #include "vtkPolyDataMapper.h"
@@ -36,7 +37,9 @@
 
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <initializer_list>
 #include <limits>
 #include <sstream>
@@ -197,6 +200,45 @@ void ForEachGrid(vtkDataObject* d, F f)
 
 // A statistic's value as text: enough digits that every double reads back as itself, and
 // a count as an integer.
+// A signature of the volume property's transfer function: its colour and opacity nodes,
+// colour space and opacity unit distance, hashed (FNV-1a over their bits) into a double's
+// 52-bit mantissa. Ranks compare it: equal functions give equal signatures.
+double TransferSignature(vtkVolumeProperty* p)
+{
+  std::vector<double> v;
+  if (vtkColorTransferFunction* c = p ? p->GetRGBTransferFunction(0) : nullptr)
+  {
+    v.push_back(c->GetColorSpace());
+    for (int i = 0; i < c->GetSize(); ++i)
+    {
+      double node[6];
+      c->GetNodeValue(i, node);
+      v.insert(v.end(), node, node + 6);
+    }
+  }
+  if (vtkPiecewiseFunction* o = p ? p->GetScalarOpacity(0) : nullptr)
+  {
+    for (int i = 0; i < o->GetSize(); ++i)
+    {
+      double node[4];
+      o->GetNodeValue(i, node);
+      v.insert(v.end(), node, node + 4);
+    }
+  }
+  v.push_back(p ? p->GetScalarOpacityUnitDistance(0) : 0);
+  uint64_t h = 14695981039346656037ull;
+  for (double x : v)
+  {
+    unsigned char bytes[sizeof x];
+    std::memcpy(bytes, &x, sizeof x);
+    for (unsigned char b : bytes)
+    {
+      h = (h ^ b) * 1099511628211ull;
+    }
+  }
+  return static_cast<double>(h >> 12);
+}
+
 std::string StatisticText(double value)
 {
   std::ostringstream v;
@@ -423,7 +465,7 @@ int vtkProjectedHexahedraRepresentation::ProcessViewRequest(
     vtkPVRenderView::SetRequiresDistributedRendering(inInfo, this, true);
     vtkPVRenderView::SetOrderedCompositingConfiguration(
       inInfo, this, vtkPVRenderView::USE_BOUNDS_FOR_REDISTRIBUTION, box);
-    this->CheckPieceOrder();
+    this->CheckRanks();
   }
   else if (request_type == vtkPVView::REQUEST_UPDATE_LOD())
   {
@@ -610,15 +652,6 @@ std::string vtkProjectedHexahedraRepresentation::CompositingLimit()
   {
     return std::string();
   }
-  if (this->OpticalModel == vtkProjectedHexahedraMapper::TRANSFER_FUNCTION &&
-    this->ParallelRendering == DISTRIBUTED)
-  {
-    // Measured, not explained: docs/paraview.md, "In parallel".
-    return "a transfer function drawn by several ranks in their regions has differed from "
-           "the one-rank image by more than ParaView's 8-bit blend allows (up to 11% of the "
-           "pixels, 65 levels, on a test scene), for a cause not found yet. For an exact "
-           "image set Parallel Rendering to \"On one rank (exact order)\".";
-  }
   if (this->OpticalModel != vtkProjectedHexahedraMapper::EMISSION_ABSORPTION)
   {
     return std::string();
@@ -673,7 +706,7 @@ std::string vtkProjectedHexahedraRepresentation::CompositingLimit()
   return this->Limit;
 }
 
-void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
+void vtkProjectedHexahedraRepresentation::CheckRanks()
 {
   vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
   const int n = c ? c->GetNumberOfProcesses() : 1;
@@ -681,9 +714,40 @@ void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
   {
     return;
   }
-  // Every rank takes part, whatever the model, so that the collective call matches.
-  std::vector<double> all(static_cast<size_t>(6) * n);
-  c->AllGather(this->DataBounds, all.data(), 6);
+  // Every rank takes part, whatever the model, so that the collective call matches: its
+  // bounds and the signature of its transfer function.
+  double mine[7];
+  std::copy(this->DataBounds, this->DataBounds + 6, mine);
+  mine[6] = TransferSignature(this->Property);
+  std::vector<double> all(static_cast<size_t>(7) * n);
+  c->AllGather(mine, all.data(), 7);
+  this->TransferWarning.clear();
+  if (this->OpticalModel == vtkProjectedHexahedraMapper::TRANSFER_FUNCTION &&
+    c->GetLocalProcessId() == 0)
+  {
+    for (int r = 1; r < n; ++r)
+    {
+      if (all[7 * r + 6] != all[6])
+      {
+        std::ostringstream m;
+        m << "ranks 0 and " << r
+          << " were given different transfer functions (colours, opacities or the opacity "
+             "unit distance), so the image "
+          << (this->ParallelRendering == ONE_RANK ? "uses rank 0's for the whole grid"
+                                                  : "mixes them, each rank's for its part")
+          << ". In pvbatch --symmetric each rank's ColorBy and RescaleTransferFunctionToDataRange"
+             " take the range of that rank's piece only: give every rank the same range, "
+             "such as RescaleTransferFunction(lo, hi) on the colour and opacity functions.";
+        this->TransferWarning = m.str();
+        if (this->TransferWarning != this->LastTransferWarning)
+        {
+          vtkWarningMacro(<< "Projected Hexahedra: " << this->TransferWarning);
+        }
+        break;
+      }
+    }
+  }
+  this->LastTransferWarning = this->TransferWarning;
   const vtkMTimeType stamp = std::max(this->GetPipelineDataTime(), this->GetMTime());
   if (stamp == this->OrderCheckTime)
   {
@@ -700,10 +764,10 @@ void vtkProjectedHexahedraRepresentation::CheckPieceOrder()
   // exactly by the view).
   for (int i = 0; i < n; ++i)
   {
-    const double* a = &all[6 * i];
+    const double* a = &all[7 * i];
     for (int j = i + 1; j < n && vtkMath::AreBoundsInitialized(a); ++j)
     {
-      const double* b = &all[6 * j];
+      const double* b = &all[7 * j];
       bool overlap = vtkMath::AreBoundsInitialized(b);
       for (int k = 0; k < 3 && overlap; ++k)
       {
@@ -853,7 +917,7 @@ vtkStringArray* vtkProjectedHexahedraRepresentation::GetCaseNames()
 vtkStringArray* vtkProjectedHexahedraRepresentation::GetWarnings()
 {
   this->Warnings->Initialize();
-  for (const std::string* w : { &this->LastWarning, &this->OrderWarning })
+  for (const std::string* w : { &this->LastWarning, &this->OrderWarning, &this->TransferWarning })
   {
     if (!w->empty())
     {

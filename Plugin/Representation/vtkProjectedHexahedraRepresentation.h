@@ -163,8 +163,9 @@ protected:
   void Tally();
   void SetArrayName(std::string& field, const char* name);
   // Warns, once per data change, when the model depends on the order of the ranks and
-  // their pieces' bounding boxes overlap. Collective over the global controller.
-  void CheckPieceOrder();
+  // their pieces' bounding boxes overlap; and, on every update, when the ranks were given
+  // different transfer functions. Collective over the global controller.
+  void CheckRanks();
   // ONE_RANK with several ranks: the pieces sent to the first rank, which keeps them all
   // (the others keep nothing). Collective over the global controller.
   void GatherOnFirstRank();
@@ -172,8 +173,7 @@ protected:
   // exchange (phxRegions.h), and the mapper cropped to this rank's region. Collective.
   void DistributeRegions();
   // With several ranks compositing an emission + absorption image: why ParaView's 8-bit
-  // blend of the ranks (IceT) cannot be exact for these cells; with a transfer function in
-  // regions, the measured, unexplained difference ("" when none). Local.
+  // blend of the ranks (IceT) cannot be exact for these cells ("" when none). Local.
   std::string CompositingLimit();
   std::string LimitKey, Limit; // CompositingLimit's data and arrays, and its answer
 
@@ -188,8 +188,10 @@ protected:
   int OpticalModel;
   std::string Unusable;        // why nothing is drawn ("" when drawable)
   std::string LastWarning;     // the last warning given (not repeated)
-  std::string OrderWarning;    // CheckPieceOrder's, until the next check ("" none)
-  vtkMTimeType OrderCheckTime; // the data time CheckPieceOrder last saw
+  std::string OrderWarning;    // CheckRanks' overlap, until the next check ("" none)
+  vtkMTimeType OrderCheckTime; // the data time CheckRanks last saw
+  std::string TransferWarning; // CheckRanks' transfer functions that differ ("" none)
+  std::string LastTransferWarning; // the last one given (not repeated)
   int ParallelRendering = DISTRIBUTED;
   bool HasRegion = false;     // DistributeRegions drew this rank's region
   double Region[6];           // this rank's box, reported to the view as its bounds
