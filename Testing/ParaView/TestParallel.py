@@ -22,14 +22,21 @@ MODEL:
               the grid's, each at most 1.3 times an even share. Then "Pieces as they
               are": the pieces' boxes overlap, so the representation warns (the
               error of ParaView's box order is printed: with 3 ranks 1.6% of the pixels
-              are off by more than 2 levels); and "On one rank (exact order)": the serial image, no warning.
+              are off by more than 2 levels); and "On one rank (exact order)": the serial
+              image, no warning. Then a transfer function over the point array density,
+              distributed: with each rank's ColorBy range (its own piece's, under
+              --symmetric) the ranks' different functions are warned; with one range on
+              every rank the same views match the serial render (`phx render --tf`, the
+              same preset) and the CPU reference within check_ice_t, with no warning.
   multiblock  gen:shell cut into 3 blocks along i (ExtractSubset, GroupDatasets),
-              emission + absorption: "Distributed (exact order)" against "On
-              one rank (exact order)" (the blocks gathered and sorted as one scene) in
-              three views, within check_ice_t, no warning.
+              emission + absorption, then the transfer function over density with one
+              range: "Distributed (exact order)" against "On one rank (exact order)" (the
+              blocks gathered and sorted as one scene) in three views, in every colour
+              channel, within check_ice_t, no warning.
 Environment: PHX_PLUGIN, PHX_TOOL, PHX_TEMP. Prints "TestParallel: passed" on success and
 "FAIL: ..." for each failed check.
 """
+import json
 import os
 import sys
 
@@ -54,7 +61,58 @@ QUANTIZATION = 2  # 8-bit levels
 EMISSION_CAMERA = ((3.9847102192104997, 3.5935688752878687, 0.5), (0.0, 0.25, 0.5),
                    (-0.6427876096865394, 0.7660444431189781, 0.0))
 
+# Views of gen:shell where the ranks' parts overlap on screen: (camera, parallel scale or
+# None for perspective, view angle).
+VIEWS = {
+    "perspective": (EMISSION_CAMERA, None, 30),
+    "parallel": (EMISSION_CAMERA, 1.3, 30),
+    "inside": (((-0.1, 0.95, 0.5), (-0.9, 0.3, 0.5), (0.0, 0.0, 1.0)), None, 70),
+}
+
 LOG = phxparaview.WarningLog()
+
+
+def set_view(view, name):
+    camera, scale, angle = VIEWS[name]
+    phxparaview.set_camera(view, *camera)
+    view.CameraParallelProjection = 1 if scale else 0
+    if scale:
+        view.CameraParallelScale = scale
+    view.CameraViewAngle = angle
+
+
+def transfer_function(display, scalar_range=None):
+    """The Transfer function model on the point array density, ParaView's default map
+    (Cool to Warm and its opacity ramp over the data range) interpolated in RGB. Given a
+    scalar_range, both functions are rescaled onto it on every rank, and never again: under
+    pvbatch --symmetric each rank's ColorBy rescales them to its own piece's range. Returns
+    their preset (JSON) for `phx render --tf`, written by rank 0, or None."""
+    display.OpticalModel = "Transfer function"
+    pv.ColorBy(display, ("POINTS", "density"))
+    lut = pv.GetColorTransferFunction("density")
+    pwf = pv.GetOpacityTransferFunction("density")
+    lut.ColorSpace = "RGB"
+    if scalar_range is None:
+        return None
+    lut.AutomaticRescaleRangeMode = "Never"  # the opacity function follows the colours'
+    for f in (lut, pwf):
+        f.RescaleTransferFunction(*scalar_range)
+    path = os.path.join(TEMP, "parallel-tf.json")
+    controller = vtkMultiProcessController.GetGlobalController()
+    if controller.GetLocalProcessId() == 0:
+        with open(path, "w") as f:
+            json.dump([{"RGBPoints": list(lut.RGBPoints), "Points": list(pwf.Points),
+                        "ColorSpace": "RGB",
+                        "ScalarOpacityUnitDistance": display.ScalarOpacityUnitDistance}], f)
+    controller.Barrier()
+    return path
+
+
+def density_range(vts):
+    reader = vtkXMLStructuredGridReader()
+    reader.SetFileName(vts)
+    reader.Update()
+    return reader.GetOutput().GetPointData().GetArray("density").GetRange()
 
 
 def check_ice_t(level, wrong, what):
@@ -179,17 +237,8 @@ def main():
         return phxtest.exit_code()
 
     # Distributed (exact order), the default, from views where the pieces overlap.
-    views = {
-        "perspective": (EMISSION_CAMERA, None),
-        "parallel": (EMISSION_CAMERA, 1.3),
-        "inside": (((-0.1, 0.95, 0.5), (-0.9, 0.3, 0.5), (0.0, 0.0, 1.0)), None),
-    }
-    for name, (camera, scale) in views.items():
-        phxparaview.set_camera(view, *camera)
-        view.CameraParallelProjection = 1 if scale else 0
-        if scale:
-            view.CameraParallelScale = scale
-        view.CameraViewAngle = 70 if name == "inside" else 30
+    for name in VIEWS:
+        set_view(view, name)
         result = render(controller, view, display, "distributed-" + name)
         if rank != 0:
             continue
@@ -226,6 +275,9 @@ def main():
     pieces = render(controller, view, display, "emission-pieces")
     display.ParallelRendering = "On one rank (exact order)"
     exact = render(controller, view, display, "emission-one-rank")
+    display.ParallelRendering = "Distributed (exact order)"
+    transfer_views(controller, view, display, vts)
+    set_view(view, "perspective")  # the emission checks' serial renders below
     if rank != 0:
         return 0
     want = serial("hex")
@@ -241,6 +293,41 @@ def main():
     check("overlapping bounding boxes" not in exact["said"] and exact["warnings"] == [],
           "emission, on one rank: no warning (one piece, one rank; %r)" % exact["warnings"])
     return phxtest.exit_code()
+
+
+def transfer_views(controller, view, display, vts):
+    """A transfer function over density, distributed: each rank's own range (ColorBy under
+    --symmetric) is warned; one range on every rank matches the serial render (`phx render
+    --tf` of the same preset) and the CPU reference in every view, within check_ice_t and
+    with no warning."""
+    rank, ranks = controller.GetLocalProcessId(), controller.GetNumberOfProcesses()
+    transfer_function(display)
+    set_view(view, "perspective")
+    own = render(controller, view, display, "tf-own-ranges")
+    if rank == 0:
+        check(any("were given different transfer functions" in w for w in own["warnings"]),
+              "transfer function, each rank's ColorBy over its own piece's range: the ranks' "
+              "different functions are warned (%r)" % [w[:60] for w in own["warnings"]])
+    preset = transfer_function(display, density_range(vts))
+    for name in VIEWS:
+        set_view(view, name)
+        result = render(controller, view, display, "tf-" + name)
+        if rank != 0:
+            continue
+        for method in ("hex", "reference"):
+            args = ["--model", "tf", "--scalars", "density", "--tf", preset]
+            args += phxparaview.view_camera_args(view, (WIDTH, HEIGHT))
+            if method == "reference":
+                args += ["--face-model", "triangles"]
+            level, wrong = off(result["rgb"], phxtest.reference(PHX, vts, args, method=method))
+            print("transfer function, %s, %d ranks, distributed vs %s: max %d levels, %.2f%% of "
+                  "the pixel channels off by more than %d" % (
+                      name, ranks, method, level, 100 * wrong, QUANTIZATION))
+            check_ice_t(level, wrong, "transfer function, %s, %d ranks, distributed, vs the "
+                        "serial %s" % (name, ranks, method))
+        check(result["rgb"].max() > 30, "transfer function, %s: the image shows the volume" % name)
+        check(not result["warnings"], "transfer function, %s, distributed, one range: no warning "
+              "(%r)" % (name, result["warnings"]))
 
 
 def off(got, want):
@@ -260,7 +347,7 @@ def reduced(controller, values, op):
 
 def render(controller, view, display, name):
     """Renders on every rank (collective); on rank 0 a dict: shot (the screenshot's first
-    channel), said (the log since), warnings (statistics()'s), and sum and max over the
+    channel), rgb (its colour channels), said (the log since), warnings (statistics()'s), and sum and max over the
     ranks of (cells drawn, region_cells, held_cells)."""
     mark = LOG.mark()
     shot = os.path.join(TEMP, "parallel-%s.png" % name)
@@ -274,8 +361,36 @@ def render(controller, view, display, name):
     maxs = reduced(controller, values, vtkCommunicator.MAX_OP)
     if controller.GetLocalProcessId() != 0:
         return None
-    return {"shot": phxtest.read_png(shot)[..., 0].astype(np.float64), "said": LOG.since(mark),
+    rgb = phxtest.read_png(shot)[..., :3].astype(np.float64)
+    return {"shot": rgb[..., 0], "rgb": rgb, "said": LOG.since(mark),
             "warnings": stats["warnings"], "sum": sums, "max": maxs}
+
+
+def compare_modes(controller, view, display, base, what, name):
+    """From the camera base turned by 3 azimuths: "Distributed (exact order)" against "On
+    one rank (exact order)" (the gathered, exactly sorted scene) in every colour channel,
+    within check_ice_t, with no warning, the ranks' shares adding up to the grid."""
+    rank, ranks = controller.GetLocalProcessId(), controller.GetNumberOfProcesses()
+    for turn in (0, 100, 215):
+        view.CameraPosition, view.CameraFocalPoint, view.CameraViewUp = [list(v) for v in base]
+        view.GetActiveCamera().Azimuth(turn)
+        display.ParallelRendering = "Distributed (exact order)"
+        dist = render(controller, view, display, "%s-%d" % (name, turn))
+        display.ParallelRendering = "On one rank (exact order)"
+        one = render(controller, view, display, "%s-one-%d" % (name, turn))
+        if rank != 0:
+            continue
+        diff = np.abs(dist["rgb"] - one["rgb"])
+        level, wrong = float(diff.max()), float((diff > QUANTIZATION).mean())
+        print("%s, azimuth %d, %d ranks, distributed vs one rank: max %d levels, %.2f%% of the "
+              "pixel channels off by more than %d" % (what, turn, ranks, level, 100 * wrong,
+                                                      QUANTIZATION))
+        check(one["rgb"].max() > 30, "%s, azimuth %d: the image shows the volume" % (what, turn))
+        check_ice_t(level, wrong, "%s, azimuth %d, distributed vs one rank" % (what, turn))
+        check(not dist["warnings"], "%s, distributed: no warning (%r)" % (what, dist["warnings"]))
+        check(one["sum"][0] > 0 and dist["sum"][1] == one["sum"][0],
+              "%s: the shares add up to the %d cells one rank draws (%d)" % (
+                  what, one["sum"][0], dist["sum"][1]))
 
 
 def multiblock(controller, rank, ranks):
@@ -298,35 +413,10 @@ def multiblock(controller, rank, ranks):
     phxparaview.use_model(display, "emission", emission="emission_half")
     pv.ResetCamera(view)
     base = (tuple(view.CameraPosition), tuple(view.CameraFocalPoint), tuple(view.CameraViewUp))
-    for turn in (0, 100, 215):
-        view.CameraPosition, view.CameraFocalPoint, view.CameraViewUp = [list(v) for v in base]
-        view.GetActiveCamera().Azimuth(turn)
-        display.ParallelRendering = "Distributed (exact order)"
-        dist = render(controller, view, display, "multiblock-%d" % turn)
-        display.ParallelRendering = "On one rank (exact order)"
-        one = render(controller, view, display, "multiblock-one-%d" % turn)
-        if rank != 0:
-            continue
-        diff = np.abs(dist["shot"] - one["shot"])
-        level, wrong = float(diff.max()), float((diff > QUANTIZATION).mean())
-        print("multiblock, azimuth %d, %d ranks, distributed vs one rank: max %d levels, %.2f%% "
-              "of the pixels off by more than %d" % (turn, ranks, level, 100 * wrong, QUANTIZATION))
-        check(one["shot"].max() > 30, "multiblock, azimuth %d: the image shows the volume" % turn)
-        check_ice_t(level, wrong, "multiblock, azimuth %d, distributed vs one rank" % turn)
-        check(not dist["warnings"], "multiblock, distributed: no warning (%r)" % dist["warnings"])
-        check(one["sum"][0] > 0 and dist["sum"][1] == one["sum"][0],
-              "multiblock: the shares add up to the %d cells one rank draws (%d)" % (
-                  one["sum"][0], dist["sum"][1]))
-    # A transfer function in regions differs from one rank's image for a cause not found
-    # (docs/paraview.md): said at run time.
-    display.ParallelRendering = "Distributed (exact order)"
-    display.OpticalModel = "Transfer function"
-    pv.ColorBy(display, ("POINTS", "density"))
-    tf = render(controller, view, display, "multiblock-tf")
-    if rank == 0:
-        check(any("transfer function drawn by several ranks" in w for w in tf["warnings"]),
-              "multiblock, transfer function, distributed: the unexplained difference is "
-              "warned (%r)" % [w[:60] for w in tf["warnings"]])
+    compare_modes(controller, view, display, base, "multiblock", "multiblock")
+    # A transfer function over density, one range on every rank.
+    transfer_function(display, density_range(vts))
+    compare_modes(controller, view, display, base, "multiblock, transfer function", "multiblock-tf")
     return phxtest.exit_code()
 
 
