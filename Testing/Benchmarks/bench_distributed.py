@@ -52,9 +52,13 @@ def worker(spec_path):
     pv.ColorBy(display, ("POINTS", "density"))
     lut = pv.GetColorTransferFunction("density")
     lut.ApplyPreset("Cool to Warm", True)
-    display.RescaleTransferFunctionToDataRange(True, False)
-    pv.GetOpacityTransferFunction("density").Points = [lut.RGBPoints[0], 0.0, 0.5, 0.0,
-                                                       lut.RGBPoints[-4], 0.6, 0.5, 0.0]
+    # The whole grid's range on every rank: under --symmetric, RescaleTransferFunctionTo-
+    # DataRange would take each rank's own piece's, and the ranks would draw different
+    # transfer functions.
+    lut.AutomaticRescaleRangeMode = "Never"
+    lut.RescaleTransferFunction(*spec["range"])
+    pv.GetOpacityTransferFunction("density").Points = [spec["range"][0], 0.0, 0.5, 0.0,
+                                                       spec["range"][1], 0.6, 0.5, 0.0]
     display.ScalarOpacityUnitDistance = 0.3
     pv.ResetCamera(view)
     cam = view.GetActiveCamera()
@@ -79,8 +83,17 @@ def worker(spec_path):
     pv.Disconnect()
 
 
+def density_range(vts):
+    from vtkmodules.vtkIOXML import vtkXMLStructuredGridReader
+    reader = vtkXMLStructuredGridReader()
+    reader.SetFileName(vts)
+    reader.Update()
+    return list(reader.GetOutput().GetPointData().GetArray("density").GetRange())
+
+
 def run(args, tmp, vts, plugin, mode, ranks):
     spec = {"vts": vts, "plugin": plugin, "mode": mode, "frames": args.frames,
+            "range": density_range(vts),
             "png": os.path.join(tmp, "%s-%d.png" % (mode, ranks)),
             "result": os.path.join(tmp, "%s-%d.json" % (mode, ranks))}
     path = spec["result"] + ".spec"
