@@ -1216,6 +1216,8 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "auto_fans_cells", static_cast<double>(rep.cases.auto_fans_cells));
   SetStat(stats, "auto_exact_cells", static_cast<double>(rep.cases.auto_exact_cells));
   SetStat(stats, "auto_exact_triangles", static_cast<double>(rep.cases.auto_exact_triangles));
+  SetStat(stats, "tf_whole_cells", static_cast<double>(rep.tf_whole_cells));
+  SetStat(stats, "tf_cut_cells", static_cast<double>(rep.tf_cut_cells));
   {
     // What the frame approximated: once per distinct sentence, not every frame.
     char warning[512];

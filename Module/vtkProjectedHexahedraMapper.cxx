@@ -143,7 +143,7 @@ void vtkProjectedHexahedraMapper::PrintSelf(ostream& os, vtkIndent indent)
   static const char* const models[] = { "AbsorptionOnly", "EmissionAbsorption",
     "TransferFunction" };
   static const char* const sorts[] = { "Auto", "None", "Centroid", "MPVO", "ImageSpaceExact" };
-  static const char* const integrations[] = { "PreIntegrated", "Average", "Pieces" };
+  static const char* const integrations[] = { "PreIntegrated", "Average", "Pieces", "Auto" };
   os << indent << "OpticalModel: " << models[this->OpticalModel] << "\n";
   static const char* const thickness[] = { "Fans", "FragmentExact", "Auto" };
   os << indent << "ThicknessMode: " << thickness[this->ThicknessMode] << "\n";

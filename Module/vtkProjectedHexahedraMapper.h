@@ -102,7 +102,9 @@ public:
    * AUTO thickness: the largest thickness error a fan triangle may have, as a fraction of
    * the input's bounds diagonal D (so a cell's optical-depth error is at most Tolerance x
    * kappa x D on any ray). The statistics count the cells of each model (auto_fans_cells,
-   * auto_exact_cells, auto_exact_triangles). Clamped to [0, 1]; default 1e-4.
+   * auto_exact_cells, auto_exact_triangles). AUTO_INTEGRATION of a transfer function: the
+   * estimated integration error allowed per ray of length D (it must then be > 0).
+   * Clamped to [0, 1]; default 1e-4.
    */
   vtkSetClampMacro(Tolerance, double, 0.0, 1.0);
   vtkGetMacro(Tolerance, double);
@@ -183,15 +185,26 @@ public:
   {
     PREINTEGRATED = 0,
     AVERAGE = 1,
-    PIECES = 2
+    PIECES = 2,
+    AUTO_INTEGRATION = 3
   };
   ///@{
   /**
    * How the transfer function is integrated over a fragment's segment: PREINTEGRATED
    * (partial pre-integration, the default), AVERAGE (the function at the mean scalar),
-   * or PIECES (TransferFunctionSamples midpoint pieces, default 8, 1..64).
+   * PIECES (TransferFunctionSamples midpoint pieces, default 8, 1..64), or
+   * AUTO_INTEGRATION: per segment, pre-integrated whole where its estimated error (the
+   * deviation of the transfer function's extinction and colour from their chords at the
+   * segment's middle scalar) is within Tolerance per ray of length D (the bounds
+   * diagonal), else cut into the fewest pre-integrated pieces, at most
+   * TransferFunctionSamples, that bring it there. The statistics count the cells whose
+   * scalar range it keeps whole (tf_whole_cells) and may cut (tf_cut_cells).
    */
-  vtkSetClampMacro(TransferFunctionIntegration, int, PREINTEGRATED, PIECES);
+  vtkSetClampMacro(TransferFunctionIntegration, int, PREINTEGRATED, AUTO_INTEGRATION);
+  void SetTransferFunctionIntegrationToAuto()
+  {
+    this->SetTransferFunctionIntegration(AUTO_INTEGRATION);
+  }
   vtkGetMacro(TransferFunctionIntegration, int);
   vtkSetClampMacro(TransferFunctionSamples, int, 1, 64);
   vtkGetMacro(TransferFunctionSamples, int);

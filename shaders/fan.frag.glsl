@@ -63,7 +63,8 @@ uniform sampler1D u_tf;
 uniform vec2 u_tf_range;
 uniform float u_tf_scale, u_tf_offset;
 uniform int u_tf_samples;
-const int u_tf_integration = PHX_TF_INTEGRATION; // 0 pre-integrated, 1 average, 2 pieces
+uniform float u_tf_tolerance; // auto: the error allowed per unit length of a segment
+const int u_tf_integration = PHX_TF_INTEGRATION; // 0 pre-integrated, 1 average, 2 pieces, 3 auto
 uniform sampler2D u_psi;      // psi(gamma_f, gamma_b) of partial pre-integration
 uniform float u_psi_scale, u_psi_offset;
 // Opaque geometry: the eye depth of the scene per pixel (+inf where there is none).
@@ -358,6 +359,17 @@ vec4 tf(float s) {
                        u_tf_offset);
 }
 
+// Partial pre-integration (Moreland and Angel 2004) of a segment of length l whose kappa
+// and C run linearly from mf's to mb's (r, g, b, kappa): psi from the table, I = C_b (psi
+// - zeta) + C_f (1 - psi); (I, zeta), zeta its transmittance.
+vec4 preintegrated(vec4 mf, vec4 mb, float l) {
+  float tau_f = mf.a * l, tau_b = mb.a * l;
+  vec2 gamma = vec2(tau_f / (1.0 + tau_f), tau_b / (1.0 + tau_b));
+  float psi = texture(u_psi, gamma * u_psi_scale + u_psi_offset).r;
+  float zeta = exp(-0.5 * (tau_f + tau_b));
+  return vec4(mb.rgb * (psi - zeta) + mf.rgb * (1.0 - psi), zeta);
+}
+
 layout(location = 0, index = 0) out vec4 o_color;
 layout(location = 0, index = 1) out vec4 o_transmittance;
 
@@ -452,14 +464,36 @@ void main() {
     vec3 radiance = vec3(0.0);
     float T = 1.0;
     if (u_tf_integration == 0) {
-      // Partial pre-integration (Moreland and Angel 2004): kappa and C linear between
-      // the two ends' values; psi from the table, I = C_b (psi - zeta) + C_f (1 - psi).
-      vec4 mf = tf(g.sf), mb = tf(g.sb);
-      float tau_f = mf.a * l, tau_b = mb.a * l;
-      vec2 gamma = vec2(tau_f / (1.0 + tau_f), tau_b / (1.0 + tau_b));
-      float psi = texture(u_psi, gamma * u_psi_scale + u_psi_offset).r;
-      T = exp(-0.5 * (tau_f + tau_b));
-      radiance = mb.rgb * (psi - T) + mf.rgb * (1.0 - psi);
+      vec4 r = preintegrated(tf(g.sf), tf(g.sb), l);
+      radiance = r.rgb;
+      T = r.a;
+    } else if (u_tf_integration == 3) {
+      // Auto: the deviation of kappa and C from their chords at the middle scalar gives
+      // the segment's estimated error, d_kappa l (its optical depth) + d_C min(1,
+      // kappa_max l) (its radiance); cut into m equal pieces it falls as 1 / m^2, so m is
+      // the fewest pieces that bring it within u_tf_tolerance l (at most u_tf_samples),
+      // each piece pre-integrated from its own ends, front to back.
+      vec4 mf = tf(g.sf), mb = tf(g.sb), mm = tf(0.5 * (g.sf + g.sb));
+      vec4 d = abs(mm - 0.5 * (mf + mb));
+      float kmax = max(max(mf.a, mb.a), mm.a);
+      float est = d.a * l + max(max(d.r, d.g), d.b) * min(1.0, kmax * l);
+      float allowed = u_tf_tolerance * l;
+      int m = est <= allowed ? 1
+                             : min(int(ceil(sqrt(est / max(allowed, 1e-30)))), u_tf_samples);
+      if (m <= 1) {
+        vec4 r = preintegrated(mf, mb, l);
+        radiance = r.rgb;
+        T = r.a;
+      } else {
+        vec4 front = mf;
+        for (int k = 1; k <= m; ++k) {
+          vec4 back = k == m ? mb : tf(mix(g.sf, g.sb, float(k) / float(m)));
+          vec4 r = preintegrated(front, back, l / float(m));
+          radiance += T * r.rgb;
+          T *= r.a;
+          front = back;
+        }
+      }
     } else {
       int pieces = u_tf_integration == 1 ? 1 : u_tf_samples;
       float h = l / float(pieces);

@@ -87,6 +87,9 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
     rep->cases = sr.cases;
     rep->passes = sr.passes;
     rep->points_cells = sr.points_cells;
+    rep->tf_auto = sd.model == PHX_GL_TF && sd.tf_integration == PHX_GL_TF_AUTO;
+    rep->tf_whole_cells = sr.tf_whole_cells;
+    rep->tf_cut_cells = sr.tf_cut_cells;
     rep->sort = sr.sorted ? phx_sort_mode_name(sr.sort) : NULL;
     rep->sort_stats = sr.sort_stats;
     rep->triangles = sr.gl.triangles;
@@ -161,6 +164,10 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   /* Cells whose points (128 bytes each) the GPU holds: 0 unless a frame took an exact
    * segment. */
   cli_json_num(o, "points_cells", (double)r->points_cells);
+  if (r->tf_auto) {
+    cli_json_num(o, "tf_whole_cells", (double)r->tf_whole_cells);
+    cli_json_num(o, "tf_cut_cells", (double)r->tf_cut_cells);
+  }
   cli_json_num(o, "behind_eye", (double)r->cases.behind_eye_cells);
   cli_json_num(o, "eye_plane_covers", (double)r->cases.eye_plane_covers);
   cli_json_num(o, "tie_cells", (double)r->cases.tie_cells);

@@ -25,7 +25,7 @@ typedef struct cli_gpu_desc {
   int repeat; /* frames to render (0: 1); times are the medians of all but the first */
   const phx_tf *tf; /* --model tf (exact only): the blocks' scalars through it, RGB */
   int tf_samples;   /* pieces per fragment segment (0: 8) */
-  int tf_integration; /* phx_gl_frame.tf_integration */
+  int tf_integration; /* phx_gl_frame.tf_integration (AUTO takes tolerance) */
   const double *region; /* --region: phx_gl_frame.region (NULL: none) */
 } cli_gpu_desc;
 
@@ -37,6 +37,8 @@ typedef struct cli_gpu_report {
   uint64_t triangles, fragments, draws, cells_data;
   uint64_t passes; /* phx_gl_scene_report.passes of the last frame */
   uint64_t points_cells; /* phx_gl_scene_report.points_cells after the last frame */
+  int tf_auto;           /* --tf-integration auto: the counts below are given */
+  uint64_t tf_whole_cells, tf_cut_cells; /* phx_gl_scene_report's */
   int frames;
   /* The visibility order (emission): mode used, its time and graph. */
   const char *sort;

@@ -224,7 +224,7 @@ static const char *const methods[] = {"hex", "exact", "tets", "reference", "auto
 static const char *const face_models[] = {"bilinear", "triangles", NULL};
 static const char *const quantities[] = {"intensity", "optical-depth", NULL};
 static const char *const sort_modes[] = {"auto", "none", "centroid", "mpvo", "exact", NULL};
-static const char *const integrations[] = {"preintegrated", "average", "pieces", NULL};
+static const char *const integrations[] = {"preintegrated", "average", "pieces", "auto", NULL};
 
 static const cli_opt render_opts_table[] = {
     {"output", 'o', "OUT", NULL,
@@ -244,7 +244,8 @@ static const cli_opt render_opts_table[] = {
     {"tolerance", R_TOLERANCE, "T", "1e-4",
      "--method auto: the largest thickness error a fan triangle may keep, as a fraction of "
      "the grid's bounds diagonal D (a cell's optical depth then misses by at most T kappa D "
-     "on any ray), 0..1"},
+     "on any ray); --tf-integration auto: the estimated integration error allowed per ray "
+     "of length D (T l / D for a segment of length l), > 0; 0..1"},
     {"size", R_SIZE, "WxH", "512x512", "the image size, 1..16384 each"},
     {"scalars", R_SCALARS, "NAME[:K]", "the first point array, else the first cell array",
      "tf: the point or cell array to colour (component K; several components give their "
@@ -255,10 +256,13 @@ static const cli_opt render_opts_table[] = {
      "tf: rescale the preset's nodes onto the scalars' range or onto [LO, HI]"},
     {"tf-tolerance", R_TF_TOLERANCE, "X", "1e-5",
      "tf, --method reference: the error per ray of the adaptive integration, 1e-12..1"},
-    {"tf-integration", R_TF_INTEGRATION, "preintegrated|average|pieces", "preintegrated",
-     "tf on the GPU: partial pre-integration, the average scalar of each segment, or "
-     "--tf-samples midpoint pieces per segment"},
-    {"tf-samples", R_TF_SAMPLES, "N", "8", "tf on the GPU: pieces per segment, 1..64"},
+    {"tf-integration", R_TF_INTEGRATION, "preintegrated|average|pieces|auto", "preintegrated",
+     "tf on the GPU: partial pre-integration, the average scalar of each segment, "
+     "--tf-samples midpoint pieces per segment, or auto: per segment, pre-integrated whole "
+     "where its estimated error is within --tolerance, else cut into the fewest "
+     "pre-integrated pieces (at most --tf-samples) that bring it there"},
+    {"tf-samples", R_TF_SAMPLES, "N", "8",
+     "tf on the GPU: pieces per segment (auto: at most), 1..64"},
     {"extinction-array", R_EXT, "NAME", "kappa if the grid has it, else kappa = 1",
      "xray and emission: the cell array of extinction kappa (1 to 4 components, one per "
      "band)"},
@@ -701,6 +705,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     gd.tf_samples = o->tf_samples;
     gd.tf_integration = o->tf_integration == 1   ? PHX_GL_TF_AVERAGE
                         : o->tf_integration == 2 ? PHX_GL_TF_PIECES
+                        : o->tf_integration == 3 ? PHX_GL_TF_AUTO
                                                  : PHX_GL_TF_PREINTEGRATED;
     gd.emission = !absorb;
     gd.region = o->has_region ? o->region : NULL;
@@ -750,7 +755,8 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
   cli_json_str(root, "model", models[model]);
   cli_json_str(root, "quantity", absorb ? (intensity ? "intensity" : "optical-depth") : "radiance");
   cli_json_str(root, "method", methods[o->method]);
-  if (o->method == METHOD_AUTO) cli_json_num(root, "tolerance", o->tolerance);
+  if (o->method == METHOD_AUTO || o->tf_integration == 3)
+    cli_json_num(root, "tolerance", o->tolerance);
   cli_json_put(root, "camera", cli_json_camera(&cam));
   if (tfm) {
     double trange[2];
@@ -918,8 +924,9 @@ static int cmd_render(int argc, char **argv) {
   if (model == MODEL_XRAY && o.nbackground)
     return cli_error("--background is for --model emission and tf (xray's background is "
                      "--source-intensity)");
-  if (o.method != METHOD_AUTO && o.tolerance >= 0)
-    return misplaced("--tolerance", "--method auto", method_given ? NULL : "--method hex");
+  if (o.method != METHOD_AUTO && o.tf_integration != 3 && o.tolerance >= 0)
+    return misplaced("--tolerance", "--method auto or --tf-integration auto",
+                     method_given ? NULL : "--method hex");
   if (!reference && (o.face >= 0 || o.tf_tolerance > 0))
     return misplaced(o.face >= 0 ? "--face-model" : "--tf-tolerance", "--method reference",
                      method_given ? NULL : "--method hex");
@@ -933,6 +940,8 @@ static int cmd_render(int argc, char **argv) {
   if (o.face < 0) o.face = 0;
   if (o.quantity < 0) o.quantity = 0;
   if (o.tolerance < 0) o.tolerance = 1e-4; /* --tolerance's default, as its help says */
+  if (o.tf_integration == 3 && !(o.tolerance > 0))
+    return cli_error("--tf-integration auto needs --tolerance > 0 (the error it may leave)");
   cli_input in;
   const int open_status = cli_input_open(&in, o.input, o.q);
   if (open_status) return open_status;

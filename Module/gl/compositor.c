@@ -22,7 +22,7 @@ typedef struct gl_api {
 
 #define PHX_GL_PSI_SIZE 256
 
-#define PHX_GL_VARIANTS 72 /* 3 models x 2 thicknesses x 3 integrations x 2 projections x 2 clips */
+#define PHX_GL_VARIANTS 96 /* 3 models x 2 thicknesses x 4 integrations x 2 projections x 2 clips */
 
 struct phx_gl {
   gl_api f;
@@ -41,7 +41,7 @@ struct phx_gl {
   GLint u_eye, u_eye_lo, u_right, u_up, u_forward, u_scene_depth;
   GLint u_region, u_region_lo, u_region_hi, u_region_open_lo, u_region_open_hi;
   GLuint depth_tex, scalars_buf, scalars_tex, tf_tex;
-  GLint u_scalars, u_tf, u_tf_range, u_tf_scale, u_tf_offset, u_tf_samples;
+  GLint u_scalars, u_tf, u_tf_range, u_tf_scale, u_tf_offset, u_tf_samples, u_tf_tolerance;
   GLint u_psi, u_psi_scale, u_psi_offset;
   GLuint psi_tex;
   int tf_n;
@@ -146,14 +146,14 @@ static GLuint link_program(phx_gl *gl, char *err, size_t errlen, const char *def
  * sides of a branch under a mask. Integration only varies for transfer functions. */
 static int variant_key(int model, int exact, int integration, int perspective, int clip) {
   return model + 3 * (exact + 2 * ((model == PHX_GL_TF ? integration : 0) +
-                                   3 * (perspective + 2 * clip)));
+                                   4 * (perspective + 2 * clip)));
 }
 
 /* Makes the variant current (compiling it on first use) and looks up its uniforms. */
 static int use_variant(phx_gl *gl, char *err, size_t errlen, int key) {
   if (!gl->variants[key]) {
-    const int model = key % 3, exact = key / 3 % 2, integration = key / 6 % 3;
-    const int perspective = key / 18 % 2, clip = key / 36;
+    const int model = key % 3, exact = key / 3 % 2, integration = key / 6 % 4;
+    const int perspective = key / 24 % 2, clip = key / 48;
     char defines[160], name[48];
     snprintf(defines, sizeof defines,
              "#define PHX_MODEL %d\n#define PHX_THICKNESS %d\n#define PHX_TF_INTEGRATION %d\n"
@@ -188,6 +188,7 @@ static int use_variant(phx_gl *gl, char *err, size_t errlen, int key) {
   gl->u_tf_scale = gl->f.GetUniformLocation(gl->program, "u_tf_scale");
   gl->u_tf_offset = gl->f.GetUniformLocation(gl->program, "u_tf_offset");
   gl->u_tf_samples = gl->f.GetUniformLocation(gl->program, "u_tf_samples");
+  gl->u_tf_tolerance = gl->f.GetUniformLocation(gl->program, "u_tf_tolerance");
   gl->u_psi = gl->f.GetUniformLocation(gl->program, "u_psi");
   gl->u_psi_scale = gl->f.GetUniformLocation(gl->program, "u_psi_scale");
   gl->u_psi_offset = gl->f.GetUniformLocation(gl->program, "u_psi_offset");
@@ -633,6 +634,7 @@ static int set_program(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame 
   gl->f.Uniform1f(gl->u_tf_scale, gl->tf_n > 1 ? (float)(gl->tf_n - 1) / (float)gl->tf_n : 1.0f);
   gl->f.Uniform1f(gl->u_tf_offset, gl->tf_n > 1 ? 0.5f / (float)gl->tf_n : 0.5f);
   gl->f.Uniform1i(gl->u_tf_samples, frame->tf_samples > 0 ? frame->tf_samples : 8);
+  gl->f.Uniform1f(gl->u_tf_tolerance, (float)frame->tf_tolerance);
   gl->f.Uniform1i(gl->u_psi, 5);
   gl->f.Uniform1f(gl->u_psi_scale, (float)(PHX_GL_PSI_SIZE - 1) / PHX_GL_PSI_SIZE);
   gl->f.Uniform1f(gl->u_psi_offset, 0.5f / PHX_GL_PSI_SIZE);
@@ -689,7 +691,8 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
       (frame->model != PHX_GL_ABSORPTION && frame->model != PHX_GL_EMISSION &&
        frame->model != PHX_GL_TF) ||
       frame->tf_samples < 0 || frame->tf_samples > 64 ||
-      (unsigned)frame->tf_integration > PHX_GL_TF_PIECES ||
+      (unsigned)frame->tf_integration > PHX_GL_TF_AUTO ||
+      (frame->tf_integration == PHX_GL_TF_AUTO && !(frame->tf_tolerance > 0)) ||
       (frame->thickness != PHX_GL_FANS && frame->thickness != PHX_GL_EXACT)) {
     set_err(err, errlen, "phx_gl_render: bad arguments");
     return PHX_E_INVALID;

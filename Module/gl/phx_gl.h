@@ -187,9 +187,21 @@ typedef struct phx_gl_frame {
    * to the back end. PREINTEGRATED (0, the default): partial pre-integration (phx_ref.h,
    * phx_tf_psi_table; a 256 x 256 table built at phx_gl_create), kappa and C linear
    * between the ends' values; AVERAGE: the transfer function at the mean scalar; PIECES:
-   * tf_samples midpoint pieces composited front to back (0: 8; at most 64). */
-  enum { PHX_GL_TF_PREINTEGRATED = 0, PHX_GL_TF_AVERAGE = 1, PHX_GL_TF_PIECES = 2 } tf_integration;
+   * tf_samples midpoint pieces composited front to back (0: 8; at most 64); AUTO: per
+   * fragment, pre-integration where the transfer function's kappa and C stay near their
+   * chords over the segment's scalars, else the segment cut into m equal pieces, each
+   * pre-integrated, m the fewest (at most tf_samples) whose estimated error is within
+   * tf_tolerance per unit length of the segment: the deviation of kappa and C from their
+   * chords at the segment's middle scalar, d_kappa l + d_C min(1, kappa_max l), falls as
+   * 1 / m^2 (for a smooth function and for a kink alike). */
+  enum {
+    PHX_GL_TF_PREINTEGRATED = 0,
+    PHX_GL_TF_AVERAGE = 1,
+    PHX_GL_TF_PIECES = 2,
+    PHX_GL_TF_AUTO = 3
+  } tf_integration;
   int tf_samples;
+  double tf_tolerance; /* AUTO: the error allowed per unit length (> 0) */
   /* Optional: a region {xmin, xmax, ymin, ymax, zmin, zmax} (world coordinates,
    * xmin < xmax ...; a side may be -inf or +inf: open). Each ray is integrated only where it lies in the box, in every
    * model and thickness mode (a fan's front and back, an exact segment's ends, clamped to

@@ -80,7 +80,9 @@ typedef struct phx_gl_scene_desc {
    * block with a convex boundary (exact there) and PHX_SORT_EXACT otherwise. Absorption
    * needs no order and ignores it. */
   phx_sort_mode sort;
-  int tf_integration, tf_samples; /* phx_gl_frame's */
+  /* phx_gl_frame's; PHX_GL_TF_AUTO takes tolerance (> 0) as a fraction of the bounds'
+   * diagonal D: the error allowed per ray of length D, tolerance / D per unit length. */
+  int tf_integration, tf_samples;
   float background[4];            /* emission: the radiance behind the volume */
   const float *scene_depth;       /* phx_gl_frame's (optional) */
   /* Nonzero: classify (and sort) even when the previous frame's order and fans would
@@ -124,6 +126,10 @@ typedef struct phx_gl_scene_report {
    * phx_gl_scene_render): cases and sort_stats are then that frame's, and the sort and
    * classification took no time. */
   int reused;
+  /* tf_integration PHX_GL_TF_AUTO: the cells the transfer function draws whose scalar
+   * range, taken whole, auto integration keeps as one pre-integrated segment at any
+   * length, and those it may cut into pieces (scene.c, tf_auto_counts). */
+  uint64_t tf_whole_cells, tf_cut_cells;
 } phx_gl_scene_report;
 
 /*

@@ -18,6 +18,16 @@ struct phx_gl_scene {
   float *scalar_lo, *scalar_hi; /* per cell: its corner scalars' range */
   float *scalars;               /* per cell: its 8 point scalars (the fans' vertex scalars) */
   int has_tf;
+  /* The transfer function's table as the GPU has it (tf_n texels of r, g, b, kappa over
+   * [tf_lo, tf_hi]), and auto integration's cell counts for one tolerance (tf_auto). */
+  float *tf_table;
+  int tf_n;
+  double tf_lo, tf_hi;
+  struct {
+    int valid;
+    double tolerance;
+    uint64_t whole, cut;
+  } tf_auto;
   double lo[3], hi[3];    /* the points' bounds */
   uint64_t kappa_clamped; /* cells with a kappa stored at the fp32 bound */
   int64_t *order;
@@ -64,6 +74,9 @@ int phx_gl_scene_create(phx_gl_scene **out, char *err, size_t errlen, phx_gl_get
 }
 
 static void free_data(phx_gl_scene *s) {
+  free(s->tf_table);
+  s->tf_table = NULL;
+  s->tf_auto.valid = 0;
   free(s->blocks);
   free(s->empty);
   free(s->tf_skip);
@@ -334,8 +347,16 @@ int phx_gl_scene_set_tf(phx_gl_scene *s, char *err, size_t errlen, const phx_tf 
   if (!(r[1] > r[0])) r[1] = r[0] + 1;
   phx_tf_table(table, n, tf, r[0], r[1]);
   st = phx_gl_set_tf(s->gl, err, errlen, table, n, r[0], r[1]);
-  free(table);
-  if (st != PHX_OK) return st;
+  if (st != PHX_OK) {
+    free(table);
+    return st;
+  }
+  free(s->tf_table);
+  s->tf_table = table;
+  s->tf_n = n;
+  s->tf_lo = r[0];
+  s->tf_hi = r[1];
+  s->tf_auto.valid = 0;
   /* Trilinear scalars stay within the corners' range: a cell whose range maps to zero
    * opacity is culled. */
   for (size_t c = 0; c < s->ncells; ++c)
@@ -401,8 +422,65 @@ static const phx_gpu_vertex *frame_next(void *user, size_t max, size_t *n) {
   return phx_frame_next((phx_frame *)user, max, n);
 }
 
-/* Fills gf for drawing desc's frame from view. */
-static void frame_gl(phx_gl_frame *gf, const phx_gl_scene_desc *d, const phx_view *view) {
+/* The table's (r, g, b, kappa) at scalar x, interpolated between texel centres and
+ * clamped at the ends, as the shader's tf() reads it. */
+static void tf_at(float out[4], const phx_gl_scene *s, double x) {
+  double u = (x - s->tf_lo) / (s->tf_hi - s->tf_lo) * (s->tf_n - 1);
+  u = u > 0 ? (u < s->tf_n - 1 ? u : s->tf_n - 1) : 0;
+  int k = (int)u;
+  k = k < s->tf_n - 1 ? k : s->tf_n - 2;
+  const double w = u - k;
+  for (int c = 0; c < 4; ++c)
+    out[c] = (float)((1 - w) * s->tf_table[4 * k + c] + w * s->tf_table[4 * (k + 1) + c]);
+}
+
+/* Auto integration's counts (fan.frag.glsl, u_tf_integration 3) over the cells the
+ * transfer function does not cull, each cell's scalar range taken whole: `cut` are those
+ * whose kappa or C deviate from their chords at the range's middle by more than the
+ * allowed error per unit length (for C, scaled by the largest kappa, the most
+ * min(1, kappa l) / l can be), so that the shader's rule would cut some segment over that
+ * range; `whole` the others. A segment's own scalars span part of its cell's range, so
+ * this counts the cells the rule may cut, not fragments. Cached per transfer function and
+ * tolerance. */
+static void tf_auto_counts(phx_gl_scene *s, double tolerance) {
+  if (s->tf_auto.valid && s->tf_auto.tolerance == tolerance) return;
+  uint64_t whole = 0, cut = 0;
+  for (size_t c = 0; c < s->ncells; ++c) {
+    if (s->tf_skip[c]) continue;
+    float lo[4], hi[4], mid[4];
+    tf_at(lo, s, s->scalar_lo[c]);
+    tf_at(hi, s, s->scalar_hi[c]);
+    tf_at(mid, s, 0.5 * (s->scalar_lo[c] + s->scalar_hi[c]));
+    double dc = 0, kmax = fmax(fmax(lo[3], hi[3]), mid[3]);
+    for (int k = 0; k < 3; ++k) dc = fmax(dc, fabs(mid[k] - 0.5 * (lo[k] + hi[k])));
+    const double dk = fabs(mid[3] - 0.5 * (lo[3] + hi[3]));
+    if (dk > tolerance || dc * kmax > tolerance) ++cut;
+    else ++whole;
+  }
+  s->tf_auto.valid = 1;
+  s->tf_auto.tolerance = tolerance;
+  s->tf_auto.whole = whole;
+  s->tf_auto.cut = cut;
+}
+
+/* The scene's scale, its bounds' diagonal: auto's tolerances are fractions of it. */
+static double diagonal(const phx_gl_scene *s) {
+  return sqrt((s->hi[0] - s->lo[0]) * (s->hi[0] - s->lo[0]) +
+              (s->hi[1] - s->lo[1]) * (s->hi[1] - s->lo[1]) +
+              (s->hi[2] - s->lo[2]) * (s->hi[2] - s->lo[2]));
+}
+
+/* Auto integration's tolerance, a fraction of D per ray, as the error allowed per unit
+ * length: the segments of a ray share it as their lengths (as the reference's
+ * --tf-tolerance). */
+static double per_length(const phx_gl_scene *s, double tolerance) {
+  const double D = diagonal(s);
+  return tolerance / (D > 0 ? D : 1.0);
+}
+
+/* Fills gf for drawing desc's frame of s from view. */
+static void frame_gl(phx_gl_frame *gf, const phx_gl_scene *s, const phx_gl_scene_desc *d,
+                     const phx_view *view) {
   memset(gf, 0, sizeof *gf);
   gf->width = d->width;
   gf->height = d->height;
@@ -412,6 +490,7 @@ static void frame_gl(phx_gl_frame *gf, const phx_gl_scene_desc *d, const phx_vie
   gf->scene_depth = d->scene_depth;
   gf->tf_integration = d->tf_integration;
   gf->tf_samples = d->tf_samples;
+  gf->tf_tolerance = per_length(s, d->tolerance);
   gf->region = d->region;
   memcpy(gf->background, d->background, sizeof gf->background);
 }
@@ -463,6 +542,15 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   }
   rep->cells = s->ncells;
   rep->kappa_clamped = s->kappa_clamped;
+  if (tfm && d->tf_integration == PHX_GL_TF_AUTO) {
+    if (!(d->tolerance > 0)) {
+      SET_ERR("auto transfer-function integration needs a tolerance > 0");
+      return PHX_E_INVALID;
+    }
+    tf_auto_counts(s, per_length(s, d->tolerance));
+    rep->tf_whole_cells = s->tf_auto.whole;
+    rep->tf_cut_cells = s->tf_auto.cut;
+  }
   /* The grid's projected size: its bounding box's corners, if all are in front. */
   {
     double corner[8][3], pr[8][3];
@@ -517,7 +605,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     }
     rep->points_cells = phx_gl_points_cells(s->gl);
     phx_gl_frame gf;
-    frame_gl(&gf, d, view);
+    frame_gl(&gf, s, d, view);
     phx_frame_rewind(s->frame);
     return phx_gl_render_stream(s->gl, &rep->gl, err, errlen, &gf, frame_next, s->frame,
                                 (size_t)s->kept.nverts);
@@ -567,9 +655,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.eye_plane = 1;
   /* Auto: the tolerance is relative to the grid's scale, its bounds' diagonal. */
   fd.auto_thickness = d->auto_thickness && d->thickness == PHX_GL_FANS;
-  fd.tolerance = d->tolerance * sqrt((s->hi[0] - s->lo[0]) * (s->hi[0] - s->lo[0]) +
-                                     (s->hi[1] - s->lo[1]) * (s->hi[1] - s->lo[1]) +
-                                     (s->hi[2] - s->lo[2]) * (s->hi[2] - s->lo[2]));
+  fd.tolerance = d->tolerance * diagonal(s);
   /* Fans thickness with a transfer function: the fans carry their vertices' scalars. */
   fd.point_scalars = tfm && d->thickness == PHX_GL_FANS ? s->scalars : NULL;
   /* The visible rectangle in projected coordinates (vtkCamera's framing). */
@@ -587,7 +673,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.height = d->height;
   fd.subpixel_bits = phx_gl_subpixel_bits(s->gl);
   phx_gl_frame gf;
-  frame_gl(&gf, d, view);
+  frame_gl(&gf, s, d, view);
   /* Not gathered: streamed to GL in chunks from the classification's own buffers. An
    * ordered frame is classified whole (its order spans the grid). An order-independent
    * one is classified and drawn in passes of about PASS_CELLS cells (runs of k-slabs,

@@ -213,6 +213,35 @@ check "tf integration on the GPU: pieces < preintegrated < average against the r
 import json; r={m: json.load(open('$tmp/lc_%s.json' % m))['rmse'] for m in ('pieces','preintegrated','average')}
 assert r['pieces']<5e-5 and r['preintegrated']<1e-3 and r['preintegrated']<0.3*r['average'] and r['average']<5e-3, r
 \""
+# Auto integration: each segment pre-integrated whole where its estimated error is within
+# --tolerance, else cut into pre-integrated pieces: on the ramp (kappa = -log(1 - a s) / u
+# is not linear) it beats both fixed modes it chooses between.
+"$phx" render "$lin" --model tf --tf "$tmp/ramp.json" $pcam --size 48x48 --method exact \
+  --tf-integration auto --tolerance 1e-4 --tf-samples 16 -o "$tmp/la.npy" > "$tmp/la.json"
+"$phx" compare "$tmp/lr.npy" "$tmp/la.npy" > "$tmp/lc_auto.json"
+check "tf auto integration: within the reference closer than 16 pieces and pre-integration" "$py -c \"
+import json; r={m: json.load(open('$tmp/lc_%s.json' % m))['rmse'] for m in ('pieces','preintegrated','auto')}
+g=json.load(open('$tmp/la.json'))
+assert r['auto']<r['pieces'] and r['auto']<0.05*r['preintegrated'], r
+assert g['tf_cut_cells']>0 and g['tf_whole_cells']+g['tf_cut_cells']==216 and g['tolerance']==1e-4, g
+\""
+# A transfer function whose kappa and colour are linear in the scalar (one opacity, a
+# colour ramp): auto keeps every segment whole, pre-integration's image exactly.
+cat > "$tmp/flatop.json" <<'JSON'
+{"Name": "flat opacity", "RGBPoints": [0, 1, 0.25, 0, 1.1, 0, 0.5, 1],
+ "Points": [0, 0.6, 0.5, 0, 1.1, 0.6, 0.5, 0], "ScalarOpacityUnitDistance": 0.25}
+JSON
+for m in preintegrated auto; do
+  "$phx" render "$lin" --model tf --tf "$tmp/flatop.json" $pcam --size 48x48 --method hex \
+    --tf-integration $m -o "$tmp/lf_$m.npy" > "$tmp/lf_$m.json"
+done
+check "tf auto integration: linear kappa and colour stay whole (the pre-integrated image)" "$py -c \"
+import json, numpy as np; g=json.load(open('$tmp/lf_auto.json'))
+a=np.load('$tmp/lf_auto.npy'); b=np.load('$tmp/lf_preintegrated.npy')
+assert g['tf_cut_cells']==0 and g['tf_whole_cells']==216 and np.array_equal(a, b), (g['tf_cut_cells'], np.abs(a-b).max())
+\""
+bad "auto integration needs a tolerance > 0" render "$lin" --model tf --tf "$tmp/ramp.json" \
+  --tf-integration auto --tolerance 0 -o "$tmp/x.npy"
 # Cells whose scalar range maps to zero opacity are culled, and the image stays right.
 cat > "$tmp/half.json" <<'JSON'
 {"Name": "upper half", "RGBPoints": [0, 1, 0.25, 0, 1.1, 0, 0.5, 1],
