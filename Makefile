@@ -28,7 +28,7 @@ PACKAGES := build-essential cmake clang libclang-rt-14-dev zlib1g-dev libpng-dev
 
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
 
-.PHONY: all deps deps-fresh build demo test test-plain test-vtk91 test-asan test-fuzz test-fresh bench bench-vtk bench-scale bench-trade bench-paraview bench-distributed format clean
+.PHONY: all deps deps-fresh build demo test test-plain test-vtk91 test-asan test-fuzz test-fresh bench bench-vtk bench-scale bench-trade bench-tf-integration bench-paraview bench-distributed format clean
 
 all: build
 
@@ -160,6 +160,11 @@ bench-trade: build
 	PYTHONPATH=$(CURDIR)/$(BUILD)/lib/python3/dist-packages $(XVFB) /usr/bin/python3 \
 	  Testing/Benchmarks/bench_trade.py --phx $(BUILD)/bin/phx --build $(BUILD) $(BENCH_TRADE_ARGS) \
 	  --json docs/images/trade.json --markdown $(OUT)/bench_trade.md --plot docs/images/trade.png
+
+bench-tf-integration: build
+	@mkdir -p $(OUT)/bench-tf-integration
+	/usr/bin/python3 Testing/Benchmarks/bench_tf_integration.py --phx $(BUILD)/bin/phx \
+	  --json $(OUT)/bench-tf-integration/tf.json --markdown $(OUT)/bench-tf-integration/tf.md
 
 # The plugin against ParaView's own Volume representation, same grids, cameras and
 # transfer functions (Testing/Benchmarks/bench_paraview.py), and ParaView's parallel

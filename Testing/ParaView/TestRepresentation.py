@@ -210,6 +210,18 @@ def case_combustor():
                                       preset] + view_camera_args(view), "combustor, " + label,
                            method)
     display.ThicknessMode = "Fans"
+    # Auto integration: the tool's image with --tf-integration auto, the cells counted.
+    display.TransferFunctionIntegration = "Auto"
+    pv.Render(view)
+    check_same_as_tool(float_image(mapper, "Radiance"), xyz,
+                       ["--q", q, "--model", "tf", "--scalars", "Density", "--tf", preset,
+                        "--tf-integration", "auto", "--tolerance", "1e-4"] +
+                       view_camera_args(view), "combustor, auto integration")
+    stats = phxparaview.statistics(display)
+    check(stats.get("tf_cut_cells", 0) > 0 and stats.get("tf_whole_cells", -1) >= 0,
+          "combustor, auto integration: cells counted (%s whole, %s may be cut)" % (
+              stats.get("tf_whole_cells"), stats.get("tf_cut_cells")))
+    display.TransferFunctionIntegration = "Pre-integrated"
     shot = screenshot(view, "ParaViewCombustor")
     check_baseline(shot, "ParaViewCombustor")
 

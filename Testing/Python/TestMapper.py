@@ -260,6 +260,28 @@ def main():
         else:
             check(st["auto_fans_cells"] == st["auto_exact_cells"] == 0,
                   "%s: no cells counted by Auto" % label)
+    # Auto integration (SetTransferFunctionIntegrationToAuto): the segments whose estimated
+    # error exceeds Tolerance are cut into pre-integrated pieces, so the image is closer to
+    # the reference than pre-integration's, and the cells are counted.
+    mapper.SetThicknessModeToFragmentExact()
+    mapper.SetCellModeToHexahedra()
+    errs = {}
+    for name in ("PreIntegrated", "Auto"):
+        mapper.SetTransferFunctionIntegration(
+            vtkProjectedHexahedraMapper.PREINTEGRATED if name == "PreIntegrated"
+            else vtkProjectedHexahedraMapper.AUTO_INTEGRATION)
+        window.Render()
+        got, st = radiance(mapper), statistics(mapper)
+        if got is not None:
+            errs[name] = float(np.sqrt(((got[0] - ref) ** 2).mean()))
+    print("integration against the reference: %s" % errs)
+    check(len(errs) == 2 and errs["Auto"] < 0.9 * errs["PreIntegrated"],
+          "Auto integration: RMSE %s below pre-integration's" % errs)
+    check(st["tf_cut_cells"] > 0 and 0 < st["tf_whole_cells"] + st["tf_cut_cells"] <= ncells
+          and "TransferFunctionIntegration: Auto" in str(mapper),
+          "Auto integration: %d cells kept whole, %d may be cut, and PrintSelf" % (
+              st["tf_whole_cells"], st["tf_cut_cells"]))
+    mapper.SetTransferFunctionIntegration(vtkProjectedHexahedraMapper.PREINTEGRATED)
     check(window_max(window) > 0, "the window shows the volume")
     check(not errors, "no VTK errors while rendering (%d)" % len(errors))
 
