@@ -20,10 +20,14 @@
 /* Cells whose image box holds at most this many pixel centres: pixel_triangles. */
 #define PIXEL_CELL_CENTRES 4
 
+/* One thread's vertices. Padded to 128 bytes (two cache lines: a line and its
+ * prefetch pair), so that threads appending to their own buffers never write a line
+ * another thread reads: sharing one cost 20% of the classification at 1e7 cells. */
 typedef struct vbuf {
   phx_gpu_vertex *v;
   size_t n, cap;
   int nomem;
+  char pad[128 - 2 * sizeof(size_t) - sizeof(phx_gpu_vertex *) - sizeof(int)];
 } vbuf;
 
 struct phx_frame {
@@ -241,15 +245,24 @@ static int holds_centre(const double p[3][2], const double c[2]) {
 static int pixel_triangles(phx_gpu_vertex *out, const raster *r, corner (*c)[3], int tris,
                            int perspective, uint32_t id, unsigned flagged) {
   double p[PHX_MAX_FAN_TRIANGLES][3][2], lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
-  for (int t = 0; t < tris; ++t)
+  double tb[PHX_MAX_FAN_TRIANGLES][4]; /* each triangle's box: x0, x1, y0, y1 */
+  for (int t = 0; t < tris; ++t) {
+    tb[t][0] = tb[t][2] = HUGE_VAL;
+    tb[t][1] = tb[t][3] = -HUGE_VAL;
     for (int k = 0; k < 3; ++k) {
       p[t][k][0] = c[t][k].x * r->sx + r->ox;
       p[t][k][1] = c[t][k].y * r->sy + r->oy;
       for (int a = 0; a < 2; ++a) {
-        lo[a] = p[t][k][a] < lo[a] ? p[t][k][a] : lo[a];
-        hi[a] = p[t][k][a] > hi[a] ? p[t][k][a] : hi[a];
+        const double u = p[t][k][a];
+        tb[t][2 * a] = u < tb[t][2 * a] ? u : tb[t][2 * a];
+        tb[t][2 * a + 1] = u > tb[t][2 * a + 1] ? u : tb[t][2 * a + 1];
       }
     }
+    for (int a = 0; a < 2; ++a) {
+      lo[a] = tb[t][2 * a] < lo[a] ? tb[t][2 * a] : lo[a];
+      hi[a] = tb[t][2 * a + 1] > hi[a] ? tb[t][2 * a + 1] : hi[a];
+    }
+  }
   if (!(isfinite(lo[0]) && isfinite(lo[1]) && isfinite(hi[0]) && isfinite(hi[1]))) return -1;
   /* Pixel centres (i + 0.5, j + 0.5) of the image inside the box. */
   double i0 = ceil(lo[0] - 0.5), i1 = floor(hi[0] - 0.5);
@@ -267,7 +280,9 @@ static int pixel_triangles(phx_gpu_vertex *out, const raster *r, corner (*c)[3],
       const double centre[2] = {i + 0.5, j + 0.5};
       for (int t = 0; t < tris; ++t) {
         double a0[4], gx[4], gy[4], a[4];
-        if (!holds_centre((const double(*)[2])p[t], centre) ||
+        /* Outside the triangle's closed box it is not in the triangle (exact). */
+        if (centre[0] < tb[t][0] || centre[0] > tb[t][1] || centre[1] < tb[t][2] ||
+            centre[1] > tb[t][3] || !holds_centre((const double(*)[2])p[t], centre) ||
             !value_planes(a0, gx, gy, (const double(*)[2])p[t], c[t]))
           continue;
         for (int u = 0; u < 4; ++u)
@@ -312,26 +327,35 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   } else {
     for (int v = 0; v < fans->nvert; ++v) sf[v] = sb[v] = NAN;
   }
-  corner c[PHX_MAX_FAN_TRIANGLES][3];
-  for (int t = 0; t < tris; ++t) {
-    for (int k = 0; k < 3; ++k) {
-      const int vi = tri[t][k];
-      const phx_fan_vertex *q = &fans->vert[vi];
-      c[t][k].x = q->x;
-      c[t][k].y = q->y;
-      /* The front, and the thickness as its own number, in double before rounding to
-       * fp32: back - front of two fp32 depths would cancel for thin cells far from the
-       * eye. In perspective both are in 1 / depth (linear in the image): w_front, and
-       * w_front - w_back = (back - front) / (front back), which is as linear as they are. */
-      c[t][k].a[0] = cx->perspective ? 1.0 / q->front : q->front;
-      c[t][k].a[1] = cx->perspective ? (q->back - q->front) / (q->front * q->back)
-                                  : q->back - q->front;
-      c[t][k].a[2] = sf[vi] * (cx->perspective ? 1.0 / q->front : 1.0);
-      c[t][k].a[3] = sb[vi] * (cx->perspective ? 1.0 / q->back : 1.0);
-      c[t][k].sf = sf[vi];
-      c[t][k].sb = sb[vi];
+  /* Each fan vertex's corner once (the triangles share them): the front, and the
+   * thickness as its own number, in double before rounding to fp32: back - front of two
+   * fp32 depths would cancel for thin cells far from the eye. In perspective both are in
+   * 1 / depth (linear in the image): w_front, and w_front - w_back = (back - front) /
+   * (front back), which is as linear as they are. */
+  corner vc[PHX_MAX_FAN_VERTS];
+  for (int v = 0; v < fans->nvert; ++v) {
+    const phx_fan_vertex *q = &fans->vert[v];
+    corner *o = &vc[v];
+    o->x = q->x;
+    o->y = q->y;
+    if (cx->perspective) {
+      const double wf = 1.0 / q->front, wb = 1.0 / q->back;
+      o->a[0] = wf;
+      o->a[1] = (q->back - q->front) * (wf * wb);
+      o->a[2] = sf[v] * wf;
+      o->a[3] = sb[v] * wb;
+    } else {
+      o->a[0] = q->front;
+      o->a[1] = q->back - q->front;
+      o->a[2] = sf[v];
+      o->a[3] = sb[v];
     }
+    o->sf = sf[v];
+    o->sb = sb[v];
   }
+  corner c[PHX_MAX_FAN_TRIANGLES][3];
+  for (int t = 0; t < tris; ++t)
+    for (int k = 0; k < 3; ++k) c[t][k] = vc[tri[t][k]];
   phx_gpu_vertex *o = b->v + b->n;
   const int small = cx->r.on && !fans->window && tris > 0
                         ? pixel_triangles(o, &cx->r, c, tris, cx->perspective, id, flagged)
