@@ -478,8 +478,9 @@ void main() {
       float kmax = max(max(mf.a, mb.a), mm.a);
       float est = d.a * l + max(max(d.r, d.g), d.b) * min(1.0, kmax * l);
       float allowed = u_tf_tolerance * l;
+      // (capped in float: a huge ratio would overflow the conversion to int)
       int m = est <= allowed ? 1
-                             : min(int(ceil(sqrt(est / max(allowed, 1e-30)))), u_tf_samples);
+                             : int(min(ceil(sqrt(est / max(allowed, 1e-30))), float(u_tf_samples)));
       if (m <= 1) {
         vec4 r = preintegrated(mf, mb, l);
         radiance = r.rgb;
