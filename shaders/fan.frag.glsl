@@ -214,8 +214,24 @@ hits cell_hits(vec3 o, vec3 d, vec3 start, vec3 P[8], int rank[8], float S[8], v
 }
 
 // Texel v (0..7) of cell c's points.
-vec4 point_texel(int c, int v) {
-  return texelFetch(u_points, ivec2(8 * (c % u_points_row) + v, c / u_points_row), 0);
+// Compact points (phx_gl_set_point_ids): u_points holds only the cells listed, ascending,
+// in u_point_ids; a cell's slot is its place in that list (u_point_ids_count 0: slot c
+// holds cell c).
+uniform usamplerBuffer u_point_ids;
+uniform int u_point_ids_count;
+int point_slot(int c) {
+  if (u_point_ids_count == 0) return c;
+  int lo = 0, hi = u_point_ids_count - 1;
+  while (lo < hi) {
+    int mid = (lo + hi) / 2;
+    if (texelFetch(u_point_ids, mid).r < uint(c)) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
+vec4 point_texel(int slot, int v) {
+  return texelFetch(u_points, ivec2(8 * (slot % u_points_row) + v, slot / u_points_row), 0);
 }
 
 // The cell's own axes (phx_gl_cell_points) from its unit quaternion (x, y, z, w): the
@@ -280,8 +296,9 @@ segment exact_segment(int c, vec2 span) {
   vec3 P[8];
   int rank[8];
   float S[8];
-  vec4 t0 = point_texel(c, 0);
-  vec4 t1 = point_texel(c, 1), t2 = point_texel(c, 2), t3 = point_texel(c, 3);
+  int slot = point_slot(c);
+  vec4 t0 = point_texel(slot, 0);
+  vec4 t1 = point_texel(slot, 1), t2 = point_texel(slot, 2), t3 = point_texel(slot, 3);
   PHX_PRECISE vec3 rel = (t0.xyz - u_eye) + (vec3(t1.w, t2.w, t3.w) - u_eye_lo);
   uint ranks = uint(t0.w);
   vec4 s03 = u_model == 2 ? texelFetch(u_scalars, 2 * c) : vec4(0.0);
@@ -290,7 +307,7 @@ segment exact_segment(int c, vec2 span) {
   float size = 0.0;
   vec4 q = vec4(0.0);
   for (int v = 1; v < 8; ++v) {
-    vec4 tv = point_texel(c, v);
+    vec4 tv = point_texel(slot, v);
     P[v] = tv.xyz;
     if (v >= 4) q[v - 4] = tv.w;
     vec3 m = abs(P[v]);

@@ -93,6 +93,51 @@ static void emit_cover(phx_stats *st, const emit_to *emit, int64_t cell, const d
   emit->sink(emit->user, emit->thread, cell, PHX_CASE_DEGENERATE, &f);
 }
 
+/* The box (x0, x1, y0, y1, projected) of the window that a perspective cell across the
+ * eye's plane can cover: the projection of its points' hull in front of the eye. Each
+ * side is the extreme of x / d (y / d) over its points in front (d > 0), or unbounded where
+ * the hull meets the eye's plane on that side: an edge crossing d = 0 at x > 0 reaches
+ * x / d -> +inf, at x < 0 -> -inf; a crossing within a relative 1e-6 of x = 0 is taken as
+ * both, so a rounded sign never narrows the box. The hull holds the cell (its faces are
+ * triangles or bilinear patches of its points), so no ray outside the box meets it.
+ * Returns 0 when the box misses the window (no pixel's ray meets the cell). */
+static int eye_plane_box(double box[4], const double xyz[8][3], const phx_view *v,
+                         const double w[4]) {
+  static const int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                   {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  double e[8][3]; /* eye coordinates: right, up, depth */
+  for (int k = 0; k < 8; ++k) {
+    const double r[3] = {xyz[k][0] - v->eye[0], xyz[k][1] - v->eye[1], xyz[k][2] - v->eye[2]};
+    e[k][0] = r[0] * v->right[0] + r[1] * v->right[1] + r[2] * v->right[2];
+    e[k][1] = r[0] * v->up[0] + r[1] * v->up[1] + r[2] * v->up[2];
+    e[k][2] = r[0] * v->forward[0] + r[1] * v->forward[1] + r[2] * v->forward[2];
+  }
+  double lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
+  for (int k = 0; k < 8; ++k)
+    if (e[k][2] > 0)
+      for (int a = 0; a < 2; ++a) {
+        const double u = e[k][a] / e[k][2];
+        lo[a] = u < lo[a] ? u : lo[a];
+        hi[a] = u > hi[a] ? u : hi[a];
+      }
+  for (int q = 0; q < 12; ++q) {
+    const double *A = e[edges[q][0]], *B = e[edges[q][1]];
+    if ((A[2] > 0) == (B[2] > 0)) continue;
+    const double t = A[2] / (A[2] - B[2]); /* where d = 0 along A -> B */
+    for (int a = 0; a < 2; ++a) {
+      const double c = A[a] + t * (B[a] - A[a]);
+      const double tol = 1e-6 * (fabs(A[a]) + fabs(B[a]) + fabs(A[2]) + fabs(B[2]));
+      if (c > -tol) hi[a] = HUGE_VAL;
+      if (c < tol) lo[a] = -HUGE_VAL;
+    }
+  }
+  box[0] = lo[0] > w[0] ? lo[0] : w[0];
+  box[1] = hi[0] < w[1] ? hi[0] : w[1];
+  box[2] = lo[1] > w[2] ? lo[1] : w[2];
+  box[3] = hi[1] < w[3] ? hi[1] : w[3];
+  return box[0] <= box[1] && box[2] <= box[3];
+}
+
 static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
                          const void *ctx, const int64_t ids[8], uint8_t bad,
                          const phx_view *view, const emit_to *emit, int64_t cell) {
@@ -103,11 +148,16 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
     if (bad & 2) st->behind_eye_cells++;
     /* A finite cell with points on both sides of a perspective eye's plane (bit 4: some
      * point in front) cannot be projected; with eye_plane set it is handed over as two
-     * triangles covering the window, of zero thickness, for a renderer that measures
-     * each fragment's ray itself (exact thickness). */
+     * triangles covering the part of the window it can reach (eye_plane_box), of zero
+     * thickness, for a renderer that measures each fragment's ray itself (exact
+     * thickness). */
     if ((bad & 7) == 6 && emit->on && emit->eye_plane && emit->sink) {
-      st->eye_plane_covers++;
-      emit_cover(st, emit, cell, emit->window);
+      double xyz[8][3], box[4];
+      gather(xyz, ctx);
+      if (eye_plane_box(box, (const double(*)[3])xyz, view, emit->window)) {
+        st->eye_plane_covers++;
+        emit_cover(st, emit, cell, box);
+      }
     }
     return;
   }

@@ -26,12 +26,19 @@
 typedef struct vbuf {
   phx_gpu_vertex *v;
   size_t n, cap;
+  int64_t *flagged; /* the cells this thread drew with PHX_GPU_EXACT_BIT, as drawn */
+  size_t nflagged, flagged_cap;
   int nomem;
-  char pad[128 - 2 * sizeof(size_t) - sizeof(phx_gpu_vertex *) - sizeof(int)];
+  char pad[128 - 4 * sizeof(size_t) - sizeof(phx_gpu_vertex *) - sizeof(int64_t *) -
+           sizeof(int)];
 } vbuf;
+typedef char vbuf_is_128_bytes[sizeof(vbuf) == 128 ? 1 : -1];
 
 struct phx_frame {
   vbuf thread[MAX_THREADS];
+  int64_t *flagged; /* phx_frame_flagged's merge of the threads' lists */
+  size_t flagged_cap;
+  int built_threads; /* the threads of the last build, whose lists those are */
   phx_gpu_vertex *out;
   size_t out_cap;
   /* With an order: where each cell's vertices are (thread, first, count). */
@@ -364,6 +371,15 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   for (int t = 0; small < 0 && t < tris; ++t)
     n += (size_t)place_triangle(o + n, &cx->r, c[t], cx->perspective,
                                 id | ((flagged >> t) & 1u ? PHX_GPU_EXACT_BIT : 0u));
+  /* The cells some of whose triangles take the exact segment, for the points they read
+   * (phx_frame_flagged). */
+  if (n && ((id & PHX_GPU_EXACT_BIT) || flagged)) {
+    if (!reserve((void **)&b->flagged, &b->flagged_cap, b->nflagged + 1, sizeof *b->flagged)) {
+      b->nomem = 1;
+      return;
+    }
+    b->flagged[b->nflagged++] = g;
+  }
   if (cx->ranges) {
     phx_frame *f = cx->f;
     /* The tets of one fallback cell arrive one after another on one thread. */
@@ -401,7 +417,11 @@ int phx_frame_create(phx_frame **out) {
 
 void phx_frame_destroy(phx_frame *f) {
   if (!f) return;
-  for (int t = 0; t < MAX_THREADS; ++t) free(f->thread[t].v);
+  for (int t = 0; t < MAX_THREADS; ++t) {
+    free(f->thread[t].v);
+    free(f->thread[t].flagged);
+  }
+  free(f->flagged);
   free(f->out);
   free(f->cell_thread);
   free(f->cell_first);
@@ -416,7 +436,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   if (!stats || !f || !view || (!blocks && nblocks)) return PHX_E_INVALID;
   memset(stats, 0, sizeof *stats);
   if (verts) *verts = NULL;
-  f->threads = f->ranges = 0;
+  f->threads = f->ranges = f->built_threads = 0;
   f->order = NULL;
   f->norder = f->at = f->within = 0;
   const int threads = desc && desc->threads > 0 ? (desc->threads < MAX_THREADS ? desc->threads
@@ -443,7 +463,8 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     f->cells_cap = c1 < c2 ? (c1 < c3 ? c1 : c3) : (c2 < c3 ? c2 : c3);
     memset(f->cell_count, 0, (size_t)ncells * sizeof *f->cell_count);
   }
-  for (int t = 0; t < threads; ++t) f->thread[t].n = 0, f->thread[t].nomem = 0;
+  for (int t = 0; t < threads; ++t)
+    f->thread[t].n = f->thread[t].nflagged = 0, f->thread[t].nomem = 0;
   sink_ctx cx = {f, first, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0}};
   if (desc && desc->width > 0 && desc->height > 0 && desc->window[1] > desc->window[0] &&
       desc->window[3] > desc->window[2]) {
@@ -497,6 +518,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     total = 0;
     for (size_t k = 0; k < desc->norder; ++k) total += f->cell_count[desc->order[k]];
   }
+  f->built_threads = threads;
   if (!verts) {
     /* Streamed: read in order by phx_frame_next. */
     f->threads = threads;
@@ -563,4 +585,29 @@ const phx_gpu_vertex *phx_frame_next(phx_frame *f, size_t max, size_t *n) {
   }
   *n = filled;
   return filled ? f->stage : NULL;
+}
+
+static int cmp_id(const void *a, const void *b) {
+  const int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+  return (x > y) - (x < y);
+}
+
+int64_t phx_frame_flagged(phx_frame *f, const int64_t **cells) {
+  if (!f || !cells) return PHX_E_INVALID;
+  *cells = NULL;
+  size_t n = 0;
+  for (int t = 0; t < f->built_threads; ++t) n += f->thread[t].nflagged;
+  if (!reserve((void **)&f->flagged, &f->flagged_cap, n ? n : 1, sizeof *f->flagged))
+    return PHX_E_NOMEM;
+  size_t at = 0;
+  for (int t = 0; t < f->built_threads; ++t) {
+    memcpy(f->flagged + at, f->thread[t].flagged, f->thread[t].nflagged * sizeof *f->flagged);
+    at += f->thread[t].nflagged;
+  }
+  qsort(f->flagged, n, sizeof *f->flagged, cmp_id);
+  size_t u = 0; /* the tets of one cell, each flagged: once */
+  for (size_t k = 0; k < n; ++k)
+    if (u == 0 || f->flagged[k] != f->flagged[u - 1]) f->flagged[u++] = f->flagged[k];
+  *cells = f->flagged;
+  return (int64_t)u;
 }

@@ -607,6 +607,12 @@ const phx_gpu_vertex *phx_frame_next(phx_frame *frame, size_t max, size_t *n);
  * the same triangles. */
 void phx_frame_rewind(phx_frame *frame);
 
+/* The cells of the last build some of whose triangles carry PHX_GPU_EXACT_BIT (and so
+ * read the cell's points on the GPU), as global cell ids, ascending and each once:
+ * *cells points into the frame until its next build. Returns their count, or
+ * PHX_E_NOMEM / PHX_E_INVALID. */
+int64_t phx_frame_flagged(phx_frame *frame, const int64_t **cells);
+
 /* ----------------------------------------------------- random test cells */
 
 typedef enum phx_random_mode {

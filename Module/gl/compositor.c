@@ -41,6 +41,11 @@ struct phx_gl {
   GLint u_eye, u_eye_lo, u_right, u_up, u_forward, u_scene_depth;
   GLint u_region, u_region_lo, u_region_hi, u_region_open_lo, u_region_open_hi;
   GLuint depth_tex, scalars_buf, scalars_tex, tf_tex;
+  /* Compact points (phx_gl_set_point_ids): the sorted ids of the cells in points_tex, or
+   * none (every cell at its own id). */
+  GLuint point_ids_buf, point_ids_tex;
+  size_t npoint_ids;
+  GLint u_point_ids, u_point_ids_count;
   GLint u_scalars, u_tf, u_tf_range, u_tf_scale, u_tf_offset, u_tf_samples, u_tf_tolerance;
   GLint u_psi, u_psi_scale, u_psi_offset;
   GLuint psi_tex;
@@ -170,6 +175,8 @@ static int use_variant(phx_gl *gl, char *err, size_t errlen, int key) {
   gl->u_cells = gl->f.GetUniformLocation(gl->program, "u_cells");
   gl->u_points = gl->f.GetUniformLocation(gl->program, "u_points");
   gl->u_points_row = gl->f.GetUniformLocation(gl->program, "u_points_row");
+  gl->u_point_ids = gl->f.GetUniformLocation(gl->program, "u_point_ids");
+  gl->u_point_ids_count = gl->f.GetUniformLocation(gl->program, "u_point_ids_count");
   gl->u_pixel = gl->f.GetUniformLocation(gl->program, "u_pixel");
   gl->u_eye = gl->f.GetUniformLocation(gl->program, "u_eye");
   gl->u_eye_lo = gl->f.GetUniformLocation(gl->program, "u_eye_lo");
@@ -271,6 +278,8 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
     gl->f.GenTextures(1, &gl->depth_tex);
     gl->f.GenBuffers(1, &gl->scalars_buf);
     gl->f.GenTextures(1, &gl->scalars_tex);
+    gl->f.GenBuffers(1, &gl->point_ids_buf);
+    gl->f.GenTextures(1, &gl->point_ids_tex);
     gl->f.GenTextures(1, &gl->tf_tex);
     gl->f.GenTextures(1, &gl->psi_tex);
     gl->f.GenFramebuffers(1, &gl->fbo);
@@ -346,6 +355,8 @@ void phx_gl_destroy(phx_gl *gl) {
   if (gl->depth_tex) gl->f.DeleteTextures(1, &gl->depth_tex);
   if (gl->scalars_buf) gl->f.DeleteBuffers(1, &gl->scalars_buf);
   if (gl->scalars_tex) gl->f.DeleteTextures(1, &gl->scalars_tex);
+  if (gl->point_ids_buf) gl->f.DeleteBuffers(1, &gl->point_ids_buf);
+  if (gl->point_ids_tex) gl->f.DeleteTextures(1, &gl->point_ids_tex);
   if (gl->tf_tex) gl->f.DeleteTextures(1, &gl->tf_tex);
   if (gl->psi_tex) gl->f.DeleteTextures(1, &gl->psi_tex);
   free(gl->rows);
@@ -359,18 +370,19 @@ const char *phx_gl_renderer(const phx_gl *gl) { return gl ? gl->renderer : ""; }
 const char *phx_gl_version(const phx_gl *gl) { return gl ? gl->version : ""; }
 
 /* Uploads texels RGBA32F texels into a texture buffer. */
-static int upload_tbo(phx_gl *gl, char *err, size_t errlen, GLuint buf, GLuint tex,
-                      const float *data, size_t texels, const char *what) {
+static int upload_tbo_as(phx_gl *gl, char *err, size_t errlen, GLuint buf, GLuint tex,
+                         GLenum format, size_t texel_bytes, const void *data, size_t texels,
+                         const char *what) {
   if (texels > (size_t)gl->max_tbo) {
     set_err(err, errlen, "%s: %zu texels exceed the texture-buffer limit of %s "
             "(GL_MAX_TEXTURE_BUFFER_SIZE %d)", what, texels, gl->renderer, gl->max_tbo);
     return PHX_E_GL;
   }
   gl->f.BindBuffer(GL_TEXTURE_BUFFER, buf);
-  gl->f.BufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)((texels ? texels : 1) * 4 * sizeof(float)),
-                   data, GL_STATIC_DRAW);
+  gl->f.BufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)((texels ? texels : 1) * texel_bytes), data,
+                   GL_STATIC_DRAW);
   gl->f.BindTexture(GL_TEXTURE_BUFFER, tex);
-  gl->f.TexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, buf);
+  gl->f.TexBuffer(GL_TEXTURE_BUFFER, format, buf);
   gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
   const GLenum e = gl->f.GetError();
   if (e == GL_OUT_OF_MEMORY) {
@@ -382,6 +394,28 @@ static int upload_tbo(phx_gl *gl, char *err, size_t errlen, GLuint buf, GLuint t
     return PHX_E_GL;
   }
   return PHX_OK;
+}
+
+/* A texture buffer of RGBA32F texels. */
+static int upload_tbo(phx_gl *gl, char *err, size_t errlen, GLuint buf, GLuint tex,
+                      const float *data, size_t texels, const char *what) {
+  return upload_tbo_as(gl, err, errlen, buf, tex, GL_RGBA32F, 4 * sizeof(float), data, texels,
+                       what);
+}
+
+int phx_gl_set_point_ids(phx_gl *gl, char *err, size_t errlen, const uint32_t *ids, size_t n) {
+  if (!gl || (!ids && n)) return PHX_E_INVALID;
+  gl->npoint_ids = 0;
+  const int s = upload_tbo_as(gl, err, errlen, gl->point_ids_buf, gl->point_ids_tex, GL_R32UI,
+                              sizeof(uint32_t), ids, n, "the compact points' cell ids");
+  if (s == PHX_OK) gl->npoint_ids = n;
+  return s;
+}
+
+/* Whether the points hold every cell that a flagged triangle may name: all of them, or the
+ * compact set of phx_gl_set_point_ids (whose ids the caller chose). */
+static int points_ready(const phx_gl *gl) {
+  return gl->npoint_ids ? gl->npoints_cells == gl->npoint_ids : gl->npoints_cells >= gl->ncells;
 }
 
 int phx_gl_alloc_cells(phx_gl *gl, char *err, size_t errlen, size_t ncells) {
@@ -424,7 +458,7 @@ int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, si
  * allows (a multiple of 8 texels, so a cell never straddles two), no wider than the data. */
 int phx_gl_alloc_points(phx_gl *gl, char *err, size_t errlen, size_t ncells) {
   if (!gl) return PHX_E_INVALID;
-  gl->points_alloc = gl->npoints_cells = 0;
+  gl->points_alloc = gl->npoints_cells = gl->npoint_ids = 0;
   const size_t row_max = (size_t)(gl->max_tex > 0 ? gl->max_tex : 0) / 8;
   const size_t row = ncells < row_max ? ncells : row_max;
   const size_t rows = row ? (ncells + row - 1) / row : 0;
@@ -677,6 +711,11 @@ static int set_program(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame 
   gl->f.Uniform1i(gl->u_cells, 0);
   gl->f.Uniform1i(gl->u_points, 1);
   gl->f.Uniform1i(gl->u_points_row, (GLint)(gl->points_row ? gl->points_row : 1));
+  gl->f.Uniform1i(gl->u_point_ids, 6);
+  gl->f.Uniform1i(gl->u_point_ids_count, (GLint)gl->npoint_ids);
+  gl->f.ActiveTexture(GL_TEXTURE6);
+  gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->point_ids_tex);
+  gl->f.ActiveTexture(GL_TEXTURE0);
   return PHX_OK;
 }
 
@@ -751,7 +790,7 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
             "and a table (phx_gl_set_scalars, phx_gl_set_tf)");
     return PHX_E_INVALID;
   }
-  if (exact && gl->npoints_cells < gl->ncells) {
+  if (exact && (gl->npoint_ids || gl->npoints_cells < gl->ncells)) {
     set_err(err, errlen, "exact thickness needs the cell points (phx_gl_set_points) of all "
             "%zu cells, has %zu", gl->ncells, gl->npoints_cells);
     return PHX_E_INVALID;
@@ -830,9 +869,10 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
       size_t e = programs[0] == programs[1] ? n : r + 3;
       while (e < n && ((verts[e].cell & PHX_GPU_EXACT_BIT) != 0) == kind) e += 3;
       if (kind && !programs[1]) {
-        if (gl->npoints_cells < gl->ncells) {
+        if (!points_ready(gl)) {
           set_err(err, errlen, "cells measured per fragment need the cell points "
-                  "(phx_gl_set_points) of all %zu cells, has %zu", gl->ncells, gl->npoints_cells);
+                  "(phx_gl_set_points) of all %zu cells or of the compact set's %zu, has %zu",
+                  gl->ncells, gl->npoint_ids, gl->npoints_cells);
           s = PHX_E_INVALID;
           break;
         }

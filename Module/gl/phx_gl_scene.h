@@ -92,6 +92,10 @@ typedef struct phx_gl_scene_desc {
    * culled by default (phx_batch_desc.pixel; exact, as only pixel centres are sampled).
    * For tests that prove the culling changes no pixel. */
   int keep_subpixel;
+  /* Nonzero: a fans frame with triangles flagged for the exact segment puts every cell's
+   * points on the GPU, as exact thickness does, instead of only the flagged cells'
+   * (compact, phx_gl_set_point_ids). For tests that compare the two layouts. */
+  int all_points;
   /* Optional: phx_gl_frame.region, {xmin, xmax, ymin, ymax, zmin, zmax}: only the rays'
    * parts in the box are integrated. It changes no geometry, so a frame that differs
    * from the last in its region alone redraws the last one's order and fans. */
@@ -119,8 +123,9 @@ typedef struct phx_gl_scene_report {
   uint64_t kappa_clamped;
   double ray_pixels;
   int exact_segments;
-  /* Cells whose points are on the GPU (128 bytes each): all of them once a frame since
-   * the data were set took an exact segment, else 0 (phx_gl_set_points). */
+  /* Cells whose points are on the GPU (128 bytes each): every cell's once an exact-
+   * thickness frame ran since the data were set; after a fans frame with flagged
+   * triangles, only the flagged cells' of its last part (compact); else 0. */
   uint64_t points_cells;
   /* Nonzero when the frame redrew the previous frame's order and fans (reuse, see
    * phx_gl_scene_render): cases and sort_stats are then that frame's, and the sort and

@@ -18,6 +18,7 @@ struct phx_gl_scene {
   float *scalar_lo, *scalar_hi; /* per cell: its corner scalars' range */
   float *scalars;               /* per cell: its 8 point scalars (the fans' vertex scalars) */
   int has_tf;
+  int points_all; /* the GPU holds every cell's points (load_points) */
   /* The transfer function's table as the GPU has it (tf_n texels of r, g, b, kappa over
    * [tf_lo, tf_hi]), and auto integration's cell counts for one tolerance (tf_auto). */
   float *tf_table;
@@ -305,6 +306,7 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
   st = m ? phx_gl_put_cells(s->gl, err, errlen, cells, ncells - m, m) : PHX_OK;
   /* The last grid's points are the wrong ones: freed now, built again when needed. */
   if (st == PHX_OK) st = phx_gl_alloc_points(s->gl, err, errlen, 0);
+  s->points_all = 0;
   if (st == PHX_OK && scalars) st = phx_gl_set_scalars(s->gl, err, errlen, sc, ncells);
   free(cells);
   s->scalars = sc; /* kept: the fans take their vertices' scalars from it */
@@ -381,37 +383,67 @@ int phx_gl_scene_set_tf(phx_gl_scene *s, char *err, size_t errlen, const phx_tf 
 /* The cells' points on the GPU (phx_gl_set_points), built on the first frame that takes
  * an exact segment and kept until the data change: a frame of fans alone (hex, tets, no
  * ties or covers) never needs them, and then neither the host nor GL holds them. */
-static int ensure_points(phx_gl_scene *s, char *err, size_t errlen) {
-  if (phx_gl_points_cells(s->gl) == s->ncells && s->ncells) return PHX_OK;
-  int st = phx_gl_alloc_points(s->gl, err, errlen, s->ncells);
+/* Puts the points of the cells listed (ascending global ids, each once) on the GPU, in
+ * that order, as the compact set (phx_gl_set_point_ids); or, cells NULL, of every cell at
+ * its own id (kept until the data change: points_all). In batches of POINTS_BATCH cells,
+ * so the host holds a batch, not the set. */
+static int load_points(phx_gl_scene *s, char *err, size_t errlen, const int64_t *cells,
+                       size_t listed) {
+  if (!cells && s->points_all) return PHX_OK;
+  s->points_all = 0;
+  const size_t total = cells ? listed : s->ncells;
+  int st = phx_gl_alloc_points(s->gl, err, errlen, total);
   if (st != PHX_OK) return st;
   float *pts = (float *)malloc(POINTS_BATCH * 32 * sizeof(float));
-  if (!pts) {
+  uint32_t *ids = cells ? (uint32_t *)malloc((listed ? listed : 1) * sizeof *ids) : NULL;
+  if (!pts || (cells && !ids)) {
+    free(pts);
+    free(ids);
     SET_ERR("out of memory for the cell points");
     return PHX_E_NOMEM;
   }
-  size_t g = 0, n = 0;
-  for (size_t b = 0; b < s->nblocks && st == PHX_OK; ++b) {
-    const phx_block *B = &s->blocks[b];
-    const int64_t *d = B->dims;
-    for (int64_t k = 0; k < d[2] - 1 && st == PHX_OK; ++k)
-      for (int64_t j = 0; j < d[1] - 1 && st == PHX_OK; ++j)
-        for (int64_t i = 0; i < d[0] - 1; ++i) {
-          double xyz[8][3];
-          int64_t ids[8];
-          phx_block_cell(xyz, ids, B, i, j, k);
-          phx_gl_cell_points(pts + 32 * n, (const double(*)[3])xyz, ids);
-          if (++n == POINTS_BATCH) {
-            st = phx_gl_put_points(s->gl, err, errlen, pts, g, n);
-            g += n;
-            n = 0;
-            if (st != PHX_OK) break;
-          }
-        }
+  size_t b = 0, n = 0, first = 0;
+  int64_t base = 0; /* the global id of block b's first cell */
+  for (size_t q = 0; q < total && st == PHX_OK; ++q) {
+    const int64_t g = cells ? cells[q] : (int64_t)q;
+    const int64_t *d = s->blocks[b].dims;
+    int64_t in_block = (d[0] - 1) * (d[1] - 1) * (d[2] - 1);
+    while (g >= base + in_block) {
+      base += in_block;
+      d = s->blocks[++b].dims;
+      in_block = (d[0] - 1) * (d[1] - 1) * (d[2] - 1);
+    }
+    const int64_t c = g - base, ni = d[0] - 1, nj = d[1] - 1;
+    double xyz[8][3];
+    int64_t pid[8];
+    phx_block_cell(xyz, pid, &s->blocks[b], c % ni, c / ni % nj, c / (ni * nj));
+    phx_gl_cell_points(pts + 32 * n, (const double(*)[3])xyz, pid);
+    if (ids) ids[q] = (uint32_t)g;
+    if (++n == POINTS_BATCH || q + 1 == total) {
+      st = phx_gl_put_points(s->gl, err, errlen, pts, first, n);
+      first += n;
+      n = 0;
+    }
   }
-  if (st == PHX_OK && n) st = phx_gl_put_points(s->gl, err, errlen, pts, g, n);
+  if (st == PHX_OK) st = phx_gl_set_point_ids(s->gl, err, errlen, ids, cells ? listed : 0);
   free(pts);
+  free(ids);
+  if (st == PHX_OK && !cells) s->points_all = 1;
   return st;
+}
+
+/* The points a frame part's flagged fragments read: every cell's for exact thickness (or
+ * desc.all_points); else only the cells the part flagged (phx_frame_flagged), compact. */
+static int ensure_points(phx_gl_scene *s, char *err, size_t errlen,
+                         const phx_gl_scene_desc *d) {
+  if (d->thickness == PHX_GL_EXACT || d->all_points) return load_points(s, err, errlen, NULL, 0);
+  const int64_t *cells = NULL;
+  const int64_t n = phx_frame_flagged(s->frame, &cells);
+  if (n < 0) {
+    SET_ERR("out of memory for the flagged cells");
+    return (int)n;
+  }
+  return load_points(s, err, errlen, cells, (size_t)n);
 }
 
 /* Cells per pass of an order-independent frame: about 130 MB of fans at 12 triangles a
@@ -600,7 +632,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     rep->passes = 1;
     rep->exact_segments = exact_segments(d, &rep->cases);
     if (rep->exact_segments) {
-      const int st = ensure_points(s, err, errlen);
+      const int st = ensure_points(s, err, errlen, d);
       if (st != PHX_OK) return st;
     }
     rep->points_cells = phx_gl_points_cells(s->gl);
@@ -728,7 +760,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     ++rep->passes;
     /* This pass's triangles that take the exact segment read the points. */
     if (exact_segments(d, &cases)) {
-      const int st = ensure_points(s, err, errlen);
+      const int st = ensure_points(s, err, errlen, d);
       if (st != PHX_OK) return st;
     }
     phx_gl_stats gs;

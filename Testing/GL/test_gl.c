@@ -456,8 +456,10 @@ static void test_subpixel(void) {
  * limit is lowered to 256 texels (a texture buffer of that size would hold 32 cells), a
  * 4096-cell warped box draws: a fans frame holds no points, an exact one holds all and
  * matches the reference (and, to the bit, the same frame in the context's own layout);
- * a fans frame with ties (an unwarped lattice seen along z) builds them on its way and
- * matches the analytic chord. 2048 cells fit a limit of 128 and 4096 do not: a clear
+ * a fans frame with ties (an unwarped lattice seen along z) builds them on its way, only
+ * the flagged cells' (compact), and matches the analytic chord and, to the bit, the frame
+ * with every cell's points; so does a camera inside a warped box, whose cells across the
+ * eye's plane are covers of the part of the window they reach. 2048 cells fit a limit of 128 and 4096 do not: a clear
  * error. */
 static phx_gl_scene *points_scene(const phx_gen_grid *g, int limit, int expect) {
   phx_gl_scene *scene = NULL;
@@ -541,10 +543,42 @@ static void test_points(void) {
   printf("  ties along z: %llu tie cells, points of %llu cells; analytic worst error %.3g\n",
          (unsigned long long)(r.cases.tie_cells + r.cases.tie_covers),
          (unsigned long long)r.points_cells, worst);
-  CHECK(r.exact_segments && r.points_cells == (uint64_t)g.ncells, "ties: points of %llu cells",
-        (unsigned long long)r.points_cells);
+  /* Compact points: only the flagged cells' (each tie cell once), and the image to the bit
+   * that of every cell's points at their own ids (all_points). */
+  const uint64_t flagged = r.cases.tie_cells + r.cases.tie_covers + r.cases.eye_plane_covers;
+  CHECK(r.exact_segments && r.points_cells > 0 && r.points_cells <= flagged,
+        "ties: points of %llu cells, the flagged (%llu at most)",
+        (unsigned long long)r.points_cells, (unsigned long long)flagged);
   CHECK(worst <= 2e-3 * 2, "ties: analytic error %g", worst);
+  sd.all_points = 1;
+  scene_frame(b, &r, ties, &z, sd, 0);
+  sd.all_points = 0;
+  CHECK(r.points_cells == (uint64_t)g.ncells && !memcmp(a, b, npx * 4 * sizeof *a),
+        "ties: every cell's points (%llu) give the compact points' image",
+        (unsigned long long)r.points_cells);
   phx_gl_scene_destroy(ties);
+  phx_gen_free(&g);
+  /* The camera inside a warped box: the cells across the eye's plane are covers of the
+   * part of the window they can reach (eye_plane_box), fewer than the cells across it,
+   * with compact points; the image is that of every cell's points. */
+  g = gen("gen:warpedbox?n=16&amp=0.15&kappa=2");
+  const double in[3] = {0.52, 0.47, 0.5}, ahead[3] = {0.1, 0.6, 0.9};
+  const phx_view iv = make_view(in, ahead, 0, 60);
+  phx_gl_scene *inside = points_scene(&g, 0, PHX_OK);
+  scene_frame(a, &r, inside, &iv, sd, 0);
+  const uint64_t compact = r.points_cells, covers = r.cases.eye_plane_covers;
+  sd.all_points = 1;
+  scene_frame(b, &r, inside, &iv, sd, 0);
+  sd.all_points = 0;
+  printf("  camera inside: %llu cells across the eye's plane, %llu covers, compact points of "
+         "%llu cells\n", (unsigned long long)r.cases.behind_eye_cells,
+         (unsigned long long)covers, (unsigned long long)compact);
+  CHECK(covers > 0 && covers < r.cases.behind_eye_cells && compact < (uint64_t)g.ncells &&
+            !memcmp(a, b, npx * 4 * sizeof *a),
+        "camera inside: %llu covers of %llu cells behind or across, compact points of %llu: "
+        "the image of every cell's points", (unsigned long long)covers,
+        (unsigned long long)r.cases.behind_eye_cells, (unsigned long long)compact);
+  phx_gl_scene_destroy(inside);
   phx_gen_free(&g);
   free(a);
   free(b);
