@@ -96,15 +96,14 @@ static void emit_cover(phx_stats *st, const emit_to *emit, int64_t cell, const d
 /* The box (x0, x1, y0, y1, projected) of the window that a perspective cell across the
  * eye's plane can cover: the projection of its points' hull in front of the eye. Each
  * side is the extreme of x / d (y / d) over its points in front (d > 0), or unbounded where
- * the hull meets the eye's plane on that side: an edge crossing d = 0 at x > 0 reaches
- * x / d -> +inf, at x < 0 -> -inf; a crossing within a relative 1e-6 of x = 0 is taken as
- * both, so a rounded sign never narrows the box. The hull holds the cell (its faces are
- * triangles or bilinear patches of its points), so no ray outside the box meets it.
- * Returns 0 when the box misses the window (no pixel's ray meets the cell). */
+ * the hull meets the eye's plane on that side: a segment from a point in front to one
+ * behind crossing d = 0 at x > 0 reaches x / d -> +inf, at x < 0 -> -inf; a crossing
+ * within a relative 1e-6 of x = 0 is taken as both, so a rounded sign never narrows the
+ * box. The hull holds the cell (its faces are triangles or bilinear patches of its
+ * points), so no ray outside the box meets it (core.eyeplane). Returns 0 when the box
+ * misses the window (no pixel's ray meets the cell). */
 static int eye_plane_box(double box[4], const double xyz[8][3], const phx_view *v,
                          const double w[4]) {
-  static const int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
-                                   {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
   double e[8][3]; /* eye coordinates: right, up, depth */
   for (int k = 0; k < 8; ++k) {
     const double r[3] = {xyz[k][0] - v->eye[0], xyz[k][1] - v->eye[1], xyz[k][2] - v->eye[2]};
@@ -120,17 +119,21 @@ static int eye_plane_box(double box[4], const double xyz[8][3], const phx_view *
         lo[a] = u < lo[a] ? u : lo[a];
         hi[a] = u > hi[a] ? u : hi[a];
       }
-  for (int q = 0; q < 12; ++q) {
-    const double *A = e[edges[q][0]], *B = e[edges[q][1]];
-    if ((A[2] > 0) == (B[2] > 0)) continue;
-    const double t = A[2] / (A[2] - B[2]); /* where d = 0 along A -> B */
-    for (int a = 0; a < 2; ++a) {
-      const double c = A[a] + t * (B[a] - A[a]);
-      const double tol = 1e-6 * (fabs(A[a]) + fabs(B[a]) + fabs(A[2]) + fabs(B[2]));
-      if (c > -tol) hi[a] = HUGE_VAL;
-      if (c < tol) lo[a] = -HUGE_VAL;
+  /* The hull's section by the eye's plane is the hull of the crossings of every segment
+   * from a point in front to one behind (not only the cell's edges: its faces' diagonals,
+   * and any chord of the hull, cross there too). */
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 8; ++j) {
+      const double *A = e[i], *B = e[j];
+      if (!(A[2] > 0) || B[2] > 0) continue;
+      const double t = A[2] / (A[2] - B[2]); /* where d = 0 along A -> B */
+      for (int a = 0; a < 2; ++a) {
+        const double c = A[a] + t * (B[a] - A[a]);
+        const double tol = 1e-6 * (fabs(A[a]) + fabs(B[a]) + fabs(A[2]) + fabs(B[2]));
+        if (c > -tol) hi[a] = HUGE_VAL;
+        if (c < tol) lo[a] = -HUGE_VAL;
+      }
     }
-  }
   box[0] = lo[0] > w[0] ? lo[0] : w[0];
   box[1] = hi[0] < w[1] ? hi[0] : w[1];
   box[2] = lo[1] > w[2] ? lo[1] : w[2];

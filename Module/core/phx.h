@@ -460,9 +460,11 @@ typedef struct phx_batch_desc {
   double pixel;
   /* Nonzero (with emit and a window): a finite cell with points on both sides of a
    * perspective eye's plane, which cannot be projected (it stays counted as DEGENERATE and
-   * behind_eye), is handed to the sink as a one-fan quad covering the window with zero
-   * thickness (front = back = 1, fans->window = 1), for renderers that compute each
-   * fragment's segment themselves (exact thickness): a camera inside the grid. */
+   * behind_eye), is handed to the sink as a one-fan quad of zero thickness (front = back
+   * = 1, fans->window = 1) covering the part of the window that the hull of its points in
+   * front of the eye can reach (widened by 1% a side; none when that misses the window),
+   * for renderers that compute each fragment's segment themselves (exact thickness): a
+   * camera inside the grid. */
   int eye_plane;
   phx_fans_sink sink;
   void *sink_user;

@@ -1551,6 +1551,136 @@ static void test_regions(void) {
   CHECK(phx_kd_regions(boxes, bad, 1, 2, box) == PHX_E_INVALID, "a point at infinity");
 }
 
+/* The covers of cells across a perspective eye's plane (phx_batch_desc.eye_plane): on
+ * random cells straddling the plane at random offsets, every ray from the eye through the
+ * window that meets one of the cell's face triangles (either diagonal of each face: both
+ * face models) passes through the cover's rectangle, and a cell with no cover meets no
+ * such ray. Rays are tested against the triangles in double with a small inflation, so a
+ * grazing ray counts as a hit (the stricter test). The covers also stay short of the whole
+ * window for cells beside the eye, which is what makes a camera inside a large grid cheap.
+ * (Taking only the cell's 12 edges' crossings, not every front-to-behind chord's, missed
+ * rays through the faces' diagonals: 31 of 30862 here.) */
+typedef struct cover_sink {
+  int covers;
+  double rect[4];
+} cover_sink;
+
+static void take_cover(void *user, int thread, int64_t cell, phx_case kase, const phx_fans *f) {
+  (void)thread;
+  (void)cell;
+  (void)kase;
+  cover_sink *c = (cover_sink *)user;
+  if (!f->window) return;
+  ++c->covers;
+  c->rect[0] = c->rect[2] = HUGE_VAL;
+  c->rect[1] = c->rect[3] = -HUGE_VAL;
+  for (int v = 0; v < f->nvert; ++v) {
+    c->rect[0] = fmin(c->rect[0], f->vert[v].x);
+    c->rect[1] = fmax(c->rect[1], f->vert[v].x);
+    c->rect[2] = fmin(c->rect[2], f->vert[v].y);
+    c->rect[3] = fmax(c->rect[3], f->vert[v].y);
+  }
+}
+
+/* Whether the ray o + t d, t > 0, meets triangle abc (barycentrics inflated by 1e-9). */
+static int ray_meets(const double o[3], const double d[3], const double *a, const double *b,
+                     const double *c) {
+  double e1[3], e2[3], p[3], q[3], t[3];
+  for (int k = 0; k < 3; ++k) e1[k] = b[k] - a[k], e2[k] = c[k] - a[k], t[k] = o[k] - a[k];
+  p[0] = d[1] * e2[2] - d[2] * e2[1];
+  p[1] = d[2] * e2[0] - d[0] * e2[2];
+  p[2] = d[0] * e2[1] - d[1] * e2[0];
+  const double det = e1[0] * p[0] + e1[1] * p[1] + e1[2] * p[2];
+  if (det == 0) return 0;
+  const double u = (t[0] * p[0] + t[1] * p[1] + t[2] * p[2]) / det;
+  q[0] = t[1] * e1[2] - t[2] * e1[1];
+  q[1] = t[2] * e1[0] - t[0] * e1[2];
+  q[2] = t[0] * e1[1] - t[1] * e1[0];
+  const double v = (d[0] * q[0] + d[1] * q[1] + d[2] * q[2]) / det;
+  const double s = (e2[0] * q[0] + e2[1] * q[1] + e2[2] * q[2]) / det;
+  const double tol = 1e-9;
+  return u >= -tol && v >= -tol && u + v <= 1 + tol && s > 0;
+}
+
+static void test_eyeplane(void) {
+  static const int faces[6][4] = {{0, 1, 2, 3}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                                  {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  static const double corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                      {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  phx_camera_desc cam;
+  memset(&cam, 0, sizeof cam);
+  cam.focal_point[2] = 1;
+  cam.view_up[1] = 1;
+  cam.view_angle = 60;
+  phx_view view;
+  CHECK(phx_view_init(&view, &cam) == PHX_OK, "the camera");
+  const double h = view.tan_half_angle;
+  phx_rng rng;
+  phx_rng_seed(&rng, 41);
+  int cells = 0, covered = 0, whole = 0, hits = 0, outside = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    double xyz[8][3], lo = HUGE_VAL, hi = -HUGE_VAL;
+    const double size = 0.2 + phx_rng_uniform(&rng);
+    const double at[3] = {6 * phx_rng_uniform(&rng) - 3, 6 * phx_rng_uniform(&rng) - 3,
+                          -size * phx_rng_uniform(&rng)};
+    for (int v = 0; v < 8; ++v)
+      for (int a = 0; a < 3; ++a) {
+        xyz[v][a] = at[a] + size * (corner[v][a] + 0.15 * phx_rng_normal(&rng));
+        if (a == 2) lo = fmin(lo, xyz[v][a]), hi = fmax(hi, xyz[v][a]);
+      }
+    if (!(lo < 0 && hi > 0)) continue; /* across the eye's plane only */
+    ++cells;
+    phx_batch_desc bd;
+    memset(&bd, 0, sizeof bd);
+    bd.emit = 1;
+    bd.eye_plane = 1;
+    bd.window[0] = bd.window[2] = -h;
+    bd.window[1] = bd.window[3] = h;
+    cover_sink cs = {0, {0, 0, 0, 0}};
+    bd.sink = take_cover;
+    bd.sink_user = &cs;
+    phx_stats st;
+    memset(&st, 0, sizeof st);
+    /* A one-cell block (the covers are a block's: its points' flags say which are in
+     * front), points i fastest. */
+    double pts[8][3];
+    for (int v = 0; v < 8; ++v)
+      memcpy(pts[(int)corner[v][0] + 2 * (int)corner[v][1] + 4 * (int)corner[v][2]], xyz[v],
+             sizeof pts[0]);
+    const phx_block blk = {&pts[0][0], {2, 2, 2}, 0};
+    CHECK(phx_classify_block(&st, &blk, &view, &bd) == PHX_OK, "classify");
+    covered += cs.covers > 0;
+    whole += cs.covers > 0 && cs.rect[0] <= -h && cs.rect[1] >= h && cs.rect[2] <= -h &&
+             cs.rect[3] >= h;
+    for (int r = 0; r < 400; ++r) {
+      const double x = h * (2 * phx_rng_uniform(&rng) - 1), y = h * (2 * phx_rng_uniform(&rng) - 1);
+      /* The ray through projected (x, y): x right + y up + forward. */
+      double o[3] = {0, 0, 0}, d[3];
+      for (int a = 0; a < 3; ++a) d[a] = x * view.right[a] + y * view.up[a] + view.forward[a];
+      int meets = 0;
+      for (int f = 0; f < 6 && !meets; ++f)
+        for (int diag = 0; diag < 2 && !meets; ++diag) {
+          const int *q = faces[f];
+          meets = diag ? ray_meets(o, d, xyz[q[0]], xyz[q[1]], xyz[q[2]]) ||
+                             ray_meets(o, d, xyz[q[0]], xyz[q[2]], xyz[q[3]])
+                       : ray_meets(o, d, xyz[q[1]], xyz[q[2]], xyz[q[3]]) ||
+                             ray_meets(o, d, xyz[q[1]], xyz[q[3]], xyz[q[0]]);
+        }
+      if (!meets) continue;
+      ++hits;
+      const int out = !(cs.covers > 0 && x >= cs.rect[0] && x <= cs.rect[1] &&
+                        y >= cs.rect[2] && y <= cs.rect[3]);
+      outside += out;
+    }
+  }
+  printf("  %d cells across the eye's plane: %d covers (%d of the whole window), %d rays "
+         "meeting a cell, %d outside its cover\n", cells, covered, whole, hits, outside);
+  CHECK(cells > 1000 && hits > 1000, "enough cells (%d) and hits (%d)", cells, hits);
+  CHECK(outside == 0, "%d rays meet a cell outside its cover", outside);
+  CHECK(4 * whole < cells, "cells beside the eye cover less than the window (%d of %d whole)",
+        whole, cells);
+}
+
 int main(int argc, char **argv) {
   const char *only = NULL;
   for (int i = 1; i < argc; ++i) {
@@ -1563,6 +1693,7 @@ int main(int argc, char **argv) {
       {"extremes", test_extremes},     {"views", test_views},     {"tets", test_tets},
       {"badinput", test_badinput},     {"batch", test_batch},     {"filters", test_filters},
       {"counts", test_counts},         {"auto", test_auto},
-      {"frame", test_frame},           {"regions", test_regions}};
+      {"frame", test_frame},           {"regions", test_regions},
+      {"eyeplane", test_eyeplane}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
