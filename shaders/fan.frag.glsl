@@ -498,19 +498,14 @@ void main() {
       // (capped in float: a huge ratio would overflow the conversion to int)
       int m = est <= allowed ? 1
                              : int(min(ceil(sqrt(est / max(allowed, 1e-30))), float(u_tf_samples)));
-      if (m <= 1) {
-        vec4 r = preintegrated(mf, mb, l);
-        radiance = r.rgb;
-        T = r.a;
-      } else {
-        vec4 front = mf;
-        for (int k = 1; k <= m; ++k) {
-          vec4 back = k == m ? mb : tf(mix(g.sf, g.sb, float(k) / float(m)));
-          vec4 r = preintegrated(front, back, l / float(m));
-          radiance += T * r.rgb;
-          T *= r.a;
-          front = back;
-        }
+      // (m = 1: the segment whole, pre-integrated.)
+      vec4 front = mf;
+      for (int k = 1; k <= m; ++k) {
+        vec4 back = k == m ? mb : tf(mix(g.sf, g.sb, float(k) / float(m)));
+        vec4 r = preintegrated(front, back, l / float(m));
+        radiance += T * r.rgb;
+        T *= r.a;
+        front = back;
       }
     } else {
       int pieces = u_tf_integration == 1 ? 1 : u_tf_samples;

@@ -105,12 +105,7 @@ static void emit_cover(phx_stats *st, const emit_to *emit, int64_t cell, const d
 static int eye_plane_box(double box[4], const double xyz[8][3], const phx_view *v,
                          const double w[4]) {
   double e[8][3]; /* eye coordinates: right, up, depth */
-  for (int k = 0; k < 8; ++k) {
-    const double r[3] = {xyz[k][0] - v->eye[0], xyz[k][1] - v->eye[1], xyz[k][2] - v->eye[2]};
-    e[k][0] = r[0] * v->right[0] + r[1] * v->right[1] + r[2] * v->right[2];
-    e[k][1] = r[0] * v->up[0] + r[1] * v->up[1] + r[2] * v->up[2];
-    e[k][2] = r[0] * v->forward[0] + r[1] * v->forward[1] + r[2] * v->forward[2];
-  }
+  for (int k = 0; k < 8; ++k) phx_eye_of(e[k], v, xyz[k]);
   double lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
   for (int k = 0; k < 8; ++k)
     if (e[k][2] > 0)
@@ -272,14 +267,12 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
  * eye), so that each point is checked once rather than once per cell. */
 static void project_points(double *proj, uint8_t *invalid, const double *xyz, int64_t n,
                            const phx_view *v) {
-  const double *R = v->right, *U = v->up, *F = v->forward, *E = v->eye;
   for (int64_t i = 0; i < n; ++i) {
     const double *q = xyz + 3 * i;
     double *o = proj + 3 * i;
-    const double r0 = q[0] - E[0], r1 = q[1] - E[1], r2 = q[2] - E[2];
-    const double x = r0 * R[0] + r1 * R[1] + r2 * R[2];
-    const double y = r0 * U[0] + r1 * U[1] + r2 * U[2];
-    const double d = r0 * F[0] + r1 * F[1] + r2 * F[2];
+    double e[3];
+    phx_eye_of(e, v, q);
+    const double x = e[0], y = e[1], d = e[2];
     uint8_t bad = !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]));
     if (v->parallel) {
       o[0] = x;

@@ -22,7 +22,8 @@
 
 /* One thread's vertices. Padded to 128 bytes (two cache lines: a line and its
  * prefetch pair), so that threads appending to their own buffers never write a line
- * another thread reads: sharing one cost 20% of the classification at 1e7 cells. */
+ * another thread reads: when two shared a line, perf put 30% of the sink's samples on
+ * this struct's first loads (1e7 cells, 2 threads). */
 typedef struct vbuf {
   phx_gpu_vertex *v;
   size_t n, cap;

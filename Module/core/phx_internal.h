@@ -166,6 +166,16 @@ void phx_set_error(char *err, size_t errlen, const char *fmt, ...)
 #endif
     ;
 
+/* A world point in the eye's frame: (p - eye) . (right, up, forward), its depth last. The
+ * one formula of the projection (phx_view_project), the classification and the sort, so
+ * that they all round a point alike. */
+static inline void phx_eye_of(double e[3], const phx_view *v, const double p[3]) {
+  const double r0 = p[0] - v->eye[0], r1 = p[1] - v->eye[1], r2 = p[2] - v->eye[2];
+  e[0] = r0 * v->right[0] + r1 * v->right[1] + r2 * v->right[2];
+  e[1] = r0 * v->up[0] + r1 * v->up[1] + r2 * v->up[2];
+  e[2] = r0 * v->forward[0] + r1 * v->forward[1] + r2 * v->forward[2];
+}
+
 /* Depth of a projected w for a view (parallel: w; perspective: 1 / w). */
 static inline double phx_depth_of(const phx_view *view, double w) {
   return view->parallel ? w : 1.0 / w;

@@ -58,11 +58,8 @@
 /* (p - eye) . (right, up, forward), rounded once per point so that every face sharing the
  * point sees bitwise the same value; flushed to 0 below EYE_MIN, NaN when out of range. */
 static void to_eye(double o[3], const phx_view *v, const double p[3]) {
-  const double r0 = p[0] - v->eye[0], r1 = p[1] - v->eye[1], r2 = p[2] - v->eye[2];
   double e[3];
-  e[0] = r0 * v->right[0] + r1 * v->right[1] + r2 * v->right[2];
-  e[1] = r0 * v->up[0] + r1 * v->up[1] + r2 * v->up[2];
-  e[2] = r0 * v->forward[0] + r1 * v->forward[1] + r2 * v->forward[2];
+  phx_eye_of(e, v, p);
   for (int a = 0; a < 3; ++a) {
     if (!(fabs(e[a]) <= EYE_MAX)) {
       o[0] = o[1] = o[2] = NAN;

@@ -60,8 +60,9 @@ size_t phx_view_project(double *out, const phx_view *v, const double *world, siz
   if (stride == 0) stride = 3;
   for (size_t i = 0; i < count; ++i) {
     const double *p = world + i * stride;
-    const double rel[3] = {p[0] - v->eye[0], p[1] - v->eye[1], p[2] - v->eye[2]};
-    const double x = dot3(rel, v->right), y = dot3(rel, v->up), d = dot3(rel, v->forward);
+    double e[3];
+    phx_eye_of(e, v, p);
+    const double x = e[0], y = e[1], d = e[2];
     double *o = out + 3 * i;
     if (v->parallel) {
       o[0] = x;

@@ -30,6 +30,7 @@ struct phx_gl_scene {
     uint64_t whole, cut;
   } tf_auto;
   double lo[3], hi[3];    /* the points' bounds */
+  double diagonal;        /* their diagonal (gpu_extent): auto's tolerances are fractions of it */
   uint64_t kappa_clamped; /* cells with a kappa stored at the fp32 bound */
   int64_t *order;
   char emission_error[256]; /* why the emission model cannot draw these data, or "" */
@@ -317,6 +318,7 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
   s->nblocks = nblocks;
   s->ncells = ncells;
   memcpy(s->lo, lo, sizeof s->lo);
+  s->diagonal = diagonal;
   memcpy(s->hi, hi, sizeof s->hi);
   s->nbands = nbands;
   s->has_kappa = kappa;
@@ -380,9 +382,6 @@ int phx_gl_scene_set_tf(phx_gl_scene *s, char *err, size_t errlen, const phx_tf 
  * a cell on the host. */
 #define POINTS_BATCH ((size_t)1 << 15)
 
-/* The cells' points on the GPU (phx_gl_set_points), built on the first frame that takes
- * an exact segment and kept until the data change: a frame of fans alone (hex, tets, no
- * ties or covers) never needs them, and then neither the host nor GL holds them. */
 /* Puts the points of the cells listed (ascending global ids, each once) on the GPU, in
  * that order, as the compact set (phx_gl_set_point_ids); or, cells NULL, of every cell at
  * its own id (kept until the data change: points_all). In batches of POINTS_BATCH cells,
@@ -433,7 +432,10 @@ static int load_points(phx_gl_scene *s, char *err, size_t errlen, const int64_t 
 }
 
 /* The points a frame part's flagged fragments read: every cell's for exact thickness (or
- * desc.all_points); else only the cells the part flagged (phx_frame_flagged), compact. */
+ * desc.all_points), built on the first such frame and kept until the data change; else
+ * only the cells the part flagged (phx_frame_flagged), compact. A frame of fans alone
+ * (hex, tets, no ties or covers) needs none, and then neither the host nor GL holds
+ * them. */
 static int ensure_points(phx_gl_scene *s, char *err, size_t errlen,
                          const phx_gl_scene_desc *d) {
   if (d->thickness == PHX_GL_EXACT || d->all_points) return load_points(s, err, errlen, NULL, 0);
@@ -495,19 +497,11 @@ static void tf_auto_counts(phx_gl_scene *s, double tolerance) {
   s->tf_auto.cut = cut;
 }
 
-/* The scene's scale, its bounds' diagonal: auto's tolerances are fractions of it. */
-static double diagonal(const phx_gl_scene *s) {
-  return sqrt((s->hi[0] - s->lo[0]) * (s->hi[0] - s->lo[0]) +
-              (s->hi[1] - s->lo[1]) * (s->hi[1] - s->lo[1]) +
-              (s->hi[2] - s->lo[2]) * (s->hi[2] - s->lo[2]));
-}
-
 /* Auto integration's tolerance, a fraction of D per ray, as the error allowed per unit
  * length: the segments of a ray share it as their lengths (as the reference's
  * --tf-tolerance). */
 static double per_length(const phx_gl_scene *s, double tolerance) {
-  const double D = diagonal(s);
-  return tolerance / (D > 0 ? D : 1.0);
+  return tolerance / (s->diagonal > 0 ? s->diagonal : 1.0);
 }
 
 /* Fills gf for drawing desc's frame of s from view. */
@@ -631,8 +625,11 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     rep->sort_stats.seconds = 0;
     rep->passes = 1;
     rep->exact_segments = exact_segments(d, &rep->cases);
-    if (rep->exact_segments) {
-      const int st = ensure_points(s, err, errlen, d);
+    /* The kept build loaded the points its flagged cells read (every cell's, or its
+     * compact set) and nothing has replaced them since: only a request for every cell's
+     * may need more (a no-op once they are there). */
+    if (rep->exact_segments && (d->thickness == PHX_GL_EXACT || d->all_points)) {
+      const int st = load_points(s, err, errlen, NULL, 0);
       if (st != PHX_OK) return st;
     }
     rep->points_cells = phx_gl_points_cells(s->gl);
@@ -687,7 +684,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.eye_plane = 1;
   /* Auto: the tolerance is relative to the grid's scale, its bounds' diagonal. */
   fd.auto_thickness = d->auto_thickness && d->thickness == PHX_GL_FANS;
-  fd.tolerance = d->tolerance * diagonal(s);
+  fd.tolerance = d->tolerance * s->diagonal;
   /* Fans thickness with a transfer function: the fans carry their vertices' scalars. */
   fd.point_scalars = tfm && d->thickness == PHX_GL_FANS ? s->scalars : NULL;
   /* The visible rectangle in projected coordinates (vtkCamera's framing). */

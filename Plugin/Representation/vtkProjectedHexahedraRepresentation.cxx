@@ -198,8 +198,6 @@ void ForEachGrid(vtkDataObject* d, F f)
   }
 }
 
-// A statistic's value as text: enough digits that every double reads back as itself, and
-// a count as an integer.
 // A signature of the volume property's transfer function: its colour and opacity nodes,
 // colour space and opacity unit distance, hashed (FNV-1a over their bits) into a double's
 // 52-bit mantissa. Ranks compare it: equal functions give equal signatures.
@@ -239,6 +237,8 @@ double TransferSignature(vtkVolumeProperty* p)
   return static_cast<double>(h >> 12);
 }
 
+// A statistic's value as text: enough digits that every double reads back as itself, and
+// a count as an integer.
 std::string StatisticText(double value)
 {
   std::ostringstream v;
@@ -648,11 +648,8 @@ void vtkProjectedHexahedraRepresentation::UpdateMapperParameters()
 std::string vtkProjectedHexahedraRepresentation::CompositingLimit()
 {
   vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
-  if (!c || c->GetNumberOfProcesses() < 2 || this->ParallelRendering == ONE_RANK || !this->Cache)
-  {
-    return std::string();
-  }
-  if (this->OpticalModel != vtkProjectedHexahedraMapper::EMISSION_ABSORPTION)
+  if (!c || c->GetNumberOfProcesses() < 2 || this->ParallelRendering == ONE_RANK ||
+    this->OpticalModel != vtkProjectedHexahedraMapper::EMISSION_ABSORPTION || !this->Cache)
   {
     return std::string();
   }
@@ -721,6 +718,7 @@ void vtkProjectedHexahedraRepresentation::CheckRanks()
   mine[6] = TransferSignature(this->Property);
   std::vector<double> all(static_cast<size_t>(7) * n);
   c->AllGather(mine, all.data(), 7);
+  const std::string given = this->TransferWarning; // said already, not repeated
   this->TransferWarning.clear();
   if (this->OpticalModel == vtkProjectedHexahedraMapper::TRANSFER_FUNCTION &&
     c->GetLocalProcessId() == 0)
@@ -739,7 +737,7 @@ void vtkProjectedHexahedraRepresentation::CheckRanks()
              " take the range of that rank's piece only: give every rank the same range, "
              "such as RescaleTransferFunction(lo, hi) on the colour and opacity functions.";
         this->TransferWarning = m.str();
-        if (this->TransferWarning != this->LastTransferWarning)
+        if (this->TransferWarning != given)
         {
           vtkWarningMacro(<< "Projected Hexahedra: " << this->TransferWarning);
         }
@@ -747,7 +745,6 @@ void vtkProjectedHexahedraRepresentation::CheckRanks()
       }
     }
   }
-  this->LastTransferWarning = this->TransferWarning;
   const vtkMTimeType stamp = std::max(this->GetPipelineDataTime(), this->GetMTime());
   if (stamp == this->OrderCheckTime)
   {

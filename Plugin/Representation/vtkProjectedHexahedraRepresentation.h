@@ -191,7 +191,6 @@ protected:
   std::string OrderWarning;    // CheckRanks' overlap, until the next check ("" none)
   vtkMTimeType OrderCheckTime; // the data time CheckRanks last saw
   std::string TransferWarning; // CheckRanks' transfer functions that differ ("" none)
-  std::string LastTransferWarning; // the last one given (not repeated)
   int ParallelRendering = DISTRIBUTED;
   bool HasRegion = false;     // DistributeRegions drew this rank's region
   double Region[6];           // this rank's box, reported to the view as its bounds
