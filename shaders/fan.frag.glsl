@@ -37,10 +37,22 @@
 #define PHX_PRECISE
 #endif
 
+// Kept segments (compositor.c, "Kept segments"): PHX_RECORD appends each fragment's
+// segment (its cell, end scalars and length, and its rank in the drawing order) to a
+// per-pixel list as it is drawn; PHX_RESOLVE (the lists' longest length, rounded up) is a
+// full-screen pass that composites those lists again, in rank order, through shade()
+// below, so that an edit of the transfer function or the cell data with the camera still
+// needs no draw. Both need GL 4.3 (the compositor then prepends #version 430).
+#ifndef PHX_RECORD
+#define PHX_RECORD 0
+#endif
+
+#ifndef PHX_RESOLVE
 noperspective in vec2 v_xy;
 noperspective in vec2 v_depth;
 flat in uint v_cell;
 noperspective in vec2 v_scalars;
+#endif
 
 uniform samplerBuffer u_cells;
 // The cells' points: 8 texels a cell along rows of u_points_row cells (compositor.c,
@@ -398,6 +410,133 @@ vec4 phi(vec4 x) {
   return mix(direct, series, lessThan(x, vec4(0.125)));
 }
 
+// A segment of cell c, of length l, its scalar running linearly from sf at the front to
+// sb at the back (transfer functions), as the pair the blending takes: out = color + in
+// transmittance (back to front; absorption adds, its transmittance 1).
+void shade(int c, float sf, float sb, float l, out vec4 color, out vec4 transmittance) {
+  if (u_model == 2) {
+    // Transfer function: kappa(s) and C(s) from the table, s linear from the front to the
+    // back scalar: pre-integrated, the average scalar, or u_tf_samples midpoint pieces
+    // composited front to back.
+    vec3 radiance = vec3(0.0);
+    float T = 1.0;
+    if (u_tf_integration == 0) {
+      vec4 r = preintegrated(tf(sf), tf(sb), l);
+      radiance = r.rgb;
+      T = r.a;
+    } else if (u_tf_integration == 3) {
+      // Auto: the deviation of kappa and C from their chords at the middle scalar gives
+      // the segment's estimated error, d_kappa l (its optical depth) + d_C min(1,
+      // kappa_max l) (its radiance); cut into m equal pieces it falls as 1 / m^2, so m is
+      // the fewest pieces that bring it within u_tf_tolerance l (at most u_tf_samples),
+      // each piece pre-integrated from its own ends, front to back.
+      vec4 mf = tf(sf), mb = tf(sb), mm = tf(0.5 * (sf + sb));
+      vec4 d = abs(mm - 0.5 * (mf + mb));
+      float kmax = max(max(mf.a, mb.a), mm.a);
+      float est = d.a * l + max(max(d.r, d.g), d.b) * min(1.0, kmax * l);
+      float allowed = u_tf_tolerance * l;
+      // (capped in float: a huge ratio would overflow the conversion to int)
+      int m = est <= allowed ? 1
+                             : int(min(ceil(sqrt(est / max(allowed, 1e-30))), float(u_tf_samples)));
+      // (m = 1: the segment whole, pre-integrated.)
+      vec4 front = mf;
+      for (int k = 1; k <= m; ++k) {
+        vec4 back = k == m ? mb : tf(mix(sf, sb, float(k) / float(m)));
+        vec4 r = preintegrated(front, back, l / float(m));
+        radiance += T * r.rgb;
+        T *= r.a;
+        front = back;
+      }
+    } else {
+      int pieces = u_tf_integration == 1 ? 1 : u_tf_samples;
+      float h = l / float(pieces);
+      for (int k = 0; k < pieces; ++k) {
+        vec4 m = tf(mix(sf, sb, (float(k) + 0.5) / float(pieces)));
+        float x = m.a * h;
+        radiance += T * m.rgb * (x * phi(vec4(x)).x);
+        T *= exp(-x);
+      }
+    }
+    color = vec4(radiance, 0.0);
+    transmittance = vec4(T); // a, cleared to 1, becomes the volume's transmittance
+    return;
+  }
+  vec4 kappa = texelFetch(u_cells, 2 * c);
+  vec4 x = kappa * l;
+  if (u_model == 0) {
+    color = x;
+    transmittance = vec4(1.0);
+  } else {
+    vec4 e = texelFetch(u_cells, 2 * c + 1);
+    color = e * (l * phi(x)); // l phi(x) <= min(l, 1 / kappa): bounded (scene.c)
+    transmittance = exp(-x);
+  }
+}
+
+#if PHX_RECORD || defined(PHX_RESOLVE)
+// The kept segments: heads[pixel] the pixel's last node (0xffffffff: none), and per node
+// 6 words: the next node, the rank (drawing order), the cell, and sf, sb, l as float bits.
+layout(std430, binding = 0) coherent buffer phx_heads { uint heads[]; };
+layout(std430, binding = 1) buffer phx_nodes { uint nodes[]; };
+uniform int u_width; // of the target, for the pixel's index
+#endif
+
+#if PHX_RECORD
+// Counters: nodes taken (past u_nodes_cap the record is void and nothing more is
+// written), the longest list, and each pixel's length.
+layout(std430, binding = 2) coherent buffer phx_counts { uint taken, longest, lengths[]; };
+uniform uint u_nodes_cap;
+uniform uint u_rank_base; // triangles drawn before this draw call, in this frame
+
+void record(int c, float sf, float sb, float l) {
+  uint at = atomicAdd(taken, 1u);
+  if (at >= u_nodes_cap) return;
+  uint pixel = uint(gl_FragCoord.y) * uint(u_width) + uint(gl_FragCoord.x);
+  atomicMax(longest, atomicAdd(lengths[pixel], 1u) + 1u);
+  uint n = 6u * at;
+  nodes[n + 1u] = u_rank_base + uint(gl_PrimitiveID);
+  nodes[n + 2u] = uint(c);
+  nodes[n + 3u] = floatBitsToUint(sf);
+  nodes[n + 4u] = floatBitsToUint(sb);
+  nodes[n + 5u] = floatBitsToUint(l);
+  nodes[n] = atomicExchange(heads[pixel], at);
+}
+#endif
+
+#ifdef PHX_RESOLVE
+uniform vec4 u_clear; // the target's clear value (compositor.c, render_frame)
+
+// The pixel's list, sorted by rank in local arrays of PHX_RESOLVE (at least the longest
+// list), then composited in the drawing order as the blending did: out = color + in
+// transmittance. The list runs newest first, so it arrives nearly in falling rank and
+// the insertion sort seldom moves an entry.
+void main() {
+  uint pixel = uint(gl_FragCoord.y) * uint(u_width) + uint(gl_FragCoord.x);
+  uint key[PHX_RESOLVE], index[PHX_RESOLVE];
+  int n = 0;
+  for (uint at = heads[pixel]; at != 0xffffffffu && n < PHX_RESOLVE; at = nodes[6u * at]) {
+    uint r = nodes[6u * at + 1u];
+    int j = n++;
+    for (; j > 0 && key[j - 1] < r; --j) {
+      key[j] = key[j - 1];
+      index[j] = index[j - 1];
+    }
+    key[j] = r;
+    index[j] = at;
+  }
+  vec4 acc = u_clear;
+  for (int k = n - 1; k >= 0; --k) {
+    uint at = 6u * index[k];
+    vec4 color, transmittance;
+    shade(int(nodes[at + 2u]), uintBitsToFloat(nodes[at + 3u]), uintBitsToFloat(nodes[at + 4u]),
+          uintBitsToFloat(nodes[at + 5u]), color, transmittance);
+    acc = color + acc * transmittance;
+  }
+  o_color = acc;
+}
+#endif
+
+#ifndef PHX_RESOLVE
 void main() {
   // Bit 31 marks the fans of one tet of the cell (tets mode or the fallback): their
   // thickness is the tet's own, from the fans, in every mode. Bit 30 (PHX_GPU_EXACT_BIT:
@@ -469,66 +608,15 @@ void main() {
       g.sb = mix(g.s_enter, g.s_exit, clamp((b - g.enter) / width, 0.0, 1.0));
     }
   }
-  if (u_model == 2) {
-    // Transfer function: kappa(s) and C(s) from the table, s linear from the front to the
-    // back scalar: pre-integrated, the average scalar, or u_tf_samples midpoint pieces
-    // composited front to back. Cells without their ends' scalars (no exact segment:
-    // grazing rays, tangled cells; and no fan scalars) use their mean scalar.
-    if (fan_scalars ? isnan(g.sf + g.sb) : !g.ok) {
-      vec4 s03 = texelFetch(u_scalars, 2 * c), s47 = texelFetch(u_scalars, 2 * c + 1);
-      g.sf = g.sb = dot(s03 + s47, vec4(0.125));
-    }
-    vec3 radiance = vec3(0.0);
-    float T = 1.0;
-    if (u_tf_integration == 0) {
-      vec4 r = preintegrated(tf(g.sf), tf(g.sb), l);
-      radiance = r.rgb;
-      T = r.a;
-    } else if (u_tf_integration == 3) {
-      // Auto: the deviation of kappa and C from their chords at the middle scalar gives
-      // the segment's estimated error, d_kappa l (its optical depth) + d_C min(1,
-      // kappa_max l) (its radiance); cut into m equal pieces it falls as 1 / m^2, so m is
-      // the fewest pieces that bring it within u_tf_tolerance l (at most u_tf_samples),
-      // each piece pre-integrated from its own ends, front to back.
-      vec4 mf = tf(g.sf), mb = tf(g.sb), mm = tf(0.5 * (g.sf + g.sb));
-      vec4 d = abs(mm - 0.5 * (mf + mb));
-      float kmax = max(max(mf.a, mb.a), mm.a);
-      float est = d.a * l + max(max(d.r, d.g), d.b) * min(1.0, kmax * l);
-      float allowed = u_tf_tolerance * l;
-      // (capped in float: a huge ratio would overflow the conversion to int)
-      int m = est <= allowed ? 1
-                             : int(min(ceil(sqrt(est / max(allowed, 1e-30))), float(u_tf_samples)));
-      // (m = 1: the segment whole, pre-integrated.)
-      vec4 front = mf;
-      for (int k = 1; k <= m; ++k) {
-        vec4 back = k == m ? mb : tf(mix(g.sf, g.sb, float(k) / float(m)));
-        vec4 r = preintegrated(front, back, l / float(m));
-        radiance += T * r.rgb;
-        T *= r.a;
-        front = back;
-      }
-    } else {
-      int pieces = u_tf_integration == 1 ? 1 : u_tf_samples;
-      float h = l / float(pieces);
-      for (int k = 0; k < pieces; ++k) {
-        vec4 m = tf(mix(g.sf, g.sb, (float(k) + 0.5) / float(pieces)));
-        float x = m.a * h;
-        radiance += T * m.rgb * (x * phi(vec4(x)).x);
-        T *= exp(-x);
-      }
-    }
-    o_color = vec4(radiance, 0.0);
-    o_transmittance = vec4(T); // a, cleared to 1, becomes the volume's transmittance
-    return;
+  // Transfer function: cells without their ends' scalars (no exact segment: grazing
+  // rays, tangled cells; and no fan scalars) use their mean scalar.
+  if (u_model == 2 && (fan_scalars ? isnan(g.sf + g.sb) : !g.ok)) {
+    vec4 s03 = texelFetch(u_scalars, 2 * c), s47 = texelFetch(u_scalars, 2 * c + 1);
+    g.sf = g.sb = dot(s03 + s47, vec4(0.125));
   }
-  vec4 kappa = texelFetch(u_cells, 2 * c);
-  vec4 x = kappa * l;
-  if (u_model == 0) {
-    o_color = x;
-    o_transmittance = vec4(1.0);
-  } else {
-    vec4 e = texelFetch(u_cells, 2 * c + 1);
-    o_color = e * (l * phi(x)); // l phi(x) <= min(l, 1 / kappa): bounded (scene.c)
-    o_transmittance = exp(-x);
-  }
+#if PHX_RECORD
+  record(c, g.sf, g.sb, l);
+#endif
+  shade(c, g.sf, g.sb, l, o_color, o_transmittance);
 }
+#endif

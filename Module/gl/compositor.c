@@ -17,12 +17,20 @@ extern const char phx_shader_composite_vert[], phx_shader_composite_frag[];
 typedef struct gl_api {
 #define PHX_GL_FUNC(ret, name, args) ret(APIENTRY *name) args;
 #include "gl_funcs.h"
+#include "gl_funcs_segments.h"
 #undef PHX_GL_FUNC
 } gl_api;
 
 #define PHX_GL_PSI_SIZE 256
 
 #define PHX_GL_VARIANTS 96 /* 3 models x 2 thicknesses x 4 integrations x 2 projections x 2 clips */
+/* Resolve variants (fan.frag.glsl, PHX_RESOLVE): the lists' longest length, rounded up to
+ * 16 << 2k, k < PHX_GL_DEPTH_CLASSES; a pixel with more than the last (4096) keeps no
+ * segments. */
+#define PHX_GL_DEPTH_CLASSES 5
+
+/* Kept segments: each fragment of a recorded frame as a node of 6 words (fan.frag.glsl). */
+#define PHX_GL_NODE_BYTES 24
 
 struct phx_gl {
   gl_api f;
@@ -32,6 +40,24 @@ struct phx_gl {
    * texture at max_tex^2 / 8 cells. */
   GLint max_tex;
   GLuint variants[PHX_GL_VARIANTS];
+  /* Kept segments (phx_gl_frame.keep): the recording variants, the resolving ones, their
+   * uniforms, the three buffers (heads, nodes, counters) and what the record holds. */
+  int segments_ok; /* GL 4.3 and its entry points */
+  GLuint record_variants[PHX_GL_VARIANTS], resolve_variants[PHX_GL_DEPTH_CLASSES][4 * 3];
+  GLint u_width, u_nodes_cap, u_rank_base, u_clear;
+  GLuint seg_buf[3];
+  size_t seg_pixels, seg_nodes; /* allocated */
+  struct {
+    uint64_t tag;   /* 0: none */
+    int width, height, model, depth_class;
+    uint64_t nodes;
+    float *depth;   /* the scene depth it was clipped to, or NULL */
+    size_t depth_cap;
+    int clipped, region;
+    double region_box[6];
+  } kept;
+  /* The fragments the last full frame drew (its GL_SAMPLES_PASSED): a record's size. */
+  uint64_t last_fragments;
   GLuint program, cells_buf, cells_tex, points_tex, fbo, target;
   /* The vertex chunks' ring (render_frame): PHX_GL_RING buffers, each with its vertex
    * array, allocated once at ring_bytes and refilled in turn. */
@@ -87,9 +113,9 @@ static int check(phx_gl *gl, char *err, size_t errlen, const char *pass) {
   return PHX_E_GL;
 }
 
-static GLuint compile(phx_gl *gl, char *err, size_t errlen, GLenum type, const char *defines,
-                      const char *src, const char *name) {
-  const GLchar *parts[3] = {"#version 330 core\n", defines, src};
+static GLuint compile(phx_gl *gl, char *err, size_t errlen, GLenum type, const char *version,
+                      const char *defines, const char *src, const char *name) {
+  const GLchar *parts[3] = {version, defines, src};
   const GLuint s = gl->f.CreateShader(type);
   gl->f.ShaderSource(s, 3, parts, NULL);
   gl->f.CompileShader(s);
@@ -117,12 +143,15 @@ static void split_float(double x, float *hi, float *lo) {
   *lo = (float)(x - (double)rounded);
 }
 
-/* Compiles and links a program of two embedded shaders; 0 with err set on failure. */
-static GLuint link_program(phx_gl *gl, char *err, size_t errlen, const char *defines,
-                           const char *vsrc, const char *fsrc, const char *name) {
-  const GLuint vs = compile(gl, err, errlen, GL_VERTEX_SHADER, defines, vsrc, name);
+/* Compiles and links a program of two embedded shaders, GLSL 3.30 (4.30 with glsl430);
+ * 0 with err set on failure. */
+static GLuint link_program(phx_gl *gl, char *err, size_t errlen, int glsl430,
+                           const char *defines, const char *vsrc, const char *fsrc,
+                           const char *name) {
+  const char *version = glsl430 ? "#version 430 core\n" : "#version 330 core\n";
+  const GLuint vs = compile(gl, err, errlen, GL_VERTEX_SHADER, version, defines, vsrc, name);
   if (!vs) return 0;
-  const GLuint fs = compile(gl, err, errlen, GL_FRAGMENT_SHADER, defines, fsrc, name);
+  const GLuint fs = compile(gl, err, errlen, GL_FRAGMENT_SHADER, version, defines, fsrc, name);
   if (!fs) {
     gl->f.DeleteShader(vs);
     return 0;
@@ -154,23 +183,44 @@ static int variant_key(int model, int exact, int integration, int perspective, i
                                    4 * (perspective + 2 * clip)));
 }
 
-/* Makes the variant current (compiling it on first use) and looks up its uniforms. */
-static int use_variant(phx_gl *gl, char *err, size_t errlen, int key) {
-  if (!gl->variants[key]) {
-    const int model = key % 3, exact = key / 3 % 2, integration = key / 6 % 4;
-    const int perspective = key / 24 % 2, clip = key / 48;
-    char defines[160], name[48];
-    snprintf(defines, sizeof defines,
-             "#define PHX_MODEL %d\n#define PHX_THICKNESS %d\n#define PHX_TF_INTEGRATION %d\n"
-             "#define PHX_PERSPECTIVE %d\n#define PHX_CLIP %d\n",
-             model, exact, integration, perspective, clip);
-    snprintf(name, sizeof name, "fan (variant %d)", key);
-    gl->variants[key] = link_program(gl, err, errlen, defines, phx_shader_fan_vert,
-                                     phx_shader_fan_frag, name);
-    if (!gl->variants[key]) return PHX_E_GL;
+/* The passes of the fan program: a draw, a draw that also records its segments, and the
+ * resolve of a record (compositor.c, "Kept segments"). */
+enum { PASS_DRAW = 0, PASS_RECORD = 1, PASS_RESOLVE = 2 };
+
+/* Makes the variant current (compiling it on first use) and looks up its uniforms. A
+ * resolve variant (pass PASS_RESOLVE, depth_class its lists' length class) takes only the
+ * model and integration of key. */
+static int use_variant(phx_gl *gl, char *err, size_t errlen, int key, int pass,
+                       int depth_class) {
+  const int model = key % 3, exact = key / 3 % 2, integration = key / 6 % 4;
+  const int perspective = key / 24 % 2, clip = key / 48;
+  GLuint *slot = pass == PASS_DRAW     ? &gl->variants[key]
+                 : pass == PASS_RECORD ? &gl->record_variants[key]
+                                       : &gl->resolve_variants[depth_class][key % 12];
+  if (!*slot) {
+    char defines[224], name[64];
+    int n = snprintf(defines, sizeof defines,
+                     "#define PHX_MODEL %d\n#define PHX_THICKNESS %d\n#define PHX_TF_INTEGRATION %d\n"
+                     "#define PHX_PERSPECTIVE %d\n#define PHX_CLIP %d\n",
+                     model, pass == PASS_RESOLVE ? 0 : exact, integration,
+                     pass == PASS_RESOLVE ? 0 : perspective, pass == PASS_RESOLVE ? 0 : clip);
+    if (pass == PASS_RECORD) snprintf(defines + n, sizeof defines - (size_t)n, "#define PHX_RECORD 1\n");
+    if (pass == PASS_RESOLVE)
+      snprintf(defines + n, sizeof defines - (size_t)n, "#define PHX_RESOLVE %d\n",
+               16 << (2 * depth_class));
+    snprintf(name, sizeof name, "fan (variant %d%s)", key,
+             pass == PASS_RECORD ? ", recording" : pass == PASS_RESOLVE ? ", resolve" : "");
+    *slot = link_program(gl, err, errlen, pass != PASS_DRAW, defines,
+                         pass == PASS_RESOLVE ? phx_shader_composite_vert : phx_shader_fan_vert,
+                         phx_shader_fan_frag, name);
+    if (!*slot) return PHX_E_GL;
   }
-  gl->program = gl->variants[key];
+  gl->program = *slot;
   gl->f.UseProgram(gl->program);
+  gl->u_width = gl->f.GetUniformLocation(gl->program, "u_width");
+  gl->u_nodes_cap = gl->f.GetUniformLocation(gl->program, "u_nodes_cap");
+  gl->u_rank_base = gl->f.GetUniformLocation(gl->program, "u_rank_base");
+  gl->u_clear = gl->f.GetUniformLocation(gl->program, "u_clear");
   gl->u_ndc = gl->f.GetUniformLocation(gl->program, "u_ndc");
   gl->u_cells = gl->f.GetUniformLocation(gl->program, "u_cells");
   gl->u_points = gl->f.GetUniformLocation(gl->program, "u_points");
@@ -203,7 +253,7 @@ static int use_variant(phx_gl *gl, char *err, size_t errlen, int key) {
 }
 
 static int build_program(phx_gl *gl, char *err, size_t errlen) {
-  gl->composite = link_program(gl, err, errlen, "", phx_shader_composite_vert,
+  gl->composite = link_program(gl, err, errlen, 0, "", phx_shader_composite_vert,
                                phx_shader_composite_frag, "composite");
   if (!gl->composite) return PHX_E_GL;
   gl->uc_image = gl->f.GetUniformLocation(gl->composite, "u_image");
@@ -213,7 +263,8 @@ static int build_program(phx_gl *gl, char *err, size_t errlen) {
   gl->uc_pass = gl->f.GetUniformLocation(gl->composite, "u_pass");
   gl->uc_gray = gl->f.GetUniformLocation(gl->composite, "u_gray");
   /* One variant now, so that a shader that does not compile is reported at creation. */
-  const int s = use_variant(gl, err, errlen, variant_key(PHX_GL_ABSORPTION, 0, 0, 0, 0));
+  const int s = use_variant(gl, err, errlen, variant_key(PHX_GL_ABSORPTION, 0, 0, 0, 0),
+                            PASS_DRAW, 0);
   gl->f.UseProgram(0);
   return s;
 }
@@ -244,6 +295,16 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
   }
 #include "gl_funcs.h"
 #undef PHX_GL_FUNC
+  /* The kept segments' entry points: optional (segments_ok below). */
+  int have_segment_funcs = 1;
+#define PHX_GL_FUNC(ret, name, args)                                                       \
+  {                                                                                        \
+    const phx_gl_proc p = getproc(user, "gl" #name);                                       \
+    have_segment_funcs &= p != NULL;                                                       \
+    if (p) memcpy(&gl->f.name, &p, sizeof p);                                              \
+  }
+#include "gl_funcs_segments.h"
+#undef PHX_GL_FUNC
   const char *ren = (const char *)gl->f.GetString(GL_RENDERER);
   const char *ver = (const char *)gl->f.GetString(GL_VERSION);
   snprintf(gl->renderer, sizeof gl->renderer, "%s", ren ? ren : "?");
@@ -262,6 +323,7 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
   gl->f.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &gl->max_size);
   gl->f.GetIntegerv(GL_MAX_TEXTURE_SIZE, &gl->max_tex);
   gl->f.GetIntegerv(GL_SUBPIXEL_BITS, &gl->subpixel_bits);
+  gl->segments_ok = have_segment_funcs && major * 10 + minor >= 43;
   if (dual < 1) {
     set_err(err, errlen, "%s has no dual-source blending (GL_MAX_DUAL_SOURCE_DRAW_BUFFERS %d)",
             gl->renderer, dual);
@@ -289,6 +351,7 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
     gl->f.GenTextures(1, &gl->tau_tex);
     gl->f.GenFramebuffers(1, &gl->depth_fbo);
     gl->f.GenRenderbuffers(1, &gl->depth_rb);
+    gl->f.GenBuffers(3, gl->seg_buf);
     for (int k = 0; k < PHX_GL_RING; ++k) {
       gl->f.BindVertexArray(gl->vao[k]);
       gl->f.BindBuffer(GL_ARRAY_BUFFER, gl->vbo[k]);
@@ -335,13 +398,21 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
 void phx_gl_forget(phx_gl *gl) {
   if (!gl) return;
   free(gl->rows);
+  free(gl->kept.depth);
   free(gl);
 }
 
 void phx_gl_destroy(phx_gl *gl) {
   if (!gl) return;
-  for (int k = 0; k < PHX_GL_VARIANTS; ++k)
+  for (int k = 0; k < PHX_GL_VARIANTS; ++k) {
     if (gl->variants[k]) gl->f.DeleteProgram(gl->variants[k]);
+    if (gl->record_variants[k]) gl->f.DeleteProgram(gl->record_variants[k]);
+  }
+  for (int c = 0; c < PHX_GL_DEPTH_CLASSES; ++c)
+    for (int k = 0; k < 12; ++k)
+      if (gl->resolve_variants[c][k]) gl->f.DeleteProgram(gl->resolve_variants[c][k]);
+  if (gl->seg_buf[0]) gl->f.DeleteBuffers(3, gl->seg_buf);
+  free(gl->kept.depth);
   if (gl->composite) gl->f.DeleteProgram(gl->composite);
   if (gl->composite_vao) gl->f.DeleteVertexArrays(1, &gl->composite_vao);
   if (gl->tau_tex) gl->f.DeleteTextures(1, &gl->tau_tex);
@@ -652,14 +723,16 @@ static int ensure_target(phx_gl *gl, char *err, size_t errlen, int w, int h) {
  * uniforms; they stay with the program, so a frame can switch between two such programs
  * with UseProgram alone. */
 static int set_program(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame *frame,
-                       int exact) {
+                       int exact, int pass, int depth_class) {
   const phx_view *v = frame->view;
   const double aspect = (double)frame->width / frame->height;
   const double half = v->parallel ? v->parallel_scale : v->tan_half_angle;
   const int s = use_variant(gl, err, errlen,
                             variant_key((int)frame->model, exact, (int)frame->tf_integration,
-                                        !v->parallel, frame->scene_depth != NULL));
+                                        !v->parallel, frame->scene_depth != NULL),
+                            pass, depth_class);
   if (s != PHX_OK) return s;
+  gl->f.Uniform1i(gl->u_width, frame->width);
   gl->f.Uniform2f(gl->u_ndc, (float)(1.0 / (half * aspect)), (float)(1.0 / half));
   gl->f.Uniform1i(gl->u_scalars, 4);
   gl->f.Uniform1i(gl->u_tf, 3);
@@ -719,6 +792,129 @@ static int set_program(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame 
   return PHX_OK;
 }
 
+/* ------------------------------------------------------------ kept segments */
+
+/*
+ * Kept segments. A frame drawn with phx_gl_frame.keep set records every fragment's
+ * segment as it composites it: its cell, the scalars at its ends, its length (what the
+ * fan shader computed from the fans or the exact intersection, clipped to the opaque
+ * geometry and the region) and its rank in the drawing order, as a node of a per-pixel
+ * list (fan.frag.glsl, PHX_RECORD; a GL 4.3 atomic counter hands out the nodes).
+ * phx_gl_resolve then draws a frame of the same camera and geometry without its
+ * triangles: one full-screen pass sorts each pixel's list by rank and composites it
+ * through the same shade() as the draw, with the transfer function, cell data and
+ * background of its own frame. What a draw costs per triangle (vertices, set-up,
+ * rasterisation) is not paid again, nor what the fans cost per fragment.
+ */
+
+/* The value the target is cleared to: the radiance behind the volume and, for transfer
+ * functions, the transmittance 1 in A. */
+static void clear_value(const phx_gl_frame *frame, float c[4]) {
+  const float *bg = frame->background;
+  if (frame->model == PHX_GL_TF) {
+    c[0] = bg[0], c[1] = bg[1], c[2] = bg[2], c[3] = 1.0f;
+  } else if (frame->model != PHX_GL_ABSORPTION) {
+    c[0] = bg[0], c[1] = bg[1], c[2] = bg[2], c[3] = bg[3];
+  } else {
+    c[0] = c[1] = c[2] = c[3] = 0.0f;
+  }
+}
+
+/* Grows buffer k of the segments to at least bytes (contents undefined). */
+static int segments_reserve(phx_gl *gl, int k, size_t bytes, size_t *have) {
+  gl->f.BindBuffer(GL_SHADER_STORAGE_BUFFER, gl->seg_buf[k]);
+  if (*have < bytes) {
+    gl->f.BufferData(GL_SHADER_STORAGE_BUFFER, (GLsizeiptr)bytes, NULL, GL_DYNAMIC_COPY);
+    if (gl->f.GetError() == GL_OUT_OF_MEMORY) {
+      *have = 0;
+      return 0;
+    }
+    *have = bytes;
+  }
+  return 1;
+}
+
+/* Makes room for a record of the frame: the nodes for its fragments (the last frame's
+ * count, a sixteenth more), within the budget; clears the heads and counters and binds
+ * the buffers. Returns the node capacity, or 0 with st->keep set to why not. */
+static size_t segments_begin(phx_gl *gl, const phx_gl_frame *frame, phx_gl_stats *st) {
+  const size_t pixels = (size_t)frame->width * (size_t)frame->height;
+  const size_t budget = frame->keep_max_bytes ? frame->keep_max_bytes : PHX_GL_KEEP_MAX_BYTES;
+  size_t want = (size_t)gl->last_fragments + (size_t)(gl->last_fragments / 16) + 1024;
+  const size_t fixed = pixels * 2 * sizeof(GLuint) + 2 * sizeof(GLuint);
+  if (budget <= fixed || want > (budget - fixed) / PHX_GL_NODE_BYTES) {
+    st->keep = PHX_GL_KEEP_TOO_LARGE;
+    return 0;
+  }
+  size_t have_heads = gl->seg_pixels * sizeof(GLuint), have_counts = gl->seg_pixels ? have_heads + 8 : 0;
+  size_t have_nodes = gl->seg_nodes * PHX_GL_NODE_BYTES;
+  if (have_nodes / PHX_GL_NODE_BYTES > want && have_nodes <= budget - fixed)
+    want = have_nodes / PHX_GL_NODE_BYTES; /* keep a larger allocation */
+  if (!segments_reserve(gl, 0, pixels * sizeof(GLuint), &have_heads) ||
+      !segments_reserve(gl, 2, pixels * sizeof(GLuint) + 8, &have_counts) ||
+      !segments_reserve(gl, 1, want * PHX_GL_NODE_BYTES, &have_nodes)) {
+    gl->seg_pixels = gl->seg_nodes = 0;
+    st->keep = PHX_GL_KEEP_TOO_LARGE;
+    return 0;
+  }
+  gl->seg_pixels = have_heads / sizeof(GLuint);
+  gl->seg_nodes = have_nodes / PHX_GL_NODE_BYTES;
+  const GLuint none = 0xffffffffu, zero = 0;
+  gl->f.BindBuffer(GL_SHADER_STORAGE_BUFFER, gl->seg_buf[0]);
+  gl->f.ClearBufferData(GL_SHADER_STORAGE_BUFFER, GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &none);
+  gl->f.BindBuffer(GL_SHADER_STORAGE_BUFFER, gl->seg_buf[2]);
+  gl->f.ClearBufferData(GL_SHADER_STORAGE_BUFFER, GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+  gl->f.BindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+  for (int k = 0; k < 3; ++k) gl->f.BindBufferBase(GL_SHADER_STORAGE_BUFFER, (GLuint)k, gl->seg_buf[k]);
+  return gl->seg_nodes;
+}
+
+/* After a recording frame's draws: whether its record holds (every fragment got a node,
+ * no list longer than the last resolve class), kept in gl->kept under the frame's tag. */
+static void segments_end(phx_gl *gl, const phx_gl_frame *frame, phx_gl_stats *st, size_t cap) {
+  GLuint counts[2] = {0, 0};
+  gl->f.MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+  gl->f.BindBuffer(GL_SHADER_STORAGE_BUFFER, gl->seg_buf[2]);
+  gl->f.GetBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, sizeof counts, counts);
+  gl->f.BindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+  if (counts[0] > cap) {
+    st->keep = PHX_GL_KEEP_GREW;
+    return;
+  }
+  int depth_class = 0;
+  while (depth_class < PHX_GL_DEPTH_CLASSES && (GLuint)(16 << (2 * depth_class)) < counts[1])
+    ++depth_class;
+  if (depth_class == PHX_GL_DEPTH_CLASSES) {
+    st->keep = PHX_GL_KEEP_TOO_DEEP;
+    return;
+  }
+  const size_t pixels = (size_t)frame->width * (size_t)frame->height;
+  if (frame->scene_depth) {
+    if (gl->kept.depth_cap < pixels) {
+      float *d = (float *)realloc(gl->kept.depth, pixels * sizeof *d);
+      if (!d) {
+        st->keep = PHX_GL_KEEP_TOO_LARGE;
+        return;
+      }
+      gl->kept.depth = d;
+      gl->kept.depth_cap = pixels;
+    }
+    memcpy(gl->kept.depth, frame->scene_depth, pixels * sizeof(float));
+  }
+  gl->kept.tag = frame->keep;
+  gl->kept.width = frame->width;
+  gl->kept.height = frame->height;
+  gl->kept.model = (int)frame->model;
+  gl->kept.depth_class = depth_class;
+  gl->kept.nodes = counts[0];
+  gl->kept.clipped = frame->scene_depth != NULL;
+  gl->kept.region = frame->region != NULL;
+  if (frame->region) memcpy(gl->kept.region_box, frame->region, sizeof gl->kept.region_box);
+  st->keep = PHX_GL_KEEP_KEPT;
+  st->kept_segments = counts[0];
+  st->longest_list = counts[1];
+}
+
 static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
                         const phx_gl_frame *frame, phx_gl_vertex_source next, void *user,
                         size_t nverts) {
@@ -762,14 +958,11 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   const GLenum draw = GL_COLOR_ATTACHMENT0;
   gl->f.DrawBuffers(1, &draw);
   gl->f.Viewport(0, 0, frame->width, frame->height);
-  const float *bg = frame->background;
-  if (frame->model == PHX_GL_TF)
-    gl->f.ClearColor(bg[0], bg[1], bg[2], 1.0f); /* a: the transmittance */
-  else if (frame->model != PHX_GL_ABSORPTION)
-    gl->f.ClearColor(bg[0], bg[1], bg[2], bg[3]);
-  else
-    gl->f.ClearColor(0, 0, 0, 0);
+  float clear[4];
+  clear_value(frame, clear);
+  gl->f.ClearColor(clear[0], clear[1], clear[2], clear[3]);
   if (!frame->accumulate) gl->f.Clear(GL_COLOR_BUFFER_BIT);
+  gl->kept.tag = 0; /* the target is drawn again: any record is void */
   gl->f.Disable(GL_DEPTH_TEST);
   gl->f.Disable(GL_CULL_FACE);
   gl->f.Disable(GL_SCISSOR_TEST);
@@ -808,8 +1001,19 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
    * every fragment: 5x the draw on the combustor). That variant is made current when the
    * first flagged triangle comes: the frame is streamed, not scanned first. */
   GLuint programs[2] = {0, 0}; /* [0] the mode's, [1] for flagged triangles */
-  if ((s = set_program(gl, err, errlen, frame, exact)) != PHX_OK) return s;
+  /* Kept segments: recorded by the recording variants, each draw call told its first
+   * triangle's rank (u_rank_base, per program). */
+  size_t cap = 0;
+  if (frame->keep && !frame->accumulate) {
+    if (!gl->segments_ok) st.keep = PHX_GL_KEEP_UNSUPPORTED;
+    else cap = segments_begin(gl, frame, &st);
+  }
+  const int pass = cap ? PASS_RECORD : PASS_DRAW;
+  GLint rank_loc[2] = {-1, -1};
+  if ((s = set_program(gl, err, errlen, frame, exact, pass, 0)) != PHX_OK) return s;
   programs[0] = gl->program;
+  rank_loc[0] = rank_loc[1] = gl->u_rank_base;
+  if (cap) gl->f.Uniform1ui(gl->u_nodes_cap, (GLuint)cap);
   if (exact) programs[1] = programs[0];
   gl->f.ActiveTexture(GL_TEXTURE1);
   gl->f.BindTexture(GL_TEXTURE_2D, gl->points_tex);
@@ -876,12 +1080,15 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
           s = PHX_E_INVALID;
           break;
         }
-        if ((s = set_program(gl, err, errlen, frame, 1)) != PHX_OK) break;
+        if ((s = set_program(gl, err, errlen, frame, 1, pass, 0)) != PHX_OK) break;
         programs[1] = gl->program;
+        rank_loc[1] = gl->u_rank_base;
+        if (cap) gl->f.Uniform1ui(gl->u_nodes_cap, (GLuint)cap);
         e = r + 3; /* the run's end, now that the two programs differ */
         while (e < n && ((verts[e].cell & PHX_GPU_EXACT_BIT) != 0) == kind) e += 3;
       }
       if (programs[0] != programs[1]) gl->f.UseProgram(programs[kind]);
+      if (cap) gl->f.Uniform1ui(rank_loc[kind], (GLuint)((drawn + r) / 3));
       gl->f.DrawArrays(GL_TRIANGLES, (GLint)r, (GLsizei)(e - r));
       ++st.draws;
       r = e;
@@ -899,6 +1106,7 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   }
   gl->f.EndQuery(GL_TIME_ELAPSED);
   gl->f.EndQuery(GL_SAMPLES_PASSED);
+  if (cap) segments_end(gl, frame, &st, cap);
   gl->f.Finish();
   st.draw_seconds = phx_seconds() - t_draw - st.upload_seconds;
   gl->f.BindVertexArray(0);
@@ -912,6 +1120,8 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   st.triangles = nverts / 3;
   st.fragments = samples;
   st.gpu_seconds = 1e-9 * (double)ns;
+  /* A record's size next time: the frame's fragments, over its accumulated parts. */
+  gl->last_fragments = (frame->accumulate ? gl->last_fragments : 0) + samples;
   if (stats) *stats = st;
   return check(gl, err, errlen, "queries");
 }
@@ -950,6 +1160,84 @@ int phx_gl_render_stream(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errl
   gl->last_model = s == PHX_OK ? frame->model : gl->last_model;
   gl->have_frame = s == PHX_OK;
   return s;
+}
+
+/* Whether the record holds the segments of frame: its tag, size and model, and the same
+ * opaque depths and region it was clipped to. */
+static int kept_matches(const phx_gl *gl, const phx_gl_frame *frame) {
+  const size_t pixels = (size_t)frame->width * (size_t)frame->height;
+  if (!frame->keep || gl->kept.tag != frame->keep || gl->kept.width != frame->width ||
+      gl->kept.height != frame->height || gl->kept.model != (int)frame->model ||
+      gl->width != frame->width || gl->height != frame->height ||
+      gl->kept.clipped != (frame->scene_depth != NULL) || gl->kept.region != (frame->region != NULL))
+    return 0;
+  if (frame->scene_depth && memcmp(gl->kept.depth, frame->scene_depth, pixels * sizeof(float)))
+    return 0;
+  return !frame->region ||
+         !memcmp(gl->kept.region_box, frame->region, sizeof gl->kept.region_box);
+}
+
+int phx_gl_resolve(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
+                   const phx_gl_frame *frame) {
+  if (err && errlen) err[0] = '\0';
+  if (!gl || !frame || !frame->view || frame->width < 1 || frame->height < 1 ||
+      (unsigned)frame->model > PHX_GL_TF || (unsigned)frame->tf_integration > PHX_GL_TF_AUTO) {
+    set_err(err, errlen, "phx_gl_resolve: bad arguments");
+    return PHX_E_INVALID;
+  }
+  if (!gl->segments_ok || !kept_matches(gl, frame)) return 0;
+  if (frame->model == PHX_GL_TF && (gl->nscalar_cells < gl->ncells || gl->tf_n < 2)) {
+    set_err(err, errlen, "the transfer-function model needs the point scalars of every cell "
+            "and a table (phx_gl_set_scalars, phx_gl_set_tf)");
+    return PHX_E_INVALID;
+  }
+  phx_gl_stats st;
+  memset(&st, 0, sizeof st);
+  const fb_bindings b = save_fbs(gl);
+  int s = ensure_target(gl, err, errlen, frame->width, frame->height);
+  if (s == PHX_OK) {
+    const GLenum draw = GL_COLOR_ATTACHMENT0;
+    gl->f.DrawBuffers(1, &draw);
+    gl->f.Viewport(0, 0, frame->width, frame->height);
+    gl->f.Disable(GL_BLEND);
+    gl->f.Disable(GL_DEPTH_TEST);
+    gl->f.Disable(GL_CULL_FACE);
+    gl->f.Disable(GL_SCISSOR_TEST);
+    gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    s = set_program(gl, err, errlen, frame, 0, PASS_RESOLVE, gl->kept.depth_class);
+  }
+  if (s == PHX_OK) {
+    float clear[4];
+    clear_value(frame, clear);
+    gl->f.Uniform4f(gl->u_clear, clear[0], clear[1], clear[2], clear[3]);
+    gl->f.ActiveTexture(GL_TEXTURE0);
+    gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->cells_tex);
+    for (int k = 0; k < 2; ++k)
+      gl->f.BindBufferBase(GL_SHADER_STORAGE_BUFFER, (GLuint)k, gl->seg_buf[k]);
+    gl->f.Finish();
+    const double t0 = phx_seconds();
+    gl->f.BindVertexArray(gl->composite_vao);
+    gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
+    gl->f.BindVertexArray(0);
+    gl->f.Finish();
+    st.draw_seconds = phx_seconds() - t0;
+    gl->f.UseProgram(0);
+    st.draws = 1;
+    st.keep = PHX_GL_KEEP_RESOLVED;
+    st.kept_segments = gl->kept.nodes;
+    st.fragments = gl->kept.nodes;
+    s = check(gl, err, errlen, "resolving the kept segments");
+  }
+  restore_fbs(gl, b);
+  if (s != PHX_OK) {
+    gl->kept.tag = 0;
+    gl->have_frame = 0;
+    return s;
+  }
+  gl->last_model = frame->model;
+  gl->have_frame = 1;
+  if (stats) *stats = st;
+  return 1;
 }
 
 int phx_gl_read(phx_gl *gl, float *image, size_t count, phx_gl_stats *stats) {

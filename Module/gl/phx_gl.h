@@ -216,7 +216,31 @@ typedef struct phx_gl_frame {
    * order is the whole scene's: a face two boxes share is crossed at the same depth in
    * both. A face is placed to fp32's precision of its distance from the eye. */
   const double *region;
+  /* Kept segments (optional, GL 4.3): nonzero, a tag naming the frame's geometry and
+   * camera: the draw also keeps each fragment's segment (cell, end scalars, length, order)
+   * in GL, so that phx_gl_resolve can composite a later frame of the same tag without
+   * drawing (an edit of the transfer function, the cell data or the background). The
+   * record holds at most keep_max_bytes of GL memory (0: PHX_GL_KEEP_MAX_BYTES): 24 bytes
+   * a fragment, 8 a pixel. phx_gl_stats.keep says whether it was kept. Ignored when
+   * accumulating. */
+  uint64_t keep;
+  size_t keep_max_bytes;
 } phx_gl_frame;
+
+/* The default bound on a record's GL memory: 512 MiB, 22 M fragments at 512 x 512. */
+#define PHX_GL_KEEP_MAX_BYTES ((size_t)512 << 20)
+
+/* phx_gl_stats.keep: what became of a frame's kept segments. */
+typedef enum phx_gl_keep {
+  PHX_GL_KEEP_NONE = 0,        /* not asked (phx_gl_frame.keep 0) */
+  PHX_GL_KEEP_KEPT = 1,        /* drawn and kept */
+  PHX_GL_KEEP_UNSUPPORTED = 2, /* the context is below GL 4.3 or lacks its entry points */
+  PHX_GL_KEEP_TOO_LARGE = 3,   /* the record would exceed keep_max_bytes (or GL's memory) */
+  PHX_GL_KEEP_TOO_DEEP = 4,    /* a pixel drew more than 4096 fragments */
+  PHX_GL_KEEP_GREW = 5,        /* more fragments than the frame before, which sized the
+                                * record: the next frame of the tag is kept at this size */
+  PHX_GL_KEEP_RESOLVED = 6     /* phx_gl_resolve composited the kept segments */
+} phx_gl_keep;
 
 typedef struct phx_gl_stats {
   uint64_t vertices, triangles;
@@ -227,6 +251,9 @@ typedef struct phx_gl_stats {
   double gpu_seconds;    /* GL_TIME_ELAPSED over the draws and uploads (0 where the
                           * driver does not measure it, as llvmpipe) */
   double read_seconds;   /* wall clock of the read back */
+  phx_gl_keep keep;      /* kept segments (phx_gl_frame.keep) */
+  uint64_t kept_segments; /* the record's fragments */
+  uint64_t longest_list;  /* the most fragments a pixel of the record drew */
 } phx_gl_stats;
 
 /* Vertices per streamed chunk: 11 MB of phx_gpu_vertex, what GL holds of a frame. */
@@ -259,6 +286,18 @@ typedef const phx_gpu_vertex *(*phx_gl_vertex_source)(void *user, size_t max, si
 int phx_gl_render_stream(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
                          const phx_gl_frame *frame, phx_gl_vertex_source next, void *user,
                          size_t nverts);
+
+/*
+ * Composites the frame from the segments kept under frame->keep, without drawing: each
+ * pixel's fragments in their drawing order, shaded with the frame's model, transfer
+ * function (table, integration, samples, tolerance), cell data and background, as
+ * phx_gl_render would have composited them. Returns 1 when it did; 0 when no record
+ * matches (another tag, size or model, other opaque depths or region, or none kept: draw
+ * the frame, with keep set); PHX_E_* on an error. The camera and the geometry are the
+ * caller's to keep the same under one tag.
+ */
+int phx_gl_resolve(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
+                   const phx_gl_frame *frame);
 
 /*
  * Reads the last frame back as floats: image[(j * width + i) * 4 + band] for pixel (i, j),

@@ -100,6 +100,12 @@ typedef struct phx_gl_scene_desc {
    * parts in the box are integrated. It changes no geometry, so a frame that differs
    * from the last in its region alone redraws the last one's order and fans. */
   const double *region;
+  /* Kept segments (phx_gl_frame.keep): a frame that redraws the last one's order and fans
+   * keeps its fragments' segments, and the next such frame composites them without
+   * drawing (phx_gl_resolve), where GL 4.3 allows. no_keep: always draw (for tests that
+   * compare the two); keep_max_bytes: phx_gl_frame's (0: PHX_GL_KEEP_MAX_BYTES). */
+  int no_keep;
+  size_t keep_max_bytes;
 } phx_gl_scene_desc;
 
 typedef struct phx_gl_scene_report {
@@ -131,6 +137,9 @@ typedef struct phx_gl_scene_report {
    * phx_gl_scene_render): cases and sort_stats are then that frame's, and the sort and
    * classification took no time. */
   int reused;
+  /* Nonzero when the frame was composited from the segments an earlier reused frame kept
+   * (phx_gl_resolve), without drawing; gl.keep says what became of them otherwise. */
+  int resolved;
   /* tf_integration PHX_GL_TF_AUTO: the cells the transfer function draws whose scalar
    * range, taken whole, auto integration keeps as one pre-integrated segment at any
    * length, and those it may cut into pieces (scene.c, tf_auto_counts). */

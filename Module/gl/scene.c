@@ -50,7 +50,9 @@ struct phx_gl_scene {
     double tolerance;
     int64_t nverts; /* in frame (phx_frame_rewind), until the next phx_frame_build */
     uint8_t *skip;
+    uint64_t tag; /* phx_gl_frame.keep of its redraws: unique per kept build */
   } kept;
+  uint64_t kept_builds;
 };
 
 #define SET_ERR(...) (err && errlen ? (void)snprintf(err, errlen, __VA_ARGS__) : (void)0)
@@ -635,6 +637,18 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     rep->points_cells = phx_gl_points_cells(s->gl);
     phx_gl_frame gf;
     frame_gl(&gf, s, d, view);
+    /* The segments this build's last redraw kept, composited again; or a redraw that
+     * keeps them. */
+    gf.keep = d->no_keep ? 0 : s->kept.tag;
+    gf.keep_max_bytes = d->keep_max_bytes;
+    if (gf.keep) {
+      const int r = phx_gl_resolve(s->gl, &rep->gl, err, errlen, &gf);
+      if (r < 0) return r;
+      if (r == 1) {
+        rep->resolved = 1;
+        return PHX_OK;
+      }
+    }
     phx_frame_rewind(s->frame);
     return phx_gl_render_stream(s->gl, &rep->gl, err, errlen, &gf, frame_next, s->frame,
                                 (size_t)s->kept.nverts);
@@ -780,6 +794,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   if (rep->passes == 1) {
     /* A frame drawn in one pass is still whole in the frame's buffers: kept for a redraw
      * with a new transfer function. */
+    s->kept.tag = ++s->kept_builds; /* the scene's own compositor: unique there */
     s->kept.view = *view;
     s->kept.width = d->width;
     s->kept.height = d->height;

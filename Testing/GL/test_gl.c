@@ -793,6 +793,166 @@ static void test_host(void) {
   phx_gen_free(&g);
 }
 
+/* The largest difference between two images of n floats, relative to the larger's
+ * largest magnitude (0 when both are 0). */
+static double image_difference(const float *a, const float *b, size_t n) {
+  double worst = 0, top = 0;
+  for (size_t k = 0; k < n; ++k) {
+    worst = fmax(worst, fabs((double)a[k] - b[k]));
+    top = fmax(top, fmax(fabs((double)a[k]), fabs((double)b[k])));
+  }
+  return top > 0 ? worst / top : worst;
+}
+
+/*
+ * Kept segments: a redraw of the kept fans (the camera still) keeps its fragments'
+ * segments, and the next redraw composites them without drawing (phx_gl_resolve). Its
+ * image must be the one a draw gives with the same transfer function (no_keep), in every
+ * model the edit applies to, both thickness modes, parallel and perspective, with opaque
+ * depths; a moved camera, other opaque depths or a record over its budget draw again.
+ */
+static void test_keep(void) {
+  char err[256];
+  phx_gen_grid g = gen("gen:random?n=6&sigma=0.15");
+  /* scene[0] keeps and resolves; scene[1] draws every frame (no_keep), for comparison. */
+  phx_gl_scene *scene[2] = {NULL, NULL};
+  phx_raycast_block rb;
+  memset(&rb, 0, sizeof rb);
+  rb.block = g.block;
+  rb.kappa = g.kappa;
+  rb.emission = g.emission;
+  rb.scalars = g.density;
+  for (int k = 0; k < 2; ++k) {
+    CHECK(phx_gl_scene_create(&scene[k], err, sizeof err, phx_osmesa_getproc, NULL) == PHX_OK,
+          "%s", err);
+    CHECK(phx_gl_scene_set_blocks(scene[k], err, sizeof err, &rb, 1, 1) == PHX_OK, "%s", err);
+  }
+  /* Three transfer functions over the density's [0, 1] with the same culling (alpha > 0
+   * wherever the scalars are), differing in colour and opacity. */
+  const double color[3][8] = {{0, 1, 0, 0, 1, 0, 0, 1},
+                              {0, 0.2, 0.9, 0.1, 1, 0.9, 0.8, 0.1},
+                              {0, 0, 1, 1, 1, 1, 0.5, 0}};
+  const double opacity[3][6] = {{0, 0.2, 0.5, 0.9, 1, 0.4},
+                                {0, 0.6, 0.5, 0.1, 1, 0.9},
+                                {0, 0.9, 0.5, 0.9, 1, 0.9}};
+  phx_tf tf[3];
+  for (int k = 0; k < 3; ++k) {
+    tf[k].color = color[k];
+    tf[k].ncolor = 2;
+    tf[k].opacity = opacity[k];
+    tf[k].nopacity = 3;
+    tf[k].unit_distance = 0.3;
+  }
+  const int w = 48, h = 40;
+  const size_t n = (size_t)w * h * 4;
+  float *img[2] = {malloc(n * sizeof(float)), malloc(n * sizeof(float))};
+  float *depth = malloc((size_t)w * h * sizeof *depth);
+  const double pos[3] = {2.1, 1.7, 2.6}, at[3] = {0.5, 0.5, 0.5};
+  const char *what[3] = {"absorption", "emission", "tf"};
+  int resolved_frames = 0;
+  double worst = 0;
+  for (int parallel = 0; parallel <= 1; ++parallel)
+    for (int thickness = 0; thickness <= 1; ++thickness)
+      for (int clipped = 0; clipped <= 1; ++clipped)
+        for (int model = 0; model < 3; ++model) {
+          const phx_view v = make_view(pos, at, parallel, parallel ? 0.9 : 35);
+          phx_gl_scene_desc sd;
+          memset(&sd, 0, sizeof sd);
+          sd.width = w;
+          sd.height = h;
+          sd.model = (phx_gl_model)model;
+          sd.thickness = (phx_gl_thickness)thickness;
+          sd.tf_integration = model == PHX_GL_TF ? PHX_GL_TF_AUTO : 0;
+          sd.tolerance = 1e-3;
+          /* Opaque geometry across the grid: a depth rising across the image. */
+          for (int j = 0; j < h; ++j)
+            for (int i = 0; i < w; ++i) depth[j * w + i] = (float)(2.4 + 1.2 * i / w);
+          sd.scene_depth = clipped ? depth : NULL;
+          /* Built, then edited three times with the camera still: the first edit draws and
+           * keeps, the next two resolve; each image against scene[1]'s draw of it. */
+          for (int edit = 0; edit <= 3; ++edit) {
+            if (model == PHX_GL_TF)
+              for (int k = 0; k < 2; ++k)
+                CHECK(phx_gl_scene_set_tf(scene[k], err, sizeof err, &tf[edit % 3], 1024) ==
+                          PHX_OK,
+                      "%s", err);
+            sd.background[0] = model == PHX_GL_EMISSION ? 0.1f * edit : 0.0f;
+            sd.background[2] = model == PHX_GL_ABSORPTION ? 0.0f : 0.05f * edit;
+            phx_gl_scene_report rep[2];
+            for (int k = 0; k < 2; ++k) {
+              sd.no_keep = k;
+              CHECK(phx_gl_scene_render(scene[k], &rep[k], err, sizeof err, &v, &sd) == PHX_OK,
+                    "%s", err);
+              CHECK(phx_gl_read(phx_gl_scene_gl(scene[k]), img[k], n, NULL) == PHX_OK, "read");
+            }
+            const double diff = image_difference(img[0], img[1], n);
+            const phx_gl_keep want = edit == 0 ? PHX_GL_KEEP_NONE
+                                     : edit == 1 ? PHX_GL_KEEP_KEPT
+                                                 : PHX_GL_KEEP_RESOLVED;
+            if (edit > 0)
+              printf("  %s, %s, %s%s, edit %d: %s (%llu segments, longest list %llu), "
+                     "difference %.3g\n",
+                     what[model], parallel ? "parallel" : "perspective",
+                     thickness ? "exact" : "fans", clipped ? ", clipped" : "", edit,
+                     rep[0].resolved ? "resolved" : "drawn and kept",
+                     (unsigned long long)rep[0].gl.kept_segments,
+                     (unsigned long long)rep[0].gl.longest_list, diff);
+            CHECK(rep[0].gl.keep == want && rep[0].resolved == (want == PHX_GL_KEEP_RESOLVED) &&
+                      rep[0].reused == (edit > 0) && rep[1].gl.keep == PHX_GL_KEEP_NONE,
+                  "keep: edit %d kept %d (want %d), resolved %d, reused %d", edit,
+                  (int)rep[0].gl.keep, (int)want, rep[0].resolved, rep[0].reused);
+            /* A kept draw is the draw; a resolve composites the same segments in the same
+             * order in the shader, where the blending unit did it (a rounding apart). */
+            CHECK(want == PHX_GL_KEEP_RESOLVED ? diff <= 1e-6 : diff == 0,
+                  "keep: edit %d differs from the draw by %.3g", edit, diff);
+            if (want == PHX_GL_KEEP_RESOLVED) {
+              ++resolved_frames;
+              worst = fmax(worst, diff);
+              CHECK(rep[0].gl.kept_segments == rep[1].gl.fragments,
+                    "keep: %llu segments for %llu fragments",
+                    (unsigned long long)rep[0].gl.kept_segments,
+                    (unsigned long long)rep[1].gl.fragments);
+            }
+          }
+          /* What voids a record: other opaque depths, a moved eye. */
+          phx_gl_scene_report rep;
+          sd.no_keep = 0;
+          if (clipped) {
+            depth[0] += 0.01f;
+            CHECK(phx_gl_scene_render(scene[0], &rep, err, sizeof err, &v, &sd) == PHX_OK &&
+                      rep.reused && !rep.resolved && rep.gl.keep == PHX_GL_KEEP_KEPT,
+                  "keep: other opaque depths draw again (reused %d, resolved %d, keep %d)", rep.reused,
+                  rep.resolved, (int)rep.gl.keep);
+          }
+          phx_view moved = v;
+          moved.eye[1] = nextafter(moved.eye[1], 9.0);
+          CHECK(phx_gl_scene_render(scene[0], &rep, err, sizeof err, &moved, &sd) == PHX_OK &&
+                    !rep.reused && !rep.resolved,
+                "keep: a moved eye builds again");
+        }
+  /* A record over its budget is not kept, and the frame is drawn. */
+  {
+    const phx_view v = make_view(pos, at, 0, 35);
+    phx_gl_scene_desc sd;
+    memset(&sd, 0, sizeof sd);
+    sd.width = w;
+    sd.height = h;
+    sd.keep_max_bytes = 4096;
+    phx_gl_scene_report rep;
+    for (int k = 0; k < 3; ++k)
+      CHECK(phx_gl_scene_render(scene[0], &rep, err, sizeof err, &v, &sd) == PHX_OK, "%s", err);
+    CHECK(rep.reused && !rep.resolved && rep.gl.keep == PHX_GL_KEEP_TOO_LARGE,
+          "keep: a record over its budget (keep %d)", (int)rep.gl.keep);
+  }
+  printf("  %d frames resolved, worst difference %.3g\n", resolved_frames, worst);
+  CHECK(resolved_frames == 2 * 2 * 2 * 2 * 3, "keep: %d frames resolved", resolved_frames);
+  free(img[0]);
+  free(img[1]);
+  free(depth);
+  for (int k = 0; k < 2; ++k) phx_gl_scene_destroy(scene[k]);
+  phx_gen_free(&g);
+}
+
 /* A getproc without glTexBuffer. */
 static phx_gl_proc no_texbuffer(void *user, const char *name) {
   if (!strcmp(name, "glTexBuffer")) return NULL;
@@ -844,6 +1004,7 @@ int main(int argc, char **argv) {
                                     {"subpixel", test_subpixel},
                                     {"points", test_points},
                                     {"host", test_host},
+                                    {"keep", test_keep},
                                     {"badinput", test_badinput}};
   const int rc = check_run(sections, (int)(sizeof sections / sizeof sections[0]),
                            argc > 1 ? argv[1] : NULL);
