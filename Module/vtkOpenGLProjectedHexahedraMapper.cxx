@@ -1235,6 +1235,10 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // 1 when the frame redrew the last frame's order and fans (the camera, the image and
   // the geometry unchanged: a transfer-function edit), 0 when it sorted and classified.
   SetStat(stats, "reused_geometry", rep.reused ? 1.0 : 0.0);
+  // 1 when such a frame was composited from the segments the redraw before it kept,
+  // without drawing (phx_gl_resolve); kept_segments, the record's fragments.
+  SetStat(stats, "resolved_segments", rep.resolved ? 1.0 : 0.0);
+  SetStat(stats, "kept_segments", static_cast<double>(rep.gl.kept_segments));
   SetStat(stats, "sort_mode", rep.sorted ? phx_sort_mode_name(rep.sort) : "none");
   SetStat(stats, "layers", static_cast<double>(rep.sort_stats.layers));
   SetStat(stats, "cycles_broken", static_cast<double>(rep.sort_stats.cycles_broken));

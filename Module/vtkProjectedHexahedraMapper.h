@@ -288,6 +288,9 @@ public:
    * sort, classify, draw, read, composite, total), reused_geometry (1 when the frame
    * redrew the last frame's order and fans: same camera, image and geometry settings, only
    * the transfer function or the property changed; 0 when it sorted and classified),
+   * resolved_segments (1 when such a frame was composited, without drawing, from the
+   * segments the redraw before it kept: GL 4.3, within 512 MiB; kept_segments their
+   * count),
    * level_of_detail (1, 2 or 4, see AutoAdjustLevelOfDetail) and allocated_render_time
    * (the volume's, in seconds).
    */

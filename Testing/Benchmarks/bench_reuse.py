@@ -18,6 +18,9 @@ warm-up frames.
   TF edit       the camera still; before each frame the opacity function's nodes are
                 scaled by 0.9 or 1/0.9 in turn (their scalars kept, so no cell the last
                 frame culled becomes visible) and the colour of its first node changed;
+                such edits in a row composite the segments the first of them kept;
+  first edit    the first TF edit after a camera move (the move's frame untimed): it
+                redraws the kept fans and keeps their segments;
   still         DesiredUpdateRate 0.0001 (vtkRenderWindowInteractor's StillUpdateRate),
                 the camera moving as in "camera move";
   interactive   DesiredUpdateRate RATE (default 20, VTK's interactive rate is 15), the
@@ -105,17 +108,17 @@ def main(argv):
         return time.perf_counter() - t0
 
     def measure(before):
-        for _ in range(2):
-            frame(before)
-        ts, reused, lod, phases = [], [], [], {}
+        warm = [frame(before) for _ in range(2)]
+        ts, reused, resolved, lod, phases = [], [], [], [], {}
         for _ in range(args.frames):
             ts.append(frame(before))
             reused.append(stat("reused_geometry"))
+            resolved.append(stat("resolved_segments"))
             lod.append(stat("level_of_detail"))
             for p in PHASES:
                 phases.setdefault(p, []).append(stat(p + "_seconds"))
         return {"median_seconds": statistics.median(ts), "seconds": ts, "reused_geometry": reused,
-                "level_of_detail": lod,
+                "resolved_segments": resolved, "warm_up_seconds": warm, "level_of_detail": lod,
                 "phase_median_seconds": {p: statistics.median(v) for p, v in phases.items()}}
 
     nodes = [[0.0] * 4 for _ in range(otf.GetSize())]
@@ -138,6 +141,18 @@ def main(argv):
     out["camera_move"] = measure(lambda: cam.Azimuth(1.0))
     out["tf_edit"] = measure(edit_tf)
     out["tf_edit_over_camera_move"] = out["tf_edit"]["median_seconds"] / out["camera_move"]["median_seconds"]
+
+    # The first edit after a camera move: it redraws the kept fans and keeps their
+    # segments, which the edits after it composite without drawing.
+    def move_then_edit():
+        cam.Azimuth(1.0)
+        ren.ResetCameraClippingRange(bounds)
+        win.Render()
+        win.WaitForCompletion()
+        edit_tf()
+
+    out["first_edit"] = measure(move_then_edit)
+    out["first_edit_over_camera_move"] = out["first_edit"]["median_seconds"] / out["camera_move"]["median_seconds"]
 
     if hasattr(mapper, "SetLevelOfDetail"):
         out["still"] = measure(lambda: cam.Azimuth(1.0))
@@ -175,10 +190,12 @@ def main(argv):
         mapper.AutoAdjustLevelOfDetailOn()
 
     print(json.dumps({k: v for k, v in out.items() if not isinstance(v, dict)}, indent=1))
-    for k in ("camera_move", "tf_edit", "still", "interactive"):
+    for k in ("camera_move", "tf_edit", "first_edit", "still", "interactive"):
         if k in out:
-            print("%-12s median %.4f s  reused %s  level %s  (%s)" % (k, out[k]["median_seconds"],
-                  out[k]["reused_geometry"][-1], out[k]["level_of_detail"][-1],
+            print("%-12s median %.4f s  reused %s  resolved %s  level %s  warm-up %s  (%s)" % (
+                  k, out[k]["median_seconds"], out[k]["reused_geometry"][-1],
+                  out[k]["resolved_segments"][-1], out[k]["level_of_detail"][-1],
+                  " ".join("%.4f" % t for t in out[k]["warm_up_seconds"]),
                   " ".join("%s %.4f" % kv for kv in out[k]["phase_median_seconds"].items())))
     if "rmse_per_level" in out:
         for k, v in out["level_seconds"].items():
