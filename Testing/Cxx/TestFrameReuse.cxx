@@ -1,6 +1,7 @@
 // Reuse across frames: a transfer-function edit with the camera still redraws the last
-// frame's order and fans (reused_geometry 1) and gives the image a new mapper renders
-// afresh with the new function; an edit that makes culled cells visible, and a camera
+// frame's order and fans (reused_geometry 1), or composites the segments the redraw
+// before it kept (resolved_segments 1), and gives the image a new mapper renders afresh
+// with the new function; an edit that makes culled cells visible, and a camera
 // move, sort and classify again (reused_geometry 0).
 #include "phxTestUtilities.h"
 
@@ -103,8 +104,15 @@ int TestFrameReuse(int, char*[])
   color->AddRGBPoint(0.45, 0.2, 0.9, 0.3);
   opacity->AddPoint(0.50, 0.6);
   prop->SetScalarOpacityUnitDistance(0.3);
+  // The redraw before kept its segments (GL 4.3): the edit composites them without
+  // drawing, and must still be the fresh mapper's image.
+  const double kept = phxtest::Stat(mapper, "kept_segments");
   win->Render();
   ok = Reused(mapper, 1, "colour, opacity and unit distance edited") && ok;
+  const double resolved = phxtest::Stat(mapper, "resolved_segments");
+  std::printf("%s: the redraw kept %g segments; the edit resolved them: %g\n",
+    kept > 0 && resolved != 1 ? "FAIL" : "ok", kept, resolved);
+  ok = !(kept > 0 && resolved != 1) && ok;
   ok = SameAsFresh(win, ren, volume, mapper, reader->GetOutputPort(), prop, "edited TF") && ok;
 
   // Opacity above zero where cells were culled: new fans.
