@@ -1215,6 +1215,7 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "tie_covers", static_cast<double>(rep.cases.tie_covers));
   SetStat(stats, "auto_fans_cells", static_cast<double>(rep.cases.auto_fans_cells));
   SetStat(stats, "auto_exact_cells", static_cast<double>(rep.cases.auto_exact_cells));
+  SetStat(stats, "auto_tets_cells", static_cast<double>(rep.cases.auto_tets_cells));
   SetStat(stats, "auto_exact_triangles", static_cast<double>(rep.cases.auto_exact_triangles));
   SetStat(stats, "tf_whole_cells", static_cast<double>(rep.tf_whole_cells));
   SetStat(stats, "tf_cut_cells", static_cast<double>(rep.tf_cut_cells));

@@ -101,8 +101,10 @@ public:
   /**
    * AUTO thickness: the largest thickness error a fan triangle may have, as a fraction of
    * the input's bounds diagonal D (so a cell's optical-depth error is at most Tolerance x
-   * kappa x D on any ray). The statistics count the cells of each model (auto_fans_cells,
-   * auto_exact_cells, auto_exact_triangles). AUTO_INTEGRATION of a transfer function: the
+   * kappa x D on any ray); cells beyond it are measured per fragment with a transfer
+   * function, and drawn as their tets (the cell's own triangle faces, exact thickness) with
+   * cell data. The statistics count the cells of each model (auto_fans_cells,
+   * auto_exact_cells, auto_exact_triangles, auto_tets_cells). AUTO_INTEGRATION of a transfer function: the
    * estimated integration error allowed per ray of length D (it must then be > 0).
    * Clamped to [0, 1]; default 1e-4.
    */

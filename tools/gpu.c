@@ -174,6 +174,7 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   cli_json_num(o, "tie_covers", (double)r->cases.tie_covers);
   cli_json_num(o, "auto_fans_cells", (double)r->cases.auto_fans_cells);
   cli_json_num(o, "auto_exact_cells", (double)r->cases.auto_exact_cells);
+  cli_json_num(o, "auto_tets_cells", (double)r->cases.auto_tets_cells);
   cli_json_num(o, "auto_exact_triangles", (double)r->cases.auto_exact_triangles);
   cli_json_num(o, "fan_fallbacks", (double)r->cases.fan_fallbacks);
   cli_json_num(o, "tets_emitted", (double)r->cases.tets_emitted);

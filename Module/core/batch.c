@@ -27,6 +27,7 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->auto_fans_cells += add->auto_fans_cells;
   sum->auto_exact_cells += add->auto_exact_cells;
   sum->auto_exact_triangles += add->auto_exact_triangles;
+  sum->auto_tets_cells += add->auto_tets_cells;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {
@@ -62,6 +63,7 @@ typedef struct emit_to {
   int tets;           /* every cell as tets */
   int eye_plane;      /* hand cells across a perspective eye's plane over as window covers */
   int auto_on;        /* auto thickness: flag fans beyond tolerance (phx_batch_desc) */
+  int auto_tets;      /* ... or draw those cells as tets */
   double tolerance;
   double window[4];   /* the view window (projected), for those covers */
   phx_fans_sink sink; /* and hand them over, when set */
@@ -201,6 +203,11 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
       if (emit->auto_on && !measure) {
         double tb[PHX_MAX_FAN_TRIANGLES] = {0};
         if (phx_fans_error_bound(tb, &fans, p, ids, view->parallel) > emit->tolerance) {
+          /* Or the whole cell as its tets, whose faces are its triangle faces. */
+          if (emit->auto_tets) {
+            st->auto_tets_cells++;
+            goto as_tets;
+          }
           for (int t = 0; t < PHX_MAX_FAN_TRIANGLES; ++t)
             if (tb[t] > emit->tolerance) {
               fans.exact_tris |= (uint16_t)(1u << t);
@@ -218,6 +225,7 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
     }
     st->fan_fallbacks++;
   }
+as_tets:;
   double xyz[8][3];
   gather(xyz, ctx);
   uint8_t tets[PHX_MAX_TETS][4];
@@ -449,6 +457,7 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
     jobs[t].emit.tets = desc ? desc->tets : 0;
     jobs[t].emit.eye_plane = desc ? desc->eye_plane : 0;
     jobs[t].emit.auto_on = desc ? desc->auto_thickness : 0;
+    jobs[t].emit.auto_tets = desc ? desc->auto_tets : 0;
     jobs[t].emit.tolerance = desc ? desc->tolerance : 0;
     if (desc) memcpy(jobs[t].emit.window, desc->window, sizeof jobs[t].emit.window);
     jobs[t].skip = desc ? desc->skip : NULL;

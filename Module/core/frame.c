@@ -496,6 +496,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   bd.pixel = desc ? desc->pixel : 0;
   bd.eye_plane = desc ? desc->eye_plane : 0;
   bd.auto_thickness = desc ? desc->auto_thickness : 0;
+  bd.auto_tets = desc ? desc->auto_tets : 0;
   bd.tolerance = desc ? desc->tolerance : 0;
   bd.sink = sink;
   bd.sink_user = &cx;

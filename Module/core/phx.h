@@ -347,8 +347,10 @@ typedef struct phx_stats {
   /* Auto thickness (phx_batch_desc.auto_thickness): cells drawn as fans that it kept as
    * fans (their phx_fans_error_bound within the tolerance) and that have triangles
    * flagged to be measured per fragment (phx_fans.exact_tris), and those triangles.
-   * Cells flagged for a tie count in tie_cells only; cells drawn as tets in neither. */
-  uint64_t auto_fans_cells, auto_exact_cells, auto_exact_triangles;
+   * Cells flagged for a tie count in tie_cells only; cells drawn as tets in neither.
+   * auto_tets_cells: with phx_batch_desc.auto_tets, the cells beyond the tolerance drawn
+   * as their tets instead (their tets count in tets_emitted). */
+  uint64_t auto_fans_cells, auto_exact_cells, auto_exact_triangles, auto_tets_cells;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
@@ -471,8 +473,13 @@ typedef struct phx_batch_desc {
   /* Nonzero (with emit): auto thickness. The fan triangles of a cell drawn whole whose
    * phx_fans_error_bound is above tolerance (eye depth, world units, >= 0; +inf keeps
    * every cell as fans) are flagged in phx_fans.exact_tris, to be measured per fragment;
-   * counted in phx_stats.auto_*. A tolerance below 0 or NaN is PHX_E_INVALID. */
-  int auto_thickness;
+   * counted in phx_stats.auto_*. A tolerance below 0 or NaN is PHX_E_INVALID.
+   * auto_tets: such a cell is drawn as its tets (phx_split_tets) instead, whose faces are
+   * the cell's min-id triangle faces, so their summed thickness is the triangle-faced
+   * cell's: for optics constant in the cell (cell data) that is the exact segment's
+   * thickness, from fans of planar tets, which cost a GPU a few times the cell's own
+   * fans where a per-fragment intersection costs tens of times. */
+  int auto_thickness, auto_tets;
   double tolerance;
   /* Optional caller-owned scratch for phx_classify_block, reused from call to call (a
    * renderer classifies every frame): when scratch_bytes >= phx_block_scratch_bytes(),
@@ -575,8 +582,8 @@ typedef struct phx_frame_desc {
    * rasteriser's sub-pixel grid, with its values evaluated there on its own plane, so the
    * snap moves no value off the plane. 0: the triangles as classified. */
   int width, height, subpixel_bits;
-  /* Auto thickness: phx_batch_desc.auto_thickness and tolerance. */
-  int auto_thickness;
+  /* Auto thickness: phx_batch_desc.auto_thickness, auto_tets and tolerance. */
+  int auto_thickness, auto_tets;
   double tolerance;
 } phx_frame_desc;
 

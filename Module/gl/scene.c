@@ -701,6 +701,11 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.tolerance = d->tolerance * s->diagonal;
   /* Fans thickness with a transfer function: the fans carry their vertices' scalars. */
   fd.point_scalars = tfm && d->thickness == PHX_GL_FANS ? s->scalars : NULL;
+  /* Auto: cells beyond the tolerance as their tets where the optics are constant in the
+   * cell (the cell data of absorption and emission); a transfer function's point scalars
+   * keep the exact segment there, whose scalar model (linear along the ray between its
+   * ends) is the fans', where the tets' is linear in each tet. */
+  fd.auto_tets = fd.auto_thickness && !tfm;
   /* The visible rectangle in projected coordinates (vtkCamera's framing). */
   const double half = view->parallel ? view->parallel_scale : view->tan_half_angle;
   const double aspect = (double)d->width / d->height;

@@ -185,7 +185,8 @@ def measure(args, name, inp, tmp):
         a["rmse"].append(rmse)
         a["max"].append(mx)
         if info and m.startswith("auto:"):
-            a["cells"] = (info["auto_exact_cells"], info["auto_fans_cells"])
+            a["cells"] = (info["auto_exact_cells"], info["auto_fans_cells"],
+                          info.get("auto_tets_cells", 0))
 
     lr, cells = None, None
     if args.levels:
@@ -209,7 +210,7 @@ def measure(args, name, inp, tmp):
                "median_seconds": statistics.median(a["t"]),
                "rmse_rel": statistics.mean(a["rmse"]), "max_rel": max(a["max"])}
         if "cells" in a:
-            row["auto_exact_cells"], row["auto_fans_cells"] = a["cells"]
+            row["auto_exact_cells"], row["auto_fans_cells"], row["auto_tets_cells"] = a["cells"]
         rows.append(row)
     place(rows, args.noise)
     return rows
@@ -308,8 +309,9 @@ def markdown(rows):
             if r["front_method"]:
                 where += " (%s: %.3f s)" % (r["front_method"], r["front_seconds"])
         if "auto_exact_cells" in r:
-            where += "; %d of %d drawn cells exact" % (r["auto_exact_cells"],
-                                                        r["auto_exact_cells"] + r["auto_fans_cells"])
+            n = r["auto_exact_cells"] + r["auto_fans_cells"] + r.get("auto_tets_cells", 0)
+            where += "; of %d drawn cells %d exact, %d as tets" % (n, r["auto_exact_cells"],
+                                                                   r.get("auto_tets_cells", 0))
         out.append("| %s | %s | %.3f | %.2e | %.2e | %s |" % (r["grid"], r["method"], r["median_seconds"],
                                                            r["rmse_rel"], r["max_rel"], where))
     return "\n".join(out) + "\n"

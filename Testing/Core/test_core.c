@@ -1245,6 +1245,23 @@ static void count_flagged(void *user, int thread, int64_t cell, phx_case kase,
   if (phx_case_is_fans(kase) && !f->tet) n[2 * thread + (f->exact || f->exact_tris)]++;
 }
 
+/* Auto's tets (phx_batch_desc.auto_tets): of the cells whose case has fans, those drawn
+ * as tets, marked, and the fans of the others, counted; per thread, as count_flagged. */
+typedef struct tets_seen {
+  uint8_t tets[2048];
+  long fans[8], flagged[8];
+} tets_seen;
+
+static void count_tets(void *user, int thread, int64_t cell, phx_case kase, const phx_fans *f) {
+  tets_seen *t = (tets_seen *)user;
+  if (!phx_case_is_fans(kase)) return; /* drawn as tets in every mode */
+  if (f->tet) t->tets[cell] = 1;
+  else {
+    t->fans[thread]++;
+    t->flagged[thread] += f->exact || f->exact_tris;
+  }
+}
+
 /* The batch's auto thickness: which cells it flags, its counts, its bad tolerances. */
 static void auto_batch(void) {
   enum { NI = 16, NJ = 12, NK = 8 };
@@ -1303,6 +1320,23 @@ static void auto_batch(void) {
       CHECK((long)(st.auto_fans_cells + st.auto_exact_cells) == nb && fans + exact == nb,
             "tolerance %g: every drawn cell counted once", tols[q]);
       if (q == 1) CHECK(over > nb / 4 && over < 3 * nb / 4, "the median splits (%ld of %ld)", over, nb);
+      /* auto_tets: the same cells, drawn as their tets instead of flagged. */
+      static tets_seen seen;
+      memset(&seen, 0, sizeof seen);
+      phx_batch_desc td = desc;
+      td.auto_tets = 1;
+      td.sink = count_tets;
+      td.sink_user = &seen;
+      memset(&st, 0, sizeof st);
+      CHECK(phx_classify_block(&st, &blk, &view, &td) == PHX_OK, "auto tets batch");
+      long tets = 0, tfans = 0, tflagged = 0;
+      for (int c = 0; c < (int)sizeof seen.tets; ++c) tets += seen.tets[c];
+      for (int t = 0; t < 4; ++t) tfans += seen.fans[t], tflagged += seen.flagged[t];
+      CHECK((long)st.auto_tets_cells == over && tets == over && st.auto_exact_cells == 0 &&
+                tflagged == 0 && (long)st.auto_fans_cells == nb - over && tfans == nb - over,
+            "auto tets, tolerance %g: %llu cells counted as tets, %ld drawn so, %ld over the "
+            "bound; %ld fans, %ld flagged", tols[q], (unsigned long long)st.auto_tets_cells, tets,
+            over, tfans, tflagged);
     }
   phx_stats st;
   memset(&st, 0, sizeof st);

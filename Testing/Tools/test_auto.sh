@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # test_auto.sh PHX DATA_DIR - phx render --method auto on the combustor (128x128, absorption)
 # against the reference with triangle faces: tolerance 1 is the fans' image (up to the order
-# of the additions), 0 as accurate as exact (the triangles no face diagonal crosses stay
-# fans: exact there), and 1e-3 adds at most 1e-4 of the mean optical depth to exact's RMSE (measured: 9e-5),
-# which the fans alone do not (3.8e-4); the JSON counts the cells of each model; bad tolerances exit 2.
+# of the additions), 0 as accurate as exact (every cell beyond it is drawn as its tets, whose
+# faces are its triangle faces; cells within 0 are planar, exact as fans), and 1e-3 adds at
+# most 1e-4 of the mean optical depth to exact's RMSE (measured: 7e-5), which the fans alone
+# do not (3.5e-4); the JSON counts the cells of each model; bad tolerances exit 2.
 set -u
 phx=$1 data=$2
 tmp=$(mktemp -d) && trap 'rm -rf "$tmp"' EXIT
@@ -32,12 +33,15 @@ check "(the fans alone are not: the check can fail)" "$py -c 'assert $e_hex > $e
 check "the JSON counts the cells per model" "$py -c \"
 import json
 d = json.load(open('$tmp/a1e-3.json')); a0 = json.load(open('$tmp/a0.json')); a1 = json.load(open('$tmp/a1.json'))
-n = d['auto_exact_cells'] + d['auto_fans_cells']
+n = d['auto_exact_cells'] + d['auto_fans_cells'] + d['auto_tets_cells']
 assert d['method'] == 'auto' and d['tolerance'] == 1e-3, d
-assert 0 < d['auto_exact_cells'] < n / 3, d
-assert a0['auto_fans_cells'] == 0 and a1['auto_exact_cells'] == 0, (a0, a1)
-assert a0['auto_exact_cells'] == a1['auto_fans_cells'] == n, (a0, a1)
-h = json.load(open('$tmp/hex.json')); assert h['auto_exact_cells'] == h['auto_fans_cells'] == 0, h
+# absorption (cell data): the cells beyond the tolerance are drawn as their tets
+assert 0 < d['auto_tets_cells'] < n / 3 and d['auto_exact_cells'] == 0, d
+assert a0['auto_fans_cells'] == 0 and a1['auto_tets_cells'] == a1['auto_exact_cells'] == 0, (a0, a1)
+assert a0['auto_tets_cells'] == a1['auto_fans_cells'] == n, (a0, a1)
+h = json.load(open('$tmp/hex.json'))
+assert h['auto_exact_cells'] == h['auto_fans_cells'] == h['auto_tets_cells'] == 0, h
+assert d['tets_emitted'] >= 5 * d['auto_tets_cells'] + h['tets_emitted'], (d, h)
 \""
 "$phx" render "$grid" $opts --tolerance 1e-3 -o "$tmp/x.npy" > /dev/null 2> "$tmp/err"
 check "--tolerance without --method auto exits 2" "[ $? -eq 2 ] && grep -q 'is for --method auto' $tmp/err"
