@@ -86,9 +86,10 @@ public:
   /**
    * How a fragment's path length through its cell is found: FANS interpolates it over the
    * projected fans (the paper; exact for planar faces), FRAGMENT_EXACT intersects each
-   * fragment's own ray with the cell's triangles, AUTO chooses per fan triangle and per
-   * frame: the fans where a bound on their error (from the faces' non-planarity and the
-   * view) is within Tolerance, the exact segment elsewhere. Default FANS.
+   * fragment's own ray with the cell's triangles, AUTO chooses per cell and per frame:
+   * the fans where a bound on their error (from the faces' non-planarity and the view) is
+   * within Tolerance, exact thickness elsewhere (the exact segment for the fan triangles
+   * over it with a transfer function, the cell's tets with cell data). Default FANS.
    */
   vtkSetClampMacro(ThicknessMode, int, FANS, AUTO);
   vtkGetMacro(ThicknessMode, int);
@@ -110,6 +111,20 @@ public:
    */
   vtkSetClampMacro(Tolerance, double, 0.0, 1.0);
   vtkGetMacro(Tolerance, double);
+  ///@}
+
+  ///@{
+  /**
+   * Whether a frame that redraws the last one's order and fans (a transfer-function edit
+   * with the camera still) also keeps its fragments' segments on the GPU, so that the
+   * edits after it composite them without drawing (statistics resolved_segments,
+   * kept_segments). Needs GL 4.3 (otherwise every edit draws); at most 512 MiB. Keeping
+   * costs that one redraw extra (about 2x its draw on llvmpipe), so a script that makes
+   * single edits between camera moves may turn it off. Default on.
+   */
+  vtkSetMacro(KeepSegments, vtkTypeBool);
+  vtkGetMacro(KeepSegments, vtkTypeBool);
+  vtkBooleanMacro(KeepSegments, vtkTypeBool);
   ///@}
 
   enum CellModes
@@ -329,6 +344,7 @@ protected:
   int OpticalModel = TRANSFER_FUNCTION;
   int ThicknessMode = FANS;
   double Tolerance = 1e-4;
+  vtkTypeBool KeepSegments = 1;
   vtkTypeBool Cropping = 0;
   double CroppingRegionPlanes[6] = { 0, 1, 0, 1, 0, 1 };
   int CellMode = HEXAHEDRA;

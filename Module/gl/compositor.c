@@ -869,6 +869,12 @@ static size_t segments_begin(phx_gl *gl, const phx_gl_frame *frame, phx_gl_stats
   return gl->seg_nodes;
 }
 
+/* Leaves the host no buffers of ours at the storage bindings (VTK's state tracking does
+ * not cover them). */
+static void segments_unbind(phx_gl *gl) {
+  for (int k = 0; k < 3; ++k) gl->f.BindBufferBase(GL_SHADER_STORAGE_BUFFER, (GLuint)k, 0);
+}
+
 /* After a recording frame's draws: whether its record holds (every fragment got a node,
  * no list longer than the last resolve class), kept in gl->kept under the frame's tag. */
 static void segments_end(phx_gl *gl, const phx_gl_frame *frame, phx_gl_stats *st, size_t cap) {
@@ -1102,11 +1108,15 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
     gl->f.BindVertexArray(0);
     gl->f.Disable(GL_BLEND);
     gl->f.UseProgram(0);
+    if (cap) segments_unbind(gl);
     return s;
   }
   gl->f.EndQuery(GL_TIME_ELAPSED);
   gl->f.EndQuery(GL_SAMPLES_PASSED);
-  if (cap) segments_end(gl, frame, &st, cap);
+  if (cap) {
+    segments_end(gl, frame, &st, cap);
+    segments_unbind(gl);
+  }
   gl->f.Finish();
   st.draw_seconds = phx_seconds() - t_draw - st.upload_seconds;
   gl->f.BindVertexArray(0);
@@ -1219,6 +1229,7 @@ int phx_gl_resolve(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
     gl->f.BindVertexArray(gl->composite_vao);
     gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
     gl->f.BindVertexArray(0);
+    segments_unbind(gl);
     gl->f.Finish();
     st.draw_seconds = phx_seconds() - t0;
     gl->f.UseProgram(0);

@@ -152,6 +152,7 @@ def main(argv):
         edit_tf()
 
     out["first_edit"] = measure(move_then_edit)
+    cam.Azimuth(-(2.0 + args.frames))  # back to where it was: the runs after keep their views
     out["first_edit_over_camera_move"] = out["first_edit"]["median_seconds"] / out["camera_move"]["median_seconds"]
 
     if hasattr(mapper, "SetLevelOfDetail"):

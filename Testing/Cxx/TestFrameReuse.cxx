@@ -131,6 +131,17 @@ int TestFrameReuse(int, char*[])
   mapper->SetThicknessModeToFragmentExact();
   win->Render();
   ok = Reused(mapper, 0, "thickness mode changed") && ok;
+  // KeepSegments off: redraws only, nothing kept or resolved.
+  mapper->KeepSegmentsOff();
+  for (int k = 0; k < 2; ++k)
+  {
+    win->Render();
+    ok = Reused(mapper, 1, "redrawn with KeepSegments off") && ok;
+    const bool none = phxtest::Stat(mapper, "resolved_segments") == 0 &&
+      phxtest::Stat(mapper, "kept_segments") == 0;
+    std::printf("%s: KeepSegments off: nothing kept or resolved\n", none ? "ok" : "FAIL");
+    ok = none && ok;
+  }
   if (errors.Errors)
   {
     std::printf("FAIL: the mapper reported: %s\n", errors.Last.c_str());
