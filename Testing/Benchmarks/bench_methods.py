@@ -59,7 +59,8 @@ def main():
                     a["tri"] = info.get("triangles", 0)
                     a["frag"] = info.get("fragments", 0)
                     if m.startswith("auto:"):
-                        a["auto"] = (info["auto_exact_cells"], info["auto_fans_cells"])
+                        a["auto"] = (info["auto_exact_cells"], info["auto_tets_cells"],
+                                     info["auto_fans_cells"])
             print("%s, %dx%d, %d rotating frames (errors relative to the mean optical depth):" % (name, size, size, frames))
             for m in ["reference-triangles"] + methods:
                 a = acc[m]
@@ -69,11 +70,11 @@ def main():
                        "max_rel": max(a["max"]) if a["max"] else 0.0,
                        "triangles": a["tri"], "fragments": a["frag"]}
                 if m.startswith("auto:"):
-                    row["auto_exact_cells"], row["auto_fans_cells"] = a["auto"]
+                    row["auto_exact_cells"], row["auto_tets_cells"], row["auto_fans_cells"] = a["auto"]
                 rows.append(row)
                 print("  %-20s %8.3f s   rmse %.2e   max %.2e   triangles %9d   fragments %10d%s" % (
                     m, row["median_seconds"], row["rmse_rel"], row["max_rel"], row["triangles"], row["fragments"],
-                    "   exact/fans cells %d/%d" % a["auto"] if "auto" in a else ""))
+                    "   exact/tets/fans cells %d/%d/%d" % a["auto"] if "auto" in a else ""))
     if out_json:
         with open(out_json, "w") as f:
             json.dump(rows, f, indent=1)
