@@ -189,14 +189,14 @@ enum { PASS_DRAW = 0, PASS_RECORD = 1, PASS_RESOLVE = 2 };
 
 /* Makes the variant current (compiling it on first use) and looks up its uniforms. A
  * resolve variant (pass PASS_RESOLVE, depth_class its lists' length class) takes only the
- * model and integration of key. */
+ * model and integration of key: 3 x 4 of them a class. */
 static int use_variant(phx_gl *gl, char *err, size_t errlen, int key, int pass,
                        int depth_class) {
   const int model = key % 3, exact = key / 3 % 2, integration = key / 6 % 4;
   const int perspective = key / 24 % 2, clip = key / 48;
   GLuint *slot = pass == PASS_DRAW     ? &gl->variants[key]
                  : pass == PASS_RECORD ? &gl->record_variants[key]
-                                       : &gl->resolve_variants[depth_class][key % 12];
+                                       : &gl->resolve_variants[depth_class][model + 3 * integration];
   if (!*slot) {
     char defines[224], name[64];
     int n = snprintf(defines, sizeof defines,

@@ -876,6 +876,8 @@ static void test_keep(void) {
                 CHECK(phx_gl_scene_set_tf(scene[k], err, sizeof err, &tf[edit % 3], 1024) ==
                           PHX_OK,
                       "%s", err);
+            /* Each integration in turn: the resolve compiles its own program for each. */
+            if (model == PHX_GL_TF) sd.tf_integration = (edit + 2 * parallel + thickness) % 4;
             sd.background[0] = model == PHX_GL_EMISSION ? 0.1f * edit : 0.0f;
             sd.background[2] = model == PHX_GL_ABSORPTION ? 0.0f : 0.05f * edit;
             phx_gl_scene_report rep[2];
