@@ -827,6 +827,11 @@ void vtkProjectedHexahedraRepresentation::SetTolerance(double tolerance)
   this->Mapper->SetTolerance(tolerance);
 }
 
+void vtkProjectedHexahedraRepresentation::SetKeepSegments(int keep)
+{
+  this->Mapper->SetKeepSegments(keep != 0);
+}
+
 void vtkProjectedHexahedraRepresentation::SetCellMode(int mode)
 {
   this->Mapper->SetCellMode(mode);

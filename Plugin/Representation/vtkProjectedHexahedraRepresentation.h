@@ -66,6 +66,7 @@ public:
   void SetTransferFunctionIntegration(int mode);
   void SetTransferFunctionSamples(int samples);
   void SetNumberOfThreads(int threads);
+  void SetKeepSegments(int keep);
   ///@}
 
   enum ParallelRenderingModes

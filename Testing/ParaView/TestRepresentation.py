@@ -350,6 +350,21 @@ def case_lod():
     pv.Render(view)
     check(stat("level_of_detail") == 1 and not mapper.GetAutoAdjustLevelOfDetail(),
           "still render after interaction: level 1")
+    # Opacity edits with the camera still: they redraw the kept fans, and once a redraw
+    # kept its segments (KeepSegments, GL 4.3) the edits composite them without drawing;
+    # with KeepSegments off each edit draws.
+    pwf = pv.GetOpacityTransferFunction("density")
+    for keep in (1, 0):
+        display.KeepSegments = keep
+        resolved, reused = [], []
+        for k in range(3):
+            pwf.Points = [lo, 0.1 + 0.05 * k, 0.5, 0.0, hi, 0.8 - 0.1 * k, 0.5, 0.0]
+            pv.Render(view)
+            resolved.append(stat("resolved_segments"))
+            reused.append(stat("reused_geometry"))
+        want = (resolved[-1] == 1) if keep else (resolved == [0, 0, 0])
+        check(want and reused[1:] == [1, 1],
+              "opacity edits, KeepSegments %d: resolved %s, reused %s" % (keep, resolved, reused))
 
 
 def nothing_drawn(view, name):
