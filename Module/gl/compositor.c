@@ -1014,9 +1014,21 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
     if (!gl->segments_ok) st.keep = PHX_GL_KEEP_UNSUPPORTED;
     else cap = segments_begin(gl, frame, &st);
   }
-  const int pass = cap ? PASS_RECORD : PASS_DRAW;
+  int pass = cap ? PASS_RECORD : PASS_DRAW;
   GLint rank_loc[2] = {-1, -1};
-  if ((s = set_program(gl, err, errlen, frame, exact, pass, 0)) != PHX_OK) return s;
+  s = set_program(gl, err, errlen, frame, exact, pass, 0);
+  if (s == PHX_E_GL && pass == PASS_RECORD) {
+    /* A driver that cannot build the recording variant draws as before, without
+     * keeping, from now on. */
+    gl->segments_ok = 0;
+    st.keep = PHX_GL_KEEP_UNSUPPORTED;
+    segments_unbind(gl);
+    cap = 0;
+    pass = PASS_DRAW;
+    s = set_program(gl, err, errlen, frame, exact, pass, 0);
+    if (s == PHX_OK && err && errlen) err[0] = '\0';
+  }
+  if (s != PHX_OK) return s;
   programs[0] = gl->program;
   rank_loc[0] = rank_loc[1] = gl->u_rank_base;
   if (cap) gl->f.Uniform1ui(gl->u_nodes_cap, (GLuint)cap);
@@ -1215,6 +1227,15 @@ int phx_gl_resolve(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
     gl->f.Disable(GL_SCISSOR_TEST);
     gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     s = set_program(gl, err, errlen, frame, 0, PASS_RESOLVE, gl->kept.depth_class);
+    if (s == PHX_E_GL) {
+      /* A driver that cannot build the resolve (its local arrays, say): the caller draws,
+       * and nothing is kept from now on. */
+      gl->segments_ok = 0;
+      gl->kept.tag = 0;
+      restore_fbs(gl, b);
+      if (err && errlen) err[0] = '\0';
+      return 0;
+    }
   }
   if (s == PHX_OK) {
     float clear[4];

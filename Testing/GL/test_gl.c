@@ -20,6 +20,7 @@
  *  - host: a host's framebuffer (VTK's): its depth read back as eye depths, single- and
  *    multisampled, 24-bit and float, and the frame composited over its colour, against
  *    closed forms; the host's framebuffer bindings survive;
+ *  - keep: kept segments (phx_gl_resolve) against draws of the same edits;
  *  - badinput: a context without an entry point, bad frames.
  * Every render checks for GL errors after each pass (phx_gl_render fails on any).
  */
@@ -804,12 +805,19 @@ static double image_difference(const float *a, const float *b, size_t n) {
   return top > 0 ? worst / top : worst;
 }
 
+/* A getproc without glMemoryBarrier (GL 4.2): a context that cannot keep segments. */
+static phx_gl_proc no_memory_barrier(void *user, const char *name) {
+  if (!strcmp(name, "glMemoryBarrier")) return NULL;
+  return phx_osmesa_getproc(user, name);
+}
+
 /*
  * Kept segments: a redraw of the kept fans (the camera still) keeps its fragments'
  * segments, and the next redraw composites them without drawing (phx_gl_resolve). Its
  * image must be the one a draw gives with the same transfer function (no_keep), in every
  * model the edit applies to, both thickness modes, parallel and perspective, with opaque
- * depths; a moved camera, other opaque depths or a record over its budget draw again.
+ * depths, each integration; a moved camera, other opaque depths, a record over its
+ * budget or a context without GL 4.3's entry points draw again.
  */
 static void test_keep(void) {
   char err[256];
@@ -945,6 +953,26 @@ static void test_keep(void) {
       CHECK(phx_gl_scene_render(scene[0], &rep, err, sizeof err, &v, &sd) == PHX_OK, "%s", err);
     CHECK(rep.reused && !rep.resolved && rep.gl.keep == PHX_GL_KEEP_TOO_LARGE,
           "keep: a record over its budget (keep %d)", (int)rep.gl.keep);
+  }
+  /* A context without GL 4.3's entry points draws every redraw and says why. */
+  {
+    phx_gl_scene *old = NULL;
+    CHECK(phx_gl_scene_create(&old, err, sizeof err, no_memory_barrier, NULL) == PHX_OK, "%s",
+          err);
+    CHECK(phx_gl_scene_set_blocks(old, err, sizeof err, &rb, 1, 1) == PHX_OK, "%s", err);
+    const phx_view v = make_view(pos, at, 0, 35);
+    phx_gl_scene_desc sd;
+    memset(&sd, 0, sizeof sd);
+    sd.width = w;
+    sd.height = h;
+    phx_gl_scene_report rep;
+    int drawn = 0;
+    for (int k = 0; k < 3; ++k) {
+      CHECK(phx_gl_scene_render(old, &rep, err, sizeof err, &v, &sd) == PHX_OK, "%s", err);
+      drawn += k > 0 && rep.reused && !rep.resolved && rep.gl.keep == PHX_GL_KEEP_UNSUPPORTED;
+    }
+    CHECK(drawn == 2, "keep: without glMemoryBarrier the redraws draw (%d of 2)", drawn);
+    phx_gl_scene_destroy(old);
   }
   printf("  %d frames resolved, worst difference %.3g\n", resolved_frames, worst);
   CHECK(resolved_frames == 2 * 2 * 2 * 2 * 3, "keep: %d frames resolved", resolved_frames);
