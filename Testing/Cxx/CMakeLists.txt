@@ -73,6 +73,11 @@ else()
     COMMAND ${CMAKE_COMMAND} -E echo "SKIP: valgrind is not installed (apt-get install valgrind)")
   set_tests_properties(cxx.TestBadInput.valgrind PROPERTIES SKIP_REGULAR_EXPRESSION "SKIP:")
 endif()
+# Mesa's shader cache off: with an empty cache (a fresh machine) Mesa serialises each new
+# program with uninitialised padding and compresses it on its disk-cache thread, which
+# valgrind reports inside swrast_dri and libzstd (not the mapper's reads); with a warm
+# cache the same run is clean.
 set_tests_properties(cxx.TestBadInput.valgrind PROPERTIES
   SKIP_RETURN_CODE 125 TIMEOUT 600
+  ENVIRONMENT "MESA_SHADER_CACHE_DISABLE=true"
   FAIL_REGULAR_EXPRESSION "ERR\\|;ERROR:")
