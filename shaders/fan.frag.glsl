@@ -479,6 +479,9 @@ void shade(int c, float sf, float sb, float l, out vec4 color, out vec4 transmit
 layout(std430, binding = 0) coherent buffer phx_heads { uint heads[]; };
 layout(std430, binding = 1) buffer phx_nodes { uint nodes[]; };
 uniform int u_width; // of the target, for the pixel's index
+
+// The fragment's pixel, as heads[] and lengths[] index it.
+uint pixel_index() { return uint(gl_FragCoord.y) * uint(u_width) + uint(gl_FragCoord.x); }
 #endif
 
 #if PHX_RECORD
@@ -491,7 +494,7 @@ uniform uint u_rank_base; // triangles drawn before this draw call, in this fram
 void record(int c, float sf, float sb, float l) {
   uint at = atomicAdd(taken, 1u);
   if (at >= u_nodes_cap) return;
-  uint pixel = uint(gl_FragCoord.y) * uint(u_width) + uint(gl_FragCoord.x);
+  uint pixel = pixel_index();
   atomicMax(longest, atomicAdd(lengths[pixel], 1u) + 1u);
   uint n = 6u * at;
   nodes[n + 1u] = u_rank_base + uint(gl_PrimitiveID);
@@ -511,7 +514,7 @@ uniform vec4 u_clear; // the target's clear value (compositor.c, render_frame)
 // transmittance. The list runs newest first, so it arrives nearly in falling rank and
 // the insertion sort seldom moves an entry.
 void main() {
-  uint pixel = uint(gl_FragCoord.y) * uint(u_width) + uint(gl_FragCoord.x);
+  uint pixel = pixel_index();
   uint key[PHX_RESOLVE], index[PHX_RESOLVE];
   int n = 0;
   for (uint at = heads[pixel]; at != 0xffffffffu && n < PHX_RESOLVE; at = nodes[6u * at]) {

@@ -719,6 +719,34 @@ static int ensure_target(phx_gl *gl, char *err, size_t errlen, int w, int h) {
   return PHX_OK;
 }
 
+/* The target of the frame's size (ensure_target), drawn over whole: its attachment the
+ * draw buffer, the viewport its size, and no depth or cull test, scissor or colour mask of
+ * the host's in the way (blending is the caller's). Set before any clear, so that a clear
+ * covers the whole target whatever the host left enabled. */
+static int bind_target(phx_gl *gl, char *err, size_t errlen, int w, int h) {
+  const int s = ensure_target(gl, err, errlen, w, h);
+  if (s != PHX_OK) return s;
+  const GLenum draw = GL_COLOR_ATTACHMENT0;
+  gl->f.DrawBuffers(1, &draw);
+  gl->f.Viewport(0, 0, w, h);
+  gl->f.Disable(GL_DEPTH_TEST);
+  gl->f.Disable(GL_CULL_FACE);
+  gl->f.Disable(GL_SCISSOR_TEST);
+  gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  return PHX_OK;
+}
+
+/* Whether a transfer-function frame has what it reads (every cell's point scalars and a
+ * table): PHX_OK, or PHX_E_INVALID with err set. */
+static int tf_ready(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame *frame) {
+  if (frame->model == PHX_GL_TF && (gl->nscalar_cells < gl->ncells || gl->tf_n < 2)) {
+    set_err(err, errlen, "the transfer-function model needs the point scalars of every cell "
+            "and a table (phx_gl_set_scalars, phx_gl_set_tf)");
+    return PHX_E_INVALID;
+  }
+  return PHX_OK;
+}
+
 /* Makes the frame's program variant (exact or fans thickness) current and sets its
  * uniforms; they stay with the program, so a frame can switch between two such programs
  * with UseProgram alone. */
@@ -959,20 +987,13 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
             "model");
     return PHX_E_INVALID;
   }
-  int s = ensure_target(gl, err, errlen, frame->width, frame->height);
+  int s = bind_target(gl, err, errlen, frame->width, frame->height);
   if (s != PHX_OK) return s;
-  const GLenum draw = GL_COLOR_ATTACHMENT0;
-  gl->f.DrawBuffers(1, &draw);
-  gl->f.Viewport(0, 0, frame->width, frame->height);
   float clear[4];
   clear_value(frame, clear);
   gl->f.ClearColor(clear[0], clear[1], clear[2], clear[3]);
   if (!frame->accumulate) gl->f.Clear(GL_COLOR_BUFFER_BIT);
   gl->kept.tag = 0; /* the target is drawn again: any record is void */
-  gl->f.Disable(GL_DEPTH_TEST);
-  gl->f.Disable(GL_CULL_FACE);
-  gl->f.Disable(GL_SCISSOR_TEST);
-  gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   gl->f.Enable(GL_BLEND);
   gl->f.BlendEquation(GL_FUNC_ADD);
   if (frame->model != PHX_GL_ABSORPTION)
@@ -984,11 +1005,7 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
   /* The points are read only by the exact variant (exact thickness, flagged triangles),
    * checked where it is first made current; fans with a transfer function take their
    * scalars from the vertices. */
-  if (frame->model == PHX_GL_TF && (gl->nscalar_cells < gl->ncells || gl->tf_n < 2)) {
-    set_err(err, errlen, "the transfer-function model needs the point scalars of every cell "
-            "and a table (phx_gl_set_scalars, phx_gl_set_tf)");
-    return PHX_E_INVALID;
-  }
+  if ((s = tf_ready(gl, err, errlen, frame)) != PHX_OK) return s;
   if (exact && (gl->npoint_ids || gl->npoints_cells < gl->ncells)) {
     set_err(err, errlen, "exact thickness needs the cell points (phx_gl_set_points) of all "
             "%zu cells, has %zu", gl->ncells, gl->npoints_cells);
@@ -1208,24 +1225,14 @@ int phx_gl_resolve(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
     return PHX_E_INVALID;
   }
   if (!gl->segments_ok || !kept_matches(gl, frame)) return 0;
-  if (frame->model == PHX_GL_TF && (gl->nscalar_cells < gl->ncells || gl->tf_n < 2)) {
-    set_err(err, errlen, "the transfer-function model needs the point scalars of every cell "
-            "and a table (phx_gl_set_scalars, phx_gl_set_tf)");
-    return PHX_E_INVALID;
-  }
+  const int ready = tf_ready(gl, err, errlen, frame);
+  if (ready != PHX_OK) return ready;
   phx_gl_stats st;
   memset(&st, 0, sizeof st);
   const fb_bindings b = save_fbs(gl);
-  int s = ensure_target(gl, err, errlen, frame->width, frame->height);
+  int s = bind_target(gl, err, errlen, frame->width, frame->height);
   if (s == PHX_OK) {
-    const GLenum draw = GL_COLOR_ATTACHMENT0;
-    gl->f.DrawBuffers(1, &draw);
-    gl->f.Viewport(0, 0, frame->width, frame->height);
     gl->f.Disable(GL_BLEND);
-    gl->f.Disable(GL_DEPTH_TEST);
-    gl->f.Disable(GL_CULL_FACE);
-    gl->f.Disable(GL_SCISSOR_TEST);
-    gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     s = set_program(gl, err, errlen, frame, 0, PASS_RESOLVE, gl->kept.depth_class);
     if (s == PHX_E_GL) {
       /* A driver that cannot build the resolve (its local arrays, say): the caller draws,
