@@ -27,6 +27,7 @@ typedef struct cli_gpu_desc {
   int tf_samples;   /* pieces per fragment segment (0: 8) */
   int tf_integration; /* phx_gl_frame.tf_integration (AUTO takes tolerance) */
   const double *region; /* --region: phx_gl_frame.region (NULL: none) */
+  int no_centre_cells;  /* --no-centre-cells: phx_gl_scene_desc.no_centre_cells */
 } cli_gpu_desc;
 
 /* What a GPU render did, for the JSON report. */

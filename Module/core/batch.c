@@ -28,12 +28,13 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->auto_exact_cells += add->auto_exact_cells;
   sum->auto_exact_triangles += add->auto_exact_triangles;
   sum->auto_tets_cells += add->auto_tets_cells;
+  sum->centre_cells += add->centre_cells;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {
   uint64_t t = 0;
   for (int i = 0; i < PHX_CASE_COUNT_; ++i) t += s->count[i];
-  return t;
+  return t + s->centre_cells;
 }
 
 static const int64_t corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
@@ -67,6 +68,7 @@ typedef struct emit_to {
   double tolerance;
   double window[4];   /* the view window (projected), for those covers */
   phx_fans_sink sink; /* and hand them over, when set */
+  int (*cell_sink)(void *, int, int64_t, const double (*)[3], const int64_t *);
   void *user;
   int thread;
 } emit_to;
@@ -159,6 +161,11 @@ static void process_cell(phx_stats *st, const double p[8][3], gather_fn gather,
         emit_cover(st, emit, cell, box);
       }
     }
+    return;
+  }
+  /* A cell its renderer draws without the case table (phx_batch_desc.cell_sink). */
+  if (emit->cell_sink && emit->cell_sink(emit->user, emit->thread, cell, p, ids)) {
+    st->centre_cells++;
     return;
   }
   /* One orientation table serves both classification and emission. */
@@ -452,6 +459,8 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
     jobs[t].view = view;
     jobs[t].emit.on = desc ? desc->emit : 0;
     jobs[t].emit.sink = desc ? desc->sink : NULL;
+    jobs[t].emit.cell_sink = desc && desc->emit && desc->sink && !desc->tets ? desc->cell_sink
+                                                                             : NULL;
     jobs[t].emit.user = desc ? desc->sink_user : NULL;
     jobs[t].emit.thread = t;
     jobs[t].emit.tets = desc ? desc->tets : 0;

@@ -226,14 +226,42 @@ static int place_triangle(phx_gpu_vertex *out, const raster *r, const corner c[3
 /* Whether pixel centre c lies in counter-clockwise triangle p, decided exactly, with the
  * top-left rule for a centre on an edge (an edge is owned when it runs downwards, or
  * leftwards along a row): of two triangles sharing an edge, exactly one holds it, as a
- * rasteriser decides. */
-static int holds_centre(const double p[3][2], const double c[2]) {
+ * rasteriser decides. When it does, l[k] is orient(p[k + 1], p[k + 2], c) as filtered
+ * (phx_orient2d_filtered): corner k's barycentric weight times twice the area. */
+static int holds_centre(double l[3], const double p[3][2], const double c[2]) {
   for (int k = 0; k < 3; ++k) {
     const double *a = p[k], *b = p[k == 2 ? 0 : k + 1];
-    const int o = phx_orient2d(a, b, c);
+    const int o = phx_orient2d_filtered(a, b, c, &l[k == 0 ? 2 : k - 1]);
     if (o < 0 || (o == 0 && !(b[1] < a[1] || (b[1] == a[1] && b[0] < a[0])))) return 0;
   }
   return 1;
+}
+
+/* The pixel centres (i + 0.5, j + 0.5) of the image inside the box [lo, hi] (pixels):
+ * i in [at[0], at[1]], j in [at[2], at[3]]. Returns how many, or +inf for a box that is
+ * not finite. */
+static double box_centres(double at[4], const raster *r, const double lo[2], const double hi[2]) {
+  if (!(isfinite(lo[0]) && isfinite(lo[1]) && isfinite(hi[0]) && isfinite(hi[1])))
+    return HUGE_VAL;
+  at[0] = ceil(lo[0] - 0.5);
+  at[1] = floor(hi[0] - 0.5);
+  at[2] = ceil(lo[1] - 0.5);
+  at[3] = floor(hi[1] - 0.5);
+  at[0] = at[0] > 0 ? at[0] : 0;
+  at[2] = at[2] > 0 ? at[2] : 0;
+  at[1] = at[1] < r->w - 1 ? at[1] : r->w - 1;
+  at[3] = at[3] < r->h - 1 ? at[3] : r->h - 1;
+  return (at[1] >= at[0] ? at[1] - at[0] + 1 : 0) * (at[3] >= at[2] ? at[3] - at[2] + 1 : 0);
+}
+
+/* The small triangle drawn for pixel centre c with values a (corner.a): a quarter pixel
+ * around it, so that it covers that centre and no other, whatever the snap. Returns 3. */
+static int centre_triangle(phx_gpu_vertex *out, const raster *r, const double c[2],
+                           const double a[4], int perspective, uint32_t id) {
+  static const double around[3][2] = {{-0.25, -0.25}, {0.25, -0.25}, {0.0, 0.25}};
+  for (int k = 0; k < 3; ++k)
+    put_vertex(&out[k], r, c[0] + around[k][0], c[1] + around[k][1], a, perspective, id);
+  return 3;
 }
 
 /*
@@ -271,37 +299,51 @@ static int pixel_triangles(phx_gpu_vertex *out, const raster *r, corner (*c)[3],
       hi[a] = tb[t][2 * a + 1] > hi[a] ? tb[t][2 * a + 1] : hi[a];
     }
   }
-  if (!(isfinite(lo[0]) && isfinite(lo[1]) && isfinite(hi[0]) && isfinite(hi[1]))) return -1;
-  /* Pixel centres (i + 0.5, j + 0.5) of the image inside the box. */
-  double i0 = ceil(lo[0] - 0.5), i1 = floor(hi[0] - 0.5);
-  double j0 = ceil(lo[1] - 0.5), j1 = floor(hi[1] - 0.5);
-  i0 = i0 > 0 ? i0 : 0;
-  j0 = j0 > 0 ? j0 : 0;
-  i1 = i1 < r->w - 1 ? i1 : r->w - 1;
-  j1 = j1 < r->h - 1 ? j1 : r->h - 1;
-  const double count = (i1 >= i0 ? i1 - i0 + 1 : 0) * (j1 >= j0 ? j1 - j0 + 1 : 0);
-  if (count > PIXEL_CELL_CENTRES) return -1;
-  static const double around[3][2] = {{-0.25, -0.25}, {0.25, -0.25}, {0.0, 0.25}};
+  double at[4];
+  if (box_centres(at, r, lo, hi) > PIXEL_CELL_CENTRES) return -1;
   int n = 0;
-  for (double j = j0; j <= j1; ++j)
-    for (double i = i0; i <= i1; ++i) {
+  for (double j = at[2]; j <= at[3]; ++j)
+    for (double i = at[0]; i <= at[1]; ++i) {
       const double centre[2] = {i + 0.5, j + 0.5};
       for (int t = 0; t < tris; ++t) {
-        double a0[4], gx[4], gy[4], a[4];
+        double a0[4], gx[4], gy[4], a[4], l[3];
         /* Outside the triangle's closed box it is not in the triangle (exact). */
         if (centre[0] < tb[t][0] || centre[0] > tb[t][1] || centre[1] < tb[t][2] ||
-            centre[1] > tb[t][3] || !holds_centre((const double(*)[2])p[t], centre) ||
+            centre[1] > tb[t][3] || !holds_centre(l, (const double(*)[2])p[t], centre) ||
             !value_planes(a0, gx, gy, (const double(*)[2])p[t], c[t]))
           continue;
         for (int u = 0; u < 4; ++u)
           a[u] = a0[u] + gx[u] * (centre[0] - p[t][0][0]) + gy[u] * (centre[1] - p[t][0][1]);
-        for (int k = 0; k < 3; ++k)
-          put_vertex(&out[n++], r, centre[0] + around[k][0], centre[1] + around[k][1], a,
-                     perspective, id | ((flagged >> t) & 1u ? PHX_GPU_EXACT_BIT : 0u));
+        n += centre_triangle(out + n, r, centre, a, perspective,
+                             id | ((flagged >> t) & 1u ? PHX_GPU_EXACT_BIT : 0u));
         break;
       }
     }
   return n;
+}
+
+/* Takes the n vertices just written at the end of thread's buffer as global cell g's:
+ * records its range (ordered frames) and, when exact (some triangle has
+ * PHX_GPU_EXACT_BIT), the cell, for the points it reads (phx_frame_flagged). */
+static void add_cell(const sink_ctx *cx, int thread, int64_t g, size_t n, int exact) {
+  vbuf *b = &cx->f->thread[thread];
+  if (n && exact) {
+    if (!reserve((void **)&b->flagged, &b->flagged_cap, b->nflagged + 1, sizeof *b->flagged)) {
+      b->nomem = 1;
+      return;
+    }
+    b->flagged[b->nflagged++] = g;
+  }
+  if (cx->ranges) {
+    phx_frame *f = cx->f;
+    /* The tets of one fallback cell arrive one after another on one thread. */
+    if (f->cell_count[g] == 0) {
+      f->cell_thread[g] = (uint8_t)thread;
+      f->cell_first[g] = b->n;
+    }
+    f->cell_count[g] = (uint16_t)(f->cell_count[g] + n);
+  }
+  b->n += n;
 }
 
 static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_fans *fans) {
@@ -372,25 +414,127 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   for (int t = 0; small < 0 && t < tris; ++t)
     n += (size_t)place_triangle(o + n, &cx->r, c[t], cx->perspective,
                                 id | ((flagged >> t) & 1u ? PHX_GPU_EXACT_BIT : 0u));
-  /* The cells some of whose triangles take the exact segment, for the points they read
-   * (phx_frame_flagged). */
-  if (n && ((id & PHX_GPU_EXACT_BIT) || flagged)) {
-    if (!reserve((void **)&b->flagged, &b->flagged_cap, b->nflagged + 1, sizeof *b->flagged)) {
-      b->nomem = 1;
-      return;
+  add_cell(cx, thread, g, n, (id & PHX_GPU_EXACT_BIT) || flagged);
+}
+
+/*
+ * A cell whose image box holds at most PIXEL_CELL_CENTRES pixel centres, offered before
+ * classification (phx_batch_desc.cell_sink), drawn by the exact segment at each centre:
+ * its 12 triangles (each face split along the diagonal through its lowest global id, the
+ * triangle faces of the exact segment, the tets and the reference) are taken in the
+ * image, in double; which of them hold the centre is decided exactly (holds_centre, with
+ * the top-left rule, on the same pixel positions of the same points as the fans of a
+ * neighbour, so a centre on a shared edge goes to exactly one of two cells), and the
+ * depth and the scalars at the centre's ray's entry and exit are those two triangles'
+ * planes there (1 / depth, and scalar / depth, are linear in the image). The segment is
+ * the one exact thickness measures per fragment, here without the case table and the
+ * fans, and without their interpolation error; it is drawn as pixel_triangles draws a
+ * centre. Left to classification (returns 0): a box of more centres, or a centre that is
+ * not held by exactly one triangle facing each way (a fold of the projection: a bow-tie
+ * face, a tangled cell), or held by a triangle too thin (area below 2^-20 of its box's
+ * side squared) for its plane to be evaluated well at the centre.
+ */
+static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][3],
+                       const int64_t ids[8]) {
+  /* The faces, each counter-clockwise seen from outside a cell of positive volume (the
+   * corner order of phx_block_cell): triangles of one cell all face the same way. */
+  static const uint8_t face[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                                     {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  const sink_ctx *cx = (const sink_ctx *)user;
+  const raster *r = &cx->r;
+  if (!r->on) return 0;
+  double q[8][2], lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
+  for (int v = 0; v < 8; ++v) {
+    q[v][0] = pt[v][0] * r->sx + r->ox;
+    q[v][1] = pt[v][1] * r->sy + r->oy;
+    for (int a = 0; a < 2; ++a) {
+      lo[a] = q[v][a] < lo[a] ? q[v][a] : lo[a];
+      hi[a] = q[v][a] > hi[a] ? q[v][a] : hi[a];
     }
-    b->flagged[b->nflagged++] = g;
   }
-  if (cx->ranges) {
-    phx_frame *f = cx->f;
-    /* The tets of one fallback cell arrive one after another on one thread. */
-    if (f->cell_count[g] == 0) {
-      f->cell_thread[g] = (uint8_t)thread;
-      f->cell_first[g] = b->n;
+  double at[4];
+  if (box_centres(at, r, lo, hi) > PIXEL_CELL_CENTRES) return 0;
+  const int64_t g = cx->base + cell;
+  double s8[8];
+  for (int v = 0; v < 8; ++v) s8[v] = cx->point_scalars ? cx->point_scalars[8 * g + v] : NAN;
+  /* The triangles, counter-clockwise in the image, with the way each faces. */
+  uint8_t tri[12][3];
+  int facing[12], nt = 0;
+  double tp[12][3][2], tb[12][4]; /* their corners and boxes in pixels */
+  for (int f = 0; f < 6; ++f) {
+    int m = 0;
+    for (int k = 1; k < 4; ++k)
+      if (ids[face[f][k]] < ids[face[f][m]]) m = k;
+    for (int h = 0; h < 2; ++h) {
+      uint8_t *t = tri[nt];
+      t[0] = face[f][m];
+      t[1] = face[f][(m + 1 + h) & 3];
+      t[2] = face[f][(m + 2 + h) & 3];
+      double det;
+      const int o = phx_orient2d_filtered(q[t[0]], q[t[1]], q[t[2]], &det);
+      if (o == 0) continue; /* edge-on: it holds no centre */
+      if (o < 0) {
+        const uint8_t x = t[1];
+        t[1] = t[2];
+        t[2] = x;
+      }
+      facing[nt] = o;
+      tb[nt][0] = tb[nt][2] = HUGE_VAL;
+      tb[nt][1] = tb[nt][3] = -HUGE_VAL;
+      for (int k = 0; k < 3; ++k)
+        for (int a = 0; a < 2; ++a) {
+          const double u = tp[nt][k][a] = q[t[k]][a];
+          tb[nt][2 * a] = u < tb[nt][2 * a] ? u : tb[nt][2 * a];
+          tb[nt][2 * a + 1] = u > tb[nt][2 * a + 1] ? u : tb[nt][2 * a + 1];
+        }
+      ++nt;
     }
-    f->cell_count[g] = (uint16_t)(f->cell_count[g] + n);
   }
-  b->n += n;
+  phx_gpu_vertex out[3 * PIXEL_CELL_CENTRES];
+  int n = 0;
+  for (double j = at[2]; j <= at[3]; ++j)
+    for (double i = at[0]; i <= at[1]; ++i) {
+      const double c[2] = {i + 0.5, j + 0.5};
+      double hit[2][3]; /* per holder: depth value (w or d), scalar value, facing */
+      int held = 0;
+      for (int t = 0; t < nt; ++t) {
+        if (c[0] < tb[t][0] || c[0] > tb[t][1] || c[1] < tb[t][2] || c[1] > tb[t][3])
+          continue;
+        double l[3];
+        if (!holds_centre(l, (const double(*)[2])tp[t], c)) continue;
+        if (held == 2) return 0; /* a fold */
+        const double area = l[0] + l[1] + l[2];
+        const double side = fmax(tb[t][1] - tb[t][0], tb[t][3] - tb[t][2]);
+        if (!(area > 0x1p-20 * side * side)) return 0;
+        double z = 0, sz = 0;
+        for (int k = 0; k < 3; ++k) {
+          const double wk = pt[tri[t][k]][2];
+          z += l[k] * wk;
+          sz += l[k] * s8[tri[t][k]] * (cx->perspective ? wk : 1.0);
+        }
+        hit[held][0] = z / area;
+        hit[held][1] = sz / area;
+        hit[held][2] = facing[t];
+        ++held;
+      }
+      if (held == 0) continue;
+      if (held == 1 || hit[0][2] == hit[1][2]) return 0;
+      /* The front: the smaller depth, or the larger 1 / depth. */
+      const int near = (hit[1][0] < hit[0][0]) != cx->perspective;
+      const double *F = hit[near], *B = hit[!near];
+      const double a[4] = {F[0], cx->perspective ? F[0] - B[0] : B[0] - F[0], F[1], B[1]};
+      if (!(a[1] > 0) || !isfinite(a[0]) || !isfinite(a[1])) continue; /* no length */
+      n += centre_triangle(out + n, r, c, a, cx->perspective, (uint32_t)g);
+    }
+  vbuf *b = &cx->f->thread[thread];
+  if (b->nomem || !n) return 1;
+  if (!reserve((void **)&b->v, &b->cap, b->n + (size_t)n, sizeof *b->v)) {
+    b->nomem = 1;
+    return 1;
+  }
+  memcpy(b->v + b->n, out, (size_t)n * sizeof *out);
+  add_cell(cx, thread, g, (size_t)n, 0);
+  return 1;
 }
 
 /* Moves b's triangles flagged PHX_GPU_EXACT_BIT after the others (order-independent
@@ -499,6 +643,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   bd.auto_tets = desc ? desc->auto_tets : 0;
   bd.tolerance = desc ? desc->tolerance : 0;
   bd.sink = sink;
+  bd.cell_sink = cx.r.on && !(desc && desc->no_centre_cells) ? centre_cell : NULL;
   bd.sink_user = &cx;
   for (size_t b = 0; b < nblocks; ++b) {
     bd.skip = desc && desc->skip ? desc->skip + cx.base : NULL;

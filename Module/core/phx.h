@@ -351,11 +351,15 @@ typedef struct phx_stats {
    * auto_tets_cells: with phx_batch_desc.auto_tets, the cells beyond the tolerance drawn
    * as their tets instead (their tets count in tets_emitted). */
   uint64_t auto_fans_cells, auto_exact_cells, auto_exact_triangles, auto_tets_cells;
+  /* Cells drawn by phx_batch_desc.cell_sink before classification (not in count[]): in
+   * phx_frame_build, cells a few pixel centres wide, drawn by the exact segment at each
+   * centre (phx_frame_desc). */
+  uint64_t centre_cells;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
 
-/* Total cells counted (the sum of count[]). */
+/* Total cells counted: the sum of count[], and centre_cells (drawn without a case). */
 uint64_t phx_stats_total(const phx_stats *s);
 
 /*
@@ -470,6 +474,13 @@ typedef struct phx_batch_desc {
   int eye_plane;
   phx_fans_sink sink;
   void *sink_user;
+  /* Optional, with emit and sink, not with tets: offered every cell that passes the
+   * culling and can be projected (no point flagged), before it is classified, with its
+   * projected points (phx_view_project) and global point ids. It returns 1 when it drew
+   * the cell itself (counted in phx_stats.centre_cells; the cell is not classified), 0 to
+   * leave it to classification and sink. Called on the worker threads, with sink_user. */
+  int (*cell_sink)(void *user, int thread, int64_t cell, const double p[8][3],
+                   const int64_t ids[8]);
   /* Nonzero (with emit): auto thickness. The fan triangles of a cell drawn whole whose
    * phx_fans_error_bound is above tolerance (eye depth, world units, >= 0; +inf keeps
    * every cell as fans) are flagged in phx_fans.exact_tris, to be measured per fragment;
@@ -582,6 +593,13 @@ typedef struct phx_frame_desc {
    * rasteriser's sub-pixel grid, with its values evaluated there on its own plane, so the
    * snap moves no value off the plane. 0: the triangles as classified. */
   int width, height, subpixel_bits;
+  /* With width and height, unless no_centre_cells is set: a cell (not with tets) whose
+   * image box holds at most 4 pixel centres is drawn before classification, by the exact
+   * segment of its triangle faces at each centre it covers (one quarter-pixel triangle
+   * each, its values evaluated on the CPU in double), rather than by its case's fans:
+   * counted in phx_stats.centre_cells, not in its cases. A centre where the projection
+   * folds (a bow-tie face, a tangled cell) leaves the cell to classification. */
+  int no_centre_cells;
   /* Auto thickness: phx_batch_desc.auto_thickness, auto_tets and tolerance. */
   int auto_thickness, auto_tets;
   double tolerance;

@@ -60,16 +60,40 @@ static inline int phx_expansion_sign(const double *e, int n) {
  * decide (predicates.c). */
 int phx_orient_sos_slow(const double a[3], const double b[3], const double c[3]);
 
+/* Error bound of the filtered orientation determinant relative to |l| + |r| (below):
+ * Shewchuk 1997's ccwerrboundA, (3 + 16 eps) eps = 3.33e-16, rounded up. */
+#define PHX_ORIENT_BOUND 3.4e-16
+
+/* Exact sign of orient(a, b, c) in expansion arithmetic (predicates.c). */
+int phx_orient2d_exact(const double a[2], const double b[2], const double c[2]);
+
+/*
+ * phx_orient2d, inline: the filtered determinant l - r, with l = (a - c)x (b - c)y and
+ * r = (a - c)y (b - c)x, decides the sign when it is beyond PHX_ORIENT_BOUND (|l| + |r|),
+ * else exact arithmetic does. *det gets the filtered value (within that bound of the
+ * exact one), for callers that also use it as a weight.
+ */
+static inline int phx_orient2d_filtered(const double a[2], const double b[2], const double c[2],
+                                        double *det) {
+  const double l = (a[0] - c[0]) * (b[1] - c[1]);
+  const double r = (a[1] - c[1]) * (b[0] - c[0]);
+  const double d = l - r;
+  const double bound = PHX_ORIENT_BOUND * (fabs(l) + fabs(r));
+  *det = d;
+  if (d > bound) return 1;
+  if (d < -bound) return -1;
+  return phx_orient2d_exact(a, b, c);
+}
+
 /*
  * Fast path of phx_orient2d_sos on projected points: the filtered xy determinant decides
- * almost every call, and only ties or near-ties go to exact arithmetic. The error bound is
- * (3 + 16 eps) eps (|l| + |r|) (Shewchuk 1997, ccwerrboundA), rounded up to 3.4e-16.
+ * almost every call, and only ties or near-ties go to exact arithmetic.
  */
 static inline int phx_sos_sign(const double a[3], const double b[3], const double c[3]) {
   const double l = (a[0] - c[0]) * (b[1] - c[1]);
   const double r = (a[1] - c[1]) * (b[0] - c[0]);
   const double det = l - r;
-  const double bound = 3.4e-16 * (fabs(l) + fabs(r));
+  const double bound = PHX_ORIENT_BOUND * (fabs(l) + fabs(r));
   if (det > bound) return 1;
   if (det < -bound) return -1;
   return phx_orient_sos_slow(a, b, c);

@@ -38,33 +38,24 @@ static double expansion_value(const double *e, int n) {
   return s;
 }
 
-static int orient_exact(const double a[2], const double b[2], const double c[2]) {
+int phx_orient2d_exact(const double a[2], const double b[2], const double c[2]) {
   double e[12];
   const int n = orient_expansion(e, a, b, c);
   return phx_expansion_sign(e, n);
 }
 
-/* Error bound of the filtered determinant relative to |l| + |r|: Shewchuk's ccwerrboundA,
- * (3 + 16 eps) eps = 3.33e-16, rounded up. */
-static const double orient_bound = 3.4e-16;
-
 int phx_orient2d(const double a[2], const double b[2], const double c[2]) {
-  const double l = (a[0] - c[0]) * (b[1] - c[1]);
-  const double r = (a[1] - c[1]) * (b[0] - c[0]);
-  const double det = l - r;
-  const double bound = orient_bound * (fabs(l) + fabs(r));
-  if (det > bound) return 1;
-  if (det < -bound) return -1;
-  return orient_exact(a, b, c);
+  double det;
+  return phx_orient2d_filtered(a, b, c, &det);
 }
 
 double phx_orient2d_value(const double a[2], const double b[2], const double c[2]) {
   const double l = (a[0] - c[0]) * (b[1] - c[1]);
   const double r = (a[1] - c[1]) * (b[0] - c[0]);
   const double det = l - r;
-  /* The filtered value is within orient_bound * (|l| + |r|); accept it when that is below
+  /* The filtered value is within PHX_ORIENT_BOUND (|l| + |r|); accept it when that is below
    * 2^-40 of |det|, else evaluate exactly. */
-  if (fabs(det) > 0x1p40 * orient_bound * (fabs(l) + fabs(r))) return det;
+  if (fabs(det) > 0x1p40 * PHX_ORIENT_BOUND * (fabs(l) + fabs(r))) return det;
   double e[12];
   const int n = orient_expansion(e, a, b, c);
   return expansion_value(e, n);
@@ -72,7 +63,7 @@ double phx_orient2d_value(const double a[2], const double b[2], const double c[2
 
 int phx_orient_sos_slow(const double a[3], const double b[3], const double c[3]) {
   /* D0: the plain xy orientation. */
-  int s = orient_exact(a, b, c);
+  int s = phx_orient2d_exact(a, b, c);
   if (s) return s;
   /* D1: orientation of the (y, w) shadows; D2: of the (w, x) shadows. */
   const double ay[2] = {a[1], a[2]}, by[2] = {b[1], b[2]}, cy[2] = {c[1], c[2]};

@@ -92,6 +92,10 @@ typedef struct phx_gl_scene_desc {
    * culled by default (phx_batch_desc.pixel; exact, as only pixel centres are sampled).
    * For tests that prove the culling changes no pixel. */
   int keep_subpixel;
+  /* Nonzero: cells a few pixel centres wide are classified and drawn by their fans' values
+   * at the centres, not by the exact segment there (phx_frame_desc.no_centre_cells). For
+   * tests and benchmarks that compare the two. */
+  int no_centre_cells;
   /* Nonzero: a fans frame with triangles flagged for the exact segment puts every cell's
    * points on the GPU, as exact thickness does, instead of only the flagged cells'
    * (compact, phx_gl_set_point_ids). For tests that compare the two layouts. */

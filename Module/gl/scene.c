@@ -46,7 +46,7 @@ struct phx_gl_scene {
     phx_sort_mode sort_asked, sort;
     phx_stats cases;
     phx_sort_stats sort_stats;
-    int auto_thickness, keep_subpixel;
+    int auto_thickness, keep_subpixel, no_centre_cells;
     double tolerance;
     int64_t nverts; /* in frame (phx_frame_rewind), until the next phx_frame_build */
     uint8_t *skip;
@@ -618,7 +618,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
       s->kept.thickness == d->thickness && s->kept.sort_asked == d->sort &&
       s->kept.auto_thickness == (d->auto_thickness && d->thickness == PHX_GL_FANS) &&
       s->kept.tolerance == d->tolerance && s->kept.keep_subpixel == (d->keep_subpixel != 0) &&
-      same_view(&s->kept.view, view)) {
+      s->kept.no_centre_cells == (d->no_centre_cells != 0) && same_view(&s->kept.view, view)) {
     rep->reused = 1;
     rep->cases = s->kept.cases;
     rep->sorted = s->kept.sorted;
@@ -720,6 +720,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.width = d->width;
   fd.height = d->height;
   fd.subpixel_bits = phx_gl_subpixel_bits(s->gl);
+  fd.no_centre_cells = d->no_centre_cells;
   phx_gl_frame gf;
   frame_gl(&gf, s, d, view);
   /* Not gathered: streamed to GL in chunks from the classification's own buffers. An
@@ -808,6 +809,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     s->kept.auto_thickness = fd.auto_thickness;
     s->kept.tolerance = d->tolerance;
     s->kept.keep_subpixel = d->keep_subpixel != 0;
+    s->kept.no_centre_cells = d->no_centre_cells != 0;
     s->kept.model = d->model;
     s->kept.sort_asked = d->sort;
     s->kept.sorted = rep->sorted;
