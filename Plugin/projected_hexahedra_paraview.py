@@ -31,12 +31,14 @@ def statistics(display=None, view=None):
       every statistic of the mapper under its name, int unless said: "cells" (of the
         structured blocks drawn), "skipped_blocks" (blocks the mapper left out),
         "culled_empty", "culled_frustum", "subpixel_culled" (cells whose projected box holds
-        no pixel centre), "behind_eye", "fan_fallbacks", "tets_emitted",
+        no pixel centre), "centre_cells" (cells a few pixel centres wide, drawn by the
+        exact segment at each centre, without a case), "behind_eye", "fan_fallbacks", "tets_emitted",
         "triangles", "fragments", "sort_mode" (str: "none", "centroid", "mpvo",
         "exact"), "layers", "cycles_broken", "edges", "abuffer_edges";
       "cases": {case: cells} (int), the paper's cases in the order of its results table:
         degenerate, nonconvex, standard, alt_a, alt_b, alt_c, alt_d, count2, count4,
-        count0, unclassified; with the culled cells they add up to "cells";
+        count0, unclassified; with the culled cells and "centre_cells" they add up to
+        "cells";
       "seconds": {phase: seconds} (float): gather, upload, sort, classify, draw, read,
         composite, total; and with ParallelRendering "Distributed (exact order)" on
         several ranks, redistribute (the last exchange of the regions' cells, once per

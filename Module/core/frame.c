@@ -457,7 +457,8 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
   const int64_t g = cx->base + cell;
   double s8[8];
   for (int v = 0; v < 8; ++v) s8[v] = cx->point_scalars ? cx->point_scalars[8 * g + v] : NAN;
-  /* The triangles, counter-clockwise in the image, with the way each faces. */
+  /* The triangles whose box holds one of those centres, counter-clockwise in the image,
+   * with the way each faces. */
   uint8_t tri[12][3];
   int facing[12], nt = 0;
   double tp[12][3][2], tb[12][4]; /* their corners and boxes in pixels */
@@ -470,6 +471,20 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       t[0] = face[f][m];
       t[1] = face[f][(m + 1 + h) & 3];
       t[2] = face[f][(m + 2 + h) & 3];
+      double *B = tb[nt];
+      B[0] = B[2] = HUGE_VAL;
+      B[1] = B[3] = -HUGE_VAL;
+      for (int k = 0; k < 3; ++k)
+        for (int a = 0; a < 2; ++a) {
+          const double u = q[t[k]][a];
+          B[2 * a] = u < B[2 * a] ? u : B[2 * a];
+          B[2 * a + 1] = u > B[2 * a + 1] ? u : B[2 * a + 1];
+        }
+      int any = 0;
+      for (double j = at[2]; j <= at[3]; ++j)
+        for (double i = at[0]; i <= at[1]; ++i)
+          any |= i + 0.5 >= B[0] && i + 0.5 <= B[1] && j + 0.5 >= B[2] && j + 0.5 <= B[3];
+      if (!any) continue;
       double det;
       const int o = phx_orient2d_filtered(q[t[0]], q[t[1]], q[t[2]], &det);
       if (o == 0) continue; /* edge-on: it holds no centre */
@@ -479,14 +494,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
         t[2] = x;
       }
       facing[nt] = o;
-      tb[nt][0] = tb[nt][2] = HUGE_VAL;
-      tb[nt][1] = tb[nt][3] = -HUGE_VAL;
-      for (int k = 0; k < 3; ++k)
-        for (int a = 0; a < 2; ++a) {
-          const double u = tp[nt][k][a] = q[t[k]][a];
-          tb[nt][2 * a] = u < tb[nt][2 * a] ? u : tb[nt][2 * a];
-          tb[nt][2 * a + 1] = u > tb[nt][2 * a + 1] ? u : tb[nt][2 * a + 1];
-        }
+      for (int k = 0; k < 3; ++k) memcpy(tp[nt][k], q[t[k]], sizeof tp[nt][k]);
       ++nt;
     }
   }
@@ -504,7 +512,8 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
         if (!holds_centre(l, (const double(*)[2])tp[t], c)) continue;
         if (held == 2) return 0; /* a fold */
         const double area = l[0] + l[1] + l[2];
-        const double side = fmax(tb[t][1] - tb[t][0], tb[t][3] - tb[t][2]);
+        const double dx = tb[t][1] - tb[t][0], dy = tb[t][3] - tb[t][2];
+        const double side = dx > dy ? dx : dy;
         if (!(area > 0x1p-20 * side * side)) return 0;
         double z = 0, sz = 0;
         for (int k = 0; k < 3; ++k) {

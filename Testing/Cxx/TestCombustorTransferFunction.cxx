@@ -93,7 +93,8 @@ int TestCombustorTransferFunction(int argc, char* argv[])
   phx_image_free(&ref);
   const double cases = phxtest::CaseSum(mapper);
   const double culled = phxtest::Stat(mapper, "culled_empty") +
-    phxtest::Stat(mapper, "culled_frustum") + phxtest::Stat(mapper, "subpixel_culled");
+    phxtest::Stat(mapper, "culled_frustum") + phxtest::Stat(mapper, "subpixel_culled") +
+    phxtest::Stat(mapper, "centre_cells");
   std::printf("cells %g = classified %g + culled %g\n", phxtest::Stat(mapper, "cells"), cases, culled);
   ok = ok && cases + culled == phxtest::Stat(mapper, "cells") && cases > 0;
   mapper->SetThicknessModeToFans();

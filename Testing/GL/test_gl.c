@@ -532,6 +532,7 @@ static void test_points(void) {
   const phx_view z = make_view(top, at, 1, 1.0);
   phx_gl_scene *ties = points_scene(&g, 256, PHX_OK);
   sd.thickness = PHX_GL_FANS;
+  sd.no_centre_cells = 1; /* classified, so that the ties are flagged */
   scene_frame(a, &r, ties, &z, sd, 0);
   double worst = 0;
   for (int j = 0; j < H; ++j)
@@ -557,6 +558,30 @@ static void test_points(void) {
   CHECK(r.points_cells == (uint64_t)g.ncells && !memcmp(a, b, npx * 4 * sizeof *a),
         "ties: every cell's points (%llu) give the compact points' image",
         (unsigned long long)r.points_cells);
+  phx_gl_scene_destroy(ties);
+  /* Drawn by their centres (the default for cells this small), the same tie cells take
+   * the exact segment on the CPU: no cell is classified or flagged, no points go to the
+   * GPU, and the image is the analytic one (kappa 2 inside the square). */
+  ties = points_scene(&g, 256, PHX_OK);
+  sd.no_centre_cells = 0;
+  scene_frame(b, &r, ties, &z, sd, 0);
+  double centred = 0;
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) {
+      const double x = (2 * i + 1 - W) / (double)H, y = (H - 2 * j - 1) / (double)H;
+      const double ax = fabs(x), ay = fabs(y);
+      if ((ax > 0.49 && ax < 0.51) || (ay > 0.49 && ay < 0.51)) continue;
+      centred = fmax(centred, fabs(b[4 * (j * W + i)] - (ax < 0.5 && ay < 0.5 ? 2 : 0)));
+    }
+  printf("  ties along z, by their centres: %llu of %llu cells, points of %llu; analytic worst "
+         "error %.3g\n", (unsigned long long)r.cases.centre_cells, (unsigned long long)g.ncells,
+         (unsigned long long)r.points_cells, centred);
+  CHECK(r.cases.centre_cells + r.cases.subpixel_culled == (uint64_t)g.ncells &&
+            r.cases.tie_cells == 0 && r.points_cells == 0 && !r.exact_segments,
+        "ties by their centres: %llu centre cells, %llu tie cells, points of %llu",
+        (unsigned long long)r.cases.centre_cells, (unsigned long long)r.cases.tie_cells,
+        (unsigned long long)r.points_cells);
+  CHECK(centred <= 1e-6, "ties by their centres: analytic error %g", centred);
   phx_gl_scene_destroy(ties);
   phx_gen_free(&g);
   /* The camera inside a warped box: the cells across the eye's plane are covers of the

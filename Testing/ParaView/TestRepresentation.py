@@ -91,6 +91,7 @@ def float_image(mapper, name):
 PHASES = ["gather", "upload", "sort", "classify", "draw", "read", "composite", "total"]
 # The mapper's counts (the same documentation's).
 COUNTS = ["cells", "skipped_blocks", "culled_empty", "culled_frustum", "subpixel_culled",
+          "centre_cells",
           "behind_eye",
           "fan_fallbacks", "tets_emitted", "triangles", "fragments", "layers",
           "cycles_broken", "edges", "abuffer_edges"]
@@ -117,7 +118,7 @@ def check_statistics(display, source, what):
     check(own == [float(v) for v in cases.values()],
           "%s: the cases are the display's LastRenderCaseCounts %r" % (what, own))
     culled = (stats.get("culled_empty", 0) + stats.get("culled_frustum", 0) +
-              stats.get("subpixel_culled", 0))
+              stats.get("subpixel_culled", 0) + stats.get("centre_cells", 0))
     check(sum(cases.values()) + culled == stats.get("cells") == cells and sum(cases.values()) > 0,
           "%s: cases %d + culled %d = cells %s = the grid's %d" % (
               what, sum(cases.values()), culled, stats.get("cells"), cells))

@@ -217,17 +217,20 @@ def main():
         # tets per cell it takes (5 or 6 for a whole hexahedron), counts as in phx stats.
         total = sum(st[k] for k in CASES)
         check(st["cells"] == ncells, "%s: statistics cells %d == %d" % (label, st["cells"], ncells))
-        check(total + st["culled_empty"] + st["culled_frustum"] + st["subpixel_culled"] ==
-              st["cells"],
-              "%s: sum of the case counts %d + culled %d + %d + %d (sub-pixel) == cells %d" % (
+        check(total + st["culled_empty"] + st["culled_frustum"] + st["subpixel_culled"] +
+              st["centre_cells"] == st["cells"],
+              "%s: sum of the case counts %d + culled %d + %d + %d (sub-pixel) + %d drawn by "
+              "their centres == cells %d" % (
                   label, total, st["culled_empty"], st["culled_frustum"],
-                  st["subpixel_culled"], st["cells"]))
+                  st["subpixel_culled"], st["centre_cells"], st["cells"]))
         # phx stats classifies every cell; the mapper leaves out those between pixel
-        # centres before classifying them.
+        # centres, and those it draws by their centres, before classifying them.
         check(all(st[k] <= counts[k] for k in CASES) and
-              sum(counts[k] - st[k] for k in CASES) == st["subpixel_culled"],
+              sum(counts[k] - st[k] for k in CASES) ==
+              st["subpixel_culled"] + st["centre_cells"],
               "%s: case counts are phx stats' for the same camera, less the %d cells culled "
-              "between pixel centres" % (label, st["subpixel_culled"]))
+              "between pixel centres and the %d drawn by their centres" % (
+                  label, st["subpixel_culled"], st["centre_cells"]))
         check(st["standard"] > 0.8 * total, "%s: standard cells are most (%d of %d)" % (
             label, st["standard"], total))
         if cells == vtkProjectedHexahedraMapper.TETRAHEDRA:
@@ -294,8 +297,8 @@ def main():
     st = statistics(mapper)
     total = sum(st[k] for k in CASES)
     check(st["culled_frustum"] > 0 and
-          total + st["culled_empty"] + st["culled_frustum"] + st["subpixel_culled"] ==
-          st["cells"] == ncells,
+          total + st["culled_empty"] + st["culled_frustum"] + st["subpixel_culled"] +
+          st["centre_cells"] == st["cells"] == ncells,
           "zoomed: %d classified + %d culled (frustum) + %d culled (empty) == %d cells" % (
               total, st["culled_frustum"], st["culled_empty"], ncells))
 
