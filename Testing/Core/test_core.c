@@ -1523,6 +1523,107 @@ static void test_frame(void) {
   phx_gen_free(&g);
 }
 
+/* The triangles of a frame (3 vertices each) in a canonical order: by cell, then by the
+ * first corner's position. */
+static int cmp_triangle(const void *a, const void *b) {
+  const phx_gpu_vertex *x = (const phx_gpu_vertex *)a, *y = (const phx_gpu_vertex *)b;
+  if (x->cell != y->cell) return x->cell < y->cell ? -1 : 1;
+  for (int k = 0; k < 3; ++k) {
+    if (x[k].x != y[k].x) return x[k].x < y[k].x ? -1 : 1;
+    if (x[k].y != y[k].y) return x[k].y < y[k].y ? -1 : 1;
+  }
+  return 0;
+}
+
+/* Cells drawn by their centres (phx_frame_desc.no_centre_cells unset) against the same
+ * cells classified and drawn by their fans' values at the centres: on planar-faced cells
+ * (an affine lattice) the fans' thickness is exact (design.md's case table), so the two
+ * independent computations must give the same triangles at the same places with the same
+ * values, to fp32; and scalars linear in space the same scalars. */
+static void test_centres(void) {
+  enum { N = 13 }; /* points a side: 12^3 cells */
+  double *xyz = malloc(3 * sizeof *xyz * N * N * N);
+  const double A[3][3] = {{0.9, 0.21, -0.13}, {-0.17, 1.1, 0.19}, {0.11, -0.23, 0.95}};
+  for (int k = 0; k < N; ++k)
+    for (int j = 0; j < N; ++j)
+      for (int i = 0; i < N; ++i) {
+        const double u[3] = {(double)i / (N - 1), (double)j / (N - 1), (double)k / (N - 1)};
+        for (int a = 0; a < 3; ++a)
+          xyz[3 * (i + N * (j + N * k)) + a] = A[a][0] * u[0] + A[a][1] * u[1] + A[a][2] * u[2];
+      }
+  phx_block b;
+  memset(&b, 0, sizeof b);
+  b.xyz = xyz;
+  b.dims[0] = b.dims[1] = b.dims[2] = N;
+  const int64_t ncells = (int64_t)(N - 1) * (N - 1) * (N - 1);
+  float *scal = malloc(8 * sizeof *scal * (size_t)ncells);
+  for (int64_t c = 0; c < ncells; ++c) {
+    double q[8][3];
+    int64_t ids[8];
+    phx_block_cell(q, ids, &b, c % (N - 1), (c / (N - 1)) % (N - 1), c / ((N - 1) * (N - 1)));
+    for (int v = 0; v < 8; ++v) scal[8 * c + v] = (float)(1 + q[v][0] + 2 * q[v][1] - q[v][2]);
+  }
+  phx_frame *f[2] = {NULL, NULL};
+  CHECK(phx_frame_create(&f[0]) == PHX_OK && phx_frame_create(&f[1]) == PHX_OK, "frames");
+  const double dir[3] = {0.31, -0.42, -1}, at[3] = {0.45, 0.5, 0.4};
+  for (int parallel = 0; parallel < 2; ++parallel) {
+    const phx_view view = view_along(dir, at, parallel, 4);
+    const double half = parallel ? view.parallel_scale : view.tan_half_angle;
+    phx_gpu_vertex *tri[2] = {NULL, NULL};
+    int64_t nv[2];
+    phx_stats st[2];
+    for (int m = 0; m < 2; ++m) {
+      phx_frame_desc fd;
+      memset(&fd, 0, sizeof fd);
+      fd.threads = 2;
+      fd.window[0] = fd.window[2] = -half;
+      fd.window[1] = fd.window[3] = half;
+      fd.width = fd.height = parallel ? 20 : 24; /* cells about a pixel wide */
+      fd.point_scalars = scal;
+      fd.no_centre_cells = m;
+      const phx_gpu_vertex *v = NULL;
+      memset(&st[m], 0, sizeof st[m]);
+      nv[m] = phx_frame_build(&v, &st[m], f[m], &b, 1, &view, &fd);
+      CHECK(nv[m] > 0 && nv[m] % 3 == 0, "%lld vertices", (long long)nv[m]);
+      if (nv[m] <= 0) continue;
+      tri[m] = malloc((size_t)nv[m] * sizeof *tri[m]);
+      memcpy(tri[m], v, (size_t)nv[m] * sizeof *tri[m]);
+      qsort(tri[m], (size_t)nv[m] / 3, 3 * sizeof *tri[m], cmp_triangle);
+    }
+    printf("  %s: %llu (and %llu) of %lld cells by their centres; %lld and %lld vertices\n",
+           parallel ? "parallel" : "perspective", (unsigned long long)st[0].centre_cells,
+           (unsigned long long)st[1].centre_cells, (long long)ncells, (long long)nv[0],
+           (long long)nv[1]);
+    CHECK(st[0].centre_cells > (uint64_t)ncells / 2 && st[1].centre_cells == 0 &&
+              phx_stats_total(&st[0]) == phx_stats_total(&st[1]) &&
+              phx_stats_total(&st[0]) == (uint64_t)ncells,
+          "%s: %llu centre cells, every cell counted once", parallel ? "parallel" : "perspective",
+          (unsigned long long)st[0].centre_cells);
+    int same = nv[0] == nv[1] && tri[0] && tri[1];
+    double worst[4] = {0, 0, 0, 0};
+    for (int64_t k = 0; same && k < nv[0]; ++k) {
+      const phx_gpu_vertex *x = &tri[0][k], *y = &tri[1][k];
+      same &= x->cell == y->cell && x->x == y->x && x->y == y->y;
+      const double got[4] = {x->front, x->thick, x->sfront, x->sback};
+      const double want[4] = {y->front, y->thick, y->sfront, y->sback};
+      for (int u = 0; u < 4; ++u)
+        worst[u] = fmax(worst[u], fabs(got[u] - want[u]) / fmax(fabs(want[u]), 1e-3));
+    }
+    printf("  %s: largest relative differences front %.3g, thickness %.3g, scalars %.3g %.3g\n",
+           parallel ? "parallel" : "perspective", worst[0], worst[1], worst[2], worst[3]);
+    CHECK(same, "%s: the same triangles at the same places", parallel ? "parallel" : "perspective");
+    CHECK(worst[0] <= 1e-5 && worst[1] <= 1e-4 && worst[2] <= 1e-5 && worst[3] <= 1e-5,
+          "%s: values as the fans' (front %g, thickness %g, scalars %g %g)",
+          parallel ? "parallel" : "perspective", worst[0], worst[1], worst[2], worst[3]);
+    free(tri[0]);
+    free(tri[1]);
+  }
+  phx_frame_destroy(f[0]);
+  phx_frame_destroy(f[1]);
+  free(scal);
+  free(xyz);
+}
+
 /* phx_kd_regions: the boxes tile the box (their volumes add up to it and no two overlap
  * with a positive volume), each holds its share of distinct points (within 1) under
  * [lo, hi) sides, and the same points in another order give the same boxes. */
@@ -1727,7 +1828,8 @@ int main(int argc, char **argv) {
       {"extremes", test_extremes},     {"views", test_views},     {"tets", test_tets},
       {"badinput", test_badinput},     {"batch", test_batch},     {"filters", test_filters},
       {"counts", test_counts},         {"auto", test_auto},
-      {"frame", test_frame},           {"regions", test_regions},
+      {"frame", test_frame},           {"centres", test_centres},
+      {"regions", test_regions},
       {"eyeplane", test_eyeplane}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
 }
