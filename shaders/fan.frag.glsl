@@ -541,8 +541,10 @@ void main() {
 
 #ifndef PHX_RESOLVE
 void main() {
-  // Bit 31 marks the fans of one tet of the cell (tets mode or the fallback): their
-  // thickness is the tet's own, from the fans, in every mode. Bit 30 (PHX_GPU_EXACT_BIT:
+  // Bit 31 marks triangles whose thickness is their own in every mode: the fans of one
+  // tet of the cell (tets mode or the fallback), the tet's thickness; or a pixel-centre
+  // triangle of a cell drawn by its centres, the exact segment there, computed on the
+  // CPU (exact mode needs no more). Bit 30 (PHX_GPU_EXACT_BIT:
   // a window cover, whose fans have zero thickness, or fans whose depths are unreliable)
   // asks for the exact segment: the compositor draws those triangles with the exact
   // variant whatever the mode, so no variant branches on it (a CPU rasteriser would run

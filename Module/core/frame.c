@@ -533,7 +533,8 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       const double *F = hit[near], *B = hit[!near];
       const double a[4] = {F[0], cx->perspective ? F[0] - B[0] : B[0] - F[0], F[1], B[1]};
       if (!(a[1] > 0) || !isfinite(a[0]) || !isfinite(a[1])) continue; /* no length */
-      n += centre_triangle(out + n, r, c, a, cx->perspective, (uint32_t)g);
+      /* Bit 31: its thickness holds in every mode (exact thickness measures no more). */
+      n += centre_triangle(out + n, r, c, a, cx->perspective, (uint32_t)g | PHX_GPU_TET_BIT);
     }
   vbuf *b = &cx->f->thread[thread];
   if (b->nomem || !n) return 1;

@@ -532,8 +532,10 @@ void phx_block_cell(double xyz[8][3], int64_t ids[8], const phx_block *block, in
  * One vertex of the GPU stage (28 bytes, the layout Module/gl reads): the projected x, y,
  * the front of the ray segment and its thickness, and the cell's global index (the cells
  * of block b are numbered after those of blocks 0 .. b-1) in bits 0..29, with bit 31
- * (PHX_GPU_TET_BIT) set when the triangle belongs to a projected tet of the cell (tets
- * mode, or a cell sent to the fallback) rather than to the whole cell's fans, and bit 30
+ * (PHX_GPU_TET_BIT) set when the triangle's own thickness holds in every thickness mode:
+ * it belongs to a projected tet of the cell (tets mode, or a cell sent to the fallback)
+ * rather than to the whole cell's fans, or it is a cell's pixel-centre triangle carrying
+ * the exact segment there (phx_frame_desc.no_centre_cells); and bit 30
  * (PHX_GPU_EXACT_BIT) where the fragment must intersect its own ray with the cell, in
  * every thickness mode: a window cover (a cell across a perspective eye's plane, which
  * cannot be projected, phx_frame_desc.eye_plane) or fans whose depths a projection tie

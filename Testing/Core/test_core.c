@@ -1527,7 +1527,8 @@ static void test_frame(void) {
  * first corner's position. */
 static int cmp_triangle(const void *a, const void *b) {
   const phx_gpu_vertex *x = (const phx_gpu_vertex *)a, *y = (const phx_gpu_vertex *)b;
-  if (x->cell != y->cell) return x->cell < y->cell ? -1 : 1;
+  const uint32_t a_cell = x->cell & ~PHX_GPU_TET_BIT, b_cell = y->cell & ~PHX_GPU_TET_BIT;
+  if (a_cell != b_cell) return a_cell < b_cell ? -1 : 1;
   for (int k = 0; k < 3; ++k) {
     if (x[k].x != y[k].x) return x[k].x < y[k].x ? -1 : 1;
     if (x[k].y != y[k].y) return x[k].y < y[k].y ? -1 : 1;
@@ -1603,7 +1604,8 @@ static void test_centres(void) {
     double worst[4] = {0, 0, 0, 0};
     for (int64_t k = 0; same && k < nv[0]; ++k) {
       const phx_gpu_vertex *x = &tri[0][k], *y = &tri[1][k];
-      same &= x->cell == y->cell && x->x == y->x && x->y == y->y;
+      /* Centre triangles carry their thickness in every mode (PHX_GPU_TET_BIT). */
+      same &= x->cell == (y->cell | PHX_GPU_TET_BIT) && x->x == y->x && x->y == y->y;
       const double got[4] = {x->front, x->thick, x->sfront, x->sback};
       const double want[4] = {y->front, y->thick, y->sfront, y->sback};
       for (int u = 0; u < 4; ++u)
