@@ -17,8 +17,13 @@
 #define MAX_THREADS 256
 /* A triangle clipped to a rectangle has up to 7 corners: 5 triangles. */
 #define MAX_PLACED_TRIANGLES 5
-/* Cells whose image box holds at most this many pixel centres: pixel_triangles. */
-#define PIXEL_CELL_CENTRES 4
+/* Cells whose image box holds at most this many pixel centres (3 x 3): centre_cell and
+ * pixel_triangles. At 4 (2 x 2), on gen:shell?twist=30 with 2.46e6 cells at 512x512, the
+ * boundary between cells drawn by their centres (coverage decided exactly) and cells
+ * drawn by their own snapped triangles ran through a stack of faces seen nearly edge-on,
+ * and a pixel there lost 0.30 of its 0.56 optical depth (pixel_triangles); at 9 the
+ * worst pixel is 4.9e-3, and the frame 1.6x faster (fewer, smaller triangles). */
+#define PIXEL_CELL_CENTRES 9
 
 /* One thread's vertices. Padded to 128 bytes (two cache lines: a line and its
  * prefetch pair), so that threads appending to their own buffers never write a line
@@ -274,7 +279,10 @@ static int centre_triangle(phx_gpu_vertex *out, const raster *r, const double c[
  * about a pixel wide that gives errors of 1e-4 of the image's optical depth. The small
  * triangle (a quarter pixel around the centre) covers that centre and no other, whatever
  * the snap. A box without centres draws nothing: only pixel-centre rays are sampled.
- * Each small triangle carries the flags of the fan triangle holding its centre (id, and
+ * Next to a cell drawn by its own triangles, which the rasteriser snaps, a centre within
+ * 1/512 pixel of the shared edge may be covered by both cells or by neither: harmless
+ * where the thickness falls to 0 at the edge, not along a face seen edge-on (see
+ * PIXEL_CELL_CENTRES). Each small triangle carries the flags of the fan triangle holding its centre (id, and
  * bit t of flagged for triangle t: auto thickness). Returns the number of vertices
  * written, or -1 when the box holds more centres.
  */

@@ -596,7 +596,7 @@ typedef struct phx_frame_desc {
    * snap moves no value off the plane. 0: the triangles as classified. */
   int width, height, subpixel_bits;
   /* With width and height, unless no_centre_cells is set: a cell (not with tets) whose
-   * image box holds at most 4 pixel centres is drawn before classification, by the exact
+   * image box holds at most 9 pixel centres is drawn before classification, by the exact
    * segment of its triangle faces at each centre it covers (one quarter-pixel triangle
    * each, its values evaluated on the CPU in double), rather than by its case's fans:
    * counted in phx_stats.centre_cells, not in its cases. A centre where the projection
