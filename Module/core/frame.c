@@ -17,13 +17,16 @@
 #define MAX_THREADS 256
 /* A triangle clipped to a rectangle has up to 7 corners: 5 triangles. */
 #define MAX_PLACED_TRIANGLES 5
-/* Cells whose image box holds at most this many pixel centres (3 x 3): centre_cell and
- * pixel_triangles. At 4 (2 x 2), on gen:shell?twist=30 with 2.46e6 cells at 512x512, the
- * boundary between cells drawn by their centres (coverage decided exactly) and cells
- * drawn by their own snapped triangles ran through a stack of faces seen nearly edge-on,
- * and a pixel there lost 0.30 of its 0.56 optical depth (pixel_triangles); at 9 the
- * worst pixel is 4.9e-3, and the frame 1.6x faster (fewer, smaller triangles). */
-#define PIXEL_CELL_CENTRES 9
+/* Cells whose image box holds at most this many pixel centres: pixel_triangles (2 x 2),
+ * and before classification centre_cell (3 x 3). At 4 (2 x 2) for both, on
+ * gen:shell?twist=30 with 2.46e6 cells at 512x512, the boundary between cells drawn by
+ * their centres (coverage decided exactly) and cells drawn by their own snapped triangles
+ * ran through a stack of faces seen nearly edge-on, and a pixel there lost 0.30 of its
+ * 0.56 optical depth; with centre_cell at 9 the worst pixel is 4.9e-3, and the frame 1.6x
+ * faster (fewer, smaller triangles). pixel_triangles stays at 4: it draws what centre_cell
+ * leaves (folds, tets), and all of --no-centre-cells, as before. */
+#define PIXEL_CELL_CENTRES 4
+#define CENTRE_CELL_CENTRES 9
 
 /* One thread's vertices. Padded to 128 bytes (two cache lines: a line and its
  * prefetch pair), so that threads appending to their own buffers never write a line
@@ -282,9 +285,9 @@ static int centre_triangle(phx_gpu_vertex *out, const raster *r, const double c[
  * Next to a cell drawn by its own triangles, which the rasteriser snaps, a centre within
  * 1/512 pixel of the shared edge may be covered by both cells or by neither: harmless
  * where the thickness falls to 0 at the edge, not along a face seen edge-on (see
- * PIXEL_CELL_CENTRES). Each small triangle carries the flags of the fan triangle holding its centre (id, and
- * bit t of flagged for triangle t: auto thickness). Returns the number of vertices
- * written, or -1 when the box holds more centres.
+ * PIXEL_CELL_CENTRES). Each small triangle carries the flags of the fan triangle holding
+ * its centre (id, and bit t of flagged for triangle t: auto thickness). Returns the
+ * number of vertices written, or -1 when the box holds more centres.
  */
 static int pixel_triangles(phx_gpu_vertex *out, const raster *r, corner (*c)[3], int tris,
                            int perspective, uint32_t id, unsigned flagged) {
@@ -426,7 +429,7 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
 }
 
 /*
- * A cell whose image box holds at most PIXEL_CELL_CENTRES pixel centres, offered before
+ * A cell whose image box holds at most CENTRE_CELL_CENTRES pixel centres, offered before
  * classification (phx_batch_desc.cell_sink), drawn by the exact segment at each centre:
  * its 12 triangles (each face split along the diagonal through its lowest global id, the
  * triangle faces of the exact segment, the tets and the reference) are taken in the
@@ -461,7 +464,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
     }
   }
   double at[4];
-  if (box_centres(at, r, lo, hi) > PIXEL_CELL_CENTRES) return 0;
+  if (box_centres(at, r, lo, hi) > CENTRE_CELL_CENTRES) return 0;
   const int64_t g = cx->base + cell;
   double s8[8];
   for (int v = 0; v < 8; ++v) s8[v] = cx->point_scalars ? cx->point_scalars[8 * g + v] : NAN;
@@ -506,7 +509,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       ++nt;
     }
   }
-  phx_gpu_vertex out[3 * PIXEL_CELL_CENTRES];
+  phx_gpu_vertex out[3 * CENTRE_CELL_CENTRES];
   int n = 0;
   for (double j = at[2]; j <= at[3]; ++j)
     for (double i = at[0]; i <= at[1]; ++i) {

@@ -4,7 +4,10 @@
 # of the additions), 0 as accurate as exact (every cell beyond it is drawn as its tets, whose
 # faces are its triangle faces; cells within 0 are planar, exact as fans), and 1e-3 adds at
 # most 1e-4 of the mean optical depth to exact's RMSE (measured: 7e-5), which the fans alone
-# do not (3.5e-4); the JSON counts the cells of each model; bad tolerances exit 2.
+# do not (3.5e-4); the JSON counts the cells of each model; bad tolerances exit 2. At 128x128
+# nearly every cell is a few pixel centres wide, which every method draws by the exact segment
+# at its centres (centre_cells), so the models of auto are tested with --no-centre-cells; and
+# without it hex has a fraction of the fans' error.
 set -u
 phx=$1 data=$2
 tmp=$(mktemp -d) && trap 'rm -rf "$tmp"' EXIT
@@ -13,8 +16,9 @@ check() { checks=$((checks + 1)); if ! eval "$2"; then echo "FAIL: $1"; fails=$(
 py=/usr/bin/python3
 grid=$data/combustor/combxyz.bin
 [ -f "$grid" ] || { echo "SKIP: no $grid (shared/data)"; exit 77; }
-opts="--model xray --quantity optical-depth --size 128x128"
+opts="--model xray --quantity optical-depth --size 128x128 --no-centre-cells"
 "$phx" render "$grid" $opts --method reference --face-model triangles -o "$tmp/ref.npy" > /dev/null
+"$phx" render "$grid" ${opts% --no-centre-cells} --method hex -o "$tmp/centres.npy" > "$tmp/centres.json"
 for m in hex exact; do "$phx" render "$grid" $opts --method $m -o "$tmp/$m.npy" > "$tmp/$m.json"; done
 for t in 0 1e-3 1; do
   "$phx" render "$grid" $opts --method auto --tolerance $t -o "$tmp/a$t.npy" > "$tmp/a$t.json"
@@ -30,6 +34,16 @@ check "tolerance 0 is as accurate as exact" "$py -c 'assert $e_auto0 <= $e_exact
 echo "rmse / mean optical depth: exact $e_exact, hex $e_hex, auto 1e-3 $e_auto"
 check "auto 1e-3 is within 1e-4 of exact's error" "$py -c 'assert $e_auto <= $e_exact + 1e-4'"
 check "(the fans alone are not: the check can fail)" "$py -c 'assert $e_hex > $e_exact + 1e-4'"
+e_centres=$(err "$tmp/ref.npy" "$tmp/centres.npy")
+echo "hex by the cells' centres: rmse / mean $e_centres"
+# Not as accurate as exact: the few cells centre_cell leaves to the fans (folded ones) keep
+# the fans' error, along one column of pixels (measured: 9.5e-5 against the fans' 4.6e-4).
+check "hex by the cells' centres has at most a third of the fans' error" "$py -c \"
+import json
+d = json.load(open('$tmp/centres.json'))
+assert d['centre_cells'] > 0.9 * 43008, d['centre_cells']
+assert $e_centres <= $e_hex / 3, ($e_centres, $e_hex)
+\""
 check "the JSON counts the cells per model" "$py -c \"
 import json
 d = json.load(open('$tmp/a1e-3.json')); a0 = json.load(open('$tmp/a0.json')); a1 = json.load(open('$tmp/a1.json'))
