@@ -68,21 +68,26 @@ int phx_orient_sos_slow(const double a[3], const double b[3], const double c[3])
 int phx_orient2d_exact(const double a[2], const double b[2], const double c[2]);
 
 /*
- * phx_orient2d, inline: the filtered determinant l - r, with l = (a - c)x (b - c)y and
- * r = (a - c)y (b - c)x, decides the sign when it is beyond PHX_ORIENT_BOUND (|l| + |r|),
- * else exact arithmetic does. *det gets the filtered value (within that bound of the
- * exact one), for callers that also use it as a weight.
+ * The filter of every orientation test: the determinant l - r, with l = (a - c)x (b - c)y
+ * and r = (a - c)y (b - c)x, in *det; its sign when that is beyond PHX_ORIENT_BOUND
+ * (|l| + |r|), else 0 (undecided: the caller's exact arithmetic decides).
  */
-static inline int phx_orient2d_filtered(const double a[2], const double b[2], const double c[2],
-                                        double *det) {
+static inline int phx_orient_filter(const double a[2], const double b[2], const double c[2],
+                                    double *det) {
   const double l = (a[0] - c[0]) * (b[1] - c[1]);
   const double r = (a[1] - c[1]) * (b[0] - c[0]);
   const double d = l - r;
   const double bound = PHX_ORIENT_BOUND * (fabs(l) + fabs(r));
   *det = d;
-  if (d > bound) return 1;
-  if (d < -bound) return -1;
-  return phx_orient2d_exact(a, b, c);
+  return d > bound ? 1 : d < -bound ? -1 : 0;
+}
+
+/* phx_orient2d, inline, with the filtered determinant in *det (within the bound of the
+ * exact one), for callers that also use it as a weight. */
+static inline int phx_orient2d_filtered(const double a[2], const double b[2], const double c[2],
+                                        double *det) {
+  const int s = phx_orient_filter(a, b, c, det);
+  return s ? s : phx_orient2d_exact(a, b, c);
 }
 
 /*
@@ -90,13 +95,9 @@ static inline int phx_orient2d_filtered(const double a[2], const double b[2], co
  * almost every call, and only ties or near-ties go to exact arithmetic.
  */
 static inline int phx_sos_sign(const double a[3], const double b[3], const double c[3]) {
-  const double l = (a[0] - c[0]) * (b[1] - c[1]);
-  const double r = (a[1] - c[1]) * (b[0] - c[0]);
-  const double det = l - r;
-  const double bound = PHX_ORIENT_BOUND * (fabs(l) + fabs(r));
-  if (det > bound) return 1;
-  if (det < -bound) return -1;
-  return phx_orient_sos_slow(a, b, c);
+  double det;
+  const int s = phx_orient_filter(a, b, c, &det);
+  return s ? s : phx_orient_sos_slow(a, b, c);
 }
 
 /*

@@ -477,6 +477,21 @@ static phx_gl_scene *points_scene(const phx_gen_grid *g, int limit, int expect) 
   return scene;
 }
 
+/* The worst error of band 0 of a W x H image of the tie lattice seen along z against its
+ * analytic optical depth (kappa 2 inside the square |x|, |y| < 0.5 of the view, 0 outside),
+ * leaving out the pixels within 0.01 of the square's edges. */
+static double square_error(const float *img, int W, int H) {
+  double worst = 0;
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) {
+      const double x = (2 * i + 1 - W) / (double)H, y = (H - 2 * j - 1) / (double)H;
+      const double ax = fabs(x), ay = fabs(y);
+      if ((ax > 0.49 && ax < 0.51) || (ay > 0.49 && ay < 0.51)) continue;
+      worst = fmax(worst, fabs(img[4 * (j * W + i)] - (ax < 0.5 && ay < 0.5 ? 2 : 0)));
+    }
+  return worst;
+}
+
 static void test_points(void) {
   phx_gen_grid g = gen("gen:warpedbox?n=16&amp=0.15&kappa=2");
   const int W = 64, H = 48;
@@ -534,14 +549,7 @@ static void test_points(void) {
   sd.thickness = PHX_GL_FANS;
   sd.no_centre_cells = 1; /* classified, so that the ties are flagged */
   scene_frame(a, &r, ties, &z, sd, 0);
-  double worst = 0;
-  for (int j = 0; j < H; ++j)
-    for (int i = 0; i < W; ++i) {
-      const double x = (2 * i + 1 - W) / (double)H, y = (H - 2 * j - 1) / (double)H;
-      const double ax = fabs(x), ay = fabs(y);
-      if ((ax > 0.49 && ax < 0.51) || (ay > 0.49 && ay < 0.51)) continue;
-      worst = fmax(worst, fabs(a[4 * (j * W + i)] - (ax < 0.5 && ay < 0.5 ? 2 : 0)));
-    }
+  const double worst = square_error(a, W, H);
   printf("  ties along z: %llu tie cells, points of %llu cells; analytic worst error %.3g\n",
          (unsigned long long)(r.cases.tie_cells + r.cases.tie_covers),
          (unsigned long long)r.points_cells, worst);
@@ -565,14 +573,7 @@ static void test_points(void) {
   ties = points_scene(&g, 256, PHX_OK);
   sd.no_centre_cells = 0;
   scene_frame(b, &r, ties, &z, sd, 0);
-  double centred = 0;
-  for (int j = 0; j < H; ++j)
-    for (int i = 0; i < W; ++i) {
-      const double x = (2 * i + 1 - W) / (double)H, y = (H - 2 * j - 1) / (double)H;
-      const double ax = fabs(x), ay = fabs(y);
-      if ((ax > 0.49 && ax < 0.51) || (ay > 0.49 && ay < 0.51)) continue;
-      centred = fmax(centred, fabs(b[4 * (j * W + i)] - (ax < 0.5 && ay < 0.5 ? 2 : 0)));
-    }
+  const double centred = square_error(b, W, H);
   printf("  ties along z, by their centres: %llu of %llu cells, points of %llu; analytic worst "
          "error %.3g\n", (unsigned long long)r.cases.centre_cells, (unsigned long long)g.ncells,
          (unsigned long long)r.points_cells, centred);
