@@ -7,7 +7,8 @@
 // dual-source pass, so that any number of host draw buffers works.
 // u_source: 0 absorption (T = exp(-tau) of the image, C = 1 - T: absorbing matter drawn
 // white), 1 emission (C the image, T = exp(-tau) of u_tau), 2 transfer function (C the
-// image's rgb, T its a).
+// image's rgb, T its a); 3: the image itself, added to an absorption frame's own target
+// (phx_gl_add_image: optical depths summed on the CPU), one pass with blend GL_ONE, GL_ONE.
 
 uniform sampler2D u_image;
 uniform sampler2D u_tau;
@@ -21,6 +22,10 @@ out vec4 o_color;
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy) - u_origin;
   vec4 v = texelFetch(u_image, p, 0);
+  if (u_source == 3) {
+    o_color = v;
+    return;
+  }
   vec4 tau = texelFetch(u_tau, p, 0);
   if (u_gray != 0) {
     v = v.rrrr;

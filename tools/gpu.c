@@ -56,6 +56,7 @@ int cli_render_gpu(double *image, cli_gpu_report *rep, const phx_raycast_block *
   sd.tf_integration = d->tf_integration;
   sd.region = d->region;
   sd.no_centre_cells = d->no_centre_cells;
+  sd.no_centre_sums = d->no_centre_sums;
   for (int k = 0; k < nbands; ++k) sd.background[k] = (float)d->background[k];
   /* --repeat times whole frames, as a camera move costs them: the same camera would
    * otherwise redraw the first frame's order and fans. */
@@ -162,6 +163,7 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   cli_json_num(o, "culled_frustum", (double)r->cases.culled_frustum);
   cli_json_num(o, "subpixel_culled", (double)r->cases.subpixel_culled);
   cli_json_num(o, "centre_cells", (double)r->cases.centre_cells);
+  cli_json_num(o, "summed_centres", (double)r->cases.summed_centres);
   cli_json_num(o, "passes", (double)r->passes);
   /* Cells whose points (128 bytes each) the GPU holds: 0 unless a frame took an exact
    * segment. */

@@ -28,6 +28,7 @@ typedef struct cli_gpu_desc {
   int tf_integration; /* phx_gl_frame.tf_integration (AUTO takes tolerance) */
   const double *region; /* --region: phx_gl_frame.region (NULL: none) */
   int no_centre_cells;  /* --no-centre-cells: phx_gl_scene_desc.no_centre_cells */
+  int no_centre_sums;   /* --no-centre-sums: phx_gl_scene_desc.no_centre_sums */
 } cli_gpu_desc;
 
 /* What a GPU render did, for the JSON report. */

@@ -216,7 +216,8 @@ static int cmd_stats(int argc, char **argv) {
 enum {
   R_MODEL = CLI_LONG, R_METHOD, R_FACE, R_QUANTITY, R_EXT, R_EMI, R_Q, R_SCALARS, R_TF,
   R_TF_RANGE, R_SORT, R_TF_INTEGRATION, R_SIZE, R_THREADS, R_SOURCE, R_TF_SAMPLES, R_REPEAT,
-  R_TF_TOLERANCE, R_BACKGROUND, R_QUIET, R_TOLERANCE, R_REGION, R_NO_CENTRE
+  R_TF_TOLERANCE, R_BACKGROUND, R_QUIET, R_TOLERANCE, R_REGION, R_NO_CENTRE,
+  R_NO_SUMS
 };
 
 static const char *const models[] = {"tf", "xray", "emission", NULL};
@@ -295,6 +296,10 @@ static const cli_opt render_opts_table[] = {
      "GPU methods: draw cells a few pixel centres wide by their case's fans (as larger "
      "cells), not by the exact segment at each centre they cover (the default), to "
      "compare the two"},
+    {"no-centre-sums", R_NO_SUMS, NULL, NULL,
+     "--model xray, GPU methods: draw a triangle at each pixel centre of the cells drawn "
+     "by their centres, rather than summing their optical depths on the CPU into one "
+     "image for the GPU (the default), to compare the two"},
     {"quiet", R_QUIET, NULL, NULL,
      "no notes or progress on stderr (progress shows once a render takes a second)"},
     {"max-memory", CLI_MAX_MEMORY, "BYTES", "half the RAM", CLI_MAX_MEMORY_HELP},
@@ -363,7 +368,7 @@ typedef struct render_opts {
   int nbackground;
   double region[6];
   int has_region;
-  int no_centre_cells;
+  int no_centre_cells, no_centre_sums;
   cli_camera cam;
 } render_opts;
 
@@ -705,6 +710,7 @@ static int render_with(const render_opts *o, cli_input *in, double **unit, doubl
     gd.auto_thickness = o->method == METHOD_AUTO;
     gd.tolerance = o->tolerance;
     gd.no_centre_cells = o->no_centre_cells;
+    gd.no_centre_sums = o->no_centre_sums;
     gd.repeat = o->repeat;
     gd.sort = o->sort >= 0 ? sort_modes[o->sort] : NULL;
     gd.tf = tfm ? &tf.tf : NULL;
@@ -904,6 +910,7 @@ static int cmd_render(int argc, char **argv) {
       break;
     case R_QUIET: o.quiet = 1; break;
     case R_NO_CENTRE: o.no_centre_cells = 1; break;
+    case R_NO_SUMS: o.no_centre_sums = 1; break;
     case CLI_POSITIONAL: status = cli_take_input(&p, &o.input, val); break;
     }
   }

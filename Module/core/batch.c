@@ -29,6 +29,7 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->auto_exact_triangles += add->auto_exact_triangles;
   sum->auto_tets_cells += add->auto_tets_cells;
   sum->centre_cells += add->centre_cells;
+  sum->summed_centres += add->summed_centres;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {

@@ -37,9 +37,11 @@ typedef struct vbuf {
   size_t n, cap;
   int64_t *flagged; /* the cells this thread drew with PHX_GPU_EXACT_BIT, as drawn */
   size_t nflagged, flagged_cap;
+  float *sum;      /* phx_frame_desc.sum_kappa: this thread's sums */
+  uint64_t summed; /* the centres it added there in this build */
   int nomem;
   char pad[128 - 4 * sizeof(size_t) - sizeof(phx_gpu_vertex *) - sizeof(int64_t *) -
-           sizeof(int)];
+           sizeof(float *) - sizeof(uint64_t) - sizeof(int)];
 } vbuf;
 typedef char vbuf_is_128_bytes[sizeof(vbuf) == 128 ? 1 : -1];
 
@@ -62,6 +64,11 @@ struct phx_frame {
   size_t norder, at, within;
   phx_gpu_vertex *stage; /* ordered frames gather a chunk here */
   size_t stage_cap;
+  /* Sums (phx_frame_desc.sum_kappa): the threads' images hold sum_size floats each, the
+   * first sum_threads of them allocated; merged: thread 0's holds them all. */
+  size_t sum_size;
+  int sum_threads, sum_on, sum_merged;
+  uint64_t sum_centres; /* summed since the last build that started from 0 */
 };
 
 /* Where a frame's triangles land in the image (phx_frame_desc.width, height): pixel
@@ -88,6 +95,9 @@ typedef struct sink_ctx {
   int ranges;      /* record each cell's range */
   const float *point_scalars; /* 8 per global cell, or NULL */
   raster r;
+  const float *sum_kappa; /* phx_frame_desc.sum_kappa, sum_bands a cell */
+  const float *sum_stop;  /* phx_frame_desc.sum_stop, or NULL */
+  int sum_bands;
 } sink_ctx;
 
 static int reserve(void **p, size_t *cap, size_t need, size_t elem) {
@@ -428,6 +438,39 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   add_cell(cx, thread, g, n, (id & PHX_GPU_EXACT_BIT) || flagged);
 }
 
+/* The length along its ray of the segment at pixel centre c with values a (as
+ * centre_triangle draws them), as the shader measures it (fan.frag.glsl): the thickness
+ * in eye depth, times the ray's length per unit depth in perspective; cut to [0, stop] in
+ * eye depth (a parallel view's camera plane, the opaque depth at pixel at). */
+static double centre_length(const sink_ctx *cx, const double c[2], const double a[4],
+                            size_t at) {
+  const raster *r = &cx->r;
+  double front = a[0], thick = a[1], scale = 1;
+  if (cx->perspective) {
+    const double x = (c[0] - r->ox) * r->isx, y = (c[1] - r->oy) * r->isy;
+    front = 1 / a[0];
+    thick = a[1] / a[0] / (a[0] - a[1]);
+    scale = sqrt(1 + x * x + y * y);
+  }
+  const double back = front + thick, stop = cx->sum_stop ? cx->sum_stop[at] : HUGE_VAL;
+  if (front >= 0 && back <= stop) return thick * scale;
+  return fmax(fmin(back, stop) - fmax(front, 0.0), 0.0) * scale;
+}
+
+/* Adds cell g's kappa times each length l[k] at pixel at[k] (row 0 at the top) to
+ * thread's sums. */
+static void add_sums(const sink_ctx *cx, int thread, int64_t g, const size_t *at,
+                     const double *l, int n) {
+  vbuf *b = &cx->f->thread[thread];
+  const int bands = cx->sum_bands;
+  const float *kappa = cx->sum_kappa + (size_t)g * (size_t)bands;
+  for (int k = 0; k < n; ++k) {
+    float *o = b->sum + at[k] * (size_t)bands;
+    for (int q = 0; q < bands; ++q) o[q] = (float)(o[q] + (double)kappa[q] * l[k]);
+  }
+  b->summed += (uint64_t)n;
+}
+
 /*
  * A cell whose image box holds at most CENTRE_CELL_CENTRES pixel centres, offered before
  * classification (phx_batch_desc.cell_sink), drawn by the exact segment at each centre:
@@ -451,6 +494,16 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
    * corner order of phx_block_cell): triangles of one cell all face the same way. */
   static const uint8_t face[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
                                      {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  /* The 18 edges of the 12 triangles: the cell's 12 edges (0 .. 11, from the lower
+   * corner), then each face's diagonal (12 + face, set per cell). edge_of[a][b]: 1 + the
+   * edge a-b runs along, negated when it runs from b to a; 0: no cell edge. */
+  static const uint8_t cell_edge[12][2] = {{0, 1}, {1, 2}, {2, 3}, {0, 3}, {4, 5}, {5, 6},
+                                           {6, 7}, {4, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  static const int8_t edge_of[8][8] = {
+      {0, 1, 0, 4, 9, 0, 0, 0},      {-1, 0, 2, 0, 0, 10, 0, 0},
+      {0, -2, 0, 3, 0, 0, 11, 0},    {-4, 0, -3, 0, 0, 0, 0, 12},
+      {-9, 0, 0, 0, 0, 5, 0, 8},     {0, -10, 0, 0, -5, 0, 6, 0},
+      {0, 0, -11, 0, 0, -6, 0, 7},   {0, 0, 0, -12, -8, 0, -7, 0}};
   const sink_ctx *cx = (const sink_ctx *)user;
   const raster *r = &cx->r;
   if (!r->on) return 0;
@@ -464,68 +517,133 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
     }
   }
   double at[4];
-  if (box_centres(at, r, lo, hi) > CENTRE_CELL_CENTRES) return 0;
+  const double centres = box_centres(at, r, lo, hi);
+  if (centres > CENTRE_CELL_CENTRES) return 0;
+  if (centres == 0) return 1; /* no pixel-centre ray meets it: nothing to draw */
   const int64_t g = cx->base + cell;
   double s8[8];
   for (int v = 0; v < 8; ++v) s8[v] = cx->point_scalars ? cx->point_scalars[8 * g + v] : NAN;
-  /* The triangles whose box holds one of those centres, counter-clockwise in the image,
-   * with the way each faces. */
-  uint8_t tri[12][3];
-  int facing[12], nt = 0;
-  double tp[12][3][2], tb[12][4]; /* their corners and boxes in pixels */
+  /* The 12 triangles as the faces give them (each face's two facing the same way), and
+   * per triangle corner k the edge from it to corner k + 1 (1 + its index, negated when
+   * the triangle runs along it backwards). */
+  uint8_t tri[12][3], ends[18][2];
+  int8_t tedge[12][3];
+  memcpy(ends, cell_edge, sizeof cell_edge);
   for (int f = 0; f < 6; ++f) {
     int m = 0;
     for (int k = 1; k < 4; ++k)
       if (ids[face[f][k]] < ids[face[f][m]]) m = k;
-    for (int h = 0; h < 2; ++h) {
-      uint8_t *t = tri[nt];
-      t[0] = face[f][m];
-      t[1] = face[f][(m + 1 + h) & 3];
-      t[2] = face[f][(m + 2 + h) & 3];
-      double *B = tb[nt];
-      B[0] = B[2] = HUGE_VAL;
-      B[1] = B[3] = -HUGE_VAL;
-      for (int k = 0; k < 3; ++k)
-        for (int a = 0; a < 2; ++a) {
-          const double u = q[t[k]][a];
-          B[2 * a] = u < B[2 * a] ? u : B[2 * a];
-          B[2 * a + 1] = u > B[2 * a + 1] ? u : B[2 * a + 1];
-        }
-      int any = 0;
-      for (double j = at[2]; j <= at[3]; ++j)
-        for (double i = at[0]; i <= at[1]; ++i)
-          any |= i + 0.5 >= B[0] && i + 0.5 <= B[1] && j + 0.5 >= B[2] && j + 0.5 <= B[3];
-      if (!any) continue;
-      double det;
-      const int o = phx_orient2d_filtered(q[t[0]], q[t[1]], q[t[2]], &det);
-      if (o == 0) continue; /* edge-on: it holds no centre */
-      if (o < 0) {
-        const uint8_t x = t[1];
-        t[1] = t[2];
-        t[2] = x;
-      }
-      facing[nt] = o;
-      for (int k = 0; k < 3; ++k) memcpy(tp[nt][k], q[t[k]], sizeof tp[nt][k]);
-      ++nt;
+    const uint8_t *F = face[f];
+    const uint8_t c0 = F[m], c1 = F[(m + 1) & 3], c2 = F[(m + 2) & 3], c3 = F[(m + 3) & 3];
+    const int8_t diag = (int8_t)(13 + f); /* c0 to c2 */
+    ends[12 + f][0] = c0;
+    ends[12 + f][1] = c2;
+    uint8_t *t = tri[2 * f];
+    t[0] = c0, t[1] = c1, t[2] = c2;
+    tedge[2 * f][0] = edge_of[c0][c1];
+    tedge[2 * f][1] = edge_of[c1][c2];
+    tedge[2 * f][2] = (int8_t)-diag;
+    t = tri[2 * f + 1];
+    t[0] = c0, t[1] = c2, t[2] = c3;
+    tedge[2 * f + 1][0] = diag;
+    tedge[2 * f + 1][1] = edge_of[c2][c3];
+    tedge[2 * f + 1][2] = edge_of[c3][c0];
+  }
+  /* Per edge its ends' coordinates; per triangle the edges it runs along forwards and
+   * backwards, as bits. */
+  double ex0[18], ey0[18], ex1[18], ey1[18];
+  for (int e = 0; e < 18; ++e) {
+    ex0[e] = q[ends[e][0]][0], ey0[e] = q[ends[e][0]][1];
+    ex1[e] = q[ends[e][1]][0], ey1[e] = q[ends[e][1]][1];
+  }
+  uint32_t fwd[12], rev[12];
+  for (int t = 0; t < 12; ++t) {
+    fwd[t] = rev[t] = 0;
+    for (int k = 0; k < 3; ++k) {
+      const int x = tedge[t][k];
+      if (x > 0) fwd[t] |= 1u << (x - 1);
+      else rev[t] |= 1u << (-x - 1);
     }
   }
+  /* What the cell draws, kept until every centre is known to be its own: triangles, or
+   * (with sums) each centre's pixel and length. */
   phx_gpu_vertex out[3 * CENTRE_CELL_CENTRES];
-  int n = 0;
+  size_t sum_at[CENTRE_CELL_CENTRES];
+  double sum_l[CENTRE_CELL_CENTRES];
+  int n = 0, sums = 0;
   for (double j = at[2]; j <= at[3]; ++j)
     for (double i = at[0]; i <= at[1]; ++i) {
       const double c[2] = {i + 0.5, j + 0.5};
+      /* Each edge's orientation against the centre, once for the two triangles that
+       * share it: the filter of phx_orient2d_filtered (the same differences, so the same
+       * values), exact where it is undecided. Reversing an edge negates its value
+       * exactly. Bit e of pos / neg: edge e's sign. */
+      double E[18];
+      uint32_t pos = 0, neg = 0;
+      for (int e = 0; e < 18; ++e) {
+        const double L = (ex0[e] - c[0]) * (ey1[e] - c[1]), R = (ey0[e] - c[1]) * (ex1[e] - c[0]);
+        const double d = L - R, bound = PHX_ORIENT_BOUND * (fabs(L) + fabs(R));
+        E[e] = d;
+        pos |= (uint32_t)(d > bound) << e;
+        neg |= (uint32_t)(d < -bound) << e;
+      }
+      for (uint32_t u = ~(pos | neg) & 0x3ffffu; u; u &= u - 1) {
+        const int e = __builtin_ctz(u);
+        const int o = phx_orient2d_exact(q[ends[e][0]], q[ends[e][1]], c);
+        pos |= (uint32_t)(o > 0) << e;
+        neg |= (uint32_t)(o < 0) << e;
+      }
+      const uint32_t zero = ~(pos | neg) & 0x3ffffu;
       double hit[2][3]; /* per holder: depth value (w or d), scalar value, facing */
       int held = 0;
-      for (int t = 0; t < nt; ++t) {
-        if (c[0] < tb[t][0] || c[0] > tb[t][1] || c[1] < tb[t][2] || c[1] > tb[t][3])
-          continue;
-        double l[3];
-        if (!holds_centre(l, (const double(*)[2])tp[t], c)) continue;
+      for (int t = 0; t < 12; ++t) {
+        /* Held when the three orientations agree (their sign is the way the triangle
+         * faces: they add up to twice its area), a centre on an edge going to the
+         * triangle that owns the edge by the top-left rule (holds_centre). */
+        int facing;
+        if (!(zero & (fwd[t] | rev[t]))) {
+          if ((pos & fwd[t]) == fwd[t] && (neg & rev[t]) == rev[t]) facing = 1;
+          else if ((neg & fwd[t]) == fwd[t] && (pos & rev[t]) == rev[t]) facing = -1;
+          else continue;
+        } else {
+          int sg[3], p = 0, m = 0;
+          for (int k = 0; k < 3; ++k) {
+            const int x = tedge[t][k], e = x > 0 ? x - 1 : -x - 1;
+            const int se = (int)(pos >> e & 1u) - (int)(neg >> e & 1u);
+            sg[k] = x > 0 ? se : -se;
+            p |= sg[k] > 0;
+            m |= sg[k] < 0;
+          }
+          if (p == m) continue; /* mixed, or all 0 (no area) */
+          facing = p ? 1 : -1;
+          int owned = 1;
+          for (int k = 0; k < 3 && owned; ++k)
+            if (sg[k] == 0) {
+              /* The edge as the triangle runs counter-clockwise: a to b. */
+              const double *A = q[tri[t][facing > 0 ? k : (k + 1) % 3]];
+              const double *B = q[tri[t][facing > 0 ? (k + 1) % 3 : k]];
+              owned = B[1] < A[1] || (B[1] == A[1] && B[0] < A[0]);
+            }
+          if (!owned) continue;
+        }
         if (held == 2) return 0; /* a fold */
-        const double area = l[0] + l[1] + l[2];
-        const double dx = tb[t][1] - tb[t][0], dy = tb[t][3] - tb[t][2];
-        const double side = dx > dy ? dx : dy;
-        if (!(area > 0x1p-20 * side * side)) return 0;
+        /* Corner k's weight: the value of the edge opposite it (from corner k + 1). */
+        double l[3], area = 0;
+        for (int k = 0; k < 3; ++k) {
+          const int x = tedge[t][(k + 1) % 3];
+          l[k] = x > 0 ? E[x - 1] : -E[-x - 1];
+          area += l[k];
+        }
+        double bx[2] = {HUGE_VAL, -HUGE_VAL}, by[2] = {HUGE_VAL, -HUGE_VAL};
+        for (int k = 0; k < 3; ++k) {
+          const double *p = q[tri[t][k]];
+          bx[0] = p[0] < bx[0] ? p[0] : bx[0];
+          bx[1] = p[0] > bx[1] ? p[0] : bx[1];
+          by[0] = p[1] < by[0] ? p[1] : by[0];
+          by[1] = p[1] > by[1] ? p[1] : by[1];
+        }
+        const double side = bx[1] - bx[0] > by[1] - by[0] ? bx[1] - bx[0] : by[1] - by[0];
+        if (!(fabs(area) > 0x1p-20 * side * side)) return 0;
         double z = 0, sz = 0;
         for (int k = 0; k < 3; ++k) {
           const double wk = pt[tri[t][k]][2];
@@ -534,7 +652,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
         }
         hit[held][0] = z / area;
         hit[held][1] = sz / area;
-        hit[held][2] = facing[t];
+        hit[held][2] = facing;
         ++held;
       }
       if (held == 0) continue;
@@ -544,9 +662,16 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       const double *F = hit[near], *B = hit[!near];
       const double a[4] = {F[0], cx->perspective ? F[0] - B[0] : B[0] - F[0], F[1], B[1]};
       if (!(a[1] > 0) || !isfinite(a[0]) || !isfinite(a[1])) continue; /* no length */
+      if (cx->sum_kappa) {
+        sum_at[sums] = (size_t)(r->h - c[1] - 0.5) * (size_t)r->w + (size_t)(c[0] - 0.5);
+        sum_l[sums] = centre_length(cx, c, a, sum_at[sums]);
+        ++sums;
+        continue;
+      }
       /* Bit 31: its thickness holds in every mode (exact thickness measures no more). */
       n += centre_triangle(out + n, r, c, a, cx->perspective, (uint32_t)g | PHX_GPU_TET_BIT);
     }
+  if (sums) add_sums(cx, thread, g, sum_at, sum_l, sums);
   vbuf *b = &cx->f->thread[thread];
   if (b->nomem || !n) return 1;
   if (!reserve((void **)&b->v, &b->cap, b->n + (size_t)n, sizeof *b->v)) {
@@ -586,6 +711,7 @@ void phx_frame_destroy(phx_frame *f) {
   for (int t = 0; t < MAX_THREADS; ++t) {
     free(f->thread[t].v);
     free(f->thread[t].flagged);
+    free(f->thread[t].sum);
   }
   free(f->flagged);
   free(f->out);
@@ -594,6 +720,58 @@ void phx_frame_destroy(phx_frame *f) {
   free(f->cell_count);
   free(f->stage);
   free(f);
+}
+
+/* Sets up the sums of a build (phx_frame_desc.sum_kappa): each thread's image, from 0
+ * unless the build accumulates on the last one's. */
+static int sums_begin(phx_frame *f, sink_ctx *cx, const phx_frame_desc *desc, int threads) {
+  for (int t = 0; t < threads; ++t) f->thread[t].summed = 0;
+  if (!desc || !desc->sum_kappa) {
+    f->sum_on = 0;
+    return PHX_OK;
+  }
+  if (desc->order || !cx->r.on || desc->sum_bands < 1 || desc->sum_bands > 4)
+    return PHX_E_INVALID;
+  const size_t size = (size_t)desc->width * (size_t)desc->height * (size_t)desc->sum_bands;
+  if (desc->sum_accumulate && (!f->sum_on || size != f->sum_size)) return PHX_E_INVALID;
+  if (size != f->sum_size) {
+    for (int t = 0; t < f->sum_threads; ++t) {
+      free(f->thread[t].sum);
+      f->thread[t].sum = NULL;
+    }
+    f->sum_threads = 0;
+    f->sum_size = size;
+  }
+  for (; f->sum_threads < threads; ++f->sum_threads) {
+    float *p = (float *)calloc(size, sizeof(float));
+    if (!p) return PHX_E_NOMEM;
+    f->thread[f->sum_threads].sum = p;
+  }
+  if (!desc->sum_accumulate || f->sum_merged)
+    for (int t = desc->sum_accumulate ? 1 : 0; t < f->sum_threads; ++t)
+      memset(f->thread[t].sum, 0, size * sizeof(float));
+  f->sum_on = 1;
+  f->sum_merged = 0;
+  if (!desc->sum_accumulate) f->sum_centres = 0;
+  cx->sum_kappa = desc->sum_kappa;
+  cx->sum_stop = desc->sum_stop;
+  cx->sum_bands = desc->sum_bands;
+  return PHX_OK;
+}
+
+const float *phx_frame_sums(phx_frame *f, uint64_t *centres) {
+  if (centres) *centres = 0;
+  if (!f || !f->sum_on) return NULL;
+  if (!f->sum_merged) {
+    float *to = f->thread[0].sum;
+    for (int t = 1; t < f->sum_threads; ++t) {
+      const float *from = f->thread[t].sum;
+      for (size_t k = 0; k < f->sum_size; ++k) to[k] += from[k];
+    }
+    f->sum_merged = 1;
+  }
+  if (centres) *centres = f->sum_centres;
+  return f->thread[0].sum;
 }
 
 int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_frame *f,
@@ -631,7 +809,8 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   }
   for (int t = 0; t < threads; ++t)
     f->thread[t].n = f->thread[t].nflagged = 0, f->thread[t].nomem = 0;
-  sink_ctx cx = {f, first, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0}};
+  sink_ctx cx = {f, first, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0},
+                 NULL, NULL, 0};
   if (desc && desc->width > 0 && desc->height > 0 && desc->window[1] > desc->window[0] &&
       desc->window[3] > desc->window[2]) {
     /* Pixel X = (x - window[0]) / (window[1] - window[0]) width, row 0 at the bottom as
@@ -652,6 +831,8 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     r->isx = 1.0 / r->sx;
     r->isy = 1.0 / r->sy;
   }
+  const int st = sums_begin(f, &cx, desc, threads);
+  if (st != PHX_OK) return st;
   phx_batch_desc bd;
   memset(&bd, 0, sizeof bd);
   bd.threads = threads;
@@ -676,7 +857,9 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   for (int t = 0; t < threads; ++t) {
     if (f->thread[t].nomem) return PHX_E_NOMEM;
     total += f->thread[t].n;
+    stats->summed_centres += f->thread[t].summed;
   }
+  f->sum_centres += stats->summed_centres;
   /* Auto thickness in no order: each thread's triangles measured per fragment go after
    * its others, so the compositor switches programs twice a thread rather than at every
    * flagged triangle (in order, they must stay where the order puts them). */

@@ -353,8 +353,10 @@ typedef struct phx_stats {
   uint64_t auto_fans_cells, auto_exact_cells, auto_exact_triangles, auto_tets_cells;
   /* Cells drawn by phx_batch_desc.cell_sink before classification (not in count[]): in
    * phx_frame_build, cells a few pixel centres wide, drawn by the exact segment at each
-   * centre (phx_frame_desc). */
-  uint64_t centre_cells;
+   * centre (phx_frame_desc). summed_centres: the pixel centres of such cells whose
+   * segments phx_frame_build added into its sums (phx_frame_desc.sum_kappa) rather than
+   * drawing a triangle for each. */
+  uint64_t centre_cells, summed_centres;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
@@ -602,6 +604,18 @@ typedef struct phx_frame_desc {
    * counted in phx_stats.centre_cells, not in its cases. A centre where the projection
    * folds (a bow-tie face, a tangled cell) leaves the cell to classification. */
   int no_centre_cells;
+  /* Optional, without an order (absorption, whose sums along a ray need none): each
+   * global cell's extinction, sum_bands floats (1 to 4) as the renderer multiplies them.
+   * The cells drawn by their centres then add, at each centre they cover, kappa times the
+   * segment's length along the centre's ray (in double) into the frame's sums
+   * (phx_frame_sums), instead of drawing a triangle there: the GPU then gets one image for
+   * them rather than 84 bytes a centre. A segment across a parallel view's camera plane
+   * is cut there, as the GPU cuts it, and so is one past sum_stop (optional: width x
+   * height eye depths, row 0 at the top, where each pixel's ray stops: the opaque
+   * geometry's). sum_accumulate: add to the last build's sums (the passes of one frame)
+   * rather than start them from 0. */
+  const float *sum_kappa, *sum_stop;
+  int sum_bands, sum_accumulate;
   /* Auto thickness: phx_batch_desc.auto_thickness, auto_tets and tolerance. */
   int auto_thickness, auto_tets;
   double tolerance;
@@ -635,6 +649,13 @@ const phx_gpu_vertex *phx_frame_next(phx_frame *frame, size_t max, size_t *n);
 /* Reads a frame built with verts NULL again from its start (phx_frame_next): a redraw of
  * the same triangles. */
 void phx_frame_rewind(phx_frame *frame);
+
+/* The sums of the builds since the last one without sum_accumulate
+ * (phx_frame_desc.sum_kappa): width x height pixels of sum_bands floats, row 0 at the top
+ * (phx_gl_read's order); what the GPU adds to its own image of the frame. NULL when that
+ * build had no sums (or *centres 0: none were added); *centres the centres summed. Holds
+ * until the next build. */
+const float *phx_frame_sums(phx_frame *frame, uint64_t *centres);
 
 /* The cells of the last build some of whose triangles carry PHX_GPU_EXACT_BIT (and so
  * read the cell's points on the GPU), as global cell ids, ascending and each once:

@@ -81,7 +81,7 @@ struct phx_gl {
   float *rows; /* images flipped between row 0 at the top and GL's order */
   size_t rows_cap;
   /* The composite over a host's framebuffer, and the host's depth read back. */
-  GLuint composite, composite_vao, tau_tex, depth_fbo, depth_rb;
+  GLuint composite, composite_vao, tau_tex, sums_tex, depth_fbo, depth_rb;
   GLint uc_image, uc_tau, uc_origin, uc_source, uc_pass, uc_gray;
   GLenum depth_format;
   int depth_w, depth_h;
@@ -349,6 +349,7 @@ int phx_gl_create(phx_gl **out, char *err, size_t errlen, phx_gl_getproc_fn getp
     gl->f.GenQueries(2, gl->queries);
     gl->f.GenVertexArrays(1, &gl->composite_vao);
     gl->f.GenTextures(1, &gl->tau_tex);
+    gl->f.GenTextures(1, &gl->sums_tex);
     gl->f.GenFramebuffers(1, &gl->depth_fbo);
     gl->f.GenRenderbuffers(1, &gl->depth_rb);
     gl->f.GenBuffers(3, gl->seg_buf);
@@ -416,6 +417,7 @@ void phx_gl_destroy(phx_gl *gl) {
   if (gl->composite) gl->f.DeleteProgram(gl->composite);
   if (gl->composite_vao) gl->f.DeleteVertexArrays(1, &gl->composite_vao);
   if (gl->tau_tex) gl->f.DeleteTextures(1, &gl->tau_tex);
+  if (gl->sums_tex) gl->f.DeleteTextures(1, &gl->sums_tex);
   if (gl->depth_fbo) gl->f.DeleteFramebuffers(1, &gl->depth_fbo);
   if (gl->depth_rb) gl->f.DeleteRenderbuffers(1, &gl->depth_rb);
   if (gl->vao[0]) gl->f.DeleteVertexArrays(PHX_GL_RING, gl->vao);
@@ -1302,6 +1304,51 @@ int phx_gl_read(phx_gl *gl, float *image, size_t count, phx_gl_stats *stats) {
   }
   if (stats) stats->read_seconds = phx_seconds() - t0;
   return PHX_OK;
+}
+
+int phx_gl_add_image(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
+                     const float *image, int bands) {
+  if (!gl || !gl->have_frame || gl->last_model != PHX_GL_ABSORPTION || !image || bands < 1 ||
+      bands > 4) {
+    set_err(err, errlen, "phx_gl_add_image: no absorption frame, or bands %d (1 to 4)", bands);
+    return PHX_E_INVALID;
+  }
+  static const GLenum format[4] = {GL_RED, GL_RG, GL_RGB, GL_RGBA};
+  const double t0 = phx_seconds();
+  gl->f.ActiveTexture(GL_TEXTURE0);
+  int s = upload_image(gl, err, errlen, gl->sums_tex, GL_RGBA32F, format[bands - 1], bands,
+                       image, gl->width, gl->height, "the image to add");
+  if (s != PHX_OK) return s;
+  const double t1 = phx_seconds();
+  const fb_bindings b = save_fbs(gl);
+  s = bind_target(gl, err, errlen, gl->width, gl->height);
+  if (s == PHX_OK) {
+    /* The bands in r, g, b, a: GL reads a missing alpha as 1, which must not be added. */
+    gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, bands == 4 ? GL_TRUE : GL_FALSE);
+    gl->f.Enable(GL_BLEND);
+    gl->f.BlendEquation(GL_FUNC_ADD);
+    gl->f.BlendFunc(GL_ONE, GL_ONE);
+    gl->f.UseProgram(gl->composite);
+    gl->f.Uniform1i(gl->uc_image, 0);
+    gl->f.Uniform2i(gl->uc_origin, 0, 0);
+    gl->f.Uniform1i(gl->uc_gray, 0);
+    gl->f.Uniform1i(gl->uc_source, 3);
+    gl->f.Uniform1i(gl->uc_pass, 1);
+    gl->f.BindVertexArray(gl->composite_vao);
+    gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
+    gl->f.BindVertexArray(0);
+    gl->f.UseProgram(0);
+    gl->f.Disable(GL_BLEND);
+    gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    s = check(gl, err, errlen, "adding an image to the frame");
+  }
+  restore_fbs(gl, b);
+  if (stats) {
+    stats->upload_seconds += t1 - t0;
+    stats->draw_seconds += phx_seconds() - t1;
+    stats->draws += 1;
+  }
+  return s;
 }
 
 int phx_gl_subpixel_bits(const phx_gl *gl) { return gl ? gl->subpixel_bits : 0; }

@@ -306,6 +306,15 @@ int phx_gl_resolve(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
  */
 int phx_gl_read(phx_gl *gl, float *image, size_t count, phx_gl_stats *stats);
 
+/*
+ * Adds image (the target's width x height pixels of bands floats, 1 to 4, row 0 at the
+ * top) to the last frame's target, which must be an absorption frame's: optical depths
+ * summed elsewhere (phx_frame_sums), in one full-screen pass blended GL_ONE, GL_ONE, as
+ * the frame's own fragments were. Its upload and draw times go to stats (added).
+ */
+int phx_gl_add_image(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errlen,
+                     const float *image, int bands);
+
 #ifdef __cplusplus
 }
 #endif

@@ -96,6 +96,11 @@ typedef struct phx_gl_scene_desc {
    * at the centres, not by the exact segment there (phx_frame_desc.no_centre_cells). For
    * tests and benchmarks that compare the two. */
   int no_centre_cells;
+  /* Nonzero: in an absorption frame too, cells drawn by their centres draw a triangle at
+   * each centre, rather than having their optical depths summed on the CPU and added to
+   * the frame as one image (phx_frame_desc.sum_kappa, cut at the opaque depths as the GPU
+   * cuts fragments; not with a region). For tests and benchmarks that compare the two. */
+  int no_centre_sums;
   /* Nonzero: a fans frame with triangles flagged for the exact segment puts every cell's
    * points on the GPU, as exact thickness does, instead of only the flagged cells'
    * (compact, phx_gl_set_point_ids). For tests that compare the two layouts. */

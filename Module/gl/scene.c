@@ -17,6 +17,7 @@ struct phx_gl_scene {
   uint8_t *tf_skip;  /* per cell: zero opacity under the transfer function */
   float *scalar_lo, *scalar_hi; /* per cell: its corner scalars' range */
   float *scalars;               /* per cell: its 8 point scalars (the fans' vertex scalars) */
+  float *kappa;                 /* per cell: nbands extinctions as the GPU has them, or NULL */
   int has_tf;
   int points_all; /* the GPU holds every cell's points (load_points) */
   /* The transfer function's table as the GPU has it (tf_n texels of r, g, b, kappa over
@@ -46,7 +47,8 @@ struct phx_gl_scene {
     phx_sort_mode sort_asked, sort;
     phx_stats cases;
     phx_sort_stats sort_stats;
-    int auto_thickness, keep_subpixel, no_centre_cells;
+    int auto_thickness, keep_subpixel, no_centre_cells, summed;
+    float *stop; /* with summed, the opaque depths the sums were cut at (or NULL: none) */
     double tolerance;
     int64_t nverts; /* in frame (phx_frame_rewind), until the next phx_frame_build */
     uint8_t *skip;
@@ -87,12 +89,14 @@ static void free_data(phx_gl_scene *s) {
   free(s->scalar_lo);
   free(s->scalar_hi);
   free(s->scalars);
+  free(s->kappa);
   free(s->order);
   free(s->kept.skip);
+  free(s->kept.stop);
   memset(&s->kept, 0, sizeof s->kept);
   s->blocks = NULL;
   s->empty = s->tf_skip = NULL;
-  s->scalar_lo = s->scalar_hi = s->scalars = NULL;
+  s->scalar_lo = s->scalar_hi = s->scalars = s->kappa = NULL;
   s->order = NULL;
   s->nblocks = s->ncells = 0;
   s->has_kappa = s->has_scalars = s->has_tf = s->convex = 0;
@@ -214,12 +218,15 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
   s->empty = (uint8_t *)malloc(n);
   s->tf_skip = (uint8_t *)calloc(n, 1);
   s->kept.skip = (uint8_t *)malloc(n);
+  /* The extinctions again on the host (4 bytes a cell and band), for the centres whose
+   * optical depths the CPU sums (phx_frame_desc.sum_kappa). */
+  if (kappa) s->kappa = (float *)malloc(n * (size_t)nbands * sizeof(float));
   if (scalars) {
     s->scalar_lo = (float *)malloc(n * sizeof(float));
     s->scalar_hi = (float *)malloc(n * sizeof(float));
   }
   if (!cells || (scalars && (!sc || !s->scalar_lo || !s->scalar_hi)) || !s->blocks ||
-      !s->empty || !s->tf_skip || !s->kept.skip) {
+      !s->empty || !s->tf_skip || !s->kept.skip || (kappa && !s->kappa)) {
     free(cells);
     free(sc);
     free_data(s);
@@ -277,6 +284,7 @@ int phx_gl_scene_set_blocks(phx_gl_scene *s, char *err, size_t errlen,
                        r->emission[c * nbands + q], per_cell);
             cells[8 * m + q] = (float)kap;
             cells[8 * m + 4 + q] = (float)e;
+            s->kappa[g * (size_t)nbands + (size_t)q] = (float)kap;
             empty &= cells[8 * m + q] == 0 && cells[8 * m + 4 + q] == 0;
           }
           s->empty[g] = (uint8_t)(kappa && empty);
@@ -540,6 +548,19 @@ static int same_view(const phx_view *a, const phx_view *b) {
          a->tan_half_angle == b->tan_half_angle;
 }
 
+/* Whether the opaque depths a (kept) and b (asked) are the same, NULL meaning none. */
+static int same_stop(const float *a, const float *b, size_t pixels) {
+  return a && b ? !memcmp(a, b, pixels * sizeof(float)) : !a && !b;
+}
+
+/* Adds the optical depths the frame's build summed on the CPU (phx_frame_sums), if any, to
+ * the frame drawn: the kept one's again on a redraw. */
+static int add_sums(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, size_t errlen) {
+  uint64_t n = 0;
+  const float *sums = phx_frame_sums(s->frame, &n);
+  return sums && n ? phx_gl_add_image(s->gl, &rep->gl, err, errlen, sums, s->nbands) : PHX_OK;
+}
+
 int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, size_t errlen,
                         const phx_view *view, const phx_gl_scene_desc *d) {
   phx_gl_scene_report local;
@@ -613,12 +634,20 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
    * hold (only the transfer function's table or culling may differ, set_tf checked
    * them). Any change of the camera, however small, sorts and classifies again. */
   const uint8_t *skip = tfm ? s->tf_skip : s->empty;
+  /* Absorption needs no order: the optical depths of the cells drawn by their centres are
+   * summed on the CPU (cut at the opaque depths) and added as one image; not in a region,
+   * which the GPU clips each fragment to. */
+  const int sums = d->model == PHX_GL_ABSORPTION && s->kappa && !d->region &&
+                   !d->no_centre_sums && !d->no_centre_cells && !d->tets;
+  const size_t pixels = (size_t)d->width * (size_t)d->height;
   if (s->kept.valid && !d->rebuild && s->kept.model == d->model && s->kept.width == d->width &&
       s->kept.height == d->height && s->kept.tets == (d->tets != 0) &&
       s->kept.thickness == d->thickness && s->kept.sort_asked == d->sort &&
       s->kept.auto_thickness == (d->auto_thickness && d->thickness == PHX_GL_FANS) &&
       s->kept.tolerance == d->tolerance && s->kept.keep_subpixel == (d->keep_subpixel != 0) &&
-      s->kept.no_centre_cells == (d->no_centre_cells != 0) && same_view(&s->kept.view, view)) {
+      s->kept.no_centre_cells == (d->no_centre_cells != 0) && s->kept.summed == sums &&
+      (!sums || same_stop(s->kept.stop, d->scene_depth, pixels)) &&
+      same_view(&s->kept.view, view)) {
     rep->reused = 1;
     rep->cases = s->kept.cases;
     rep->sorted = s->kept.sorted;
@@ -646,12 +675,13 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
       if (r < 0) return r;
       if (r == 1) {
         rep->resolved = 1;
-        return PHX_OK;
+        return add_sums(s, rep, err, errlen);
       }
     }
     phx_frame_rewind(s->frame);
-    return phx_gl_render_stream(s->gl, &rep->gl, err, errlen, &gf, frame_next, s->frame,
-                                (size_t)s->kept.nverts);
+    const int st = phx_gl_render_stream(s->gl, &rep->gl, err, errlen, &gf, frame_next, s->frame,
+                                        (size_t)s->kept.nverts);
+    return st != PHX_OK ? st : add_sums(s, rep, err, errlen);
   }
   s->kept.valid = 0;
   /* Emission and transfer functions composite back to front. */
@@ -721,6 +751,9 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.height = d->height;
   fd.subpixel_bits = phx_gl_subpixel_bits(s->gl);
   fd.no_centre_cells = d->no_centre_cells;
+  fd.sum_kappa = sums ? s->kappa : NULL;
+  fd.sum_stop = d->scene_depth;
+  fd.sum_bands = s->nbands;
   phx_gl_frame gf;
   frame_gl(&gf, s, d, view);
   /* Not gathered: streamed to GL in chunks from the classification's own buffers. An
@@ -767,6 +800,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     }
     phx_stats cases;
     const double t0 = phx_seconds();
+    fd.sum_accumulate = sums && pass > 0;
     const int64_t nv = phx_frame_build(NULL, &cases, s->frame, parts, nparts, view, &fd);
     rep->classify_seconds += phx_seconds() - t0;
     if (nv < 0) {
@@ -795,6 +829,10 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     last_nv = nv;
     if (order) break;
   }
+  if (sums) {
+    const int st = add_sums(s, rep, err, errlen);
+    if (st != PHX_OK) return st;
+  }
   rep->exact_segments = exact_segments(d, &rep->cases);
   rep->points_cells = phx_gl_points_cells(s->gl);
   if (rep->passes == 1) {
@@ -810,6 +848,18 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     s->kept.tolerance = d->tolerance;
     s->kept.keep_subpixel = d->keep_subpixel != 0;
     s->kept.no_centre_cells = d->no_centre_cells != 0;
+    s->kept.summed = sums;
+    /* The sums were cut at these depths: a redraw at others builds again. */
+    free(s->kept.stop);
+    s->kept.stop = NULL;
+    if (sums && d->scene_depth) {
+      s->kept.stop = (float *)malloc(pixels * sizeof(float));
+      if (!s->kept.stop) {
+        s->kept.valid = 0;
+        return PHX_OK;
+      }
+      memcpy(s->kept.stop, d->scene_depth, pixels * sizeof(float));
+    }
     s->kept.model = d->model;
     s->kept.sort_asked = d->sort;
     s->kept.sorted = rep->sorted;

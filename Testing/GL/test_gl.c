@@ -14,6 +14,10 @@
  *  - subpixel: culling cells whose projected box holds no pixel centre changes no pixel
  *    and no fragment count (every mode, both compositing orders), on grids of mostly
  *    sub-pixel cells, and an unwarped box matches its analytic chord;
+ *  - sums: absorption frames whose cells drawn by their centres have their optical depths
+ *    summed on the CPU (phx_frame_desc.sum_kappa) against the same frames drawing a
+ *    triangle at each centre: 1 and 3 bands, parallel (a camera plane through the grid)
+ *    and perspective, with and without opaque depths, in passes, and redrawn;
  *  - points: the cells' points are built only for frames that take an exact segment, in a
  *    2D texture whose limit is its side squared (a lowered limit, checked against the
  *    reference and the analytic chord);
@@ -451,6 +455,145 @@ static void test_subpixel(void) {
   }
 }
 
+
+/* The largest difference of band 0 .. bands - 1 between two read-back images, and the
+ * largest value of the first. */
+static double band_difference(const float *a, const float *b, size_t pixels, int bands,
+                              double *top) {
+  double worst = 0;
+  *top = 0;
+  for (size_t p = 0; p < pixels; ++p)
+    for (int q = 0; q < 4; ++q) {
+      const double d = fabs((double)a[4 * p + q] - b[4 * p + q]);
+      /* Bands past the data's are 0 in both, to the bit (no alpha added). */
+      if (q >= bands) CHECK(a[4 * p + q] == b[4 * p + q], "band %d differs: %g, %g", q,
+                            a[4 * p + q], b[4 * p + q]);
+      worst = fmax(worst, d);
+      *top = fmax(*top, fabs(a[4 * p + q]));
+    }
+  return worst;
+}
+
+/* Sums against triangles: each summed centre is one triangle fewer, and the images agree to
+ * the order of fp32 additions. A 216,000-cell warped box (two passes) of cells about a
+ * third of a pixel, and a 64,000-cell random lattice drawn in one pass, whose folded cells
+ * go back to classification after some of their centres were taken (those must not be
+ * summed: that once added 8e-3 of 1.4), and which is kept and redrawn: the redraw adds
+ * the same sums, and other opaque depths build it again. */
+static void test_sums(void) {
+  const char *specs[] = {"gen:warpedbox?n=60&amp=0.15&kappa=2", "gen:random?n=40&sigma=0.45"};
+  const int W = 40, H = 32;
+  const size_t pixels = (size_t)W * H;
+  float *a = malloc(pixels * 4 * sizeof *a), *b = malloc(pixels * 4 * sizeof *b);
+  float *c = malloc(pixels * 4 * sizeof *c);
+  float *depth = malloc(pixels * sizeof *depth);
+  for (int s = 0; s < 2; ++s) {
+    phx_gen_grid g = gen(specs[s]);
+    /* Three bands: kappa, kappa / 2 and a band varying from cell to cell. */
+    double *k3 = malloc((size_t)g.ncells * 3 * sizeof *k3);
+    for (int64_t i = 0; i < g.ncells; ++i) {
+      k3[3 * i] = g.kappa[i];
+      k3[3 * i + 1] = 0.5 * g.kappa[i];
+      k3[3 * i + 2] = 1 + (double)(i % 7) / 7;
+    }
+    for (int bands = 1; bands <= 3; bands += 2) {
+      phx_gl_scene *scene = NULL;
+      char err[256];
+      CHECK(phx_gl_scene_create(&scene, err, sizeof err, phx_osmesa_getproc, NULL) == PHX_OK,
+            "%s", err);
+      phx_raycast_block rb;
+      memset(&rb, 0, sizeof rb);
+      rb.block = g.block;
+      rb.kappa = bands == 1 ? g.kappa : k3;
+      CHECK(phx_gl_scene_set_blocks(scene, err, sizeof err, &rb, 1, bands) == PHX_OK, "%s", err);
+      const double inside[3] = {0.5, 0.45, 0.55}, ahead[3] = {0.8, 0.6, 0.1};
+      const phx_view views[3] = {make_view(cams[0].pos, cams[0].at, 1, 0.9),
+                                 make_view(cams[1].pos, cams[1].at, 0, 30),
+                                 make_view(inside, ahead, 1, 0.4)};
+      const char *what[3] = {cams[0].what, cams[1].what, "parallel, camera plane in the grid"};
+      for (int v = 0; v < 3; ++v)
+        for (int clipped = 0; clipped < 2; ++clipped) {
+          /* Opaque depths across the grid: a ramp in x, none in the top rows. */
+          const double near = v == 2 ? 0.0 : v == 1 ? 3.4 : 3.0, span = v == 1 ? 1.6 : 1.2;
+          for (int j = 0; j < H; ++j)
+            for (int i = 0; i < W; ++i)
+              depth[j * W + i] = j < 4 ? INFINITY : (float)(near + span * i / (W - 1.0));
+          phx_gl_scene_desc sd;
+          memset(&sd, 0, sizeof sd);
+          sd.width = W;
+          sd.height = H;
+          sd.threads = 2;
+          sd.model = PHX_GL_ABSORPTION;
+          sd.scene_depth = clipped ? depth : NULL;
+          sd.rebuild = 1;
+          phx_gl_scene_report ra, rt;
+          scene_frame(a, &ra, scene, &views[v], sd, 0);
+          sd.no_centre_sums = 1;
+          scene_frame(b, &rt, scene, &views[v], sd, 0);
+          double top;
+          const double worst = band_difference(a, b, pixels, bands, &top);
+          printf("  %s, %d band%s, %s%s: %llu centres summed in %llu passes; "
+                 "triangles %llu -> %llu; max difference %.3g of %.3g\n",
+                 specs[s], bands, bands > 1 ? "s" : "", what[v], clipped ? ", opaque depths" : "",
+                 (unsigned long long)ra.cases.summed_centres, (unsigned long long)ra.passes,
+                 (unsigned long long)rt.gl.triangles, (unsigned long long)ra.gl.triangles,
+                 worst, top);
+          CHECK(rt.cases.summed_centres == 0, "no_centre_sums summed %llu",
+                (unsigned long long)rt.cases.summed_centres);
+          CHECK(ra.cases.summed_centres > (uint64_t)pixels / 2, "only %llu centres summed",
+                (unsigned long long)ra.cases.summed_centres);
+          CHECK(ra.gl.triangles + ra.cases.summed_centres == rt.gl.triangles,
+                "%llu triangles + %llu summed, against %llu triangles",
+                (unsigned long long)ra.gl.triangles, (unsigned long long)ra.cases.summed_centres,
+                (unsigned long long)rt.gl.triangles);
+          CHECK(ra.passes == (s ? 1u : 2u), "%llu passes", (unsigned long long)ra.passes);
+          CHECK(top > 0.5 && worst <= 2e-6 * top, "sums differ from triangles by %g of %g",
+                worst, top);
+        }
+      if (s == 1) {
+        /* Kept and redrawn: the same camera and depths redraw the kept frame and add the
+         * kept sums; other depths build again. */
+        const phx_view *v = &views[1];
+        for (int j = 0; j < H; ++j)
+          for (int i = 0; i < W; ++i)
+            depth[j * W + i] = j < 4 ? INFINITY : (float)(3.4 + 1.6 * i / (W - 1.0));
+        phx_gl_scene_desc sd;
+        memset(&sd, 0, sizeof sd);
+        sd.width = W;
+        sd.height = H;
+        sd.threads = 2;
+        sd.model = PHX_GL_ABSORPTION;
+        sd.scene_depth = depth;
+        sd.no_keep = 1;
+        phx_gl_scene_report r1, r2, r3;
+        scene_frame(a, &r1, scene, v, sd, 0);
+        scene_frame(c, &r2, scene, v, sd, 0);
+        double top1;
+        band_difference(a, a, pixels, bands, &top1);
+        CHECK(!r1.reused && r2.reused && r2.cases.summed_centres > 0 && top1 > 0.5 &&
+                  !memcmp(a, c, pixels * 4 * sizeof *a),
+              "sums: the redraw (reused %d) differs from the frame", r2.reused);
+        for (size_t p = 0; p < pixels; ++p) depth[p] = (float)(depth[p] + 0.3);
+        scene_frame(c, &r3, scene, v, sd, 0);
+        sd.no_centre_sums = 1;
+        scene_frame(b, &r2, scene, v, sd, 0);
+        double top;
+        const double worst = band_difference(c, b, pixels, bands, &top);
+        printf("  kept frame: redrawn with its sums to the bit; other depths built again "
+               "(reused %d), max difference %.3g of %.3g\n", r3.reused, worst, top);
+        CHECK(!r3.reused && top > 0.5 && worst <= 2e-6 * top,
+              "sums: other depths reused %d, difference %g of %g", r3.reused, worst, top);
+      }
+      phx_gl_scene_destroy(scene);
+    }
+    free(k3);
+    phx_gen_free(&g);
+  }
+  free(a);
+  free(b);
+  free(c);
+  free(depth);
+}
 
 /* The cells' points: built only for a frame that takes an exact segment, and laid out in
  * a 2D texture whose limit is its side squared, not its side. On a scene whose texture
@@ -1058,6 +1201,7 @@ int main(int argc, char **argv) {
                                     {"clip", test_clip},
                                     {"chunks", test_chunks},
                                     {"subpixel", test_subpixel},
+                                    {"sums", test_sums},
                                     {"points", test_points},
                                     {"host", test_host},
                                     {"keep", test_keep},
