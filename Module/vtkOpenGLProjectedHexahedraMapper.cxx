@@ -1211,6 +1211,7 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "culled_frustum", static_cast<double>(rep.cases.culled_frustum));
   SetStat(stats, "subpixel_culled", static_cast<double>(rep.cases.subpixel_culled));
   SetStat(stats, "centre_cells", static_cast<double>(rep.cases.centre_cells));
+  SetStat(stats, "summed_centres", static_cast<double>(rep.cases.summed_centres));
   SetStat(stats, "behind_eye", static_cast<double>(rep.cases.behind_eye_cells));
   SetStat(stats, "eye_plane_covers", static_cast<double>(rep.cases.eye_plane_covers));
   SetStat(stats, "tie_cells", static_cast<double>(rep.cases.tie_cells));

@@ -32,7 +32,8 @@ def statistics(display=None, view=None):
         structured blocks drawn), "skipped_blocks" (blocks the mapper left out),
         "culled_empty", "culled_frustum", "subpixel_culled" (cells whose projected box holds
         no pixel centre), "centre_cells" (cells a few pixel centres wide, drawn by the
-        exact segment at each centre, without a case), "behind_eye", "fan_fallbacks", "tets_emitted",
+        exact segment at each centre, without a case), "summed_centres" (absorption:
+        their centres summed on the CPU into one image, not drawn), "behind_eye", "fan_fallbacks", "tets_emitted",
         "triangles", "fragments", "sort_mode" (str: "none", "centroid", "mpvo",
         "exact"), "layers", "cycles_broken", "edges", "abuffer_edges";
       "cases": {case: cells} (int), the paper's cases in the order of its results table:

@@ -47,8 +47,9 @@ struct phx_gl_scene {
     phx_sort_mode sort_asked, sort;
     phx_stats cases;
     phx_sort_stats sort_stats;
-    int auto_thickness, keep_subpixel, no_centre_cells, summed;
-    float *stop; /* with summed, the opaque depths the sums were cut at (or NULL: none) */
+    int auto_thickness, keep_subpixel, no_centre_cells;
+    int summed;  /* some centres' optical depths were summed (phx_frame_sums) */
+    float *stop; /* then the opaque depths they were cut at (or NULL: none) */
     double tolerance;
     int64_t nverts; /* in frame (phx_frame_rewind), until the next phx_frame_build */
     uint8_t *skip;
@@ -645,8 +646,8 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
       s->kept.thickness == d->thickness && s->kept.sort_asked == d->sort &&
       s->kept.auto_thickness == (d->auto_thickness && d->thickness == PHX_GL_FANS) &&
       s->kept.tolerance == d->tolerance && s->kept.keep_subpixel == (d->keep_subpixel != 0) &&
-      s->kept.no_centre_cells == (d->no_centre_cells != 0) && s->kept.summed == sums &&
-      (!sums || same_stop(s->kept.stop, d->scene_depth, pixels)) &&
+      s->kept.no_centre_cells == (d->no_centre_cells != 0) &&
+      (!s->kept.summed || (sums && same_stop(s->kept.stop, d->scene_depth, pixels))) &&
       same_view(&s->kept.view, view)) {
     rep->reused = 1;
     rep->cases = s->kept.cases;
@@ -848,11 +849,12 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     s->kept.tolerance = d->tolerance;
     s->kept.keep_subpixel = d->keep_subpixel != 0;
     s->kept.no_centre_cells = d->no_centre_cells != 0;
-    s->kept.summed = sums;
-    /* The sums were cut at these depths: a redraw at others builds again. */
+    s->kept.summed = sums && rep->cases.summed_centres > 0;
+    /* The sums were cut at these depths: a redraw at others (or in a region) builds
+     * again; a frame that summed nothing redraws as any other. */
     free(s->kept.stop);
     s->kept.stop = NULL;
-    if (sums && d->scene_depth) {
+    if (s->kept.summed && d->scene_depth) {
       s->kept.stop = (float *)malloc(pixels * sizeof(float));
       if (!s->kept.stop) {
         s->kept.valid = 0;

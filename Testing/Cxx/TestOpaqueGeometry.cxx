@@ -2,7 +2,8 @@
 // volume is clipped at the opaque geometry through VTK's (multisampled) depth buffer:
 // GetFloatImage() is compared with the CPU reference clipped at the analytic sphere
 // (ray-sphere distance per pixel), an independent depth. The translucent plane writes
-// no depth, so it must not clip the volume.
+// no depth, so it must not clip the volume. Then a grid of cells about a pixel wide, whose
+// centres' optical depths the CPU sums, cut at the same depth buffer.
 #include "phxTestUtilities.h"
 
 #include "vtkActor.h"
@@ -81,19 +82,7 @@ int TestOpaqueGeometry(int argc, char* argv[])
     return EXIT_FAILURE;
   }
 
-  // The reference, in process: the same built-in grid, rays stopped at the true sphere.
-  phx_gen_grid g;
-  char err[256];
-  if (phx_gen_parse(&g, err, sizeof err, spec.c_str()) != PHX_OK)
-  {
-    std::printf("FAIL: %s\n", err);
-    return EXIT_FAILURE;
-  }
-  phx_raycast_block rb;
-  std::memset(&rb, 0, sizeof rb);
-  rb.block = g.block;
-  rb.kappa = g.kappa;
-  phx_raycast_scene* scene = nullptr;
+  // The analytic sphere's eye depth per pixel (row 0 at the top), for the reference.
   vtkCamera* cam = ren->GetActiveCamera();
   phx_camera_desc cd;
   std::memset(&cd, 0, sizeof cd);
@@ -104,7 +93,7 @@ int TestOpaqueGeometry(int argc, char* argv[])
   phx_view view;
   phx_view_init(&view, &cd);
   const int W = 240, H = 180;
-  std::vector<double> depth(static_cast<size_t>(W) * H), image(static_cast<size_t>(W) * H * 3);
+  std::vector<double> depth(static_cast<size_t>(W) * H);
   int hits = 0;
   for (int j = 0; j < H; ++j)
   {
@@ -127,23 +116,42 @@ int TestOpaqueGeometry(int argc, char* argv[])
       depth[static_cast<size_t>(j) * W + i] = z;
     }
   }
-  phx_raycast_desc rd;
-  std::memset(&rd, 0, sizeof rd);
-  rd.width = W;
-  rd.height = H;
-  rd.threads = 2;
-  rd.clip_depth = depth.data();
-  bool ok = phx_raycast_scene_create(&scene, err, sizeof err, &rb, 1, 3) == PHX_OK &&
-    phx_raycast_image(image.data(), image.size(), nullptr, scene, &view, &rd) >= 0;
-  phx_raycast_scene_destroy(scene);
-  phx_gen_free(&g);
-  phx_image ref;
-  phx_image_alloc(&ref, W, H, 3);
-  for (size_t k = 0; k < image.size(); ++k)
-  {
-    ref.data[k] = static_cast<float>(image[k]);
-  }
   std::printf("%d pixels see the sphere\n", hits);
+  // The reference, in process: the same built-in grid, rays stopped at the true sphere.
+  auto reference = [&](const std::string& grid, phx_image* ref) -> bool
+  {
+    phx_gen_grid g;
+    char err[256];
+    if (phx_gen_parse(&g, err, sizeof err, grid.c_str()) != PHX_OK)
+    {
+      std::printf("FAIL: %s\n", err);
+      return false;
+    }
+    phx_raycast_block rb;
+    std::memset(&rb, 0, sizeof rb);
+    rb.block = g.block;
+    rb.kappa = g.kappa;
+    phx_raycast_scene* scene = nullptr;
+    phx_raycast_desc rd;
+    std::memset(&rd, 0, sizeof rd);
+    rd.width = W;
+    rd.height = H;
+    rd.threads = 2;
+    rd.clip_depth = depth.data();
+    std::vector<double> image(static_cast<size_t>(W) * H * 3);
+    const bool made = phx_raycast_scene_create(&scene, err, sizeof err, &rb, 1, 3) == PHX_OK &&
+      phx_raycast_image(image.data(), image.size(), nullptr, scene, &view, &rd) >= 0;
+    phx_raycast_scene_destroy(scene);
+    phx_gen_free(&g);
+    phx_image_alloc(ref, W, H, 3);
+    for (size_t k = 0; k < image.size(); ++k)
+    {
+      ref->data[k] = static_cast<float>(image[k]);
+    }
+    return made;
+  };
+  phx_image ref;
+  bool ok = reference(spec, &ref);
   // The tessellated sphere lies inside the true one (by up to 1e-4 of its radius) and
   // its silhouette differs by up to a pixel, and the resolved depth is one of the 4
   // samples: the largest errors are on the rim (measured: rmse 0.031, max 1.6 there;
@@ -152,5 +160,29 @@ int TestOpaqueGeometry(int argc, char* argv[])
     phxtest::Compare(mapper, "OpticalDepth", ref, 0.06, 2.5, "shell clipped at the sphere");
   phx_image_free(&ref);
   const int result = vtkRegressionTestImage(win);
+
+  // A grid of cells about a pixel wide (166 K cells): most are drawn by their centres,
+  // whose optical depths the CPU sums, cut at the sphere's depth as VTK's depth buffer
+  // gives it, and adds to the frame as one image (summed_centres).
+  const std::string fine = "gen:shell?twist=30&bands=3&ni=144&nj=48&nk=24";
+  const std::string fine_vts = phxtest::ExportGrid(fine, "shell_opaque_fine.vts");
+  ok = ok && !fine_vts.empty();
+  if (ok)
+  {
+    reader->SetFileName(fine_vts.c_str());
+    win->Render();
+    const double summed = phxtest::Stat(mapper, "summed_centres");
+    std::printf("fine shell: %.0f centres of %.0f cells drawn by their centres summed on the CPU\n",
+      summed, phxtest::Stat(mapper, "centre_cells"));
+    // Measured: rmse 0.030, max 1.6, on the sphere's rim as above; the sums not cut at
+    // the sphere give rmse 0.24.
+    ok = !errors.Errors && summed > 10.0 * W * H / 4;
+    if (ok)
+    {
+      ok = reference(fine, &ref) &&
+        phxtest::Compare(mapper, "OpticalDepth", ref, 0.06, 2.5, "fine shell clipped at the sphere");
+      phx_image_free(&ref);
+    }
+  }
   return ok && result != vtkTesting::FAILED ? EXIT_SUCCESS : EXIT_FAILURE;
 }

@@ -647,6 +647,9 @@ static void test_points(void) {
   sd.width = W;
   sd.height = H;
   sd.threads = 2;
+  /* Triangles at every centre, as the compositor's own frame (compare) draws them, so that
+   * the two can agree to the bit (sums add in another order: gl.sums). */
+  sd.no_centre_sums = 1;
   phx_gl_scene *low = points_scene(&g, 256, PHX_OK), *own = points_scene(&g, 0, PHX_OK);
   phx_gl_scene_report r;
   scene_frame(a, &r, low, &v, sd, 0);
