@@ -583,6 +583,24 @@ static void test_sums(void) {
                "(reused %d), max difference %.3g of %.3g\n", r3.reused, worst, top);
         CHECK(!r3.reused && top > 0.5 && worst <= 2e-6 * top,
               "sums: other depths reused %d, difference %g of %g", r3.reused, worst, top);
+        /* Kept segments: the redraw keeps the drawn fragments, the next frame resolves
+         * them; both add the kept sums. */
+        sd.no_centre_sums = 0;
+        sd.no_keep = 0;
+        sd.rebuild = 1; /* not the frame without sums just built */
+        scene_frame(a, &r1, scene, v, sd, 0);
+        sd.rebuild = 0;
+        scene_frame(b, &r2, scene, v, sd, 0);
+        scene_frame(c, &r3, scene, v, sd, 0);
+        const double kept = band_difference(a, b, pixels, bands, &top);
+        const double resolved = band_difference(a, c, pixels, bands, &top);
+        printf("  kept segments: kept %d, resolved %d; differences %.3g and %.3g of %.3g\n",
+               (int)r2.gl.keep, r3.resolved, kept, resolved, top);
+        CHECK(r1.cases.summed_centres > 0 && r2.gl.keep == PHX_GL_KEEP_KEPT && r3.resolved &&
+                  top > 0.5 && kept == 0 &&
+                  resolved <= 1e-6 * top,
+              "sums: kept %d, resolved %d, differences %g and %g", (int)r2.gl.keep, r3.resolved,
+              kept, resolved);
       }
       phx_gl_scene_destroy(scene);
     }
