@@ -99,7 +99,8 @@ typedef struct phx_gl_scene_desc {
   /* Nonzero: in an absorption frame too, cells drawn by their centres draw a triangle at
    * each centre, rather than having their optical depths summed on the CPU and added to
    * the frame as one image (phx_frame_desc.sum_kappa, cut at the opaque depths as the GPU
-   * cuts fragments; not with a region). For tests and benchmarks that compare the two. */
+   * cuts fragments; not with a region, nor where the threads' images of floats would
+   * exceed 256 MiB). For tests and benchmarks that compare the two. */
   int no_centre_sums;
   /* Nonzero: a fans frame with triangles flagged for the exact segment puts every cell's
    * points on the GPU, as exact thickness does, instead of only the flagged cells'

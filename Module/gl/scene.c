@@ -549,6 +549,15 @@ static int same_view(const phx_view *a, const phx_view *b) {
          a->tan_half_angle == b->tan_half_angle;
 }
 
+/* The sums take an image of floats per classification thread: beyond SUMS_MAX_BYTES in
+ * all (a 4096 x 4096 image of one band on 4 threads), the centres are drawn as triangles,
+ * as without sums. */
+#define SUMS_MAX_BYTES ((size_t)256 << 20)
+static int sums_fit(size_t pixels, int bands, int threads) {
+  const size_t t = threads > 0 ? (size_t)threads : 1;
+  return pixels <= SUMS_MAX_BYTES / (sizeof(float) * (size_t)bands * t);
+}
+
 /* Whether the opaque depths a (kept) and b (asked) are the same, NULL meaning none. */
 static int same_stop(const float *a, const float *b, size_t pixels) {
   return a && b ? !memcmp(a, b, pixels * sizeof(float)) : !a && !b;
@@ -638,9 +647,10 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   /* Absorption needs no order: the optical depths of the cells drawn by their centres are
    * summed on the CPU (cut at the opaque depths) and added as one image; not in a region,
    * which the GPU clips each fragment to. */
-  const int sums = d->model == PHX_GL_ABSORPTION && s->kappa && !d->region &&
-                   !d->no_centre_sums && !d->no_centre_cells && !d->tets;
   const size_t pixels = (size_t)d->width * (size_t)d->height;
+  const int sums = d->model == PHX_GL_ABSORPTION && s->kappa && !d->region &&
+                   !d->no_centre_sums && !d->no_centre_cells && !d->tets &&
+                   sums_fit(pixels, s->nbands, d->threads);
   if (s->kept.valid && !d->rebuild && s->kept.model == d->model && s->kept.width == d->width &&
       s->kept.height == d->height && s->kept.tets == (d->tets != 0) &&
       s->kept.thickness == d->thickness && s->kept.sort_asked == d->sort &&
