@@ -242,15 +242,19 @@ static int place_triangle(phx_gpu_vertex *out, const raster *r, const corner c[3
 }
 
 /* Whether pixel centre c lies in counter-clockwise triangle p, decided exactly, with the
- * top-left rule for a centre on an edge (an edge is owned when it runs downwards, or
- * leftwards along a row): of two triangles sharing an edge, exactly one holds it, as a
- * rasteriser decides. When it does, l[k] is orient(p[k + 1], p[k + 2], c) as filtered
+ * top-left rule for a centre on an edge (owns_edge: an edge a to b of a counter-clockwise
+ * triangle is owned when it runs downwards, or leftwards along a row): of two triangles
+ * sharing an edge, exactly one holds it, as a rasteriser decides. When it does, l[k] is orient(p[k + 1], p[k + 2], c) as filtered
  * (phx_orient2d_filtered): corner k's barycentric weight times twice the area. */
+static int owns_edge(const double a[2], const double b[2]) {
+  return b[1] < a[1] || (b[1] == a[1] && b[0] < a[0]);
+}
+
 static int holds_centre(double l[3], const double p[3][2], const double c[2]) {
   for (int k = 0; k < 3; ++k) {
     const double *a = p[k], *b = p[k == 2 ? 0 : k + 1];
     const int o = phx_orient2d_filtered(a, b, c, &l[k == 0 ? 2 : k - 1]);
-    if (o < 0 || (o == 0 && !(b[1] < a[1] || (b[1] == a[1] && b[0] < a[0])))) return 0;
+    if (o < 0 || (o == 0 && !owns_edge(a, b))) return 0;
   }
   return 1;
 }
@@ -620,9 +624,8 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
           for (int k = 0; k < 3 && owned; ++k)
             if (sg[k] == 0) {
               /* The edge as the triangle runs counter-clockwise: a to b. */
-              const double *A = q[tri[t][facing > 0 ? k : (k + 1) % 3]];
-              const double *B = q[tri[t][facing > 0 ? (k + 1) % 3 : k]];
-              owned = B[1] < A[1] || (B[1] == A[1] && B[0] < A[0]);
+              owned = owns_edge(q[tri[t][facing > 0 ? k : (k + 1) % 3]],
+                                q[tri[t][facing > 0 ? (k + 1) % 3 : k]]);
             }
           if (!owned) continue;
         }
