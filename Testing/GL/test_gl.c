@@ -474,6 +474,26 @@ static double band_difference(const float *a, const float *b, size_t pixels, int
   return worst;
 }
 
+/* Opaque depths across the grid for test_sums: a ramp in x from near to near + span, none
+ * in the top 4 rows. */
+static void ramp_depth(float *depth, int W, int H, double near, double span) {
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i)
+      depth[j * W + i] = j < 4 ? INFINITY : (float)(near + span * i / (W - 1.0));
+}
+
+/* An absorption frame of W x H on 2 threads, clipped at depth (or not: NULL). */
+static phx_gl_scene_desc absorption_desc(int W, int H, const float *depth) {
+  phx_gl_scene_desc sd;
+  memset(&sd, 0, sizeof sd);
+  sd.width = W;
+  sd.height = H;
+  sd.threads = 2;
+  sd.model = PHX_GL_ABSORPTION;
+  sd.scene_depth = depth;
+  return sd;
+}
+
 /* Sums against triangles: each summed centre is one triangle fewer, and the images agree to
  * the order of fp32 additions. A 216,000-cell warped box (two passes) of cells about a
  * third of a pixel, and a 64,000-cell random lattice drawn in one pass, whose folded cells
@@ -513,18 +533,8 @@ static void test_sums(void) {
       const char *what[3] = {cams[0].what, cams[1].what, "parallel, camera plane in the grid"};
       for (int v = 0; v < 3; ++v)
         for (int clipped = 0; clipped < 2; ++clipped) {
-          /* Opaque depths across the grid: a ramp in x, none in the top rows. */
-          const double near = v == 2 ? 0.0 : v == 1 ? 3.4 : 3.0, span = v == 1 ? 1.6 : 1.2;
-          for (int j = 0; j < H; ++j)
-            for (int i = 0; i < W; ++i)
-              depth[j * W + i] = j < 4 ? INFINITY : (float)(near + span * i / (W - 1.0));
-          phx_gl_scene_desc sd;
-          memset(&sd, 0, sizeof sd);
-          sd.width = W;
-          sd.height = H;
-          sd.threads = 2;
-          sd.model = PHX_GL_ABSORPTION;
-          sd.scene_depth = clipped ? depth : NULL;
+          ramp_depth(depth, W, H, v == 2 ? 0.0 : v == 1 ? 3.4 : 3.0, v == 1 ? 1.6 : 1.2);
+          phx_gl_scene_desc sd = absorption_desc(W, H, clipped ? depth : NULL);
           sd.rebuild = 1;
           phx_gl_scene_report ra, rt;
           scene_frame(a, &ra, scene, &views[v], sd, 0);
@@ -554,16 +564,8 @@ static void test_sums(void) {
         /* Kept and redrawn: the same camera and depths redraw the kept frame and add the
          * kept sums; other depths build again. */
         const phx_view *v = &views[1];
-        for (int j = 0; j < H; ++j)
-          for (int i = 0; i < W; ++i)
-            depth[j * W + i] = j < 4 ? INFINITY : (float)(3.4 + 1.6 * i / (W - 1.0));
-        phx_gl_scene_desc sd;
-        memset(&sd, 0, sizeof sd);
-        sd.width = W;
-        sd.height = H;
-        sd.threads = 2;
-        sd.model = PHX_GL_ABSORPTION;
-        sd.scene_depth = depth;
+        ramp_depth(depth, W, H, 3.4, 1.6);
+        phx_gl_scene_desc sd = absorption_desc(W, H, depth);
         sd.no_keep = 1;
         phx_gl_scene_report r1, r2, r3;
         scene_frame(a, &r1, scene, v, sd, 0);
