@@ -227,12 +227,12 @@ hits cell_hits(vec3 o, vec3 d, vec3 start, vec3 P[8], int rank[8], float S[8], v
 
 // Texel v (0..7) of cell c's points.
 // Compact points (phx_gl_set_point_ids): u_points holds only the cells listed, ascending,
-// in u_point_ids; a cell's slot is its place in that list (u_point_ids_count 0: slot c
-// holds cell c).
+// in u_point_ids; a cell's slot is its place in that list (u_point_ids_count -1: not
+// compact, slot c holds cell c).
 uniform usamplerBuffer u_point_ids;
 uniform int u_point_ids_count;
 int point_slot(int c) {
-  if (u_point_ids_count == 0) return c;
+  if (u_point_ids_count < 0) return c;
   int lo = 0, hi = u_point_ids_count - 1;
   while (lo < hi) {
     int mid = (lo + hi) / 2;

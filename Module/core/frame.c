@@ -98,6 +98,7 @@ typedef struct sink_ctx {
   const float *sum_kappa; /* phx_frame_desc.sum_kappa, sum_bands a cell */
   const float *sum_stop;  /* phx_frame_desc.sum_stop, or NULL */
   int sum_bands;
+  int flag_drawn; /* phx_frame_desc.flag_drawn */
 } sink_ctx;
 
 static int reserve(void **p, size_t *cap, size_t need, size_t elem) {
@@ -439,7 +440,9 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   for (int t = 0; small < 0 && t < tris; ++t)
     n += (size_t)place_triangle(o + n, &cx->r, c[t], cx->perspective,
                                 id | ((flagged >> t) & 1u ? PHX_GPU_EXACT_BIT : 0u));
-  add_cell(cx, thread, g, n, (id & PHX_GPU_EXACT_BIT) || flagged);
+  add_cell(cx, thread, g, n,
+           (id & PHX_GPU_EXACT_BIT) || flagged || cx->flag_drawn == 2 ||
+               (cx->flag_drawn == 1 && !fans->tet));
 }
 
 /* The length along its ray of the segment at pixel centre c with values a (as
@@ -682,7 +685,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
     return 1;
   }
   memcpy(b->v + b->n, out, (size_t)n * sizeof *out);
-  add_cell(cx, thread, g, (size_t)n, 0);
+  add_cell(cx, thread, g, (size_t)n, cx->flag_drawn == 2);
   return 1;
 }
 
@@ -813,7 +816,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
   for (int t = 0; t < threads; ++t)
     f->thread[t].n = f->thread[t].nflagged = 0, f->thread[t].nomem = 0;
   sink_ctx cx = {f, first, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0},
-                 NULL, NULL, 0};
+                 NULL, NULL, 0, desc ? desc->flag_drawn : 0};
   if (desc && desc->width > 0 && desc->height > 0 && desc->window[1] > desc->window[0] &&
       desc->window[3] > desc->window[2]) {
     /* Pixel X = (x - window[0]) / (window[1] - window[0]) width, row 0 at the bottom as

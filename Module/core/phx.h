@@ -619,6 +619,12 @@ typedef struct phx_frame_desc {
   /* Auto thickness: phx_batch_desc.auto_thickness, auto_tets and tolerance. */
   int auto_thickness, auto_tets;
   double tolerance;
+  /* For exact thickness, whose fragments read their cells' points: 1, every cell drawn by
+   * its fans is recorded for phx_frame_flagged, not only those with a triangle flagged
+   * PHX_GPU_EXACT_BIT (tets and cells drawn by their centres read none: their thickness
+   * holds); 2, every cell drawn, tets and centres too (a transfer function's fragments
+   * read their scalars there). 0: only the flagged triangles' cells. */
+  int flag_drawn;
 } phx_frame_desc;
 
 /*

@@ -67,10 +67,11 @@ struct phx_gl {
   GLint u_eye, u_eye_lo, u_right, u_up, u_forward, u_scene_depth;
   GLint u_region, u_region_lo, u_region_hi, u_region_open_lo, u_region_open_hi;
   GLuint depth_tex, scalars_buf, scalars_tex, tf_tex;
-  /* Compact points (phx_gl_set_point_ids): the sorted ids of the cells in points_tex, or
-   * none (every cell at its own id). */
+  /* Compact points (phx_gl_set_point_ids): when compact, the npoint_ids sorted ids (none
+   * at all, maybe) of the cells in points_tex; else every cell is at its own id. */
   GLuint point_ids_buf, point_ids_tex;
   size_t npoint_ids;
+  int compact;
   GLint u_point_ids, u_point_ids_count;
   GLint u_scalars, u_tf, u_tf_range, u_tf_scale, u_tf_offset, u_tf_samples, u_tf_tolerance;
   GLint u_psi, u_psi_scale, u_psi_offset;
@@ -479,16 +480,20 @@ static int upload_tbo(phx_gl *gl, char *err, size_t errlen, GLuint buf, GLuint t
 int phx_gl_set_point_ids(phx_gl *gl, char *err, size_t errlen, const uint32_t *ids, size_t n) {
   if (!gl || (!ids && n)) return PHX_E_INVALID;
   gl->npoint_ids = 0;
+  gl->compact = 0;
   const int s = upload_tbo_as(gl, err, errlen, gl->point_ids_buf, gl->point_ids_tex, GL_R32UI,
                               sizeof(uint32_t), ids, n, "the compact points' cell ids");
-  if (s == PHX_OK) gl->npoint_ids = n;
+  if (s == PHX_OK) {
+    gl->npoint_ids = n;
+    gl->compact = ids != NULL;
+  }
   return s;
 }
 
 /* Whether the points hold every cell that a flagged triangle may name: all of them, or the
  * compact set of phx_gl_set_point_ids (whose ids the caller chose). */
 static int points_ready(const phx_gl *gl) {
-  return gl->npoint_ids ? gl->npoints_cells == gl->npoint_ids : gl->npoints_cells >= gl->ncells;
+  return gl->compact ? gl->npoints_cells == gl->npoint_ids : gl->npoints_cells >= gl->ncells;
 }
 
 int phx_gl_alloc_cells(phx_gl *gl, char *err, size_t errlen, size_t ncells) {
@@ -532,6 +537,7 @@ int phx_gl_set_cells(phx_gl *gl, char *err, size_t errlen, const float *data, si
 int phx_gl_alloc_points(phx_gl *gl, char *err, size_t errlen, size_t ncells) {
   if (!gl) return PHX_E_INVALID;
   gl->points_alloc = gl->npoints_cells = gl->npoint_ids = 0;
+  gl->compact = 0;
   const size_t row_max = (size_t)(gl->max_tex > 0 ? gl->max_tex : 0) / 8;
   const size_t row = ncells < row_max ? ncells : row_max;
   const size_t rows = row ? (ncells + row - 1) / row : 0;
@@ -815,7 +821,7 @@ static int set_program(phx_gl *gl, char *err, size_t errlen, const phx_gl_frame 
   gl->f.Uniform1i(gl->u_points, 1);
   gl->f.Uniform1i(gl->u_points_row, (GLint)(gl->points_row ? gl->points_row : 1));
   gl->f.Uniform1i(gl->u_point_ids, 6);
-  gl->f.Uniform1i(gl->u_point_ids_count, (GLint)gl->npoint_ids);
+  gl->f.Uniform1i(gl->u_point_ids_count, gl->compact ? (GLint)gl->npoint_ids : -1);
   gl->f.ActiveTexture(GL_TEXTURE6);
   gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->point_ids_tex);
   gl->f.ActiveTexture(GL_TEXTURE0);
@@ -1008,9 +1014,10 @@ static int render_frame(phx_gl *gl, phx_gl_stats *stats, char *err, size_t errle
    * checked where it is first made current; fans with a transfer function take their
    * scalars from the vertices. */
   if ((s = tf_ready(gl, err, errlen, frame)) != PHX_OK) return s;
-  if (exact && (gl->npoint_ids || gl->npoints_cells < gl->ncells)) {
+  if (exact && !points_ready(gl)) {
     set_err(err, errlen, "exact thickness needs the cell points (phx_gl_set_points) of all "
-            "%zu cells, has %zu", gl->ncells, gl->npoints_cells);
+            "%zu cells or of the compact set's %zu, has %zu", gl->ncells, gl->npoint_ids,
+            gl->npoints_cells);
     return PHX_E_INVALID;
   }
 

@@ -111,10 +111,12 @@ int phx_gl_put_points(phx_gl *gl, char *err, size_t errlen, const float *points,
 /* Cells whose points are on the GPU (filled by phx_gl_put_points). */
 size_t phx_gl_points_cells(const phx_gl *gl);
 /* Compact points: ids[0..n-1], ascending global cell ids, are the cells whose points
- * phx_gl_put_points filled, in that order (slot k holds cell ids[k]); a flagged fragment
- * finds its cell's slot by binary search. Only those cells' triangles may then be flagged
- * PHX_GPU_EXACT_BIT, and exact thickness is refused. n 0 (the default): slot c holds cell
- * c. Fails with PHX_E_GL beyond GL_MAX_TEXTURE_BUFFER_SIZE ids. */
+ * phx_gl_put_points filled, in that order (slot k holds cell ids[k]); a fragment that
+ * measures the exact segment finds its cell's slot by binary search. Only those cells'
+ * triangles may then be flagged PHX_GPU_EXACT_BIT or, in exact thickness, drawn without
+ * PHX_GPU_TET_BIT (n may be 0: then no triangle reads points). ids NULL (the default, and
+ * after phx_gl_alloc_points): not compact, slot c holds cell c. Fails with PHX_E_GL beyond
+ * GL_MAX_TEXTURE_BUFFER_SIZE ids. */
 int phx_gl_set_point_ids(phx_gl *gl, char *err, size_t errlen, const uint32_t *ids, size_t n);
 /* For tests: lays the points texture out as if GL_MAX_TEXTURE_SIZE were size (8 or more,
  * below the context's; anything else restores the context's), for the next

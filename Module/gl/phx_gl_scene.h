@@ -65,6 +65,9 @@ int phx_gl_scene_set_blocks(phx_gl_scene *scene, char *err, size_t errlen,
 int phx_gl_scene_set_tf(phx_gl_scene *scene, char *err, size_t errlen, const phx_tf *tf,
                         int table_size);
 
+/* phx_gl_scene_desc.all_points_max_bytes' default: 512 MiB, 4.2e6 cells. */
+#define PHX_GL_ALL_POINTS_MAX_BYTES ((size_t)512 << 20)
+
 typedef struct phx_gl_scene_desc {
   int width, height; /* pixels */
   int threads;       /* classification and sort (0: 1) */
@@ -106,6 +109,12 @@ typedef struct phx_gl_scene_desc {
    * points on the GPU, as exact thickness does, instead of only the flagged cells'
    * (compact, phx_gl_set_point_ids). For tests that compare the two layouts. */
   int all_points;
+  /* Exact thickness keeps every cell's points on the GPU (128 bytes a cell, uploaded once,
+   * kept until the data change) when they take at most all_points_max_bytes (0:
+   * PHX_GL_ALL_POINTS_MAX_BYTES, 4.2e6 cells). On a larger grid each frame part uploads
+   * only the cells it draws by their fans, compact: at scale most cells are drawn by
+   * their pixel centres, on the CPU, and read no points. */
+  size_t all_points_max_bytes;
   /* Optional: phx_gl_frame.region, {xmin, xmax, ymin, ymax, zmin, zmax}: only the rays'
    * parts in the box are integrated. It changes no geometry, so a frame that differs
    * from the last in its region alone redraws the last one's order and fans. */

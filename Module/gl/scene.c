@@ -48,6 +48,7 @@ struct phx_gl_scene {
     phx_stats cases;
     phx_sort_stats sort_stats;
     int auto_thickness, keep_subpixel, no_centre_cells;
+    int sums;    /* the centres' optical depths were to be summed (else drawn) */
     int summed;  /* some centres' optical depths were summed (phx_frame_sums) */
     float *stop; /* then the opaque depths they were cut at (or NULL: none) */
     double tolerance;
@@ -442,14 +443,25 @@ static int load_points(phx_gl_scene *s, char *err, size_t errlen, const int64_t 
   return st;
 }
 
-/* The points a frame part's flagged fragments read: every cell's for exact thickness (or
- * desc.all_points), built on the first such frame and kept until the data change; else
- * only the cells the part flagged (phx_frame_flagged), compact. A frame of fans alone
- * (hex, tets, no ties or covers) needs none, and then neither the host nor GL holds
- * them. */
+/* Whether a frame of d puts every cell's points on the GPU, at their own ids, kept until
+ * the data change: asked for (desc.all_points), already there, or exact thickness on a grid
+ * whose points take at most all_points_max_bytes (128 bytes a cell). Else each frame part
+ * uploads only the cells it flagged, compact. */
+static int wants_all_points(const phx_gl_scene *s, const phx_gl_scene_desc *d) {
+  const size_t max = d->all_points_max_bytes ? d->all_points_max_bytes
+                                             : PHX_GL_ALL_POINTS_MAX_BYTES;
+  return d->all_points || s->points_all ||
+         (d->thickness == PHX_GL_EXACT && s->ncells <= max / 128);
+}
+
+/* The points a frame part's flagged fragments read: every cell's (wants_all_points), built
+ * on the first such frame and kept until the data change; else only the cells the part
+ * flagged (phx_frame_flagged: exact thickness flags every cell it draws by its fans, not
+ * those drawn by their centres), compact. A frame of fans alone (hex, tets, no ties or
+ * covers) needs none, and then neither the host nor GL holds them. */
 static int ensure_points(phx_gl_scene *s, char *err, size_t errlen,
                          const phx_gl_scene_desc *d) {
-  if (d->thickness == PHX_GL_EXACT || d->all_points) return load_points(s, err, errlen, NULL, 0);
+  if (wants_all_points(s, d)) return load_points(s, err, errlen, NULL, 0);
   const int64_t *cells = NULL;
   const int64_t n = phx_frame_flagged(s->frame, &cells);
   if (n < 0) {
@@ -657,7 +669,8 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
       s->kept.auto_thickness == (d->auto_thickness && d->thickness == PHX_GL_FANS) &&
       s->kept.tolerance == d->tolerance && s->kept.keep_subpixel == (d->keep_subpixel != 0) &&
       s->kept.no_centre_cells == (d->no_centre_cells != 0) &&
-      (!s->kept.summed || (sums && same_stop(s->kept.stop, d->scene_depth, pixels))) &&
+      s->kept.sums == sums &&
+      (!s->kept.summed || same_stop(s->kept.stop, d->scene_depth, pixels)) &&
       same_view(&s->kept.view, view)) {
     rep->reused = 1;
     rep->cases = s->kept.cases;
@@ -670,7 +683,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     /* The kept build loaded the points its flagged cells read (every cell's, or its
      * compact set) and nothing has replaced them since: only a request for every cell's
      * may need more (a no-op once they are there). */
-    if (rep->exact_segments && (d->thickness == PHX_GL_EXACT || d->all_points)) {
+    if (rep->exact_segments && wants_all_points(s, d)) {
       const int st = load_points(s, err, errlen, NULL, 0);
       if (st != PHX_OK) return st;
     }
@@ -762,6 +775,9 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.height = d->height;
   fd.subpixel_bits = phx_gl_subpixel_bits(s->gl);
   fd.no_centre_cells = d->no_centre_cells;
+  fd.flag_drawn = d->thickness != PHX_GL_EXACT || wants_all_points(s, d) ? 0
+                  : d->model == PHX_GL_TF                                 ? 2
+                                                                          : 1;
   fd.sum_kappa = sums ? s->kappa : NULL;
   fd.sum_stop = d->scene_depth;
   fd.sum_bands = s->nbands;
@@ -859,6 +875,7 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     s->kept.tolerance = d->tolerance;
     s->kept.keep_subpixel = d->keep_subpixel != 0;
     s->kept.no_centre_cells = d->no_centre_cells != 0;
+    s->kept.sums = sums;
     s->kept.summed = sums && rep->cases.summed_centres > 0;
     /* The sums were cut at these depths: a redraw at others (or in a region) builds
      * again; a frame that summed nothing redraws as any other. */

@@ -655,6 +655,78 @@ static double square_error(const float *img, int W, int H) {
   return worst;
 }
 
+/* A grid whose points exceed all_points_max_bytes: exact thickness uploads only the cells
+ * whose fragments read them (phx_frame_desc.flag_drawn), compact, and draws the image of
+ * every cell's points to the bit: in absorption with the centres' triangles drawn and with
+ * them summed (only the cells drawn by their fans read points), in emission, and with a
+ * transfer function (whose centre triangles read their cells' scalars), each also in the
+ * kept frame's redraw. At 96 x 72 some cells are drawn by their centres and some by their
+ * fans; at 48 x 36 all by their centres, and then absorption reads no points at all. */
+static void compact_exact(const phx_gen_grid *g, const phx_view *v, phx_gl_scene_desc sd) {
+  char err[256];
+  phx_raycast_block rb;
+  memset(&rb, 0, sizeof rb);
+  rb.block = g->block;
+  rb.kappa = g->kappa;
+  rb.emission = g->emission;
+  rb.scalars = g->density;
+  const double color[8] = {0, 0.2, 0.9, 0.1, 1, 0.9, 0.8, 0.1}, opacity[6] = {0, 0.6, 0.5,
+                                                                                0.1, 1, 0.9};
+  phx_tf tf;
+  memset(&tf, 0, sizeof tf);
+  tf.color = color;
+  tf.ncolor = 2;
+  tf.opacity = opacity;
+  tf.nopacity = 3;
+  tf.unit_distance = 0.3;
+  const char *name[5] = {"absorption", "absorption, summed", "emission", "tf",
+                         "absorption, summed"};
+  for (int run = 0; run < 5; ++run) {
+    const int Wc = run < 4 ? 96 : 48, Hc = run < 4 ? 72 : 36;
+    const size_t nc = (size_t)Wc * Hc;
+    float *ca = malloc(nc * 4 * sizeof *ca), *cb = malloc(nc * 4 * sizeof *cb);
+    phx_gl_scene *scene[2];
+    for (int k = 0; k < 2; ++k) {
+      CHECK(phx_gl_scene_create(&scene[k], err, sizeof err, phx_osmesa_getproc, NULL) ==
+                PHX_OK, "%s", err);
+      CHECK(phx_gl_scene_set_blocks(scene[k], err, sizeof err, &rb, 1, 1) == PHX_OK, "%s", err);
+      if (run == 3)
+        CHECK(phx_gl_scene_set_tf(scene[k], err, sizeof err, &tf, 256) == PHX_OK, "%s", err);
+    }
+    phx_gl_scene_desc cd = sd;
+    cd.width = Wc;
+    cd.height = Hc;
+    cd.thickness = PHX_GL_EXACT;
+    cd.model = run == 2 ? PHX_GL_EMISSION : run == 3 ? PHX_GL_TF : PHX_GL_ABSORPTION;
+    cd.no_centre_sums = run == 0;
+    phx_gl_scene_report r;
+    scene_frame(cb, &r, scene[1], v, cd, 0);
+    CHECK(r.points_cells == (uint64_t)g->ncells, "%s: every cell's points (%llu)", name[run],
+          (unsigned long long)r.points_cells);
+    cd.all_points_max_bytes = 1;
+    scene_frame(ca, &r, scene[0], v, cd, 0);
+    const uint64_t fans = (uint64_t)g->ncells - r.cases.centre_cells - r.cases.subpixel_culled;
+    const uint64_t reads = run == 3 ? fans + r.cases.centre_cells : run == 4 ? 0 : fans;
+    printf("  exact frame %dx%d, %s, compact points: %llu cells' (%llu drawn by their "
+           "centres, %llu by their fans)\n", Wc, Hc, name[run],
+           (unsigned long long)r.points_cells, (unsigned long long)r.cases.centre_cells,
+           (unsigned long long)fans);
+    CHECK(r.cases.centre_cells > 0 && (run == 4) == (fans == 0) && r.points_cells == reads &&
+              !memcmp(ca, cb, nc * 4 * sizeof *ca),
+          "%s: compact exact points of %llu cells (%llu read them): the image of every cell's",
+          name[run], (unsigned long long)r.points_cells, (unsigned long long)reads);
+    CHECK((run == 1 || run == 4) == (r.cases.summed_centres > 0), "%s: %llu centres summed",
+          name[run], (unsigned long long)r.cases.summed_centres);
+    scene_frame(ca, &r, scene[0], v, cd, 0);
+    CHECK(r.reused && r.points_cells == reads && !memcmp(ca, cb, nc * 4 * sizeof *ca),
+          "%s: the kept exact frame with compact points (%llu): reused %d, the same image",
+          name[run], (unsigned long long)r.points_cells, r.reused);
+    for (int k = 0; k < 2; ++k) phx_gl_scene_destroy(scene[k]);
+    free(ca);
+    free(cb);
+  }
+}
+
 static void test_points(void) {
   phx_gen_grid g = gen("gen:warpedbox?n=16&amp=0.15&kappa=2");
   const int W = 64, H = 48;
@@ -691,6 +763,7 @@ static void test_points(void) {
         e.rmse);
   CHECK(!memcmp(a, want, npx * 4 * sizeof *a), "the scene's exact frame differs from the "
         "compositor's");
+  compact_exact(&g, &v, sd);
   phx_gl_scene_destroy(low);
   phx_gl_scene_destroy(own);
   /* Too many cells for the lowered limit: refused by the first frame that needs them. */
