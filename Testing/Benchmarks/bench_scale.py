@@ -13,8 +13,8 @@ elevation 25 degrees, view-up +z, view angle 30) at the distance of VTK's ResetC
 grid's bounds (centre and radius read from `phx stats` of the smallest grid; the shell's
 bounds do not depend on its resolution).
 
-Per (method, size), one fresh `phx render` process (exact and tets up to --slow-max-cells,
-1e7 by default): --method hex, exact, tets with
+Per (method, size), one fresh `phx render` process (tets up to --slow-max-cells, 1e7 by
+default): --method hex, exact, tets with
 --repeat REPEAT (the warm medians of its JSON: frame, classify, upload, draw, read), or
 --method reference (its ray-casting time). Peak RSS is that process's own ru_maxrss (from
 os.wait4 on it alone). The machine is protected three ways: phx's --max-memory; before a
@@ -50,11 +50,11 @@ import bench_vtk_mappers as bvm  # noqa: E402 - the VTK workers and machine desc
 
 METHODS = ["hex", "exact", "tets", "reference"]
 GPU_METHODS = {"hex", "exact", "tets"}
-# Comparison modes that stop at --slow-max-cells: exact's watertight intersection per
-# fragment takes 30 s a frame at 1e7 cells on llvmpipe, and its cell points (128 bytes a
-# cell, one texture) pass llvmpipe's 2 GB a texture at 1.67e7 cells; tets draws up to 2.4x
-# hex's triangles.
-SLOW_METHODS = {"exact", "tets"}
+# Comparison modes that stop at --slow-max-cells: tets draws up to 2.4x hex's triangles
+# (14 s a frame at 1e7 cells on llvmpipe). exact goes on: at scale its cells are drawn by
+# their pixel centres, on the CPU, and only those drawn by their fans read their points
+# (compact above 4.2e6 cells).
+SLOW_METHODS = {"tets"}
 SIZES = [1e4, 4e4, 1.6e5, 6.4e5, 2.5e6, 1e7, 2.5e7, 5e7]
 PHASES = ["classify", "upload", "draw", "read"]
 SHELL = "gen:shell?twist=30"
@@ -353,7 +353,7 @@ def main(argv):
     ap.add_argument("--methods", default=",".join(METHODS), help="comma-separated subset of: " + ", ".join(METHODS))
     ap.add_argument("--size", type=int, default=512, help="image width and height (512)")
     ap.add_argument("--slow-max-cells", type=float, default=1e7,
-                    help="exact and tets stop at this many cells (1e7; hex and the reference go "
+                    help="tets stops at this many cells (1e7; hex, exact and the reference go "
                          "on)")
     ap.add_argument("--repeat", type=int, default=3, help="GPU methods: phx --repeat (3)")
     ap.add_argument("--threads", type=int, help="phx --threads (default: phx's, all CPUs)")

@@ -80,15 +80,15 @@ def main():
         check(a["status"] == "failed" and a["exit_code"] != 0 and any("size" in ln for ln in a.get("stderr", [])),
               "a failing phx: %s %s" % (a.get("reason"), a.get("stderr")))
 
-        # exact and tets stop at --slow-max-cells; hex goes on (96 and 2592 cells)
-        rep = bench(phx, tmp, "slow", "--methods", "hex,exact", "--sizes", "100,2000",
+        # tets stops at --slow-max-cells; hex goes on (96 and 2592 cells)
+        rep = bench(phx, tmp, "slow", "--methods", "hex,tets", "--sizes", "100,2000",
                     "--slow-max-cells", "500")
         r = {(x["method"], x["cells"]): x for x in rep["results"]}
-        check(r[("exact", 96)]["status"] == "ok" and r[("hex", 2592)]["status"] == "ok",
-              "below --slow-max-cells exact renders, and hex beyond it")
-        check(r[("exact", 2592)]["status"] == "skipped" and
-              r[("exact", 2592)]["reason"] == "above --slow-max-cells 500",
-              "exact above it skipped: %s" % r[("exact", 2592)].get("reason"))
+        check(r[("tets", 96)]["status"] == "ok" and r[("hex", 2592)]["status"] == "ok",
+              "below --slow-max-cells tets renders, and hex beyond it")
+        check(r[("tets", 2592)]["status"] == "skipped" and
+              r[("tets", 2592)]["reason"] == "above --slow-max-cells 500",
+              "tets above it skipped: %s" % r[("tets", 2592)].get("reason"))
 
         rep = bench(phx, tmp, "budget", "--methods", "hex,reference", "--sizes", "100", "--max-seconds", "1e-6")
         check(all(r["status"] == "skipped" and r["reason"] == "no time left of --max-seconds" for r in rep["results"]),
