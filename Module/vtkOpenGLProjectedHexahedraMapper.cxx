@@ -450,53 +450,96 @@ double HexVolume(vtkPoints* pts, const vtkIdType ids[8])
   return std::fabs(sum) / 6.0;
 }
 
-// The floating-point point arrays of the coarse lattice `out` (copied from g at the kept
-// points): each kept point's value becomes the average of g's points within a quarter of a
-// coarse cell of it along each grid line (level / 4 steps each way; weights 1, and 1/2 at
-// the window's two ends: 1/4, 1/2, 1/4 at level 4, level 2 stays sampled), the window cut
-// at the block's boundary, one axis after the other. Sampling alone aliases the field at
-// level 4: on the combustor's density (bench_reuse.py, radiance RMSE against the full
-// frame, the worst of its 4 views) level 4 was 0.062 sampled and is 0.049 so. Half a
-// coarse cell each way was worse in a trial on the same views (0.054 at level 4, 0.029
-// against 0.024 at level 2: it flattens the field's peaks). Integer arrays (flags, ids)
-// and the ghost array stay sampled.
-void AveragePointData(
-  vtkStructuredGrid* g, vtkStructuredGrid* out, const std::vector<int> (&keep)[3], int level)
+// The least-squares fit of a field sampled at every grid line (n of them along one axis)
+// by the piecewise-linear hat functions on the kept lines `keep` (m of them, ascending, the
+// first 0 and the last n - 1): the coarse lattice's trilinear interpolation is this basis
+// along each axis, so fitting axis after axis gives the tensor product's least-squares fit
+// of the fine points' values (the pseudo-inverse of a Kronecker product is the product of
+// the pseudo-inverses). The normal equations are tridiagonal, symmetric and diagonally
+// dominant (a mass matrix), solved by elimination without pivoting.
+class AxisFit
 {
-  struct Tap
+public:
+  AxisFit(int n, const std::vector<int>& keep)
+    : Interval(static_cast<size_t>(n))
+    , T(static_cast<size_t>(n))
   {
-    int index;
-    double weight;
-  };
-  int d[3];
-  g->GetDimensions(d);
-  const int h = level / 4;
-  if (h == 0)
-  {
-    return;
-  }
-  std::vector<std::vector<Tap>> taps[3];
-  for (int a = 0; a < 3; ++a)
-  {
-    for (int i : keep[a])
+    const size_t m = keep.size();
+    std::vector<double> diag(m, 0.0);
+    this->Off.assign(m, 0.0);
+    for (size_t c = 0; c + 1 < m; ++c)
     {
-      std::vector<Tap> t;
-      double total = 0;
-      for (int s = -h; s <= h; ++s)
+      for (int i = keep[c]; i <= keep[c + 1]; ++i)
       {
-        if (i + s >= 0 && i + s < d[a])
+        const double t = static_cast<double>(i - keep[c]) / (keep[c + 1] - keep[c]);
+        if (i < keep[c + 1] || c + 2 == m)
         {
-          t.push_back({ i + s, s == -h || s == h ? 0.5 : 1.0 });
-          total += t.back().weight;
+          this->Interval[i] = c;
+          this->T[i] = t;
+          diag[c] += (1 - t) * (1 - t);
+          diag[c + 1] += t * t;
+          this->Off[c] += (1 - t) * t;
         }
       }
-      for (Tap& x : t)
-      {
-        x.weight /= total;
-      }
-      taps[a].push_back(t);
+    }
+    // Forward elimination, kept: Up[c] = M(c, c + 1) / Pivot[c].
+    this->Pivot.resize(m);
+    this->Up.resize(m);
+    for (size_t c = 0; c < m; ++c)
+    {
+      this->Pivot[c] = diag[c] - (c ? this->Off[c - 1] * this->Up[c - 1] : 0.0);
+      this->Up[c] = c + 1 < m ? this->Off[c] / this->Pivot[c] : 0.0;
     }
   }
+
+  // The m coefficients fitting f[0], f[stride], ..., f[(n - 1) stride], into x (m of them).
+  void Fit(const double* f, size_t stride, double* x) const
+  {
+    const size_t m = this->Pivot.size();
+    if (m == 1)
+    {
+      x[0] = f[0]; // one line, n == 1
+      return;
+    }
+    std::fill(x, x + m, 0.0);
+    for (size_t i = 0; i < this->T.size(); ++i)
+    {
+      const double v = f[i * stride], t = this->T[i];
+      x[this->Interval[i]] += (1 - t) * v;
+      x[this->Interval[i] + 1] += t * v;
+    }
+    for (size_t c = 0; c < m; ++c)
+    {
+      x[c] = (x[c] - (c ? this->Off[c - 1] * x[c - 1] : 0.0)) / this->Pivot[c];
+    }
+    for (size_t c = m - 1; c-- > 0;)
+    {
+      x[c] -= this->Up[c] * x[c + 1];
+    }
+  }
+
+private:
+  std::vector<size_t> Interval; // fine line i lies in [keep[Interval[i]], keep[Interval[i] + 1]]
+  std::vector<double> T;        // at that interval's parameter T[i]
+  std::vector<double> Off; // M(c, c + 1) = M(c + 1, c)
+  std::vector<double> Pivot, Up;
+};
+
+// The floating-point point arrays of the coarse lattice `out` (copied from g at the kept
+// points): each becomes the least-squares fit of g's points by the coarse lattice's
+// trilinear field (AxisFit, one axis after the other), clamped to the fine array's range
+// per component (the fit overshoots a little at steep features; a transfer function's
+// range is the data's). Sampling alone aliases the field: on the combustor's density
+// (radiance RMSE against the full frame, the worst of 8 views 30 degrees apart) level 4
+// was 0.065 sampled, 0.053 with the kept points averaged over a quarter of a coarse cell
+// each way (weights 1/4, 1/2, 1/4), and is 0.041 fitted; level 2 0.024 sampled, 0.018
+// fitted. Integer arrays (flags, ids) and the ghost array stay sampled.
+void FitPointData(vtkStructuredGrid* g, vtkStructuredGrid* out, const std::vector<int> (&keep)[3])
+{
+  int d[3];
+  g->GetDimensions(d);
+  const AxisFit fit[3] = { AxisFit(d[0], keep[0]), AxisFit(d[1], keep[1]), AxisFit(d[2], keep[2]) };
+  const size_t m[3] = { keep[0].size(), keep[1].size(), keep[2].size() };
   vtkPointData* pd = out->GetPointData();
   for (int n = 0; n < pd->GetNumberOfArrays(); ++n)
   {
@@ -507,44 +550,53 @@ void AveragePointData(
     {
       continue;
     }
-    const int nco = arr->GetNumberOfComponents();
-    std::vector<double> sum(static_cast<size_t>(nco));
-    vtkIdType q = 0;
-    for (size_t k = 0; k < keep[2].size(); ++k)
+    for (int comp = 0; comp < arr->GetNumberOfComponents(); ++comp)
     {
-      for (size_t j = 0; j < keep[1].size(); ++j)
+      // f: the fine values, i fastest; then (m0, d1, d2), (m0, m1, d2), (m0, m1, m2).
+      const size_t n0 = static_cast<size_t>(d[0]), n1 = static_cast<size_t>(d[1]),
+                   n2 = static_cast<size_t>(d[2]);
+      std::vector<double> f(n0 * n1 * n2);
+      for (size_t p = 0; p < f.size(); ++p)
       {
-        for (size_t i = 0; i < keep[0].size(); ++i, ++q)
+        f[p] = src->GetComponent(static_cast<vtkIdType>(p), comp);
+      }
+      double range[2];
+      src->GetRange(range, comp);
+      std::vector<double> a(m[0] * n1 * n2), b(m[0] * m[1] * n2), c(m[0] * m[1] * m[2]);
+      std::vector<double> x(std::max(m[1], m[2]));
+      for (size_t jk = 0; jk < n1 * n2; ++jk)
+      {
+        fit[0].Fit(&f[jk * n0], 1, &a[jk * m[0]]);
+      }
+      for (size_t k = 0; k < n2; ++k)
+      {
+        for (size_t i = 0; i < m[0]; ++i)
         {
-          std::fill(sum.begin(), sum.end(), 0.0);
-          for (const Tap& tk : taps[2][k])
+          fit[1].Fit(&a[k * n1 * m[0] + i], m[0], x.data());
+          for (size_t j = 0; j < m[1]; ++j)
           {
-            for (const Tap& tj : taps[1][j])
-            {
-              for (const Tap& ti : taps[0][i])
-              {
-                const double w = tk.weight * tj.weight * ti.weight;
-                const vtkIdType p = ti.index +
-                  static_cast<vtkIdType>(d[0]) * (tj.index + static_cast<vtkIdType>(d[1]) * tk.index);
-                for (int m = 0; m < nco; ++m)
-                {
-                  sum[m] += w * src->GetComponent(p, m);
-                }
-              }
-            }
-          }
-          for (int m = 0; m < nco; ++m)
-          {
-            arr->SetComponent(q, m, sum[m]);
+            b[(k * m[1] + j) * m[0] + i] = x[j];
           }
         }
+      }
+      for (size_t ji = 0; ji < m[1] * m[0]; ++ji)
+      {
+        fit[2].Fit(&b[ji], m[1] * m[0], x.data());
+        for (size_t k = 0; k < m[2]; ++k)
+        {
+          c[k * m[1] * m[0] + ji] = x[k];
+        }
+      }
+      for (size_t q = 0; q < c.size(); ++q)
+      {
+        arr->SetComponent(static_cast<vtkIdType>(q), comp, std::min(std::max(c[q], range[0]), range[1]));
       }
     }
   }
 }
 
 // The lattice of every level-th grid line of g (and its last line, so the extent stays):
-// the kept points with their point data averaged along the grid lines (AveragePointData),
+// the kept points with their point data fitted by the coarse trilinear field (FitPointData),
 // and each coarse cell's cell data the average of its fine cells weighted by volume (by
 // count where they have none). Arrays other than numeric ones, and the ghost array (whose
 // flags do not average), are left out of the cell data.
@@ -589,7 +641,7 @@ vtkSmartPointer<vtkStructuredGrid> Coarsen(vtkStructuredGrid* g, int level)
     }
   }
   out->SetPoints(pts);
-  AveragePointData(g, out, keep, level);
+  FitPointData(g, out, keep);
 
   vtkCellData* fcd = g->GetCellData();
   std::vector<vtkDataArray*> arrays;

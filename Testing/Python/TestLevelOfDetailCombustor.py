@@ -4,13 +4,14 @@ degrees apart.
 
 1. Levels 2 and 4 (SetLevelOfDetail, AutoAdjustLevelOfDetailOff) against the full frame
    of the same view: radiance RMSE over all pixels and channels at most 0.05, the
-   interactive target (level 4 with its point data sampled at the kept points, as before,
-   missed it: 0.056 over these views).
-2. Level 4's lattice built here with numpy: every 4th grid line and the last, each kept
-   point's density the average of the fine points within 1 step along each grid line
-   (weights 1/4, 1/2, 1/4), the window cut at the boundary and the weights renormalised,
-   one axis after the other. Drawn at level 1 by a second mapper, it gives
-   level 4's image (RMSE at most 1e-4: float rounding of the averaged density).
+   interactive target (level 4 with its point data sampled at the kept points missed it:
+   0.056 over these views).
+2. The lattices of levels 2 and 4 built here with numpy: every 2nd or 4th grid line and
+   the last, the density the least-squares fit of the fine points by the coarse lattice's
+   trilinear field (numpy's lstsq along each grid line, one axis after the other, with the
+   hat functions of the kept lines as the basis), clamped to the fine density's range.
+   Drawn at level 1 by a second mapper, each gives its level's image (RMSE at most 1e-4:
+   float rounding of the fitted density).
 
 /usr/bin/python3 TestLevelOfDetailCombustor.py DATA_DIR, with the build's
 lib/python3/dist-packages on PYTHONPATH, under an X server. Exit 0 pass, 1 fail, 125 skip.
@@ -35,29 +36,36 @@ from bench_vtk_mappers import AZIMUTH0, ELEVATION0, VIEW_ANGLE, load_grid, tf_fr
 from phxtest import SKIP, check, exit_code  # noqa: E402
 
 
-def averaged_lattice(grid, level):
+def hats(n, keep):
+    """phi[i, c]: the hat function of kept line c at fine line i (piecewise linear in i)."""
+    phi = np.zeros((n, len(keep)))
+    for c in range(len(keep) - 1):
+        i = np.arange(keep[c], keep[c + 1] + 1)
+        t = (i - keep[c]) / float(keep[c + 1] - keep[c])
+        phi[i, c] = 1 - t
+        phi[i, c + 1] = t
+    return phi
+
+
+def fitted_lattice(grid, level):
     """The coarse lattice of `level` as described in the module's doc."""
     nx, ny, nz = grid.GetDimensions()
     pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64).reshape(nz, ny, nx, 3)
     rho = vtk_to_numpy(grid.GetPointData().GetArray("Density")).astype(np.float64).reshape(nz, ny, nx)
     keep = [np.array(list(range(0, n - 1, level)) + [n - 1]) for n in (nx, ny, nz)]
-    h = level // 4
-    for axis, n in ((2, nx), (1, ny), (0, nz)):   # numpy axis of i, j, k
-        out = np.zeros_like(rho)
-        for i in range(n):
-            w = {s: (0.5 if abs(s) == h else 1.0) for s in range(-h, h + 1) if 0 <= i + s < n}
-            total = sum(w.values())
-            sl = [slice(None)] * 3
-            sl[axis] = i
-            out[tuple(sl)] = sum(wt / total * np.take(rho, i + s, axis=axis) for s, wt in w.items())
-        rho = out
+    fit = rho
+    for axis, n, kept in ((2, nx, keep[0]), (1, ny, keep[1]), (0, nz, keep[2])):  # numpy axis of i, j, k
+        lines = np.moveaxis(fit, axis, 0)
+        coef = np.linalg.lstsq(hats(n, kept), lines.reshape(n, -1), rcond=None)[0]
+        fit = np.moveaxis(coef.reshape((len(kept),) + lines.shape[1:]), 0, axis)
+    fit = np.clip(fit, rho.min(), rho.max())
     ix = np.ix_(keep[2], keep[1], keep[0])
     g = vtkStructuredGrid()
     g.SetDimensions(len(keep[0]), len(keep[1]), len(keep[2]))
     p = vtkPoints()
     p.SetData(numpy_to_vtk(np.ascontiguousarray(pts[ix].reshape(-1, 3)), deep=1))
     g.SetPoints(p)
-    a = numpy_to_vtk(np.ascontiguousarray(rho[ix].ravel()), deep=1)
+    a = numpy_to_vtk(np.ascontiguousarray(fit.ravel()), deep=1)
     a.SetName("Density")
     g.GetPointData().AddArray(a)
     return g
@@ -76,7 +84,8 @@ def main(data):
         m.AutoAdjustLevelOfDetailOff()
         return m
 
-    mapper, mine = mapper_of(grid), mapper_of(averaged_lattice(grid, 4))
+    mapper = mapper_of(grid)
+    mine = {level: mapper_of(fitted_lattice(grid, level)) for level in (2, 4)}
     prop = vtkVolumeProperty()
     prop.SetColor(ctf)
     prop.SetScalarOpacity(otf)
@@ -118,10 +127,11 @@ def main(data):
         ren.ResetCameraClippingRange(bounds)
         full = radiance(mapper, 1)
         for level in (2, 4):
-            rmse[level].append(float(np.sqrt(np.mean((radiance(mapper, level) - full) ** 2))))
-        lev4 = radiance(mapper, 4)
-        d = float(np.sqrt(np.mean((radiance(mine, 1) - lev4) ** 2)))
-        check(d <= 1e-4, "view %d: level 4 against the lattice built here: RMSE %.2e (limit 1e-4)" % (view, d))
+            drawn = radiance(mapper, level)
+            rmse[level].append(float(np.sqrt(np.mean((drawn - full) ** 2))))
+            d = float(np.sqrt(np.mean((radiance(mine[level], 1) - drawn) ** 2)))
+            check(d <= 1e-4, "view %d: level %d against the lattice built here: RMSE %.2e (limit 1e-4)"
+                  % (view, level, d))
     for level, v in rmse.items():
         check(max(v) <= 0.05, "level %d against the full frame: RMSE max %.4f, mean %.4f (limit 0.05)"
               % (level, max(v), sum(v) / len(v)))
