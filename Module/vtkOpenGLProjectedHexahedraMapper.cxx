@@ -1174,7 +1174,8 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   sd.thickness = this->ThicknessMode == FRAGMENT_EXACT ? PHX_GL_EXACT : PHX_GL_FANS;
   sd.auto_thickness = this->ThicknessMode == AUTO;
   sd.tolerance = this->Tolerance;
-  sd.no_keep = !this->KeepSegments;
+  sd.no_keep = this->KeepSegments == KEEP_SEGMENTS_OFF;
+  sd.keep_on_build = this->KeepSegments == KEEP_SEGMENTS_ON_MOVE && level == 1;
   sd.tets = this->CellMode == TETRAHEDRA;
   static const phx_sort_mode sorts[] = { PHX_SORT_AUTO, PHX_SORT_NONE, PHX_SORT_CENTROID,
     PHX_SORT_MPVO, PHX_SORT_EXACT };

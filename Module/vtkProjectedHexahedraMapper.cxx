@@ -148,7 +148,8 @@ void vtkProjectedHexahedraMapper::PrintSelf(ostream& os, vtkIndent indent)
   static const char* const thickness[] = { "Fans", "FragmentExact", "Auto" };
   os << indent << "ThicknessMode: " << thickness[this->ThicknessMode] << "\n";
   os << indent << "Tolerance: " << this->Tolerance << "\n";
-  os << indent << "KeepSegments: " << (this->KeepSegments ? "On" : "Off") << "\n";
+  static const char* const keeps[] = { "Off", "OnEdit", "OnMove" };
+  os << indent << "KeepSegments: " << keeps[this->KeepSegments] << "\n";
   os << indent << "CellMode: " << (this->CellMode == HEXAHEDRA ? "Hexahedra" : "Tetrahedra")
      << "\n";
   os << indent << "SortMode: " << sorts[this->SortMode] << "\n";

@@ -115,16 +115,32 @@ public:
 
   ///@{
   /**
-   * Whether a frame that redraws the last one's order and fans (a transfer-function edit
-   * with the camera still) also keeps its fragments' segments on the GPU, so that the
-   * edits after it composite them without drawing (statistics resolved_segments,
-   * kept_segments). Needs GL 4.3 (otherwise every edit draws); at most 512 MiB. Keeping
-   * costs that one redraw extra (about 2x its draw on llvmpipe), so a script that makes
-   * single edits between camera moves may turn it off. Default on.
+   * Kept segments: a frame keeps its fragments' segments on the GPU, so that the
+   * transfer-function edits after it (the camera still) composite them without drawing
+   * (statistics resolved_segments, kept_segments). Needs GL 4.3 (otherwise every edit
+   * draws); at most 512 MiB.
+   * - KEEP_SEGMENTS_OFF (0, KeepSegmentsOff): every edit draws.
+   * - KEEP_SEGMENTS_ON_EDIT (1, KeepSegmentsOn, the default): the first edit after a
+   *   camera move draws and keeps (about 2x its draw on llvmpipe), the edits after it
+   *   composite.
+   * - KEEP_SEGMENTS_ON_MOVE (2): every full-detail frame that sorts and classifies (a
+   *   camera move) keeps too, in an order (emission, transfer functions), so that even the
+   *   first edit after it composites; each such frame then costs the keeping. For
+   *   sessions that alternate camera moves and colour-map edits. Interactive frames
+   *   drawn at a coarser level of detail do not keep.
    */
-  vtkSetMacro(KeepSegments, vtkTypeBool);
-  vtkGetMacro(KeepSegments, vtkTypeBool);
-  vtkBooleanMacro(KeepSegments, vtkTypeBool);
+  enum KeepSegmentsModes
+  {
+    KEEP_SEGMENTS_OFF = 0,
+    KEEP_SEGMENTS_ON_EDIT = 1,
+    KEEP_SEGMENTS_ON_MOVE = 2
+  };
+  vtkSetClampMacro(KeepSegments, int, KEEP_SEGMENTS_OFF, KEEP_SEGMENTS_ON_MOVE);
+  vtkGetMacro(KeepSegments, int);
+  vtkBooleanMacro(KeepSegments, int);
+  void SetKeepSegmentsToOff() { this->SetKeepSegments(KEEP_SEGMENTS_OFF); }
+  void SetKeepSegmentsToOnEdit() { this->SetKeepSegments(KEEP_SEGMENTS_ON_EDIT); }
+  void SetKeepSegmentsToOnMove() { this->SetKeepSegments(KEEP_SEGMENTS_ON_MOVE); }
   ///@}
 
   enum CellModes
@@ -252,9 +268,9 @@ public:
    * DesiredUpdateRate: high while an interactor moves the camera, StillUpdateRate
    * 0.0001, so 1e4 s and full detail, for still frames). Level 1 is the grid itself,
    * level 2 and 4 keep every 2nd or 4th grid line of each block (and its last line):
-   * point data at the kept points (floating-point arrays at level 4 averaged with their
-   * grid neighbours, weights 1/4, 1/2, 1/4 along each line), cell data averaged over the
-   * fine cells weighted by their volume. The estimate of a level is its last frame's time, or the last full
+   * point data at the kept points (floating-point arrays the least-squares fit of the
+   * fine points by the coarse lattice's trilinear field, clamped to the array's range),
+   * cell data averaged over the fine cells weighted by their volume. The estimate of a level is its last frame's time, or the last full
    * frame's scaled by the cells (1/8 per level). The coarse grids are built once per input
    * modification. Default on.
    */
@@ -344,7 +360,7 @@ protected:
   int OpticalModel = TRANSFER_FUNCTION;
   int ThicknessMode = FANS;
   double Tolerance = 1e-4;
-  vtkTypeBool KeepSegments = 1;
+  int KeepSegments = KEEP_SEGMENTS_ON_EDIT;
   vtkTypeBool Cropping = 0;
   double CroppingRegionPlanes[6] = { 0, 1, 0, 1, 0, 1 };
   int CellMode = HEXAHEDRA;

@@ -125,6 +125,12 @@ typedef struct phx_gl_scene_desc {
    * compare the two); keep_max_bytes: phx_gl_frame's (0: PHX_GL_KEEP_MAX_BYTES). */
   int no_keep;
   size_t keep_max_bytes;
+  /* Nonzero (with kept segments): a frame that sorts and classifies (a camera move) in an
+   * order (emission, transfer functions) keeps its segments too, so that even the first
+   * edit after it composites them without drawing; the frame's draw then costs the
+   * keeping (about 1.9x a plain draw on llvmpipe). For sessions that edit the transfer
+   * function between camera moves. */
+  int keep_on_build;
 } phx_gl_scene_desc;
 
 typedef struct phx_gl_scene_report {

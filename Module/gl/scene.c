@@ -783,6 +783,13 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   fd.sum_bands = s->nbands;
   phx_gl_frame gf;
   frame_gl(&gf, s, d, view);
+  /* keep_on_build: an ordered frame (one pass, kept below under the next tag) keeps its
+   * segments as it is drawn, so that the first edit with the camera still composites
+   * them rather than drawing. */
+  if (order && d->keep_on_build && !d->no_keep) {
+    gf.keep = s->kept_builds + 1;
+    gf.keep_max_bytes = d->keep_max_bytes;
+  }
   /* Not gathered: streamed to GL in chunks from the classification's own buffers. An
    * ordered frame is classified whole (its order spans the grid). An order-independent
    * one is classified and drawn in passes of about PASS_CELLS cells (runs of k-slabs,
@@ -853,6 +860,9 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
     rep->gl.upload_seconds += gs.upload_seconds;
     rep->gl.draw_seconds += gs.draw_seconds;
     rep->gl.gpu_seconds += gs.gpu_seconds;
+    rep->gl.keep = gs.keep;
+    rep->gl.kept_segments = gs.kept_segments;
+    rep->gl.longest_list = gs.longest_list;
     last_nv = nv;
     if (order) break;
   }

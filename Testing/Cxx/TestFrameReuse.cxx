@@ -14,8 +14,9 @@
 
 namespace
 {
-// A fresh render of prop by a new mapper and volume in the same renderer and camera, the
-// first volume hidden meanwhile: the independent image of the same frame.
+// A fresh render of prop by a new mapper (mapper's thickness and cell modes) and volume in
+// the same renderer and camera, the first volume hidden meanwhile: the independent image
+// of the same frame.
 bool SameAsFresh(vtkRenderWindow* win, vtkRenderer* ren, vtkVolume* first,
   vtkProjectedHexahedraMapper* mapper, vtkAlgorithmOutput* input, vtkVolumeProperty* prop,
   const char* what)
@@ -26,6 +27,8 @@ bool SameAsFresh(vtkRenderWindow* win, vtkRenderer* ren, vtkVolume* first,
   fresh->SetInputConnection(input);
   fresh->SetScalarModeToUsePointFieldData();
   fresh->SelectScalarArray("Density");
+  fresh->SetThicknessMode(mapper->GetThicknessMode());
+  fresh->SetCellMode(mapper->GetCellMode());
   vtkNew<vtkVolume> volume;
   volume->SetMapper(fresh);
   volume->SetProperty(prop);
@@ -142,6 +145,23 @@ int TestFrameReuse(int, char*[])
     std::printf("%s: KeepSegments off: nothing kept or resolved\n", none ? "ok" : "FAIL");
     ok = none && ok;
   }
+  // KeepSegments on move: a camera move's frame keeps (where the context keeps at all, as
+  // the redraw above showed), and the first edit after it composites, still the fresh
+  // mapper's image.
+  mapper->SetKeepSegmentsToOnMove();
+  ren->GetActiveCamera()->Azimuth(0.5);
+  win->Render();
+  ok = Reused(mapper, 0, "camera moved, keeping on moves") && ok;
+  const double keptOnMove = phxtest::Stat(mapper, "kept_segments");
+  color->AddRGBPoint(0.55, 0.9, 0.1, 0.3);
+  win->Render();
+  ok = Reused(mapper, 1, "edited after the move") && ok;
+  const double resolvedAfterMove = phxtest::Stat(mapper, "resolved_segments");
+  const bool onMove = kept > 0 ? keptOnMove > 0 && resolvedAfterMove == 1 : keptOnMove == 0;
+  std::printf("%s: KeepSegments on move: the move kept %g segments; the first edit resolved "
+              "them: %g\n", onMove ? "ok" : "FAIL", keptOnMove, resolvedAfterMove);
+  ok = onMove && ok;
+  ok = SameAsFresh(win, ren, volume, mapper, reader->GetOutputPort(), prop, "edited after a move") && ok;
   if (errors.Errors)
   {
     std::printf("FAIL: the mapper reported: %s\n", errors.Last.c_str());

@@ -1127,7 +1127,11 @@ static void test_keep(void) {
   for (int parallel = 0; parallel <= 1; ++parallel)
     for (int thickness = 0; thickness <= 1; ++thickness)
       for (int clipped = 0; clipped <= 1; ++clipped)
-        for (int model = 0; model < 3; ++model) {
+        for (int model = 0; model < 3; ++model)
+          /* keep_on_build, for the ordered models in half the settings: the build keeps,
+           * and every edit after it resolves. */
+          for (int on_build = 0; on_build <= (model != PHX_GL_ABSORPTION && parallel == thickness);
+               ++on_build) {
           const phx_view v = make_view(pos, at, parallel, parallel ? 0.9 : 35);
           phx_gl_scene_desc sd;
           memset(&sd, 0, sizeof sd);
@@ -1137,6 +1141,7 @@ static void test_keep(void) {
           sd.thickness = (phx_gl_thickness)thickness;
           sd.tf_integration = model == PHX_GL_TF ? PHX_GL_TF_AUTO : 0;
           sd.tolerance = 1e-3;
+          sd.keep_on_build = on_build;
           /* Opaque geometry across the grid: a depth rising across the image. */
           for (int j = 0; j < h; ++j)
             for (int i = 0; i < w; ++i) depth[j * w + i] = (float)(2.4 + 1.2 * i / w);
@@ -1161,14 +1166,15 @@ static void test_keep(void) {
               CHECK(phx_gl_read(phx_gl_scene_gl(scene[k]), img[k], n, NULL) == PHX_OK, "read");
             }
             const double diff = image_difference(img[0], img[1], n);
-            const phx_gl_keep want = edit == 0 ? PHX_GL_KEEP_NONE
-                                     : edit == 1 ? PHX_GL_KEEP_KEPT
-                                                 : PHX_GL_KEEP_RESOLVED;
+            const phx_gl_keep want = edit == 0   ? (on_build ? PHX_GL_KEEP_KEPT : PHX_GL_KEEP_NONE)
+                                     : edit == 1 && !on_build ? PHX_GL_KEEP_KEPT
+                                                              : PHX_GL_KEEP_RESOLVED;
             if (edit > 0)
-              printf("  %s, %s, %s%s, edit %d: %s (%llu segments, longest list %llu), "
+              printf("  %s, %s, %s%s%s, edit %d: %s (%llu segments, longest list %llu), "
                      "difference %.3g\n",
                      what[model], parallel ? "parallel" : "perspective",
-                     thickness ? "exact" : "fans", clipped ? ", clipped" : "", edit,
+                     thickness ? "exact" : "fans", clipped ? ", clipped" : "",
+                     on_build ? ", kept on build" : "", edit,
                      rep[0].resolved ? "resolved" : "drawn and kept",
                      (unsigned long long)rep[0].gl.kept_segments,
                      (unsigned long long)rep[0].gl.longest_list, diff);
@@ -1240,7 +1246,8 @@ static void test_keep(void) {
     phx_gl_scene_destroy(old);
   }
   printf("  %d frames resolved, worst difference %.3g\n", resolved_frames, worst);
-  CHECK(resolved_frames == 2 * 2 * 2 * 2 * 3, "keep: %d frames resolved", resolved_frames);
+  /* 24 settings with 2 resolved edits each, and 8 kept on build with 3. */
+  CHECK(resolved_frames == 24 * 2 + 8 * 3, "keep: %d frames resolved", resolved_frames);
   free(img[0]);
   free(img[1]);
   free(depth);
