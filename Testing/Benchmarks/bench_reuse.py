@@ -21,6 +21,9 @@ warm-up frames.
                 such edits in a row composite the segments the first of them kept;
   first edit    the first TF edit after a camera move (the move's frame untimed): it
                 redraws the kept fans and keeps their segments;
+  camera move keeping, first edit keeping
+                the same two with SetKeepSegmentsToOnMove: each move's frame keeps its
+                segments, and the first edit after it composites them;
   still         DesiredUpdateRate 0.0001 (vtkRenderWindowInteractor's StillUpdateRate),
                 the camera moving as in "camera move";
   interactive   DesiredUpdateRate RATE (default 20, VTK's interactive rate is 15), the
@@ -155,6 +158,20 @@ def main(argv):
     cam.Azimuth(-(2.0 + args.frames))  # back to where it was: the runs after keep their views
     out["first_edit_over_camera_move"] = out["first_edit"]["median_seconds"] / out["camera_move"]["median_seconds"]
 
+    # KeepSegments on camera moves: each move's frame keeps its segments, so the first edit
+    # after it composites them; the move pays for the keeping.
+    if hasattr(mapper, "SetKeepSegmentsToOnMove"):
+        mapper.SetKeepSegmentsToOnMove()
+        out["camera_move_keeping"] = measure(lambda: cam.Azimuth(1.0))
+        out["first_edit_keeping"] = measure(move_then_edit)
+        cam.Azimuth(-(4.0 + 2 * args.frames))
+        mapper.SetKeepSegmentsToOnEdit()
+        cm = out["camera_move"]["median_seconds"]
+        out["camera_move_keeping_over_camera_move"] = out["camera_move_keeping"]["median_seconds"] / cm
+        out["first_edit_keeping_over_camera_move"] = out["first_edit_keeping"]["median_seconds"] / cm
+        out["first_edit_keeping_over_camera_move_keeping"] = (
+            out["first_edit_keeping"]["median_seconds"] / out["camera_move_keeping"]["median_seconds"])
+
     if hasattr(mapper, "SetLevelOfDetail"):
         out["still"] = measure(lambda: cam.Azimuth(1.0))
         win.SetDesiredUpdateRate(args.rate)
@@ -191,9 +208,10 @@ def main(argv):
         mapper.AutoAdjustLevelOfDetailOn()
 
     print(json.dumps({k: v for k, v in out.items() if not isinstance(v, dict)}, indent=1))
-    for k in ("camera_move", "tf_edit", "first_edit", "still", "interactive"):
+    for k in ("camera_move", "tf_edit", "first_edit", "camera_move_keeping", "first_edit_keeping",
+              "still", "interactive"):
         if k in out:
-            print("%-12s median %.4f s  reused %s  resolved %s  level %s  warm-up %s  (%s)" % (
+            print("%-19s median %.4f s  reused %s  resolved %s  level %s  warm-up %s  (%s)" % (
                   k, out[k]["median_seconds"], out[k]["reused_geometry"][-1],
                   out[k]["resolved_segments"][-1], out[k]["level_of_detail"][-1],
                   " ".join("%.4f" % t for t in out[k]["warm_up_seconds"]),
