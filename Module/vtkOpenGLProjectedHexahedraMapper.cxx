@@ -529,11 +529,11 @@ private:
 // points): each becomes the least-squares fit of g's points by the coarse lattice's
 // trilinear field (AxisFit, one axis after the other), clamped to the fine array's range
 // per component (the fit overshoots a little at steep features; a transfer function's
-// range is the data's). Sampling alone aliases the field: on the combustor's density
-// (radiance RMSE against the full frame, the worst of 8 views 30 degrees apart) level 4
-// was 0.065 sampled, 0.053 with the kept points averaged over a quarter of a coarse cell
-// each way (weights 1/4, 1/2, 1/4), and is 0.041 fitted; level 2 0.024 sampled, 0.018
-// fitted. Integer arrays (flags, ids) and the ghost array stay sampled.
+// range is the data's). Sampling alone aliases the field, and averaging the kept points
+// with their neighbours flattens its peaks: on the combustor's density (radiance RMSE
+// against the full frame, the worst of 8 views, Testing/Benchmarks/lod_fits.py) level 4
+// is 0.065 sampled, 0.053 averaged (weights 1/4, 1/2, 1/4), 0.041 fitted; level 2 0.024
+// sampled, 0.018 fitted. Integer arrays (flags, ids) and the ghost array stay sampled.
 void FitPointData(vtkStructuredGrid* g, vtkStructuredGrid* out, const std::vector<int> (&keep)[3])
 {
   int d[3];
