@@ -26,6 +26,12 @@
  * faster (fewer, smaller triangles). pixel_triangles stays at 4: it draws what centre_cell
  * leaves (folds, tets), and all of --no-centre-cells, as before. */
 #define PIXEL_CELL_CENTRES 4
+#define EXTRAPOLATION_MARGIN (1.0 / 16)
+/* A face whose projection is narrower than this many pixels across its longest side is a
+ * sliver (sliver_cell), and a cell with one is drawn by its centres while its box holds
+ * at most SLIVER_CELL_CENTRES. */
+#define SLIVER_HEIGHT (1.0 / 32)
+#define SLIVER_CELL_CENTRES 1024
 #define CENTRE_CELL_CENTRES 9
 
 /* One thread's vertices. Padded to 128 bytes (two cache lines: a line and its
@@ -39,9 +45,11 @@ typedef struct vbuf {
   size_t nflagged, flagged_cap;
   float *sum;      /* phx_frame_desc.sum_kappa: this thread's sums */
   uint64_t summed; /* the centres it added there in this build */
+  /* centre_cell's pending sums (SLIVER_CELL_CENTRES pixels, then as many lengths). */
+  size_t *pending;
   int nomem;
   char pad[128 - 4 * sizeof(size_t) - sizeof(phx_gpu_vertex *) - sizeof(int64_t *) -
-           sizeof(float *) - sizeof(uint64_t) - sizeof(int)];
+           sizeof(float *) - sizeof(uint64_t) - sizeof(size_t *) - sizeof(int)];
 } vbuf;
 typedef char vbuf_is_128_bytes[sizeof(vbuf) == 128 ? 1 : -1];
 
@@ -219,6 +227,25 @@ static int place_triangle(phx_gpu_vertex *out, const raster *r, const corner c[3
     m = clip_side(p, q, m, 1, r->h + 1.0, -1.0);
     if (m < 3) return 0;
   }
+  /* A corner the snap moved out of the triangle gets its plane's value extrapolated, by
+   * the plane's slope times the move (1/512 pixel at most): nothing in a triangle of some
+   * width, but without bound in a sliver (a face nearly edge-on), whose slope across its
+   * width is its values' range over a width that tends to 0: a view along the LOX post's
+   * axis put optical depths of -45 at a few pixels (cells with such faces are now drawn
+   * by their centres while their boxes are small, sliver_cell). So a fan's values are kept
+   * within the range of the triangle's corners, which holds every value its plane takes
+   * over the triangle, widened by EXTRAPOLATION_MARGIN of it: a triangle at least 1/32
+   * pixel wide is never clamped. Not a tet's: the tets of a cell overlap in the image, and
+   * their extrapolations past a shared edge cancel in the sum (clamped, the warped box of
+   * phx.render's tets went from 0.0036 to 0.0148 of the reference at one pixel). */
+  double lo[4], hi[4];
+  for (int u = 0; u < 4; ++u) {
+    lo[u] = fmin(c[0].a[u], fmin(c[1].a[u], c[2].a[u]));
+    hi[u] = fmax(c[0].a[u], fmax(c[1].a[u], c[2].a[u]));
+    const double margin = id & PHX_GPU_TET_BIT ? HUGE_VAL : (hi[u] - lo[u]) * EXTRAPOLATION_MARGIN;
+    lo[u] -= margin;
+    hi[u] += margin;
+  }
   phx_gpu_vertex v[8];
   for (int k = 0; k < m; ++k) {
     const double X = nearbyint(p[k][0] * r->grid) * r->igrid;
@@ -226,15 +253,22 @@ static int place_triangle(phx_gpu_vertex *out, const raster *r, const corner c[3
     p[k][0] = X;
     p[k][1] = Y;
     double a[4];
-    for (int u = 0; u < 4; ++u) a[u] = a0[u] + gx[u] * (X - x0) + gy[u] * (Y - y0);
+    for (int u = 0; u < 4; ++u) {
+      const double x = a0[u] + gx[u] * (X - x0) + gy[u] * (Y - y0);
+      a[u] = x < lo[u] ? lo[u] : x > hi[u] ? hi[u] : x;
+    }
     put_vertex(&v[k], r, X, Y, a, perspective, id);
   }
   int n = 0;
   for (int k = 1; k + 1 < m; ++k) {
-    /* A triangle the snap flattened covers no pixel centre: left out. */
+    /* A triangle the snap flattened covers no pixel centre, and one it turned over (a
+     * sliver whose corner crossed its opposite edge) covers, clockwise, centres of the
+     * triangle next to it, which drawing it would count twice: both left out. A centre
+     * of the sliver itself is then covered by neither, within its width (less than a
+     * snap step) of the edge it crossed. */
     const double s = (p[k][0] - p[0][0]) * (p[k + 1][1] - p[0][1]) -
                      (p[k + 1][0] - p[0][0]) * (p[k][1] - p[0][1]);
-    if (s == 0.0) continue;
+    if (!(s > 0.0)) continue;
     out[n++] = v[0];
     out[n++] = v[k];
     out[n++] = v[k + 1];
@@ -479,7 +513,30 @@ static void add_sums(const sink_ctx *cx, int thread, int64_t g, const size_t *at
 }
 
 /*
- * A cell whose image box holds at most CENTRE_CELL_CENTRES pixel centres, offered before
+ * Whether one of the cell's 12 triangle faces (q: its corners in pixels) projects to a
+ * sliver: narrower than SLIVER_HEIGHT pixels across its longest side (a face seen nearly
+ * edge-on, or collapsed). Its fans would carry values that run across the cell's whole
+ * range within that width, so the rasteriser's snap of a corner (up to 1/512 pixel)
+ * would move them by a large part of that range at the centres near it: drawn by its
+ * centres instead, decided exactly.
+ */
+static int sliver_cell(const double q[8][2], const uint8_t tri[12][3]) {
+  for (int t = 0; t < 12; ++t) {
+    const double *a = q[tri[t][0]], *b = q[tri[t][1]], *c = q[tri[t][2]];
+    const double area2 = fabs((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
+    double longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double *u = q[tri[t][k]], *v = q[tri[t][(k + 1) % 3]];
+      longest = fmax(longest, hypot(v[0] - u[0], v[1] - u[1]));
+    }
+    if (longest > SLIVER_HEIGHT && area2 < SLIVER_HEIGHT * longest) return 1;
+  }
+  return 0;
+}
+
+/*
+ * A cell whose image box holds at most CENTRE_CELL_CENTRES pixel centres (SLIVER_CELL_CENTRES
+ * for a cell with a face seen nearly edge-on, sliver_cell), offered before
  * classification (phx_batch_desc.cell_sink), drawn by the exact segment at each centre:
  * its 12 triangles (each face split along the diagonal through its lowest global id, the
  * triangle faces of the exact segment, the tets and the reference) are taken in the
@@ -525,7 +582,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
   }
   double at[4];
   const double centres = box_centres(at, r, lo, hi);
-  if (centres > CENTRE_CELL_CENTRES) return 0;
+  if (centres > SLIVER_CELL_CENTRES) return 0;
   if (centres == 0) return 1; /* no pixel-centre ray meets it: nothing to draw */
   const int64_t g = cx->base + cell;
   double s8[8];
@@ -556,6 +613,9 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
     tedge[2 * f + 1][1] = edge_of[c2][c3];
     tedge[2 * f + 1][2] = edge_of[c3][c0];
   }
+  /* A box of more than CENTRE_CELL_CENTRES centres only for a cell with a face seen
+   * nearly edge-on (sliver_cell). */
+  if (centres > CENTRE_CELL_CENTRES && !sliver_cell((const double(*)[2])q, tri)) return 0;
   /* Per edge its ends' coordinates; per triangle the edges it runs along forwards and
    * backwards, as bits. */
   double ex0[18], ey0[18], ex1[18], ey1[18];
@@ -574,9 +634,19 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
   }
   /* What the cell draws, kept until every centre is known to be its own: triangles, or
    * (with sums) each centre's pixel and length. */
-  phx_gpu_vertex out[3 * CENTRE_CELL_CENTRES];
-  size_t sum_at[CENTRE_CELL_CENTRES];
-  double sum_l[CENTRE_CELL_CENTRES];
+  /* Written past the end of the thread's vertices (up to 3 a centre), and kept only
+   * when the cell is drawn; the sums wait in the thread's pending arrays. */
+  vbuf *b = &cx->f->thread[thread];
+  if (b->nomem) return 1;
+  if (!reserve((void **)&b->v, &b->cap, b->n + 3 * (size_t)centres, sizeof *b->v) ||
+      (cx->sum_kappa && !b->pending &&
+       !(b->pending = (size_t *)malloc(SLIVER_CELL_CENTRES * (sizeof(size_t) + sizeof(double)))))) {
+    b->nomem = 1;
+    return 1;
+  }
+  phx_gpu_vertex *out = b->v + b->n;
+  size_t *sum_at = b->pending;
+  double *sum_l = cx->sum_kappa ? (double *)(b->pending + SLIVER_CELL_CENTRES) : NULL;
   int n = 0, sums = 0;
   for (double j = at[2]; j <= at[3]; ++j)
     for (double i = at[0]; i <= at[1]; ++i) {
@@ -678,14 +748,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       n += centre_triangle(out + n, r, c, a, cx->perspective, (uint32_t)g | PHX_GPU_TET_BIT);
     }
   if (sums) add_sums(cx, thread, g, sum_at, sum_l, sums);
-  vbuf *b = &cx->f->thread[thread];
-  if (b->nomem || !n) return 1;
-  if (!reserve((void **)&b->v, &b->cap, b->n + (size_t)n, sizeof *b->v)) {
-    b->nomem = 1;
-    return 1;
-  }
-  memcpy(b->v + b->n, out, (size_t)n * sizeof *out);
-  add_cell(cx, thread, g, (size_t)n, cx->flag_drawn == 2);
+  if (n) add_cell(cx, thread, g, (size_t)n, cx->flag_drawn == 2);
   return 1;
 }
 
@@ -718,6 +781,7 @@ void phx_frame_destroy(phx_frame *f) {
     free(f->thread[t].v);
     free(f->thread[t].flagged);
     free(f->thread[t].sum);
+    free(f->thread[t].pending);
   }
   free(f->flagged);
   free(f->out);

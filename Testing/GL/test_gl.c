@@ -1148,6 +1148,7 @@ static void test_keep(void) {
           sd.scene_depth = clipped ? depth : NULL;
           /* Built, then edited three times with the camera still: the first edit draws and
            * keeps, the next two resolve; each image against scene[1]'s draw of it. */
+          uint64_t summed = 0; /* centres the kept frame summed (absorption) */
           for (int edit = 0; edit <= 3; ++edit) {
             if (model == PHX_GL_TF)
               for (int k = 0; k < 2; ++k)
@@ -1165,6 +1166,7 @@ static void test_keep(void) {
                     "%s", err);
               CHECK(phx_gl_read(phx_gl_scene_gl(scene[k]), img[k], n, NULL) == PHX_OK, "read");
             }
+            summed = rep[0].cases.summed_centres;
             const double diff = image_difference(img[0], img[1], n);
             const phx_gl_keep want = edit == 0   ? (on_build ? PHX_GL_KEEP_KEPT : PHX_GL_KEEP_NONE)
                                      : edit == 1 && !on_build ? PHX_GL_KEEP_KEPT
@@ -1198,12 +1200,15 @@ static void test_keep(void) {
           /* What voids a record: other opaque depths, a moved eye. */
           phx_gl_scene_report rep;
           sd.no_keep = 0;
+          /* (A frame that summed centres, cut at the old depths, is built again.) */
           if (clipped) {
             depth[0] += 0.01f;
             CHECK(phx_gl_scene_render(scene[0], &rep, err, sizeof err, &v, &sd) == PHX_OK &&
-                      rep.reused && !rep.resolved && rep.gl.keep == PHX_GL_KEEP_KEPT,
-                  "keep: other opaque depths draw again (reused %d, resolved %d, keep %d)", rep.reused,
-                  rep.resolved, (int)rep.gl.keep);
+                      !rep.resolved &&
+                      (summed ? !rep.reused : rep.reused && rep.gl.keep == PHX_GL_KEEP_KEPT),
+                  "keep: other opaque depths draw again (reused %d, resolved %d, keep %d, %llu "
+                  "centres summed)", rep.reused, rep.resolved, (int)rep.gl.keep,
+                  (unsigned long long)summed);
           }
           phx_view moved = v;
           moved.eye[1] = nextafter(moved.eye[1], 9.0);

@@ -170,6 +170,24 @@ import json; c=json.load(open('$tmp/ic.json')); g=json.load(open('$tmp/ig.json')
 assert c['rmse']<1e-5 and g['eye_plane_covers']>0 and g['behind_eye']>=g['eye_plane_covers'], (c, g['eye_plane_covers'])
 \""
 done
+# Faces seen nearly edge-on: along the axis of a cylindrical shell, 0.003 off it, every
+# radial face passes that close to the eye and projects to a sliver, whose fans carry the
+# cell's whole range of thickness within a fraction of the rasteriser's snap. Such cells
+# are drawn by their pixel centres, decided exactly (sliver_cell): hex and exact match
+# the reference to fp32 (the snapped slivers were 19% off at single pixels).
+scam='--position 0.003,0,3 --focal-point 0.003,0,0.5 --view-up 0,1,0 --view-angle 40'
+sh='gen:shell?twist=0&ni=48&nj=16&nk=16'
+"$phx" render "$sh" $scam --model xray --quantity optical-depth --size 128x128 --method reference \
+  --face-model triangles -o "$tmp/er.npy" > /dev/null
+for m in hex exact; do
+  "$phx" render "$sh" $scam --model xray --quantity optical-depth --size 128x128 --method $m \
+    -o "$tmp/eg.npy" > "$tmp/eg.json"
+  "$phx" compare "$tmp/er.npy" "$tmp/eg.npy" > "$tmp/ec.json"
+  check "faces seen nearly edge-on, $m matches the reference" "$py -c \"
+import json; c=json.load(open('$tmp/ec.json')); g=json.load(open('$tmp/eg.json'))
+assert c['rmse']<1e-6 and c['max_abs']<1e-5 and g['centre_cells']>10000, (c, g['centre_cells'])
+\""
+done
 "$phx" render "$box" --method hex --repeat 3 --size 16x16 -o "$tmp/rep.npy" > "$tmp/rep.json"
 check "--repeat renders several frames" "$py -c \"import json; d=json.load(open('$tmp/rep.json')); assert d['frames']==3 and 0<d['frame_seconds']<d['seconds'], d\""
 # tf on the GPU (--method exact): the flat preset on the slabs' cell scalars has the
