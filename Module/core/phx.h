@@ -598,7 +598,9 @@ typedef struct phx_frame_desc {
    * snap moves no value off the plane. 0: the triangles as classified. */
   int width, height, subpixel_bits;
   /* With width and height, unless no_centre_cells is set: a cell (not with tets) whose
-   * image box holds at most 9 pixel centres is drawn before classification, by the exact
+   * image box holds at most 9 pixel centres (1024 when one of its faces projects to a
+   * sliver, narrower than 1/32 pixel: a face seen nearly edge-on, whose snapped fans
+   * would misplace the cell's whole thickness) is drawn before classification, by the exact
    * segment of its triangle faces at each centre it covers (one quarter-pixel triangle
    * each, its values evaluated on the CPU in double), rather than by its case's fans:
    * counted in phx_stats.centre_cells, not in its cases. A centre where the projection
