@@ -95,11 +95,12 @@ def main():
     own = list(display.GetProperty("LastRenderCaseCounts"))
     stats = phxparaview.statistics(display)
     cases, seconds = stats["cases"], stats["seconds"]
-    check(own == [] and len(cases) == 11 and sum(cases.values()) == 768 == stats.get("cells")
-          and len(seconds) == 8 and seconds.get("total", 0) > 0,
-          "statistics(): the server classified %d cells (768: gen:shell's), %.3f s; the "
-          "client's own case counts are empty (%r)" % (
-              sum(cases.values()), seconds.get("total", -1), own))
+    classified, accounted = phxparaview.cells_accounted(stats)
+    check(own == [] and len(cases) == 11 and accounted == 768 == stats.get("cells") and
+          classified > 0 and len(seconds) == 8 and seconds.get("total", 0) > 0,
+          "statistics(): the server accounted for %d cells (768: gen:shell's; %d classified), "
+          "%.3f s; the client's own case counts are empty (%r)" % (
+              accounted, classified, seconds.get("total", -1), own))
     # And why nothing is drawn, as the server sees it: no extinction array.
     display.ExtinctionArray = ["CELLS", ""]
     pv.Render(view)

@@ -38,11 +38,15 @@ def in_gui():
     # The plugin's Python module, imported in the GUI's own Python; statistics() of the
     # active source's display in the active view.
     import projected_hexahedra_paraview
-    cases = projected_hexahedra_paraview.statistics()["cases"]
-    ok = display.Representation == "Projected Hexahedra" and sum(cases.values()) == 43008
+    import phxparaview
+    stats = projected_hexahedra_paraview.statistics()
+    # Every cell of the combustor: classified, culled, or drawn by its centres (a face seen
+    # nearly edge-on).
+    classified, drawn = phxparaview.cells_accounted(stats)
+    ok = display.Representation == "Projected Hexahedra" and drawn == 43008 and classified > 0
     with open(VERDICT, "w") as f:
-        f.write("%s: representation %s, %d cells classified\n" % (
-            "ok" if ok else "FAIL", display.Representation, sum(cases.values())))
+        f.write("%s: representation %s, %d cells classified, %d drawn by their centres, of %d\n" % (
+            "ok" if ok else "FAIL", display.Representation, classified, stats["centre_cells"], drawn))
 
 
 def harness():

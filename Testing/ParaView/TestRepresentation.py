@@ -117,11 +117,10 @@ def check_statistics(display, source, what):
     own = [float(v) for v in display.GetProperty("LastRenderCaseCounts")]
     check(own == [float(v) for v in cases.values()],
           "%s: the cases are the display's LastRenderCaseCounts %r" % (what, own))
-    culled = (stats.get("culled_empty", 0) + stats.get("culled_frustum", 0) +
-              stats.get("subpixel_culled", 0) + stats.get("centre_cells", 0))
-    check(sum(cases.values()) + culled == stats.get("cells") == cells and sum(cases.values()) > 0,
-          "%s: cases %d + culled %d = cells %s = the grid's %d" % (
-              what, sum(cases.values()), culled, stats.get("cells"), cells))
+    classified, accounted = phxparaview.cells_accounted(stats)
+    check(accounted == stats.get("cells") == cells and classified > 0,
+          "%s: cases %d + culled and drawn by their centres %d = cells %s = the grid's %d" % (
+              what, classified, accounted - classified, stats.get("cells"), cells))
     seconds = stats["seconds"]
     check(list(seconds) == PHASES and all(type(t) is float and t >= 0 for t in seconds.values())
           and seconds["total"] > 0,

@@ -1,7 +1,7 @@
 """phxparaview: what the ParaView scripts share (TestRepresentation.py, TestParallel.py,
 TestClientServer.py, Testing/Benchmarks/bench_parallel.py): a plain render view, the
 gen:shell camera, phx's camera options from a view, a display's mapper and its case names,
-the plugin's statistics of a display, a display set to "Projected Hexahedra" with an
+the plugin's statistics of a display and the cells they account for, a display set to "Projected Hexahedra" with an
 absorption model, and a warning log."""
 from paraview import simple as pv
 from vtkmodules.vtkCommonCore import vtkOutputWindow
@@ -57,6 +57,14 @@ def statistics(display):
     once the plugin is loaded into this process."""
     import projected_hexahedra_paraview
     return projected_hexahedra_paraview.statistics(display)
+
+
+def cells_accounted(stats):
+    """(classified, accounted): the cells a statistics() dict counts in its cases, and those
+    with the culled ones and the cells drawn by their centres, which add up to its "cells"."""
+    classified = sum(stats["cases"].values())
+    return classified, classified + sum(stats.get(k, 0) for k in (
+        "culled_empty", "culled_frustum", "subpixel_culled", "centre_cells"))
 
 
 def use_model(display, model, extinction="kappa", emission="emission"):
