@@ -1265,6 +1265,8 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "subpixel_culled", static_cast<double>(rep.cases.subpixel_culled));
   SetStat(stats, "centre_cells", static_cast<double>(rep.cases.centre_cells));
   SetStat(stats, "summed_centres", static_cast<double>(rep.cases.summed_centres));
+  SetStat(stats, "sliver_cells", static_cast<double>(rep.cases.sliver_cells));
+  SetStat(stats, "sliver_fan_cells", static_cast<double>(rep.cases.sliver_fan_cells));
   SetStat(stats, "behind_eye", static_cast<double>(rep.cases.behind_eye_cells));
   SetStat(stats, "eye_plane_covers", static_cast<double>(rep.cases.eye_plane_covers));
   SetStat(stats, "tie_cells", static_cast<double>(rep.cases.tie_cells));

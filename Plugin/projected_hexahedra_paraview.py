@@ -33,7 +33,9 @@ def statistics(display=None, view=None):
         "culled_empty", "culled_frustum", "subpixel_culled" (cells whose projected box holds
         no pixel centre), "centre_cells" (cells a few pixel centres wide, drawn by the
         exact segment at each centre, without a case), "summed_centres" (absorption:
-        their centres summed on the CPU into one image, not drawn), "behind_eye", "fan_fallbacks", "tets_emitted",
+        their centres summed on the CPU into one image, not drawn), "sliver_cells" (cells
+        with a face seen nearly edge-on, drawn by their centres for it), "sliver_fan_cells"
+        (such cells too large on screen for that, drawn by their fans: a warning says so), "behind_eye", "fan_fallbacks", "tets_emitted",
         "triangles", "fragments", "sort_mode" (str: "none", "centroid", "mpvo",
         "exact"), "layers", "cycles_broken", "edges", "abuffer_edges";
       "cases": {case: cells} (int), the paper's cases in the order of its results table:

@@ -164,6 +164,8 @@ void cli_gpu_report_json(cJSON *o, const cli_gpu_report *r) {
   cli_json_num(o, "subpixel_culled", (double)r->cases.subpixel_culled);
   cli_json_num(o, "centre_cells", (double)r->cases.centre_cells);
   cli_json_num(o, "summed_centres", (double)r->cases.summed_centres);
+  cli_json_num(o, "sliver_cells", (double)r->cases.sliver_cells);
+  cli_json_num(o, "sliver_fan_cells", (double)r->cases.sliver_fan_cells);
   cli_json_num(o, "passes", (double)r->passes);
   /* Cells whose points (128 bytes each) the GPU holds: 0 unless a frame took an exact
    * segment. */

@@ -30,6 +30,8 @@ void phx_stats_add(phx_stats *sum, const phx_stats *add) {
   sum->auto_tets_cells += add->auto_tets_cells;
   sum->centre_cells += add->centre_cells;
   sum->summed_centres += add->summed_centres;
+  sum->sliver_cells += add->sliver_cells;
+  sum->sliver_fan_cells += add->sliver_fan_cells;
 }
 
 uint64_t phx_stats_total(const phx_stats *s) {

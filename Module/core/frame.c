@@ -31,7 +31,7 @@
  * sliver (sliver_cell), and a cell with one is drawn by its centres while its box holds
  * at most SLIVER_CELL_CENTRES. */
 #define SLIVER_HEIGHT (1.0 / 32)
-#define SLIVER_CELL_CENTRES 1024
+#define SLIVER_CELL_CENTRES PHX_SLIVER_CELL_CENTRES
 #define CENTRE_CELL_CENTRES 9
 
 /* One thread's vertices. Padded to 128 bytes (two cache lines: a line and its
@@ -47,9 +47,11 @@ typedef struct vbuf {
   uint64_t summed; /* the centres it added there in this build */
   /* centre_cell's pending sums (SLIVER_CELL_CENTRES pixels, then as many lengths). */
   size_t *pending;
+  uint32_t slivers, sliver_fans; /* phx_stats.sliver_cells and sliver_fan_cells */
   int nomem;
   char pad[128 - 4 * sizeof(size_t) - sizeof(phx_gpu_vertex *) - sizeof(int64_t *) -
-           sizeof(float *) - sizeof(uint64_t) - sizeof(size_t *) - sizeof(int)];
+           sizeof(float *) - sizeof(uint64_t) - sizeof(size_t *) - 2 * sizeof(uint32_t) -
+           sizeof(int)];
 } vbuf;
 typedef char vbuf_is_128_bytes[sizeof(vbuf) == 128 ? 1 : -1];
 
@@ -512,15 +514,20 @@ static void add_sums(const sink_ctx *cx, int thread, int64_t g, const size_t *at
   b->summed += (uint64_t)n;
 }
 
+/* Whether a x b - c x d, of terms a b and c d, is 0 to within 2^-20 of them. */
+static int cancels(double ab, double cd) { return fabs(ab - cd) <= 0x1p-20 * (fabs(ab) + fabs(cd)); }
+
 /*
- * Whether one of the cell's 12 triangle faces (q: its corners in pixels) projects to a
- * sliver: narrower than SLIVER_HEIGHT pixels across its longest side (a face seen nearly
- * edge-on, or collapsed). Its fans would carry values that run across the cell's whole
- * range within that width, so the rasteriser's snap of a corner (up to 1/512 pixel)
- * would move them by a large part of that range at the centres near it: drawn by its
- * centres instead, decided exactly.
+ * Whether one of the cell's 12 triangle faces (q: its corners in pixels, pt: projected,
+ * with w) projects to a sliver: narrower than SLIVER_HEIGHT pixels across its longest
+ * side, a face seen nearly edge-on. Its fans would carry values that run across the
+ * cell's whole range within that width, so the rasteriser's snap of a corner (up to 1/512
+ * pixel) would move them by a large part of that range at the centres near it: drawn by
+ * its centres instead, decided exactly. Not a face collapsed in space (its corners on a
+ * line, as on a grid's singular axis), which is a line in every view: one whose triangle
+ * is flat in x-w and y-w too.
  */
-static int sliver_cell(const double q[8][2], const uint8_t tri[12][3]) {
+static int sliver_cell(const double q[8][2], const double pt[8][3], const uint8_t tri[12][3]) {
   for (int t = 0; t < 12; ++t) {
     const double *a = q[tri[t][0]], *b = q[tri[t][1]], *c = q[tri[t][2]];
     const double area2 = fabs((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
@@ -529,7 +536,15 @@ static int sliver_cell(const double q[8][2], const uint8_t tri[12][3]) {
       const double *u = q[tri[t][k]], *v = q[tri[t][(k + 1) % 3]];
       longest = fmax(longest, hypot(v[0] - u[0], v[1] - u[1]));
     }
-    if (longest > SLIVER_HEIGHT && area2 < SLIVER_HEIGHT * longest) return 1;
+    if (!(longest > SLIVER_HEIGHT && area2 < SLIVER_HEIGHT * longest)) continue;
+    /* Flat in x-w and y-w too: collinear in space (w in the projected points' own units;
+     * a projection keeps lines). */
+    const double *A = pt[tri[t][0]], *B = pt[tri[t][1]], *C = pt[tri[t][2]];
+    const double dw1 = B[2] - A[2], dw2 = C[2] - A[2];
+    if (cancels((B[0] - A[0]) * dw2, dw1 * (C[0] - A[0])) &&
+        cancels((B[1] - A[1]) * dw2, dw1 * (C[1] - A[1])))
+      continue;
+    return 1;
   }
   return 0;
 }
@@ -582,7 +597,6 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
   }
   double at[4];
   const double centres = box_centres(at, r, lo, hi);
-  if (centres > SLIVER_CELL_CENTRES) return 0;
   if (centres == 0) return 1; /* no pixel-centre ray meets it: nothing to draw */
   const int64_t g = cx->base + cell;
   double s8[8];
@@ -614,8 +628,17 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
     tedge[2 * f + 1][2] = edge_of[c3][c0];
   }
   /* A box of more than CENTRE_CELL_CENTRES centres only for a cell with a face seen
-   * nearly edge-on (sliver_cell). */
-  if (centres > CENTRE_CELL_CENTRES && !sliver_cell((const double(*)[2])q, tri)) return 0;
+   * nearly edge-on (sliver_cell), and at most SLIVER_CELL_CENTRES: a larger one is drawn
+   * by its fans, counted (phx_stats.sliver_fan_cells). */
+  vbuf *b = &cx->f->thread[thread];
+  const int sliver = centres > CENTRE_CELL_CENTRES;
+  if (sliver) {
+    if (!sliver_cell((const double(*)[2])q, pt, tri)) return 0;
+    if (centres > SLIVER_CELL_CENTRES) {
+      ++b->sliver_fans;
+      return 0;
+    }
+  }
   /* Per edge its ends' coordinates; per triangle the edges it runs along forwards and
    * backwards, as bits. */
   double ex0[18], ey0[18], ex1[18], ey1[18];
@@ -636,7 +659,6 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
    * (with sums) each centre's pixel and length. */
   /* Written past the end of the thread's vertices (up to 3 a centre), and kept only
    * when the cell is drawn; the sums wait in the thread's pending arrays. */
-  vbuf *b = &cx->f->thread[thread];
   if (b->nomem) return 1;
   if (!reserve((void **)&b->v, &b->cap, b->n + 3 * (size_t)centres, sizeof *b->v) ||
       (cx->sum_kappa && !b->pending &&
@@ -749,6 +771,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
     }
   if (sums) add_sums(cx, thread, g, sum_at, sum_l, sums);
   if (n) add_cell(cx, thread, g, (size_t)n, cx->flag_drawn == 2);
+  b->slivers += (uint32_t)sliver;
   return 1;
 }
 
@@ -878,7 +901,8 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     memset(f->cell_count, 0, (size_t)ncells * sizeof *f->cell_count);
   }
   for (int t = 0; t < threads; ++t)
-    f->thread[t].n = f->thread[t].nflagged = 0, f->thread[t].nomem = 0;
+    f->thread[t].n = f->thread[t].nflagged = 0, f->thread[t].nomem = 0,
+    f->thread[t].slivers = f->thread[t].sliver_fans = 0;
   sink_ctx cx = {f, first, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0},
                  NULL, NULL, 0, desc ? desc->flag_drawn : 0};
   if (desc && desc->width > 0 && desc->height > 0 && desc->window[1] > desc->window[0] &&
@@ -928,6 +952,8 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     if (f->thread[t].nomem) return PHX_E_NOMEM;
     total += f->thread[t].n;
     stats->summed_centres += f->thread[t].summed;
+    stats->sliver_cells += f->thread[t].slivers;
+    stats->sliver_fan_cells += f->thread[t].sliver_fans;
   }
   f->sum_centres += stats->summed_centres;
   /* Auto thickness in no order: each thread's triangles measured per fragment go after

@@ -321,6 +321,10 @@ void phx_order_tets(uint8_t tets[][4], int nt, const double p[8][3], int paralle
 /* ------------------------------------------------------------------ batch */
 
 /* Per-case counts, in phx_case order, plus what the tet fallback produced. */
+/* A cell with a face seen nearly edge-on is drawn by its pixel centres, decided exactly,
+ * while its image box holds at most this many (phx_frame_desc.no_centre_cells). */
+#define PHX_SLIVER_CELL_CENTRES 16384
+
 typedef struct phx_stats {
   uint64_t count[PHX_CASE_COUNT_];
   uint64_t fan_fallbacks;   /* cells classified but not placeable, sent to tets */
@@ -357,6 +361,12 @@ typedef struct phx_stats {
    * segments phx_frame_build added into its sums (phx_frame_desc.sum_kappa) rather than
    * drawing a triangle for each. */
   uint64_t centre_cells, summed_centres;
+  /* Cells with a face seen nearly edge-on (phx_frame_desc.no_centre_cells): sliver_cells
+   * of them drawn by their centres for it (boxes of 10 to PHX_SLIVER_CELL_CENTRES
+   * centres), sliver_fan_cells drawn by their fans because their image boxes hold more,
+   * whose snapped fans may misplace values near that face (by up to the cell's thickness,
+   * within 1/512 pixel of it). */
+  uint64_t sliver_cells, sliver_fan_cells;
 } phx_stats;
 
 void phx_stats_add(phx_stats *sum, const phx_stats *add);
@@ -598,9 +608,10 @@ typedef struct phx_frame_desc {
    * snap moves no value off the plane. 0: the triangles as classified. */
   int width, height, subpixel_bits;
   /* With width and height, unless no_centre_cells is set: a cell (not with tets) whose
-   * image box holds at most 9 pixel centres (1024 when one of its faces projects to a
-   * sliver, narrower than 1/32 pixel: a face seen nearly edge-on, whose snapped fans
-   * would misplace the cell's whole thickness) is drawn before classification, by the exact
+   * image box holds at most 9 pixel centres (PHX_SLIVER_CELL_CENTRES when one of its
+   * faces projects to a sliver, narrower than 1/32 pixel: a face seen nearly edge-on,
+   * whose snapped fans would misplace the cell's whole thickness) is drawn before
+   * classification, by the exact
    * segment of its triangle faces at each centre it covers (one quarter-pixel triangle
    * each, its values evaluated on the CPU in double), rather than by its case's fans:
    * counted in phx_stats.centre_cells, not in its cases. A centre where the projection

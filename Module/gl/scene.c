@@ -930,6 +930,14 @@ int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *r,
                           "only to %.2g pixels, which moves cells' silhouettes by as much "
                           "(the fans' thickness is formed in double and has no such limit)",
                           r->ray_pixels);
+  if (r->cases.sliver_fan_cells && n < len)
+    n += (size_t)snprintf(buf + n, len - n,
+                          "%s%llu cells with a face seen nearly edge-on are too large on "
+                          "screen (over %d pixel centres) to be drawn by their centres: "
+                          "near those faces their snapped fans may be off by up to the "
+                          "cell's thickness at single pixels",
+                          n ? "; " : "", (unsigned long long)r->cases.sliver_fan_cells,
+                          PHX_SLIVER_CELL_CENTRES);
   if (r->kappa_clamped && model == PHX_GL_ABSORPTION && n < len)
     snprintf(buf + n, len - n,
              "%s%llu cells' extinction exceeds what fp32 sums hold and is stored at the bound "

@@ -186,8 +186,17 @@ for m in hex exact; do
   check "faces seen nearly edge-on, $m matches the reference" "$py -c \"
 import json; c=json.load(open('$tmp/ec.json')); g=json.load(open('$tmp/eg.json'))
 assert c['rmse']<1e-6 and c['max_abs']<1e-5 and g['centre_cells']>10000, (c, g['centre_cells'])
+assert g['sliver_cells']>0 and g['sliver_fan_cells']==0 and g['warning']=='', g
 \""
 done
+# Such cells too large on screen to be drawn by their centres (over 16384 of them) keep
+# their fans, and the frame says so.
+"$phx" render 'gen:shell?twist=0&ni=6&nj=2&nk=2' $scam --model xray --size 512x512 --method hex \
+  -o "$tmp/eg.npy" > "$tmp/eg.json" 2> "$tmp/eg.err"
+check "faces seen nearly edge-on in cells too large: counted, and a warning" "$py -c \"
+import json; g=json.load(open('$tmp/eg.json')); e=open('$tmp/eg.err').read()
+assert g['sliver_fan_cells']>0 and 'seen nearly edge-on' in g['warning'] and 'warning: ' in e, (g, e)
+\""
 "$phx" render "$box" --method hex --repeat 3 --size 16x16 -o "$tmp/rep.npy" > "$tmp/rep.json"
 check "--repeat renders several frames" "$py -c \"import json; d=json.load(open('$tmp/rep.json')); assert d['frames']==3 and 0<d['frame_seconds']<d['seconds'], d\""
 # tf on the GPU (--method exact): the flat preset on the slabs' cell scalars has the
