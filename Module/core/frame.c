@@ -26,6 +26,8 @@
  * faster (fewer, smaller triangles). pixel_triangles stays at 4: it draws what centre_cell
  * leaves (folds, tets), and all of --no-centre-cells, as before. */
 #define PIXEL_CELL_CENTRES 4
+/* How far past its corners' range a fan's value at a snapped corner may go (place_triangle),
+ * as a fraction of that range. */
 #define EXTRAPOLATION_MARGIN (1.0 / 16)
 /* A face whose projection is narrower than this many pixels across its longest side is a
  * sliver (sliver_cell), and a cell with one is drawn by its centres while its box holds
@@ -514,7 +516,7 @@ static void add_sums(const sink_ctx *cx, int thread, int64_t g, const size_t *at
   b->summed += (uint64_t)n;
 }
 
-/* Whether a x b - c x d, of terms a b and c d, is 0 to within 2^-20 of them. */
+/* Whether the difference of the products ab and cd is 0 to within 2^-20 of them. */
 static int cancels(double ab, double cd) { return fabs(ab - cd) <= 0x1p-20 * (fabs(ab) + fabs(cd)); }
 
 /*
