@@ -1050,6 +1050,7 @@ int64_t phx_frame_flagged(phx_frame *f, const int64_t **cells) {
     return PHX_E_NOMEM;
   size_t at = 0;
   for (int t = 0; t < f->built_threads; ++t) {
+    if (!f->thread[t].nflagged) continue; /* (its list may not exist) */
     memcpy(f->flagged + at, f->thread[t].flagged, f->thread[t].nflagged * sizeof *f->flagged);
     at += f->thread[t].nflagged;
   }
