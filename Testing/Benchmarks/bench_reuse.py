@@ -37,7 +37,6 @@ views 30 degrees apart.
 """
 import argparse
 import json
-import math
 import os
 import statistics
 import sys
@@ -48,26 +47,20 @@ REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 sys.path.insert(0, os.path.dirname(__file__))
 
 
-def main(argv):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--size", type=int, default=512, help="window width and height (512)")
-    ap.add_argument("--frames", type=int, default=10, help="frames per measurement (10)")
-    ap.add_argument("--rate", type=float, default=20.0, help="interactive DesiredUpdateRate (20)")
-    ap.add_argument("--build", default=os.path.join(REPO, "build"), help="the build tree")
-    ap.add_argument("--data", default=os.environ.get("PHX_DATA_DIR", os.path.join(REPO, "..", "shared", "data")))
-    ap.add_argument("--json", help="write the numbers here")
-    args = ap.parse_args(argv)
-    sys.path.insert(0, os.path.join(args.build, "lib", "python3", "dist-packages"))
-    import numpy as np
-    from vtkmodules.util.numpy_support import vtk_to_numpy
+def combustor_scene(data, size):
+    """The combustor's density through its preset (Testing/Data/combustor_density.tf.json)
+    with vtkProjectedHexahedraMapper, in a SIZE x SIZE offscreen window (no multisampling),
+    the camera at bench_vtk_mappers.frame0_camera: a namespace of grid, ctf, otf, mapper,
+    volume, renderer, window, camera, bounds. The build's Python package must be on
+    sys.path."""
+    import types
     from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkVolume, vtkVolumeProperty
     import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
     from projected_hexahedra import vtkProjectedHexahedraMapper
-    from bench_vtk_mappers import load_grid, tf_from_preset, AZIMUTH0, ELEVATION0, VIEW_ANGLE
+    from bench_vtk_mappers import frame0_camera, load_grid, tf_from_preset
 
-    d = args.data
-    grid = load_grid({"format": "plot3d", "xyz": os.path.join(d, "combustor", "combxyz.bin"),
-                      "q": os.path.join(d, "combustor", "combq.bin"), "scalars": "Density"})
+    grid = load_grid({"format": "plot3d", "xyz": os.path.join(data, "combustor", "combxyz.bin"),
+                      "q": os.path.join(data, "combustor", "combq.bin"), "scalars": "Density"})
     ctf, otf, unit = tf_from_preset(os.path.join(REPO, "Testing", "Data", "combustor_density.tf.json"))
     mapper = vtkProjectedHexahedraMapper()
     mapper.SetInputData(grid)
@@ -84,19 +77,32 @@ def main(argv):
     win = vtkRenderWindow()
     win.SetOffScreenRendering(1)
     win.SetMultiSamples(0)
-    win.SetSize(args.size, args.size)
+    win.SetSize(size, size)
     win.AddRenderer(ren)
     win.Render()
     ren.AddVolume(vol)
     bounds = grid.GetBounds()
-    cam = ren.GetActiveCamera()
-    cam.SetViewAngle(VIEW_ANGLE)
-    c = [0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]), 0.5 * (bounds[4] + bounds[5])]
-    az, el = math.radians(AZIMUTH0), math.radians(ELEVATION0)
-    cam.SetFocalPoint(*c)
-    cam.SetPosition(c[0] + math.cos(el) * math.cos(az), c[1] + math.cos(el) * math.sin(az), c[2] + math.sin(el))
-    cam.SetViewUp(0, 0, 1)
-    ren.ResetCamera(bounds)
+    return types.SimpleNamespace(grid=grid, ctf=ctf, otf=otf, mapper=mapper, volume=vol, renderer=ren,
+                                 window=win, camera=frame0_camera(ren, bounds), bounds=bounds)
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--size", type=int, default=512, help="window width and height (512)")
+    ap.add_argument("--frames", type=int, default=10, help="frames per measurement (10)")
+    ap.add_argument("--rate", type=float, default=20.0, help="interactive DesiredUpdateRate (20)")
+    ap.add_argument("--build", default=os.path.join(REPO, "build"), help="the build tree")
+    ap.add_argument("--data", default=os.environ.get("PHX_DATA_DIR", os.path.join(REPO, "..", "shared", "data")))
+    ap.add_argument("--json", help="write the numbers here")
+    args = ap.parse_args(argv)
+    sys.path.insert(0, os.path.join(args.build, "lib", "python3", "dist-packages"))
+    import numpy as np
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    scene = combustor_scene(args.data, args.size)
+    grid, ctf, otf, mapper, ren, win, cam, bounds = (
+        scene.grid, scene.ctf, scene.otf, scene.mapper, scene.renderer, scene.window, scene.camera,
+        scene.bounds)
 
     def stat(name):
         a = mapper.GetLastRenderStatistics().GetAbstractArray(name)

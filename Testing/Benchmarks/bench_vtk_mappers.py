@@ -82,6 +82,22 @@ VIEW_ANGLE = 30.0
 AZIMUTH0, ELEVATION0 = -60.0, 25.0  # the frame-0 view direction (degrees), view-up +z
 
 
+def frame0_camera(ren, bounds):
+    """Sets ren's camera to the benchmarks' first view of bounds: VIEW_ANGLE, looking at
+    their centre from AZIMUTH0, ELEVATION0 (view-up +z), at the distance of VTK's
+    ResetCamera; returns the camera."""
+    cam = ren.GetActiveCamera()
+    cam.SetViewAngle(VIEW_ANGLE)
+    c = [0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]), 0.5 * (bounds[4] + bounds[5])]
+    az, el = math.radians(AZIMUTH0), math.radians(ELEVATION0)
+    cam.SetFocalPoint(*c)
+    cam.SetPosition(c[0] + math.cos(el) * math.cos(az), c[1] + math.cos(el) * math.sin(az),
+                    c[2] + math.sin(el))
+    cam.SetViewUp(0, 0, 1)
+    ren.ResetCamera(bounds)
+    return cam
+
+
 def rss_mb():
     """The current resident set size (VmRSS) in MB."""
     with open("/proc/self/status") as f:
@@ -296,15 +312,7 @@ def worker(spec_path):
             res["unsupported_reason"] = mapper.GetUnsupportedReason()
     ren.AddVolume(volume)
 
-    cam = ren.GetActiveCamera()
-    cam.SetViewAngle(VIEW_ANGLE)
-    c = [0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]), 0.5 * (bounds[4] + bounds[5])]
-    az, el = math.radians(AZIMUTH0), math.radians(ELEVATION0)
-    cam.SetFocalPoint(*c)
-    cam.SetPosition(c[0] + math.cos(el) * math.cos(az), c[1] + math.cos(el) * math.sin(az),
-                    c[2] + math.sin(el))
-    cam.SetViewUp(0, 0, 1)
-    ren.ResetCamera(bounds)
+    cam = frame0_camera(ren, bounds)
     res["camera0"] = {"position": list(cam.GetPosition()), "focal_point": list(cam.GetFocalPoint()),
                       "view_up": list(cam.GetViewUp()), "view_angle": cam.GetViewAngle(),
                       "parallel": bool(cam.GetParallelProjection())}

@@ -21,7 +21,6 @@ preset), over VIEWS views 30 degrees apart from bench_reuse.py's camera; printed
 and level as the worst and the mean, then per view.
 """
 import argparse
-import math
 import os
 import sys
 
@@ -65,6 +64,34 @@ def fitted(f, axis, keep, level):
     return np.moveaxis(coef.reshape((len(keep),) + lines.shape[1:]), 0, axis)
 
 
+def coarse_lattice(grid, level, filt, clamp=False):
+    """The coarse lattice of `level` of a structured grid with point array Density: every
+    level-th grid line and the last, the density filtered by filt (sampled, averaged or
+    fitted) one axis after the other, clamped to the fine density's range if asked."""
+    from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+    from vtkmodules.vtkCommonCore import vtkPoints
+    from vtkmodules.vtkCommonDataModel import vtkStructuredGrid
+
+    nx, ny, nz = grid.GetDimensions()
+    pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64).reshape(nz, ny, nx, 3)
+    rho = vtk_to_numpy(grid.GetPointData().GetArray("Density")).astype(np.float64).reshape(nz, ny, nx)
+    keep = [keep_lines(n, level) for n in (nx, ny, nz)]
+    f = rho
+    for axis, kept in ((2, keep[0]), (1, keep[1]), (0, keep[2])):  # numpy axes of i, j, k
+        f = filt(f, axis, kept, level)
+    if clamp:
+        f = np.clip(f, rho.min(), rho.max())
+    g = vtkStructuredGrid()
+    g.SetDimensions(len(keep[0]), len(keep[1]), len(keep[2]))
+    p = vtkPoints()
+    p.SetData(numpy_to_vtk(np.ascontiguousarray(pts[np.ix_(keep[2], keep[1], keep[0])].reshape(-1, 3)), deep=1))
+    g.SetPoints(p)
+    a = numpy_to_vtk(np.ascontiguousarray(f.ravel()), deep=1)
+    a.SetName("Density")
+    g.GetPointData().AddArray(a)
+    return g
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--size", type=int, default=512, help="window width and height (512)")
@@ -73,74 +100,19 @@ def main(argv):
     ap.add_argument("--data", default=os.environ.get("PHX_DATA_DIR", os.path.join(REPO, "..", "shared", "data")))
     args = ap.parse_args(argv)
     sys.path.insert(0, os.path.join(args.build, "lib", "python3", "dist-packages"))
-    from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-    from vtkmodules.vtkCommonCore import vtkPoints
-    from vtkmodules.vtkCommonDataModel import vtkStructuredGrid
-    from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkVolume, vtkVolumeProperty
-    import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
-    from projected_hexahedra import vtkProjectedHexahedraMapper
-    from bench_vtk_mappers import load_grid, tf_from_preset, AZIMUTH0, ELEVATION0, VIEW_ANGLE
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from bench_reuse import combustor_scene
 
-    grid = load_grid({"format": "plot3d", "xyz": os.path.join(args.data, "combustor", "combxyz.bin"),
-                      "q": os.path.join(args.data, "combustor", "combq.bin"), "scalars": "Density"})
-    ctf, otf, unit = tf_from_preset(os.path.join(REPO, "Testing", "Data", "combustor_density.tf.json"))
-    nx, ny, nz = grid.GetDimensions()
-    pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64).reshape(nz, ny, nx, 3)
-    rho = vtk_to_numpy(grid.GetPointData().GetArray("Density")).astype(np.float64).reshape(nz, ny, nx)
-
-    def lattice(level, filt, clamp=False):
-        keep = [keep_lines(n, level) for n in (nx, ny, nz)]
-        f = rho
-        for axis, kept in ((2, keep[0]), (1, keep[1]), (0, keep[2])):  # numpy axes of i, j, k
-            f = filt(f, axis, kept, level)
-        if clamp:
-            f = np.clip(f, rho.min(), rho.max())
-        g = vtkStructuredGrid()
-        g.SetDimensions(len(keep[0]), len(keep[1]), len(keep[2]))
-        p = vtkPoints()
-        p.SetData(numpy_to_vtk(np.ascontiguousarray(pts[np.ix_(keep[2], keep[1], keep[0])].reshape(-1, 3)), deep=1))
-        g.SetPoints(p)
-        a = numpy_to_vtk(np.ascontiguousarray(f.ravel()), deep=1)
-        a.SetName("Density")
-        g.GetPointData().AddArray(a)
-        return g
-
+    scene = combustor_scene(args.data, args.size)
+    grid, mapper, ren, win, cam, bounds = (scene.grid, scene.mapper, scene.renderer, scene.window,
+                                           scene.camera, scene.bounds)
+    mapper.AutoAdjustLevelOfDetailOff()
     lattices = {}
     for level in (2, 4):
-        lattices[("sampled", level)] = lattice(level, sampled)
-        lattices[("averaged", level)] = lattice(level, averaged)
-        lattices[("fitted", level)] = lattice(level, fitted)
-        lattices[("clamped", level)] = lattice(level, fitted, clamp=True)
-
-    mapper = vtkProjectedHexahedraMapper()
-    mapper.SetInputData(grid)
-    mapper.SetScalarModeToUsePointFieldData()
-    mapper.SelectScalarArray("Density")
-    mapper.AutoAdjustLevelOfDetailOff()
-    prop = vtkVolumeProperty()
-    prop.SetColor(ctf)
-    prop.SetScalarOpacity(otf)
-    prop.SetScalarOpacityUnitDistance(unit)
-    vol = vtkVolume()
-    vol.SetMapper(mapper)
-    vol.SetProperty(prop)
-    ren = vtkRenderer()
-    win = vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.SetMultiSamples(0)
-    win.SetSize(args.size, args.size)
-    win.AddRenderer(ren)
-    win.Render()
-    ren.AddVolume(vol)
-    bounds = grid.GetBounds()
-    cam = ren.GetActiveCamera()
-    cam.SetViewAngle(VIEW_ANGLE)
-    c = [0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]), 0.5 * (bounds[4] + bounds[5])]
-    az, el = math.radians(AZIMUTH0), math.radians(ELEVATION0)
-    cam.SetFocalPoint(*c)
-    cam.SetPosition(c[0] + math.cos(el) * math.cos(az), c[1] + math.cos(el) * math.sin(az), c[2] + math.sin(el))
-    cam.SetViewUp(0, 0, 1)
-    ren.ResetCamera(bounds)
+        lattices[("sampled", level)] = coarse_lattice(grid, level, sampled)
+        lattices[("averaged", level)] = coarse_lattice(grid, level, averaged)
+        lattices[("fitted", level)] = coarse_lattice(grid, level, fitted)
+        lattices[("clamped", level)] = coarse_lattice(grid, level, fitted, clamp=True)
 
     def radiance(level=1):
         mapper.SetLevelOfDetail(level)

@@ -6,24 +6,22 @@ degrees apart.
    of the same view: radiance RMSE over all pixels and channels at most 0.05, the
    interactive target (level 4 with its point data sampled at the kept points missed it:
    0.056 over these views).
-2. The lattices of levels 2 and 4 built here with numpy: every 2nd or 4th grid line and
-   the last, the density the least-squares fit of the fine points by the coarse lattice's
-   trilinear field (numpy's lstsq along each grid line, one axis after the other, with the
-   hat functions of the kept lines as the basis), clamped to the fine density's range.
-   Drawn at level 1 by a second mapper, each gives its level's image (RMSE at most 1e-4:
-   float rounding of the fitted density).
+2. The lattices of levels 2 and 4 built with numpy, apart from the mapper
+   (Testing/Benchmarks/lod_fits.py's coarse_lattice and fitted): every 2nd or 4th grid
+   line and the last, the density the least-squares fit of the fine points by the coarse
+   lattice's trilinear field (numpy's lstsq along each grid line, one axis after the
+   other, with the hat functions of the kept lines as the basis), clamped to the fine
+   density's range. Drawn at level 1 by a second mapper, each gives its level's image
+   (RMSE at most 1e-4: float rounding of the fitted density).
 
 /usr/bin/python3 TestLevelOfDetailCombustor.py DATA_DIR, with the build's
 lib/python3/dist-packages on PYTHONPATH, under an X server. Exit 0 pass, 1 fail, 125 skip.
 """
-import math
 import os
 import sys
 
 import numpy as np
-from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-from vtkmodules.vtkCommonCore import vtkPoints
-from vtkmodules.vtkCommonDataModel import vtkStructuredGrid
+from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkVolume, vtkVolumeProperty
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401 (the OpenGL render window)
 
@@ -32,43 +30,14 @@ from projected_hexahedra import vtkProjectedHexahedraMapper
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(REPO, "Testing", "Benchmarks"))
-from bench_vtk_mappers import AZIMUTH0, ELEVATION0, VIEW_ANGLE, load_grid, tf_from_preset  # noqa: E402
+from bench_vtk_mappers import frame0_camera, load_grid, tf_from_preset  # noqa: E402
+from lod_fits import coarse_lattice, fitted  # noqa: E402
 from phxtest import SKIP, check, exit_code  # noqa: E402
-
-
-def hats(n, keep):
-    """phi[i, c]: the hat function of kept line c at fine line i (piecewise linear in i)."""
-    phi = np.zeros((n, len(keep)))
-    for c in range(len(keep) - 1):
-        i = np.arange(keep[c], keep[c + 1] + 1)
-        t = (i - keep[c]) / float(keep[c + 1] - keep[c])
-        phi[i, c] = 1 - t
-        phi[i, c + 1] = t
-    return phi
 
 
 def fitted_lattice(grid, level):
     """The coarse lattice of `level` as described in the module's doc."""
-    nx, ny, nz = grid.GetDimensions()
-    pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64).reshape(nz, ny, nx, 3)
-    rho = vtk_to_numpy(grid.GetPointData().GetArray("Density")).astype(np.float64).reshape(nz, ny, nx)
-    keep = [np.array(list(range(0, n - 1, level)) + [n - 1]) for n in (nx, ny, nz)]
-    fit = rho
-    for axis, n, kept in ((2, nx, keep[0]), (1, ny, keep[1]), (0, nz, keep[2])):  # numpy axis of i, j, k
-        lines = np.moveaxis(fit, axis, 0)
-        coef = np.linalg.lstsq(hats(n, kept), lines.reshape(n, -1), rcond=None)[0]
-        fit = np.moveaxis(coef.reshape((len(kept),) + lines.shape[1:]), 0, axis)
-    fit = np.clip(fit, rho.min(), rho.max())
-    ix = np.ix_(keep[2], keep[1], keep[0])
-    g = vtkStructuredGrid()
-    g.SetDimensions(len(keep[0]), len(keep[1]), len(keep[2]))
-    p = vtkPoints()
-    p.SetData(numpy_to_vtk(np.ascontiguousarray(pts[ix].reshape(-1, 3)), deep=1))
-    g.SetPoints(p)
-    a = numpy_to_vtk(np.ascontiguousarray(fit.ravel()), deep=1)
-    a.SetName("Density")
-    g.GetPointData().AddArray(a)
-    return g
+    return coarse_lattice(grid, level, fitted, clamp=True)
 
 
 def main(data):
@@ -104,14 +73,7 @@ def main(data):
         print("skip: %s" % mapper.GetUnsupportedReason())
         return SKIP
     bounds = grid.GetBounds()
-    cam = ren.GetActiveCamera()
-    cam.SetViewAngle(VIEW_ANGLE)
-    c = [0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]), 0.5 * (bounds[4] + bounds[5])]
-    az, el = math.radians(AZIMUTH0), math.radians(ELEVATION0)
-    cam.SetFocalPoint(*c)
-    cam.SetPosition(c[0] + math.cos(el) * math.cos(az), c[1] + math.cos(el) * math.sin(az), c[2] + math.sin(el))
-    cam.SetViewUp(0, 0, 1)
-    ren.ResetCamera(bounds)
+    cam = frame0_camera(ren, bounds)
 
     def radiance(m, level=1):
         vol.SetMapper(m)
