@@ -328,6 +328,7 @@ typedef struct job {
   const uint8_t *skip;
   double window[4];
   double pixel;
+  double ipixel, extent[2]; /* 1 / pixel; the window's width and height in pixels */
 } job;
 
 /* 1 when the cell's projected box (phx_xy_box) lies beyond one side of the window, that
@@ -337,28 +338,31 @@ static int outside_window(const double box[4], const double w[4]) {
 }
 
 /* 1 when no pixel centre lies in [lo, hi] (projected, along one axis), widened by a margin,
- * with centres at origin + (i + 1/2) pixel. */
-static int no_centre_between(double lo, double hi, double origin, double pixel, double extent) {
-  const double u0 = (lo - origin) / pixel - 0.5, u1 = (hi - origin) / pixel - 0.5;
+ * with centres at origin + (i + 1/2) pixel (ipixel: 1 / pixel; extent: the window's
+ * width in pixels). */
+static int no_centre_between(double lo, double hi, double origin, double ipixel, double extent) {
+  const double u0 = (lo - origin) * ipixel - 0.5, u1 = (hi - origin) * ipixel - 0.5;
   /* The margin, in pixels, covers everything that can move a drawn edge across a centre
    * that the box leaves out:
    *  - vertex snapping: GL asks for at least 4 sub-pixel bits (GL_SUBPIXEL_BITS >= 4),
    *    GPUs and llvmpipe use 8; a vertex moves by less than 1/16 pixel on any of them;
    *  - fp32: the vertices are rounded to float and mapped to the viewport in float,
-   *    relative errors of a few 2^-24 of the coordinate and of the viewport (2^-20 here);
+   *    relative errors of a few 2^-24 of the coordinate and of the viewport (2^-20 here,
+   *    which also covers the product by 1 / pixel, within 2^-52 of the quotient);
    *  - covers (edge end-on cells) are drawn over the box widened by 1% a side;
    * and the closed interval keeps a centre on the box's edge, whatever the fill rule.
    * The margin only ever keeps more cells than needed: dropping a cell whose triangles
    * would reach no sample changes no pixel. */
   const double size = u1 - u0, far = (u0 < 0 ? -u0 : u0) + (u1 < 0 ? -u1 : u1) + extent;
   const double m = 1.0 / 16 + 0.011 * size + far * 0x1p-20;
-  return floor(u1 + m) < ceil(u0 - m);
+  /* No integer in [u0 - m, u1 + m]: the largest up to u1 + m is below u0 - m. */
+  return phx_floor(u1 + m) < u0 - m;
 }
 
-/* 1 when the box holds no pixel centre (phx_batch_desc.pixel) in x or in y. */
-static int between_centres(const double box[4], const double w[4], double pixel) {
-  return no_centre_between(box[0], box[1], w[0], pixel, (w[1] - w[0]) / pixel) ||
-         no_centre_between(box[2], box[3], w[2], pixel, (w[3] - w[2]) / pixel);
+/* 1 when the box holds no pixel centre (job.pixel) in x or in y. */
+static int between_centres(const double box[4], const job *J) {
+  return no_centre_between(box[0], box[1], J->window[0], J->ipixel, J->extent[0]) ||
+         no_centre_between(box[2], box[3], J->window[2], J->ipixel, J->extent[1]);
 }
 
 static void gather_cell(double xyz[8][3], const void *ctx) {
@@ -433,7 +437,7 @@ static void run_block(job *J) {
           /* The cell's projection lies in the hull of its projected points (a
            * perspective map keeps convex hulls for points in front of the eye), so its
            * box bounds every fragment its fans, tets or cover can make. */
-          if (J->pixel > 0 && between_centres(box, J->window, J->pixel)) {
+          if (J->pixel > 0 && between_centres(box, J)) {
             J->stats.subpixel_culled++;
             continue;
           }
@@ -475,6 +479,11 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
     jobs[t].skip = desc ? desc->skip : NULL;
     if (desc) memcpy(jobs[t].window, desc->window, sizeof jobs[t].window);
     jobs[t].pixel = desc ? desc->pixel : 0;
+    if (jobs[t].pixel > 0) {
+      jobs[t].ipixel = 1 / jobs[t].pixel;
+      jobs[t].extent[0] = (jobs[t].window[1] - jobs[t].window[0]) / jobs[t].pixel;
+      jobs[t].extent[1] = (jobs[t].window[3] - jobs[t].window[2]) / jobs[t].pixel;
+    }
   }
   for (int t = 1; t < threads; ++t) {
     if (pthread_create(&tid[t], NULL, run_job, &jobs[t]) != 0) {

@@ -10,9 +10,14 @@
  */
 #include "phx_internal.h"
 
+#include <float.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #define MAX_THREADS 256
 /* A triangle clipped to a rectangle has up to 7 corners: 5 triangles. */
@@ -304,10 +309,10 @@ static int holds_centre(double l[3], const double p[3][2], const double c[2]) {
 static double box_centres(double at[4], const raster *r, const double lo[2], const double hi[2]) {
   if (!(isfinite(lo[0]) && isfinite(lo[1]) && isfinite(hi[0]) && isfinite(hi[1])))
     return HUGE_VAL;
-  at[0] = ceil(lo[0] - 0.5);
-  at[1] = floor(hi[0] - 0.5);
-  at[2] = ceil(lo[1] - 0.5);
-  at[3] = floor(hi[1] - 0.5);
+  at[0] = -phx_floor(0.5 - lo[0]); /* ceil */
+  at[1] = phx_floor(hi[0] - 0.5);
+  at[2] = -phx_floor(0.5 - lo[1]);
+  at[3] = phx_floor(hi[1] - 0.5);
   at[0] = at[0] > 0 ? at[0] : 0;
   at[2] = at[2] > 0 ? at[2] : 0;
   at[1] = at[1] < r->w - 1 ? at[1] : r->w - 1;
@@ -552,39 +557,103 @@ static int sliver_cell(const double q[8][2], const double pt[8][3], const uint8_
 }
 
 /*
+ * The 12 triangles of a cell (centre_cell), one split for each choice of the six faces'
+ * diagonals: bit f of the index set when face f's diagonal runs from its corner 1 to its
+ * corner 3 (cell_face order), clear when from 0 to 2. Each face splits along the
+ * diagonal through its corner of lowest global id (the triangle faces of the exact
+ * segment, the tets and the reference), so which split a cell takes depends on its ids
+ * alone. Built once (splits_init).
+ */
+typedef struct cell_split {
+  uint8_t tri[12][3];  /* each counter-clockwise seen from outside a cell of positive volume */
+  int8_t tedge[12][3]; /* per corner k: 1 + the edge from it to corner k + 1, negated when
+                        * the triangle runs along it backwards */
+  uint8_t ends[18][2]; /* the cell's 12 edges (from the lower corner), then each face's
+                        * diagonal */
+  /* Per triangle, the edges it runs along forwards, backwards, either. */
+  uint32_t fwd[12], rev[12], mask[12];
+} cell_split;
+
+/* The faces, each counter-clockwise seen from outside a cell of positive volume (the
+ * corner order of phx_block_cell): triangles of one cell all face the same way. */
+static const uint8_t cell_face[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                                        {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+static cell_split cell_splits[64];
+static pthread_once_t cell_splits_once = PTHREAD_ONCE_INIT;
+
+static void cell_splits_init(void) {
+  static const uint8_t cell_edge[12][2] = {{0, 1}, {1, 2}, {2, 3}, {0, 3}, {4, 5}, {5, 6},
+                                           {6, 7}, {4, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  for (int s = 0; s < 64; ++s) {
+    cell_split *S = &cell_splits[s];
+    memcpy(S->ends, cell_edge, sizeof cell_edge);
+    int8_t edge_of[8][8] = {{0}}; /* 1 + the edge a-b, negated when it runs from b to a */
+    for (int e = 0; e < 12; ++e) {
+      edge_of[cell_edge[e][0]][cell_edge[e][1]] = (int8_t)(1 + e);
+      edge_of[cell_edge[e][1]][cell_edge[e][0]] = (int8_t)-(1 + e);
+    }
+    for (int f = 0; f < 6; ++f) {
+      const int m = s >> f & 1;
+      const uint8_t *F = cell_face[f];
+      const uint8_t c0 = F[m], c1 = F[m + 1], c2 = F[m + 2], c3 = F[(m + 3) & 3];
+      S->ends[12 + f][0] = c0;
+      S->ends[12 + f][1] = c2;
+      edge_of[c0][c2] = (int8_t)(13 + f);
+      edge_of[c2][c0] = (int8_t)-(13 + f);
+      const uint8_t t2[2][3] = {{c0, c1, c2}, {c0, c2, c3}};
+      for (int h = 0; h < 2; ++h) {
+        const int t = 2 * f + h;
+        S->fwd[t] = S->rev[t] = 0;
+        for (int k = 0; k < 3; ++k) {
+          const int x = edge_of[t2[h][k]][t2[h][(k + 1) % 3]];
+          S->tri[t][k] = t2[h][k];
+          S->tedge[t][k] = (int8_t)x;
+          if (x > 0) S->fwd[t] |= 1u << (x - 1);
+          else S->rev[t] |= 1u << (-x - 1);
+        }
+        S->mask[t] = S->fwd[t] | S->rev[t];
+      }
+    }
+  }
+}
+
+/*
  * A cell whose image box holds at most CENTRE_CELL_CENTRES pixel centres (SLIVER_CELL_CENTRES
  * for a cell with a face seen nearly edge-on, sliver_cell), offered before
  * classification (phx_batch_desc.cell_sink), drawn by the exact segment at each centre:
- * its 12 triangles (each face split along the diagonal through its lowest global id, the
- * triangle faces of the exact segment, the tets and the reference) are taken in the
- * image, in double; which of them hold the centre is decided exactly (holds_centre, with
- * the top-left rule, on the same pixel positions of the same points as the fans of a
- * neighbour, so a centre on a shared edge goes to exactly one of two cells), and the
- * depth and the scalars at the centre's ray's entry and exit are those two triangles'
- * planes there (1 / depth, and scalar / depth, are linear in the image). The segment is
- * the one exact thickness measures per fragment, here without the case table and the
- * fans, and without their interpolation error; it is drawn as pixel_triangles draws a
- * centre. Left to classification (returns 0): a box of more centres, or a centre that is
- * not held by exactly one triangle facing each way (a fold of the projection: a bow-tie
- * face, a tangled cell), or held by a triangle too thin (area below 2^-20 of its box's
- * side squared) for its plane to be evaluated well at the centre.
+ * its 12 triangles (cell_split) are taken in the image, in double; which of them hold
+ * the centre is decided exactly (with the top-left rule, owns_edge, on the same pixel
+ * positions of the same points as the fans of a neighbour, so a centre on a shared edge
+ * goes to exactly one of two cells), and the depth and the scalars at the centre's ray's
+ * entry and exit are those two triangles' planes there (1 / depth, and scalar / depth,
+ * are linear in the image). The segment is the one exact thickness measures per
+ * fragment, here without the case table and the fans, and without their interpolation
+ * error; it is drawn as pixel_triangles draws a centre. Left to classification (returns
+ * 0): a box of more centres, or a centre that is not held by exactly one triangle facing
+ * each way (a fold of the projection: a bow-tie face, a tangled cell), or held by a
+ * triangle too thin (area below 2^-20 of its box's side squared) for its plane to be
+ * evaluated well at the centre.
+ *
+ * The orientation of each of the 18 edges (a, b) against a centre c is affine in c:
+ * orient(a, b, c) = K + cx U + cy V, with K = ax by - ay bx, U = ay - by, V = bx - ax.
+ * So each edge's K, U and V are computed once per cell, in coordinates from the box's
+ * first centre (its centres are then small integers, exact), and each centre costs two
+ * products and two sums an edge. The sign is taken where the value is beyond `bound`,
+ * a bound on the error of that evaluation, else exactly (phx_orient2d_exact, on the
+ * points and the centre as given); a sign taken either way is the exact one, so it is
+ * the one any other cell, fan or predicate takes for the same three points.
+ *
+ * The bound: with s the largest local coordinate of a corner and (X, Y) the largest
+ * local centre, the shift to local coordinates perturbs each coordinate by at most
+ * u = 2^-53 of itself, which moves the orientation by at most 2u M, where
+ * M = |ax by| + |ay bx| + X (|ay| + |by|) + Y (|ax| + |bx|) <= 2 s^2 + 2 (X + Y) s;
+ * and each of the evaluation's terms is rounded at most 4 times, at most
+ * 4u / (1 - 4u) M (Higham, "Accuracy and Stability of Numerical Algorithms", 3.1). The
+ * bound takes 16u M, twice their sum, which also covers M's own rounding; plus
+ * DBL_MIN for products rounded below the normal range.
  */
 static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][3],
                        const int64_t ids[8]) {
-  /* The faces, each counter-clockwise seen from outside a cell of positive volume (the
-   * corner order of phx_block_cell): triangles of one cell all face the same way. */
-  static const uint8_t face[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
-                                     {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
-  /* The 18 edges of the 12 triangles: the cell's 12 edges (0 .. 11, from the lower
-   * corner), then each face's diagonal (12 + face, set per cell). edge_of[a][b]: 1 + the
-   * edge a-b runs along, negated when it runs from b to a; 0: no cell edge. */
-  static const uint8_t cell_edge[12][2] = {{0, 1}, {1, 2}, {2, 3}, {0, 3}, {4, 5}, {5, 6},
-                                           {6, 7}, {4, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
-  static const int8_t edge_of[8][8] = {
-      {0, 1, 0, 4, 9, 0, 0, 0},      {-1, 0, 2, 0, 0, 10, 0, 0},
-      {0, -2, 0, 3, 0, 0, 11, 0},    {-4, 0, -3, 0, 0, 0, 0, 12},
-      {-9, 0, 0, 0, 0, 5, 0, 8},     {0, -10, 0, 0, -5, 0, 6, 0},
-      {0, 0, -11, 0, 0, -6, 0, 7},   {0, 0, 0, -12, -8, 0, -7, 0}};
   const sink_ctx *cx = (const sink_ctx *)user;
   const raster *r = &cx->r;
   if (!r->on) return 0;
@@ -600,63 +669,50 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
   double at[4];
   const double centres = box_centres(at, r, lo, hi);
   if (centres == 0) return 1; /* no pixel-centre ray meets it: nothing to draw */
-  const int64_t g = cx->base + cell;
-  double s8[8];
-  for (int v = 0; v < 8; ++v) s8[v] = cx->point_scalars ? cx->point_scalars[8 * g + v] : NAN;
-  /* The 12 triangles as the faces give them (each face's two facing the same way), and
-   * per triangle corner k the edge from it to corner k + 1 (1 + its index, negated when
-   * the triangle runs along it backwards). */
-  uint8_t tri[12][3], ends[18][2];
-  int8_t tedge[12][3];
-  memcpy(ends, cell_edge, sizeof cell_edge);
+  int split = 0;
   for (int f = 0; f < 6; ++f) {
     int m = 0;
     for (int k = 1; k < 4; ++k)
-      if (ids[face[f][k]] < ids[face[f][m]]) m = k;
-    const uint8_t *F = face[f];
-    const uint8_t c0 = F[m], c1 = F[(m + 1) & 3], c2 = F[(m + 2) & 3], c3 = F[(m + 3) & 3];
-    const int8_t diag = (int8_t)(13 + f); /* c0 to c2 */
-    ends[12 + f][0] = c0;
-    ends[12 + f][1] = c2;
-    uint8_t *t = tri[2 * f];
-    t[0] = c0, t[1] = c1, t[2] = c2;
-    tedge[2 * f][0] = edge_of[c0][c1];
-    tedge[2 * f][1] = edge_of[c1][c2];
-    tedge[2 * f][2] = (int8_t)-diag;
-    t = tri[2 * f + 1];
-    t[0] = c0, t[1] = c2, t[2] = c3;
-    tedge[2 * f + 1][0] = diag;
-    tedge[2 * f + 1][1] = edge_of[c2][c3];
-    tedge[2 * f + 1][2] = edge_of[c3][c0];
+      if (ids[cell_face[f][k]] < ids[cell_face[f][m]]) m = k;
+    split |= (m & 1) << f;
   }
+  const cell_split *S = &cell_splits[split];
   /* A box of more than CENTRE_CELL_CENTRES centres only for a cell with a face seen
    * nearly edge-on (sliver_cell), and at most SLIVER_CELL_CENTRES: a larger one is drawn
    * by its fans, counted (phx_stats.sliver_fan_cells). */
   vbuf *b = &cx->f->thread[thread];
   const int sliver = centres > CENTRE_CELL_CENTRES;
   if (sliver) {
-    if (!sliver_cell((const double(*)[2])q, pt, tri)) return 0;
+    if (!sliver_cell((const double(*)[2])q, pt, S->tri)) return 0;
     if (centres > SLIVER_CELL_CENTRES) {
       ++b->sliver_fans;
       return 0;
     }
   }
-  /* Per edge its ends' coordinates; per triangle the edges it runs along forwards and
-   * backwards, as bits. */
-  double ex0[18], ey0[18], ex1[18], ey1[18];
+  const int64_t g = cx->base + cell;
+  double s8[8];
+  for (int v = 0; v < 8; ++v) s8[v] = cx->point_scalars ? cx->point_scalars[8 * g + v] : NAN;
+  /* The edges' orientations as affine functions of the centre, local coordinates. */
+  const double x0 = at[0] + 0.5, y0 = at[2] + 0.5, X = at[1] - at[0], Y = at[3] - at[2];
+  double lq[8][2], s = 0;
+  for (int v = 0; v < 8; ++v) {
+    lq[v][0] = q[v][0] - x0;
+    lq[v][1] = q[v][1] - y0;
+    const double m = fabs(lq[v][0]) > fabs(lq[v][1]) ? fabs(lq[v][0]) : fabs(lq[v][1]);
+    s = m > s ? m : s;
+  }
+  const double bound = 0x1p-49 * (2 * s * s + 2 * (X + Y) * s) + DBL_MIN;
+  double K[18], U[18], V[18];
   for (int e = 0; e < 18; ++e) {
-    ex0[e] = q[ends[e][0]][0], ey0[e] = q[ends[e][0]][1];
-    ex1[e] = q[ends[e][1]][0], ey1[e] = q[ends[e][1]][1];
+    const double *p = lq[S->ends[e][0]], *o = lq[S->ends[e][1]];
+    K[e] = p[0] * o[1] - p[1] * o[0];
   }
-  uint32_t fwd[12], rev[12];
-  for (int t = 0; t < 12; ++t) {
-    fwd[t] = rev[t] = 0;
-    for (int k = 0; k < 3; ++k) {
-      const int x = tedge[t][k];
-      if (x > 0) fwd[t] |= 1u << (x - 1);
-      else rev[t] |= 1u << (-x - 1);
+  if (X > 0 || Y > 0)
+    for (int e = 0; e < 18; ++e) {
+      const double *p = lq[S->ends[e][0]], *o = lq[S->ends[e][1]];
+      U[e] = p[1] - o[1];
+      V[e] = o[0] - p[0];
     }
-  }
   /* What the cell draws, kept until every centre is known to be its own: triangles, or
    * (with sums) each centre's pixel and length. */
   /* Written past the end of the thread's vertices (up to 3 a centre), and kept only
@@ -672,92 +728,123 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
   size_t *sum_at = b->pending;
   double *sum_l = cx->sum_kappa ? (double *)(b->pending + SLIVER_CELL_CENTRES) : NULL;
   int n = 0, sums = 0;
-  for (double j = at[2]; j <= at[3]; ++j)
-    for (double i = at[0]; i <= at[1]; ++i) {
-      const double c[2] = {i + 0.5, j + 0.5};
-      /* Each edge's orientation against the centre, once for the two triangles that
-       * share it: the filter of phx_orient2d_filtered (the same differences, so the same
-       * values), exact where it is undecided. Reversing an edge negates its value
-       * exactly. Bit e of pos / neg: edge e's sign. */
-      double E[18];
-      uint32_t pos = 0, neg = 0;
-      for (int e = 0; e < 18; ++e) {
-        const double L = (ex0[e] - c[0]) * (ey1[e] - c[1]), R = (ey0[e] - c[1]) * (ex1[e] - c[0]);
-        const double d = L - R, bound = PHX_ORIENT_BOUND * (fabs(L) + fabs(R));
-        E[e] = d;
-        pos |= (uint32_t)(d > bound) << e;
-        neg |= (uint32_t)(d < -bound) << e;
+  for (double j = 0; j <= Y; ++j) {
+    double rowj[18];
+    const double *row = K; /* the edges' values along row j: K + j V */
+    if (j > 0) {
+      for (int e = 0; e < 18; ++e) rowj[e] = K[e] + j * V[e];
+      row = rowj;
+    }
+    for (double i = 0; i <= X; ++i) {
+      const double c[2] = {x0 + i, y0 + j};
+      /* The edges' values at the centre, E = K + i U + j V, and their signs: bit e of
+       * pos / neg. Reversing an edge negates its value exactly. */
+      double Ei[18];
+      const double *E = row;
+      if (i > 0) {
+        for (int e = 0; e < 18; ++e) Ei[e] = row[e] + i * U[e];
+        E = Ei;
       }
+      uint32_t pos = 0, neg = 0;
+#ifdef __SSE2__
+      const __m128d up = _mm_set1_pd(bound), down = _mm_set1_pd(-bound);
+      for (int e = 0; e < 18; e += 2) {
+        const __m128d d = _mm_loadu_pd(E + e);
+        pos |= (uint32_t)_mm_movemask_pd(_mm_cmpgt_pd(d, up)) << e;
+        neg |= (uint32_t)_mm_movemask_pd(_mm_cmplt_pd(d, down)) << e;
+      }
+#else
+      for (int e = 0; e < 18; ++e) {
+        pos |= (uint32_t)(E[e] > bound) << e;
+        neg |= (uint32_t)(E[e] < -bound) << e;
+      }
+#endif
       for (uint32_t u = ~(pos | neg) & 0x3ffffu; u; u &= u - 1) {
         const int e = __builtin_ctz(u);
-        const int o = phx_orient2d_exact(q[ends[e][0]], q[ends[e][1]], c);
+        const int o = phx_orient2d_exact(q[S->ends[e][0]], q[S->ends[e][1]], c);
         pos |= (uint32_t)(o > 0) << e;
         neg |= (uint32_t)(o < 0) << e;
       }
+      /* The triangles holding the centre: held when the three orientations agree (their
+       * sign is the way the triangle faces: they add up to twice its area), a centre on
+       * an edge going to the triangle that owns the edge by the top-left rule
+       * (owns_edge). Bit t of front / back: triangle t holds it facing forwards /
+       * backwards. */
       const uint32_t zero = ~(pos | neg) & 0x3ffffu;
-      double hit[2][3]; /* per holder: depth value (w or d), scalar value, facing */
-      int held = 0;
-      for (int t = 0; t < 12; ++t) {
-        /* Held when the three orientations agree (their sign is the way the triangle
-         * faces: they add up to twice its area), a centre on an edge going to the
-         * triangle that owns the edge by the top-left rule (holds_centre). */
-        int facing;
-        if (!(zero & (fwd[t] | rev[t]))) {
-          if ((pos & fwd[t]) == fwd[t] && (neg & rev[t]) == rev[t]) facing = 1;
-          else if ((neg & fwd[t]) == fwd[t] && (pos & rev[t]) == rev[t]) facing = -1;
-          else continue;
-        } else {
+      uint32_t front = 0, back = 0;
+      if (!zero) {
+        /* On no edge: each edge positive or negative, so a triangle holds the centre
+         * when its edges' signs are all its forward edges' (or all its backward ones'). */
+#ifdef __SSE2__
+        const __m128i P = _mm_set1_epi32((int)pos);
+        for (int t = 0; t < 12; t += 4) {
+          const __m128i m = _mm_and_si128(P, _mm_loadu_si128((const __m128i *)(S->mask + t)));
+          const __m128i f = _mm_loadu_si128((const __m128i *)(S->fwd + t));
+          const __m128i r = _mm_loadu_si128((const __m128i *)(S->rev + t));
+          front |= (uint32_t)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(m, f))) << t;
+          back |= (uint32_t)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(m, r))) << t;
+        }
+#else
+        for (int t = 0; t < 12; ++t) {
+          front |= (uint32_t)((pos & S->mask[t]) == S->fwd[t]) << t;
+          back |= (uint32_t)((pos & S->mask[t]) == S->rev[t]) << t;
+        }
+#endif
+      } else {
+        for (int t = 0; t < 12; ++t) {
           int sg[3], p = 0, m = 0;
           for (int k = 0; k < 3; ++k) {
-            const int x = tedge[t][k], e = x > 0 ? x - 1 : -x - 1;
+            const int x = S->tedge[t][k], e = x > 0 ? x - 1 : -x - 1;
             const int se = (int)(pos >> e & 1u) - (int)(neg >> e & 1u);
             sg[k] = x > 0 ? se : -se;
             p |= sg[k] > 0;
             m |= sg[k] < 0;
           }
           if (p == m) continue; /* mixed, or all 0 (no area) */
-          facing = p ? 1 : -1;
+          const int facing = p ? 1 : -1;
           int owned = 1;
           for (int k = 0; k < 3 && owned; ++k)
             if (sg[k] == 0) {
               /* The edge as the triangle runs counter-clockwise: a to b. */
-              owned = owns_edge(q[tri[t][facing > 0 ? k : (k + 1) % 3]],
-                                q[tri[t][facing > 0 ? (k + 1) % 3 : k]]);
+              owned = owns_edge(q[S->tri[t][facing > 0 ? k : (k + 1) % 3]],
+                                q[S->tri[t][facing > 0 ? (k + 1) % 3 : k]]);
             }
-          if (!owned) continue;
+          if (owned) *(facing > 0 ? &front : &back) |= 1u << t;
         }
-        if (held == 2) return 0; /* a fold */
+      }
+      if (!(front | back)) continue;
+      /* Exactly one facing each way, or a fold (or an edge of the silhouette through the
+       * centre on one side only: no segment). */
+      if (!front || !back || (front & (front - 1)) || (back & (back - 1))) return 0;
+      double hit[2][2]; /* the front-facing and back-facing holder: depth value (w or d), scalar value */
+      for (int h = 0; h < 2; ++h) {
+        const int t = __builtin_ctz(h ? back : front);
         /* Corner k's weight: the value of the edge opposite it (from corner k + 1). */
+        const uint8_t *T = S->tri[t];
         double l[3], area = 0;
         for (int k = 0; k < 3; ++k) {
-          const int x = tedge[t][(k + 1) % 3];
+          const int x = S->tedge[t][(k + 1) % 3];
           l[k] = x > 0 ? E[x - 1] : -E[-x - 1];
           area += l[k];
         }
-        double bx[2] = {HUGE_VAL, -HUGE_VAL}, by[2] = {HUGE_VAL, -HUGE_VAL};
-        for (int k = 0; k < 3; ++k) {
-          const double *p = q[tri[t][k]];
-          bx[0] = p[0] < bx[0] ? p[0] : bx[0];
-          bx[1] = p[0] > bx[1] ? p[0] : bx[1];
-          by[0] = p[1] < by[0] ? p[1] : by[0];
-          by[1] = p[1] > by[1] ? p[1] : by[1];
+        double side = 0;
+        for (int a = 0; a < 2; ++a) {
+          const double u0 = q[T[0]][a], u1 = q[T[1]][a], u2 = q[T[2]][a];
+          const double top = u0 > u1 ? (u0 > u2 ? u0 : u2) : (u1 > u2 ? u1 : u2);
+          const double bot = u0 < u1 ? (u0 < u2 ? u0 : u2) : (u1 < u2 ? u1 : u2);
+          side = top - bot > side ? top - bot : side;
         }
-        const double side = bx[1] - bx[0] > by[1] - by[0] ? bx[1] - bx[0] : by[1] - by[0];
         if (!(fabs(area) > 0x1p-20 * side * side)) return 0;
         double z = 0, sz = 0;
         for (int k = 0; k < 3; ++k) {
-          const double wk = pt[tri[t][k]][2];
+          const double wk = pt[T[k]][2];
           z += l[k] * wk;
-          sz += l[k] * s8[tri[t][k]] * (cx->perspective ? wk : 1.0);
+          sz += l[k] * s8[T[k]] * (cx->perspective ? wk : 1.0);
         }
-        hit[held][0] = z / area;
-        hit[held][1] = sz / area;
-        hit[held][2] = facing;
-        ++held;
+        const double inv = 1 / area;
+        hit[h][0] = z * inv;
+        hit[h][1] = sz * inv;
       }
-      if (held == 0) continue;
-      if (held == 1 || hit[0][2] == hit[1][2]) return 0;
-      /* The front: the smaller depth, or the larger 1 / depth. */
       const int near = (hit[1][0] < hit[0][0]) != cx->perspective;
       const double *F = hit[near], *B = hit[!near];
       const double a[4] = {F[0], cx->perspective ? F[0] - B[0] : B[0] - F[0], F[1], B[1]};
@@ -771,6 +858,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       /* Bit 31: its thickness holds in every mode (exact thickness measures no more). */
       n += centre_triangle(out + n, r, c, a, cx->perspective, (uint32_t)g | PHX_GPU_TET_BIT);
     }
+  }
   if (sums) add_sums(cx, thread, g, sum_at, sum_l, sums);
   if (n) add_cell(cx, thread, g, (size_t)n, cx->flag_drawn == 2);
   b->slivers += (uint32_t)sliver;
@@ -927,6 +1015,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     r->isx = 1.0 / r->sx;
     r->isy = 1.0 / r->sy;
   }
+  pthread_once(&cell_splits_once, cell_splits_init);
   const int st = sums_begin(f, &cx, desc, threads);
   if (st != PHX_OK) return st;
   phx_batch_desc bd;

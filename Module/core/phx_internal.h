@@ -124,6 +124,14 @@ static inline unsigned phx_sign_byte(const uint64_t m[2], int e) {
 /* Fills the table; p must pass phx_coords_in_range. */
 void phx_edge_table_init(phx_edge_table *t, const double p[8][3]);
 
+/* floor(x), without a libm call (x86-64's baseline has no rounding instruction) where x is
+ * small enough to truncate exactly; on the per-cell path. */
+static inline double phx_floor(double x) {
+  if (!(fabs(x) < 0x1p52)) return floor(x);
+  const double t = (double)(int64_t)x; /* toward 0 */
+  return t > x ? t - 1 : t;
+}
+
 /* The box of n projected points (x, y, w) in the image: x0, x1, y0, y1. Ternaries, not
  * fmin: without -ffast-math that is a libm call, on the per-cell path. */
 static inline void phx_xy_box(double box[4], const double (*p)[3], int n) {
