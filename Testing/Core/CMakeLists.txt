@@ -18,7 +18,7 @@ if(PHX_SANITIZE)
 else()
   set(PHX_CELLS 1000000)
 endif()
-foreach(section predicates random cases extremes views tets badinput batch filters counts frame centres regions eyeplane)
+foreach(section predicates random cases extremes views tets badinput batch filters counts frame centres centre_ties regions eyeplane)
   add_test(NAME core.${section} COMMAND test_core ${section} --cells ${PHX_CELLS})
 endforeach()
 # Auto thickness: the fans' error bound against the reference on random cells and on the

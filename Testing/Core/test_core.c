@@ -1626,6 +1626,75 @@ static void test_centres(void) {
   free(xyz);
 }
 
+/* Centres on edges, decided exactly: a lattice of 8^3 parallelepipeds seen along -z in
+ * parallel, its points on pixel centres (the projection of (i, j, k) is (i + j / 2, j)
+ * minus 4, pixel centres at the integers), so that most centres lie on a cell's projected
+ * edges or corners, where the filter cannot decide and the exact stage must, and the
+ * top-left rule must give each to one column. The cells are drawn by their centres and
+ * summed (phx_frame_desc.sum_kappa, kappa = 1): every ray through the lattice's interior
+ * crosses 8 cells of depth 1 (the k edges run along the view), so its sum is 8, exactly;
+ * one on the silhouette's boundary 0 or 8; one outside 0. With the z of each point
+ * sheared by i / 4 (front and back faces oblique to the view), the same. */
+static void test_centres_on_edges(void) {
+  enum { N = 9, W = 15 }; /* points a side; the image, W x W */
+  static double xyz[3 * N * N * N];
+  static float kappa[(N - 1) * (N - 1) * (N - 1)];
+  for (size_t c = 0; c < sizeof kappa / sizeof kappa[0]; ++c) kappa[c] = 1;
+  for (int shear = 0; shear < 2; ++shear) {
+    for (int k = 0; k < N; ++k)
+      for (int j = 0; j < N; ++j)
+        for (int i = 0; i < N; ++i) {
+          double *p = xyz + 3 * (i + N * (j + N * k));
+          p[0] = i + 0.5 * j;
+          p[1] = j;
+          p[2] = k + (shear ? 0.25 * i : 0);
+        }
+    phx_block b;
+    memset(&b, 0, sizeof b);
+    b.xyz = xyz;
+    b.dims[0] = b.dims[1] = b.dims[2] = N;
+    /* Looking down -z at (4 + 2, 4, 4): projected x = world x - 6, y = world y - 4. */
+    const double dir[3] = {0, 0, -1}, at[3] = {6, 4, 4};
+    const phx_view view = view_along(dir, at, 1, 20);
+    phx_frame_desc fd;
+    memset(&fd, 0, sizeof fd);
+    fd.threads = 2;
+    fd.window[0] = fd.window[2] = -W / 2.0; /* pixel centre c at projected c - 7 */
+    fd.window[1] = fd.window[3] = W / 2.0;
+    fd.width = fd.height = W;
+    fd.sum_kappa = kappa;
+    fd.sum_bands = 1;
+    phx_frame *f = NULL;
+    CHECK(phx_frame_create(&f) == PHX_OK, "frame");
+    phx_stats st;
+    const int64_t nv = phx_frame_build(NULL, &st, f, &b, 1, &view, &fd);
+    uint64_t summed = 0;
+    const float *sum = phx_frame_sums(f, &summed);
+    CHECK(nv == 0 && st.centre_cells == (uint64_t)(N - 1) * (N - 1) * (N - 1) && sum,
+          "shear %d: every cell drawn by its centres (%llu), no triangles (%lld)", shear,
+          (unsigned long long)st.centre_cells, (long long)nv);
+    int bad = 0, inside = 0;
+    for (int r = 0; r < W && sum; ++r)
+      for (int c = 0; c < W; ++c) {
+        /* Row 0 at the top: pixel centre (c + 1/2, W - r - 1/2), projected (c - 7, 7 - r),
+         * world (c - 1, 11 - r): in the lattice for 0 <= y <= 8, y / 2 <= x <= 8 + y / 2. */
+        const double x = c - 1, y = 11 - r, v = sum[r * W + c];
+        const int in = y > 0 && y < 8 && x > y / 2 && x < 8 + y / 2;
+        const int edge = !in && y >= 0 && y <= 8 && x >= y / 2 && x <= 8 + y / 2;
+        inside += in;
+        if (in ? v != 8 : edge ? v != 0 && v != 8 : v != 0) {
+          if (bad++ < 5)
+            printf("  shear %d: centre (%g, %g) %s sums %.9g\n", shear, x, y,
+                   in ? "inside" : edge ? "on the boundary" : "outside", v);
+        }
+      }
+    /* Interior centres: 8 a row at odd y (1 to 7), 7 at even y (2 to 6). */
+    CHECK(sum && !bad && inside == 4 * 8 + 3 * 7,
+          "shear %d: %d centres off their exact sum (%d inside)", shear, bad, inside);
+    phx_frame_destroy(f);
+  }
+}
+
 /* phx_kd_regions: the boxes tile the box (their volumes add up to it and no two overlap
  * with a positive volume), each holds its share of distinct points (within 1) under
  * [lo, hi) sides, and the same points in another order give the same boxes. */
@@ -1831,6 +1900,7 @@ int main(int argc, char **argv) {
       {"badinput", test_badinput},     {"batch", test_batch},     {"filters", test_filters},
       {"counts", test_counts},         {"auto", test_auto},
       {"frame", test_frame},           {"centres", test_centres},
+      {"centre_ties", test_centres_on_edges},
       {"regions", test_regions},
       {"eyeplane", test_eyeplane}};
   return check_run(sections, (int)(sizeof sections / sizeof sections[0]), only);
