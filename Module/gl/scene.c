@@ -34,6 +34,10 @@ struct phx_gl_scene {
   double diagonal;        /* their diagonal (gpu_extent): auto's tolerances are fractions of it */
   uint64_t kappa_clamped; /* cells with a kappa stored at the fp32 bound */
   int64_t *order;
+  /* The sort's scratch, kept from frame to frame (phx_sort_desc.scratch): allocated per
+   * frame, its first touch cost the kernel a page fault every 4 KB of it each frame. */
+  void *sort_scratch;
+  size_t sort_scratch_bytes;
   char emission_error[256]; /* why the emission model cannot draw these data, or "" */
   /* The last frame's fans, sort and counts, kept for a redraw whose camera, image size and
    * geometry settings are the same (phx_gl_scene_render): only the transfer function may
@@ -93,6 +97,9 @@ static void free_data(phx_gl_scene *s) {
   free(s->scalars);
   free(s->kappa);
   free(s->order);
+  free(s->sort_scratch);
+  s->sort_scratch = NULL;
+  s->sort_scratch_bytes = 0;
   free(s->kept.skip);
   free(s->kept.stop);
   memset(&s->kept, 0, sizeof s->kept);
@@ -729,6 +736,14 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
       SET_ERR("out of memory for the visibility order of %zu cells", s->ncells);
       return PHX_E_NOMEM;
     }
+    const size_t need = phx_sort_blocks_scratch_bytes(s->blocks, s->nblocks, &sd);
+    if (need > s->sort_scratch_bytes) {
+      free(s->sort_scratch);
+      s->sort_scratch = malloc(need);
+      s->sort_scratch_bytes = s->sort_scratch ? need : 0;
+    }
+    sd.scratch = s->sort_scratch; /* without it (out of memory) the sort allocates its own */
+    sd.scratch_bytes = s->sort_scratch_bytes;
     const int st = phx_sort_blocks(s->order, s->ncells, NULL, 0, &rep->sort_stats, s->blocks,
                                    s->nblocks, view, &sd);
     if (st < 0) {
