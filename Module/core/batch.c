@@ -466,8 +466,7 @@ static int run_jobs(phx_stats *stats, job *jobs, int threads, const phx_view *vi
     jobs[t].view = view;
     jobs[t].emit.on = desc ? desc->emit : 0;
     jobs[t].emit.sink = desc ? desc->sink : NULL;
-    jobs[t].emit.cell_sink = desc && desc->emit && desc->sink && !desc->tets ? desc->cell_sink
-                                                                             : NULL;
+    jobs[t].emit.cell_sink = desc && desc->emit && desc->sink ? desc->cell_sink : NULL;
     jobs[t].emit.user = desc ? desc->sink_user : NULL;
     jobs[t].emit.thread = t;
     jobs[t].emit.tets = desc ? desc->tets : 0;

@@ -116,6 +116,7 @@ typedef struct sink_ctx {
   const float *sum_stop;  /* phx_frame_desc.sum_stop, or NULL */
   int sum_bands;
   int flag_drawn; /* phx_frame_desc.flag_drawn */
+  int slivers_only; /* every cell as tets: centre_cell takes only the sliver cells */
 } sink_ctx;
 
 static int reserve(void **p, size_t *cap, size_t need, size_t elem) {
@@ -525,8 +526,8 @@ static void add_sums(const sink_ctx *cx, int thread, int64_t g, const size_t *at
 static int cancels(double ab, double cd) { return fabs(ab - cd) <= 0x1p-20 * (fabs(ab) + fabs(cd)); }
 
 /*
- * Whether one of the cell's 12 triangle faces (q: its corners in pixels, pt: projected,
- * with w) projects to a sliver: narrower than SLIVER_HEIGHT pixels across its longest
+ * Whether one of the cell's ntri triangles (its 12 triangle faces, or its tets' faces; q:
+ * its corners in pixels, pt: projected, with w) projects to a sliver: narrower than SLIVER_HEIGHT pixels across its longest
  * side, a face seen nearly edge-on. Its fans would carry values that run across the
  * cell's whole range within that width, so the rasteriser's snap of a corner (up to 1/512
  * pixel) would move them by a large part of that range at the centres near it: drawn by
@@ -534,8 +535,9 @@ static int cancels(double ab, double cd) { return fabs(ab - cd) <= 0x1p-20 * (fa
  * line, as on a grid's singular axis), which is a line in every view: one whose triangle
  * is flat in x-w and y-w too.
  */
-static int sliver_cell(const double q[8][2], const double pt[8][3], const uint8_t tri[12][3]) {
-  for (int t = 0; t < 12; ++t) {
+static int sliver_cell(const double q[8][2], const double pt[8][3], const uint8_t (*tri)[3],
+                       int ntri) {
+  for (int t = 0; t < ntri; ++t) {
     const double *a = q[tri[t][0]], *b = q[tri[t][1]], *c = q[tri[t][2]];
     const double area2 = fabs((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
     double longest = 0;
@@ -632,7 +634,11 @@ static void cell_splits_init(void) {
  * 0): a box of more centres, or a centre that is not held by exactly one triangle facing
  * each way (a fold of the projection: a bow-tie face, a tangled cell), or held by a
  * triangle too thin (area below 2^-20 of its box's side squared) for its plane to be
- * evaluated well at the centre.
+ * evaluated well at the centre. With every cell as tets (phx_frame_desc.tets), only the
+ * sliver cells, whatever their box (up to SLIVER_CELL_CENTRES), taking every face of
+ * their tets (phx_split_tets), inner ones too: those would be snapped as the fans' are. The tets share the cell's 12 triangle faces, so the segment
+ * is their segments' sum (and cell data are constant along it); a transfer function's
+ * scalar is linear along it from entry to exit, where the tets would take it in pieces.
  *
  * The orientation of each of the 18 edges (a, b) against a centre c is affine in c:
  * orient(a, b, c) = K + cx U + cy V, with K = ax by - ay bx, U = ay - by, V = bx - ax.
@@ -681,9 +687,18 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
    * nearly edge-on (sliver_cell), and at most SLIVER_CELL_CENTRES: a larger one is drawn
    * by its fans, counted (phx_stats.sliver_fan_cells). */
   vbuf *b = &cx->f->thread[thread];
-  const int sliver = centres > CENTRE_CELL_CENTRES;
+  const int sliver = centres > CENTRE_CELL_CENTRES || cx->slivers_only;
   if (sliver) {
-    if (!sliver_cell((const double(*)[2])q, pt, S->tri)) return 0;
+    /* As tets, their inner faces too. */
+    uint8_t tt[4 * PHX_MAX_TETS][3], tets[PHX_MAX_TETS][4];
+    const int nt = cx->slivers_only ? phx_split_tets(tets, pt, ids) : 0;
+    for (int t = 0; t < nt; ++t)
+      for (int f = 0; f < 4; ++f)
+        for (int k = 0; k < 3; ++k) tt[4 * t + f][k] = tets[t][(f + k) & 3];
+    const int ok = cx->slivers_only
+                       ? sliver_cell((const double(*)[2])q, pt, (const uint8_t(*)[3])tt, 4 * nt)
+                       : sliver_cell((const double(*)[2])q, pt, S->tri, 12);
+    if (!ok) return 0;
     if (centres > SLIVER_CELL_CENTRES) {
       ++b->sliver_fans;
       return 0;
@@ -994,7 +1009,7 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     f->thread[t].n = f->thread[t].nflagged = 0, f->thread[t].nomem = 0,
     f->thread[t].slivers = f->thread[t].sliver_fans = 0;
   sink_ctx cx = {f, first, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0},
-                 NULL, NULL, 0, desc ? desc->flag_drawn : 0};
+                 NULL, NULL, 0, desc ? desc->flag_drawn : 0, desc ? desc->tets : 0};
   if (desc && desc->width > 0 && desc->height > 0 && desc->window[1] > desc->window[0] &&
       desc->window[3] > desc->window[2]) {
     /* Pixel X = (x - window[0]) / (window[1] - window[0]) width, row 0 at the bottom as

@@ -486,7 +486,7 @@ typedef struct phx_batch_desc {
   int eye_plane;
   phx_fans_sink sink;
   void *sink_user;
-  /* Optional, with emit and sink, not with tets: offered every cell that passes the
+  /* Optional, with emit and sink (and with tets too): offered every cell that passes the
    * culling and can be projected (no point flagged), before it is classified, with its
    * projected points (phx_view_project) and global point ids. It returns 1 when it drew
    * the cell itself (counted in phx_stats.centre_cells; the cell is not classified), 0 to
@@ -607,15 +607,16 @@ typedef struct phx_frame_desc {
    * rasteriser's sub-pixel grid, with its values evaluated there on its own plane, so the
    * snap moves no value off the plane. 0: the triangles as classified. */
   int width, height, subpixel_bits;
-  /* With width and height, unless no_centre_cells is set: a cell (not with tets) whose
-   * image box holds at most 9 pixel centres (PHX_SLIVER_CELL_CENTRES when one of its
+  /* With width and height, unless no_centre_cells is set: a cell whose image box holds
+   * at most 9 pixel centres (PHX_SLIVER_CELL_CENTRES when one of its
    * faces projects to a sliver, narrower than 1/32 pixel: a face seen nearly edge-on,
    * whose snapped fans would misplace the cell's whole thickness) is drawn before
    * classification, by the exact
    * segment of its triangle faces at each centre it covers (one quarter-pixel triangle
    * each, its values evaluated on the CPU in double), rather than by its case's fans:
    * counted in phx_stats.centre_cells, not in its cases. A centre where the projection
-   * folds (a bow-tie face, a tangled cell) leaves the cell to classification. */
+   * folds (a bow-tie face, a tangled cell) leaves the cell to classification. With tets,
+   * only the cells with such a sliver face (counted in phx_stats.sliver_cells too). */
   int no_centre_cells;
   /* Optional, without an order (absorption, whose sums along a ray need none): each
    * global cell's extinction, sum_bands floats (1 to 4) as the renderer multiplies them.

@@ -173,13 +173,14 @@ done
 # Faces seen nearly edge-on: along the axis of a cylindrical shell, 0.003 off it, every
 # radial face passes that close to the eye and projects to a sliver, whose fans carry the
 # cell's whole range of thickness within a fraction of the rasteriser's snap. Such cells
-# are drawn by their pixel centres, decided exactly (sliver_cell): hex and exact match
-# the reference to fp32 (the snapped slivers were 19% off at single pixels).
+# are drawn by their pixel centres, decided exactly (sliver_cell): hex, exact and tets
+# match the reference to fp32 (the snapped slivers were 19% off at single pixels; tets
+# until their sliver cells went to the centres too).
 scam='--position 0.003,0,3 --focal-point 0.003,0,0.5 --view-up 0,1,0 --view-angle 40'
 sh='gen:shell?twist=0&ni=48&nj=16&nk=16'
 "$phx" render "$sh" $scam --model xray --quantity optical-depth --size 128x128 --method reference \
   --face-model triangles -o "$tmp/er.npy" > /dev/null
-for m in hex exact; do
+for m in hex exact tets; do
   "$phx" render "$sh" $scam --model xray --quantity optical-depth --size 128x128 --method $m \
     -o "$tmp/eg.npy" > "$tmp/eg.json"
   "$phx" compare "$tmp/er.npy" "$tmp/eg.npy" > "$tmp/ec.json"
