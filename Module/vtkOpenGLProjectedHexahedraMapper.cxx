@@ -1279,7 +1279,7 @@ void vtkOpenGLProjectedHexahedraMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   SetStat(stats, "tf_cut_cells", static_cast<double>(rep.tf_cut_cells));
   {
     // What the frame approximated: once per distinct sentence, not every frame.
-    char warning[512];
+    char warning[PHX_GL_WARNING_BYTES];
     phx_gl_scene_warning(warning, sizeof warning, &rep, sd.model);
     if (warning[0] && in->LastWarning != warning)
     {

@@ -8,6 +8,7 @@
 #include <stdio.h>
 
 #include "phx.h"
+#include "phx_gl_scene.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -47,7 +48,7 @@ typedef struct cli_gpu_report {
   double sort_seconds;
   phx_sort_stats sort_stats;
   char renderer[128], version[128];
-  char warning[512]; /* phx_gl_scene_warning of the last frame, or "" */
+  char warning[PHX_GL_WARNING_BYTES]; /* phx_gl_scene_warning of the last frame, or "" */
 } cli_gpu_report;
 
 /*

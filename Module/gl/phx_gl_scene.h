@@ -175,12 +175,16 @@ typedef struct phx_gl_scene_report {
  * One sentence on what the frame of report approximated, beyond the thickness model the
  * caller chose, for a run-time warning (the CLI's stderr, the mapper's vtkWarningMacro):
  * exact segments in a view so narrow that fp32 places their rays more than 1/256 pixel
- * off (ray_pixels: a view of a few thousandths of a degree), or extinctions stored at the
- * fp32 bound in an absorption image (its optical depth there is that bound, not the
- * exact value). Writes "" and returns 0 when there is none.
+ * off (ray_pixels: a view of a few thousandths of a degree), cells with a face seen
+ * nearly edge-on too large on screen to be drawn by their centres
+ * (cases.sliver_fan_cells), or extinctions stored at the fp32 bound in an absorption
+ * image (its optical depth there is that bound, not the exact value); several joined by
+ * "; ", cut at len. Writes "" and returns 0 when there is none.
  */
 int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *report,
                          phx_gl_model model);
+/* A buffer for phx_gl_scene_warning that holds every warning at once. */
+#define PHX_GL_WARNING_BYTES 1024
 
 /*
  * Renders one frame of the data for view into the compositor's target (read it with

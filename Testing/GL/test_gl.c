@@ -1291,6 +1291,21 @@ static void test_badinput(void) {
         "a vertex count that is not a multiple of 3");
   CHECK(phx_gl_render(gl, NULL, err, sizeof err, &f, NULL, 0) == PHX_OK, "an empty frame: %s",
         err);
+  /* Every run-time warning at once fits PHX_GL_WARNING_BYTES, each named whole. */
+  phx_gl_scene_report rep;
+  memset(&rep, 0, sizeof rep);
+  rep.exact_segments = 1;
+  rep.ray_pixels = 0.3;
+  rep.cases.sliver_fan_cells = 123456789012ull;
+  rep.kappa_clamped = 123456789012ull;
+  char w[PHX_GL_WARNING_BYTES];
+  CHECK(phx_gl_scene_warning(w, sizeof w, &rep, PHX_GL_ABSORPTION) && strstr(w, "narrow") &&
+            strstr(w, "edge-on") && strstr(w, "not the exact value") && strlen(w) + 1 < sizeof w,
+        "three warnings in %zu bytes: '%s'", sizeof w, w);
+  char small[40];
+  CHECK(phx_gl_scene_warning(small, sizeof small, &rep, PHX_GL_ABSORPTION) &&
+            strlen(small) == sizeof small - 1,
+        "cut at the buffer's end: '%s'", small);
 }
 
 int main(int argc, char **argv) {
