@@ -569,7 +569,11 @@ void main() {
   // exit points (phx_frame_desc.point_scalars). Exact thickness intersects each fragment's
   // ray with the cell for its length and its scalars.
   const bool fan_scalars = u_model == 2 && u_thickness == 0;
-  if (u_thickness == 1 && (!tet || u_model == 2)) g = exact_segment(c, span);
+  // Exact thickness: a pixel-centre triangle (bit 31) with scalars (tets carry none there)
+  // has its exact segment's ends' scalars from the CPU, on the same triangle faces, in
+  // double: nothing to intersect.
+  bool centre_scalars = u_model == 2 && u_thickness == 1 && tet && !isnan(v_scalars.x + v_scalars.y);
+  if (u_thickness == 1 && (!tet || (u_model == 2 && !centre_scalars))) g = exact_segment(c, span);
   float l = g.l;
   if (!g.ok || u_thickness == 0 || tet) {
     // The fans' segment [front, back] in eye depth and its thickness, clipped to span,
@@ -599,7 +603,7 @@ void main() {
                               : -max(min(front, span.y) - max(back, span.x), 0.0);
     l = (front >= span.x && back <= span.y ? thick : part) * scale;
     if (u_model != 0) l = max(l, 0.0);
-    if (fan_scalars) {
+    if (fan_scalars || centre_scalars) {
       vec2 sc = u_perspective != 0 ? v_scalars / vec2(v_depth.x, v_depth.x - v_depth.y) : v_scalars;
       // Ends clipped by the camera plane or opaque geometry take the scalars there.
       g.sf = thick > 0.0 ? mix(sc.x, sc.y, clamp((a - front) / thick, 0.0, 1.0)) : sc.x;
@@ -615,7 +619,7 @@ void main() {
   }
   // Transfer function: cells without their ends' scalars (no exact segment: grazing
   // rays, tangled cells; and no fan scalars) use their mean scalar.
-  if (u_model == 2 && (fan_scalars ? isnan(g.sf + g.sb) : !g.ok)) {
+  if (u_model == 2 && (fan_scalars || centre_scalars ? isnan(g.sf + g.sb) : !g.ok)) {
     vec4 s03 = texelFetch(u_scalars, 2 * c), s47 = texelFetch(u_scalars, 2 * c + 1);
     g.sf = g.sb = dot(s03 + s47, vec4(0.125));
   }

@@ -117,6 +117,7 @@ typedef struct sink_ctx {
   int sum_bands;
   int flag_drawn; /* phx_frame_desc.flag_drawn */
   int slivers_only; /* every cell as tets: centre_cell takes only the sliver cells */
+  int centre_scalars_only; /* phx_frame_desc.centre_scalars_only */
 } sink_ctx;
 
 static int reserve(void **p, size_t *cap, size_t need, size_t elem) {
@@ -437,7 +438,7 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
   const unsigned flagged = fans->exact_tris;
   /* The scalars at each vertex's entry and exit points, where the fans know them. */
   float sf[PHX_MAX_FAN_VERTS], sb[PHX_MAX_FAN_VERTS];
-  if (cx->point_scalars) {
+  if (cx->point_scalars && !cx->centre_scalars_only) {
     double s8[8];
     for (int v = 0; v < 8; ++v) s8[v] = cx->point_scalars[8 * g + v];
     for (int v = 0; v < fans->nvert; ++v) {
@@ -875,7 +876,9 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
     }
   }
   if (sums) add_sums(cx, thread, g, sum_at, sum_l, sums);
-  if (n) add_cell(cx, thread, g, (size_t)n, cx->flag_drawn == 2);
+  /* With a transfer function a centre triangle's fragments read the cell's scalars, and
+   * in exact thickness its points, unless it carries the scalars at its ends. */
+  if (n) add_cell(cx, thread, g, (size_t)n, cx->flag_drawn == 2 && !cx->point_scalars);
   b->slivers += (uint32_t)sliver;
   return 1;
 }
@@ -1009,7 +1012,8 @@ int64_t phx_frame_build(const phx_gpu_vertex **verts, phx_stats *stats, phx_fram
     f->thread[t].n = f->thread[t].nflagged = 0, f->thread[t].nomem = 0,
     f->thread[t].slivers = f->thread[t].sliver_fans = 0;
   sink_ctx cx = {f, first, !view->parallel, ranges, desc ? desc->point_scalars : NULL, {0},
-                 NULL, NULL, 0, desc ? desc->flag_drawn : 0, desc ? desc->tets : 0};
+                 NULL, NULL, 0, desc ? desc->flag_drawn : 0, desc ? desc->tets : 0,
+                 desc ? desc->centre_scalars_only : 0};
   if (desc && desc->width > 0 && desc->height > 0 && desc->window[1] > desc->window[0] &&
       desc->window[3] > desc->window[2]) {
     /* Pixel X = (x - window[0]) / (window[1] - window[0]) width, row 0 at the bottom as

@@ -597,8 +597,11 @@ typedef struct phx_frame_desc {
   size_t norder;
   int eye_plane; /* phx_batch_desc.eye_plane: window covers for cells across the eye */
   /* Optional: 8 floats per global cell, its vertices' scalars (VTK_HEXAHEDRON order), for
-   * phx_gpu_vertex.sfront and sback. */
+   * phx_gpu_vertex.sfront and sback. centre_scalars_only: only the cells drawn by their
+   * centres carry them (at the exact segment's ends, in double), the fans and tets NaN
+   * (exact thickness, whose fragments take the rest from the cell's exact segment). */
   const float *point_scalars;
+  int centre_scalars_only;
   /* Optional: the image the triangles are rasterised into, width x height pixels over
    * window (which must then be set), and the rasteriser's sub-pixel precision
    * (GL_SUBPIXEL_BITS, 0: 8). With them every triangle is placed where the rasteriser can
@@ -637,7 +640,8 @@ typedef struct phx_frame_desc {
    * its fans is recorded for phx_frame_flagged, not only those with a triangle flagged
    * PHX_GPU_EXACT_BIT (tets and cells drawn by their centres read none: their thickness
    * holds); 2, every cell drawn, tets and centres too (a transfer function's fragments
-   * read their scalars there). 0: only the flagged triangles' cells. */
+   * read their scalars there), but for centres that carry their scalars (point_scalars).
+   * 0: only the flagged triangles' cells. */
   int flag_drawn;
 } phx_frame_desc;
 

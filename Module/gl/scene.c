@@ -768,8 +768,12 @@ int phx_gl_scene_render(phx_gl_scene *s, phx_gl_scene_report *rep, char *err, si
   /* Auto: the tolerance is relative to the grid's scale, its bounds' diagonal. */
   fd.auto_thickness = d->auto_thickness && d->thickness == PHX_GL_FANS;
   fd.tolerance = d->tolerance * s->diagonal;
-  /* Fans thickness with a transfer function: the fans carry their vertices' scalars. */
-  fd.point_scalars = tfm && d->thickness == PHX_GL_FANS ? s->scalars : NULL;
+  /* A transfer function: with fans thickness the fans carry their vertices' scalars. */
+  fd.point_scalars = tfm ? s->scalars : NULL;
+  /* Exact thickness: the fans' fragments take the scalars at their segment's ends from
+   * the cell's exact segment; the centre triangles carry theirs, computed on the CPU on
+   * the same triangle faces, in double, and read neither the points nor the scalars. */
+  fd.centre_scalars_only = d->thickness == PHX_GL_EXACT;
   /* Auto: cells beyond the tolerance as their tets where the optics are constant in the
    * cell (the cell data of absorption and emission); a transfer function's point scalars
    * keep the exact segment there, whose scalar model (linear along the ray between its

@@ -659,8 +659,8 @@ static double square_error(const float *img, int W, int H) {
  * whose fragments read them (phx_frame_desc.flag_drawn), compact, and draws the image of
  * every cell's points to the bit: in absorption with the centres' triangles drawn and with
  * them summed (only the cells drawn by their fans read points), in emission, and with a
- * transfer function (whose centre triangles read their cells' scalars), each also in the
- * kept frame's redraw. At 96 x 72 some cells are drawn by their centres and some by their
+ * transfer function (whose centre triangles carry their scalars from the CPU), each also in
+ * the kept frame's redraw. At 96 x 72 some cells are drawn by their centres and some by their
  * fans; at 48 x 36 all by their centres, and then absorption reads no points at all. */
 static void compact_exact(const phx_gen_grid *g, const phx_view *v, phx_gl_scene_desc sd) {
   char err[256];
@@ -706,7 +706,9 @@ static void compact_exact(const phx_gen_grid *g, const phx_view *v, phx_gl_scene
     cd.all_points_max_bytes = 1;
     scene_frame(ca, &r, scene[0], v, cd, 0);
     const uint64_t fans = (uint64_t)g->ncells - r.cases.centre_cells - r.cases.subpixel_culled;
-    const uint64_t reads = run == 3 ? fans + r.cases.centre_cells : run == 4 ? 0 : fans;
+    /* The centre triangles carry their scalars (a transfer function's too): they read no
+     * points. */
+    const uint64_t reads = run == 4 ? 0 : fans;
     printf("  exact frame %dx%d, %s, compact points: %llu cells' (%llu drawn by their "
            "centres, %llu by their fans)\n", Wc, Hc, name[run],
            (unsigned long long)r.points_cells, (unsigned long long)r.cases.centre_cells,
