@@ -953,8 +953,8 @@ int phx_gl_scene_warning(char *buf, size_t len, const phx_gl_scene_report *r,
     n += (size_t)snprintf(buf + n, len - n,
                           "%s%llu cells with a face seen nearly edge-on are too large on "
                           "screen (over %d pixel centres) to be drawn by their centres: "
-                          "near those faces their snapped fans may be off by up to the "
-                          "cell's thickness at single pixels",
+                          "near those faces their snapped triangles (fans or tets) may be "
+                          "off by up to the cell's thickness at single pixels",
                           n ? "; " : "", (unsigned long long)r->cases.sliver_fan_cells,
                           PHX_SLIVER_CELL_CENTRES);
   if (r->kappa_clamped && model == PHX_GL_ABSORPTION && n < len)
