@@ -743,7 +743,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
   phx_gpu_vertex *out = b->v + b->n;
   size_t *sum_at = b->pending;
   double *sum_l = cx->sum_kappa ? (double *)(b->pending + SLIVER_CELL_CENTRES) : NULL;
-  int n = 0, sums = 0;
+  int n = 0, sums = 0, nan_scalars = 0;
   for (double j = 0; j <= Y; ++j) {
     double rowj[18];
     const double *row = K; /* the edges' values along row j: K + j V */
@@ -873,12 +873,16 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       }
       /* Bit 31: its thickness holds in every mode (exact thickness measures no more). */
       n += centre_triangle(out + n, r, c, a, cx->perspective, (uint32_t)g | PHX_GPU_TET_BIT);
+      nan_scalars |= isnan(a[2] + a[3]);
     }
   }
   if (sums) add_sums(cx, thread, g, sum_at, sum_l, sums);
   /* With a transfer function a centre triangle's fragments read the cell's scalars, and
-   * in exact thickness its points, unless it carries the scalars at its ends. */
-  if (n) add_cell(cx, thread, g, (size_t)n, cx->flag_drawn == 2 && !cx->point_scalars);
+   * in exact thickness its points, unless it carries the scalars at its ends (not NaN
+   * ones: NaN data, whose fragments take the exact segment as the fans'). */
+  if (n)
+    add_cell(cx, thread, g, (size_t)n,
+             cx->flag_drawn == 2 && (!cx->point_scalars || nan_scalars));
   b->slivers += (uint32_t)sliver;
   return 1;
 }
