@@ -15,7 +15,8 @@ add_library(phx STATIC
   sort.c
   status.c
   counts.c
-  kd.c)
+  kd.c
+  memory.c)
 target_include_directories(phx PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/ProjectedHexahedra>)
 target_compile_options(phx PRIVATE ${PHX_WARNINGS})

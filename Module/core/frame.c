@@ -121,14 +121,7 @@ typedef struct sink_ctx {
 } sink_ctx;
 
 static int reserve(void **p, size_t *cap, size_t need, size_t elem) {
-  if (need <= *cap) return 1;
-  size_t c = *cap ? *cap : 4096;
-  while (c < need) c *= 2;
-  void *q = realloc(*p, c * elem);
-  if (!q) return 0;
-  *p = q;
-  *cap = c;
-  return 1;
+  return phx_grow(p, cap, need, elem, 4096);
 }
 
 /* One GPU vertex at pixel (X, Y) with values a (corner.a). */

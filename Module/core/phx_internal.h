@@ -124,6 +124,10 @@ static inline unsigned phx_sign_byte(const uint64_t m[2], int e) {
 /* Fills the table; p must pass phx_coords_in_range. */
 void phx_edge_table_init(phx_edge_table *t, const double p[8][3]);
 
+/* Grows *p (*cap elements of elem bytes) to hold need, doubling from first (memory.c).
+ * Returns 0 when out of memory (or past SIZE_MAX bytes), with *p and *cap as they were. */
+int phx_grow(void **p, size_t *cap, size_t need, size_t elem, size_t first);
+
 /* floor(x), without a libm call (x86-64's baseline has no rounding instruction) where x is
  * small enough to truncate exactly; on the per-cell path. */
 static inline double phx_floor(double x) {

@@ -696,14 +696,7 @@ static uint64_t crossing_key(const rblock *B, int32_t block, const int64_t ijk[3
 }
 
 static int grow(void **p, size_t *cap, size_t need, size_t elem) {
-  if (need <= *cap) return 1;
-  size_t c = *cap ? *cap : 64;
-  while (c < need) c *= 2;
-  void *q = realloc(*p, c * elem);
-  if (!q) return 0;
-  *p = q;
-  *cap = c;
-  return 1;
+  return phx_grow(p, cap, need, elem, 64);
 }
 
 static void push_seg(scratch *s, double t0, double t1, int32_t block, int64_t cell) {
