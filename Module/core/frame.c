@@ -40,6 +40,9 @@
 #define SLIVER_HEIGHT (1.0 / 32)
 #define SLIVER_CELL_CENTRES PHX_SLIVER_CELL_CENTRES
 #define CENTRE_CELL_CENTRES 9
+/* centre_cell's per-thread scratch: per box centre its 4 values and a held flag (more
+ * than the sums' pixel and length). */
+#define PENDING_BYTES ((size_t)SLIVER_CELL_CENTRES * (4 * sizeof(double) + 1))
 
 /* One thread's vertices. Padded to 128 bytes (two cache lines: a line and its
  * prefetch pair), so that threads appending to their own buffers never write a line
@@ -52,12 +55,13 @@ typedef struct vbuf {
   size_t nflagged, flagged_cap;
   float *sum;      /* phx_frame_desc.sum_kappa: this thread's sums */
   uint64_t summed; /* the centres it added there in this build */
-  /* centre_cell's pending sums (SLIVER_CELL_CENTRES pixels, then as many lengths). */
-  size_t *pending;
+  /* centre_cell's pending centres (PENDING_BYTES): the sums (SLIVER_CELL_CENTRES pixels,
+   * then as many lengths), or each box centre's values and whether it is held. */
+  void *pending;
   uint32_t slivers, sliver_fans; /* phx_stats.sliver_cells and sliver_fan_cells */
   int nomem;
   char pad[128 - 4 * sizeof(size_t) - sizeof(phx_gpu_vertex *) - sizeof(int64_t *) -
-           sizeof(float *) - sizeof(uint64_t) - sizeof(size_t *) - 2 * sizeof(uint32_t) -
+           sizeof(float *) - sizeof(uint64_t) - sizeof(void *) - 2 * sizeof(uint32_t) -
            sizeof(int)];
 } vbuf;
 typedef char vbuf_is_128_bytes[sizeof(vbuf) == 128 ? 1 : -1];
@@ -323,6 +327,54 @@ static int centre_triangle(phx_gpu_vertex *out, const raster *r, const double c[
   for (int k = 0; k < 3; ++k)
     put_vertex(&out[k], r, c[0] + around[k][0], c[1] + around[k][1], a, perspective, id);
   return 3;
+}
+
+/*
+ * The triangles of a cell's held pixel centres (held[k] for box centre k, row-major,
+ * cols a row, from centre (x0, y0) in pixels; values vals[k], as corner.a): two centres
+ * side by side in a row, or else one above the other, share one triangle on the plane
+ * through their values (constant across the pair); a centre left alone gets its own
+ * quarter-pixel triangle (centre_triangle). The pair's triangle, from its first centre
+ * (0, 0) to its second (1, 0) along the pair, has corners (-0.4, -0.3), (1.4, -0.3) and
+ * (0.5, 0.9): both centres at least 0.14 pixel inside it, every other centre at least 0.46
+ * outside, far more than any snap (GL's coarsest, 1/16 pixel); it is snapped and its
+ * values evaluated at the snapped corners on its plane (place_triangle), so each centre
+ * still gets its own values. Clears held. Returns the number of vertices written (at
+ * most 8 a centre).
+ */
+static int pair_triangles(phx_gpu_vertex *out, const raster *r, const double (*vals)[4],
+                          uint8_t *held, int cols, int rows, double x0, double y0,
+                          int perspective, uint32_t id) {
+  static const double along[3][2] = {{-0.4, -0.3}, {1.4, -0.3}, {0.5, 0.9}};
+  int n = 0;
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i) {
+      const int k = j * cols + i;
+      if (!held[k]) continue;
+      held[k] = 0;
+      const double c[2] = {x0 + i, y0 + j};
+      const int right = i + 1 < cols && held[k + 1], below = !right && j + 1 < rows && held[k + cols];
+      if (!right && !below) {
+        n += centre_triangle(out + n, r, c, vals[k], perspective, id);
+        continue;
+      }
+      const int other = right ? k + 1 : k + cols;
+      held[other] = 0;
+      corner q[3];
+      for (int v = 0; v < 3; ++v) {
+        /* Along the pair: x for a row, y for a column (the row's triangle turned a
+         * quarter counter-clockwise, which keeps it counter-clockwise). */
+        const double t = along[v][0], u = along[v][1];
+        const double X = right ? c[0] + t : c[0] - u, Y = right ? c[1] + u : c[1] + t;
+        q[v].x = (X - r->ox) * r->isx;
+        q[v].y = (Y - r->oy) * r->isy;
+        for (int w = 0; w < 4; ++w) q[v].a[w] = vals[k][w] + (vals[other][w] - vals[k][w]) * t;
+        q[v].sf = (float)(perspective ? q[v].a[2] / q[v].a[0] : q[v].a[2]);
+        q[v].sb = (float)(perspective ? q[v].a[3] / (q[v].a[0] - q[v].a[1]) : q[v].a[3]);
+      }
+      n += place_triangle(out + n, r, q, perspective, id);
+    }
+  return n;
 }
 
 /*
@@ -727,15 +779,20 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
   /* Written past the end of the thread's vertices (up to 3 a centre), and kept only
    * when the cell is drawn; the sums wait in the thread's pending arrays. */
   if (b->nomem) return 1;
-  if (!reserve((void **)&b->v, &b->cap, b->n + 3 * (size_t)centres, sizeof *b->v) ||
-      (cx->sum_kappa && !b->pending &&
-       !(b->pending = (size_t *)malloc(SLIVER_CELL_CENTRES * (sizeof(size_t) + sizeof(double)))))) {
+  if (!reserve((void **)&b->v, &b->cap, b->n + 8 * (size_t)centres, sizeof *b->v) ||
+      (!b->pending && !(b->pending = malloc(PENDING_BYTES)))) {
     b->nomem = 1;
     return 1;
   }
   phx_gpu_vertex *out = b->v + b->n;
-  size_t *sum_at = b->pending;
-  double *sum_l = cx->sum_kappa ? (double *)(b->pending + SLIVER_CELL_CENTRES) : NULL;
+  size_t *sum_at = (size_t *)b->pending;
+  double *sum_l = (double *)(sum_at + SLIVER_CELL_CENTRES);
+  /* Without sums: box centre k (row-major from the first) holds values vals[k] when
+   * held[k]; drawn once every centre is known (pair_triangles). */
+  double(*vals)[4] = (double(*)[4])b->pending;
+  uint8_t *held = (uint8_t *)(vals + SLIVER_CELL_CENTRES);
+  const int cols = (int)X + 1;
+  if (!cx->sum_kappa) memset(held, 0, (size_t)centres);
   int n = 0, sums = 0, nan_scalars = 0;
   for (double j = 0; j <= Y; ++j) {
     double rowj[18];
@@ -864,11 +921,16 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
         ++sums;
         continue;
       }
-      /* Bit 31: its thickness holds in every mode (exact thickness measures no more). */
-      n += centre_triangle(out + n, r, c, a, cx->perspective, (uint32_t)g | PHX_GPU_TET_BIT);
+      const int k = (int)j * cols + (int)i;
+      memcpy(vals[k], a, sizeof a);
+      held[k] = 1;
       nan_scalars |= isnan(a[2] + a[3]);
     }
   }
+  /* Bit 31: its thickness holds in every mode (exact thickness measures no more). */
+  if (!cx->sum_kappa)
+    n = pair_triangles(out, r, vals, held, cols, (int)Y + 1, x0, y0, cx->perspective,
+                       (uint32_t)g | PHX_GPU_TET_BIT);
   if (sums) add_sums(cx, thread, g, sum_at, sum_l, sums);
   /* With a transfer function a centre triangle's fragments read the cell's scalars, and
    * in exact thickness its points, unless it carries the scalars at its ends (not NaN

@@ -1523,24 +1523,83 @@ static void test_frame(void) {
   phx_gen_free(&g);
 }
 
-/* The triangles of a frame (3 vertices each) in a canonical order: by cell, then by the
- * first corner's position. */
-static int cmp_triangle(const void *a, const void *b) {
-  const phx_gpu_vertex *x = (const phx_gpu_vertex *)a, *y = (const phx_gpu_vertex *)b;
-  const uint32_t a_cell = x->cell & ~PHX_GPU_TET_BIT, b_cell = y->cell & ~PHX_GPU_TET_BIT;
-  if (a_cell != b_cell) return a_cell < b_cell ? -1 : 1;
-  for (int k = 0; k < 3; ++k) {
-    if (x[k].x != y[k].x) return x[k].x < y[k].x ? -1 : 1;
-    if (x[k].y != y[k].y) return x[k].y < y[k].y ? -1 : 1;
+/* What a frame's triangles give each pixel centre they cover, as the shader interpolates
+ * them (front and thickness linearly in the image; the scalars, in perspective, times
+ * 1 / depth): one sample per centre and cell. */
+typedef struct centre_sample {
+  int64_t pixel;
+  uint32_t cell;
+  double v[4]; /* front, thickness, scalar in, scalar out */
+} centre_sample;
+
+static int cmp_sample(const void *a, const void *b) {
+  const centre_sample *x = (const centre_sample *)a, *y = (const centre_sample *)b;
+  if (x->pixel != y->pixel) return x->pixel < y->pixel ? -1 : 1;
+  return x->cell < y->cell ? -1 : x->cell > y->cell;
+}
+
+/* The samples of nv vertices drawn into a W x H image over window w, sorted by pixel and
+ * cell; NULL when one triangle has a centre on an edge (both frames here keep centres
+ * well inside their triangles). *n: how many. */
+static centre_sample *frame_samples(size_t *n, const phx_gpu_vertex *t, int64_t nv, int W,
+                                    int H, const double w[4], int perspective) {
+  size_t cap = 1024, m = 0;
+  centre_sample *out = malloc(cap * sizeof *out);
+  const double sx = W / (w[1] - w[0]), sy = H / (w[3] - w[2]);
+  for (int64_t k = 0; k + 2 < nv; k += 3) {
+    double X[3], Y[3];
+    for (int c = 0; c < 3; ++c) {
+      X[c] = (t[k + c].x - w[0]) * sx;
+      Y[c] = (t[k + c].y - w[2]) * sy;
+    }
+    const double area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
+    if (!(area > 0)) continue;
+    const int i0 = (int)floor(fmin(X[0], fmin(X[1], X[2]))), i1 = (int)ceil(fmax(X[0], fmax(X[1], X[2])));
+    const int j0 = (int)floor(fmin(Y[0], fmin(Y[1], Y[2]))), j1 = (int)ceil(fmax(Y[0], fmax(Y[1], Y[2])));
+    for (int j = j0 < 0 ? 0 : j0; j <= j1 && j < H; ++j)
+      for (int i = i0 < 0 ? 0 : i0; i <= i1 && i < W; ++i) {
+        const double cx = i + 0.5, cy = j + 0.5;
+        double b[3];
+        for (int c = 0; c < 3; ++c) {
+          const int p = (c + 1) % 3, q = (c + 2) % 3;
+          b[c] = ((X[p] - cx) * (Y[q] - cy) - (X[q] - cx) * (Y[p] - cy)) / area;
+        }
+        if (b[0] < 0 || b[1] < 0 || b[2] < 0) continue;
+        if (b[0] == 0 || b[1] == 0 || b[2] == 0) {
+          free(out);
+          return NULL;
+        }
+        if (m == cap) out = realloc(out, (cap *= 2) * sizeof *out);
+        centre_sample *o = &out[m++];
+        o->pixel = (int64_t)j * W + i;
+        o->cell = t[k].cell & ~PHX_GPU_TET_BIT;
+        double f = 0, th = 0, s0 = 0, s1 = 0;
+        for (int c = 0; c < 3; ++c) {
+          const phx_gpu_vertex *v = &t[k + c];
+          const double wf = perspective ? v->front : 1, wb = perspective ? v->front - v->thick : 1;
+          f += b[c] * v->front;
+          th += b[c] * v->thick;
+          s0 += b[c] * v->sfront * wf;
+          s1 += b[c] * v->sback * wb;
+        }
+        o->v[0] = f;
+        o->v[1] = th;
+        o->v[2] = perspective ? s0 / f : s0;
+        o->v[3] = perspective ? s1 / (f - th) : s1;
+      }
   }
-  return 0;
+  qsort(out, m, sizeof *out, cmp_sample);
+  *n = m;
+  return out;
 }
 
 /* Cells drawn by their centres (phx_frame_desc.no_centre_cells unset) against the same
  * cells classified and drawn by their fans' values at the centres: on planar-faced cells
  * (an affine lattice) the fans' thickness is exact (design.md's case table), so the two
- * independent computations must give the same triangles at the same places with the same
- * values, to fp32; and scalars linear in space the same scalars. */
+ * independent computations must give the same pixel centres, each once a cell, with the
+ * same values, to fp32 (the centre cells' values on their triangles' planes: a triangle a
+ * centre, or one for two neighbouring centres); and scalars linear in space the same
+ * scalars. */
 static void test_centres(void) {
   enum { N = 13 }; /* points a side: 12^3 cells */
   double *xyz = malloc(3 * sizeof *xyz * N * N * N);
@@ -1570,7 +1629,8 @@ static void test_centres(void) {
   for (int parallel = 0; parallel < 2; ++parallel) {
     const phx_view view = view_along(dir, at, parallel, 4);
     const double half = parallel ? view.parallel_scale : view.tan_half_angle;
-    phx_gpu_vertex *tri[2] = {NULL, NULL};
+    centre_sample *smp[2] = {NULL, NULL};
+    size_t ns[2] = {0, 0};
     int64_t nv[2];
     phx_stats st[2];
     for (int m = 0; m < 2; ++m) {
@@ -1587,9 +1647,8 @@ static void test_centres(void) {
       nv[m] = phx_frame_build(&v, &st[m], f[m], &b, 1, &view, &fd);
       CHECK(nv[m] > 0 && nv[m] % 3 == 0, "%lld vertices", (long long)nv[m]);
       if (nv[m] <= 0) continue;
-      tri[m] = malloc((size_t)nv[m] * sizeof *tri[m]);
-      memcpy(tri[m], v, (size_t)nv[m] * sizeof *tri[m]);
-      qsort(tri[m], (size_t)nv[m] / 3, 3 * sizeof *tri[m], cmp_triangle);
+      smp[m] = frame_samples(&ns[m], v, nv[m], fd.width, fd.height, fd.window, !parallel);
+      CHECK(smp[m] != NULL, "no centre on a triangle's edge");
     }
     printf("  %s: %llu (and %llu) of %lld cells by their centres; %lld and %lld vertices\n",
            parallel ? "parallel" : "perspective", (unsigned long long)st[0].centre_cells,
@@ -1600,25 +1659,27 @@ static void test_centres(void) {
               phx_stats_total(&st[0]) == (uint64_t)ncells,
           "%s: %llu centre cells, every cell counted once", parallel ? "parallel" : "perspective",
           (unsigned long long)st[0].centre_cells);
-    int same = nv[0] == nv[1] && tri[0] && tri[1];
+    int same = smp[0] && smp[1] && ns[0] == ns[1] && ns[0] > 0;
     double worst[4] = {0, 0, 0, 0};
-    for (int64_t k = 0; same && k < nv[0]; ++k) {
-      const phx_gpu_vertex *x = &tri[0][k], *y = &tri[1][k];
-      /* Centre triangles carry their thickness in every mode (PHX_GPU_TET_BIT). */
-      same &= x->cell == (y->cell | PHX_GPU_TET_BIT) && x->x == y->x && x->y == y->y;
-      const double got[4] = {x->front, x->thick, x->sfront, x->sback};
-      const double want[4] = {y->front, y->thick, y->sfront, y->sback};
+    for (size_t k = 0; same && k < ns[0]; ++k) {
+      const centre_sample *x = &smp[0][k], *y = &smp[1][k];
+      same &= x->pixel == y->pixel && x->cell == y->cell;
       for (int u = 0; u < 4; ++u)
-        worst[u] = fmax(worst[u], fabs(got[u] - want[u]) / fmax(fabs(want[u]), 1e-3));
+        worst[u] = fmax(worst[u], fabs(x->v[u] - y->v[u]) / fmax(fabs(y->v[u]), 1e-3));
     }
-    printf("  %s: largest relative differences front %.3g, thickness %.3g, scalars %.3g %.3g\n",
-           parallel ? "parallel" : "perspective", worst[0], worst[1], worst[2], worst[3]);
-    CHECK(same, "%s: the same triangles at the same places", parallel ? "parallel" : "perspective");
+    /* No centre twice for one cell. */
+    for (size_t k = 1; same && k < ns[0]; ++k)
+      same &= smp[0][k].pixel != smp[0][k - 1].pixel || smp[0][k].cell != smp[0][k - 1].cell;
+    printf("  %s: %zu and %zu centre samples; largest relative differences front %.3g, "
+           "thickness %.3g, scalars %.3g %.3g\n",
+           parallel ? "parallel" : "perspective", ns[0], ns[1], worst[0], worst[1], worst[2],
+           worst[3]);
+    CHECK(same, "%s: the same centres, each once a cell", parallel ? "parallel" : "perspective");
     CHECK(worst[0] <= 1e-5 && worst[1] <= 1e-4 && worst[2] <= 1e-5 && worst[3] <= 1e-5,
           "%s: values as the fans' (front %g, thickness %g, scalars %g %g)",
           parallel ? "parallel" : "perspective", worst[0], worst[1], worst[2], worst[3]);
-    free(tri[0]);
-    free(tri[1]);
+    free(smp[0]);
+    free(smp[1]);
   }
   phx_frame_destroy(f[0]);
   phx_frame_destroy(f[1]);
