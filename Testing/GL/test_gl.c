@@ -552,9 +552,13 @@ static void test_sums(void) {
                 (unsigned long long)rt.cases.summed_centres);
           CHECK(ra.cases.summed_centres > (uint64_t)pixels / 2, "only %llu centres summed",
                 (unsigned long long)ra.cases.summed_centres);
-          CHECK(ra.gl.triangles + ra.cases.summed_centres == rt.gl.triangles,
-                "%llu triangles + %llu summed, against %llu triangles",
-                (unsigned long long)ra.gl.triangles, (unsigned long long)ra.cases.summed_centres,
+          /* Each summed centre is one fragment the GPU no longer draws (drawn, it is a
+           * centre triangle's, or one of a pair's two). */
+          CHECK(ra.gl.fragments + ra.cases.summed_centres == rt.gl.fragments &&
+                    ra.gl.triangles < rt.gl.triangles,
+                "%llu fragments + %llu summed, against %llu fragments (triangles %llu, %llu)",
+                (unsigned long long)ra.gl.fragments, (unsigned long long)ra.cases.summed_centres,
+                (unsigned long long)rt.gl.fragments, (unsigned long long)ra.gl.triangles,
                 (unsigned long long)rt.gl.triangles);
           CHECK(ra.passes == (s ? 1u : 2u), "%llu passes", (unsigned long long)ra.passes);
           CHECK(top > 0.5 && worst <= 2e-6 * top, "sums differ from triangles by %g of %g",
