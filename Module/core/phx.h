@@ -616,7 +616,8 @@ typedef struct phx_frame_desc {
    * whose snapped fans would misplace the cell's whole thickness) is drawn before
    * classification, by the exact
    * segment of its triangle faces at each centre it covers (one quarter-pixel triangle
-   * each, its values evaluated on the CPU in double), rather than by its case's fans:
+   * each, or one for two neighbouring centres, its values evaluated on the CPU in double),
+   * rather than by its case's fans:
    * counted in phx_stats.centre_cells, not in its cases. A centre where the projection
    * folds (a bow-tie face, a tangled cell) leaves the cell to classification. With tets,
    * only the cells with such a sliver face (counted in phx_stats.sliver_cells too). */
