@@ -339,8 +339,9 @@ static int centre_triangle(phx_gpu_vertex *out, const raster *r, const double c[
  * (0.5, 0.9): both centres at least 0.14 pixel inside it, every other centre at least 0.46
  * outside, far more than any snap (GL's coarsest, 1/16 pixel); it is snapped and its
  * values evaluated at the snapped corners on its plane (place_triangle), so each centre
- * still gets its own values. Clears held. Returns the number of vertices written (at
- * most 8 a centre).
+ * still gets its own values; in perspective only where that plane keeps the corners'
+ * ends in front of the eye. Clears held. Returns the number of vertices written (at most
+ * 8 a centre).
  */
 static int pair_triangles(phx_gpu_vertex *out, const raster *r, const double (*vals)[4],
                           uint8_t *held, int cols, int rows, double x0, double y0,
@@ -359,8 +360,8 @@ static int pair_triangles(phx_gpu_vertex *out, const raster *r, const double (*v
         continue;
       }
       const int other = right ? k + 1 : k + cols;
-      held[other] = 0;
       corner q[3];
+      int ok = 1;
       for (int v = 0; v < 3; ++v) {
         /* Along the pair: x for a row, y for a column (the row's triangle turned a
          * quarter counter-clockwise, which keeps it counter-clockwise). */
@@ -371,7 +372,16 @@ static int pair_triangles(phx_gpu_vertex *out, const raster *r, const double (*v
         for (int w = 0; w < 4; ++w) q[v].a[w] = vals[k][w] + (vals[other][w] - vals[k][w]) * t;
         q[v].sf = (float)(perspective ? q[v].a[2] / q[v].a[0] : q[v].a[2]);
         q[v].sb = (float)(perspective ? q[v].a[3] / (q[v].a[0] - q[v].a[1]) : q[v].a[3]);
+        /* In perspective a corner stores its scalars over 1 / depth (put_vertex): the
+         * plane, extrapolated past the pair, must keep both ends in front of the eye there
+         * (two centres of one cell 3.5 times as deep as each other would not). */
+        ok &= !perspective || (q[v].a[0] > 0 && q[v].a[0] - q[v].a[1] > 0);
       }
+      if (!ok) {
+        n += centre_triangle(out + n, r, c, vals[k], perspective, id);
+        continue; /* the other centre later, on its own */
+      }
+      held[other] = 0;
       n += place_triangle(out + n, r, q, perspective, id);
     }
   return n;
