@@ -354,7 +354,8 @@ static int pair_triangles(phx_gpu_vertex *out, const raster *r, const double (*v
       if (!held[k]) continue;
       held[k] = 0;
       const double c[2] = {x0 + i, y0 + j};
-      const int right = i + 1 < cols && held[k + 1], below = !right && j + 1 < rows && held[k + cols];
+      const int right = i + 1 < cols && held[k + 1];
+      const int below = !right && j + 1 < rows && held[k + cols];
       if (!right && !below) {
         n += centre_triangle(out + n, r, c, vals[k], perspective, id);
         continue;
@@ -583,8 +584,8 @@ static int cancels(double ab, double cd) { return fabs(ab - cd) <= 0x1p-20 * (fa
 
 /*
  * Whether one of the cell's ntri triangles (its 12 triangle faces, or its tets' faces; q:
- * its corners in pixels, pt: projected, with w) projects to a sliver: narrower than SLIVER_HEIGHT pixels across its longest
- * side, a face seen nearly edge-on. Its fans would carry values that run across the
+ * its corners in pixels, pt: projected, with w) projects to a sliver: narrower than
+ * SLIVER_HEIGHT pixels across its longest side, a face seen nearly edge-on. Its fans would carry values that run across the
  * cell's whole range within that width, so the rasteriser's snap of a corner (up to 1/512
  * pixel) would move them by a large part of that range at the centres near it: drawn by
  * its centres instead, decided exactly. Not a face collapsed in space (its corners on a
@@ -620,7 +621,7 @@ static int sliver_cell(const double q[8][2], const double pt[8][3], const uint8_
  * corner 3 (cell_face order), clear when from 0 to 2. Each face splits along the
  * diagonal through its corner of lowest global id (the triangle faces of the exact
  * segment, the tets and the reference), so which split a cell takes depends on its ids
- * alone. Built once (splits_init).
+ * alone. Built once (cell_splits_init).
  */
 typedef struct cell_split {
   uint8_t tri[12][3];  /* each counter-clockwise seen from outside a cell of positive volume */
@@ -692,9 +693,10 @@ static void cell_splits_init(void) {
  * triangle too thin (area below 2^-20 of its box's side squared) for its plane to be
  * evaluated well at the centre. With every cell as tets (phx_frame_desc.tets), only the
  * sliver cells, whatever their box (up to SLIVER_CELL_CENTRES), taking every face of
- * their tets (phx_split_tets), inner ones too: those would be snapped as the fans' are. The tets share the cell's 12 triangle faces, so the segment
- * is their segments' sum (and cell data are constant along it); a transfer function's
- * scalar is linear along it from entry to exit, where the tets would take it in pieces.
+ * their tets (phx_split_tets), inner ones too: those would be snapped as the fans' are.
+ * The tets share the cell's 12 triangle faces, so the segment is their segments' sum
+ * (and cell data are constant along it); a transfer function's scalar is linear along it
+ * from entry to exit, where the tets would take it in pieces.
  *
  * The orientation of each of the 18 edges (a, b) against a centre c is affine in c:
  * orient(a, b, c) = K + cx U + cy V, with K = ax by - ay bx, U = ay - by, V = bx - ax.
@@ -777,17 +779,13 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
   for (int e = 0; e < 18; ++e) {
     const double *p = lq[S->ends[e][0]], *o = lq[S->ends[e][1]];
     K[e] = p[0] * o[1] - p[1] * o[0];
+    U[e] = p[1] - o[1];
+    V[e] = o[0] - p[0];
   }
-  if (X > 0 || Y > 0)
-    for (int e = 0; e < 18; ++e) {
-      const double *p = lq[S->ends[e][0]], *o = lq[S->ends[e][1]];
-      U[e] = p[1] - o[1];
-      V[e] = o[0] - p[0];
-    }
   /* What the cell draws, kept until every centre is known to be its own: triangles, or
    * (with sums) each centre's pixel and length. */
-  /* Written past the end of the thread's vertices (up to 3 a centre), and kept only
-   * when the cell is drawn; the sums wait in the thread's pending arrays. */
+  /* Written past the end of the thread's vertices (at most 8 a centre, pair_triangles),
+   * and kept only when the cell is drawn; the sums wait in the thread's pending arrays. */
   if (b->nomem) return 1;
   if (!reserve((void **)&b->v, &b->cap, b->n + 8 * (size_t)centres, sizeof *b->v) ||
       (!b->pending && !(b->pending = malloc(PENDING_BYTES)))) {
@@ -892,7 +890,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       /* Exactly one facing each way, or a fold (or an edge of the silhouette through the
        * centre on one side only: no segment). */
       if (!front || !back || (front & (front - 1)) || (back & (back - 1))) return 0;
-      double hit[2][2]; /* the front-facing and back-facing holder: depth value (w or d), scalar value */
+      double hit[2][2]; /* front- and back-facing holder: depth value (w or d), scalar */
       for (int h = 0; h < 2; ++h) {
         const int t = __builtin_ctz(h ? back : front);
         /* Corner k's weight: the value of the edge opposite it (from corner k + 1). */
