@@ -1840,9 +1840,12 @@ std::string StripLegacyMetadata(const std::string &text) {
 // mesh pass ignores a failed read of the points and, the stream's error cleared by the
 // array reader's look for METADATA, goes on from the word that failed. Here both passes
 // stop at the first failure with an error: the information pass once it has the extent
-// (DIMENSIONS or EXTENT), the mesh pass at POINT_DATA or CELL_DATA, whose arrays VTK's
-// ReadPointData and ReadCellData read (they check ReadFieldData). BLANKING, a keyword of
-// files before version 4, is not read.
+// (DIMENSIONS or EXTENT), the mesh pass at the first error any read raises. The sections
+// are read here too (POINTS, FIELD, POINT_DATA, CELL_DATA and their arrays), each array
+// by VTK's ReadArray after its claim is checked against the bytes left in the file:
+// ReadArray allocates what a declaration claims before it reads a value, and aborted on
+// a FIELD array of 2e14 tuples that fuzz_io wrote. BLANKING, a keyword of files before
+// version 4, is not read; nor are lookup tables, which are skipped.
 class LegacyGridReader : public vtkStructuredGridReader {
 public:
   static LegacyGridReader *New();
@@ -1856,6 +1859,8 @@ public:
     return grid ? this->Scan(fname, grid, nullptr) : 0;
   }
 
+  Messages *Sink = nullptr; // where RunReader collects this reader's errors
+
 protected:
   LegacyGridReader() = default;
   ~LegacyGridReader() override = default;
@@ -1866,37 +1871,41 @@ protected:
     if (!this->OpenVTKFile(fname.c_str()) || !this->ReadHeader(fname.c_str())) {
       return 0; // VTK has said why
     }
-    auto fail = [this](const std::string &why) {
-      vtkErrorMacro(<< why);
-      this->CloseVTKFile();
-      return 0;
-    };
+    std::istream *is = this->GetIStream();
+    const std::streampos here = is->tellg();
+    is->seekg(0, std::ios::end);
+    this->Size = double(is->tellg());
+    is->seekg(here);
+    if (!(this->Size >= 0) || here < 0) {
+      this->Size = HUGE_VAL; // a stream that cannot tell: no claim is checked
+    }
     char line[256];
     if (!this->ReadString(line) || std::strncmp(this->LowerCase(line), "dataset", 7) != 0 ||
         !this->ReadString(line) ||
         std::strncmp(this->LowerCase(line), "structured_grid", 15) != 0) {
-      return fail("not a legacy STRUCTURED_GRID file");
+      return this->Fail("not a legacy STRUCTURED_GRID file");
     }
     bool dimsRead = false;
     vtkIdType points = -1;
-    while (this->ReadString(line)) {
+    bool more = this->ReadString(line) != 0; // line holds the next keyword
+    while (more) {
       const std::string word = this->LowerCase(line);
+      bool next = false; // the section read ends at the next keyword, in line
       if (word.compare(0, 5, "field") == 0) {
-        vtkFieldData *fd = this->ReadFieldData();
-        if (!fd) {
-          return fail("the dataset's FIELD block does not parse");
+        vtkNew<vtkFieldData> fd;
+        if (!this->ReadField(fd)) {
+          return this->Fail("the dataset's FIELD block does not parse");
         }
         if (grid) {
           grid->SetFieldData(fd);
         }
-        fd->Delete();
       } else if (word.compare(0, 10, "dimensions") == 0 || word.compare(0, 6, "extent") == 0) {
         const bool dims = word[0] == 'd';
         int e[6];
         for (int k = 0; k < (dims ? 3 : 6); ++k) {
           if (!this->Read(e + k)) {
-            return fail(dims ? "DIMENSIONS is not followed by three integers"
-                             : "EXTENT is not followed by six integers");
+            return this->Fail(dims ? "DIMENSIONS is not followed by three integers"
+                                   : "EXTENT is not followed by six integers");
           }
         }
         if (dims) {
@@ -1911,23 +1920,32 @@ protected:
       } else if (!grid) {
         break; // the grid's data before its size: the mesh pass says so
       } else if (word.compare(0, 6, "points") == 0) {
-        if (!this->Read(&points) || points < 0 || !this->ReadPointCoordinates(grid, points)) {
-          return fail("cannot read the POINTS section");
+        char type[256];
+        vtkSmartPointer<vtkAbstractArray> a;
+        if (!this->Read(&points) || points < 0 || !this->ReadString(type) ||
+            !(a = this->Values(type, points, 3, "POINTS")) || !vtkDataArray::SafeDownCast(a)) {
+          return this->Fail("cannot read the POINTS section");
         }
+        vtkNew<vtkPoints> pts;
+        pts->SetData(vtkDataArray::SafeDownCast(a));
+        grid->SetPoints(pts);
       } else if (word.compare(0, 9, "cell_data") == 0 || word.compare(0, 10, "point_data") == 0) {
         const bool cells = word[0] == 'c';
         vtkIdType n = -1;
+        const char *section = cells ? "CELL_DATA" : "POINT_DATA";
         if (!this->Read(&n) || n != (cells ? grid->GetNumberOfCells() : points)) {
-          return fail(std::string(cells ? "CELL_DATA" : "POINT_DATA") +
-                      " does not give the grid's number of " + (cells ? "cells" : "points"));
+          return this->Fail(std::string(section) + " does not give the grid's number of " +
+                            (cells ? "cells" : "points"));
         }
-        if (!(cells ? this->ReadCellData(grid, n) : this->ReadPointData(grid, n))) {
-          return fail(std::string("cannot read the ") + (cells ? "CELL_DATA" : "POINT_DATA"));
+        vtkDataSetAttributes *attrs =
+            cells ? static_cast<vtkDataSetAttributes *>(grid->GetCellData()) : grid->GetPointData();
+        if (!this->ReadAttributes(attrs, n, section, line, next)) {
+          return 0;
         }
-        break;
       } else {
-        return fail("unknown keyword " + Printable(word.substr(0, 40)));
+        return this->Fail("unknown keyword " + Printable(word.substr(0, 40)));
       }
+      more = next || this->ReadString(line) != 0;
     }
     this->CloseVTKFile();
     if (!dimsRead) {
@@ -1940,6 +1958,159 @@ protected:
     }
     return 1;
   }
+
+private:
+  int Fail(const std::string &why) {
+    vtkErrorMacro(<< why);
+    this->CloseVTKFile();
+    return 0;
+  }
+
+  size_t Errors() const { return this->Sink ? this->Sink->reader.size() + this->Sink->errors.size() : 0; }
+
+  // n tuples of comps values of `type`, read by VTK's ReadArray once the bytes left in the
+  // stream can hold them: ascii values take at least 2 bytes (" 0"), binary ones their
+  // type's size (bits an eighth), strings 1 (a newline, or a length). Null after an error
+  // message, VTK's or the claim's, the array's read having raised any.
+  vtkSmartPointer<vtkAbstractArray> Values(const char *type, vtkIdType n, vtkIdType comps,
+                                           const std::string &what) {
+    const double values = double(n) * double(comps);
+    const bool bits = Lower(type) == "bit", binary = this->GetFileType() == VTK_BINARY;
+    const int tb = bits ? 0 : TypeBytes(type);
+    const bool strings = tb == 0 && !bits;
+    const double need = strings ? values
+                        : !binary ? 2 * values
+                        : bits    ? std::ceil(values / 8)
+                                  : values * tb;
+    const std::streampos at = this->GetIStream()->tellg();
+    const double left = at < 0 ? HUGE_VAL : std::max(this->Size - double(at), 0.0);
+    if (need > left) {
+      vtkErrorMacro(<< what << " claims " << Count(n) << " tuples of " << comps
+                    << (strings ? " strings" : comps == 1 ? " value" : " values")
+                    << ", which take at least "
+                    << Bytes(need) << " in " << (binary ? "binary" : "ascii")
+                    << "; the file holds " << Bytes(left) << " after its declaration");
+      return nullptr;
+    }
+    const size_t before = this->Errors();
+    vtkSmartPointer<vtkAbstractArray> a;
+    a.TakeReference(this->ReadArray(type, n, comps));
+    return this->Errors() > before ? nullptr : a;
+  }
+
+  // An array named by the file (its name as vtkWriter encodes it) into fd.
+  bool Named(vtkFieldData *fd, vtkAbstractArray *a, const char *encoded) {
+    if (!a) {
+      return false;
+    }
+    std::vector<char> name(std::strlen(encoded) + 1);
+    this->DecodeString(name.data(), encoded);
+    a->SetName(name.data());
+    fd->AddArray(a);
+    return true;
+  }
+
+  // A FIELD block after its keyword: its name, its array count, and per array "name
+  // components tuples type" and the values (NULL_ARRAY: none).
+  bool ReadField(vtkFieldData *fd) {
+    char name[256], type[256];
+    int arrays = 0;
+    if (!this->ReadString(name) || !this->Read(&arrays) || arrays < 0) {
+      return false;
+    }
+    for (int k = 0; k < arrays; ++k) {
+      int comps = 0;
+      vtkIdType tuples = 0;
+      if (!this->ReadString(name)) {
+        return false;
+      }
+      if (std::strcmp(name, "NULL_ARRAY") == 0) {
+        continue;
+      }
+      if (!this->Read(&comps) || !this->Read(&tuples) || !this->ReadString(type) ||
+          comps < 1 || tuples < 0 ||
+          !this->Named(fd, this->Values(type, tuples, comps,
+                                        "the FIELD array " + Printable(std::string(name).substr(0, 40))),
+                       name)) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // The arrays of a POINT_DATA or CELL_DATA section of n tuples, to the end of the file
+  // or to the next section (its keyword left in line, and more set).
+  bool ReadAttributes(vtkDataSetAttributes *attrs, vtkIdType n, const char *section,
+                      char (&line)[256], bool &more) {
+    const bool binary = this->GetFileType() == VTK_BINARY;
+    const char *bytes = binary ? "unsigned_char" : "float"; // colours and lookup tables
+    char name[256], type[256], key[256];
+    while (this->ReadString(line)) {
+      const std::string w = this->LowerCase(line);
+      auto starts = [&w](const char *k) { return w.compare(0, std::strlen(k), k) == 0; };
+      std::string what = std::string(section) + " " + Printable(w.substr(0, 40));
+      for (auto &c : what) {
+        c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      }
+      if (starts("point_data") || starts("cell_data")) {
+        more = true;
+        return true;
+      } else if (starts("field")) {
+        if (!this->ReadField(attrs)) {
+          return this->Fail(std::string("cannot read a FIELD block of the ") + section), false;
+        }
+        continue;
+      }
+      bool ok = false;
+      if (starts("scalars")) {
+        int comps = 1;
+        ok = this->ReadString(name) && this->ReadString(type) && this->ReadString(key);
+        if (ok && std::strcmp(this->LowerCase(key), "lookup_table") != 0) {
+          comps = std::atoi(key);
+          ok = comps >= 1 && this->ReadString(key);
+        }
+        ok = ok && std::strcmp(this->LowerCase(key), "lookup_table") == 0 &&
+             this->ReadString(key) && this->Named(attrs, this->Values(type, n, comps, what), name);
+      } else if (starts("color_scalars")) {
+        int comps = 0;
+        ok = this->ReadString(name) && this->Read(&comps) && comps >= 1 &&
+             this->Named(attrs, this->Values(bytes, n, comps, what), name);
+      } else if (starts("lookup_table")) {
+        int size = 0;
+        ok = this->ReadString(name) && this->Read(&size) && size >= 0 &&
+             this->Values(bytes, size, 4, what) != nullptr;
+      } else if (starts("texture_coordinates")) {
+        int dim = 0;
+        ok = this->ReadString(name) && this->Read(&dim) && dim >= 1 && dim <= 3 &&
+             this->ReadString(type) && this->Named(attrs, this->Values(type, n, dim, what), name);
+      } else {
+        static const struct {
+          const char *key;
+          int comps;
+        } kFixed[] = {{"vectors", 3},    {"normals", 3},      {"tensors6", 6},   {"tensors", 9},
+                      {"global_ids", 1}, {"pedigree_ids", 1}, {"edge_flags", 1}};
+        int comps = 0;
+        for (const auto &f : kFixed) {
+          if (comps == 0 && starts(f.key)) {
+            comps = f.comps;
+          }
+        }
+        if (comps == 0) {
+          return this->Fail(std::string("unknown keyword ") + Printable(w.substr(0, 40)) +
+                            " in the " + section),
+                 false;
+        }
+        ok = this->ReadString(name) && this->ReadString(type) &&
+             this->Named(attrs, this->Values(type, n, comps, what), name);
+      }
+      if (!ok) {
+        return this->Fail("cannot read the " + what), false;
+      }
+    }
+    return true;
+  }
+
+  double Size = HUGE_VAL; // the stream's bytes
 };
 vtkStandardNewMacro(LegacyGridReader);
 
@@ -1960,6 +2131,7 @@ bool ReadLegacy(const std::string &path, Messages &m, Output &out) {
   }
   vtkNew<LegacyGridReader> grid;
   grid->SetFileName(path.c_str());
+  grid->Sink = &m;
   // VTK 9.2's METADATA parser (vtkDataReader::ReadInformation) loops without end on a
   // damaged INFORMATION block (found by fuzz_io: a 582-byte file hung phx). The blocks
   // hold only component names and information keys, which phx does not use: they are

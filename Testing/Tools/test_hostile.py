@@ -127,6 +127,24 @@ def main():
     refused("binary legacy .vtk with 1e6 points in 4 KB", ["binary.vtk", "binary coordinates"],
             "stats", p)
 
+    # Legacy .vtk arrays whose declarations claim more than the file holds: VTK allocates
+    # the claim before it reads a value, and aborted on a FIELD array of 2e14 tuples (found
+    # by fuzz_io). Every array is checked, in ascii and binary, before VTK reads it.
+    cube8 = "DIMENSIONS 2 2 2\nPOINTS 8 float\n" + "0 " * 24 + "\n"
+    p = write("field.vtk", head % "ASCII" + cube8 + "CELL_DATA 1\nFIELD FieldData 1\n"
+              "Momentum 3 200000000000000 float\n0 1 2\n")
+    refused("legacy .vtk with a FIELD array of 2e14 tuples",
+            ["field.vtk", "the FIELD array Momentum claims 2e+14 tuples of 3 values"], "stats", p)
+    p = write("scalars.vtk", (head % "BINARY" + "DIMENSIONS 2 2 2\nPOINTS 8 float\n").encode()
+              + b"\0" * 96 + b"\nPOINT_DATA 8\nSCALARS s float 100000000\nLOOKUP_TABLE default\n"
+              + b"\0" * 32)
+    refused("binary legacy .vtk with SCALARS of 1e8 components",
+            ["scalars.vtk", "POINT_DATA SCALARS claims 8 tuples of 100000000 values"], "stats", p)
+    p = write("lut.vtk", head % "ASCII" + cube8 + "POINT_DATA 8\nSCALARS s float 1\n"
+              "LOOKUP_TABLE t\n0 1 2 3 4 5 6 7\nLOOKUP_TABLE t 1000000000\n0 0 0 1\n")
+    refused("legacy .vtk with a LOOKUP_TABLE of 1e9 colours", ["lut.vtk", "LOOKUP_TABLE claims 1e+09 tuples of 4"],
+            "stats", p)
+
     # A valid legacy file whose point data names an array field_1: VTK 9.2's information
     # pass read every word of the file and took any starting with "field" for a FIELD block
     # (SIGSEGV on this valid file); the loader's own pass stops at the dimensions.
