@@ -276,7 +276,12 @@ extern "C" void OnAbort(int) {
     buf[len] = buf[len] >= 32 && buf[len] < 127 ? buf[len] : '?';
     ++len;
   }
-  Put(out, buf, len);
+  if (len == 0) {
+    static const char kNone[] = "it printed nothing";
+    Put(out, kNone, sizeof kNone - 1);
+  } else {
+    Put(out, buf, len);
+  }
   Put(out, "\n", 1);
   _exit(2);
 }

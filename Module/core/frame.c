@@ -285,19 +285,14 @@ static int place_triangle(phx_gpu_vertex *out, const raster *r, const corner c[3
 }
 
 /* Whether pixel centre c lies in counter-clockwise triangle p, decided exactly, with the
- * top-left rule for a centre on an edge (owns_edge: an edge a to b of a counter-clockwise
- * triangle is owned when it runs downwards, or leftwards along a row): of two triangles
- * sharing an edge, exactly one holds it, as a rasteriser decides. When it does, l[k] is orient(p[k + 1], p[k + 2], c) as filtered
- * (phx_orient2d_filtered): corner k's barycentric weight times twice the area. */
-static int owns_edge(const double a[2], const double b[2]) {
-  return b[1] < a[1] || (b[1] == a[1] && b[0] < a[0]);
-}
-
+ * top-left rule for a centre on an edge (phx_owns_edge). When it does, l[k] is
+ * orient(p[k + 1], p[k + 2], c) as filtered (phx_orient2d_filtered): corner k's
+ * barycentric weight times twice the area. */
 static int holds_centre(double l[3], const double p[3][2], const double c[2]) {
   for (int k = 0; k < 3; ++k) {
     const double *a = p[k], *b = p[k == 2 ? 0 : k + 1];
     const int o = phx_orient2d_filtered(a, b, c, &l[k == 0 ? 2 : k - 1]);
-    if (o < 0 || (o == 0 && !owns_edge(a, b))) return 0;
+    if (o < 0 || (o == 0 && !phx_owns_edge(a, b))) return 0;
   }
   return 1;
 }
@@ -546,18 +541,16 @@ static void sink(void *user, int thread, int64_t cell, phx_case kase, const phx_
                (cx->flag_drawn == 1 && !fans->tet));
 }
 
-/* The length along its ray of the segment at pixel centre c with values a (as
- * centre_triangle draws them), as the shader measures it (fan.frag.glsl): the thickness
- * in eye depth, times the ray's length per unit depth in perspective; cut to [0, stop] in
- * eye depth (a parallel view's camera plane, the opaque depth at pixel at). */
-static double centre_length(const sink_ctx *cx, const double c[2], const double a[4],
+/* The length along its ray of the segment at pixel centre c from eye depth front, thick
+ * deep, as the shader measures it (fan.frag.glsl): the thickness in eye depth, times the
+ * ray's length per unit depth in perspective; cut to [0, stop] in eye depth (a parallel
+ * view's camera plane, the opaque depth at pixel at). */
+static double centre_length(const sink_ctx *cx, const double c[2], double front, double thick,
                             size_t at) {
   const raster *r = &cx->r;
-  double front = a[0], thick = a[1], scale = 1;
+  double scale = 1;
   if (cx->perspective) {
     const double x = (c[0] - r->ox) * r->isx, y = (c[1] - r->oy) * r->isy;
-    front = 1 / a[0];
-    thick = a[1] / a[0] / (a[0] - a[1]);
     scale = sqrt(1 + x * x + y * y);
   }
   const double back = front + thick, stop = cx->sum_stop ? cx->sum_stop[at] : HUGE_VAL;
@@ -681,7 +674,7 @@ static void cell_splits_init(void) {
  * for a cell with a face seen nearly edge-on, sliver_cell), offered before
  * classification (phx_batch_desc.cell_sink), drawn by the exact segment at each centre:
  * its 12 triangles (cell_split) are taken in the image, in double; which of them hold
- * the centre is decided exactly (with the top-left rule, owns_edge, on the same pixel
+ * the centre is decided exactly (with the top-left rule, phx_owns_edge, on the same pixel
  * positions of the same points as the fans of a neighbour, so a centre on a shared edge
  * goes to exactly one of two cells), and the depth and the scalars at the centre's ray's
  * entry and exit are those two triangles' planes there (1 / depth, and scalar / depth,
@@ -842,7 +835,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       /* The triangles holding the centre: held when the three orientations agree (their
        * sign is the way the triangle faces: they add up to twice its area), a centre on
        * an edge going to the triangle that owns the edge by the top-left rule
-       * (owns_edge). Bit t of front / back: triangle t holds it facing forwards /
+       * (phx_owns_edge). Bit t of front / back: triangle t holds it facing forwards /
        * backwards. */
       const uint32_t zero = ~(pos | neg) & 0x3ffffu;
       uint32_t front = 0, back = 0;
@@ -880,7 +873,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
           for (int k = 0; k < 3 && owned; ++k)
             if (sg[k] == 0) {
               /* The edge as the triangle runs counter-clockwise: a to b. */
-              owned = owns_edge(q[S->tri[t][facing > 0 ? k : (k + 1) % 3]],
+              owned = phx_owns_edge(q[S->tri[t][facing > 0 ? k : (k + 1) % 3]],
                                 q[S->tri[t][facing > 0 ? (k + 1) % 3 : k]]);
             }
           if (owned) *(facing > 0 ? &front : &back) |= 1u << t;
@@ -890,7 +883,8 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
       /* Exactly one facing each way, or a fold (or an edge of the silhouette through the
        * centre on one side only: no segment). */
       if (!front || !back || (front & (front - 1)) || (back & (back - 1))) return 0;
-      double hit[2][2]; /* front- and back-facing holder: depth value (w or d), scalar */
+      /* Front- and back-facing holder: depth value (w or d; with sums the eye depth), scalar. */
+      double hit[2][2];
       for (int h = 0; h < 2; ++h) {
         const int t = __builtin_ctz(h ? back : front);
         /* Corner k's weight: the value of the edge opposite it (from corner k + 1). */
@@ -901,34 +895,40 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
           l[k] = x > 0 ? E[x - 1] : -E[-x - 1];
           area += l[k];
         }
+        /* The triangle's longer side of its box: its edges' largest |U| or |V| (the
+         * corners' differences in y and x). */
         double side = 0;
-        for (int a = 0; a < 2; ++a) {
-          const double u0 = q[T[0]][a], u1 = q[T[1]][a], u2 = q[T[2]][a];
-          const double top = u0 > u1 ? (u0 > u2 ? u0 : u2) : (u1 > u2 ? u1 : u2);
-          const double bot = u0 < u1 ? (u0 < u2 ? u0 : u2) : (u1 < u2 ? u1 : u2);
-          side = top - bot > side ? top - bot : side;
+        for (int k = 0; k < 3; ++k) {
+          const int x = S->tedge[t][k], e = x > 0 ? x - 1 : -x - 1;
+          side = fmax(side, fmax(fabs(U[e]), fabs(V[e])));
         }
         if (!(fabs(area) > 0x1p-20 * side * side)) return 0;
         double z = 0, sz = 0;
-        for (int k = 0; k < 3; ++k) {
-          const double wk = pt[T[k]][2];
-          z += l[k] * wk;
-          sz += l[k] * s8[T[k]] * (cx->perspective ? wk : 1.0);
+        for (int k = 0; k < 3; ++k) z += l[k] * pt[T[k]][2];
+        if (cx->sum_kappa) {
+          /* The eye depth: the interpolated 1 / depth's reciprocal in perspective. */
+          hit[h][0] = cx->perspective ? area / z : z / area;
+          continue;
         }
+        for (int k = 0; k < 3; ++k)
+          sz += l[k] * s8[T[k]] * (cx->perspective ? pt[T[k]][2] : 1.0);
         const double inv = 1 / area;
         hit[h][0] = z * inv;
         hit[h][1] = sz * inv;
+      }
+      if (cx->sum_kappa) {
+        /* The segment's eye depths (a NaN one gives no length). */
+        const double front = fmin(hit[0][0], hit[1][0]), thick = fmax(hit[0][0], hit[1][0]) - front;
+        if (!(thick > 0) || !isfinite(front) || !isfinite(thick)) continue; /* no length */
+        sum_at[sums] = (size_t)(r->h - c[1] - 0.5) * (size_t)r->w + (size_t)(c[0] - 0.5);
+        sum_l[sums] = centre_length(cx, c, front, thick, sum_at[sums]);
+        ++sums;
+        continue;
       }
       const int near = (hit[1][0] < hit[0][0]) != cx->perspective;
       const double *F = hit[near], *B = hit[!near];
       const double a[4] = {F[0], cx->perspective ? F[0] - B[0] : B[0] - F[0], F[1], B[1]};
       if (!(a[1] > 0) || !isfinite(a[0]) || !isfinite(a[1])) continue; /* no length */
-      if (cx->sum_kappa) {
-        sum_at[sums] = (size_t)(r->h - c[1] - 0.5) * (size_t)r->w + (size_t)(c[0] - 0.5);
-        sum_l[sums] = centre_length(cx, c, a, sum_at[sums]);
-        ++sums;
-        continue;
-      }
       const int k = (int)j * cols + (int)i;
       memcpy(vals[k], a, sizeof a);
       held[k] = 1;

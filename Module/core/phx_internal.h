@@ -124,6 +124,14 @@ static inline unsigned phx_sign_byte(const uint64_t m[2], int e) {
 /* Fills the table; p must pass phx_coords_in_range. */
 void phx_edge_table_init(phx_edge_table *t, const double p[8][3]);
 
+/* Whether a pixel centre exactly on the edge a -> b of a counter-clockwise triangle is the
+ * triangle's, by the top-left rule: the edge runs downwards, or leftwards along a row. Of
+ * two triangles on the two sides of an edge (which run it in opposite directions) exactly
+ * one gets it, as a rasteriser decides. */
+static inline int phx_owns_edge(const double a[2], const double b[2]) {
+  return b[1] < a[1] || (b[1] == a[1] && b[0] < a[0]);
+}
+
 /* Grows *p (*cap elements of elem bytes) to hold need, doubling from first (memory.c).
  * Returns 0 when out of memory (or past SIZE_MAX bytes), with *p and *cap as they were. */
 int phx_grow(void **p, size_t *cap, size_t need, size_t elem, size_t first);

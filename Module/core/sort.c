@@ -1181,28 +1181,16 @@ typedef struct abuf {
 static void abuf_push(abuf *ab, double depth, int64_t cell, int32_t pixel, int exit) {
   if (ab->n == ab->cap) {
     if (ab->nomem) return;
-    const size_t cap = ab->cap ? 2 * ab->cap : 4096;
-    abuf_entry *e =
-        cap < SIZE_MAX / sizeof *e ? (abuf_entry *)realloc(ab->e, cap * sizeof *e) : NULL;
-    if (!e) {
+    if (!phx_grow((void **)&ab->e, &ab->cap, ab->n + 1, sizeof *ab->e, 4096)) {
       ab->nomem = 1;
       return;
     }
-    ab->e = e;
-    ab->cap = cap;
   }
   abuf_entry *x = &ab->e[ab->n++];
   x->depth = depth;
   x->cell = cell;
   x->pixel = pixel;
   x->exit = exit;
-}
-
-/* Whether a pixel centre exactly on the edge p -> q of a counter-clockwise triangle is the
- * triangle's: a rule on the edge's direction, so that of two triangles on the two sides of
- * an edge (which run it in opposite directions) exactly one gets it. */
-static int owns_edge(const double *p, const double *q) {
-  return q[1] < p[1] || (q[1] == p[1] && q[0] < p[0]);
 }
 
 /* Twice the signed area of a, b, c in plain floating point (interpolation only). */
@@ -1235,7 +1223,8 @@ static void abuf_triangle(abuf *ab, const double S[3][2], const double Z[3], int
   if (!(fi1 >= 0) || !(fi0 <= W - 1) || !(fj1 >= 0) || !(fj0 <= H - 1)) return;
   const int i0 = fi0 > 0 ? (int)fi0 : 0, i1 = fi1 < W - 1 ? (int)fi1 : ab->width - 1;
   const int j0 = fj0 > 0 ? (int)fj0 : 0, j1 = fj1 < H - 1 ? (int)fj1 : ab->height - 1;
-  const int own[3] = {owns_edge(P[0], P[1]), owns_edge(P[1], P[2]), owns_edge(P[2], P[0])};
+  const int own[3] = {phx_owns_edge(P[0], P[1]), phx_owns_edge(P[1], P[2]),
+                      phx_owns_edge(P[2], P[0])};
   for (int j = j0; j <= j1; ++j) {
     const double cy = s * ((H - 2.0 * j - 1.0) / H);
     for (int i = i0; i <= i1; ++i) {
