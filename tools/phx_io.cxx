@@ -5,6 +5,7 @@
 #include "phx_xml_reader.h"
 
 #include <vtkAlgorithm.h>
+#include <vtkBase64Utilities.h>
 #include <vtkCGNSReader.h>
 #include <vtkCallbackCommand.h>
 #include <vtkCellData.h>
@@ -724,6 +725,36 @@ std::string ExtentText(const long long e[6]) {
   return s;
 }
 
+// The block count that opens a zlib-compressed array's header (header_type, 4 or 8 bytes,
+// little- or big-endian), from raw bytes or base64 text; -1 when there are too few. VTK
+// allocates the header's block sizes from it before it reads them.
+double CompressedBlocks(const std::string &bytes, bool base64, int intBytes, bool big) {
+  unsigned char b[12] = {0};
+  size_t n = 0;
+  if (base64) {
+    // The header is encoded on its own; its first int is in the first 8 or 12 characters.
+    std::string chars;
+    for (size_t k = 0; k < bytes.size() && chars.size() < 16; ++k) {
+      if (!std::isspace(static_cast<unsigned char>(bytes[k]))) {
+        chars += bytes[k];
+      }
+    }
+    n = vtkBase64Utilities::DecodeSafely(reinterpret_cast<const unsigned char *>(chars.data()),
+                                         chars.size() / 4 * 4, b, sizeof b);
+  } else {
+    n = std::min(bytes.size(), sizeof b);
+    std::memcpy(b, bytes.data(), n);
+  }
+  if (n < size_t(intBytes)) {
+    return -1;
+  }
+  double v = 0;
+  for (int k = 0; k < intBytes; ++k) {
+    v = v * 256 + b[big ? k : intBytes - 1 - k];
+  }
+  return v;
+}
+
 // Checks a .vts file's claims: the WholeExtent and Piece extents against the bytes their
 // points' coordinates take at the least, and the arrays declared in the first kScan bytes
 // (or up to <AppendedData>, where binary starts). Arrays declared later are left out, so
@@ -738,10 +769,31 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
   text.resize(std::fread(&text[0], 1, kScan, fp));
   std::fclose(fp);
   const size_t appended = text.find("<AppendedData");
+  std::string tail; // the start of the appended data, after its '_'
+  bool appendedBase64 = false;
   if (appended != std::string::npos) {
+    const size_t mark = text.find('_', appended);
+    const size_t close = text.find('>', appended);
+    if (mark != std::string::npos && close < mark) {
+      tail = text.substr(mark + 1);
+      appendedBase64 = Lower(Attribute(text.substr(appended + 1, close - appended - 1),
+                                       "encoding")) == "base64";
+    }
     text.resize(appended);
   }
-  bool compressed = false, haveWhole = false;
+  bool compressed = false, haveWhole = false, big = false;
+  int intBytes = 4; // header_type
+  // A compressed array's block count: VTK allocates its block sizes (intBytes each)
+  // before it reads them, so the count must fit in the file.
+  auto blocksFit = [&](double blocks, const std::string &name) {
+    if (blocks * intBytes <= size) {
+      return true;
+    }
+    why = "the compressed array " + (name.empty() ? "" : Printable(name) + " ") + "claims " +
+          Count(blocks) + " blocks, whose sizes alone take " + Bytes(blocks * intBytes) +
+          "; the file holds " + Bytes(size);
+    return false;
+  };
   long long whole[6] = {0, 0, 0, 0, 0, 0};
   double wholeN[3] = {0, 0, 0};
   double piecePoints = 0, pieceCells = 0; // the current piece
@@ -764,6 +816,8 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
     const std::string name = tag.substr(0, nameEnd);
     if (name == "VTKFile") {
       compressed = !Attribute(tag, "compressor").empty();
+      intBytes = Lower(Attribute(tag, "header_type")) == "uint64" ? 8 : 4;
+      big = Lower(Attribute(tag, "byte_order")) == "bigendian";
     } else if (name == "StructuredGrid") {
       const std::string we = Attribute(tag, "WholeExtent");
       if (!we.empty() && !(haveWhole = ParseExtent(we, whole, wholeN, why)) && !why.empty()) {
@@ -827,6 +881,22 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
           why = "the extent " + ExtentText(whole) + " claims " + Count(pts) + " points of " +
                 Count(comps) + " components (" + Bytes(pts * comps * typeBytes) +
                 " of coordinates); a " + Bytes(size) + " file holds at most " + Bytes(bound);
+          return false;
+        }
+      }
+      if (compressed && (format == "binary" || format == "appended")) {
+        const std::string arrayName = Attribute(tag, "Name");
+        double blocks = -1;
+        if (format == "binary") {
+          blocks = CompressedBlocks(text.substr(gt + 1, 64), true, intBytes, big);
+        } else {
+          const double at = std::strtod(Attribute(tag, "offset").c_str(), nullptr);
+          if (at >= 0 && at < double(tail.size())) {
+            blocks = CompressedBlocks(tail.substr(static_cast<size_t>(at), 64), appendedBase64,
+                                      intBytes, big);
+          }
+        }
+        if (blocks >= 0 && !blocksFit(blocks, arrayName)) {
           return false;
         }
       }
@@ -1494,7 +1564,8 @@ bool CheckPlot3DMetaFiles(const std::string &meta, std::string &why) {
     bool blameQ = false;
     std::string w;
     if (!CheckPlot3DFiles(pq.first, pq.second, c, w, blameQ)) {
-      why = "the file it names, " + (blameQ ? shown : pq.first) + ": " + w;
+      // The name as the .p3d gives it may be anything: made printable and cut short.
+      why = "the file it names, " + Printable(blameQ ? shown : pq.first) + ": " + w;
       return false;
     }
   }

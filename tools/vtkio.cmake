@@ -8,8 +8,9 @@
 # the Makefile installs their development packages (mpi-default-dev, libhdf5-mpi-dev).
 
 # vtkMultiBlockPLOT3DReader and vtkPlot3DMetaReader live in IOParallel, vtkCGNSReader in
-# IOCGNSReader, vtkXMLStructuredGridReader in IOXML, vtkDataSetReader in IOLegacy.
-set(PHX_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel IOXML IOLegacy
+# IOCGNSReader, vtkXMLStructuredGridReader in IOXML, vtkDataSetReader in IOLegacy,
+# vtkBase64Utilities in IOCore.
+set(PHX_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel IOCore IOXML IOLegacy
   IOParallel IOCGNSReader)
 find_package(VTK REQUIRED COMPONENTS ${PHX_VTK_COMPONENTS})
 set(PHX_VTK_TARGETS)

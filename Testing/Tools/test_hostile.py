@@ -8,7 +8,7 @@ give 134), exactly one line on stderr, and the words saying what is wrong. Then 
 --max-memory refuses a valid grid it cannot hold, with both sizes, and accepts one it can.
 A few valid files that VTK's readers alone got wrong must read (one grid, its cell count).
 """
-import gzip, json, os, struct, subprocess, sys, tempfile, time
+import base64, gzip, json, os, struct, subprocess, sys, tempfile, time
 
 PHX = sys.argv[1]
 DATA = sys.argv[2] if len(sys.argv) > 2 else ""  # ../shared/data, for the damaged real file
@@ -89,6 +89,20 @@ def main():
         f.write(vts("0 2000000000 0 1 0 1").encode())
     refused("a gzipped .vts whose extent is 0..2e9", ["huge-extent.vts.gz", "holds at most"],
             "stats", p)
+
+    # A zlib-compressed .vts array whose header claims 2^31 blocks, inline and appended:
+    # VTK allocated 8.6 GB for their sizes before reading one (found by fuzz_io).
+    head = struct.pack("<IIII", 2**31, 32768, 0, 0)
+    inline = vts("0 1 0 1 0 1", compressed=True).replace("0 " * 24, base64.b64encode(head).decode())
+    p = write("blocks.vts", inline)
+    refused("a compressed .vts array of 2^31 blocks", ["blocks.vts", "claims 2.1e+09 blocks"],
+            "stats", p)
+    appended = inline.rstrip("\n").replace('format="binary">\n' + base64.b64encode(head).decode(),
+                              'format="appended" offset="0">').replace(
+        "</VTKFile>", '<AppendedData encoding="raw">_').encode() + head + b"</AppendedData></VTKFile>"
+    p = write("blocks-appended.vts", appended)
+    refused("an appended compressed .vts array of 2^31 blocks",
+            ["blocks-appended.vts", "claims 2.1e+09 blocks"], "stats", p)
 
     # PLOT3D: a multi-grid header claiming 2^31-1 grids (VTK reached 8.3 GB on it), with and
     # without Fortran record markers, in both byte orders; and grids of absurd dimensions.
