@@ -900,7 +900,8 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
         double side = 0;
         for (int k = 0; k < 3; ++k) {
           const int x = S->tedge[t][k], e = x > 0 ? x - 1 : -x - 1;
-          side = fmax(side, fmax(fabs(U[e]), fabs(V[e])));
+          const double u = fabs(U[e]), v = fabs(V[e]), m = u > v ? u : v;
+          side = m > side ? m : side;
         }
         if (!(fabs(area) > 0x1p-20 * side * side)) return 0;
         double z = 0, sz = 0;
@@ -917,8 +918,9 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
         hit[h][1] = sz * inv;
       }
       if (cx->sum_kappa) {
-        /* The segment's eye depths (a NaN one gives no length). */
-        const double front = fmin(hit[0][0], hit[1][0]), thick = fmax(hit[0][0], hit[1][0]) - front;
+        /* The segment's eye depths (a NaN one gives a NaN thickness: no length). */
+        const double d0 = hit[0][0], d1 = hit[1][0];
+        const double front = d0 < d1 ? d0 : d1, thick = (d0 < d1 ? d1 : d0) - front;
         if (!(thick > 0) || !isfinite(front) || !isfinite(thick)) continue; /* no length */
         sum_at[sums] = (size_t)(r->h - c[1] - 0.5) * (size_t)r->w + (size_t)(c[0] - 0.5);
         sum_l[sums] = centre_length(cx, c, front, thick, sum_at[sums]);
