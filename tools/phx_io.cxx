@@ -70,6 +70,7 @@ namespace {
 // outside printable ASCII become \xNN, and the text is cut at kMaxMessage characters
 // (ending in "...").
 constexpr size_t kMaxMessage = 200;
+constexpr size_t kMaxExplanation = 400; // a whole error's text after "FILE: "
 
 std::string Printable(const std::string &text) {
   std::string out;
@@ -443,6 +444,10 @@ void WriteError(char *err, size_t errlen, const std::string &where, const std::s
       c = '?';
     }
   }
+  // Bounded, whatever a file made the message quote (a name, an attribute's text).
+  if (said.size() > kMaxExplanation) {
+    said = said.substr(0, kMaxExplanation - 3) + "...";
+  }
   std::string line = where + ": " + said;
   for (char &c : line) {
     if (c == '\n' || c == '\r' || c == '\t') {
@@ -707,7 +712,7 @@ bool ParseExtent(const std::string &text, long long e[6], double n[3], std::stri
       return false;
     }
     if (errno == ERANGE || e[k] > INT32_MAX || e[k] < INT32_MIN) {
-      why = "the extent \"" + text + "\" is outside the range of VTK's int indices";
+      why = "the extent \"" + Printable(text) + "\" is outside the range of VTK's int indices";
       return false;
     }
     p = end;
