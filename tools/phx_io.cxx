@@ -763,29 +763,42 @@ double CompressedBlocks(const std::string &bytes, bool base64, int intBytes, boo
 // Checks a .vts file's claims: the WholeExtent and Piece extents against the bytes their
 // points' coordinates take at the least, and the arrays declared in the first kScan bytes
 // (or up to <AppendedData>, where binary starts). Arrays declared later are left out, so
-// the estimate stays a lower bound. A file that is not XML is left to VTK's message.
+// the estimate stays a lower bound. A zlib-compressed array's block count (the first int
+// of its header, inline or appended) must fit in the file: VTK allocates the blocks'
+// sizes from it before reading them. A file that is not XML is left to VTK's message.
 bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string &why) {
   const size_t kScan = 1 << 20;
   FILE *fp = std::fopen(path.c_str(), "rb");
   if (!fp) {
     return true;
   }
+  std::unique_ptr<FILE, int (*)(FILE *)> closer(fp, std::fclose);
   std::string text(kScan, '\0');
   text.resize(std::fread(&text[0], 1, kScan, fp));
-  std::fclose(fp);
   const size_t appended = text.find("<AppendedData");
-  std::string tail; // the start of the appended data, after its '_'
+  double dataAt = -1; // the file offset of the appended data, after its '_'
   bool appendedBase64 = false;
   if (appended != std::string::npos) {
     const size_t mark = text.find('_', appended);
     const size_t close = text.find('>', appended);
     if (mark != std::string::npos && close < mark) {
-      tail = text.substr(mark + 1);
+      dataAt = double(mark + 1);
       appendedBase64 = Lower(Attribute(text.substr(appended + 1, close - appended - 1),
                                        "encoding")) == "base64";
     }
     text.resize(appended);
   }
+  // 64 bytes of the appended data from offset at (fewer at the file's end).
+  auto appendedBytes = [&](double at) {
+    std::string bytes(64, '\0');
+    const double from = dataAt + at;
+    if (dataAt < 0 || !(at >= 0) || from >= size ||
+        fseeko(fp, static_cast<off_t>(from), SEEK_SET) != 0) {
+      return std::string();
+    }
+    bytes.resize(std::fread(&bytes[0], 1, bytes.size(), fp));
+    return bytes;
+  };
   bool compressed = false, haveWhole = false, big = false;
   int intBytes = 4; // header_type
   // A compressed array's block count: VTK allocates its block sizes (intBytes each)
@@ -895,11 +908,9 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
         if (format == "binary") {
           blocks = CompressedBlocks(text.substr(gt + 1, 64), true, intBytes, big);
         } else {
-          const double at = std::strtod(Attribute(tag, "offset").c_str(), nullptr);
-          if (at >= 0 && at < double(tail.size())) {
-            blocks = CompressedBlocks(tail.substr(static_cast<size_t>(at), 64), appendedBase64,
-                                      intBytes, big);
-          }
+          blocks = CompressedBlocks(
+              appendedBytes(std::strtod(Attribute(tag, "offset").c_str(), nullptr)),
+              appendedBase64, intBytes, big);
         }
         if (blocks >= 0 && !blocksFit(blocks, arrayName)) {
           return false;

@@ -103,6 +103,13 @@ def main():
     p = write("blocks-appended.vts", appended)
     refused("an appended compressed .vts array of 2^31 blocks",
             ["blocks-appended.vts", "claims 2.1e+09 blocks"], "stats", p)
+    # ... and past the first MiB, which the header scan reads: the header is read where
+    # its offset points.
+    far = appended.replace(b'offset="0"', b'offset="2000000"').replace(
+        b"_" + head, b"_" + b"\0" * 2000000 + head)
+    p = write("blocks-far.vts", far)
+    refused("an appended compressed .vts array of 2^31 blocks 2 MB in",
+            ["blocks-far.vts", "claims 2.1e+09 blocks"], "stats", p)
 
     # PLOT3D: a multi-grid header claiming 2^31-1 grids (VTK reached 8.3 GB on it), with and
     # without Fortran record markers, in both byte orders; and grids of absurd dimensions.
