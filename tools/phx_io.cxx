@@ -783,8 +783,8 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
     const size_t close = text.find('>', appended);
     if (mark != std::string::npos && close < mark) {
       dataAt = double(mark + 1);
-      appendedBase64 = Lower(Attribute(text.substr(appended + 1, close - appended - 1),
-                                       "encoding")) == "base64";
+      appendedBase64 =
+          Lower(Attribute(text.substr(appended + 1, close - appended - 1), "encoding")) == "base64";
     }
     text.resize(appended);
   }
@@ -909,8 +909,8 @@ bool CheckVtsClaims(const std::string &path, double size, Claim &c, std::string 
           blocks = CompressedBlocks(text.substr(gt + 1, 64), true, intBytes, big);
         } else {
           blocks = CompressedBlocks(
-              appendedBytes(std::strtod(Attribute(tag, "offset").c_str(), nullptr)),
-              appendedBase64, intBytes, big);
+              appendedBytes(std::strtod(Attribute(tag, "offset").c_str(), nullptr)), appendedBase64,
+              intBytes, big);
         }
         if (blocks >= 0 && !blocksFit(blocks, arrayName)) {
           return false;
@@ -2058,7 +2058,9 @@ private:
     return 0;
   }
 
-  size_t Errors() const { return this->Sink ? this->Sink->reader.size() + this->Sink->errors.size() : 0; }
+  size_t Errors() const {
+    return this->Sink ? this->Sink->reader.size() + this->Sink->errors.size() : 0;
+  }
 
   // n tuples of comps values of `type`, read by VTK's ReadArray once the bytes left in the
   // stream can hold them: ascii values take at least 2 bytes (" 0"), binary ones their
@@ -2070,7 +2072,7 @@ private:
     const bool bits = Lower(type) == "bit", binary = this->GetFileType() == VTK_BINARY;
     const int tb = bits ? 0 : TypeBytes(type);
     const bool strings = tb == 0 && !bits;
-    const double need = strings ? values
+    const double need = strings   ? values
                         : !binary ? 2 * values
                         : bits    ? std::ceil(values / 8)
                                   : values * tb;
@@ -2078,10 +2080,12 @@ private:
     const double left = at < 0 ? HUGE_VAL : std::max(this->Size - double(at), 0.0);
     if (need > left) {
       vtkErrorMacro(<< what << " claims " << Count(n) << " tuples of " << comps
-                    << (strings ? " strings" : comps == 1 ? " value" : " values")
-                    << ", which take at least "
-                    << Bytes(need) << " in " << (binary ? "binary" : "ascii")
-                    << "; the file holds " << Bytes(left) << " after its declaration");
+                    << (strings      ? " strings"
+                        : comps == 1 ? " value"
+                                     : " values")
+                    << ", which take at least " << Bytes(need) << " in "
+                    << (binary ? "binary" : "ascii") << "; the file holds " << Bytes(left)
+                    << " after its declaration");
       return nullptr;
     }
     const size_t before = this->Errors();
@@ -2119,11 +2123,13 @@ private:
       if (std::strcmp(name, "NULL_ARRAY") == 0) {
         continue;
       }
-      if (!this->Read(&comps) || !this->Read(&tuples) || !this->ReadString(type) ||
-          comps < 1 || tuples < 0 ||
-          !this->Named(fd, this->Values(type, tuples, comps,
-                                        "the FIELD array " + Printable(std::string(name).substr(0, 40))),
-                       name)) {
+      if (!this->Read(&comps) || !this->Read(&tuples) || !this->ReadString(type) || comps < 1 ||
+          tuples < 0 ||
+          !this->Named(
+              fd,
+              this->Values(type, tuples, comps,
+                           "the FIELD array " + Printable(std::string(name).substr(0, 40))),
+              name)) {
         return false;
       }
     }
@@ -2179,7 +2185,7 @@ private:
         static const struct {
           const char *key;
           int comps;
-        } kFixed[] = {{"vectors", 3},    {"normals", 3},      {"tensors6", 6},   {"tensors", 9},
+        } kFixed[] = {{"vectors", 3},    {"normals", 3},      {"tensors6", 6},  {"tensors", 9},
                       {"global_ids", 1}, {"pedigree_ids", 1}, {"edge_flags", 1}};
         int comps = 0;
         for (const auto &f : kFixed) {
