@@ -1936,8 +1936,8 @@ std::string StripLegacyMetadata(const std::string &text) {
 // are read here too (POINTS, FIELD, POINT_DATA, CELL_DATA and their arrays), each array
 // by VTK's ReadArray after its claim is checked against the bytes left in the file:
 // ReadArray allocates what a declaration claims before it reads a value, and aborted on
-// a FIELD array of 2e14 tuples that fuzz_io wrote. BLANKING, a keyword of files before
-// version 4, is not read; nor are lookup tables, which are skipped.
+// a FIELD array of 2e14 tuples that fuzz_io wrote. Lookup tables are read (and checked)
+// and dropped. BLANKING, a keyword of files before version 4, is not read.
 class LegacyGridReader : public vtkStructuredGridReader {
 public:
   static LegacyGridReader *New();
@@ -2155,7 +2155,8 @@ private:
         return true;
       } else if (starts("field")) {
         if (!this->ReadField(attrs)) {
-          return this->Fail(std::string("cannot read a FIELD block of the ") + section), false;
+          this->Fail(std::string("cannot read a FIELD block of the ") + section);
+          return false;
         }
         continue;
       }
@@ -2194,15 +2195,16 @@ private:
           }
         }
         if (comps == 0) {
-          return this->Fail(std::string("unknown keyword ") + Printable(w.substr(0, 40)) +
-                            " in the " + section),
-                 false;
+          this->Fail(std::string("unknown keyword ") + Printable(w.substr(0, 40)) + " in the " +
+                     section);
+          return false;
         }
         ok = this->ReadString(name) && this->ReadString(type) &&
              this->Named(attrs, this->Values(type, n, comps, what), name);
       }
       if (!ok) {
-        return this->Fail("cannot read the " + what), false;
+        this->Fail("cannot read the " + what);
+        return false;
       }
     }
     return true;

@@ -578,12 +578,12 @@ static int cancels(double ab, double cd) { return fabs(ab - cd) <= 0x1p-20 * (fa
 /*
  * Whether one of the cell's ntri triangles (its 12 triangle faces, or its tets' faces; q:
  * its corners in pixels, pt: projected, with w) projects to a sliver: narrower than
- * SLIVER_HEIGHT pixels across its longest side, a face seen nearly edge-on. Its fans would carry values that run across the
- * cell's whole range within that width, so the rasteriser's snap of a corner (up to 1/512
- * pixel) would move them by a large part of that range at the centres near it: drawn by
- * its centres instead, decided exactly. Not a face collapsed in space (its corners on a
- * line, as on a grid's singular axis), which is a line in every view: one whose triangle
- * is flat in x-w and y-w too.
+ * SLIVER_HEIGHT pixels across its longest side, a face seen nearly edge-on. Its fans
+ * would carry values that run across the cell's whole range within that width, so the
+ * rasteriser's snap of a corner (up to 1/512 pixel) would move them by a large part of
+ * that range at the centres near it: drawn by its centres instead, decided exactly. Not a
+ * face collapsed in space (its corners on a line, as on a grid's singular axis), which is
+ * a line in every view: one whose triangle is flat in x-w and y-w too.
  */
 static int sliver_cell(const double q[8][2], const double pt[8][3], const uint8_t (*tri)[3],
                        int ntri) {
@@ -874,7 +874,7 @@ static int centre_cell(void *user, int thread, int64_t cell, const double pt[8][
             if (sg[k] == 0) {
               /* The edge as the triangle runs counter-clockwise: a to b. */
               owned = phx_owns_edge(q[S->tri[t][facing > 0 ? k : (k + 1) % 3]],
-                                q[S->tri[t][facing > 0 ? (k + 1) % 3 : k]]);
+                                    q[S->tri[t][facing > 0 ? (k + 1) % 3 : k]]);
             }
           if (owned) *(facing > 0 ? &front : &back) |= 1u << t;
         }
